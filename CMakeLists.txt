@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.20)
+project(PBVO VERSION 0.1.0 DESCRIPTION "Point-based volume objects in CVG scene graphs" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# -O2 rather than CMake's default -O3: the guide asks for it and it compiles faster on small CI machines.
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "" FORCE)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(PBVO_BUILD_TOOLS "Build cvg-render, pbvo-probe, pbvo-extract" ON)
+option(PBVO_BUILD_TESTS "Build the test suite" ON)
+option(PBVO_BUILD_BENCHMARKS "Build the benchmarks" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+include(GNUInstallDirs)
+include(cmake/PBVODependencies.cmake)
+
+add_subdirectory(lib)
+if(PBVO_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
+if(PBVO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PBVO_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,48 @@
+# Finds every dependency of pbvo the standard way, working around the Debian 12 packaging quirks
+# listed in DEVELOPERS.md. Each quirk is fixed here once, so targets below can link plainly.
+
+find_package(Threads REQUIRED)
+find_package(TBB REQUIRED CONFIG)
+
+# Debian ships FindOpenVDB.cmake outside CMake's default module path.
+list(APPEND CMAKE_MODULE_PATH "/usr/lib/x86_64-linux-gnu/cmake/OpenVDB" "/usr/lib/cmake/OpenVDB"
+     "/usr/local/lib/cmake/OpenVDB")
+find_package(OpenVDB REQUIRED)
+
+find_package(embree 3 REQUIRED)
+
+find_package(OpenImageIO CONFIG REQUIRED)
+# Debian's OpenImageIO target lists /usr/include/opencv4, which does not exist without OpenCV.
+foreach(_prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+  get_target_property(_dirs OpenImageIO::OpenImageIO ${_prop})
+  if(_dirs)
+    list(FILTER _dirs EXCLUDE REGEX "opencv4")
+    set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${_prop} "${_dirs}")
+  endif()
+endforeach()
+
+set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE ON)
+find_package(CGAL REQUIRED)
+
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(yaml-cpp CONFIG REQUIRED)
+find_package(nanoflann CONFIG REQUIRED)
+# Debian 12's NIFTIConfig.cmake points at /usr/lib instead of the multiarch folder, so the
+# nifti2 library is found directly and wrapped in an imported target.
+find_package(ZLIB REQUIRED)
+find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
+find_library(NIFTI_ZNZ_LIBRARY znz REQUIRED)
+if(NOT TARGET pbvo_nifti2)
+  add_library(pbvo_nifti2 INTERFACE IMPORTED)
+  set_target_properties(pbvo_nifti2 PROPERTIES
+    INTERFACE_INCLUDE_DIRECTORIES "${NIFTI_INCLUDE_DIR}"
+    INTERFACE_LINK_LIBRARIES "${NIFTI2_LIBRARY};${NIFTI_ZNZ_LIBRARY};ZLIB::ZLIB;m")
+endif()
+if(PBVO_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(PBVO_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()

@@ -1,0 +1,20 @@
+/// @file atomic_file.hpp
+/// @brief Writing output files so that a failure never leaves a half-written file behind.
+#pragma once
+
+#include <functional>
+#include <iosfwd>
+#include <string>
+
+namespace pbvo {
+
+/// @brief Calls `write` on a stream to a temporary file beside `path`, then renames it to `path`.
+///
+/// If `write` throws or the stream fails, the temporary file is removed and `path` is untouched.
+/// When `path` names an existing non-regular file (/dev/stdout, /dev/null, a pipe), the data is
+/// written to it directly.
+/// @throws Error naming `path` when the file cannot be created, written or renamed.
+void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write,
+                         bool binary = false);
+
+}  // namespace pbvo

@@ -1,0 +1,222 @@
+/// @file kernel.hpp
+/// @brief The radial basis functions (RBFs) of Chen 2005, section 3.2, plus Wendland C2.
+///
+/// Every kernel is a function of the normalised distance u = |q - p_i| / r_i only. Inside the
+/// support (u < 1) it returns a value in [0, 1]; for u >= 1 (and for NaN) it returns exactly 0,
+/// and so does its derivative. The formulas, as functions of u:
+///
+/// | kernel      | ω(u), u < 1                                   | paper      |
+/// |-------------|-----------------------------------------------|------------|
+/// | Blinn       | exp(-β u²), β > 0                              | ωB [Bli82] |
+/// | Nishimura   | 1 - 3u² (u < 1/3);  3(1-u)²/2 (1/3 <= u < 1)   | ωN [NHK85] |
+/// | Wyvill      | 1 - (4u⁶ - 17u⁴ + 22u²)/9                      | ωW [WMW86] |
+/// | SK97        | (|q-p|² - r²)⁴ / r⁸ = (1 - u²)⁴                | ωS [SK97]  |
+/// | Chen        | (1 - 2u^(2α1) / (1 + u²))^α2, α1 >= 0.5, α2 >= 0 | ωC (new) |
+/// | Wendland C2 | (1 - u)⁴ (4u + 1)                               | extra      |
+///
+/// **ωC uses u, not the raw distance.** The paper prints ωC with |q - p_i|. With the raw distance
+/// ωC is not zero at |q - p_i| = r_i (so the G0 continuity the paper claims fails) and its base
+/// 1 - 2d^(2α1)/(1 + d²) goes negative for d > 1. With u the base is 0 at u = 1 and, because
+/// 2u^(2α1) <= 2u <= 1 + u² on [0, 1] when α1 >= 0.5, it lies in [0, 1] for all u < 1.
+///
+/// **Rounding.** Near u = 1 the textbook forms cancel catastrophically (ωW and ωC subtract two
+/// numbers close to 1). The evaluations below use exactly equivalent factored forms whose
+/// factors are all non-negative, e.g. ωW = (1 - u²)² (9 - 4u²) / 9 and, for ωC,
+/// 1 + u² - 2u^(2α1) = (1 - u)² + 2u (1 - u^(2α1 - 1)), with 1 - u^e = -expm1(e ln u). They
+/// never produce NaN or a negative value, and ωC's base is clamped to [0, 1] besides. Integer α2
+/// (and integer 2α1) take a repeated-multiplication path instead of std::pow.
+///
+/// Thread safety: kernels are immutable values; all member functions are const and reentrant.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <variant>
+
+#include "pbvo/math.hpp"
+
+namespace pbvo {
+
+/// @brief A kernel value ω(u) together with its derivative dω/du.
+struct KernelSample {
+  double value = 0;
+  double derivative = 0;
+};
+
+/// @brief Blinn's Gaussian restricted to the unit support: exp(-β u²) for u < 1.
+///
+/// Discontinuous at u = 1 (it jumps from exp(-β) to 0): the artefact Color Plate III shows.
+class BlinnKernel {
+ public:
+  /// @throws Error unless beta is finite and > 0.
+  explicit BlinnKernel(double beta = 2.0);
+  double beta() const { return beta_; }
+  double value(double u) const { return u < 1.0 ? std::exp(-beta_ * u * u) : 0.0; }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    const double w = std::exp(-beta_ * u * u);
+    return {w, -2.0 * beta_ * u * w};
+  }
+
+ private:
+  double beta_;
+};
+
+/// @brief Nishimura's piecewise quadratic: 1 - 3u² below u = 1/3, 3(1-u)²/2 up to 1 (C1).
+class NishimuraKernel {
+ public:
+  double value(double u) const {
+    if (u < kThird) return 1.0 - 3.0 * u * u;
+    if (u < 1.0) return 1.5 * sqr(1.0 - u);
+    return 0.0;
+  }
+  KernelSample sample(double u) const {
+    if (u < kThird) return {1.0 - 3.0 * u * u, -6.0 * u};
+    if (u < 1.0) return {1.5 * sqr(1.0 - u), -3.0 * (1.0 - u)};
+    return {};
+  }
+
+ private:
+  static constexpr double kThird = 1.0 / 3.0;
+};
+
+/// @brief Wyvill's soft-object sextic 1 - (4u⁶ - 17u⁴ + 22u²)/9 = (1 - u²)²(9 - 4u²)/9 (C1).
+class WyvillKernel {
+ public:
+  double value(double u) const {
+    if (!(u < 1.0)) return 0.0;
+    const double t = (1.0 - u) * (1.0 + u);  // 1 - u², accurate near u = 1
+    return t * t * (9.0 - 4.0 * u * u) / 9.0;
+  }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    const double s = u * u, t = (1.0 - u) * (1.0 + u);
+    return {t * t * (9.0 - 4.0 * s) / 9.0, -4.0 * u * t * (11.0 - 6.0 * s) / 9.0};
+  }
+};
+
+/// @brief The [SK97] kernel (|q-p|² - r²)⁴ / r⁸ = (1 - u²)⁴ (C3 at the boundary).
+class SK97Kernel {
+ public:
+  double value(double u) const {
+    if (!(u < 1.0)) return 0.0;
+    const double t = (1.0 - u) * (1.0 + u);
+    return sqr(sqr(t));
+  }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    const double t = (1.0 - u) * (1.0 + u), t2 = t * t;
+    return {t2 * t2, -8.0 * u * t2 * t};
+  }
+};
+
+/// @brief Wendland's C2 kernel (1 - u)⁴ (4u + 1), positive definite in 3D.
+class WendlandKernel {
+ public:
+  double value(double u) const {
+    if (!(u < 1.0)) return 0.0;
+    return sqr(sqr(1.0 - u)) * (4.0 * u + 1.0);
+  }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    const double t = 1.0 - u, t2 = t * t;
+    return {t2 * t2 * (4.0 * u + 1.0), -20.0 * u * t2 * t};
+  }
+};
+
+/// @brief Chen's RBF (1 - 2u^(2α1)/(1 + u²))^α2 with α1 >= 0.5, α2 >= 0 (see the file comment).
+///
+/// α1 = 1.2, α2 = 3 resembles ωN, ωW, ωS and ωB(β = 2); α1 = 1, α2 = 20 resembles ωB(β = 6).
+class ChenKernel {
+ public:
+  /// @throws Error unless alpha1 is finite and >= 0.5 and alpha2 is finite and >= 0.
+  explicit ChenKernel(double alpha1 = 1.2, double alpha2 = 3.0);
+  double alpha1() const { return alpha1_; }
+  double alpha2() const { return alpha2_; }
+
+  /// The base b(u) = 1 - 2u^(2α1)/(1 + u²), in [0, 1] for u in [0, 1].
+  double base(double u) const {
+    if (!(u > 0.0)) return 1.0;
+    const double v = 1.0 - u;
+    double numerator;  // 1 + u² - 2u^(2α1) as a sum of two non-negative terms
+    if (twoAlpha1_ != 0) {
+      double sum = 0.0;  // Σ_{j=0}^{k-2} u^j, so that 1 - u^(k-1) = (1 - u)·sum
+      for (int j = 0; j + 1 < twoAlpha1_; ++j)
+        sum = sum * u + 1.0;
+      numerator = v * (v + 2.0 * u * sum);
+    } else {
+      numerator = v * v - 2.0 * u * std::expm1((2.0 * alpha1_ - 1.0) * std::log(u));
+    }
+    return clamp01(numerator / (1.0 + u * u));
+  }
+  double value(double u) const { return u < 1.0 ? powAlpha2(base(u)) : 0.0; }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    const double b = base(u);
+    if (alpha2_ == 0.0) return {1.0, 0.0};
+    double ue;  // u^(2α1 - 1), 1 when the exponent is 0 (also at u = 0)
+    if (twoAlpha1_ == 1)
+      ue = 1.0;
+    else if (twoAlpha1_ != 0)
+      ue = ipow(u, static_cast<std::uint64_t>(twoAlpha1_ - 1));
+    else
+      ue = std::pow(u, 2.0 * alpha1_ - 1.0);
+    const double s = u * u, d = 1.0 + s;
+    const double dbdu = -4.0 * ue * (alpha1_ + (alpha1_ - 1.0) * s) / (d * d);
+    const double bPowM1 = integerAlpha2_ ? ipow(b, alpha2Int_ - 1) : std::pow(b, alpha2_ - 1.0);
+    return {powAlpha2(b), alpha2_ * bPowM1 * dbdu};
+  }
+
+ private:
+  double powAlpha2(double b) const {
+    return integerAlpha2_ ? ipow(b, alpha2Int_) : std::pow(b, alpha2_);
+  }
+
+  double alpha1_, alpha2_;
+  int twoAlpha1_ = 0;  ///< 2α1 when it is an integer in [1, 64] (polynomial path), else 0
+  bool integerAlpha2_ = false;
+  std::uint64_t alpha2Int_ = 0;
+};
+
+/// @brief Identifies a kernel family.
+enum class KernelType { Blinn, Nishimura, Wyvill, SK97, Chen, Wendland };
+
+/// @brief One of the six kernels, chosen at run time and dispatched once per batch via visit().
+///
+/// Spec strings (used by tools and scene files): `blinn:beta=2`, `nishimura`, `wyvill`, `sk97`,
+/// `chen:alpha1=1.2,alpha2=3`, `wendland`. Omitted parameters take the defaults shown.
+class Kernel {
+ public:
+  using Variant = std::variant<BlinnKernel, NishimuraKernel, WyvillKernel, SK97Kernel, ChenKernel,
+                               WendlandKernel>;
+
+  /// The paper's recommended default, ωC with α1 = 1.2, α2 = 3.
+  Kernel() : k_(ChenKernel{}) {}
+  template <class K>
+  Kernel(K k) : k_(std::move(k)) {}
+
+  /// Parses a spec string (see the class comment). @throws Error naming the bad part.
+  static Kernel parse(std::string_view spec);
+  /// The canonical spec string, e.g. "chen:alpha1=1.2,alpha2=3"; parse(spec()) round-trips.
+  std::string spec() const;
+  KernelType type() const { return static_cast<KernelType>(k_.index()); }
+
+  double value(double u) const {
+    return std::visit([u](const auto& k) { return k.value(u); }, k_);
+  }
+  KernelSample sample(double u) const {
+    return std::visit([u](const auto& k) { return k.sample(u); }, k_);
+  }
+  /// Calls f(concreteKernel) so that hot loops are compiled per kernel, without per-call dispatch.
+  template <class F>
+  decltype(auto) visit(F&& f) const {
+    return std::visit(std::forward<F>(f), k_);
+  }
+
+ private:
+  Variant k_;
+};
+
+}  // namespace pbvo

@@ -1,0 +1,58 @@
+/// @file point_field.hpp
+/// @brief The scalar field V(q) of a point-based volume object: kernels blended by Eq.(1)/(2).
+///
+/// V(q) is evaluated in the point set's data coordinates: the index reports the influencing points
+/// (ascending index order), the kernel weighs each by ω(u_i), and the blend rule combines the
+/// weights with the values v_i. Because the summation order is the index order, V(q) is
+/// bit-identical whichever acceleration structure found the points.
+///
+/// The gradient is analytic: ∇ω_i = ω'(u_i) (q - p_i) / (r_i |q - p_i|), combined by the blend
+/// rule's derivative (blend.hpp). At q = p_i the term is taken as 0 (the kernels are flat there,
+/// except ωC with α1 = 0.5, whose cone tip has no gradient).
+///
+/// Thread safety: immutable; value()/valueGradient() are safe from many threads, each passing its
+/// own QueryContext. The batch functions parallelise with TBB and are deterministic.
+#pragma once
+
+#include <memory>
+#include <span>
+
+#include "pbvo/blend.hpp"
+#include "pbvo/influence.hpp"
+#include "pbvo/kernel.hpp"
+
+namespace pbvo {
+
+/// @brief V(q) of a point set under a kernel and a blend rule (see the file comment).
+class PointField {
+ public:
+  PointField(std::shared_ptr<const InfluenceIndex> index, Kernel kernel, Blend blend = {});
+
+  double value(const Vec3d& q, QueryContext& ctx) const;
+  ValueGradient valueGradient(const Vec3d& q, QueryContext& ctx) const;
+
+  /// out[i] = value(q[i]), in parallel. @pre out.size() == q.size().
+  void values(std::span<const Vec3d> q, std::span<double> out) const;
+  /// out[i] = valueGradient(q[i]), in parallel. @pre out.size() == q.size().
+  void valueGradients(std::span<const Vec3d> q, std::span<ValueGradient> out) const;
+
+  const InfluenceIndex& index() const { return *index_; }
+  const Kernel& kernel() const { return kernel_; }
+  const Blend& blend() const { return blend_; }
+
+  /// Totals over the batch calls so far (queries, candidates tested, influences = kernel
+  /// evaluations); single-position calls count into the caller's QueryContext instead.
+  struct Counters {
+    std::uint64_t queries = 0, candidates = 0, influences = 0;
+  };
+  Counters batchCounters() const;
+
+ private:
+  std::shared_ptr<const InfluenceIndex> index_;
+  Kernel kernel_;
+  Blend blend_;
+  struct Totals;
+  std::shared_ptr<Totals> totals_;
+};
+
+}  // namespace pbvo

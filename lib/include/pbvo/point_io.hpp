@@ -1,0 +1,97 @@
+/// @file point_io.hpp
+/// @brief Reading point clouds (PLY ascii/binary, XYZ, OFF) into a PointSet, and writing PLY.
+///
+/// Per-point radius and value come from an AttributeSource: a constant, or a named per-vertex
+/// property of the file passed through an optional linear map [in_lo, in_hi] -> [out_lo, out_hi]
+/// (the input is clamped to [in_lo, in_hi] first). The paper maps the bunny's `confidence` to the
+/// radius and its `intensity` to opacity this way. Colours come from `red`/`green`/`blue`
+/// properties (integer types are divided by their maximum, e.g. uchar by 255; float as is) or a
+/// constant.
+///
+/// PLY files are parsed by CGAL (Point_set_3 + IO::read_PLY) after pbvo has checked the header
+/// itself: CGAL silently skips unknown property types and reserves whatever vertex count a header
+/// claims, so pbvo rejects unknown types (with line:column) and counts that the file's size cannot
+/// hold before any allocation.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "pbvo/point_set.hpp"
+
+namespace pbvo {
+
+/// @brief The linear map [inLo, inHi] -> [outLo, outHi]; input is clamped to [inLo, inHi] first.
+struct LinearMap {
+  double inLo = 0, inHi = 1, outLo = 0, outHi = 1;
+
+  /// @throws Error unless all four are finite and inLo < inHi.
+  static LinearMap make(double inLo, double inHi, double outLo, double outHi);
+  /// Parses "IN_LO,IN_HI,OUT_LO,OUT_HI". @throws Error naming `what` on bad syntax or values.
+  static LinearMap parse(std::string_view text, std::string_view what);
+
+  double operator()(double x) const {
+    const double t = (std::clamp(x, inLo, inHi) - inLo) / (inHi - inLo);
+    return outLo + t * (outHi - outLo);
+  }
+};
+
+/// @brief Where a scalar per-point attribute (radius or value) comes from.
+class AttributeSource {
+ public:
+  enum class Kind { Unset, Constant, Property };
+
+  AttributeSource() = default;
+  /// @throws Error unless v is finite.
+  static AttributeSource constant(double v);
+  static AttributeSource property(std::string name);
+  static AttributeSource property(std::string name, const LinearMap& map);
+
+  Kind kind() const { return kind_; }
+  double constantValue() const { return constant_; }
+  const std::string& propertyName() const { return property_; }
+  bool hasMap() const { return hasMap_; }
+  const LinearMap& map() const { return map_; }
+  /// A human-readable description, e.g. "property 'confidence' mapped [0, 1] -> [0.002, 0.006]".
+  std::string describe() const;
+
+ private:
+  Kind kind_ = Kind::Unset;
+  double constant_ = 0;
+  std::string property_;
+  bool hasMap_ = false;
+  LinearMap map_;
+};
+
+/// @brief Where per-point colours come from.
+struct ColorSource {
+  enum class Kind {
+    Auto,       ///< from red/green/blue properties when the file has them, else no colour
+    None,       ///< no per-point colour
+    Constant,   ///< every point gets `constant`
+    Properties  ///< from the named properties (an error when they are missing)
+  };
+  Kind kind = Kind::Auto;
+  Rgb constant;
+  std::string red = "red", green = "green", blue = "blue";
+};
+
+/// @brief How to turn a file's vertices into a PointSet.
+struct PointLoadOptions {
+  AttributeSource radius;                                  ///< required
+  AttributeSource value = AttributeSource::constant(1.0);  ///< default: v_i = 1
+  ColorSource color;
+};
+
+/// @brief Loads a point cloud; the format comes from the extension (.ply, .xyz, .off).
+/// @throws Error naming the file (and the vertex index or header line:column): missing or
+///         unreadable file, unknown format, bad header, truncated or malformed data, a missing
+///         property (the message lists the available ones), a non-finite coordinate or
+///         property, r <= 0 after mapping, an empty set.
+PointSet loadPointSet(const std::string& path, const PointLoadOptions& options);
+
+/// @brief Writes x, y, z (double), radius, value (double) and, when present, red, green, blue
+/// (uchar) as a PLY file, binary little-endian unless `ascii`; atomically (temporary + rename).
+void writePointSetPly(const std::string& path, const PointSet& points, bool ascii = false);
+
+}  // namespace pbvo

@@ -1,0 +1,21 @@
+#include "pbvo/error.hpp"
+
+namespace pbvo {
+
+std::string FileLoc::toString() const {
+  std::string s = file;
+  if (line > 0) {
+    s += ":" + std::to_string(line);
+    if (column > 0) s += ":" + std::to_string(column);
+  }
+  return s;
+}
+
+Error::Error(const std::string& message) : std::runtime_error(message), message_(message) {}
+
+Error::Error(const FileLoc& where, const std::string& message)
+    : std::runtime_error(where.toString().empty() ? message : where.toString() + ": " + message),
+      where_(where),
+      message_(message) {}
+
+}  // namespace pbvo

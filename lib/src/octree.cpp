@@ -1,0 +1,178 @@
+#include "pbvo/octree.hpp"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "pbvo/error.hpp"
+#include "pbvo/format.hpp"
+
+namespace pbvo {
+
+void OctreeParams::validate() const {
+  if (maxDepth < 0 || maxDepth > 20)
+    throw Error("octree: hmax must be an integer in [0, 20], got " + std::to_string(maxDepth));
+  if (maxPoints < 1) throw Error("octree: pmax must be an integer >= 1, got 0");
+  if (memoryLimit < 1024) throw Error("octree: memory limit must be at least 1 KiB");
+}
+
+std::string OctreeParams::spec() const {
+  return "octree:hmax=" + std::to_string(maxDepth) + ",pmax=" + std::to_string(maxPoints) +
+         ",cache=" + (lastLeafCache ? "on" : "off") + ",prune=" + (prune ? "on" : "off") +
+         ",memory=" + std::to_string(memoryLimit);
+}
+
+struct Octree::Builder {
+  Octree& tree;
+  const Vec3d* positions;
+  const double* radii;
+  // scratch[d][c]: the point list of child c of the node being split at depth d. Siblings are
+  // built one after another, so one set of eight lists per depth suffices.
+  std::vector<std::array<std::vector<std::uint32_t>, 8>> scratch;
+
+  std::size_t bytes() const {
+    return tree.nodes_.size() * sizeof(Node) + tree.indices_.size() * sizeof(std::uint32_t);
+  }
+
+  void reserveOrFail(std::size_t extraBytes) const {
+    if (bytes() + extraBytes > tree.params_.memoryLimit)
+      throw Error("octree: construction would exceed the memory limit of " +
+                  std::to_string(tree.params_.memoryLimit) + " bytes (" +
+                  formatDouble(static_cast<double>(tree.params_.memoryLimit) / (1 << 20)) +
+                  " MiB) after " + std::to_string(tree.nodes_.size()) + " nodes and " +
+                  std::to_string(tree.indices_.size()) +
+                  " stored indices; raise it (octree:memory=...), lower hmax or raise pmax");
+  }
+
+  void makeLeaf(std::size_t node, std::span<const std::uint32_t> items) {
+    reserveOrFail(items.size() * sizeof(std::uint32_t));
+    Node& n = tree.nodes_[node];
+    n.offset = tree.indices_.size();
+    n.count = static_cast<std::uint32_t>(items.size());
+    tree.indices_.insert(tree.indices_.end(), items.begin(), items.end());
+  }
+
+  void build(std::size_t node, const Box3d& box, int depth, std::span<const std::uint32_t> items) {
+    const OctreeParams& p = tree.params_;
+    if (depth >= p.maxDepth || items.size() < p.maxPoints) return makeLeaf(node, items);
+    auto& lists = scratch[depth];
+    bool separates = false;
+    for (int c = 0; c < 8; ++c) {
+      const Box3d childBox = octreeChildBox(box, c);
+      auto& list = lists[c];
+      list.clear();
+      for (const std::uint32_t i : items) {
+        const double r = radii[i];
+        if (boxDistance2(positions[i], childBox) < r * r) list.push_back(i);
+      }
+      separates |= list.size() < items.size();
+    }
+    if (p.prune && !separates) return makeLeaf(node, items);
+    reserveOrFail(8 * sizeof(Node));
+    if (tree.nodes_.size() + 8 > std::numeric_limits<std::uint32_t>::max())
+      throw Error("octree: more than 2^32 nodes; lower hmax or raise pmax");
+    const auto first = static_cast<std::uint32_t>(tree.nodes_.size());
+    tree.nodes_.resize(tree.nodes_.size() + 8);
+    tree.nodes_[node].child = first;
+    for (int c = 0; c < 8; ++c)
+      build(first + c, octreeChildBox(box, c), depth + 1, lists[c]);
+  }
+};
+
+Octree::Octree(std::shared_ptr<const PointSet> points, const OctreeParams& params)
+    : InfluenceIndex(std::move(points)), params_(params) {
+  params_.validate();
+  const auto start = std::chrono::steady_clock::now();
+  const Box3d& d = points_->domain();
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    root_.lo[a] = std::nextafter(d.lo[a], -inf);
+    root_.hi[a] = std::nextafter(d.hi[a], inf);
+  }
+
+  Builder builder{*this, positions_, radii_, {}};
+  builder.scratch.resize(static_cast<std::size_t>(params_.maxDepth) + 1);
+  std::vector<std::uint32_t> all(points_->size());
+  for (std::size_t i = 0; i < all.size(); ++i)
+    all[i] = static_cast<std::uint32_t>(i);
+  nodes_.resize(1);
+  builder.build(0, root_, 0, all);
+  nodes_.shrink_to_fit();
+  indices_.shrink_to_fit();
+
+  stats_.name = "octree";
+  stats_.parameters = params_.spec();
+  stats_.bytes = nodes_.size() * sizeof(Node) + indices_.size() * sizeof(std::uint32_t);
+  stats_.nodes = nodes_.size();
+  stats_.storedIndices = indices_.size();
+  stats_.minPointsPerLeaf = std::numeric_limits<std::size_t>::max();
+  forEachLeaf([&](const Box3d&, int depth, std::span<const std::uint32_t> items) {
+    ++stats_.terminalNodes;
+    stats_.height = std::max(stats_.height, depth);
+    if (items.empty()) return;
+    ++stats_.nonEmptyTerminalNodes;
+    stats_.minPointsPerLeaf = std::min(stats_.minPointsPerLeaf, items.size());
+    stats_.maxPointsPerLeaf = std::max(stats_.maxPointsPerLeaf, items.size());
+  });
+  if (stats_.nonEmptyTerminalNodes == 0) stats_.minPointsPerLeaf = 0;
+  stats_.buildSeconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void Octree::query(const Vec3d& q, QueryContext& ctx) const {
+  ctx.result.clear();
+  ++ctx.queries;
+  if (!root_.contains(q)) return;  // outside the domain (or NaN): nothing can influence q
+  QueryContext::Cursor& cur = ctx.cursor;
+  const bool cached = params_.lastLeafCache && cur.owner == this && cur.box.contains(q);
+  if (cached) {
+    ++ctx.cacheHits;
+  } else {
+    std::uint64_t node = 0;
+    Box3d box = root_;
+    while (nodes_[node].child != 0) {
+      int octant = 0;
+      for (int a = 0; a < 3; ++a)
+        if (q[a] >= 0.5 * (box.lo[a] + box.hi[a])) octant |= 1 << a;
+      box = octreeChildBox(box, octant);
+      node = nodes_[node].child + static_cast<std::uint64_t>(octant);
+    }
+    cur.owner = this;
+    cur.node = node;
+    cur.box = box;
+  }
+  const Node& leaf = nodes_[cur.node];
+  const std::uint32_t* items = indices_.data() + leaf.offset;
+  ctx.candidates += leaf.count;
+  for (std::uint32_t k = 0; k < leaf.count; ++k)
+    test(q, items[k], ctx);
+}
+
+IndexStats Octree::stats() const {
+  return stats_;
+}
+
+void Octree::forEachLeaf(
+    const std::function<void(const Box3d&, int, std::span<const std::uint32_t>)>& f) const {
+  struct Item {
+    std::uint64_t node;
+    Box3d box;
+    int depth;
+  };
+  std::vector<Item> stack{{0, root_, 0}};
+  while (!stack.empty()) {
+    const Item it = stack.back();
+    stack.pop_back();
+    const Node& n = nodes_[it.node];
+    if (n.child == 0) {
+      f(it.box, it.depth, std::span<const std::uint32_t>(indices_.data() + n.offset, n.count));
+      continue;
+    }
+    for (int c = 7; c >= 0; --c)
+      stack.push_back(
+          {n.child + static_cast<std::uint64_t>(c), octreeChildBox(it.box, c), it.depth + 1});
+  }
+}
+
+}  // namespace pbvo

@@ -1,0 +1,432 @@
+// Point cloud input/output through CGAL's Point_set_3, with the header checks CGAL lacks.
+#include "pbvo/point_io.hpp"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Point_set_3.h>
+#include <CGAL/Point_set_3/IO.h>
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <sstream>
+
+#include "pbvo/atomic_file.hpp"
+#include "pbvo/error.hpp"
+#include "pbvo/format.hpp"
+#include "spec.hpp"
+
+namespace pbvo {
+
+namespace {
+
+using CgalKernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using CgalPointSet = CGAL::Point_set_3<CgalKernel::Point_3>;
+
+std::string lowerExtension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+// ---------------------------------------------------------------------------------------------
+// PLY header check. CGAL's reader ignores property types it does not know (misaligning all data
+// after them) and reserves the declared vertex count, so the header is validated here first.
+
+struct PlyProperty {
+  std::string name, type;
+  bool isList = false;
+  std::string countType;
+};
+
+struct PlyElement {
+  std::string name;
+  std::uint64_t count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+struct PlyHeader {
+  bool binary = false;
+  std::vector<PlyElement> elements;
+  std::uintmax_t dataBytes = 0;  // bytes after end_header
+};
+
+int plyTypeSize(const std::string& t) {
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32")
+    return 4;
+  if (t == "double" || t == "float64") return 8;
+  return 0;
+}
+
+PlyHeader checkPlyHeader(const std::string& path) {
+  std::ifstream is(path, std::ios::binary);
+  PlyHeader h;
+  std::string line;
+  int lineNo = 0;
+  bool sawFormat = false, sawEnd = false;
+  constexpr int kMaxHeaderLines = 10000;
+  auto fail = [&](int column, const std::string& msg) -> void {
+    throw Error(FileLoc{path, lineNo, column}, msg);
+  };
+  while (lineNo < kMaxHeaderLines && std::getline(is, line)) {
+    ++lineNo;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream ls(line);
+    std::string keyword;
+    ls >> keyword;
+    const int keywordColumn = static_cast<int>(line.find_first_not_of(" \t")) + 1;
+    if (lineNo == 1) {
+      if (keyword != "ply") fail(1, "not a PLY file (the first line must be 'ply')");
+      continue;
+    }
+    if (keyword == "format") {
+      std::string fmt, version;
+      ls >> fmt >> version;
+      if (fmt == "ascii")
+        h.binary = false;
+      else if (fmt == "binary_little_endian" || fmt == "binary_big_endian")
+        h.binary = true;
+      else
+        fail(keywordColumn + 7, "unknown PLY format '" + fmt + "'");
+      sawFormat = true;
+    } else if (keyword == "element") {
+      PlyElement e;
+      std::string count;
+      ls >> e.name >> count;
+      double n = 0;
+      if (e.name.empty() || !parseDouble(count, n) || n < 0 || n != std::floor(n))
+        fail(keywordColumn, "expected 'element NAME COUNT'");
+      if (n > 1e15)
+        fail(keywordColumn, "element '" + e.name + "' declares an absurd count " + count);
+      e.count = static_cast<std::uint64_t>(n);
+      h.elements.push_back(std::move(e));
+    } else if (keyword == "property") {
+      if (h.elements.empty()) fail(keywordColumn, "property before any element");
+      PlyProperty p;
+      ls >> p.type;
+      if (p.type == "list") {
+        p.isList = true;
+        std::string itemType;
+        ls >> p.countType >> itemType >> p.name;
+        if (plyTypeSize(p.countType) == 0 || plyTypeSize(itemType) == 0 || p.name.empty())
+          fail(keywordColumn,
+               "expected 'property list COUNT_TYPE ITEM_TYPE NAME' with known types");
+        p.type = itemType;
+      } else {
+        const int typeColumn = static_cast<int>(line.find(p.type, keywordColumn + 8)) + 1;
+        ls >> p.name;
+        if (plyTypeSize(p.type) == 0)
+          fail(typeColumn, "unknown property type '" + p.type +
+                               "' (expected char, uchar, short, ushort, int, uint, float, double)");
+        if (p.name.empty()) fail(static_cast<int>(line.size()) + 1, "property without a name");
+      }
+      h.elements.back().properties.push_back(std::move(p));
+    } else if (keyword == "comment" || keyword == "obj_info" || keyword.empty()) {
+      continue;
+    } else if (keyword == "end_header") {
+      sawEnd = true;
+      break;
+    } else {
+      fail(keywordColumn, "unknown PLY header keyword '" + keyword + "'");
+    }
+  }
+  if (lineNo == 0) throw Error(FileLoc{path}, "the file is empty");
+  if (!sawEnd) throw Error(FileLoc{path, lineNo}, "PLY header has no end_header line");
+  if (!sawFormat) throw Error(FileLoc{path, 2}, "PLY header has no format line");
+  const std::uintmax_t headerBytes = static_cast<std::uintmax_t>(is.tellg());
+  const std::uintmax_t size = std::filesystem::file_size(path);
+  h.dataBytes = size > headerBytes ? size - headerBytes : 0;
+
+  // The least number of bytes the declared elements can occupy: binary, the fixed sizes (a list
+  // at least its count); ascii, one digit and one separator per value.
+  long double minimum = 0;
+  for (const PlyElement& e : h.elements) {
+    long double perItem = 0;
+    for (const PlyProperty& p : e.properties)
+      perItem += h.binary ? (p.isList ? plyTypeSize(p.countType) : plyTypeSize(p.type)) : 2;
+    minimum += perItem * static_cast<long double>(e.count);
+  }
+  if (!h.binary && minimum > 0) minimum -= 1;  // the last value needs no separator
+  if (minimum > static_cast<long double>(h.dataBytes)) {
+    std::ostringstream msg;
+    msg << "truncated file: the header declares";
+    for (const PlyElement& e : h.elements)
+      msg << " " << e.count << " " << e.name;
+    msg << ", which need at least " << static_cast<std::uintmax_t>(minimum) << " bytes, but only "
+        << h.dataBytes << " bytes follow the header";
+    throw Error(FileLoc{path}, msg.str());
+  }
+  return h;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Property access on a CGAL point set whose property types are only known at run time.
+
+struct RawProperty {
+  std::vector<double> values;
+  double integerMax = 0;  // > 0 for integer types: the type's maximum (for colour scaling)
+};
+
+template <class T>
+bool fetchProperty(const CgalPointSet& ps, const std::string& name, RawProperty& out) {
+  const auto [map, found] = ps.template property_map<T>(name);
+  if (!found) return false;
+  out.values.resize(ps.size());
+  std::size_t i = 0;
+  for (auto it = ps.begin(); it != ps.end(); ++it, ++i)
+    out.values[i] = static_cast<double>(map[*it]);
+  if constexpr (std::numeric_limits<T>::is_integer)
+    out.integerMax = static_cast<double>(std::numeric_limits<T>::max());
+  return true;
+}
+
+std::optional<RawProperty> findProperty(const CgalPointSet& ps, const std::string& name) {
+  RawProperty p;
+  if (fetchProperty<float>(ps, name, p) || fetchProperty<double>(ps, name, p) ||
+      fetchProperty<std::uint8_t>(ps, name, p) || fetchProperty<std::int8_t>(ps, name, p) ||
+      fetchProperty<std::uint16_t>(ps, name, p) || fetchProperty<std::int16_t>(ps, name, p) ||
+      fetchProperty<std::uint32_t>(ps, name, p) || fetchProperty<std::int32_t>(ps, name, p))
+    return p;
+  return std::nullopt;
+}
+
+std::string availableProperties(const CgalPointSet& ps) {
+  std::string list = "x, y, z";
+  for (const std::string& name : ps.properties())
+    if (name != "index" && name != "point" && name != "normal") list += ", " + name;
+  if (ps.has_normal_map()) list += ", nx, ny, nz";
+  return list;
+}
+
+RawProperty requireProperty(const CgalPointSet& ps, const std::string& path,
+                            const std::string& name, const char* role) {
+  auto p = findProperty(ps, name);
+  if (!p)
+    throw Error(FileLoc{path}, std::string("no vertex property '") + name + "' for the " + role +
+                                   " (available: " + availableProperties(ps) + ")");
+  return std::move(*p);
+}
+
+std::vector<double> resolveAttribute(const CgalPointSet& ps, const std::string& path,
+                                     const AttributeSource& src, const char* role) {
+  switch (src.kind()) {
+    case AttributeSource::Kind::Unset:
+      throw Error(FileLoc{path}, std::string("no ") + role +
+                                     " given: use a constant or a vertex property (available: " +
+                                     availableProperties(ps) + ")");
+    case AttributeSource::Kind::Constant:
+      return std::vector<double>(ps.size(), src.constantValue());
+    case AttributeSource::Kind::Property: {
+      RawProperty raw = requireProperty(ps, path, src.propertyName(), role);
+      for (std::size_t i = 0; i < raw.values.size(); ++i) {
+        if (!std::isfinite(raw.values[i]))
+          throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": property '" +
+                                         src.propertyName() + "' is " +
+                                         formatDouble(raw.values[i]));
+        if (src.hasMap()) raw.values[i] = src.map()(raw.values[i]);
+      }
+      return std::move(raw.values);
+    }
+  }
+  return {};
+}
+
+std::vector<Rgb> resolveColors(const CgalPointSet& ps, const std::string& path,
+                               const ColorSource& src) {
+  using K = ColorSource::Kind;
+  if (src.kind == K::None) return {};
+  if (src.kind == K::Constant) return std::vector<Rgb>(ps.size(), src.constant);
+  std::optional<RawProperty> channels[3] = {findProperty(ps, src.red), findProperty(ps, src.green),
+                                            findProperty(ps, src.blue)};
+  const bool all = channels[0] && channels[1] && channels[2];
+  if (src.kind == K::Auto && !all) return {};
+  if (!all)
+    for (const std::string* n : {&src.red, &src.green, &src.blue})
+      requireProperty(ps, path, *n, "colour");
+  std::vector<Rgb> colors(ps.size());
+  for (std::size_t i = 0; i < colors.size(); ++i) {
+    float c[3];
+    for (int k = 0; k < 3; ++k) {
+      const RawProperty& p = *channels[k];
+      const double v = p.integerMax > 0 ? p.values[i] / p.integerMax : p.values[i];
+      if (!(v >= 0.0 && v <= 1.0))
+        throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": colour component " +
+                                       formatDouble(v) + " outside [0, 1]");
+      c[k] = static_cast<float>(v);
+    }
+    colors[i] = Rgb{c[0], c[1], c[2]};
+  }
+  return colors;
+}
+
+}  // namespace
+
+LinearMap LinearMap::make(double inLo, double inHi, double outLo, double outHi) {
+  for (const double v : {inLo, inHi, outLo, outHi})
+    if (!std::isfinite(v)) throw Error("map: all four bounds must be finite numbers");
+  if (!(inLo < inHi))
+    throw Error("map: IN_LO must be < IN_HI, got [" + formatDouble(inLo) + ", " +
+                formatDouble(inHi) + "]");
+  return LinearMap{inLo, inHi, outLo, outHi};
+}
+
+LinearMap LinearMap::parse(std::string_view text, std::string_view what) {
+  double v[4];
+  std::string_view rest = text;
+  for (int i = 0; i < 4; ++i) {
+    const auto comma = rest.find(',');
+    if ((i < 3) == (comma == std::string_view::npos) || !parseDouble(rest.substr(0, comma), v[i]))
+      throw Error(std::string(what) + " '" + std::string(text) +
+                  "': expected four finite numbers IN_LO,IN_HI,OUT_LO,OUT_HI");
+    rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
+  }
+  try {
+    return make(v[0], v[1], v[2], v[3]);
+  } catch (const Error& e) {
+    throw Error(std::string(what) + " '" + std::string(text) + "': " + e.message());
+  }
+}
+
+AttributeSource AttributeSource::constant(double v) {
+  if (!std::isfinite(v)) throw Error("constant attribute must be finite, got " + formatDouble(v));
+  AttributeSource s;
+  s.kind_ = Kind::Constant;
+  s.constant_ = v;
+  return s;
+}
+
+AttributeSource AttributeSource::property(std::string name) {
+  AttributeSource s;
+  s.kind_ = Kind::Property;
+  s.property_ = std::move(name);
+  return s;
+}
+
+AttributeSource AttributeSource::property(std::string name, const LinearMap& map) {
+  AttributeSource s = property(std::move(name));
+  s.hasMap_ = true;
+  s.map_ = map;
+  return s;
+}
+
+std::string AttributeSource::describe() const {
+  switch (kind_) {
+    case Kind::Unset:
+      return "unset";
+    case Kind::Constant:
+      return "constant " + formatDouble(constant_);
+    case Kind::Property:
+      return "property '" + property_ + "'" +
+             (hasMap_
+                  ? " mapped [" + formatDouble(map_.inLo) + ", " + formatDouble(map_.inHi) +
+                        "] -> [" + formatDouble(map_.outLo) + ", " + formatDouble(map_.outHi) + "]"
+                  : std::string());
+  }
+  return {};
+}
+
+PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw Error(FileLoc{path},
+                std::filesystem::exists(path, ec) ? "not a regular file" : "no such file");
+  if (!std::ifstream(path)) throw Error(FileLoc{path}, "cannot open the file for reading");
+
+  const std::string ext = lowerExtension(path);
+  CgalPointSet ps;
+  bool ok = false;
+  std::uint64_t declared = 0;
+  if (ext == ".ply") {
+    const PlyHeader header = checkPlyHeader(path);
+    const PlyElement* vertex = nullptr;
+    for (const PlyElement& e : header.elements)
+      if (e.name == "vertex" || e.name == "vertices") vertex = &e;
+    if (!vertex) throw Error(FileLoc{path}, "PLY file has no vertex element");
+    for (const char* axis : {"x", "y", "z"}) {
+      bool found = false;
+      for (const PlyProperty& p : vertex->properties)
+        found |= (p.name == axis && !p.isList);
+      if (!found)
+        throw Error(FileLoc{path}, std::string("PLY vertex element has no property ") + axis);
+    }
+    if (vertex->count >= std::numeric_limits<std::uint32_t>::max())
+      throw Error(FileLoc{path},
+                  std::to_string(vertex->count) + " vertices exceed the limit of 2^32 - 2");
+    declared = vertex->count;
+    ok = CGAL::IO::read_PLY(path, ps);
+  } else if (ext == ".xyz" || ext == ".pwn") {
+    ok = CGAL::IO::read_XYZ(path, ps);
+  } else if (ext == ".off") {
+    ok = CGAL::IO::read_OFF(path, ps);
+  } else {
+    throw Error(FileLoc{path},
+                "unknown point file format '" + ext + "' (expected .ply, .xyz or .off)");
+  }
+  if (!ok) {
+    std::string msg = "truncated or malformed data at vertex " + std::to_string(ps.size());
+    if (declared > 0) msg += " of " + std::to_string(declared);
+    if (declared > 0 && ps.size() == declared)
+      msg = "truncated or malformed data after the vertices";
+    throw Error(FileLoc{path}, msg);
+  }
+  if (ps.empty()) throw Error(FileLoc{path}, "the file holds no points");
+
+  std::vector<Vec3d> positions(ps.size());
+  std::size_t i = 0;
+  for (auto it = ps.begin(); it != ps.end(); ++it, ++i) {
+    const auto& p = ps.point(*it);
+    positions[i] = Vec3d{p.x(), p.y(), p.z()};
+    if (!isFinite(positions[i]))
+      throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": non-finite coordinate");
+  }
+  std::vector<double> radii = resolveAttribute(ps, path, options.radius, "radius");
+  for (std::size_t k = 0; k < radii.size(); ++k)
+    if (!(radii[k] > 0))
+      throw Error(FileLoc{path}, "vertex " + std::to_string(k) + ": radius " +
+                                     formatDouble(radii[k]) + " (" + options.radius.describe() +
+                                     ") must be > 0");
+  std::vector<double> values = resolveAttribute(ps, path, options.value, "value");
+  std::vector<Rgb> colors = resolveColors(ps, path, options.color);
+  return PointSet(std::move(positions), std::move(radii), std::move(values), std::move(colors),
+                  path);
+}
+
+void writePointSetPly(const std::string& path, const PointSet& points, bool ascii) {
+  CgalPointSet ps;
+  ps.reserve(points.size());
+  auto radius = ps.add_property_map<double>("radius", 0.0).first;
+  auto value = ps.add_property_map<double>("value", 0.0).first;
+  CgalPointSet::Property_map<unsigned char> rgb[3];
+  if (points.hasColors())
+    for (int k = 0; k < 3; ++k)
+      rgb[k] =
+          ps.add_property_map<unsigned char>(k == 0 ? "red" : (k == 1 ? "green" : "blue"), 0).first;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Vec3d& p = points.positions()[i];
+    const auto it = ps.insert(CgalKernel::Point_3(p.x, p.y, p.z));
+    radius[*it] = points.radii()[i];
+    value[*it] = points.values()[i];
+    if (points.hasColors()) {
+      const Rgb& c = points.colors()[i];
+      const float ch[3] = {c.r, c.g, c.b};
+      for (int k = 0; k < 3; ++k)
+        rgb[k][*it] = static_cast<unsigned char>(std::lround(ch[k] * 255.0f));
+    }
+  }
+  writeFileAtomically(
+      path,
+      [&](std::ostream& os) {
+        if (!ascii) CGAL::IO::set_binary_mode(os);
+        os.precision(17);
+        if (!CGAL::IO::write_PLY(os, ps))
+          throw Error(FileLoc{path}, "CGAL could not write the PLY data");
+      },
+      !ascii);
+}
+
+}  // namespace pbvo

@@ -1,0 +1,80 @@
+#include "spec.hpp"
+
+#include "pbvo/error.hpp"
+#include "pbvo/format.hpp"
+
+namespace pbvo::detail {
+
+Spec::Spec(std::string_view text, std::string_view what) : what_(what), text_(text) {
+  const auto colon = text.find(':');
+  name_ = std::string(text.substr(0, colon));
+  if (name_.empty()) throw Error(what_ + " '" + text_ + "': missing name");
+  if (colon == std::string_view::npos) return;
+  std::string_view rest = text.substr(colon + 1);
+  while (!rest.empty()) {
+    const auto comma = rest.find(',');
+    const std::string_view item = rest.substr(0, comma);
+    const auto eq = item.find('=');
+    if (eq == std::string_view::npos || eq == 0 || eq + 1 == item.size())
+      throw Error(what_ + " '" + text_ + "': expected key=value, got '" + std::string(item) + "'");
+    const std::string key(item.substr(0, eq));
+    if (!params_.emplace(key, std::string(item.substr(eq + 1))).second)
+      throw Error(what_ + " '" + text_ + "': parameter '" + key + "' given twice");
+    if (comma == std::string_view::npos) break;
+    rest.remove_prefix(comma + 1);
+  }
+}
+
+double Spec::number(const std::string& key, double fallback) {
+  const auto it = params_.find(key);
+  if (it == params_.end()) return fallback;
+  double v = 0;
+  if (!parseDouble(it->second, v))
+    throw Error(what_ + " '" + text_ + "': parameter '" + key + "' must be a finite number, got '" +
+                it->second + "'");
+  params_.erase(it);
+  return v;
+}
+
+bool Spec::flag(const std::string& key, bool fallback) {
+  const auto it = params_.find(key);
+  if (it == params_.end()) return fallback;
+  const std::string v = it->second;
+  params_.erase(it);
+  if (v == "on" || v == "true" || v == "1") return true;
+  if (v == "off" || v == "false" || v == "0") return false;
+  throw Error(what_ + " '" + text_ + "': parameter '" + key + "' must be on or off, got '" + v +
+              "'");
+}
+
+double Spec::bytes(const std::string& key, double fallback) {
+  const auto it = params_.find(key);
+  if (it == params_.end()) return fallback;
+  std::string v = it->second;
+  double scale = 1;
+  if (!v.empty()) {
+    const char suffix = v.back();
+    if (suffix == 'K' || suffix == 'k') scale = 1024.0;
+    if (suffix == 'M' || suffix == 'm') scale = 1024.0 * 1024.0;
+    if (suffix == 'G' || suffix == 'g') scale = 1024.0 * 1024.0 * 1024.0;
+    if (scale != 1) v.pop_back();
+  }
+  double n = 0;
+  if (!parseDouble(v, n) || n <= 0)
+    throw Error(what_ + " '" + text_ + "': parameter '" + key +
+                "' must be a positive byte count (suffix K, M or G allowed), got '" + it->second +
+                "'");
+  params_.erase(it);
+  return n * scale;
+}
+
+void Spec::finish(std::string_view accepted) const {
+  if (params_.empty()) return;
+  std::string unknown;
+  for (const auto& [k, v] : params_)
+    unknown += (unknown.empty() ? "" : ", ") + k;
+  throw Error(what_ + " '" + text_ + "': unknown parameter(s) " + unknown + " for '" + name_ +
+              "' (accepted: " + std::string(accepted.empty() ? "none" : accepted) + ")");
+}
+
+}  // namespace pbvo::detail

@@ -1,0 +1,60 @@
+# Shared set-up for scripts/test and scripts/demo: packages, data, build. Sourced, not run.
+# Idempotent: each step checks first and does nothing when its work is already done.
+
+set -euo pipefail
+PBVO_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUILD_DIR="${PBVO_BUILD_DIR:-$PBVO_ROOT/build}"
+JOBS="${PBVO_JOBS:-$(nproc)}"
+
+# Debian 12 packages pbvo needs to build, test and run.
+PBVO_PACKAGES=(
+  build-essential cmake ccache python3 zlib1g-dev
+  libopenvdb-dev libboost-iostreams-dev libembree-dev libopenimageio-dev openimageio-tools
+  libcgal-dev libtbb-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libnanoflann-dev
+  libnifti2-dev libgtest-dev libbenchmark-dev
+)
+
+say() { printf '\033[1m[pbvo]\033[0m %s\n' "$*" >&2; }
+
+ensure_packages() {
+  local missing=()
+  for p in "${PBVO_PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  say "installing missing Debian packages: ${missing[*]}"
+  local sudo=()
+  [ "$(id -u)" -ne 0 ] && sudo=(sudo)
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+# Third-party data is never committed: it is copied into the ignored data/ folder.
+ensure_data() {
+  local bunny="$PBVO_ROOT/data/stanford-bunny/bun_zipper.ply"
+  if [ ! -f "$bunny" ]; then
+    local src=""
+    for d in "${PBVO_BUNNY_DIR:-}" "$PBVO_ROOT/../shared/data/stanford-bunny"; do
+      [ -n "$d" ] && [ -f "$d/bun_zipper.ply" ] && src="$d" && break
+    done
+    if [ -n "$src" ]; then
+      mkdir -p "$PBVO_ROOT/data/stanford-bunny"
+      cp "$src"/*.ply "$src"/*.txt "$PBVO_ROOT/data/stanford-bunny/" 2>/dev/null || true
+      say "copied the Stanford bunny from $src into data/stanford-bunny/"
+    else
+      say "WARNING: the Stanford bunny is missing. Put bun_zipper.ply (from"
+      say "  http://graphics.stanford.edu/data/3Dscanrep/, 'bunny.tar.gz', file bunny/reconstruction/bun_zipper.ply)"
+      say "  into $PBVO_ROOT/data/stanford-bunny/ or set PBVO_BUNNY_DIR; tests that need it will fail."
+    fi
+  fi
+}
+
+# Configures once (Release, -O2), then builds incrementally.
+ensure_build() {
+  if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
+    say "configuring $BUILD_DIR (Release)"
+    cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  fi
+  say "building with $JOBS jobs"
+  cmake --build "$BUILD_DIR" -j "$JOBS"
+}

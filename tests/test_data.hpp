@@ -1,0 +1,39 @@
+// Locating test data that is not committed (third-party files): the project's data/ folder,
+// filled by scripts/test, then ../shared/data beside the checkout.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+namespace pbvo::test {
+
+/// Path of a data file such as "stanford-bunny/bun_zipper.ply"; fails the test with a message
+/// saying where to get it when it is missing.
+inline std::string dataFile(const std::string& relative) {
+  for (const std::filesystem::path& dir :
+       {std::filesystem::path(PBVO_SOURCE_DIR) / "data",
+        std::filesystem::path(PBVO_SOURCE_DIR) / ".." / "shared" / "data"}) {
+    const auto p = dir / relative;
+    if (std::filesystem::exists(p)) return p.string();
+  }
+  ADD_FAILURE() << "test data '" << relative << "' not found in " << PBVO_SOURCE_DIR
+                << "/data: run scripts/test (it copies ../shared/data), or get the Stanford bunny "
+                   "from http://graphics.stanford.edu/data/3Dscanrep/ into data/stanford-bunny/";
+  return {};
+}
+
+inline std::string bunnyPath() {
+  return dataFile("stanford-bunny/bun_zipper.ply");
+}
+
+/// A fresh empty folder under the build tree for files a test writes.
+inline std::filesystem::path scratchDir(const std::string& name) {
+  const auto dir = std::filesystem::path(PBVO_BINARY_DIR) / "test-scratch" / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+}  // namespace pbvo::test

@@ -1,0 +1,278 @@
+// Kernels against the closed forms of Chen 2005 section 3.2 (evaluated independently in long
+// double from the formulas as printed), derivatives against hand-derived closed forms and
+// central differences, parameter validation, and the [0, 1] / no-NaN guarantees.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <vector>
+
+#include "pbvo/error.hpp"
+#include "pbvo/kernel.hpp"
+
+namespace {
+
+using LD = long double;
+using pbvo::Kernel;
+
+// ≥ 20 values of u, including those the issue names: 0, 1/3, 1 - 2^-24, 1 - 2^-52, 1, 1.5.
+std::vector<double> sampleU() {
+  std::vector<double> u = {0.0,           1e-300,
+                           1e-8,          0.01,
+                           0.05,          0.1,
+                           0.2,           0.25,
+                           0.3,           std::nextafter(1.0 / 3.0, 0.0),
+                           1.0 / 3.0,     std::nextafter(1.0 / 3.0, 1.0),
+                           0.4,           0.5,
+                           0.6,           2.0 / 3.0,
+                           0.75,          0.8,
+                           0.9,           0.95,
+                           0.99,          0.999,
+                           1.0 - 0x1p-24, 1.0 - 0x1p-40,
+                           1.0 - 0x1p-52, 1.0 - 0x1p-53,
+                           1.0,           1.0 + 0x1p-52,
+                           1.5,           2.0,
+                           1e300,         std::numeric_limits<double>::infinity()};
+  return u;
+}
+
+struct Reference {
+  LD value, derivative;
+};
+
+// The printed formulas, in long double, inside the support (u < 1).
+Reference blinnRef(LD u, LD beta) {
+  const LD w = std::exp(-beta * u * u);
+  return {w, -2 * beta * u * w};
+}
+Reference nishimuraRef(LD u) {
+  // ‖q - p‖ < r/3 in the paper: u < 1/3 exactly (compare 3u < 1 in long double).
+  if (3 * u < 1) return {1 - 3 * u * u, -6 * u};
+  return {3 * (1 - u) * (1 - u) / 2, -3 * (1 - u)};
+}
+Reference wyvillRef(LD u) {
+  const LD u2 = u * u, u4 = u2 * u2, u6 = u4 * u2;
+  return {1 - (4 * u6 - 17 * u4 + 22 * u2) / 9, -(24 * u4 * u - 68 * u2 * u + 44 * u) / 9};
+}
+// [SK97] as printed, with a real distance d and radius r: (d² - r²)⁴ / r⁸.
+Reference sk97Ref(LD u) {
+  const LD r = 0.37L, d = u * r, r8 = std::pow(r, 8);
+  const LD t = d * d - r * r;
+  // d/du = d/dd · r = 4 (d² - r²)³ · 2d / r⁸ · r
+  return {t * t * t * t / r8, 8 * t * t * t * d * r / r8};
+}
+Reference chenRef(LD u, LD a1, LD a2) {
+  const LD s = 1 + u * u;
+  const LD base = 1 - 2 * std::pow(u, 2 * a1) / s;
+  // d/du [2u^(2α1) / (1 + u²)] by the quotient rule, not simplified
+  const LD dq = (4 * a1 * std::pow(u, 2 * a1 - 1) * s - 2 * std::pow(u, 2 * a1) * 2 * u) / (s * s);
+  const LD w = a2 == 0 ? 1 : std::pow(base, a2);
+  const LD dw = a2 == 0 ? 0 : a2 * std::pow(base, a2 - 1) * -dq;
+  return {w, dw};
+}
+Reference wendlandRef(LD u) {
+  const LD t = 1 - u;
+  return {t * t * t * t * (4 * u + 1), -4 * t * t * t * (4 * u + 1) + 4 * t * t * t * t};
+}
+
+struct Case {
+  const char* name;
+  Kernel kernel;
+  std::function<Reference(LD)> reference;
+};
+
+std::vector<Case> cases() {
+  std::vector<Case> c;
+  for (double beta : {0.5, 2.0, 6.0, 100.0})
+    c.push_back(
+        {"blinn", Kernel(pbvo::BlinnKernel(beta)), [beta](LD u) { return blinnRef(u, beta); }});
+  c.push_back({"nishimura", Kernel(pbvo::NishimuraKernel()), nishimuraRef});
+  c.push_back({"wyvill", Kernel(pbvo::WyvillKernel()), wyvillRef});
+  c.push_back({"sk97", Kernel(pbvo::SK97Kernel()), sk97Ref});
+  c.push_back({"wendland", Kernel(pbvo::WendlandKernel()), wendlandRef});
+  for (auto [a1, a2] : std::vector<std::pair<double, double>>{{1.2, 3},
+                                                              {1, 20},
+                                                              {0.5, 1},
+                                                              {0.5, 0.5},
+                                                              {0.75, 0},
+                                                              {2, 2.5},
+                                                              {1.5, 1},
+                                                              {5, 1000},
+                                                              {0.6, 7.25}})
+    c.push_back({"chen", Kernel(pbvo::ChenKernel(a1, a2)),
+                 [a1 = a1, a2 = a2](LD u) { return chenRef(u, a1, a2); }});
+  return c;
+}
+
+TEST(Kernels, MatchPrintedClosedFormsAndDerivatives) {
+  for (const Case& c : cases()) {
+    for (const double u : sampleU()) {
+      SCOPED_TRACE(c.kernel.spec() + " u=" + std::to_string(u));
+      const pbvo::KernelSample s = c.kernel.sample(u);
+      EXPECT_EQ(s.value, c.kernel.value(u)) << "sample() and value() disagree";
+      if (!(u < 1.0)) {
+        EXPECT_EQ(s.value, 0.0);
+        EXPECT_EQ(s.derivative, 0.0);
+        continue;
+      }
+      const Reference ref = c.reference(u);
+      EXPECT_GE(s.value, 0.0);
+      EXPECT_LE(s.value, 1.0);
+      EXPECT_TRUE(std::isfinite(s.derivative));
+      // Within 1e-6 of the boundary the printed ωC cancels even in long double (its base is
+      // ~(1-u)² for α1 = 0.5); RelativeAccuracyNearTheBoundary covers that range instead.
+      if (c.kernel.type() == pbvo::KernelType::Chen && u > 1 - 1e-6) continue;
+      // Absolute tolerance: the printed forms subtract terms of size ~1, so 1e-14 is what they
+      // can resolve; the derivative of ωC with α1 = 0.5 is -2α2 at 0 and steep for α2 = 1000.
+      // ωC^α2 amplifies the base's rounding α2-fold.
+      const double vtol =
+          1e-14 *
+          (c.kernel.type() == pbvo::KernelType::Chen
+               ? std::max(1.0, c.kernel.visit([](const auto& k) {
+                   if constexpr (std::is_same_v<std::decay_t<decltype(k)>, pbvo::ChenKernel>)
+                     return k.alpha2();
+                   return 1.0;
+                 }))
+               : 1.0);
+      EXPECT_NEAR(s.value, static_cast<double>(ref.value), vtol);
+      if (u > 0.999) continue;  // the printed derivative is ill-conditioned there, see above
+      const double dtol = 1e-12 * std::max<LD>(1, std::fabs(ref.derivative));
+      EXPECT_NEAR(s.derivative, static_cast<double>(ref.derivative), dtol);
+    }
+  }
+}
+
+TEST(Kernels, DerivativesMatchCentralDifferences) {
+  for (const Case& c : cases()) {
+    for (double u = 0.013; u < 0.99; u += 0.0371) {
+      SCOPED_TRACE(c.kernel.spec() + " u=" + std::to_string(u));
+      if (std::fabs(u - 1.0 / 3.0) < 1e-3) continue;  // ωN's second derivative jumps there
+      const double h = 1e-6;
+      const double fd = (c.kernel.value(u + h) - c.kernel.value(u - h)) / (2 * h);
+      const double d = c.kernel.sample(u).derivative;
+      EXPECT_NEAR(d, fd, 1e-6 * std::max(1.0, std::fabs(d)));
+    }
+  }
+}
+
+TEST(Kernels, ExactlyZeroAtAndBeyondSupportAndForNaN) {
+  for (const Case& c : cases()) {
+    for (const double u : {1.0, 1.0 + 1e-16, 1.5, 1e10, std::numeric_limits<double>::infinity(),
+                           std::numeric_limits<double>::quiet_NaN()}) {
+      EXPECT_EQ(c.kernel.value(u), 0.0) << c.kernel.spec();
+      EXPECT_EQ(c.kernel.sample(u).derivative, 0.0) << c.kernel.spec();
+    }
+    EXPECT_EQ(c.kernel.value(0.0), 1.0) << c.kernel.spec();
+  }
+}
+
+// The factored forms are exact rewrites of the printed ones: agree in long double at moderate u,
+// then serve as accurate references where the printed forms cancel catastrophically (u -> 1).
+TEST(Kernels, RelativeAccuracyNearTheBoundary) {
+  auto wyvillFactored = [](LD u) {
+    const LD t = (1 - u) * (1 + u);  // exact factors in long double for double u
+    return t * t * (9 - 4 * u * u) / 9;
+  };
+  auto chenBaseHalf = [](LD u) { return (1 - u) * (1 - u) / (1 + u * u); };  // α1 = 0.5
+  for (LD u = 0.05L; u < 0.9L; u += 0.05L) {
+    EXPECT_NEAR(static_cast<double>(wyvillFactored(u)), static_cast<double>(wyvillRef(u).value),
+                1e-17);
+    EXPECT_NEAR(static_cast<double>(chenBaseHalf(u)), static_cast<double>(1 - 2 * u / (1 + u * u)),
+                1e-17);
+  }
+  const pbvo::WyvillKernel w;
+  const pbvo::ChenKernel c(0.5, 1.0);
+  const pbvo::ChenKernel c25(0.5, 2.5);
+  for (int k = 1; k <= 53; ++k) {
+    const double u = 1.0 - std::ldexp(1.0, -k);
+    SCOPED_TRACE("u = 1 - 2^-" + std::to_string(k));
+    const double wv = w.value(u);
+    EXPECT_GT(wv, 0.0);
+    EXPECT_NEAR(wv / static_cast<double>(wyvillFactored(u)), 1.0, 1e-14);
+    const double cv = c.value(u);
+    EXPECT_GT(cv, 0.0) << "ωC(α1 = 0.5) must stay positive inside the support";
+    EXPECT_NEAR(cv / static_cast<double>(chenBaseHalf(u)), 1.0, 1e-14);
+    const double cv25 = c25.value(u);
+    EXPECT_TRUE(std::isfinite(cv25));
+    EXPECT_GE(cv25, 0.0);
+    EXPECT_TRUE(std::isfinite(c25.sample(u).derivative));
+  }
+}
+
+// ωC base for non-integer 2α1 uses expm1/log; it must stay in [0, 1] and monotone near 1.
+TEST(Kernels, ChenNonIntegerExponentNearBoundary) {
+  for (const double a1 : {0.5000001, 0.6, 1.2, 3.3, 50.0}) {
+    const pbvo::ChenKernel k(a1, 2.5);
+    double previous = 1.0;
+    for (int j = 1; j <= 53; ++j) {
+      const double u = 1.0 - std::ldexp(1.0, -j);
+      const double b = k.base(u);
+      ASSERT_GE(b, 0.0);
+      ASSERT_LE(b, 1.0);
+      const LD ref = 1 - 2 * std::pow(static_cast<LD>(u), 2 * static_cast<LD>(a1)) /
+                             (1 + static_cast<LD>(u) * u);
+      EXPECT_NEAR(b, static_cast<double>(ref), 1e-17 + 1e-12 * static_cast<double>(ref));
+      EXPECT_LE(b, previous);  // non-increasing towards the boundary
+      previous = b;
+      EXPECT_TRUE(std::isfinite(k.value(u)));
+      EXPECT_TRUE(std::isfinite(k.sample(u).derivative));
+    }
+  }
+}
+
+TEST(Kernels, ValueInUnitIntervalOnDenseGrid) {
+  for (const Case& c : cases()) {
+    for (int i = 0; i <= 100000; ++i) {
+      const double u = i / 100000.0;
+      const double v = c.kernel.value(u);
+      ASSERT_TRUE(v >= 0.0 && v <= 1.0) << c.kernel.spec() << " u=" << u << " v=" << v;
+    }
+  }
+}
+
+TEST(Kernels, ChenIntegerFastPathsAgreeWithPow) {
+  // α2 = 3 (integer) and 3 + 1e-12 (pow path) must give almost the same curve; likewise 2α1 = 2.
+  const pbvo::ChenKernel fast(1.0, 3.0), slow(1.0 + 1e-13, 3.0 + 1e-12);
+  for (double u = 0; u < 1; u += 0.01)
+    EXPECT_NEAR(fast.value(u), slow.value(u), 1e-11);
+}
+
+TEST(Kernels, InvalidParametersAreRejectedWithTheirName) {
+  auto expectError = [](auto make, const std::string& needle) {
+    try {
+      make();
+      ADD_FAILURE() << "no error for " << needle;
+    } catch (const pbvo::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  expectError([] { pbvo::BlinnKernel k(0.0); }, "beta must be a finite number > 0");
+  expectError([] { pbvo::BlinnKernel k(-1.0); }, "beta");
+  expectError([&] { pbvo::BlinnKernel k(nan); }, "beta");
+  expectError([&] { pbvo::BlinnKernel k(inf); }, "beta");
+  expectError([] { pbvo::ChenKernel k(0.49, 3); }, "alpha1 must be a finite number >= 0.5");
+  expectError([&] { pbvo::ChenKernel k(nan, 3); }, "alpha1");
+  expectError([] { pbvo::ChenKernel k(1.2, -0.1); }, "alpha2 must be a finite number >= 0");
+  expectError([&] { pbvo::ChenKernel k(1.2, inf); }, "alpha2");
+  expectError([] { Kernel::parse("gauss"); }, "unknown name");
+  expectError([] { Kernel::parse("chen:alpha=1"); }, "unknown parameter(s) alpha");
+  expectError([] { Kernel::parse("blinn:beta=abc"); }, "'beta' must be a finite number");
+  expectError([] { Kernel::parse("wyvill:beta=2"); }, "unknown parameter(s) beta");
+  expectError([] { Kernel::parse("chen:alpha1=1,alpha1=2"); }, "given twice");
+}
+
+TEST(Kernels, SpecRoundTrips) {
+  for (const char* spec : {"blinn:beta=2", "nishimura", "wyvill", "sk97",
+                           "chen:alpha1=1.2,alpha2=3", "wendland", "chen:alpha1=0.5,alpha2=0.1"}) {
+    const Kernel k = Kernel::parse(spec);
+    EXPECT_EQ(k.spec(), spec);
+    EXPECT_EQ(Kernel::parse(k.spec()).spec(), spec);
+  }
+  EXPECT_EQ(Kernel::parse("chen").spec(), "chen:alpha1=1.2,alpha2=3");
+  EXPECT_EQ(Kernel::parse("blinn").spec(), "blinn:beta=2");
+}
+
+}  // namespace

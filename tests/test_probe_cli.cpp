@@ -1,0 +1,267 @@
+// pbvo-probe end to end: brute force and octree give byte-identical output for every kernel on
+// the bunny; statistics; extreme clouds; bad options and bad files exit 2 with one line.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "pbvo/pbvo.hpp"
+#include "test_data.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using pbvo::Vec3d;
+
+struct ProbeRun {
+  int status;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream is(p, std::ios::binary);
+  std::stringstream ss;
+  ss << is.rdbuf();
+  return ss.str();
+}
+
+ProbeRun probe(const fs::path& dir, const std::string& args) {
+  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string cmd = std::string(PBVO_PROBE_EXE) + " " + args + " > '" + out.string() +
+                          "' 2> '" + err.string() + "'";
+  const int raw = std::system(cmd.c_str());
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
+}
+
+// Queries near and between bunny points, written with a header line.
+fs::path writeBunnyQueries(const fs::path& dir, std::size_t n) {
+  pbvo::PointLoadOptions o;
+  o.radius = pbvo::AttributeSource::constant(0.004);
+  const pbvo::PointSet ps = pbvo::loadPointSet(pbvo::test::bunnyPath(), o);
+  pbvo::UniformRandom rnd(2024);
+  const fs::path path = dir / "queries.csv";
+  std::ofstream os(path);
+  os << "x,y,z\n";
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3d& p = ps.positions()[static_cast<std::size_t>(rnd.next() * ps.size())];
+    const Vec3d q = p + Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * 0.012;
+    os << pbvo::formatDouble(q.x) << "," << pbvo::formatDouble(q.y) << ","
+       << pbvo::formatDouble(q.z) << "\n";
+  }
+  return path;
+}
+
+std::size_t countLines(const std::string& s) {
+  return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n'));
+}
+
+TEST(ProbeCli, BruteAndOctreeIdenticalForEveryKernelOnTheBunny) {
+  const auto dir = pbvo::test::scratchDir("probe-kernels");
+  const std::string bunny = pbvo::test::bunnyPath();
+  ASSERT_FALSE(bunny.empty());
+  const fs::path q = writeBunnyQueries(dir, 20000);
+  const std::string common = "--points '" + bunny + "' --queries '" + q.string() +
+                             "' --radius-from confidence --radius-map 0,1,0.002,0.006";
+  for (const char* kernel :
+       {"blinn:beta=2", "nishimura", "wyvill", "sk97", "chen:alpha1=1.2,alpha2=3", "wendland"}) {
+    SCOPED_TRACE(kernel);
+    const ProbeRun brute = probe(dir, common + " --kernel " + kernel + " --index brute --gradient");
+    ASSERT_EQ(brute.status, 0) << brute.err;
+    EXPECT_EQ(countLines(brute.out), 20001u);
+    EXPECT_EQ(brute.out.substr(0, brute.out.find('\n')), "x,y,z,V,dV/dx,dV/dy,dV/dz");
+    for (const char* index : {"octree", "octree:hmax=7,pmax=10,cache=off", "octree:prune=off",
+                              "octree:hmax=5,pmax=100"}) {
+      const ProbeRun tree =
+          probe(dir, common + " --kernel " + kernel + " --index " + index + " --gradient");
+      ASSERT_EQ(tree.status, 0) << tree.err;
+      EXPECT_TRUE(tree.out == brute.out) << index << " output differs from brute force";
+    }
+    // Sanity: the field is non-trivial and within [0, 1] (v_i = 1, Eq. 2).
+    std::istringstream is(brute.out);
+    std::string line;
+    std::getline(is, line);
+    std::size_t positive = 0;
+    while (std::getline(is, line)) {
+      double x, y, z, v;
+      char c;
+      std::istringstream ls(line);
+      ls >> x >> c >> y >> c >> z >> c >> v;
+      ASSERT_TRUE(v >= 0 && v <= 1) << line;
+      positive += v > 0;
+    }
+    EXPECT_GT(positive, 10000u);
+  }
+}
+
+TEST(ProbeCli, StatsJson) {
+  const auto dir = pbvo::test::scratchDir("probe-stats");
+  const fs::path q = writeBunnyQueries(dir, 1000);
+  const ProbeRun r =
+      probe(dir, "--points '" + pbvo::test::bunnyPath() + "' --queries '" + q.string() +
+                     "' --radius-from confidence --radius-map 0,1,0.002,0.006 --index "
+                     "octree:hmax=7,pmax=50 --stats '" +
+                     (dir / "s.json").string() + "' --out '" + (dir / "o.csv").string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(r.out.empty());
+  EXPECT_EQ(countLines(slurp(dir / "o.csv")), 1001u);
+  const auto j = nlohmann::json::parse(slurp(dir / "s.json"));
+  EXPECT_EQ(j["points"]["count"], 35947);
+  EXPECT_EQ(j["index"]["name"], "octree");
+  EXPECT_EQ(j["index"]["height"], 7);
+  EXPECT_GE(j["index"]["min_points_per_leaf"].get<int>(), 1);
+  EXPECT_GT(j["index"]["bytes"].get<double>(), 0);
+  EXPECT_EQ(j["queries"]["count"], 1000);
+  EXPECT_GE(j["queries"]["candidates_tested"].get<double>(),
+            j["queries"]["influences"].get<double>());
+}
+
+TEST(ProbeCli, ExtremeCloudsFinishWithFiniteOutput) {
+  const auto dir = pbvo::test::scratchDir("probe-extreme");
+  // 10^5 coincident points.
+  const std::size_t n = 100000;
+  pbvo::writePointSetPly((dir / "coincident.ply").string(),
+                         pbvo::PointSet(std::vector<Vec3d>(n, Vec3d{0.5, 0.5, 0.5}),
+                                        std::vector<double>(n, 0.01), std::vector<double>(n, 0.8)));
+  std::ofstream(dir / "q1.csv") << "0.5,0.5,0.5\n0.5,0.5,0.505\n0.5,0.5,0.52\n";
+  const ProbeRun a =
+      probe(dir, "--points '" + (dir / "coincident.ply").string() + "' --queries '" +
+                     (dir / "q1.csv").string() + "' --radius-from radius --value-from value");
+  ASSERT_EQ(a.status, 0) << a.err;
+  EXPECT_EQ(a.out, "x,y,z,V\n0.5,0.5,0.5,0.8\n0.5,0.5,0.505,0.8\n0.5,0.5,0.52,0\n");
+  // The paper's rule without pruning copies every index into each node down to h_max: refused.
+  const ProbeRun b = probe(dir, "--points '" + (dir / "coincident.ply").string() + "' --queries '" +
+                                    (dir / "q1.csv").string() +
+                                    "' --radius-from radius --index octree:prune=off,memory=256M");
+  EXPECT_EQ(b.status, 2);
+  EXPECT_NE(b.err.find("exceed the memory limit"), std::string::npos) << b.err;
+
+  // Radii from 1e-8 to 1e-1 in one cloud; brute force and octree agree.
+  pbvo::UniformRandom rnd(3);
+  std::vector<Vec3d> p(20000);
+  std::vector<double> r(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p[i] = {rnd.next(), rnd.next(), rnd.next()};
+    r[i] = std::pow(10.0, -8.0 + 7.0 * rnd.next());
+  }
+  pbvo::writePointSetPly((dir / "radii.ply").string(),
+                         pbvo::PointSet(p, r, std::vector<double>(p.size(), 1)));
+  {
+    std::ofstream qs(dir / "q2.csv");
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const Vec3d q = p[i] + Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * r[i];
+      qs << pbvo::formatDouble(q.x) << "," << pbvo::formatDouble(q.y) << ","
+         << pbvo::formatDouble(q.z) << "\n";
+    }
+  }
+  const std::string args = "--points '" + (dir / "radii.ply").string() + "' --queries '" +
+                           (dir / "q2.csv").string() + "' --radius-from radius --gradient --index ";
+  const ProbeRun c1 = probe(dir, args + "brute");
+  const ProbeRun c2 = probe(dir, args + "octree");
+  ASSERT_EQ(c1.status, 0) << c1.err;
+  ASSERT_EQ(c2.status, 0) << c2.err;
+  EXPECT_TRUE(c1.out == c2.out);
+  EXPECT_EQ(c1.out.find("nan"), std::string::npos);
+  EXPECT_EQ(c1.out.find("inf"), std::string::npos);
+}
+
+TEST(ProbeCli, FarTranslatedBunnyGivesTheSameField) {
+  const auto dir = pbvo::test::scratchDir("probe-translate");
+  pbvo::PointLoadOptions o;
+  o.radius =
+      pbvo::AttributeSource::property("confidence", pbvo::LinearMap::make(0, 1, 0.002, 0.006));
+  const pbvo::PointSet ps = pbvo::loadPointSet(pbvo::test::bunnyPath(), o);
+  std::vector<Vec3d> moved = ps.positions();
+  const Vec3d t{1e6, 1e6, 1e6};
+  for (Vec3d& p : moved)
+    p += t;
+  pbvo::writePointSetPly((dir / "far.ply").string(),
+                         pbvo::PointSet(moved, ps.radii(), ps.values()));
+  pbvo::writePointSetPly((dir / "near.ply").string(), ps);
+  const fs::path q = writeBunnyQueries(dir, 5000);
+  {
+    std::ifstream is(q);
+    std::ofstream os(dir / "far.csv");
+    std::string line;
+    std::getline(is, line);
+    while (std::getline(is, line)) {
+      double x, y, z;
+      char c;
+      std::istringstream(line) >> x >> c >> y >> c >> z;
+      os << pbvo::formatDouble(x + 1e6) << "," << pbvo::formatDouble(y + 1e6) << ","
+         << pbvo::formatDouble(z + 1e6) << "\n";
+    }
+  }
+  const ProbeRun a = probe(dir, "--points '" + (dir / "near.ply").string() + "' --queries '" +
+                                    q.string() + "' --radius-from radius");
+  const ProbeRun b = probe(dir, "--points '" + (dir / "far.ply").string() + "' --queries '" +
+                                    (dir / "far.csv").string() + "' --radius-from radius");
+  ASSERT_EQ(a.status, 0) << a.err;
+  ASSERT_EQ(b.status, 0) << b.err;
+  std::istringstream sa(a.out), sb(b.out);
+  std::string la, lb;
+  std::getline(sa, la);
+  std::getline(sb, lb);
+  double worst = 0;
+  std::size_t compared = 0;
+  while (std::getline(sa, la) && std::getline(sb, lb)) {
+    double va = std::stod(la.substr(la.rfind(',') + 1)),
+           vb = std::stod(lb.substr(lb.rfind(',') + 1));
+    if (va > 1e-3) {
+      worst = std::max(worst, std::fabs(va - vb) / va);
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 2500u);
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(ProbeCli, BadInputExitsTwoWithOneLine) {
+  const auto dir = pbvo::test::scratchDir("probe-errors");
+  std::ofstream(dir / "q.csv") << "x,y,z\n0,0,0\n0.1,abc,0\n";
+  std::ofstream(dir / "ok.csv") << "0,0,0\n";
+  std::ofstream(dir / "p.xyz") << "0 0 0\n1 1 1\n";
+  const std::string pts = "--points '" + (dir / "p.xyz").string() + "' ";
+  const std::string ok = "--queries '" + (dir / "ok.csv").string() + "' ";
+  struct Case {
+    std::string args, needle;
+  };
+  const std::vector<Case> cases = {
+      {pts + ok + "--radius 0.1 --bogus", "not expected: --bogus"},
+      {ok, "--points is required"},
+      {pts + ok, "give the radius of influence"},
+      {pts + ok + "--radius 0.1 --kernel gauss", "kernel 'gauss': unknown name"},
+      {pts + ok + "--radius 0.1 --kernel chen:alpha1=0.2", "alpha1 must be a finite number >= 0.5"},
+      {pts + ok + "--radius 0.1 --eta 2", "eta must be in [0, 1]"},
+      {pts + ok + "--radius 0.1 --blend avg", "--blend must be sum"},
+      {pts + ok + "--radius 0.1 --index kd", "unknown structure"},
+      {pts + ok + "--radius 0.1 --radius-from r", "exclude each other"},
+      {pts + ok + "--radius-from r", "no vertex property 'r' for the radius"},
+      {pts + ok + "--radius -1", "radius -1"},
+      {pts + ok + "--radius 0.1 --radius-map 0,1,2,3", "--radius-map needs --radius-from"},
+      {pts + "--radius 0.1 --queries '" + (dir / "q.csv").string() + "'",
+       "q.csv:3:5: expected a finite number, got 'abc'"},
+      {pts + "--radius 0.1 --queries '" + (dir / "none.csv").string() + "'",
+       "none.csv: cannot open"},
+      {"--points '" + (dir / "nope.ply").string() + "' " + ok + "--radius 1",
+       "nope.ply: no such file"},
+      {pts + ok + "--radius 0.1 --out '" + (dir / "no-such-dir" / "o.csv").string() + "'",
+       "cannot create"},
+  };
+  for (const Case& c : cases) {
+    const ProbeRun r = probe(dir, c.args);
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << c.args << "\nstderr: " << r.err;
+    EXPECT_EQ(countLines(r.err), 1u) << r.err;
+    EXPECT_EQ(r.err.rfind("pbvo-probe: error: ", 0), 0u) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir / "no-such-dir"));
+  const ProbeRun help = probe(dir, "--help");
+  EXPECT_EQ(help.status, 0);
+  EXPECT_NE(help.out.find("Example"), std::string::npos);
+}
+
+}  // namespace
