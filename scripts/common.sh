@@ -34,7 +34,9 @@ ensure_data() {
   local bunny="$PBVO_ROOT/data/stanford-bunny/bun_zipper.ply"
   if [ ! -f "$bunny" ]; then
     local src=""
-    for d in "${PBVO_BUNNY_DIR:-}" "$PBVO_ROOT/../shared/data/stanford-bunny"; do
+    # The shared data folder sits beside the checkout on the development machines.
+    for d in "${PBVO_BUNNY_DIR:-}" "$PBVO_ROOT/../shared/data/stanford-bunny" \
+             /work/shared/data/stanford-bunny; do
       [ -n "$d" ] && [ -f "$d/bun_zipper.ply" ] && src="$d" && break
     done
     if [ -n "$src" ]; then
