@@ -1,6 +1,7 @@
 // pbvo-make-cloud: the seeded synthetic workloads of the benchmarks (the paper's Table 1/2
 // random clouds), and query sets sampled around a point file's points.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <fstream>
 #include <iostream>
 
@@ -13,8 +14,13 @@ int main(int argc, char** argv) {
   std::size_t n = 10000;
   std::uint64_t seed = 1;
   double radius = 0.14;
-  auto* cloud = app.add_subcommand("cloud", "n points on (sphere) or in (ball) the unit sphere");
-  cloud->add_option("--kind", kind, "sphere | ball")->capture_default_str();
+  double rmin = 1e-8;
+  auto* cloud = app.add_subcommand(
+      "cloud",
+      "n points on (sphere) or in (ball) the unit sphere, all at the origin (coincident), or in "
+      "the unit cube with log-uniform radii in [--rmin, --radius] (radii)");
+  cloud->add_option("--kind", kind, "sphere | ball | coincident | radii")->capture_default_str();
+  cloud->add_option("--rmin", rmin, "Smallest radius for --kind radii")->capture_default_str();
   cloud->add_option("--n", n, "Number of points")->capture_default_str();
   cloud->add_option("--seed", seed, "Random seed")->capture_default_str();
   cloud->add_option("--radius", radius, "Radius of influence of every point")
@@ -35,12 +41,27 @@ int main(int argc, char** argv) {
 
   try {
     if (*cloud) {
-      if (kind != "sphere" && kind != "ball") throw pbvo::Error("--kind must be sphere or ball");
-      std::vector<pbvo::Vec3d> p = kind == "sphere" ? pbvo::randomPointsOnSphere(n, seed)
-                                                    : pbvo::randomPointsInBall(n, seed);
-      const pbvo::PointSet ps(std::move(p), std::vector<double>(n, radius),
-                              std::vector<double>(n, 1.0));
-      pbvo::writePointSetPly(out, ps);
+      std::vector<pbvo::Vec3d> p;
+      std::vector<double> r(n, radius);
+      if (kind == "sphere") {
+        p = pbvo::randomPointsOnSphere(n, seed);
+      } else if (kind == "ball") {
+        p = pbvo::randomPointsInBall(n, seed);
+      } else if (kind == "coincident") {
+        p.assign(n, pbvo::Vec3d{});
+      } else if (kind == "radii") {
+        if (!(rmin > 0 && rmin <= radius)) throw pbvo::Error("--rmin must be in (0, --radius]");
+        pbvo::UniformRandom rnd(seed);
+        p.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+          p[i] = {rnd.next(), rnd.next(), rnd.next()};
+          r[i] = rmin * std::pow(radius / rmin, rnd.next());
+        }
+      } else {
+        throw pbvo::Error("--kind must be sphere, ball, coincident or radii");
+      }
+      pbvo::writePointSetPly(
+          out, pbvo::PointSet(std::move(p), std::move(r), std::vector<double>(n, 1.0)));
     } else {
       pbvo::PointLoadOptions o;
       o.radius = pbvo::AttributeSource::constant(radius);

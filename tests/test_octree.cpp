@@ -177,7 +177,9 @@ TEST(Octree, LeafListsAreExactlyTheIntersectingBalls) {
   EXPECT_EQ(s.storedIndices, stored);
   EXPECT_EQ(s.nodes, 1 + 8 * ((s.nodes - 1) / 8));
   EXPECT_EQ(s.terminalNodes, s.nodes - (s.nodes - 1) / 8);  // every internal node has 8 children
-  EXPECT_EQ(s.bytes, s.nodes * 16 + s.storedIndices * 4);
+  // Nodes (16 bytes) and indices (4 bytes) plus the unused tail of the last 4 MiB index block.
+  EXPECT_GE(s.bytes, s.nodes * 16 + s.storedIndices * 4);
+  EXPECT_LE(s.bytes, s.nodes * 16 + s.storedIndices * 4 + (std::size_t{4} << 20));
   EXPECT_LE(s.height, 5);
   EXPECT_GE(s.minPointsPerLeaf, 1u);
   EXPECT_GE(s.maxPointsPerLeaf, s.minPointsPerLeaf);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <memory>
 
 #include "pbvo/pbvo.hpp"
@@ -160,6 +161,8 @@ TEST(PointField, FarTranslationOfTheBunny) {
         worst = std::max(worst, std::fabs(v1 - v0) / v0);
       }
     }
+    std::cout << k << ": " << nonzero << " values > 1e-3, worst relative difference " << worst
+              << "\n";
     EXPECT_GT(nonzero, 10000) << k;
     EXPECT_LT(worst, 1e-5) << k;
   }

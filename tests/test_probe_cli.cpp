@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -215,6 +216,8 @@ TEST(ProbeCli, FarTranslatedBunnyGivesTheSameField) {
       ++compared;
     }
   }
+  std::cout << "far-translated bunny: " << compared
+            << " values > 1e-3 compared, worst relative difference " << worst << "\n";
   EXPECT_GT(compared, 2500u);
   EXPECT_LT(worst, 1e-5);
 }

@@ -31,26 +31,48 @@ struct Octree::Builder {
   // built one after another, so one set of eight lists per depth suffices.
   std::vector<std::array<std::vector<std::uint32_t>, 8>> scratch;
 
-  std::size_t bytes() const {
-    return tree.nodes_.size() * sizeof(Node) + tree.indices_.size() * sizeof(std::uint32_t);
-  }
+  static constexpr std::size_t kBlockEntries = std::size_t{1} << 20;  // 4 MiB index blocks
+  std::size_t allocated = 0;  // bytes of all index blocks and of the node array's capacity
+  std::size_t stored = 0;     // indices stored in leaves
 
-  void reserveOrFail(std::size_t extraBytes) const {
-    if (bytes() + extraBytes > tree.params_.memoryLimit)
+  void reserveOrFail(std::size_t extraBytes) {
+    if (allocated + extraBytes > tree.params_.memoryLimit)
       throw Error("octree: construction would exceed the memory limit of " +
                   std::to_string(tree.params_.memoryLimit) + " bytes (" +
                   formatDouble(static_cast<double>(tree.params_.memoryLimit) / (1 << 20)) +
                   " MiB) after " + std::to_string(tree.nodes_.size()) + " nodes and " +
-                  std::to_string(tree.indices_.size()) +
+                  std::to_string(stored) +
                   " stored indices; raise it (octree:memory=...), lower hmax or raise pmax");
+    allocated += extraBytes;
   }
 
   void makeLeaf(std::size_t node, std::span<const std::uint32_t> items) {
-    reserveOrFail(items.size() * sizeof(std::uint32_t));
     Node& n = tree.nodes_[node];
-    n.offset = tree.indices_.size();
     n.count = static_cast<std::uint32_t>(items.size());
-    tree.indices_.insert(tree.indices_.end(), items.begin(), items.end());
+    if (items.empty()) return;
+    auto& blocks = tree.blocks_;
+    if (blocks.empty() || blocks.back().capacity() - blocks.back().size() < items.size()) {
+      const std::size_t entries = std::max(kBlockEntries, items.size());
+      reserveOrFail(entries * sizeof(std::uint32_t));
+      blocks.emplace_back().reserve(entries);
+    }
+    std::vector<std::uint32_t>& block = blocks.back();
+    n.offset = (static_cast<std::uint64_t>(blocks.size() - 1) << 32) | block.size();
+    block.insert(block.end(), items.begin(), items.end());
+    stored += items.size();
+  }
+
+  void addChildren(std::size_t node) {
+    auto& nodes = tree.nodes_;
+    if (nodes.size() + 8 > std::numeric_limits<std::uint32_t>::max())
+      throw Error("octree: more than 2^32 nodes; lower hmax or raise pmax");
+    if (nodes.size() + 8 > nodes.capacity()) {
+      const std::size_t capacity = 2 * nodes.capacity();
+      reserveOrFail((capacity - nodes.capacity()) * sizeof(Node));
+      nodes.reserve(capacity);
+    }
+    nodes[node].child = static_cast<std::uint32_t>(nodes.size());
+    nodes.resize(nodes.size() + 8);
   }
 
   void build(std::size_t node, const Box3d& box, int depth, std::span<const std::uint32_t> items) {
@@ -69,12 +91,8 @@ struct Octree::Builder {
       separates |= list.size() < items.size();
     }
     if (p.prune && !separates) return makeLeaf(node, items);
-    reserveOrFail(8 * sizeof(Node));
-    if (tree.nodes_.size() + 8 > std::numeric_limits<std::uint32_t>::max())
-      throw Error("octree: more than 2^32 nodes; lower hmax or raise pmax");
-    const auto first = static_cast<std::uint32_t>(tree.nodes_.size());
-    tree.nodes_.resize(tree.nodes_.size() + 8);
-    tree.nodes_[node].child = first;
+    addChildren(node);
+    const std::uint32_t first = tree.nodes_[node].child;
     for (int c = 0; c < 8; ++c)
       build(first + c, octreeChildBox(box, c), depth + 1, lists[c]);
   }
@@ -96,16 +114,20 @@ Octree::Octree(std::shared_ptr<const PointSet> points, const OctreeParams& param
   std::vector<std::uint32_t> all(points_->size());
   for (std::size_t i = 0; i < all.size(); ++i)
     all[i] = static_cast<std::uint32_t>(i);
+  builder.reserveOrFail(1024 * sizeof(Node));
+  nodes_.reserve(1024);
   nodes_.resize(1);
   builder.build(0, root_, 0, all);
   nodes_.shrink_to_fit();
-  indices_.shrink_to_fit();
+  if (!blocks_.empty()) blocks_.back().shrink_to_fit();
 
   stats_.name = "octree";
   stats_.parameters = params_.spec();
-  stats_.bytes = nodes_.size() * sizeof(Node) + indices_.size() * sizeof(std::uint32_t);
+  stats_.bytes = nodes_.capacity() * sizeof(Node);
+  for (const auto& b : blocks_)
+    stats_.bytes += b.capacity() * sizeof(std::uint32_t);
   stats_.nodes = nodes_.size();
-  stats_.storedIndices = indices_.size();
+  stats_.storedIndices = builder.stored;
   stats_.minPointsPerLeaf = std::numeric_limits<std::size_t>::max();
   forEachLeaf([&](const Box3d&, int depth, std::span<const std::uint32_t> items) {
     ++stats_.terminalNodes;
@@ -143,7 +165,7 @@ void Octree::query(const Vec3d& q, QueryContext& ctx) const {
     cur.box = box;
   }
   const Node& leaf = nodes_[cur.node];
-  const std::uint32_t* items = indices_.data() + leaf.offset;
+  const std::uint32_t* items = leafItems(leaf);
   ctx.candidates += leaf.count;
   for (std::uint32_t k = 0; k < leaf.count; ++k)
     test(q, items[k], ctx);
@@ -166,7 +188,8 @@ void Octree::forEachLeaf(
     stack.pop_back();
     const Node& n = nodes_[it.node];
     if (n.child == 0) {
-      f(it.box, it.depth, std::span<const std::uint32_t>(indices_.data() + n.offset, n.count));
+      f(it.box, it.depth,
+        std::span<const std::uint32_t>(n.count ? leafItems(n) : nullptr, n.count));
       continue;
     }
     for (int c = 7; c >= 0; --c)

@@ -70,16 +70,22 @@ class Octree final : public InfluenceIndex {
 
  private:
   struct Node {
-    std::uint64_t offset = 0;  ///< leaf: first index in indices_
+    std::uint64_t offset = 0;  ///< leaf: (block << 32) | position of its first index in the block
     std::uint32_t count = 0;   ///< leaf: number of indices
     std::uint32_t child = 0;   ///< internal: first of 8 consecutive children; 0 = leaf
   };
   struct Builder;
 
+  const std::uint32_t* leafItems(const Node& n) const {
+    return blocks_[n.offset >> 32].data() + (n.offset & 0xffffffffu);
+  }
+
   OctreeParams params_;
   Box3d root_;
   std::vector<Node> nodes_;
-  std::vector<std::uint32_t> indices_;
+  /// Leaf index lists, packed into blocks that are allocated once and never regrown, so that the
+  /// memory limit bounds the memory actually allocated (a growing vector would double it).
+  std::vector<std::vector<std::uint32_t>> blocks_;
   IndexStats stats_;
 };
 
