@@ -3,6 +3,7 @@ configure_file(include/pbvo/version.hpp.in "${CMAKE_CURRENT_BINARY_DIR}/include/
 add_library(pbvo SHARED
   src/atomic_file.cpp
   src/blend.cpp
+  src/coordinates.cpp
   src/error.cpp
   src/format.cpp
   src/generators.cpp
@@ -12,7 +13,16 @@ add_library(pbvo SHARED
   src/point_field.cpp
   src/point_io.cpp
   src/point_set.cpp
+  src/procedural.cpp
+  src/scene/scene.cpp
+  src/scene/scene_load.cpp
+  src/scene/term.cpp
+  src/scene/yaml_reader.cpp
   src/spec.cpp
+  src/transfer.cpp
+  src/transform.cpp
+  src/volume.cpp
+  src/volume_readers.cpp
 )
 add_library(pbvo::pbvo ALIAS pbvo)
 target_include_directories(pbvo PUBLIC
@@ -23,7 +33,7 @@ target_compile_features(pbvo PUBLIC cxx_std_20)
 # No FMA contraction: every influence structure must round distance tests identically (math.hpp).
 target_compile_options(pbvo PRIVATE -Wall -Wextra -ffp-contract=off)
 # Public headers use only the standard library; the heavy dependencies stay private.
-target_link_libraries(pbvo PRIVATE TBB::tbb CGAL::CGAL)
+target_link_libraries(pbvo PRIVATE TBB::tbb CGAL::CGAL OpenVDB::openvdb yaml-cpp pbvo_nifti2 ZLIB::ZLIB)
 set_target_properties(pbvo PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME pbvo

@@ -12,6 +12,7 @@ PBVO_PACKAGES=(
   libopenvdb-dev libboost-iostreams-dev libembree-dev libopenimageio-dev openimageio-tools
   libcgal-dev libtbb-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libnanoflann-dev
   libnifti2-dev libgtest-dev libbenchmark-dev
+  libcgal-demo mricron-data
 )
 
 say() { printf '\033[1m[pbvo]\033[0m %s\n' "$*" >&2; }
@@ -47,6 +48,30 @@ ensure_data() {
       say "WARNING: the Stanford bunny is missing. Put bun_zipper.ply (from"
       say "  http://graphics.stanford.edu/data/3Dscanrep/, 'bunny.tar.gz', file bunny/reconstruction/bun_zipper.ply)"
       say "  into $PBVO_ROOT/data/stanford-bunny/ or set PBVO_BUNNY_DIR; tests that need it will fail."
+    fi
+  fi
+  ensure_package_data
+}
+
+# Real volume data from Debian packages: the MRI head of mricron-data and the CT skull, meshes
+# and point sets of libcgal-demo's data archive.
+ensure_package_data() {
+  local mri="$PBVO_ROOT/data/mri/ch2.nii.gz" src="/usr/share/mricron/templates/ch2.nii.gz"
+  if [ ! -f "$mri" ]; then
+    if [ -f "$src" ]; then
+      mkdir -p "$PBVO_ROOT/data/mri" && cp "$src" "$mri"
+    else
+      say "WARNING: $src missing (Debian package mricron-data)"
+    fi
+  fi
+  local cgal="$PBVO_ROOT/data/cgal" archive="/usr/share/doc/libcgal-dev/data.tar.gz"
+  if [ ! -f "$cgal/images/skull_2.9.inr" ]; then
+    if [ -f "$archive" ]; then
+      mkdir -p "$cgal"
+      tar -xzf "$archive" -C "$cgal" --strip-components=1 data/images/skull_2.9.inr \
+        data/images/liver.inr.gz data/meshes/ChineseDragon-10kv.off data/meshes/bunny00.off
+    else
+      say "WARNING: $archive missing (Debian package libcgal-demo)"
     fi
   fi
 }

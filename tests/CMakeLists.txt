@@ -2,14 +2,17 @@ include(GoogleTest)
 
 add_executable(pbvo_tests
   test_blend.cpp
+  test_cvg.cpp
   test_kernels.cpp
   test_octree.cpp
   test_point_field.cpp
   test_point_io.cpp
   test_probe_cli.cpp
+  test_scene.cpp
+  test_volume.cpp
 )
 target_link_libraries(pbvo_tests PRIVATE pbvo::pbvo GTest::gtest GTest::gtest_main
-  nlohmann_json::nlohmann_json)
+  nlohmann_json::nlohmann_json ZLIB::ZLIB)
 target_compile_options(pbvo_tests PRIVATE -Wall -Wextra)
 target_compile_definitions(pbvo_tests PRIVATE
   PBVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -222,6 +222,27 @@ TEST(ProbeCli, FarTranslatedBunnyGivesTheSameField) {
   EXPECT_LT(worst, 1e-5);
 }
 
+TEST(ProbeCli, SceneMode) {
+  const auto dir = pbvo::test::scratchDir("probe-scene");
+  std::ofstream(dir / "q.csv") << "x,y,z\n-0.0378297,0.12794,0.00447467\n5,5,5\n";
+  const std::string scene = (fs::path(PBVO_SOURCE_DIR) / "scenes" / "example.yaml").string();
+  const ProbeRun r = probe(dir, "--scene '" + scene + "' --queries '" + (dir / "q.csv").string() +
+                                    "' --stats '" + (dir / "s.json").string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out, "x,y,z,O,R,G,B\n-0.0378297,0.12794,0.00447467,1,0.9,0.75,0.6\n5,5,5,0,0,0,0\n");
+  const auto j = nlohmann::json::parse(slurp(dir / "s.json"));
+  EXPECT_EQ(j["files_loaded"].size(), 2u);
+  EXPECT_EQ(j["indexes_built"].size(), 1u);
+  EXPECT_EQ(j["evaluation"]["samples"], 2);
+  const ProbeRun bad = probe(
+      dir, "--scene '" + scene + "' --queries '" + (dir / "q.csv").string() + "' --kernel wyvill");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.err.find("--kernel applies to --points"), std::string::npos) << bad.err;
+  const ProbeRun both = probe(
+      dir, "--scene '" + scene + "' --points x.ply --queries '" + (dir / "q.csv").string() + "'");
+  EXPECT_EQ(both.status, 2);
+}
+
 TEST(ProbeCli, BadInputExitsTwoWithOneLine) {
   const auto dir = pbvo::test::scratchDir("probe-errors");
   std::ofstream(dir / "q.csv") << "x,y,z\n0,0,0\n0.1,abc,0\n";
@@ -234,7 +255,7 @@ TEST(ProbeCli, BadInputExitsTwoWithOneLine) {
   };
   const std::vector<Case> cases = {
       {pts + ok + "--radius 0.1 --bogus", "not expected: --bogus"},
-      {ok, "--points is required"},
+      {ok, "give exactly one of --points FILE or --scene FILE"},
       {pts + ok, "give the radius of influence"},
       {pts + ok + "--radius 0.1 --kernel gauss", "kernel 'gauss': unknown name"},
       {pts + ok + "--radius 0.1 --kernel chen:alpha1=0.2", "alpha1 must be a finite number >= 0.5"},

@@ -18,4 +18,18 @@ Error::Error(const FileLoc& where, const std::string& message)
       where_(where),
       message_(message) {}
 
+namespace {
+
+std::string joinLines(const std::vector<Error>& errors) {
+  std::string s;
+  for (const Error& e : errors)
+    s += (s.empty() ? "" : "\n") + std::string(e.what());
+  return s;
+}
+
+}  // namespace
+
+ErrorList::ErrorList(std::vector<Error> errors)
+    : Error(joinLines(errors)), errors_(std::move(errors)) {}
+
 }  // namespace pbvo

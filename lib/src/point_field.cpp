@@ -22,40 +22,51 @@ PointField::PointField(std::shared_ptr<const InfluenceIndex> index, Kernel kerne
   if (!index_) throw Error("point field: no index given");
 }
 
-double PointField::value(const Vec3d& q, QueryContext& ctx) const {
-  index_->query(q, ctx);
-  const double* v = index_->points().values().data();
-  BlendSums sums;
-  kernel_.visit([&](const auto& k) {
-    for (const Influence& inf : ctx.result)
-      sums.add(k.value(inf.u), v[inf.index]);
-  });
-  return blend_.value(sums);
-}
-
-ValueGradient PointField::valueGradient(const Vec3d& q, QueryContext& ctx) const {
+PointField::Sample PointField::sample(const Vec3d& q, QueryContext& ctx, bool gradient,
+                                      bool color) const {
   index_->query(q, ctx);
   const PointSet& ps = index_->points();
   const double* v = ps.values().data();
   const Vec3d* p = ps.positions().data();
   const double* r = ps.radii().data();
+  const Rgb* c = color && ps.hasColors() ? ps.colors().data() : nullptr;
   BlendSums sums;
   BlendGradients grads;
+  Rgbd colorSum;
   kernel_.visit([&](const auto& k) {
     for (const Influence& inf : ctx.result) {
+      const std::uint32_t i = inf.index;
+      if (!gradient) {
+        const double w = k.value(inf.u);
+        sums.add(w, v[i]);
+        if (c) colorSum += Rgbd::from(c[i]) * w;
+        continue;
+      }
       const KernelSample s = k.sample(inf.u);
-      sums.add(s.value, v[inf.index]);
+      sums.add(s.value, v[i]);
+      if (c) colorSum += Rgbd::from(c[i]) * s.value;
       if (inf.u > 0.0 && s.derivative != 0.0) {
         // ∇u = (q - p) / (r |q - p|) = e / (u r) with e = (q - p) / r, |e| = u
-        const double ri = r[inf.index];
-        const Vec3d e = (q - p[inf.index]) * (1.0 / ri);
-        const Vec3d gw = e * (s.derivative / (inf.u * ri));
+        const Vec3d e = (q - p[i]) * (1.0 / r[i]);
+        const Vec3d gw = e * (s.derivative / (inf.u * r[i]));
         grads.w += gw;
-        grads.wv += gw * v[inf.index];
+        grads.wv += gw * v[i];
       }
     }
   });
-  return blend_.valueGradient(sums, grads);
+  Sample out;
+  if (gradient) {
+    const ValueGradient vg = blend_.valueGradient(sums, grads);
+    out.value = vg.value;
+    out.gradient = vg.gradient;
+  } else {
+    out.value = blend_.value(sums);
+  }
+  if (c && sums.w > 0) {
+    const Rgbd m = colorSum * (1.0 / sums.w);  // a convex combination, up to rounding
+    out.color = {clamp01(m.r), clamp01(m.g), clamp01(m.b)};
+  }
+  return out;
 }
 
 namespace {

@@ -1,25 +1,25 @@
-// pbvo-probe: evaluates the field V(q) of a point-based volume object at given positions.
+// pbvo-probe: evaluates a point-based volume object's field V(q), or a whole CVG scene's
+// (O, R, G, B), at the positions of a CSV file.
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include <CLI/CLI.hpp>
-#include <chrono>
-#include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <nlohmann/json.hpp>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "pbvo/pbvo.hpp"
+#include "pbvo/scene.hpp"
+#include "tool_support.hpp"
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
+using pbvo::tools::Clock;
+using pbvo::tools::secondsSince;
 
 // Reads "x,y,z" lines. A first line that is not numeric is a header; blank lines are skipped.
 std::vector<pbvo::Vec3d> readQueries(const std::string& path) {
@@ -65,14 +65,14 @@ std::vector<pbvo::Vec3d> readQueries(const std::string& path) {
 }
 
 struct Options {
-  std::string points, queries, out, stats;
+  std::string points, scene, queries, out, stats;
   std::string kernel = "chen:alpha1=1.2,alpha2=3";
   std::optional<double> radius, value;
   std::string radiusFrom, radiusMap, valueFrom, valueMap;
-  double eta = 1.0;
+  std::optional<double> eta;
   std::string blend = "eq2";
   std::string index = "octree";
-  bool gradient = false;
+  bool gradient = false, quiet = false;
   int threads = 0;
 };
 
@@ -89,16 +89,48 @@ pbvo::AttributeSource attribute(const char* what, const std::optional<double>& c
   return pbvo::AttributeSource::property(from, pbvo::LinearMap::parse(map, "--" + name + "-map"));
 }
 
-int run(const Options& o) {
-  std::optional<tbb::global_control> threads;
-  if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, o.threads);
+// Writes "x,y,z,<values>" rows to --out (atomically) or stdout.
+void writeRows(const Options& o, const std::vector<pbvo::Vec3d>& queries, const std::string& header,
+               const std::function<void(std::size_t, std::string&)>& values) {
+  auto write = [&](std::ostream& os) {
+    os << header << "\n";
+    std::string line;
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      const pbvo::Vec3d& q = queries[i];
+      line =
+          pbvo::formatDouble(q.x) + "," + pbvo::formatDouble(q.y) + "," + pbvo::formatDouble(q.z);
+      values(i, line);
+      line += '\n';
+      os << line;
+    }
+  };
+  if (o.out.empty()) {
+    write(std::cout);
+    std::cout.flush();
+  } else {
+    pbvo::writeFileAtomically(o.out, write);
+  }
+}
 
+void append(std::string& line, double v) {
+  line += ',';
+  line += pbvo::formatDouble(v);
+}
+
+int threadCount(const Options& o) {
+  return o.threads > 0 ? o.threads
+                       : static_cast<int>(tbb::global_control::active_value(
+                             tbb::global_control::max_allowed_parallelism));
+}
+
+int runPoints(const Options& o) {
   const pbvo::Kernel kernel = pbvo::Kernel::parse(o.kernel);
   pbvo::Blend blend;
   if (o.blend == "sum") {
+    if (o.eta) throw pbvo::Error("--eta applies to Eq. (2), not to --blend sum");
     blend = pbvo::Blend::sum();
   } else if (o.blend == "eq2") {
-    blend = pbvo::Blend::normalized(o.eta);
+    blend = pbvo::Blend::normalized(o.eta.value_or(1.0));
   } else {
     throw pbvo::Error("--blend must be sum (Eq. 1) or eq2 (Eq. 2), got '" + o.blend + "'");
   }
@@ -132,37 +164,19 @@ int run(const Options& o) {
   }
   const double querySeconds = secondsSince(t);
 
-  auto writeCsv = [&](std::ostream& os) {
-    os << (o.gradient ? "x,y,z,V,dV/dx,dV/dy,dV/dz\n" : "x,y,z,V\n");
-    std::string line;
-    for (std::size_t i = 0; i < queries.size(); ++i) {
-      const pbvo::Vec3d& q = queries[i];
-      line =
-          pbvo::formatDouble(q.x) + "," + pbvo::formatDouble(q.y) + "," + pbvo::formatDouble(q.z);
-      if (o.gradient) {
-        const pbvo::ValueGradient& g = grads[i];
-        line += "," + pbvo::formatDouble(g.value) + "," + pbvo::formatDouble(g.gradient.x) + "," +
-                pbvo::formatDouble(g.gradient.y) + "," + pbvo::formatDouble(g.gradient.z);
-      } else {
-        line += "," + pbvo::formatDouble(values[i]);
-      }
-      line += '\n';
-      os << line;
-    }
-  };
-  if (o.out.empty()) {
-    writeCsv(std::cout);
-    std::cout.flush();
-  } else {
-    pbvo::writeFileAtomically(o.out, writeCsv);
-  }
+  writeRows(o, queries, o.gradient ? "x,y,z,V,dV/dx,dV/dy,dV/dz" : "x,y,z,V",
+            [&](std::size_t i, std::string& line) {
+              if (!o.gradient) return append(line, values[i]);
+              append(line, grads[i].value);
+              for (int a = 0; a < 3; ++a)
+                append(line, grads[i].gradient[a]);
+            });
 
   if (!o.stats.empty()) {
-    const pbvo::IndexStats s = index->stats();
     const pbvo::PointField::Counters c = field.batchCounters();
     const pbvo::Box3d& d = points->domain();
     const double n = static_cast<double>(std::max<std::uint64_t>(c.queries, 1));
-    nlohmann::json j = {
+    const nlohmann::json j = {
         {"points",
          {{"file", o.points},
           {"count", points->size()},
@@ -173,20 +187,8 @@ int run(const Options& o) {
           {"value", load.value.describe()},
           {"load_seconds", loadSeconds}}},
         {"kernel", kernel.spec()},
-        {"blend", o.blend == "sum" ? "eq1" : "eq2:eta=" + pbvo::formatDouble(o.eta)},
-        {"index",
-         {{"name", s.name},
-          {"parameters", s.parameters},
-          {"build_seconds", s.buildSeconds},
-          {"bytes", s.bytes},
-          {"megabytes", static_cast<double>(s.bytes) / 1e6},
-          {"height", s.height},
-          {"nodes", s.nodes},
-          {"terminal_nodes", s.terminalNodes},
-          {"nonempty_terminal_nodes", s.nonEmptyTerminalNodes},
-          {"min_points_per_leaf", s.minPointsPerLeaf},
-          {"max_points_per_leaf", s.maxPointsPerLeaf},
-          {"stored_indices", s.storedIndices}}},
+        {"blend", o.blend == "sum" ? "eq1" : "eq2:eta=" + pbvo::formatDouble(blend.eta())},
+        {"index", pbvo::tools::toJson(index->stats())},
         {"queries",
          {{"file", o.queries},
           {"count", queries.size()},
@@ -197,9 +199,60 @@ int run(const Options& o) {
           {"influences", c.influences},
           {"mean_candidates", static_cast<double>(c.candidates) / n},
           {"mean_influences", static_cast<double>(c.influences) / n}}},
-        {"threads", o.threads > 0 ? o.threads
-                                  : static_cast<int>(tbb::global_control::active_value(
-                                        tbb::global_control::max_allowed_parallelism))}};
+        {"threads", threadCount(o)}};
+    pbvo::writeFileAtomically(o.stats, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+  }
+  return 0;
+}
+
+int runScene(const Options& o, const CLI::App& app) {
+  for (const char* opt : {"--kernel", "--radius", "--radius-from", "--radius-map", "--value",
+                          "--value-from", "--value-map", "--eta", "--blend", "--index"})
+    if (app.count(opt) > 0)
+      throw pbvo::Error(std::string(opt) + " applies to --points; a scene sets it per object");
+  auto t = Clock::now();
+  const std::vector<pbvo::Vec3d> queries = readQueries(o.queries);
+  const double parseSeconds = secondsSince(t);
+  const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene);
+  pbvo::tools::printWarnings("pbvo-probe", scene->stats().warnings, o.quiet);
+
+  t = Clock::now();
+  const unsigned flags = pbvo::kEvalColor | (o.gradient ? pbvo::kEvalGradient : 0u);
+  std::vector<pbvo::VolumeSample> samples(queries.size());
+  tbb::enumerable_thread_specific<std::unique_ptr<pbvo::SceneContext>> contexts(
+      [&] { return scene->makeContext(); });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries.size(), 256),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      pbvo::SceneContext& ctx = *contexts.local();
+                      for (std::size_t i = r.begin(); i != r.end(); ++i)
+                        samples[i] = scene->evaluate(queries[i], flags, ctx);
+                    });
+  const double evaluateSeconds = secondsSince(t);
+
+  writeRows(o, queries, o.gradient ? "x,y,z,O,R,G,B,dO/dx,dO/dy,dO/dz" : "x,y,z,O,R,G,B",
+            [&](std::size_t i, std::string& line) {
+              const pbvo::VolumeSample& s = samples[i];
+              for (const double v : {s.opacity, s.color.r, s.color.g, s.color.b})
+                append(line, v);
+              if (o.gradient)
+                for (int a = 0; a < 3; ++a)
+                  append(line, s.gradient[a]);
+            });
+
+  if (!o.stats.empty()) {
+    pbvo::SceneCounters total;
+    for (const auto& c : contexts)
+      total += c->counters();
+    const pbvo::Box3d b = scene->bounds();
+    nlohmann::json j = pbvo::tools::toJson(scene->stats());
+    j["scene"] = o.scene;
+    j["bounds"] = {{b.lo.x, b.lo.y, b.lo.z}, {b.hi.x, b.hi.y, b.hi.z}};
+    j["evaluation"] = pbvo::tools::toJson(total);
+    j["queries"] = {{"file", o.queries},
+                    {"count", queries.size()},
+                    {"parse_seconds", parseSeconds},
+                    {"evaluate_seconds", evaluateSeconds}};
+    j["threads"] = threadCount(o);
     pbvo::writeFileAtomically(o.stats, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
   }
   return 0;
@@ -211,17 +264,21 @@ int main(int argc, char** argv) {
   Options o;
   CLI::App app{
       "pbvo-probe: evaluate the scalar field V(q) of a point-based volume object "
-      "(Chen 2005, Eq. 1/2) at the positions of a CSV file."};
+      "(Chen 2005, Eq. 1/2), or the (O, R, G, B) of a CVG scene, at the positions of a "
+      "CSV file."};
   app.footer(
-      "Example (the Stanford bunny, radius from confidence as in the paper):\n"
+      "Examples:\n"
       "  pbvo-probe --points bun_zipper.ply --queries q.csv --radius-from confidence \\\n"
       "             --radius-map 0,1,0.002,0.006 --kernel chen:alpha1=1.2,alpha2=3 --gradient\n"
+      "  pbvo-probe --scene scenes/example.yaml --queries q.csv --stats stats.json\n"
       "Q.csv holds one x,y,z per line (a non-numeric first line is a header). Output: x,y,z,V\n"
-      "[,dV/dx,dV/dy,dV/dz] with shortest round-trip numbers (exact to the last bit).\n"
+      "[,dV/dx,dV/dy,dV/dz] for --points, x,y,z,O,R,G,B[,dO/dx,dO/dy,dO/dz] for --scene, with\n"
+      "shortest round-trip numbers (exact to the last bit).\n"
       "Exit status: 0 on success, 2 on bad options or bad input.");
-  app.add_option("--points", o.points, "Point file (.ply, .xyz, .off)")->required();
-  app.add_option("--queries", o.queries, "CSV of query positions x,y,z (point file coordinates)")
-      ->required();
+  app.add_option("--points", o.points, "Point file (.ply, .xyz, .off)");
+  app.add_option("--scene", o.scene,
+                 "CVG scene file (.yaml or .json); positions in world coordinates");
+  app.add_option("--queries", o.queries, "CSV of query positions x,y,z")->required();
   app.add_option("--out", o.out, "Output CSV (default: stdout)");
   app.add_option("--kernel", o.kernel,
                  "blinn:beta=2 | nishimura | wyvill | sk97 | chen:alpha1=1.2,alpha2=3 | wendland")
@@ -233,13 +290,14 @@ int main(int argc, char** argv) {
   app.add_option("--value", o.value, "Constant value v_i (default 1)");
   app.add_option("--value-from", o.valueFrom, "Vertex property giving the value");
   app.add_option("--value-map", o.valueMap, "IN_LO,IN_HI,OUT_LO,OUT_HI linear map of the property");
-  app.add_option("--eta", o.eta, "eta of Eq. (2), in [0, 1]")->capture_default_str();
+  app.add_option("--eta", o.eta, "eta of Eq. (2), in [0, 1] (default 1)");
   app.add_option("--blend", o.blend, "eq2 (Eq. 2, default) or sum (Eq. 1)")->capture_default_str();
   app.add_option("--index", o.index, "brute | octree[:hmax=7,pmax=10,cache=on,prune=on,memory=4G]")
       ->capture_default_str();
-  app.add_flag("--gradient", o.gradient, "Add the analytic gradient dV/dx,dV/dy,dV/dz");
-  app.add_option("--stats", o.stats, "Write index statistics and timings as JSON");
+  app.add_flag("--gradient", o.gradient, "Add the analytic gradient columns");
+  app.add_option("--stats", o.stats, "Write statistics and timings as JSON");
   app.add_option("--threads", o.threads, "Worker threads (default: all cores)");
+  app.add_flag("--quiet", o.quiet, "No warnings on stderr");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -248,14 +306,11 @@ int main(int argc, char** argv) {
     std::cerr << "pbvo-probe: error: " << e.what() << " (see --help)\n";
     return 2;
   }
-  try {
-    return run(o);
-  } catch (const pbvo::Error& e) {
-    std::cerr << "pbvo-probe: error: " << e.what() << "\n";
-  } catch (const std::bad_alloc&) {
-    std::cerr << "pbvo-probe: error: out of memory\n";
-  } catch (const std::exception& e) {
-    std::cerr << "pbvo-probe: error: " << e.what() << "\n";
-  }
-  return 2;
+  return pbvo::tools::guardedMain("pbvo-probe", [&] {
+    if (o.points.empty() == o.scene.empty())
+      throw pbvo::Error("give exactly one of --points FILE or --scene FILE");
+    std::optional<tbb::global_control> threads;
+    if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, o.threads);
+    return o.scene.empty() ? runPoints(o) : runScene(o, app);
+  });
 }

@@ -8,6 +8,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace pbvo {
 
@@ -34,6 +35,18 @@ class Error : public std::runtime_error {
  private:
   FileLoc where_;
   std::string message_;
+};
+
+/// @brief Several errors found in one pass over an input (e.g. a scene file), reported together.
+///
+/// what() holds one line per error, in the order found.
+class ErrorList : public Error {
+ public:
+  explicit ErrorList(std::vector<Error> errors);
+  const std::vector<Error>& errors() const { return errors_; }
+
+ private:
+  std::vector<Error> errors_;
 };
 
 }  // namespace pbvo

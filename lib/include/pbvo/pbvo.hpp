@@ -1,9 +1,12 @@
 /// @file pbvo.hpp
-/// @brief Umbrella header: everything a user of the pbvo core needs.
+/// @brief Umbrella header: all of pbvo's public API.
 #pragma once
 
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/blend.hpp"
+#include "pbvo/color.hpp"
+#include "pbvo/coordinates.hpp"
+#include "pbvo/cvg.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
 #include "pbvo/generators.hpp"
@@ -14,4 +17,9 @@
 #include "pbvo/point_field.hpp"
 #include "pbvo/point_io.hpp"
 #include "pbvo/point_set.hpp"
+#include "pbvo/procedural.hpp"
+#include "pbvo/scene.hpp"
+#include "pbvo/transfer.hpp"
+#include "pbvo/transform.hpp"
 #include "pbvo/version.hpp"
+#include "pbvo/volume.hpp"

@@ -18,6 +18,7 @@
 #include <span>
 
 #include "pbvo/blend.hpp"
+#include "pbvo/color.hpp"
 #include "pbvo/influence.hpp"
 #include "pbvo/kernel.hpp"
 
@@ -28,8 +29,22 @@ class PointField {
  public:
   PointField(std::shared_ptr<const InfluenceIndex> index, Kernel kernel, Blend blend = {});
 
-  double value(const Vec3d& q, QueryContext& ctx) const;
-  ValueGradient valueGradient(const Vec3d& q, QueryContext& ctx) const;
+  /// V(q), optionally ∇V(q) and the per-point colours blended with the same weights,
+  /// Σ ω_i c_i / w_sum (black where w_sum = 0; requires a point set with colours).
+  struct Sample {
+    double value = 0;
+    Vec3d gradient;
+    Rgbd color;
+  };
+  Sample sample(const Vec3d& q, QueryContext& ctx, bool gradient, bool color) const;
+
+  double value(const Vec3d& q, QueryContext& ctx) const {
+    return sample(q, ctx, false, false).value;
+  }
+  ValueGradient valueGradient(const Vec3d& q, QueryContext& ctx) const {
+    const Sample s = sample(q, ctx, true, false);
+    return {s.value, s.gradient};
+  }
 
   /// out[i] = value(q[i]), in parallel. @pre out.size() == q.size().
   void values(std::span<const Vec3d> q, std::span<double> out) const;

@@ -16,15 +16,10 @@
 #include <string>
 #include <vector>
 
+#include "pbvo/color.hpp"
 #include "pbvo/math.hpp"
 
 namespace pbvo {
-
-/// @brief An RGB colour with components in [0, 1].
-struct Rgb {
-  float r = 0, g = 0, b = 0;
-  bool operator==(const Rgb&) const = default;
-};
 
 /// @brief Validated, immutable point cloud (see the file comment).
 class PointSet {

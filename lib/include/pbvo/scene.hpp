@@ -1,0 +1,159 @@
+/// @file scene.hpp
+/// @brief CVG volume scene graphs (Chen 2005 section 4): terminal volume objects built from point
+/// clouds, volume datasets and procedural fields, combined by CVG operators in a DAG.
+///
+/// A scene is loaded from a YAML (or JSON) file, see docs/scene-format.md:
+/// - `objects`: named objects of `type` points, volume, procedural or cvg (a CVG term over ids);
+/// - `scene`: the CVG term of the root; `camera`, `render`: how to view it;
+/// - `data_path`: folders searched for data files after the scene's own folder (then the
+///   PBVO_DATA_PATH environment variable, colon-separated).
+/// Only objects reachable from `scene` are loaded; each distinct file is loaded once and each
+/// distinct (point set, index) built once however many nodes use it. Errors are collected and
+/// thrown together as an ErrorList of "file:line:col: message" lines.
+///
+/// Evaluation: Scene::evaluate returns (O, R, G, B) at a world position. A node whose box does
+/// not contain the position is not evaluated below it and counts as absent: union and blend skip
+/// it, intersection becomes empty, difference with an absent subtrahend is the minuend. Colour is
+/// only computed when asked for (kEvalColor), the opacity gradient likewise (kEvalGradient).
+///
+/// Thread safety: a Scene is immutable after load; evaluate() may run on many threads at once,
+/// each with its own SceneContext (makeContext()).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pbvo/color.hpp"
+#include "pbvo/cvg.hpp"
+#include "pbvo/influence.hpp"
+#include "pbvo/math.hpp"
+#include "pbvo/transform.hpp"
+
+namespace pbvo {
+
+/// @brief The scene file's `camera` section.
+struct CameraSpec {
+  enum class Type { Perspective, Orthographic };
+  Type type = Type::Perspective;
+  Vec3d eye{0, 0, 1}, at{0, 0, 0}, up{0, 1, 0};
+  double fov = 30;        ///< vertical field of view in degrees (perspective), in (0, 180)
+  double viewHeight = 1;  ///< image height in world units (orthographic), > 0
+  int width = 512, height = 512;
+  int spp = 1;         ///< samples per pixel (a square number of strata is used)
+  bool given = false;  ///< the scene has a camera section
+};
+
+/// @brief The scene file's `render` section.
+struct RenderSpec {
+  enum class Mode { Dvr, Iso };
+  Mode mode = Mode::Dvr;
+  std::optional<double> step;           ///< world units; default from the smallest feature
+  std::optional<double> referenceStep;  ///< Δ_ref of the opacity correction; default: step
+  double earlyTermination = 0.999;      ///< accumulated alpha that ends a ray; 1 disables
+  Rgbd background;                      ///< default black
+  double iso = 0.95;                    ///< iso-surface threshold τ on O
+  int tileSize = 16;
+};
+
+/// @brief Options for Scene::load.
+struct SceneOptions {
+  std::vector<std::string> dataPaths;  ///< searched after the scene file's own data_path
+  std::size_t indexMemoryLimit = std::size_t{4} << 30;
+  std::uint64_t maxVoxels = std::uint64_t{1} << 31;
+};
+
+/// @brief What loading a scene did, for --stats.
+struct SceneStats {
+  struct File {
+    std::string path, kind;            ///< kind: "points" or "volume"
+    std::vector<std::string> objects;  ///< object ids using it
+    double seconds = 0;
+    std::size_t bytes = 0;
+    std::size_t elements = 0;  ///< points or active voxels
+  };
+  struct Index {
+    std::string file;
+    std::vector<std::string> objects;
+    IndexStats stats;
+  };
+  std::vector<File> files;               ///< each distinct loaded file once
+  std::vector<Index> indexes;            ///< each built index once
+  std::vector<std::string> reachable;    ///< object ids reachable from `scene`
+  std::vector<std::string> unreachable;  ///< object ids not reachable (not loaded)
+  std::vector<std::string> warnings;
+  std::size_t terminalInstances = 0;  ///< terminal objects counted once per path from the root
+  double parseSeconds = 0, loadSeconds = 0, indexSeconds = 0;
+};
+
+/// @brief Evaluation counters of one SceneContext.
+struct SceneCounters {
+  std::uint64_t samples = 0;              ///< evaluate() calls
+  std::uint64_t nodeVisits = 0;           ///< nodes whose box contained the position
+  std::uint64_t boxSkips = 0;             ///< nodes skipped because their box did not
+  std::uint64_t terminalEvaluations = 0;  ///< field evaluations of terminal objects
+  std::uint64_t colorEvaluations = 0;     ///< of which also evaluated colour
+  std::uint64_t pointQueries = 0, candidates = 0, influences = 0;
+  SceneCounters& operator+=(const SceneCounters& o);
+};
+
+/// Flags for Scene::evaluate (combine with |).
+enum EvalFlags : unsigned { kEvalOpacity = 0u, kEvalColor = 1u, kEvalGradient = 2u };
+
+class Scene;
+
+/// @brief Per-thread scratch (index query contexts, volume accessors) and counters.
+class SceneContext {
+ public:
+  ~SceneContext();
+  SceneCounters counters() const;
+
+  struct Impl;
+
+ private:
+  friend class Scene;
+  explicit SceneContext(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// @brief A terminal object as reached along one path from the root: its box in its own frame and
+/// the affine map from that frame to world coordinates.
+struct TerminalInstance {
+  std::string object;
+  Box3d localBox;
+  Affine3 toWorld;
+};
+
+/// @brief A loaded CVG scene (see the file comment).
+class Scene {
+ public:
+  /// @throws ErrorList (file:line:col lines) or Error.
+  static std::unique_ptr<Scene> load(const std::string& path, const SceneOptions& options = {});
+  ~Scene();
+
+  VolumeSample evaluate(const Vec3d& world, unsigned flags, SceneContext& ctx) const;
+  std::unique_ptr<SceneContext> makeContext() const;
+
+  /// World bounding box of the root (empty if nothing can be visible).
+  Box3d bounds() const;
+  /// The smallest feature in world units: the smallest point radius or voxel size (or, for a
+  /// procedural field, its box over 256) over reachable terminals.
+  double smallestFeature() const;
+  /// Every terminal instance, once per path from the root.
+  std::vector<TerminalInstance> terminalInstances() const;
+
+  const CameraSpec& camera() const;
+  const RenderSpec& render() const;
+  const SceneStats& stats() const;
+  const std::string& path() const;
+
+  struct Impl;
+
+ private:
+  explicit Scene(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pbvo

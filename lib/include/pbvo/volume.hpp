@@ -1,0 +1,118 @@
+/// @file volume.hpp
+/// @brief Volume datasets in sparse OpenVDB FloatGrids, loaded from .vdb, NIfTI, INR and raw files.
+///
+/// A VolumeData is a scalar dataset in an OpenVDB FloatGrid (background 0; voxels equal to 0 are
+/// inactive, so empty space costs nothing), sampled trilinearly with openvdb::tools::BoxSampler.
+/// Its data coordinates are voxel index coordinates, as in Chen 2005 section 4.1: a dense dataset
+/// of Nx × Ny × Nz voxels spans [0, Nx-1] × [0, Ny-1] × [0, Nz-1] with voxel (i, j, k) at (i, j,
+/// k); a .vdb grid spans its active voxels' bounding box. Orientation matrices of the files (NIfTI
+/// qform/sform) are not applied: place the data with the scene's bbox/transform instead.
+///
+/// Formats (by extension unless a raw layout is given):
+/// - `.vdb`: the named FloatGrid (or the first FloatGrid); voxel size from its transform.
+/// - `.nii`, `.nii.gz`: NIfTI-1/2 via the nifti2 library; the first 3D volume; scl_slope/scl_inter
+///   applied; voxel size from pixdim.
+/// - `.inr`, `.inr.gz`: INRIMAGE-4 (as in CGAL's data); unsigned/signed fixed 8/16/32 bits and
+///   float 32/64, little- or big-endian per CPU=; voxel size from VX/VY/VZ.
+/// - raw: dims, voxel type, endianness and header offset from RawLayout.
+/// Headers are checked before any allocation: dimensions must be positive and their product
+/// within VolumeLoadOptions::maxVoxels, and the file must be large enough for the data.
+///
+/// Thread safety and lifetime: VolumeData is immutable and shared (shared_ptr); each thread samples
+/// through its own VolumeSampler, which keeps an OpenVDB accessor cache.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pbvo/blend.hpp"
+#include "pbvo/math.hpp"
+
+namespace pbvo {
+
+/// @brief Voxel types of raw volumes.
+enum class VoxelType { UInt8, Int8, UInt16, Int16, UInt32, Int32, Float32, Float64 };
+
+/// @brief Parses "uint8", "int16", "float32", ... (also "uchar", "short", "float", "double").
+/// @throws Error listing the accepted names.
+VoxelType parseVoxelType(const std::string& name);
+
+/// @brief The layout of a headerless (raw) volume file; voxels x-fastest, then y, then z.
+struct RawLayout {
+  std::array<std::int64_t, 3> dims{0, 0, 0};
+  VoxelType type = VoxelType::UInt8;
+  bool bigEndian = false;
+  std::uint64_t offset = 0;  ///< bytes to skip before the voxel data
+};
+
+/// @brief Options for VolumeData::load.
+struct VolumeLoadOptions {
+  std::string grid;                ///< .vdb: grid name; empty = the first FloatGrid
+  std::optional<RawLayout> raw;    ///< set for raw files (any extension)
+  std::optional<Vec3d> voxelSize;  ///< overrides the file's voxel size (raw default: 1)
+  std::uint64_t maxVoxels = std::uint64_t{1} << 31;  ///< refuse larger volumes before allocating
+};
+
+class VolumeSampler;
+
+/// @brief An immutable scalar volume in an OpenVDB FloatGrid (see the file comment).
+class VolumeData {
+ public:
+  /// @throws Error naming the file: unreadable, unknown format, bad header, too large, truncated,
+  ///         non-finite voxels, a missing or non-float grid.
+  static std::shared_ptr<const VolumeData> load(const std::string& path,
+                                                const VolumeLoadOptions& options = {});
+  /// A dense array, x fastest (values[i + Nx (j + Ny k)]).
+  /// @throws Error on size mismatch, non-positive dims or voxel size, non-finite values.
+  static std::shared_ptr<const VolumeData> fromDense(const std::array<std::int64_t, 3>& dims,
+                                                     const std::vector<float>& values,
+                                                     const Vec3d& voxelSize, std::string source);
+  ~VolumeData();
+
+  /// Data coordinate domain: [0, N-1] per axis for dense files, the active bbox for .vdb grids.
+  const Box3d& indexDomain() const;
+  /// Voxels per axis of the index domain (N).
+  std::array<std::int64_t, 3> dims() const;
+  Vec3d voxelSize() const;
+  double minValue() const;  ///< over all voxels of the domain (background included)
+  double maxValue() const;
+  std::size_t activeVoxels() const;
+  std::size_t memoryBytes() const;
+  const std::string& source() const;
+  /// "vdb", "nifti", "inr" or "raw"/"dense".
+  const std::string& format() const;
+
+  /// Writes the grid to a .vdb file (named `gridName`), atomically.
+  void writeVdb(const std::string& path, const std::string& gridName = "density") const;
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  explicit VolumeData(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// @brief Per-thread trilinear sampling of a VolumeData (BoxSampler over a cached accessor).
+class VolumeSampler {
+ public:
+  explicit VolumeSampler(const VolumeData& volume);
+  ~VolumeSampler();
+  VolumeSampler(const VolumeSampler&) = delete;
+  VolumeSampler& operator=(const VolumeSampler&) = delete;
+
+  /// The trilinear interpolant at data (index) coordinates; 0 outside the active voxels.
+  double sample(const Vec3d& index);
+  /// Value and the exact gradient of the trilinear interpolant (per index unit).
+  ValueGradient sampleGradient(const Vec3d& index);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pbvo

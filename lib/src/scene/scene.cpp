@@ -1,0 +1,277 @@
+// Scene evaluation: the CVG operators over the node DAG, terminal objects and their sources.
+#include <functional>
+
+#include "pbvo/error.hpp"
+#include "scene_impl.hpp"
+
+namespace pbvo {
+
+SceneCounters& SceneCounters::operator+=(const SceneCounters& o) {
+  samples += o.samples;
+  nodeVisits += o.nodeVisits;
+  boxSkips += o.boxSkips;
+  terminalEvaluations += o.terminalEvaluations;
+  colorEvaluations += o.colorEvaluations;
+  pointQueries += o.pointQueries;
+  candidates += o.candidates;
+  influences += o.influences;
+  return *this;
+}
+
+namespace {
+
+struct PointScratch final : SourceScratch {
+  QueryContext query;
+  std::uint64_t influences = 0;
+};
+
+class PointSource final : public Source {
+ public:
+  PointSource(std::shared_ptr<const InfluenceIndex> index, const Kernel& kernel, const Blend& blend)
+      : field_(std::move(index), kernel, blend) {}
+  const Box3d& dataBox() const override { return field_.index().points().domain(); }
+  Box3d defaultWorldBox() const override { return dataBox(); }
+  double smallestFeature() const override { return field_.index().points().minRadius(); }
+  std::unique_ptr<SourceScratch> makeScratch() const override {
+    return std::make_unique<PointScratch>();
+  }
+  Value evaluate(const Vec3d& d, bool gradient, bool color, SourceScratch* scratch) const override {
+    auto& ps = *static_cast<PointScratch*>(scratch);
+    const PointField::Sample s = field_.sample(d, ps.query, gradient, color);
+    ps.influences += ps.query.result.size();
+    return {s.value, s.gradient, s.color};
+  }
+
+ private:
+  PointField field_;
+};
+
+struct VolumeScratch final : SourceScratch {
+  explicit VolumeScratch(const VolumeData& v) : sampler(v) {}
+  VolumeSampler sampler;
+};
+
+class VolumeSource final : public Source {
+ public:
+  explicit VolumeSource(std::shared_ptr<const VolumeData> v) : volume_(std::move(v)) {}
+  const Box3d& dataBox() const override { return volume_->indexDomain(); }
+  Box3d defaultWorldBox() const override {
+    const Box3d& d = volume_->indexDomain();
+    const Vec3d vs = volume_->voxelSize();
+    return Box3d{{d.lo.x * vs.x, d.lo.y * vs.y, d.lo.z * vs.z},
+                 {d.hi.x * vs.x, d.hi.y * vs.y, d.hi.z * vs.z}};
+  }
+  double smallestFeature() const override { return 1.0; }
+  std::unique_ptr<SourceScratch> makeScratch() const override {
+    return std::make_unique<VolumeScratch>(*volume_);
+  }
+  Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch* scratch) const override {
+    VolumeSampler& s = static_cast<VolumeScratch*>(scratch)->sampler;
+    if (!gradient) return {s.sample(d), {}, {}};
+    const ValueGradient vg = s.sampleGradient(d);
+    return {vg.value, vg.gradient, {}};
+  }
+
+ private:
+  std::shared_ptr<const VolumeData> volume_;
+};
+
+class ProceduralSource final : public Source {
+ public:
+  explicit ProceduralSource(const ProceduralField& f) : field_(f) {}
+  const Box3d& dataBox() const override { return unit_; }
+  Box3d defaultWorldBox() const override { return unit_; }
+  double smallestFeature() const override { return 1.0 / 256.0; }
+  Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch*) const override {
+    if (!gradient) return {field_.value(d), {}, {}};
+    const ValueGradient vg = field_.valueGradient(d);
+    return {vg.value, vg.gradient, {}};
+  }
+
+ private:
+  ProceduralField field_;
+  Box3d unit_ = unitBox();
+};
+
+VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags,
+                              SceneContext::Impl& ctx) {
+  const bool wantColor = flags & kEvalColor, wantGradient = flags & kEvalGradient;
+  const bool perPoint = wantColor && n.color.kind == ColorSpec::Kind::PerPoint;
+  ++ctx.counters.terminalEvaluations;
+  if (wantColor) ++ctx.counters.colorEvaluations;
+  const Vec3d d = n.worldToData.apply(p);
+  const Source::Value f =
+      n.source->evaluate(d, wantGradient, perPoint, ctx.scratch[n.source->slot].get());
+  VolumeSample s;
+  double dOdF;
+  if (n.opacity) {
+    s.opacity = (*n.opacity)(f.value);
+    dOdF = wantGradient ? n.opacity->slope(f.value) : 0.0;
+  } else {
+    s.opacity = clamp01(f.value);
+    dOdF = f.value > 0.0 && f.value < 1.0 ? 1.0 : 0.0;
+  }
+  if (wantGradient) {
+    const Vec3d& k = n.worldToData.scale();  // ∂d/∂p per axis
+    s.gradient = Vec3d{f.gradient.x * k.x, f.gradient.y * k.y, f.gradient.z * k.z} * dOdF;
+  }
+  if (wantColor) {
+    switch (n.color.kind) {
+      case ColorSpec::Kind::Constant:
+        s.color = n.color.constant;
+        break;
+      case ColorSpec::Kind::Transfer:
+        s.color = (*n.color.transfer)(f.value);
+        break;
+      case ColorSpec::Kind::PerPoint:
+        s.color = f.color;
+        break;
+    }
+  }
+  return s;
+}
+
+// Evaluates node n at p (in n's parent frame). `present` is false when p lies outside n's box.
+VolumeSample evaluateNode(const SceneNode& n, const Vec3d& parentP, unsigned flags,
+                          SceneContext::Impl& ctx, bool& present) {
+  const Vec3d p = n.transformed ? n.fromParent.apply(parentP) : parentP;
+  if (!n.localBox.contains(p)) {
+    ++ctx.counters.boxSkips;
+    present = false;
+    return {};
+  }
+  ++ctx.counters.nodeVisits;
+  present = true;
+  VolumeSample s;
+  bool childPresent = false;
+  switch (n.kind) {
+    case SceneNode::Kind::Terminal:
+      s = evaluateTerminal(n, p, flags, ctx);
+      break;
+    case SceneNode::Kind::Group:
+      s = evaluateNode(*n.children[0], p, flags, ctx, present);
+      break;
+    case SceneNode::Kind::Union:
+    case SceneNode::Kind::Blend: {
+      present = false;
+      for (const SceneNode* c : n.children) {
+        const VolumeSample v = evaluateNode(*c, p, flags, ctx, childPresent);
+        if (!childPresent) continue;  // an absent operand leaves the other one
+        s = !present ? v : (n.kind == SceneNode::Kind::Union ? cvgUnion(s, v) : cvgBlend(s, v));
+        present = true;
+      }
+      break;
+    }
+    case SceneNode::Kind::Intersection:
+      for (std::size_t i = 0; i < n.children.size(); ++i) {
+        const VolumeSample v = evaluateNode(*n.children[i], p, flags, ctx, childPresent);
+        if (!childPresent) {  // intersection with an absent operand is empty
+          present = false;
+          return {};
+        }
+        s = i == 0 ? v : cvgIntersection(s, v);
+      }
+      break;
+    case SceneNode::Kind::Difference: {
+      s = evaluateNode(*n.children[0], p, flags, ctx, present);
+      if (!present || s.opacity == 0.0) break;  // nothing left to subtract from
+      // The subtrahend's colour is never used.
+      const VolumeSample b =
+          evaluateNode(*n.children[1], p, flags & ~kEvalColor, ctx, childPresent);
+      if (childPresent) s = cvgDifference(s, b);
+      break;
+    }
+  }
+  if (!present) return {};
+  if (n.transformed && (flags & kEvalGradient))
+    s.gradient = n.fromParent.applyLinearTransposed(s.gradient);
+  return s;
+}
+
+}  // namespace
+
+std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> index,
+                                        const Kernel& kernel, const Blend& blend) {
+  return std::make_unique<PointSource>(std::move(index), kernel, blend);
+}
+std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume) {
+  return std::make_unique<VolumeSource>(std::move(volume));
+}
+std::unique_ptr<Source> makeProceduralSource(const ProceduralField& field) {
+  return std::make_unique<ProceduralSource>(field);
+}
+
+SceneContext::SceneContext(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+SceneContext::~SceneContext() = default;
+
+SceneCounters SceneContext::counters() const {
+  SceneCounters c = impl_->counters;
+  for (const SourceScratch* s : impl_->pointScratch) {
+    const auto& p = *static_cast<const PointScratch*>(s);
+    c.pointQueries += p.query.queries;
+    c.candidates += p.query.candidates;
+    c.influences += p.influences;
+  }
+  return c;
+}
+
+Scene::Scene(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Scene::~Scene() = default;
+
+VolumeSample Scene::evaluate(const Vec3d& world, unsigned flags, SceneContext& ctx) const {
+  ++ctx.impl_->counters.samples;
+  if (!impl_->root) return {};
+  bool present = false;
+  return evaluateNode(*impl_->root, world, flags, *ctx.impl_, present);
+}
+
+std::unique_ptr<SceneContext> Scene::makeContext() const {
+  auto impl = std::make_unique<SceneContext::Impl>();
+  impl->scratch.resize(impl_->sources.size());
+  for (const auto& s : impl_->sources) {
+    impl->scratch[s->slot] = s->makeScratch();
+    if (dynamic_cast<PointScratch*>(impl->scratch[s->slot].get()))
+      impl->pointScratch.push_back(impl->scratch[s->slot].get());
+  }
+  return std::unique_ptr<SceneContext>(new SceneContext(std::move(impl)));
+}
+
+Box3d Scene::bounds() const {
+  return impl_->root ? impl_->root->parentBox : Box3d{};
+}
+double Scene::smallestFeature() const {
+  return impl_->smallestFeature;
+}
+const CameraSpec& Scene::camera() const {
+  return impl_->camera;
+}
+const RenderSpec& Scene::render() const {
+  return impl_->render;
+}
+const SceneStats& Scene::stats() const {
+  return impl_->stats;
+}
+const std::string& Scene::path() const {
+  return impl_->path;
+}
+
+std::vector<TerminalInstance> Scene::terminalInstances() const {
+  std::vector<TerminalInstance> out;
+  constexpr std::size_t kMaxInstances = 1000000;
+  std::function<void(const SceneNode&, const Affine3&)> walk = [&](const SceneNode& n,
+                                                                   const Affine3& parentToWorld) {
+    const Affine3 toWorld = n.transformed ? parentToWorld * n.toParent : parentToWorld;
+    if (n.kind == SceneNode::Kind::Terminal) {
+      if (out.size() >= kMaxInstances)
+        throw Error("scene: more than " + std::to_string(kMaxInstances) + " terminal instances");
+      out.push_back({n.name, n.localBox, toWorld});
+      return;
+    }
+    for (const SceneNode* c : n.children)
+      walk(*c, toWorld);
+  };
+  if (impl_->root) walk(*impl_->root, Affine3{});
+  return out;
+}
+
+}  // namespace pbvo

@@ -1,0 +1,106 @@
+#include "term.hpp"
+
+#include <cctype>
+
+namespace pbvo::detail {
+
+namespace {
+
+class Parser {
+ public:
+  Parser(const std::string& text, const FileLoc& start) : s_(text), start_(start) {}
+
+  Term parse() {
+    Term t = term();
+    skipSpace();
+    if (pos_ != s_.size()) fail("unexpected '" + std::string(1, s_[pos_]) + "' after the term");
+    return t;
+  }
+
+ private:
+  FileLoc at(std::size_t pos) const {
+    // Terms are single-line scalars; columns count from the scalar's first character.
+    FileLoc l = start_;
+    if (l.column > 0) l.column += static_cast<int>(pos);
+    return l;
+  }
+  [[noreturn]] void fail(const std::string& message) const { throw Error(at(pos_), message); }
+
+  void skipSpace() {
+    while (pos_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[pos_])))
+      ++pos_;
+  }
+
+  static bool identChar(char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+  }
+
+  Term term() {
+    skipSpace();
+    const std::size_t begin = pos_;
+    if (pos_ >= s_.size()) fail("expected an object id or an operator");
+    if (!(std::isalpha(static_cast<unsigned char>(s_[pos_])) || s_[pos_] == '_'))
+      fail("expected an object id or an operator, got '" + std::string(1, s_[pos_]) + "'");
+    while (pos_ < s_.size() && identChar(s_[pos_]))
+      ++pos_;
+    Term t;
+    t.id = s_.substr(begin, pos_ - begin);
+    t.loc = at(begin);
+    skipSpace();
+    if (pos_ >= s_.size() || s_[pos_] != '(') return t;  // a reference
+    if (t.id == "union")
+      t.kind = Term::Kind::Union;
+    else if (t.id == "intersection")
+      t.kind = Term::Kind::Intersection;
+    else if (t.id == "difference")
+      t.kind = Term::Kind::Difference;
+    else if (t.id == "blend")
+      t.kind = Term::Kind::Blend;
+    else {
+      pos_ = begin;
+      fail("unknown operator '" + t.id + "' (expected union, intersection, difference or blend)");
+    }
+    ++pos_;  // '('
+    for (;;) {
+      t.operands.push_back(term());
+      skipSpace();
+      if (pos_ < s_.size() && s_[pos_] == ',') {
+        ++pos_;
+        continue;
+      }
+      if (pos_ < s_.size() && s_[pos_] == ')') {
+        ++pos_;
+        break;
+      }
+      fail(pos_ < s_.size() ? "expected ',' or ')', got '" + std::string(1, s_[pos_]) + "'"
+                            : "missing ')'");
+    }
+    const std::size_t n = t.operands.size();
+    if (t.kind == Term::Kind::Difference && n != 2)
+      throw Error(t.loc, "difference takes exactly 2 operands, got " + std::to_string(n));
+    if (n < 2) throw Error(t.loc, t.id + " takes at least 2 operands, got " + std::to_string(n));
+    t.id.clear();
+    return t;
+  }
+
+  const std::string& s_;
+  FileLoc start_;
+  std::size_t pos_ = 0;
+};
+
+}  // namespace
+
+Term parseTerm(const std::string& text, const FileLoc& start) {
+  return Parser(text, start).parse();
+}
+
+void collectRefs(const Term& t, std::vector<const Term*>& out) {
+  if (t.kind == Term::Kind::Ref) {
+    out.push_back(&t);
+    return;
+  }
+  for (const Term& o : t.operands)
+    collectRefs(o, out);
+}
+
+}  // namespace pbvo::detail

@@ -1,0 +1,207 @@
+#include "yaml_reader.hpp"
+
+#include <cmath>
+
+#include "pbvo/format.hpp"
+
+namespace pbvo::detail {
+
+namespace {
+
+std::size_t editDistance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j)
+    prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] =
+          std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string kindOf(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Map:
+      return "a map";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Scalar:
+      return "'" + n.Scalar() + "'";
+    case YAML::NodeType::Null:
+      return "nothing";
+    default:
+      return "an undefined value";
+  }
+}
+
+}  // namespace
+
+std::string closest(const std::string& word, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t bestDistance = 3;
+  for (const std::string& c : candidates) {
+    const std::size_t d = editDistance(word, c);
+    if (d < bestDistance) bestDistance = d, best = c;
+  }
+  return best;
+}
+
+FileLoc YamlReader::loc(const YAML::Node& n) const {
+  const YAML::Mark m = n.Mark();
+  if (m.is_null()) return FileLoc{file_};
+  return FileLoc{file_, m.line + 1, m.column + 1};
+}
+
+void YamlReader::error(const FileLoc& where, const std::string& message) {
+  errors_.emplace_back(where, message);
+}
+
+void YamlReader::throwIfFailed() const {
+  if (!errors_.empty()) throw ErrorList(errors_);
+}
+
+std::optional<double> YamlReader::number(const YAML::Node& n, const std::string& what) {
+  double v = 0;
+  if (!n.IsScalar() || !parseDouble(n.Scalar(), v)) {
+    error(n, what + " must be a finite number, got " + kindOf(n));
+    return std::nullopt;
+  }
+  return v;
+}
+
+std::optional<double> YamlReader::numberIn(const YAML::Node& n, const std::string& what, double lo,
+                                           double hi, bool loOpen, bool hiOpen) {
+  const auto v = number(n, what);
+  if (!v) return v;
+  const bool ok = (loOpen ? *v > lo : *v >= lo) && (hiOpen ? *v < hi : *v <= hi);
+  if (!ok) {
+    std::string range = std::string(loOpen ? "(" : "[") + formatDouble(lo) + ", " +
+                        (std::isinf(hi) ? "inf" : formatDouble(hi)) + (hiOpen ? ")" : "]");
+    error(n, what + " must be in " + range + ", got " + formatDouble(*v));
+    return std::nullopt;
+  }
+  return v;
+}
+
+std::optional<long long> YamlReader::integerIn(const YAML::Node& n, const std::string& what,
+                                               long long lo, long long hi) {
+  const auto v = number(n, what);
+  if (!v) return std::nullopt;
+  if (*v != std::floor(*v) || *v < static_cast<double>(lo) || *v > static_cast<double>(hi)) {
+    error(n, what + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                 "], got " + formatDouble(*v));
+    return std::nullopt;
+  }
+  return static_cast<long long>(*v);
+}
+
+std::optional<std::string> YamlReader::string(const YAML::Node& n, const std::string& what) {
+  if (!n.IsScalar()) {
+    error(n, what + " must be a string, got " + kindOf(n));
+    return std::nullopt;
+  }
+  return n.Scalar();
+}
+
+std::optional<bool> YamlReader::boolean(const YAML::Node& n, const std::string& what) {
+  if (n.IsScalar()) {
+    const std::string& s = n.Scalar();
+    if (s == "true" || s == "on" || s == "yes") return true;
+    if (s == "false" || s == "off" || s == "no") return false;
+  }
+  error(n, what + " must be true or false, got " + kindOf(n));
+  return std::nullopt;
+}
+
+std::optional<Vec3d> YamlReader::vec3(const YAML::Node& n, const std::string& what) {
+  if (!n.IsSequence() || n.size() != 3) {
+    error(n, what + " must be a list of 3 numbers, got " + kindOf(n));
+    return std::nullopt;
+  }
+  Vec3d v;
+  for (int a = 0; a < 3; ++a) {
+    const auto x = number(n[static_cast<std::size_t>(a)], what + "[" + std::to_string(a) + "]");
+    if (!x) return std::nullopt;
+    v[a] = *x;
+  }
+  return v;
+}
+
+std::optional<std::vector<std::vector<double>>> YamlReader::rows(const YAML::Node& n,
+                                                                 const std::string& what,
+                                                                 std::size_t width) {
+  if (!n.IsSequence() || n.size() == 0) {
+    error(n, what + " must be a non-empty list of [" + std::to_string(width) + " numbers], got " +
+                 kindOf(n));
+    return std::nullopt;
+  }
+  std::vector<std::vector<double>> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const YAML::Node row = n[i];
+    if (!row.IsSequence() || row.size() != width) {
+      error(row, what + " entry " + std::to_string(i) + " must be a list of " +
+                     std::to_string(width) + " numbers, got " + kindOf(row));
+      return std::nullopt;
+    }
+    std::vector<double> r;
+    for (std::size_t k = 0; k < width; ++k) {
+      const auto v = number(row[k], what + " entry " + std::to_string(i));
+      if (!v) return std::nullopt;
+      r.push_back(*v);
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+MapReader::MapReader(YamlReader& r, const YAML::Node& map, std::string what)
+    : r_(r), map_(map), what_(std::move(what)) {
+  if (!map.IsMap()) {
+    r_.error(map, what_ + " must be a map of key: value, got " + kindOf(map));
+    return;
+  }
+  valid_ = true;
+  std::set<std::string> seen;
+  for (auto it = map.begin(); it != map.end(); ++it) {
+    const std::string key = it->first.Scalar();
+    if (!seen.insert(key).second) r_.error(it->first, what_ + ": key '" + key + "' given twice");
+  }
+}
+
+bool MapReader::has(const std::string& key) const {
+  return valid_ && map_[key].IsDefined();
+}
+
+YAML::Node MapReader::get(const std::string& key) {
+  asked_.insert(key);
+  if (!valid_) return YAML::Node(YAML::NodeType::Undefined);
+  for (auto it = map_.begin(); it != map_.end(); ++it)
+    if (it->first.Scalar() == key) return it->second;
+  return YAML::Node(YAML::NodeType::Undefined);
+}
+
+YAML::Node MapReader::require(const std::string& key) {
+  YAML::Node n = get(key);
+  if (valid_ && !n.IsDefined()) r_.error(map_, what_ + ": missing required key '" + key + "'");
+  return n;
+}
+
+void MapReader::finish() {
+  if (!valid_) return;
+  for (auto it = map_.begin(); it != map_.end(); ++it) {
+    const std::string key = it->first.Scalar();
+    if (asked_.count(key)) continue;
+    const std::string best = closest(key, std::vector<std::string>(asked_.begin(), asked_.end()));
+    std::string accepted;
+    for (const std::string& k : asked_)
+      accepted += (accepted.empty() ? "" : ", ") + k;
+    r_.error(it->first, "unknown key '" + key + "' in " + what_ +
+                            (best.empty() ? "" : " (did you mean '" + best + "'?)") +
+                            " (accepted: " + accepted + ")");
+  }
+}
+
+}  // namespace pbvo::detail

@@ -1,0 +1,7 @@
+# expect: 6:14: object 's': opacity transfer function: control point 1: value 2 outside [0, 1]
+objects:
+  s:
+    type: procedural
+    field: sphere
+    opacity: [[0, 0], [1, 2]]
+scene: s

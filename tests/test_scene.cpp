@@ -1,0 +1,313 @@
+// CVG scenes: the issue's example scene, DAG sharing, reachability, operator short-circuits,
+// transforms, colours and gradients, and the malformed scene files of tests/scenes/bad.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "pbvo/pbvo.hpp"
+#include "pbvo/scene.hpp"
+#include "pbvo/volume.hpp"
+#include "test_data.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using pbvo::Vec3d;
+
+std::string dataDir() {
+  return (fs::path(PBVO_SOURCE_DIR) / "data").string();
+}
+
+// Writes a scene file into `dir`; "DATA" in the text becomes the project's data folder.
+std::string writeScene(const fs::path& dir, const std::string& name, std::string text) {
+  for (auto p = text.find("DATA"); p != std::string::npos; p = text.find("DATA"))
+    text.replace(p, 4, dataDir());
+  const fs::path path = dir / name;
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+pbvo::VolumeSample at(const pbvo::Scene& s, const Vec3d& p, unsigned flags = pbvo::kEvalColor) {
+  auto ctx = s.makeContext();
+  return s.evaluate(p, flags, *ctx);
+}
+
+// Checks the example's union(hollow, hollow2, head) on a grid over the head's box against the
+// volume sampled independently; returns the number of failures.
+int expectUnionWithVolume(const pbvo::Scene& scene, const pbvo::VolumeData& volume,
+                          const pbvo::TransferFunction& tf) {
+  const pbvo::Box3d box{{-0.09, 0.03, -0.06}, {0.06, 0.19, 0.06}};
+  const pbvo::BoxMap map(box, volume.indexDomain());
+  pbvo::VolumeSampler sampler(volume);
+  auto ctx = scene.makeContext();
+  int failures = 0, headWins = 0;
+  for (int i = 0; i <= 10; ++i)
+    for (int j = 0; j <= 10; ++j)
+      for (int k = 0; k <= 10; ++k) {
+        const Vec3d q = box.lo + Vec3d{i * 0.015, j * 0.016, k * 0.012};
+        const double ref = tf(sampler.sample(map.apply(q)));
+        const pbvo::VolumeSample v = scene.evaluate(q, pbvo::kEvalColor, *ctx);
+        if (v.opacity < ref) ++failures;
+        if (v.color == pbvo::Rgbd{0.9, 0.9, 0.9}) {
+          failures += v.opacity != ref;
+          headWins += ref > 0;
+        }
+      }
+  EXPECT_GT(headWins, 100);
+  return failures;
+}
+
+TEST(Scene, TheIssueExampleLoadsAndProbes) {
+  ASSERT_FALSE(pbvo::test::bunnyPath().empty());
+  ASSERT_FALSE(pbvo::test::dataFile("mri/ch2.nii.gz").empty());
+  const auto scene =
+      pbvo::Scene::load((fs::path(PBVO_SOURCE_DIR) / "scenes" / "example.yaml").string());
+  const pbvo::SceneStats& st = scene->stats();
+  EXPECT_EQ(st.files.size(), 2u);  // the bunny and the head, once each
+  EXPECT_EQ(st.indexes.size(), 1u);
+  EXPECT_EQ(st.terminalInstances, 5u);  // (bunny, cyl) twice, head once
+  EXPECT_TRUE(st.unreachable.empty());
+  EXPECT_EQ(scene->camera().fov, 30);
+  EXPECT_EQ(scene->render().step, 0.0005);
+
+  // A bunny point: inside the hollowed bunny, away from the cylinder: O = V = 1 (w_sum > 1).
+  const Vec3d p{-0.0378297, 0.12794, 0.00447467};
+  pbvo::VolumeSample s = at(*scene, p);
+  EXPECT_EQ(s.opacity, 1.0);
+  EXPECT_EQ(s.color, (pbvo::Rgbd{0.9, 0.75, 0.6}));
+  // The same point of the translated copy (hollow2, +0.2 in x).
+  s = at(*scene, p + Vec3d{0.2, 0, 0});
+  EXPECT_EQ(s.opacity, 1.0);
+  EXPECT_EQ(s.color, (pbvo::Rgbd{0.9, 0.75, 0.6}));
+
+  // In the head's box: union = max, so O >= TF(trilinear(ch2)) at the mapped position, with
+  // equality (and the head's colour) wherever the head is the more opaque operand.
+  const auto head = pbvo::VolumeData::load(pbvo::test::dataFile("mri/ch2.nii.gz"));
+  EXPECT_EQ(
+      expectUnionWithVolume(*scene, *head, pbvo::TransferFunction({{0, 0}, {60, 0}, {120, 1}})), 0);
+  EXPECT_EQ(at(*scene, {5, 5, 5}).opacity, 0.0);
+}
+
+TEST(Scene, TheExampleWithTheCtSkullInPlaceOfTheHead) {
+  const auto dir = pbvo::test::scratchDir("scene-skull");
+  ASSERT_FALSE(pbvo::test::dataFile("cgal/images/skull_2.9.inr").empty());
+  std::ifstream is(fs::path(PBVO_SOURCE_DIR) / "scenes" / "example.yaml");
+  std::string text((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+  text = std::regex_replace(text, std::regex("data_path: \\[\\.\\./data\\]"), "data_path: [DATA]");
+  text = std::regex_replace(text, std::regex("file: mri/ch2.nii.gz"),
+                            "file: cgal/images/skull_2.9.inr");
+  text =
+      std::regex_replace(text, std::regex("opacity: \\[\\[0, 0\\], \\[60, 0\\], \\[120, 1\\]\\]"),
+                         "opacity: [[0, 0], [1.5, 0], [3, 1]]");
+  const auto scene = pbvo::Scene::load(writeScene(dir, "skull.yaml", text));
+  EXPECT_EQ(scene->stats().files.size(), 2u);
+  EXPECT_EQ(scene->stats().files[1].kind, "volume");
+  EXPECT_EQ(
+      scene->stats().files[1].elements,
+      pbvo::VolumeData::load(pbvo::test::dataFile("cgal/images/skull_2.9.inr"))->activeVoxels());
+  const auto skull = pbvo::VolumeData::load(pbvo::test::dataFile("cgal/images/skull_2.9.inr"));
+  EXPECT_EQ(
+      expectUnionWithVolume(*scene, *skull, pbvo::TransferFunction({{0, 0}, {1.5, 0}, {3, 1}})), 0);
+}
+
+TEST(Scene, FourInstancesShareOneLoadAndOneIndex) {
+  const auto dir = pbvo::test::scratchDir("scene-dag");
+  const std::string path = writeScene(dir, "four.yaml", R"(
+data_path: [DATA]
+objects:
+  bunny:
+    type: points
+    file: stanford-bunny/bun_zipper.ply
+    radius: {from: confidence, map: [0, 1, 0.002, 0.006]}
+    index: {name: octree, hmax: 7, pmax: 10}
+  b1: {type: cvg, term: bunny, transform: {translate: [0.3, 0, 0]}}
+  b2: {type: cvg, term: bunny, transform: {translate: [0.6, 0, 0]}}
+  b3: {type: cvg, term: bunny, transform: {rotate: {axis: [0, 1, 0], degrees: 90}, translate: [1, 0, 0]}}
+scene: union(bunny, b1, b2, b3)
+)");
+  const auto scene = pbvo::Scene::load(path);
+  const pbvo::SceneStats& st = scene->stats();
+  ASSERT_EQ(st.files.size(), 1u);
+  EXPECT_EQ(st.files[0].elements, 35947u);
+  EXPECT_EQ(st.indexes.size(), 1u);
+  EXPECT_EQ(st.terminalInstances, 4u);
+  EXPECT_EQ(scene->terminalInstances().size(), 4u);
+  const Vec3d p{-0.0378297, 0.12794, 0.00447467};
+  auto ctx = scene->makeContext();
+  for (const Vec3d q : {p, p + Vec3d{0.3, 0, 0}, p + Vec3d{0.6, 0, 0}, Vec3d{p.z + 1, p.y, -p.x}})
+    EXPECT_EQ(scene->evaluate(q, pbvo::kEvalOpacity, *ctx).opacity, 1.0);
+  EXPECT_EQ(ctx->counters().pointQueries,
+            4u);  // one point evaluation per sample: boxes skip the rest
+}
+
+TEST(Scene, UnreachableObjectsAreNotLoaded) {
+  const auto dir = pbvo::test::scratchDir("scene-unreachable");
+  const std::string path = writeScene(dir, "u.yaml", R"(
+data_path: [DATA]
+objects:
+  s: {type: procedural, field: sphere}
+  ghost: {type: points, file: stanford-bunny/bun_zipper.ply, radius: 0.004}
+  missing: {type: volume, file: does-not-exist.nii.gz}
+scene: s
+)");
+  const auto scene = pbvo::Scene::load(path);
+  const pbvo::SceneStats& st = scene->stats();
+  EXPECT_TRUE(st.files.empty());
+  EXPECT_TRUE(st.indexes.empty());
+  EXPECT_EQ(st.unreachable, (std::vector<std::string>{"ghost", "missing"}));
+  ASSERT_EQ(st.warnings.size(), 2u);
+  EXPECT_NE(st.warnings[0].find("object 'ghost' is not reachable"), std::string::npos);
+}
+
+TEST(Scene, OperatorsShortCircuitOnBoxes) {
+  const auto dir = pbvo::test::scratchDir("scene-ops");
+  auto load = [&](const std::string& term) {
+    return pbvo::Scene::load(writeScene(dir, "ops.yaml", R"(
+objects:
+  a: {type: procedural, field: constant, value: 0.6, bbox: [[0, 0, 0], [2, 2, 2]], color: [1, 0, 0]}
+  b: {type: procedural, field: constant, value: 0.3, bbox: [[1, 1, 1], [3, 3, 3]], color: [0, 0, 1]}
+scene: )" + term + "\n"));
+  };
+  const Vec3d onlyA{0.5, 0.5, 0.5}, both{1.5, 1.5, 1.5}, onlyB{2.5, 2.5, 2.5}, none{5, 5, 5};
+  auto u = load("union(a, b)");
+  EXPECT_EQ(at(*u, onlyA), (pbvo::VolumeSample{0.6, {1, 0, 0}, {}}));
+  EXPECT_EQ(at(*u, both), (pbvo::VolumeSample{0.6, {1, 0, 0}, {}}));
+  EXPECT_EQ(at(*u, onlyB), (pbvo::VolumeSample{0.3, {0, 0, 1}, {}}));  // absent a: b
+  EXPECT_EQ(at(*u, none), pbvo::VolumeSample{});
+  EXPECT_EQ(u->bounds(), (pbvo::Box3d{{0, 0, 0}, {3, 3, 3}}));
+  auto i = load("intersection(a, b)");
+  EXPECT_EQ(at(*i, both), (pbvo::VolumeSample{0.3, {1, 0, 0}, {}}));  // min, SELECT colour
+  EXPECT_EQ(at(*i, onlyA), pbvo::VolumeSample{});                     // absent b: empty
+  EXPECT_EQ(i->bounds(), (pbvo::Box3d{{1, 1, 1}, {2, 2, 2}}));
+  auto d = load("difference(a, b)");
+  EXPECT_NEAR(at(*d, both).opacity, 0.3, 1e-15);
+  EXPECT_EQ(at(*d, both).color, (pbvo::Rgbd{1, 0, 0}));
+  EXPECT_EQ(at(*d, onlyA), (pbvo::VolumeSample{0.6, {1, 0, 0}, {}}));  // absent subtrahend: minuend
+  EXPECT_EQ(at(*d, onlyB), pbvo::VolumeSample{});
+  EXPECT_EQ(d->bounds(), (pbvo::Box3d{{0, 0, 0}, {2, 2, 2}}));
+  auto bl = load("blend(a, b, a)");  // n-ary, folded left
+  const pbvo::VolumeSample s = at(*bl, both);
+  EXPECT_EQ(s.opacity, 1.0);  // min(1, 0.6 + 0.3 + 0.6)
+  EXPECT_NEAR(s.color.r, (0.9 * (0.6 / 0.9) + 0.6) / 1.5,
+              1e-15);  // O_ab = 0.9, C_ab = (0.6 C_a + 0.3 C_b) / 0.9
+  EXPECT_EQ(at(*bl, onlyB), (pbvo::VolumeSample{0.3, {0, 0, 1}, {}}));
+  // Counters: outside a's box nothing below it is evaluated.
+  auto ctx = u->makeContext();
+  u->evaluate(onlyB, pbvo::kEvalOpacity, *ctx);
+  EXPECT_EQ(ctx->counters().terminalEvaluations, 1u);
+  EXPECT_EQ(ctx->counters().boxSkips, 1u);
+}
+
+TEST(Scene, TransformsBoxesAndGradients) {
+  const auto dir = pbvo::test::scratchDir("scene-xf");
+  const auto scene = pbvo::Scene::load(writeScene(dir, "xf.yaml", R"(
+objects:
+  s: {type: procedural, field: sphere, bbox: [[0, 0, 0], [2, 2, 2]]}
+  moved: {type: cvg, term: s, transform: {translate: [10, 0, 0]}}
+  turned:
+    type: cvg
+    term: s
+    transform: [{scale: [1, 2, 1]}, {rotate: {axis: [0, 0, 1], degrees: 90}}, {translate: [0, 20, 0]}]
+scene: union(moved, turned)
+)"));
+  // moved: centre at (11, 1, 1), radius 1 in world units (F = 1 - 2|x_n - c| with x_n = p/2).
+  EXPECT_EQ(at(*scene, {11, 1, 1}).opacity, 1.0);
+  EXPECT_DOUBLE_EQ(at(*scene, {11.5, 1, 1}).opacity, 0.5);
+  EXPECT_EQ(at(*scene, {1, 1, 1}).opacity, 0.0);
+  // turned: scale y by 2, rotate 90° about z (x -> y, y -> -x), then translate by (0, 20, 0):
+  // the centre (1, 1, 1) goes to (1, 2, 1) -> (-2, 1, 1) -> (-2, 21, 1).
+  EXPECT_NEAR(at(*scene, {-2, 21, 1}).opacity, 1.0, 1e-12);
+  EXPECT_NEAR(at(*scene, {-3, 21, 1}).opacity, 0.5,
+              1e-12);  // 1 along the stretched axis = 0.5 in x_n
+  EXPECT_NEAR(at(*scene, {-2, 21.5, 1}).opacity, 0.5, 1e-12);
+  // Gradients through the transforms against central differences.
+  auto ctx = scene->makeContext();
+  for (const Vec3d p : {Vec3d{11.3, 1.2, 0.9}, Vec3d{-2.4, 21.3, 1.2}}) {
+    const pbvo::VolumeSample g = scene->evaluate(p, pbvo::kEvalGradient, *ctx);
+    for (int a = 0; a < 3; ++a) {
+      Vec3d pp = p, pm = p;
+      pp[a] += 1e-6;
+      pm[a] -= 1e-6;
+      const double fd =
+          (scene->evaluate(pp, 0, *ctx).opacity - scene->evaluate(pm, 0, *ctx).opacity) / 2e-6;
+      EXPECT_NEAR(g.gradient[a], fd, 1e-6);
+    }
+  }
+}
+
+TEST(Scene, ColoursPerPointAndByTransferFunction) {
+  const auto dir = pbvo::test::scratchDir("scene-colour");
+  pbvo::writePointSetPly(
+      (dir / "two.ply").string(),
+      pbvo::PointSet({{0, 0, 0}, {1, 0, 0}}, {1, 1}, {1, 1}, {{1, 0, 0}, {0, 0, 1}}));
+  const auto scene = pbvo::Scene::load(writeScene(dir, "c.yaml", R"(
+objects:
+  p: {type: points, file: two.ply, radius: {from: radius}, kernel: sk97, color: per-point}
+  q:
+    type: points
+    file: two.ply
+    radius: {from: radius}
+    kernel: sk97
+    color: [[0, 0, 0, 0], [1, 1, 1, 1]]
+    transform: {translate: [0, 10, 0]}
+scene: union(p, q)
+)"));
+  // Two points of radius 1 at x = 0 and 1; at x = 0.25: u = 0.25 and 0.75.
+  const double w0 = std::pow(1 - 0.0625, 4), w1 = std::pow(1 - 0.5625, 4);
+  const pbvo::VolumeSample s = at(*scene, {0.25, 0, 0});
+  EXPECT_NEAR(s.opacity, w0 + w1, 1e-15);  // w_sum < 1, η = 1: V = S
+  EXPECT_NEAR(s.color.r, w0 / (w0 + w1), 1e-15);
+  EXPECT_NEAR(s.color.b, w1 / (w0 + w1), 1e-15);
+  const pbvo::VolumeSample t = at(*scene, {0.25, 10, 0});
+  EXPECT_NEAR(t.color.g, w0 + w1, 1e-15);      // grey ramp of V
+  EXPECT_EQ(scene->stats().files.size(), 2u);  // with and without colours: two point sets
+}
+
+TEST(Scene, JsonScenesLoadToo) {
+  const auto dir = pbvo::test::scratchDir("scene-json");
+  const auto scene = pbvo::Scene::load(writeScene(dir, "s.json", R"json({
+  "objects": {"s": {"type": "procedural", "field": "sphere"}, "c": {"type": "procedural", "field": "cylinder"}},
+  "scene": "intersection(s, c)",
+  "camera": {"type": "orthographic", "eye": [0.5, 0.5, 3], "at": [0.5, 0.5, 0.5], "view_height": 1.2}
+})json"));
+  EXPECT_EQ(scene->camera().type, pbvo::CameraSpec::Type::Orthographic);
+  EXPECT_DOUBLE_EQ(at(*scene, {0.5, 0.6, 0.5}).opacity, 0.8);
+}
+
+// Every file in tests/scenes/bad names the errors it must produce in "# expect: L:C: message".
+TEST(Scene, MalformedScenesReportFileLineColumn) {
+  const fs::path dir = fs::path(PBVO_SOURCE_DIR) / "tests" / "scenes" / "bad";
+  const auto scratch = pbvo::test::scratchDir("scene-bad");
+  std::ofstream(scratch / "pts.xyz") << "0 0 0\n";
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++files;
+    // Run from a copy beside pts.xyz so that only the intended error occurs.
+    const fs::path copy = scratch / entry.path().filename();
+    fs::copy_file(entry.path(), copy, fs::copy_options::overwrite_existing);
+    std::vector<std::string> expected;
+    std::ifstream is(copy);
+    for (std::string line; std::getline(is, line);)
+      if (line.rfind("# expect: ", 0) == 0)
+        expected.push_back(copy.string() + ":" + line.substr(10));
+    ASSERT_FALSE(expected.empty()) << entry.path();
+    try {
+      pbvo::Scene::load(copy.string());
+      ADD_FAILURE() << entry.path() << " loaded without error";
+    } catch (const pbvo::Error& e) {
+      const std::string what = e.what();
+      for (const std::string& x : expected)
+        EXPECT_NE(what.find(x), std::string::npos) << "expected: " << x << "\ngot:\n" << what;
+      EXPECT_EQ(static_cast<std::size_t>(std::count(what.begin(), what.end(), '\n')) + 1,
+                expected.size())
+          << what;
+    }
+  }
+  EXPECT_GE(files, 10);
+}
+
+}  // namespace
