@@ -7,6 +7,7 @@ add_library(pbvo SHARED
   src/error.cpp
   src/format.cpp
   src/generators.cpp
+  src/image.cpp
   src/influence.cpp
   src/kernel.cpp
   src/octree.cpp
@@ -14,6 +15,8 @@ add_library(pbvo SHARED
   src/point_io.cpp
   src/point_set.cpp
   src/procedural.cpp
+  src/render.cpp
+  src/scene/occupancy.cpp
   src/scene/scene.cpp
   src/scene/scene_load.cpp
   src/scene/term.cpp
@@ -33,7 +36,8 @@ target_compile_features(pbvo PUBLIC cxx_std_20)
 # No FMA contraction: every influence structure must round distance tests identically (math.hpp).
 target_compile_options(pbvo PRIVATE -Wall -Wextra -ffp-contract=off)
 # Public headers use only the standard library; the heavy dependencies stay private.
-target_link_libraries(pbvo PRIVATE TBB::tbb CGAL::CGAL OpenVDB::openvdb yaml-cpp pbvo_nifti2 ZLIB::ZLIB)
+target_link_libraries(pbvo PRIVATE TBB::tbb CGAL::CGAL OpenVDB::openvdb embree OpenImageIO::OpenImageIO
+  yaml-cpp pbvo_nifti2 ZLIB::ZLIB)
 set_target_properties(pbvo PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME pbvo

@@ -8,15 +8,17 @@ add_executable(pbvo_tests
   test_point_field.cpp
   test_point_io.cpp
   test_probe_cli.cpp
+  test_render.cpp
   test_scene.cpp
   test_volume.cpp
 )
 target_link_libraries(pbvo_tests PRIVATE pbvo::pbvo GTest::gtest GTest::gtest_main
-  nlohmann_json::nlohmann_json ZLIB::ZLIB)
+  nlohmann_json::nlohmann_json ZLIB::ZLIB OpenImageIO::OpenImageIO TBB::tbb)
 target_compile_options(pbvo_tests PRIVATE -Wall -Wextra)
 target_compile_definitions(pbvo_tests PRIVATE
   PBVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PBVO_BINARY_DIR="${PROJECT_BINARY_DIR}"
-  PBVO_PROBE_EXE="$<TARGET_FILE:pbvo-probe>")
-add_dependencies(pbvo_tests pbvo-probe)
+  PBVO_PROBE_EXE="$<TARGET_FILE:pbvo-probe>"
+  PBVO_RENDER_EXE="$<TARGET_FILE:cvg-render>")
+add_dependencies(pbvo_tests pbvo-probe cvg-render)
 gtest_discover_tests(pbvo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,2 +1,3 @@
 add_subdirectory(common)
+add_subdirectory(cvg-render)
 add_subdirectory(pbvo-probe)

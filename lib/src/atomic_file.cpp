@@ -15,11 +15,13 @@ namespace pbvo {
 
 namespace {
 
+// ".NAME.tmp-PID-N.EXT" beside `path`: hidden, unique, and with the same extension so that
+// writers choosing the format by extension still see it.
 std::string temporaryPathFor(const std::string& path) {
   static std::atomic<unsigned> counter{0};
   const std::filesystem::path p(path);
-  const std::string name = "." + p.filename().string() + ".tmp-" + std::to_string(::getpid()) +
-                           "-" + std::to_string(counter++);
+  const std::string name = "." + p.stem().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
+                           std::to_string(counter++) + p.extension().string();
   return (p.parent_path() / name).string();
 }
 
@@ -72,6 +74,18 @@ void writeFileAtomically(const std::string& path, const std::function<void(std::
       discardTemporary(tmp);
       throw Error(FileLoc{path}, "write failed (disk full?)");
     }
+  }
+  commitTemporary(tmp, path);
+}
+
+void writeFileViaTemporary(const std::string& path,
+                           const std::function<void(const std::string&)>& write) {
+  const std::string tmp = temporaryPathFor(path);
+  try {
+    write(tmp);
+  } catch (...) {
+    discardTemporary(tmp);
+    throw;
   }
   commitTemporary(tmp, path);
 }

@@ -17,4 +17,10 @@ namespace pbvo {
 void writeFileAtomically(const std::string& path, const std::function<void(std::ostream&)>& write,
                          bool binary = false);
 
+/// @brief For writers that need a file name (OpenImageIO, OpenVDB files): calls `write` with a
+/// temporary path in the folder of `path` that keeps its extension, then renames it onto `path`.
+/// On an exception the temporary file is removed and `path` is untouched.
+void writeFileViaTemporary(const std::string& path,
+                           const std::function<void(const std::string&)>& write);
+
 }  // namespace pbvo

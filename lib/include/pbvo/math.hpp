@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <utility>
 
 namespace pbvo {
 
@@ -101,6 +102,25 @@ inline double boxDistance2(const Vec3d& p, const Box3d& b) {
   const double cz = std::clamp(p.z, b.lo.z, b.hi.z);
   const double dx = cx - p.x, dy = cy - p.y, dz = cz - p.z;
   return dx * dx + dy * dy + dz * dz;
+}
+
+/// @brief Clips [t0, t1] to the parameters where the ray o + t d lies in the closed box b (slab
+/// test; axes with d = 0 are handled without dividing). @returns false when the clipped range is
+/// empty.
+inline bool clipRayToBox(const Box3d& b, const Vec3d& o, const Vec3d& d, double& t0, double& t1) {
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.0) {
+      if (o[a] < b.lo[a] || o[a] > b.hi[a]) return false;
+      continue;
+    }
+    const double inv = 1.0 / d[a];
+    double ta = (b.lo[a] - o[a]) * inv, tb = (b.hi[a] - o[a]) * inv;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    if (!(t0 <= t1)) return false;
+  }
+  return true;
 }
 
 }  // namespace pbvo

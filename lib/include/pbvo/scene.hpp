@@ -21,6 +21,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -56,6 +57,9 @@ struct RenderSpec {
   Rgbd background;                      ///< default black
   double iso = 0.95;                    ///< iso-surface threshold τ on O
   int tileSize = 16;
+  /// DVR: shade each sample with the headlight below (iso-surfaces are always shaded).
+  bool shading = false;
+  double ambient = 0.15, diffuse = 0.75, specular = 0.25, shininess = 32;
 };
 
 /// @brief Options for Scene::load.
@@ -124,6 +128,13 @@ struct TerminalInstance {
   std::string object;
   Box3d localBox;
   Affine3 toWorld;
+  /// Set for point objects whose opacity is 0 wherever no point influences (opacity(0) = 0) and
+  /// whose index knows its empty regions (the octree): emit(t0, t1) for the stretches of the ray
+  /// o + t d (in the instance's own frame) within [tmin, tmax] where points may influence. Outside
+  /// them the object contributes O = 0.
+  std::function<void(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
+                     const std::function<void(double, double)>& emit)>
+      occupied;
 };
 
 /// @brief A loaded CVG scene (see the file comment).

@@ -1,7 +1,9 @@
 // Scene evaluation: the CVG operators over the node DAG, terminal objects and their sources.
 #include <functional>
 
+#include "occupancy.hpp"
 #include "pbvo/error.hpp"
+#include "pbvo/octree.hpp"
 #include "scene_impl.hpp"
 
 namespace pbvo {
@@ -28,7 +30,10 @@ struct PointScratch final : SourceScratch {
 class PointSource final : public Source {
  public:
   PointSource(std::shared_ptr<const InfluenceIndex> index, const Kernel& kernel, const Blend& blend)
-      : field_(std::move(index), kernel, blend) {}
+      : field_(std::move(index), kernel, blend) {
+    if (const auto* octree = dynamic_cast<const Octree*>(&field_.index()))
+      occupancy_ = std::make_unique<OccupancyGrid>(*octree, kOccupancyResolution);
+  }
   const Box3d& dataBox() const override { return field_.index().points().domain(); }
   Box3d defaultWorldBox() const override { return dataBox(); }
   double smallestFeature() const override { return field_.index().points().minRadius(); }
@@ -41,9 +46,13 @@ class PointSource final : public Source {
     ps.influences += ps.query.result.size();
     return {s.value, s.gradient, s.color};
   }
+  const OccupancyGrid* occupancy() const override { return occupancy_.get(); }
 
  private:
+  // 64³ cells: a ray crosses at most ~200 of them, far fewer than the octree's 128³ leaves.
+  static constexpr int kOccupancyResolution = 64;
   PointField field_;
+  std::unique_ptr<OccupancyGrid> occupancy_;
 };
 
 struct VolumeScratch final : SourceScratch {
@@ -264,7 +273,18 @@ std::vector<TerminalInstance> Scene::terminalInstances() const {
     if (n.kind == SceneNode::Kind::Terminal) {
       if (out.size() >= kMaxInstances)
         throw Error("scene: more than " + std::to_string(kMaxInstances) + " terminal instances");
-      out.push_back({n.name, n.localBox, toWorld});
+      TerminalInstance inst{n.name, n.localBox, toWorld, {}};
+      const double emptyOpacity = n.opacity ? (*n.opacity)(0.0) : 0.0;
+      if (const OccupancyGrid* grid = n.source->occupancy(); grid && emptyOpacity == 0.0) {
+        const BoxMap map = n.worldToData;
+        inst.occupied = [grid, map](const Vec3d& o, const Vec3d& d, double tmin, double tmax,
+                                    const std::function<void(double, double)>& emit) {
+          const Vec3d& k = map.scale();
+          grid->forEachOccupiedSegment(map.apply(o), {d.x * k.x, d.y * k.y, d.z * k.z}, tmin, tmax,
+                                       emit);
+        };
+      }
+      out.push_back(std::move(inst));
       return;
     }
     for (const SceneNode* c : n.children)

@@ -15,6 +15,8 @@
 
 namespace pbvo {
 
+class OccupancyGrid;
+
 /// Per-thread state a source needs (an index query context, a volume accessor).
 struct SourceScratch {
   virtual ~SourceScratch() = default;
@@ -37,6 +39,8 @@ class Source {
   virtual std::unique_ptr<SourceScratch> makeScratch() const { return nullptr; }
   virtual Value evaluate(const Vec3d& d, bool gradient, bool color,
                          SourceScratch* scratch) const = 0;
+  /// Where a point source's points may influence (for skipping empty ray segments), else null.
+  virtual const OccupancyGrid* occupancy() const { return nullptr; }
   std::size_t slot = 0;  ///< index of this source's scratch in a SceneContext
 };
 

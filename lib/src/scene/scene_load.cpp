@@ -9,6 +9,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <tuple>
 #include <variant>
 
 #include "pbvo/format.hpp"
@@ -732,6 +733,14 @@ class SceneParser {
       if (const auto v = r_.vec3(x, "render: background")) s.background = {v->x, v->y, v->z};
     if (const YAML::Node x = m.get("iso"); x.IsDefined())
       if (const auto v = r_.numberIn(x, "render: iso", 0, 1, true, false)) s.iso = *v;
+    if (const YAML::Node x = m.get("shading"); x.IsDefined())
+      if (const auto v = r_.boolean(x, "render: shading")) s.shading = *v;
+    for (auto [key, out, hi] : {std::tuple{"ambient", &s.ambient, 1.0},
+                                {"diffuse", &s.diffuse, 1.0},
+                                {"specular", &s.specular, 1.0},
+                                {"shininess", &s.shininess, 1e4}})
+      if (const YAML::Node x = m.get(key); x.IsDefined())
+        if (const auto v = r_.numberIn(x, std::string("render: ") + key, 0, hi)) *out = *v;
     if (const YAML::Node x = m.get("tile"); x.IsDefined())
       if (const auto v = r_.integerIn(x, "render: tile", 1, 4096))
         s.tileSize = static_cast<int>(*v);

@@ -1,0 +1,95 @@
+/// @file render.hpp
+/// @brief Ray casting of CVG scenes (Chen 2005 section 5.1): direct volume rendering and direct
+/// iso-surface rendering, TBB-parallel over image tiles, with Embree traversal of the scene's
+/// terminal boxes.
+///
+/// Rays and samples. One ray per pixel centre (or per stratum centre of an s × s grid with
+/// spp = s²). Along each ray the samples lie on the lattice t_k = t_in + (k + ½)Δ, t_in the ray's
+/// entry into the scene's bounding box, up to its exit t_out; each sample stands for the segment
+/// [t_in + kΔ, t_in + (k+1)Δ] (the last one clipped at t_out).
+///
+/// Skipping. An Embree scene holds one user-geometry box per terminal instance (oriented boxes,
+/// tested exactly in the instance's frame); per ray every box interval is collected, and inside a
+/// point object whose octree knows empty regions only the stretches through non-empty octree
+/// leaves are kept. Only lattice samples inside the union of these intervals (each padded by Δ)
+/// are evaluated: elsewhere every terminal is absent or has O = 0, hence so has the scene, and a
+/// sample with O = 0 changes nothing. Skipping therefore never moves a sample and the image is
+/// bit-identical with it switched off (RenderSettings::skip = false).
+///
+/// DVR: α = 1 - (1 - O)^(ℓ/Δ_ref) for a segment of length ℓ (α = 1 where O = 1), composited front
+/// to back with premultiplied colour, C += (1 - A) α c, A += (1 - A) α; the ray stops once
+/// A >= early_termination.
+///
+/// Iso: the first lattice sample with O >= τ brackets the crossing with its predecessor (or
+/// t_in), refined by bisection to |Δt| <= Δ·2⁻¹⁶. Depth = the hit's distance along the ray.
+///
+/// Shading (iso-surfaces, and DVR samples with render.shading): c (ambient + diffuse |N·L|) +
+/// specular |N·H|^shininess with a headlight (L = H = towards the eye) and N = -∇O normalised
+/// (analytic; at an iso hit where it vanishes, central differences; an unshaded DVR sample
+/// where it vanishes).
+///
+/// Determinism: every pixel depends only on its own rays, so images are bit-identical for any
+/// thread count and tile size.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+
+#include "pbvo/image.hpp"
+#include "pbvo/scene.hpp"
+
+namespace pbvo {
+
+/// @brief A ray o + t d with |d| = 1.
+struct Ray {
+  Vec3d origin, direction;
+};
+
+/// @brief Pinhole (perspective) or parallel (orthographic) camera from a CameraSpec.
+class Camera {
+ public:
+  /// @throws Error for a degenerate view (up parallel to the view direction).
+  explicit Camera(const CameraSpec& spec);
+  /// The ray through image position (px, py) in pixels from the top-left corner (pixel centres
+  /// at x + ½, y + ½).
+  Ray ray(double px, double py) const;
+
+ private:
+  CameraSpec spec_;
+  Vec3d forward_, right_, up_;
+  double halfHeight_ = 1, halfWidth_ = 1;
+};
+
+/// @brief How to render; the scene's camera and render sections are the defaults.
+struct RenderSettings {
+  CameraSpec camera;
+  RenderSpec render;
+  bool skip = true;  ///< Embree box intervals and empty octree segments (see the file comment)
+  /// Called with the fraction of tiles done, from worker threads (one call at a time).
+  std::function<void(double)> progress;
+  /// Refuse a render whose rays would take more lattice samples than this (a step far below
+  /// the scene's size).
+  std::uint64_t maxSamplesPerRay = std::uint64_t{1} << 24;
+
+  /// The scene's own camera and render settings.
+  static RenderSettings from(const Scene& scene);
+};
+
+/// @brief What a render did.
+struct RenderStats {
+  double seconds = 0;
+  double step = 0, referenceStep = 0;
+  bool stepFromScene = false;  ///< false: derived from the smallest feature
+  int tiles = 0, threads = 0;
+  std::uint64_t rays = 0;
+  std::uint64_t samples = 0;         ///< lattice samples evaluated
+  std::uint64_t samplesSkipped = 0;  ///< lattice samples not evaluated thanks to skipping
+  std::uint64_t refinements = 0;     ///< extra evaluations of iso bisection and shading
+  std::uint64_t intervals = 0;       ///< active intervals after merging
+  SceneCounters counters;
+};
+
+/// @brief Renders `scene`. @throws Error for invalid settings.
+Image render(const Scene& scene, const RenderSettings& settings, RenderStats* stats = nullptr);
+
+}  // namespace pbvo

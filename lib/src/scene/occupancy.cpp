@@ -1,0 +1,73 @@
+#include "occupancy.hpp"
+
+#include <cmath>
+
+namespace pbvo {
+
+OccupancyGrid::OccupancyGrid(const Octree& tree, int resolution)
+    : box_(tree.rootBox()),
+      n_(resolution),
+      cells_(static_cast<std::size_t>(resolution) * resolution * resolution, 0) {
+  for (int a = 0; a < 3; ++a)
+    cell_[a] = (box_.hi[a] - box_.lo[a]) / n_;
+  tree.forEachLeaf([&](const Box3d& b, int, std::span<const std::uint32_t> items) {
+    if (items.empty()) return;
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::clamp(static_cast<int>(std::floor((b.lo[a] - box_.lo[a]) / cell_[a])) - 1, 0,
+                         n_ - 1);
+      hi[a] = std::clamp(static_cast<int>(std::floor((b.hi[a] - box_.lo[a]) / cell_[a])) + 1, 0,
+                         n_ - 1);
+    }
+    for (int k = lo[2]; k <= hi[2]; ++k)
+      for (int j = lo[1]; j <= hi[1]; ++j)
+        for (int i = lo[0]; i <= hi[0]; ++i)
+          cells_[(static_cast<std::size_t>(k) * n_ + j) * n_ + i] = 1;
+  });
+}
+
+void OccupancyGrid::forEachOccupiedSegment(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
+                                           const std::function<void(double, double)>& f) const {
+  double t0 = tmin, t1 = tmax;
+  if (!clipRayToBox(box_, o, d, t0, t1)) return;
+  int idx[3], step[3];
+  double tNext[3], tDelta[3];
+  const Vec3d p = o + d * t0;
+  for (int a = 0; a < 3; ++a) {
+    idx[a] = std::clamp(static_cast<int>(std::floor((p[a] - box_.lo[a]) / cell_[a])), 0, n_ - 1);
+    if (d[a] > 0) {
+      step[a] = 1;
+      tNext[a] = (box_.lo[a] + (idx[a] + 1) * cell_[a] - o[a]) / d[a];
+      tDelta[a] = cell_[a] / d[a];
+    } else if (d[a] < 0) {
+      step[a] = -1;
+      tNext[a] = (box_.lo[a] + idx[a] * cell_[a] - o[a]) / d[a];
+      tDelta[a] = -cell_[a] / d[a];
+    } else {
+      step[a] = 0;
+      tNext[a] = INFINITY;
+      tDelta[a] = INFINITY;
+    }
+  }
+  bool open = false;
+  double r0 = 0, t = t0;
+  for (;;) {
+    const int a =
+        tNext[0] < tNext[1] ? (tNext[0] < tNext[2] ? 0 : 2) : (tNext[1] < tNext[2] ? 1 : 2);
+    const double exit = std::min(tNext[a], t1);
+    if (marked(idx[0], idx[1], idx[2])) {
+      if (!open) open = true, r0 = t;
+    } else if (open) {
+      f(r0, t);
+      open = false;
+    }
+    if (tNext[a] >= t1) break;
+    t = exit;
+    idx[a] += step[a];
+    if (idx[a] < 0 || idx[a] >= n_) break;
+    tNext[a] += tDelta[a];
+  }
+  if (open) f(r0, t1);
+}
+
+}  // namespace pbvo

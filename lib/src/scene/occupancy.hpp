@@ -1,0 +1,34 @@
+// A coarse grid over a point set's data domain marking where any point may influence, derived
+// from the octree's non-empty leaves; rays walk it with a 3D DDA (Amanatides & Woo) to find the
+// stretches worth sampling. Private.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "pbvo/octree.hpp"
+
+namespace pbvo {
+
+class OccupancyGrid {
+ public:
+  /// Marks every cell that overlaps a non-empty terminal node of `tree` (conservative: a query
+  /// in an unmarked cell has no influencing point).
+  OccupancyGrid(const Octree& tree, int resolution);
+
+  /// Calls f(t0, t1) for each run of marked cells the ray o + t d crosses within [tmin, tmax].
+  void forEachOccupiedSegment(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
+                              const std::function<void(double, double)>& f) const;
+
+ private:
+  bool marked(int i, int j, int k) const {
+    return cells_[(static_cast<std::size_t>(k) * n_ + j) * n_ + i] != 0;
+  }
+  Box3d box_;
+  int n_;
+  Vec3d cell_;
+  std::vector<std::uint8_t> cells_;
+};
+
+}  // namespace pbvo

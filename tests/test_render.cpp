@@ -1,0 +1,326 @@
+// The ray caster against analytic references (DVR of a constant-opacity sphere, iso-surface depth
+// of a sphere), determinism over threads and skipping, image output, and cvg-render end to end.
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "pbvo/pbvo.hpp"
+#include "test_data.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using pbvo::Vec3d;
+
+std::unique_ptr<pbvo::Scene> sceneFrom(const fs::path& dir, const std::string& name,
+                                       const std::string& text) {
+  std::string t = text;
+  const std::string data = (fs::path(PBVO_SOURCE_DIR) / "data").string();
+  for (auto p = t.find("DATA"); p != std::string::npos; p = t.find("DATA"))
+    t.replace(p, 4, data);
+  std::ofstream(dir / name) << t;
+  return pbvo::Scene::load((dir / name).string());
+}
+
+const char* kSphereScene = R"(
+objects:
+  s: {type: procedural, field: sphere, opacity: [[0, 0], [1e-12, 0.05], [1, 0.05]], color: [1, 1, 1]}
+scene: s
+camera: {type: orthographic, eye: [0.5, 0.5, 3], at: [0.5, 0.5, 0.5], up: [0, 1, 0], view_height: 1.2,
+         width: 96, height: 96}
+render: {mode: dvr, step: 0.02, reference_step: 0.02, early_termination: 1}
+)";
+
+// DVR of a sphere of constant opacity O0 = 0.05: alpha = 1 - (1 - O0)^(L / Δref), L the chord.
+// With samples Δ apart the sampled length is within Δ of L, so |error| <= ln(1/(1 - O0)) Δ/Δref.
+TEST(Render, DvrOfAConstantSphereMatchesTheChordFormula) {
+  const auto dir = pbvo::test::scratchDir("render-dvr");
+  const auto scene = sceneFrom(dir, "s.yaml", kSphereScene);
+  const double o0 = 0.05, refStep = 0.02;
+  for (const double factor : {1.0, 0.5, 0.25, 0.125}) {
+    pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+    s.render.step = refStep * factor;
+    pbvo::RenderStats st;
+    const auto t0 = std::chrono::steady_clock::now();
+    const pbvo::Image im = pbvo::render(*scene, s, &st);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    double maxErr = 0, signedExponent = 0;
+    int inside = 0;
+    for (int y = 0; y < im.height; ++y)
+      for (int x = 0; x < im.width; ++x) {
+        // The pixel centre's ray, computed here independently: orthographic, along -z.
+        const double wx = 0.5 + ((x + 0.5) / im.width * 2 - 1) * 0.6,
+                     wy = 0.5 + (1 - (y + 0.5) / im.height * 2) * 0.6;
+        const double d2 = (wx - 0.5) * (wx - 0.5) + (wy - 0.5) * (wy - 0.5);
+        const double chord = d2 < 0.25 ? 2 * std::sqrt(0.25 - d2) : 0;
+        const double exact = 1 - std::pow(1 - o0, chord / refStep);
+        const float* p = im.pixel(x, y);
+        maxErr = std::max(maxErr, std::fabs(p[3] - exact));
+        EXPECT_NEAR(p[0], p[3], 1e-6);  // white, premultiplied: colour = alpha
+        if (chord == 0) {
+          EXPECT_EQ(p[3], 0.0f);
+        }
+        if (chord > 0.1) {
+          signedExponent +=
+              std::log1p(-static_cast<double>(p[3])) / std::log1p(-o0) - chord / refStep;
+          ++inside;
+        }
+      }
+    const double bound = -std::log1p(-o0) * factor;
+    std::cout << "DVR sphere: step = " << factor << " x reference: max |alpha error| " << maxErr
+              << " (bound " << bound << "), mean sampled - exact length "
+              << signedExponent / inside * refStep << ", render " << seconds << " s, " << st.samples
+              << " samples\n";
+    EXPECT_LE(maxErr, bound * (1 + 1e-6) + 1e-6);
+    // No bias: the lattice samples the chord without a systematic offset (mean within Δ/20).
+    EXPECT_LT(std::fabs(signedExponent / inside), 0.05 * factor);
+  }
+}
+
+// Iso-surface O = τ of the sphere field F = 1 - 2|x - c|: a sphere of radius (1 - τ)/2. The hit
+// is bisected to Δ·2⁻¹⁶; the depth is stored as float.
+TEST(Render, IsoSurfaceDepthMatchesTheExactRaySphereDistance) {
+  const auto dir = pbvo::test::scratchDir("render-iso");
+  const auto scene = sceneFrom(dir, "s.yaml", R"(
+objects:
+  s: {type: procedural, field: sphere, color: [1, 1, 1]}
+scene: s
+camera: {type: perspective, eye: [0.5, 0.5, 3], at: [0.5, 0.5, 0.5], up: [0, 1, 0], fov: 20, width: 96, height: 96}
+render: {mode: iso, iso: 0.5, step: 0.01}
+)");
+  const double radius = 0.25;
+  for (const double step : {0.04, 0.02, 0.01, 0.005}) {
+    pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+    s.render.step = step;
+    pbvo::RenderStats st;
+    const pbvo::Image im = pbvo::render(*scene, s, &st);
+    const pbvo::Camera cam(s.camera);
+    double maxErr = 0;
+    int hits = 0;
+    for (int y = 0; y < im.height; ++y)
+      for (int x = 0; x < im.width; ++x) {
+        const pbvo::Ray r = cam.ray(x + 0.5, y + 0.5);
+        const Vec3d oc = r.origin - Vec3d{0.5, 0.5, 0.5};
+        const double b = pbvo::dot(oc, r.direction), c = pbvo::dot(oc, oc) - radius * radius;
+        const double disc = b * b - c;
+        const float depth = im.depth[static_cast<std::size_t>(y) * im.width + x];
+        if (disc <= 1e-9) {
+          if (disc < -1e-9) {
+            EXPECT_TRUE(std::isinf(depth));
+          }
+          continue;
+        }
+        if (std::isinf(depth)) {  // the lattice may step over a chord shorter than Δ
+          EXPECT_LT(2 * std::sqrt(disc), step);
+          continue;
+        }
+        ++hits;
+        const double exact = -b - std::sqrt(disc);
+        maxErr = std::max(maxErr, std::fabs(depth - exact));
+        EXPECT_EQ(im.pixel(x, y)[3], 1.0f);
+      }
+    const double bound = step * 0x1p-16 + 2.5e-7;  // bisection + float depth (|t| < 4)
+    std::cout << "iso sphere: step " << step << ": max |depth error| " << maxErr << " (bound "
+              << bound << ") over " << hits << " hits, render " << st.seconds << " s, "
+              << st.samples << " samples + " << st.refinements << " refinements\n";
+    EXPECT_GT(hits, 1000);
+    EXPECT_LE(maxErr, bound);
+  }
+}
+
+TEST(Render, CameraRays) {
+  pbvo::CameraSpec c;
+  c.eye = {0, 0, 5};
+  c.at = {0, 0, 0};
+  c.fov = 90;
+  c.width = 200;
+  c.height = 100;
+  const pbvo::Camera cam(c);
+  const pbvo::Ray centre = cam.ray(100, 50);
+  EXPECT_NEAR(centre.direction.z, -1, 1e-15);
+  const pbvo::Ray top = cam.ray(100, 0);  // the top edge: fov/2 = 45° above the axis
+  EXPECT_NEAR(std::atan2(top.direction.y, -top.direction.z) * 180 / M_PI, 45, 1e-12);
+  const pbvo::Ray right = cam.ray(200, 50);  // square pixels: tan(half width) = 2 tan(45°)
+  EXPECT_NEAR(right.direction.x / -right.direction.z, 2, 1e-12);
+  c.up = {0, 0, 1};  // parallel to the view direction
+  EXPECT_THROW(pbvo::Camera{c}, pbvo::Error);
+}
+
+pbvo::Image renderWith(const pbvo::Scene& scene, int threads, bool skip,
+                       pbvo::RenderSpec::Mode mode, pbvo::RenderStats* st = nullptr,
+                       int tile = 16) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(scene);
+  s.camera.width = 64;
+  s.camera.height = 64;
+  s.skip = skip;
+  s.render.mode = mode;
+  s.render.tileSize = tile;
+  return pbvo::render(scene, s, st);
+}
+
+bool identical(const pbvo::Image& a, const pbvo::Image& b) {
+  return a.rgba.size() == b.rgba.size() &&
+         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * 4) == 0 &&
+         a.depth.size() == b.depth.size() &&
+         (a.depth.empty() || std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * 4) == 0);
+}
+
+// The example scene (points, procedural cylinder, MRI volume, transforms, difference and union):
+// bit-identical for 1 and 2 threads, any tile size, and with skipping on or off.
+TEST(Render, BitIdenticalAcrossThreadsTilesAndSkipping) {
+  const auto scene =
+      pbvo::Scene::load((fs::path(PBVO_SOURCE_DIR) / "scenes" / "example.yaml").string());
+  for (const auto mode : {pbvo::RenderSpec::Mode::Dvr, pbvo::RenderSpec::Mode::Iso}) {
+    pbvo::RenderStats skipped, full;
+    const pbvo::Image a = renderWith(*scene, 1, true, mode, &skipped);
+    const pbvo::Image b = renderWith(*scene, 2, true, mode, nullptr, 7);
+    const pbvo::Image c = renderWith(*scene, 2, false, mode, &full);
+    EXPECT_TRUE(identical(a, b)) << "threads/tiles changed the image";
+    EXPECT_TRUE(identical(a, c)) << "skipping changed the image";
+    EXPECT_GT(skipped.samplesSkipped, 0u);
+    EXPECT_EQ(full.samplesSkipped, 0u);
+    EXPECT_LT(skipped.samples, full.samples);
+    double coverage = 0;
+    for (std::size_t i = 3; i < a.rgba.size(); i += 4)
+      coverage += a.rgba[i];
+    EXPECT_GT(coverage, 100.0) << "the image is almost empty";
+  }
+}
+
+// Only the bunny's non-empty octree leaves are sampled: a point-only scene skips most samples.
+TEST(Render, EmptyOctreeSegmentsAreSkippedExactly) {
+  const auto dir = pbvo::test::scratchDir("render-points");
+  const auto scene = sceneFrom(dir, "b.yaml", R"(
+data_path: [DATA]
+objects:
+  bunny: {type: points, file: stanford-bunny/bun_zipper.ply, radius: {from: confidence, map: [0, 1, 0.002, 0.006]},
+          opacity: [[0, 0], [1, 0.3]]}
+scene: bunny
+camera: {eye: [-0.017, 0.11, 0.4], at: [-0.017, 0.11, 0], up: [0, 1, 0], fov: 30}
+render: {mode: dvr, step: 0.001}
+)");
+  pbvo::RenderStats on, off;
+  const pbvo::Image a = renderWith(*scene, 2, true, pbvo::RenderSpec::Mode::Dvr, &on);
+  const pbvo::Image b = renderWith(*scene, 2, false, pbvo::RenderSpec::Mode::Dvr, &off);
+  EXPECT_TRUE(identical(a, b));
+  std::cout << "bunny DVR 64x64: samples evaluated " << on.samples << " with skipping, "
+            << off.samples << " without; " << on.seconds << " s vs " << off.seconds << " s\n";
+  EXPECT_LT(on.samples * 2, off.samples);
+}
+
+TEST(Render, RefusesAStepFarBelowTheSceneSize) {
+  const auto dir = pbvo::test::scratchDir("render-step");
+  const auto scene = sceneFrom(dir, "s.yaml", kSphereScene);
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+  s.render.step = 1e-9;
+  try {
+    pbvo::render(*scene, s);
+    ADD_FAILURE();
+  } catch (const pbvo::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("choose a larger render.step"), std::string::npos)
+        << e.what();
+  }
+  s.render.step = 0.01;
+  s.camera.spp = 3;
+  EXPECT_THROW(pbvo::render(*scene, s), pbvo::Error);
+}
+
+TEST(Render, ImageFiles) {
+  const auto dir = pbvo::test::scratchDir("render-files");
+  pbvo::Image im(3, 2, true);
+  float* p = im.pixel(1, 0);
+  p[0] = 0.25f, p[1] = 0.5f, p[2] = 0.0f, p[3] = 0.5f;  // premultiplied
+  im.depth[1] = 2.5f;
+  const pbvo::Rgbd bg{0.0, 0.0, 1.0};
+  for (const char* name : {"a.png", "a.exr", "a.tif"})
+    pbvo::writeImage((dir / name).string(), im, bg);
+  auto in = OIIO::ImageInput::open((dir / "a.exr").string());
+  ASSERT_TRUE(in);
+  EXPECT_EQ(in->spec().nchannels, 5);
+  EXPECT_EQ(in->spec().channelnames[4], "Z");
+  std::vector<float> exr(3 * 2 * 5);
+  in->read_image(0, 0, 0, 5, OIIO::TypeDesc::FLOAT, exr.data());
+  EXPECT_EQ(exr[5 + 0], 0.25f);
+  EXPECT_EQ(exr[5 + 3], 0.5f);
+  EXPECT_EQ(exr[5 + 4], 2.5f);
+  EXPECT_TRUE(std::isinf(exr[4]));
+  in = OIIO::ImageInput::open((dir / "a.png").string());
+  ASSERT_TRUE(in);
+  std::vector<unsigned char> png(3 * 2 * 4);
+  in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, png.data());
+  // Composited over blue: C + (1 - A)·bg = (0.25, 0.5, 0.5), alpha 255.
+  EXPECT_EQ(png[4 + 0], 64);
+  EXPECT_EQ(png[4 + 1], 128);
+  EXPECT_EQ(png[4 + 2], 128);
+  EXPECT_EQ(png[4 + 3], 255);
+  EXPECT_EQ(png[2], 255);  // an empty pixel shows the background
+  EXPECT_THROW(pbvo::writeImage((dir / "a.bmp").string(), im, bg), pbvo::Error);
+  for (const auto& e : fs::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos);
+}
+
+int run(const std::string& args, std::string* err = nullptr) {
+  const fs::path errFile = fs::path(PBVO_BINARY_DIR) / "test-scratch" / "cvg-render-stderr.txt";
+  const int raw = std::system(
+      (std::string(PBVO_RENDER_EXE) + " " + args + " > /dev/null 2> '" + errFile.string() + "'")
+          .c_str());
+  if (err) {
+    std::ifstream is(errFile);
+    *err = std::string((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+  }
+  return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+}
+
+TEST(RenderCli, RendersAndReportsErrors) {
+  const auto dir = pbvo::test::scratchDir("render-cli");
+  std::ofstream(dir / "s.yaml") << kSphereScene;
+  std::string err;
+  ASSERT_EQ(run("'" + (dir / "s.yaml").string() + "' -o '" + (dir / "s.png").string() +
+                    "' --width 32 --height 32 --stats '" + (dir / "s.json").string() + "' --quiet",
+                &err),
+            0)
+      << err;
+  EXPECT_TRUE(fs::exists(dir / "s.png"));
+  std::ifstream js(dir / "s.json");
+  const auto j = nlohmann::json::parse(js);
+  EXPECT_EQ(j["work"]["rays"], 32 * 32);
+  for (const char* key : {"parse_seconds", "load_seconds", "index_build_seconds", "render_seconds"})
+    EXPECT_TRUE(j["timings"].contains(key)) << key;
+  EXPECT_GT(j["peak_memory_bytes"].get<double>(), 0);
+  // Errors: one line each, exit 2, no output file.
+  EXPECT_EQ(run("'" + (dir / "s.yaml").string() + "' -o '" + (dir / "x.bmp").string() + "'", &err),
+            2);
+  EXPECT_NE(err.find("unknown image format '.bmp'"), std::string::npos) << err;
+  EXPECT_EQ(run("'" + (dir / "s.yaml").string() + "' -o '" + (dir / "nodir" / "x.png").string() +
+                    "' --quiet",
+                &err),
+            2);
+  EXPECT_NE(err.find("x.png"), std::string::npos) << err;
+  EXPECT_EQ(
+      run("'" + (dir / "none.yaml").string() + "' -o '" + (dir / "y.png").string() + "'", &err), 2);
+  EXPECT_NE(err.find("none.yaml: no such file"), std::string::npos) << err;
+  EXPECT_EQ(
+      run("'" + (dir / "s.yaml").string() + "' -o '" + (dir / "y.png").string() + "' --mode fast",
+          &err),
+      2);
+  EXPECT_EQ(run("'" + (dir / "s.yaml").string() + "' -o '" + (dir / "y.png").string() +
+                    "' --spp 2 --quiet",
+                &err),
+            2);
+  EXPECT_NE(err.find("spp must be a square number"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir / "y.png"));
+  EXPECT_FALSE(fs::exists(dir / "x.bmp"));
+  EXPECT_EQ(run("--help", &err), 0);
+}
+
+}  // namespace

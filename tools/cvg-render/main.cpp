@@ -1,0 +1,162 @@
+// cvg-render: renders a CVG scene file to an image (DVR or direct iso-surface rendering).
+#include <tbb/global_control.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <string>
+
+#include "pbvo/atomic_file.hpp"
+#include "pbvo/format.hpp"
+#include "pbvo/render.hpp"
+#include "pbvo/scene.hpp"
+#include "tool_support.hpp"
+
+namespace {
+
+struct Options {
+  std::string scene, out, stats, mode;
+  std::optional<int> width, height, spp, tile;
+  std::optional<double> step, referenceStep, iso, earlyTermination;
+  int threads = 0;
+  bool noSkip = false, quiet = false;
+};
+
+int run(const Options& o) {
+  using pbvo::tools::Clock;
+  using pbvo::tools::secondsSince;
+  std::optional<tbb::global_control> threads;
+  if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, o.threads);
+  const auto total = Clock::now();
+  const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene);
+  pbvo::tools::printWarnings("cvg-render", scene->stats().warnings, o.quiet);
+
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+  if (o.width) s.camera.width = *o.width;
+  if (o.height) s.camera.height = *o.height;
+  if (o.spp) s.camera.spp = *o.spp;
+  if (o.step) s.render.step = *o.step;
+  if (o.referenceStep) s.render.referenceStep = *o.referenceStep;
+  if (o.iso) s.render.iso = *o.iso;
+  if (o.earlyTermination) s.render.earlyTermination = *o.earlyTermination;
+  if (o.tile) s.render.tileSize = *o.tile;
+  if (!o.mode.empty())
+    s.render.mode = o.mode == "iso" ? pbvo::RenderSpec::Mode::Iso : pbvo::RenderSpec::Mode::Dvr;
+  if (!s.camera.given && !o.quiet)
+    std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
+  s.skip = !o.noSkip;
+  const bool bar = !o.quiet && ::isatty(STDERR_FILENO);
+  int lastPercent = -1;
+  if (bar)
+    s.progress = [&](double f) {
+      const int percent = static_cast<int>(100 * f);
+      if (percent == lastPercent) return;
+      lastPercent = percent;
+      const int filled = percent / 4;
+      std::fprintf(stderr, "\rrendering [%.*s%*s] %3d%%", filled,
+                   "=========================", 25 - filled, "", percent);
+      std::fflush(stderr);
+    };
+  pbvo::RenderStats rs;
+  const pbvo::Image image = pbvo::render(*scene, s, &rs);
+  if (bar) std::fprintf(stderr, "\n");
+  const auto writeStart = Clock::now();
+  pbvo::writeImage(o.out, image, s.render.background);
+  const double writeSeconds = secondsSince(writeStart);
+  if (!o.quiet)
+    std::cerr << "cvg-render: " << o.out << ": " << s.camera.width << "x" << s.camera.height << ", "
+              << (s.render.mode == pbvo::RenderSpec::Mode::Iso ? "iso" : "dvr") << ", step "
+              << pbvo::formatDouble(rs.step)
+              << (rs.stepFromScene ? "" : " (from the smallest feature)") << ", " << rs.seconds
+              << " s\n";
+
+  if (!o.stats.empty()) {
+    const pbvo::SceneStats& ss = scene->stats();
+    nlohmann::json j = pbvo::tools::toJson(ss);
+    j["scene"] = o.scene;
+    j["output"] = o.out;
+    j["timings"] = {
+        {"parse_seconds", ss.parseSeconds},       {"load_seconds", ss.loadSeconds},
+        {"index_build_seconds", ss.indexSeconds}, {"render_seconds", rs.seconds},
+        {"write_seconds", writeSeconds},          {"total_seconds", secondsSince(total)}};
+    j["render"] = {
+        {"width", s.camera.width},
+        {"height", s.camera.height},
+        {"spp", s.camera.spp},
+        {"mode", s.render.mode == pbvo::RenderSpec::Mode::Iso ? "iso" : "dvr"},
+        {"step", rs.step},
+        {"step_source", rs.stepFromScene ? "scene or command line" : "0.5 x smallest feature"},
+        {"smallest_feature", scene->smallestFeature()},
+        {"reference_step", rs.referenceStep},
+        {"early_termination", s.render.earlyTermination},
+        {"iso", s.render.iso},
+        {"skip", s.skip},
+        {"tiles", rs.tiles},
+        {"tile_size", s.render.tileSize},
+        {"threads", rs.threads}};
+    j["work"] = {{"rays", rs.rays},
+                 {"samples_evaluated", rs.samples},
+                 {"samples_skipped", rs.samplesSkipped},
+                 {"iso_refinement_evaluations", rs.refinements},
+                 {"active_intervals", rs.intervals},
+                 {"field_evaluations", rs.counters.terminalEvaluations},
+                 {"kernel_evaluations", rs.counters.influences},
+                 {"candidates_tested", rs.counters.candidates},
+                 {"point_queries", rs.counters.pointQueries},
+                 {"box_skips", rs.counters.boxSkips}};
+    j["peak_memory_bytes"] = pbvo::tools::peakMemoryBytes();
+    pbvo::writeFileAtomically(o.stats, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{
+      "cvg-render: render a CVG volume scene graph (point clouds, volumes, procedural "
+      "fields) by ray casting: direct volume rendering or direct iso-surface rendering."};
+  app.footer(
+      "Example:\n"
+      "  cvg-render scenes/plate2c.yaml -o plate2c.png --width 512 --height 512 --stats "
+      "stats.json\n"
+      "  cvg-render scenes/figure3.yaml -o fig3.exr --mode iso --iso 0.95   (EXR with depth Z)\n"
+      "Command-line values override the scene's camera and render sections. Output by extension:\n"
+      ".png (8-bit, composited over the background), .exr (float RGBA premultiplied, + Z in iso\n"
+      "mode), .tif (16-bit). Exit status: 0 on success, 2 on bad options or input.");
+  app.add_option("scene", o.scene, "Scene file (.yaml or .json)")->required();
+  app.add_option("-o,--out", o.out, "Output image (.png, .exr, .tif)")->required();
+  app.add_option("--width", o.width, "Image width in pixels")->check(CLI::Range(1, 32768));
+  app.add_option("--height", o.height, "Image height in pixels")->check(CLI::Range(1, 32768));
+  app.add_option("--spp", o.spp, "Samples per pixel (a square number: stratified)")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--step", o.step, "Sampling step along rays, world units")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--reference-step", o.referenceStep, "Reference step of the opacity correction")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--mode", o.mode, "dvr | iso")->check(CLI::IsMember({"dvr", "iso"}));
+  app.add_option("--iso", o.iso, "Iso-surface threshold on O, in (0, 1]")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--early-termination", o.earlyTermination,
+                 "Accumulated alpha that ends a ray (1 disables)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--tile", o.tile, "Tile size in pixels")->check(CLI::Range(1, 4096));
+  app.add_option("--threads", o.threads, "Worker threads (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--stats", o.stats, "Write timings and counters as JSON");
+  app.add_flag("--no-skip", o.noSkip,
+               "Evaluate every sample (no Embree box or empty-segment skipping)");
+  app.add_flag("--quiet", o.quiet, "No progress bar, warnings or summary");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "cvg-render: error: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  return pbvo::tools::guardedMain("cvg-render", [&] { return run(o); });
+}
