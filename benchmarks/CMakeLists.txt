@@ -2,3 +2,7 @@
 add_executable(pbvo-make-cloud make_cloud.cpp)
 target_link_libraries(pbvo-make-cloud PRIVATE pbvo::pbvo CLI11::CLI11)
 target_compile_options(pbvo-make-cloud PRIVATE -Wall -Wextra)
+
+add_executable(pbvo-image-diff image_diff.cpp)
+target_link_libraries(pbvo-image-diff PRIVATE OpenImageIO::OpenImageIO)
+target_compile_options(pbvo-image-diff PRIVATE -Wall -Wextra)

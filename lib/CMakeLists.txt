@@ -5,6 +5,7 @@ add_library(pbvo SHARED
   src/blend.cpp
   src/coordinates.cpp
   src/error.cpp
+  src/extract.cpp
   src/format.cpp
   src/generators.cpp
   src/image.cpp
@@ -14,6 +15,7 @@ add_library(pbvo SHARED
   src/point_field.cpp
   src/point_io.cpp
   src/point_set.cpp
+  src/point_vdb.cpp
   src/procedural.cpp
   src/render.cpp
   src/scene/occupancy.cpp

@@ -12,7 +12,7 @@ PBVO_PACKAGES=(
   libopenvdb-dev libboost-iostreams-dev libembree-dev libopenimageio-dev openimageio-tools
   libcgal-dev libtbb-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libnanoflann-dev
   libnifti2-dev libgtest-dev libbenchmark-dev
-  libcgal-demo mricron-data
+  libcgal-demo mricron-data libopenvdb-tools python3-matplotlib
 )
 
 say() { printf '\033[1m[pbvo]\033[0m %s\n' "$*" >&2; }

@@ -3,6 +3,7 @@ include(GoogleTest)
 add_executable(pbvo_tests
   test_blend.cpp
   test_cvg.cpp
+  test_extract.cpp
   test_kernels.cpp
   test_octree.cpp
   test_point_field.cpp
@@ -19,6 +20,7 @@ target_compile_definitions(pbvo_tests PRIVATE
   PBVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PBVO_BINARY_DIR="${PROJECT_BINARY_DIR}"
   PBVO_PROBE_EXE="$<TARGET_FILE:pbvo-probe>"
-  PBVO_RENDER_EXE="$<TARGET_FILE:cvg-render>")
-add_dependencies(pbvo_tests pbvo-probe cvg-render)
+  PBVO_RENDER_EXE="$<TARGET_FILE:cvg-render>"
+  PBVO_EXTRACT_EXE="$<TARGET_FILE:pbvo-extract>")
+add_dependencies(pbvo_tests pbvo-probe cvg-render pbvo-extract)
 gtest_discover_tests(pbvo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -256,7 +256,7 @@ TEST(ProbeCli, BadInputExitsTwoWithOneLine) {
   const std::vector<Case> cases = {
       {pts + ok + "--radius 0.1 --bogus", "not expected: --bogus"},
       {ok, "give exactly one of --points FILE or --scene FILE"},
-      {pts + ok, "give the radius of influence"},
+      {pts + ok, "no radius given"},
       {pts + ok + "--radius 0.1 --kernel gauss", "kernel 'gauss': unknown name"},
       {pts + ok + "--radius 0.1 --kernel chen:alpha1=0.2", "alpha1 must be a finite number >= 0.5"},
       {pts + ok + "--radius 0.1 --eta 2", "eta must be in [0, 1]"},

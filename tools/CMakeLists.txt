@@ -1,3 +1,4 @@
 add_subdirectory(common)
 add_subdirectory(cvg-render)
+add_subdirectory(pbvo-extract)
 add_subdirectory(pbvo-probe)

@@ -16,12 +16,15 @@
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
+#include "point_table.hpp"
 #include "spec.hpp"
 
 namespace pbvo {
 
 namespace {
 
+using detail::PointTable;
+using detail::RawProperty;
 using CgalKernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using CgalPointSet = CGAL::Point_set_3<CgalKernel::Point_3>;
 
@@ -165,12 +168,7 @@ PlyHeader checkPlyHeader(const std::string& path) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Property access on a CGAL point set whose property types are only known at run time.
-
-struct RawProperty {
-  std::vector<double> values;
-  double integerMax = 0;  // > 0 for integer types: the type's maximum (for colour scaling)
-};
+// A CGAL point set, whose property types are only known at run time, as a PointTable.
 
 template <class T>
 bool fetchProperty(const CgalPointSet& ps, const std::string& name, RawProperty& out) {
@@ -185,70 +183,91 @@ bool fetchProperty(const CgalPointSet& ps, const std::string& name, RawProperty&
   return true;
 }
 
-std::optional<RawProperty> findProperty(const CgalPointSet& ps, const std::string& name) {
-  RawProperty p;
-  if (fetchProperty<float>(ps, name, p) || fetchProperty<double>(ps, name, p) ||
-      fetchProperty<std::uint8_t>(ps, name, p) || fetchProperty<std::int8_t>(ps, name, p) ||
-      fetchProperty<std::uint16_t>(ps, name, p) || fetchProperty<std::int16_t>(ps, name, p) ||
-      fetchProperty<std::uint32_t>(ps, name, p) || fetchProperty<std::int32_t>(ps, name, p))
-    return p;
-  return std::nullopt;
+PointTable toTable(const CgalPointSet& ps, const std::string& path) {
+  PointTable t;
+  t.positions.resize(ps.size());
+  std::size_t i = 0;
+  for (auto it = ps.begin(); it != ps.end(); ++it, ++i) {
+    const auto& p = ps.point(*it);
+    t.positions[i] = Vec3d{p.x(), p.y(), p.z()};
+    if (!isFinite(t.positions[i]))
+      throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": non-finite coordinate");
+  }
+  for (const std::string& name : ps.properties()) {
+    if (name == "index" || name == "point" || name == "normal") continue;
+    RawProperty p;
+    if (fetchProperty<float>(ps, name, p) || fetchProperty<double>(ps, name, p) ||
+        fetchProperty<std::uint8_t>(ps, name, p) || fetchProperty<std::int8_t>(ps, name, p) ||
+        fetchProperty<std::uint16_t>(ps, name, p) || fetchProperty<std::int16_t>(ps, name, p) ||
+        fetchProperty<std::uint32_t>(ps, name, p) || fetchProperty<std::int32_t>(ps, name, p))
+      t.properties.emplace(name, std::move(p));
+  }
+  return t;
 }
 
-std::string availableProperties(const CgalPointSet& ps) {
+// ---------------------------------------------------------------------------------------------
+// Attribute mapping, the same for every format.
+
+std::string availableProperties(const PointTable& t) {
   std::string list = "x, y, z";
-  for (const std::string& name : ps.properties())
-    if (name != "index" && name != "point" && name != "normal") list += ", " + name;
-  if (ps.has_normal_map()) list += ", nx, ny, nz";
+  for (const auto& [name, p] : t.properties)
+    list += ", " + name;
   return list;
 }
 
-RawProperty requireProperty(const CgalPointSet& ps, const std::string& path,
-                            const std::string& name, const char* role) {
-  auto p = findProperty(ps, name);
-  if (!p)
+const RawProperty& requireProperty(const PointTable& t, const std::string& path,
+                                   const std::string& name, const char* role) {
+  const auto it = t.properties.find(name);
+  if (it == t.properties.end())
     throw Error(FileLoc{path}, std::string("no vertex property '") + name + "' for the " + role +
-                                   " (available: " + availableProperties(ps) + ")");
-  return std::move(*p);
+                                   " (available: " + availableProperties(t) + ")");
+  return it->second;
 }
 
-std::vector<double> resolveAttribute(const CgalPointSet& ps, const std::string& path,
+// Unset attributes take the property names pbvo-extract (and Houdini) write, if present.
+AttributeSource withDefault(const PointTable& t, const AttributeSource& src,
+                            std::initializer_list<const char*> names, bool constantOne) {
+  if (src.kind() != AttributeSource::Kind::Unset) return src;
+  for (const char* n : names)
+    if (t.properties.count(n)) return AttributeSource::property(n);
+  return constantOne ? AttributeSource::constant(1.0) : src;
+}
+
+std::vector<double> resolveAttribute(const PointTable& t, const std::string& path,
                                      const AttributeSource& src, const char* role) {
   switch (src.kind()) {
     case AttributeSource::Kind::Unset:
       throw Error(FileLoc{path}, std::string("no ") + role +
                                      " given: use a constant or a vertex property (available: " +
-                                     availableProperties(ps) + ")");
+                                     availableProperties(t) + ")");
     case AttributeSource::Kind::Constant:
-      return std::vector<double>(ps.size(), src.constantValue());
+      return std::vector<double>(t.positions.size(), src.constantValue());
     case AttributeSource::Kind::Property: {
-      RawProperty raw = requireProperty(ps, path, src.propertyName(), role);
-      for (std::size_t i = 0; i < raw.values.size(); ++i) {
-        if (!std::isfinite(raw.values[i]))
+      std::vector<double> v = requireProperty(t, path, src.propertyName(), role).values;
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        if (!std::isfinite(v[i]))
           throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": property '" +
-                                         src.propertyName() + "' is " +
-                                         formatDouble(raw.values[i]));
-        if (src.hasMap()) raw.values[i] = src.map()(raw.values[i]);
+                                         src.propertyName() + "' is " + formatDouble(v[i]));
+        if (src.hasMap()) v[i] = src.map()(v[i]);
       }
-      return std::move(raw.values);
+      return v;
     }
   }
   return {};
 }
 
-std::vector<Rgb> resolveColors(const CgalPointSet& ps, const std::string& path,
+std::vector<Rgb> resolveColors(const PointTable& t, const std::string& path,
                                const ColorSource& src) {
   using K = ColorSource::Kind;
   if (src.kind == K::None) return {};
-  if (src.kind == K::Constant) return std::vector<Rgb>(ps.size(), src.constant);
-  std::optional<RawProperty> channels[3] = {findProperty(ps, src.red), findProperty(ps, src.green),
-                                            findProperty(ps, src.blue)};
-  const bool all = channels[0] && channels[1] && channels[2];
+  if (src.kind == K::Constant) return std::vector<Rgb>(t.positions.size(), src.constant);
+  const bool all =
+      t.properties.count(src.red) && t.properties.count(src.green) && t.properties.count(src.blue);
   if (src.kind == K::Auto && !all) return {};
-  if (!all)
-    for (const std::string* n : {&src.red, &src.green, &src.blue})
-      requireProperty(ps, path, *n, "colour");
-  std::vector<Rgb> colors(ps.size());
+  const RawProperty* channels[3] = {&requireProperty(t, path, src.red, "colour"),
+                                    &requireProperty(t, path, src.green, "colour"),
+                                    &requireProperty(t, path, src.blue, "colour")};
+  std::vector<Rgb> colors(t.positions.size());
   for (std::size_t i = 0; i < colors.size(); ++i) {
     float c[3];
     for (int k = 0; k < 3; ++k) {
@@ -330,7 +349,9 @@ std::string AttributeSource::describe() const {
   return {};
 }
 
-PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
+namespace {
+
+PointTable readTable(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw Error(FileLoc{path},
@@ -338,6 +359,7 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
   if (!std::ifstream(path)) throw Error(FileLoc{path}, "cannot open the file for reading");
 
   const std::string ext = lowerExtension(path);
+  if (ext == ".vdb") return detail::readPointDataGrid(path);
   CgalPointSet ps;
   bool ok = false;
   std::uint64_t declared = 0;
@@ -365,7 +387,7 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
     ok = CGAL::IO::read_OFF(path, ps);
   } else {
     throw Error(FileLoc{path},
-                "unknown point file format '" + ext + "' (expected .ply, .xyz or .off)");
+                "unknown point file format '" + ext + "' (expected .ply, .xyz, .off or .vdb)");
   }
   if (!ok) {
     std::string msg = "truncated or malformed data at vertex " + std::to_string(ps.size());
@@ -374,24 +396,25 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
       msg = "truncated or malformed data after the vertices";
     throw Error(FileLoc{path}, msg);
   }
-  if (ps.empty()) throw Error(FileLoc{path}, "the file holds no points");
+  return toTable(ps, path);
+}
 
-  std::vector<Vec3d> positions(ps.size());
-  std::size_t i = 0;
-  for (auto it = ps.begin(); it != ps.end(); ++it, ++i) {
-    const auto& p = ps.point(*it);
-    positions[i] = Vec3d{p.x(), p.y(), p.z()};
-    if (!isFinite(positions[i]))
-      throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": non-finite coordinate");
-  }
-  std::vector<double> radii = resolveAttribute(ps, path, options.radius, "radius");
+}  // namespace
+
+PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
+  const PointTable table = readTable(path);
+  if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
+  const AttributeSource radius = withDefault(table, options.radius, {"pscale", "radius"}, false);
+  std::vector<double> radii = resolveAttribute(table, path, radius, "radius");
   for (std::size_t k = 0; k < radii.size(); ++k)
     if (!(radii[k] > 0))
       throw Error(FileLoc{path}, "vertex " + std::to_string(k) + ": radius " +
-                                     formatDouble(radii[k]) + " (" + options.radius.describe() +
+                                     formatDouble(radii[k]) + " (" + radius.describe() +
                                      ") must be > 0");
-  std::vector<double> values = resolveAttribute(ps, path, options.value, "value");
-  std::vector<Rgb> colors = resolveColors(ps, path, options.color);
+  std::vector<double> values =
+      resolveAttribute(table, path, withDefault(table, options.value, {"value"}, true), "value");
+  std::vector<Rgb> colors = resolveColors(table, path, options.color);
+  std::vector<Vec3d> positions = table.positions;
   return PointSet(std::move(positions), std::move(radii), std::move(values), std::move(colors),
                   path);
 }
@@ -427,6 +450,10 @@ void writePointSetPly(const std::string& path, const PointSet& points, bool asci
           throw Error(FileLoc{path}, "CGAL could not write the PLY data");
       },
       !ascii);
+}
+
+void writePointSetVdb(const std::string& path, const PointSet& points) {
+  detail::writePointDataGrid(path, points);
 }
 
 }  // namespace pbvo

@@ -136,11 +136,8 @@ int runPoints(const Options& o) {
   }
   pbvo::PointLoadOptions load;
   load.radius = attribute("radius", o.radius, o.radiusFrom, o.radiusMap);
-  if (load.radius.kind() == pbvo::AttributeSource::Kind::Unset)
-    throw pbvo::Error("give the radius of influence: --radius R or --radius-from PROPERTY");
+
   load.value = attribute("value", o.value, o.valueFrom, o.valueMap);
-  if (load.value.kind() == pbvo::AttributeSource::Kind::Unset)
-    load.value = pbvo::AttributeSource::constant(1.0);
   load.color.kind = pbvo::ColorSource::Kind::None;
 
   auto t = Clock::now();
@@ -275,7 +272,7 @@ int main(int argc, char** argv) {
       "[,dV/dx,dV/dy,dV/dz] for --points, x,y,z,O,R,G,B[,dO/dx,dO/dy,dO/dz] for --scene, with\n"
       "shortest round-trip numbers (exact to the last bit).\n"
       "Exit status: 0 on success, 2 on bad options or bad input.");
-  app.add_option("--points", o.points, "Point file (.ply, .xyz, .off)");
+  app.add_option("--points", o.points, "Point file (.ply, .xyz, .off, .vdb points)");
   app.add_option("--scene", o.scene,
                  "CVG scene file (.yaml or .json); positions in world coordinates");
   app.add_option("--queries", o.queries, "CSV of query positions x,y,z")->required();
@@ -283,11 +280,12 @@ int main(int argc, char** argv) {
   app.add_option("--kernel", o.kernel,
                  "blinn:beta=2 | nishimura | wyvill | sk97 | chen:alpha1=1.2,alpha2=3 | wendland")
       ->capture_default_str();
-  app.add_option("--radius", o.radius, "Constant radius of influence");
+  app.add_option("--radius", o.radius,
+                 "Constant radius of influence (default: a pscale or radius property)");
   app.add_option("--radius-from", o.radiusFrom, "Vertex property giving the radius");
   app.add_option("--radius-map", o.radiusMap,
                  "IN_LO,IN_HI,OUT_LO,OUT_HI linear map of the property");
-  app.add_option("--value", o.value, "Constant value v_i (default 1)");
+  app.add_option("--value", o.value, "Constant value v_i (default: a value property, else 1)");
   app.add_option("--value-from", o.valueFrom, "Vertex property giving the value");
   app.add_option("--value-map", o.valueMap, "IN_LO,IN_HI,OUT_LO,OUT_HI linear map of the property");
   app.add_option("--eta", o.eta, "eta of Eq. (2), in [0, 1] (default 1)");

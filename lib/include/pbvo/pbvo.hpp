@@ -8,6 +8,7 @@
 #include "pbvo/coordinates.hpp"
 #include "pbvo/cvg.hpp"
 #include "pbvo/error.hpp"
+#include "pbvo/extract.hpp"
 #include "pbvo/format.hpp"
 #include "pbvo/generators.hpp"
 #include "pbvo/image.hpp"

@@ -1,5 +1,6 @@
 /// @file point_io.hpp
-/// @brief Reading point clouds (PLY ascii/binary, XYZ, OFF) into a PointSet, and writing PLY.
+/// @brief Reading point clouds (PLY ascii/binary, XYZ, OFF, OpenVDB points) into a PointSet, and
+/// writing PLY and OpenVDB PointDataGrids.
 ///
 /// Per-point radius and value come from an AttributeSource: a constant, or a named per-vertex
 /// property of the file passed through an optional linear map [in_lo, in_hi] -> [out_lo, out_hi]
@@ -77,13 +78,19 @@ struct ColorSource {
 };
 
 /// @brief How to turn a file's vertices into a PointSet.
+///
+/// Unset attributes take the names pbvo-extract writes (the Houdini conventions): the radius from
+/// a `pscale` or else a `radius` property (an error if neither exists), the value from a `value`
+/// property or else v_i = 1.
 struct PointLoadOptions {
-  AttributeSource radius;                                  ///< required
-  AttributeSource value = AttributeSource::constant(1.0);  ///< default: v_i = 1
+  AttributeSource radius;
+  AttributeSource value;
   ColorSource color;
 };
 
-/// @brief Loads a point cloud; the format comes from the extension (.ply, .xyz, .off).
+/// @brief Loads a point cloud; the format comes from the extension: .ply, .xyz, .off, or .vdb
+/// (an OpenVDB PointDataGrid named "points", or the first one: P with the grid's transform, its
+/// attributes by name, Cd as red/green/blue).
 /// @throws Error naming the file (and the vertex index or header line:column): missing or
 ///         unreadable file, unknown format, bad header, truncated or malformed data, a missing
 ///         property (the message lists the available ones), a non-finite coordinate or
@@ -93,5 +100,11 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options);
 /// @brief Writes x, y, z (double), radius, value (double) and, when present, red, green, blue
 /// (uchar) as a PLY file, binary little-endian unless `ascii`; atomically (temporary + rename).
 void writePointSetPly(const std::string& path, const PointSet& points, bool ascii = false);
+
+/// @brief Writes an OpenVDB PointDataGrid named "points" with attributes P, pscale (the radius),
+/// value and, when present, Cd; blosc-compressed when OpenVDB has blosc; atomically. Positions
+/// round-trip exactly when they are dyadic at the grid's power-of-two voxel size (integer voxel
+/// coordinates are).
+void writePointSetVdb(const std::string& path, const PointSet& points);
 
 }  // namespace pbvo

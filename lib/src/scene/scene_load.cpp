@@ -322,9 +322,9 @@ class SceneParser {
         else if (*s != "eq2")
           r_.error(b, what + ": blend must be eq2 (Eq. 2) or sum (Eq. 1), got '" + *s + "'");
       }
-    const YAML::Node radius = m.require("radius");
-    if (radius.IsDefined()) p.radius = attribute(radius, what + ": radius", true);
-    p.value = AttributeSource::constant(1.0);
+    // Unset radius and value take the file's pscale/radius and value properties (point_io.hpp).
+    if (const YAML::Node radius = m.get("radius"); radius.IsDefined())
+      p.radius = attribute(radius, what + ": radius", true);
     if (const YAML::Node v = m.get("value"); v.IsDefined())
       p.value = attribute(v, what + ": value", false);
     if (const YAML::Node i = m.get("index"); i.IsDefined()) {

@@ -1,0 +1,32 @@
+// Points as read from a file, before attribute mapping: positions and named per-point properties.
+// Shared by the CGAL readers (point_io.cpp) and the OpenVDB PointDataGrid reader (point_vdb.cpp).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pbvo/point_set.hpp"
+
+namespace pbvo::detail {
+
+struct RawProperty {
+  std::vector<double> values;
+  double integerMax = 0;  ///< > 0 for integer types: the type's maximum (for colour scaling)
+};
+
+struct PointTable {
+  std::vector<Vec3d> positions;
+  std::map<std::string, RawProperty> properties;
+};
+
+/// Reads the PointDataGrid named "points" (or the first one) of a .vdb file: P in world space
+/// (the grid's transform applied), pscale, value and any other float/int attributes by name, and
+/// Cd as red/green/blue. @throws Error naming the file.
+PointTable readPointDataGrid(const std::string& path);
+
+/// Writes `points` as a PointDataGrid named "points": P (positions, exact), pscale (radius),
+/// value, and Cd when the set has colours; blosc compression when OpenVDB has it.
+void writePointDataGrid(const std::string& path, const PointSet& points);
+
+}  // namespace pbvo::detail

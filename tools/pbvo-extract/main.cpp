@@ -1,0 +1,208 @@
+// pbvo-extract: voxels near an iso-surface of a volume as a point set (Chen 2005 section 4.3).
+#include <tbb/global_control.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+
+#include "pbvo/atomic_file.hpp"
+#include "pbvo/error.hpp"
+#include "pbvo/extract.hpp"
+#include "pbvo/format.hpp"
+#include "pbvo/point_io.hpp"
+#include "pbvo/volume.hpp"
+#include "tool_support.hpp"
+
+namespace {
+
+struct Options {
+  std::string input, out, stats, iso, epsilon = "1%", direction = "auto", radius = "auto",
+                                      value = "raw";
+  std::string grid, dims, type, endian = "little";
+  std::uint64_t offset = 0;
+  std::optional<double> voxelSize;
+  bool world = false, quiet = false;
+  int threads = 0;
+};
+
+// "40%" -> (40, true); "0.5" -> (0.5, false).
+std::pair<double, bool> numberOrPercent(const std::string& text, const char* what) {
+  std::string s = text;
+  const bool percent = !s.empty() && s.back() == '%';
+  if (percent) s.pop_back();
+  double v = 0;
+  if (!pbvo::parseDouble(s, v))
+    throw pbvo::Error(std::string(what) + " must be a number or a percentage such as 40%, got '" +
+                      text + "'");
+  return {v, percent};
+}
+
+int run(const Options& o) {
+  std::optional<tbb::global_control> threads;
+  if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, o.threads);
+  const std::string ext = std::filesystem::path(o.out).extension().string();
+  if (ext != ".vdb" && ext != ".ply")
+    throw pbvo::Error(pbvo::FileLoc{o.out}, "the output must be .vdb (OpenVDB points) or .ply");
+
+  pbvo::ExtractOptions e;
+  std::tie(e.iso, e.isoPercent) = numberOrPercent(o.iso, "--iso");
+  const auto [eps, epsPercent] = numberOrPercent(o.epsilon, "--epsilon");
+  (void)epsPercent;  // ε is always a percentage of the value range; the % sign is optional
+  e.epsilonPercent = eps;
+  if (o.direction == "above")
+    e.direction = pbvo::ExtractOptions::Direction::Above;
+  else if (o.direction == "below")
+    e.direction = pbvo::ExtractOptions::Direction::Below;
+  else if (o.direction != "auto")
+    throw pbvo::Error("--direction must be above, below or auto");
+  if (o.radius != "auto") {
+    double r = 0;
+    if (!pbvo::parseDouble(o.radius, r) || !(r > 0))
+      throw pbvo::Error("--radius must be a number of voxels > 0 or auto, got '" + o.radius + "'");
+    e.radius = r;
+  }
+  if (o.value != "raw" && o.value != "normalized")
+    throw pbvo::Error("--value must be raw or normalized");
+  e.normalizedValue = o.value == "normalized";
+  e.world = o.world;
+
+  pbvo::VolumeLoadOptions load;
+  load.grid = o.grid;
+  load.voxelSize =
+      o.voxelSize
+          ? std::optional<pbvo::Vec3d>(pbvo::Vec3d{*o.voxelSize, *o.voxelSize, *o.voxelSize})
+          : std::nullopt;
+  if (!o.dims.empty() || !o.type.empty()) {
+    if (o.dims.empty() || o.type.empty())
+      throw pbvo::Error("raw input needs both --dims and --type");
+    pbvo::RawLayout raw;
+    std::string d = o.dims;
+    for (int a = 0; a < 3; ++a) {
+      const auto comma = d.find(',');
+      double v = 0;
+      if ((a < 2) == (comma == std::string::npos) || !pbvo::parseDouble(d.substr(0, comma), v) ||
+          v < 1 || v != std::floor(v))
+        throw pbvo::Error("--dims must be NX,NY,NZ (positive integers), got '" + o.dims + "'");
+      raw.dims[a] = static_cast<std::int64_t>(v);
+      d = comma == std::string::npos ? "" : d.substr(comma + 1);
+    }
+    raw.type = pbvo::parseVoxelType(o.type);
+    if (o.endian != "little" && o.endian != "big")
+      throw pbvo::Error("--endian must be little or big");
+    raw.bigEndian = o.endian == "big";
+    raw.offset = o.offset;
+    load.raw = raw;
+  }
+
+  auto t = pbvo::tools::Clock::now();
+  const auto volume = pbvo::VolumeData::load(o.input, load);
+  const double loadSeconds = pbvo::tools::secondsSince(t);
+  const pbvo::ExtractResult r = pbvo::extractPoints(*volume, e);
+  t = pbvo::tools::Clock::now();
+  if (ext == ".vdb")
+    pbvo::writePointSetVdb(o.out, r.points);
+  else
+    pbvo::writePointSetPly(o.out, r.points);
+  const double writeSeconds = pbvo::tools::secondsSince(t);
+
+  const bool above = r.direction == pbvo::ExtractOptions::Direction::Above;
+  if (!o.quiet) {
+    std::cerr << "pbvo-extract: values span [" << pbvo::formatDouble(volume->minValue()) << ", "
+              << pbvo::formatDouble(volume->maxValue()) << "]; iso " << pbvo::formatDouble(r.tau)
+              << ", epsilon " << pbvo::formatDouble(r.epsilon) << "\n";
+    if (r.directionAutomatic)
+      std::cerr << "pbvo-extract: direction " << (above ? "above" : "below")
+                << " (the median of the boundary voxels, " << pbvo::formatDouble(r.boundaryMedian)
+                << ", is " << (above ? "below" : "not below") << " the iso value)\n";
+    std::cerr << "pbvo-extract: " << r.points.size() << " voxels in [" << pbvo::formatDouble(r.lo)
+              << ", " << pbvo::formatDouble(r.hi) << "], radius "
+              << pbvo::formatDouble(r.radiusVoxels) << " voxels"
+              << (r.radiusAutomatic
+                      ? " (max(4, 2 x spacing " + pbvo::formatDouble(r.spacingVoxels) + "))"
+                      : "")
+              << " -> " << o.out << " (" << r.seconds << " s)\n";
+  }
+  if (!o.stats.empty()) {
+    const nlohmann::json j = {
+        {"input", o.input},
+        {"output", o.out},
+        {"dims", volume->dims()},
+        {"voxel_size", {volume->voxelSize().x, volume->voxelSize().y, volume->voxelSize().z}},
+        {"value_range", {volume->minValue(), volume->maxValue()}},
+        {"iso", r.tau},
+        {"epsilon", r.epsilon},
+        {"epsilon_percent", e.epsilonPercent},
+        {"direction", above ? "above" : "below"},
+        {"direction_automatic", r.directionAutomatic},
+        {"boundary_median", r.boundaryMedian},
+        {"selected_range", {r.lo, r.hi}},
+        {"points", r.points.size()},
+        {"radius_voxels", r.radiusVoxels},
+        {"radius_automatic", r.radiusAutomatic},
+        {"spacing_voxels", r.spacingVoxels},
+        {"voxels_visited", r.voxelsVisited},
+        {"load_seconds", loadSeconds},
+        {"extract_seconds", r.seconds},
+        {"write_seconds", writeSeconds},
+        {"peak_memory_bytes", pbvo::tools::peakMemoryBytes()}};
+    pbvo::writeFileAtomically(o.stats, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  CLI::App app{
+      "pbvo-extract: turn the voxels of a volume near an iso-surface into a point set (Chen 2005, "
+      "section 4.3), written as an OpenVDB PointDataGrid (.vdb: P, pscale, value) or a PLY "
+      "(x, y, z, radius, value)."};
+  app.footer(
+      "Example:\n"
+      "  pbvo-extract data/cgal/images/skull_2.9.inr -o skull.vdb --iso 40% --epsilon 5% --radius "
+      "auto\n"
+      "Voxels in [iso, iso + eps] (above) or [iso - eps, iso] (below) are kept, eps a percentage "
+      "of\n"
+      "the value range. auto direction: above if the median of the boundary voxels is below iso.\n"
+      "auto radius: max(4, 2 (V/N)^(1/3)) voxels for N points whose bounding box holds V voxels.\n"
+      "Positions are voxel coordinates (with --world: times the voxel size).\n"
+      "Exit status: 0 on success, 2 on bad options or input.");
+  app.add_option("input", o.input,
+                 "Volume: .vdb, .nii, .nii.gz, .inr, .inr.gz, or raw with --dims/--type")
+      ->required();
+  app.add_option("-o,--out", o.out, "Output .vdb or .ply")->required();
+  app.add_option("--iso", o.iso, "Iso value: absolute, or a percentage of the value range (40%)")
+      ->required();
+  app.add_option("--epsilon", o.epsilon, "Margin as a percentage of the value range")
+      ->capture_default_str();
+  app.add_option("--direction", o.direction, "above | below | auto")->capture_default_str();
+  app.add_option("--radius", o.radius, "Radius of influence in voxels, or auto")
+      ->capture_default_str();
+  app.add_option("--value", o.value, "raw | normalized (to [0, 1] over the value range)")
+      ->capture_default_str();
+  app.add_option("--grid", o.grid, "Grid name in a .vdb input");
+  app.add_option("--dims", o.dims, "Raw input: NX,NY,NZ");
+  app.add_option("--type", o.type,
+                 "Raw input: uint8, int8, uint16, int16, uint32, int32, float32, float64");
+  app.add_option("--endian", o.endian, "Raw input: little | big")->capture_default_str();
+  app.add_option("--offset", o.offset, "Raw input: header bytes to skip")->capture_default_str();
+  app.add_option("--voxel-size", o.voxelSize, "Override the voxel size")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--world", o.world, "Write world positions (voxel coordinates x voxel size)");
+  app.add_option("--stats", o.stats, "Write the choices, counts and timings as JSON");
+  app.add_option("--threads", o.threads, "Worker threads (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  app.add_flag("--quiet", o.quiet, "No summary on stderr");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "pbvo-extract: error: " << e.what() << " (see --help)\n";
+    return 2;
+  }
+  return pbvo::tools::guardedMain("pbvo-extract", [&] { return run(o); });
+}
