@@ -9,6 +9,9 @@ add_library(pbvo SHARED
   src/format.cpp
   src/generators.cpp
   src/image.cpp
+  src/index_embree.cpp
+  src/index_kdtree.cpp
+  src/index_openvdb.cpp
   src/influence.cpp
   src/kernel.cpp
   src/octree.cpp
@@ -38,7 +41,7 @@ target_compile_features(pbvo PUBLIC cxx_std_20)
 # No FMA contraction: every influence structure must round distance tests identically (math.hpp).
 target_compile_options(pbvo PRIVATE -Wall -Wextra -ffp-contract=off)
 # Public headers use only the standard library; the heavy dependencies stay private.
-target_link_libraries(pbvo PRIVATE TBB::tbb CGAL::CGAL OpenVDB::openvdb embree OpenImageIO::OpenImageIO
+target_link_libraries(pbvo PRIVATE TBB::tbb CGAL::CGAL OpenVDB::openvdb embree OpenImageIO::OpenImageIO nanoflann::nanoflann
   yaml-cpp pbvo_nifti2 ZLIB::ZLIB)
 set_target_properties(pbvo PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}

@@ -4,6 +4,7 @@ add_executable(pbvo_tests
   test_blend.cpp
   test_cvg.cpp
   test_extract.cpp
+  test_indexes.cpp
   test_kernels.cpp
   test_octree.cpp
   test_point_field.cpp

@@ -1,7 +1,9 @@
 #include "pbvo/influence.hpp"
 
+#include <algorithm>
 #include <cmath>
 
+#include "index_factories.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/octree.hpp"
 #include "spec.hpp"
@@ -13,6 +15,11 @@ InfluenceIndex::InfluenceIndex(std::shared_ptr<const PointSet> points)
   if (!points_) throw Error("influence index: no point set given");
   positions_ = points_->positions().data();
   radii_ = points_->radii().data();
+}
+
+void InfluenceIndex::sortResult(QueryContext& ctx) {
+  std::sort(ctx.result.begin(), ctx.result.end(),
+            [](const Influence& a, const Influence& b) { return a.index < b.index; });
 }
 
 BruteForceIndex::BruteForceIndex(std::shared_ptr<const PointSet> points)
@@ -61,7 +68,17 @@ std::unique_ptr<InfluenceIndex> makeIndex(std::shared_ptr<const PointSet> points
     spec.finish("hmax, pmax, cache, prune, memory");
     return std::make_unique<Octree>(std::move(points), p);
   }
-  throw Error("index '" + std::string(text) + "': unknown structure (expected brute or octree)");
+  if (spec.name() == "vdb-grid") return detail::makeVdbGridIndex(std::move(points), spec);
+  if (spec.name() == "particle-atlas")
+    return detail::makeParticleAtlasIndex(std::move(points), spec);
+  if (spec.name() == "point-index-grid")
+    return detail::makePointIndexGridIndex(std::move(points), spec);
+  if (spec.name() == "embree-bvh") return detail::makeEmbreeIndex(std::move(points), spec);
+  if (spec.name() == "kdtree") return detail::makeKdTreeIndex(std::move(points), spec);
+  throw Error(
+      "index '" + std::string(text) +
+      "': unknown structure (expected brute, octree, vdb-grid, particle-atlas, point-index-grid, "
+      "embree-bvh or kdtree)");
 }
 
 }  // namespace pbvo

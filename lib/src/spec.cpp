@@ -36,6 +36,14 @@ double Spec::number(const std::string& key, double fallback) {
   return v;
 }
 
+std::string Spec::text(const std::string& key, const std::string& fallback) {
+  const auto it = params_.find(key);
+  if (it == params_.end()) return fallback;
+  const std::string v = it->second;
+  params_.erase(it);
+  return v;
+}
+
 bool Spec::flag(const std::string& key, bool fallback) {
   const auto it = params_.find(key);
   if (it == params_.end()) return fallback;

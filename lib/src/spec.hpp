@@ -18,6 +18,8 @@ class Spec {
   const std::string& name() const { return name_; }
   /// Removes and returns the parameter as a finite number, or `fallback` when absent.
   double number(const std::string& key, double fallback);
+  /// Removes and returns a parameter as text, or `fallback` when absent.
+  std::string text(const std::string& key, const std::string& fallback);
   /// Removes and returns an on/off parameter (on, off, true, false, 1, 0).
   bool flag(const std::string& key, bool fallback);
   /// Removes and returns a byte count; accepts suffixes K, M, G (powers of 1024).

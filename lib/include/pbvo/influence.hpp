@@ -44,6 +44,12 @@ struct QueryContext {
     std::uint64_t node = 0;
     Box3d box;
   } cursor;
+  /// Index-private per-thread objects (accessors, iterators) of the index `scratchOwner`.
+  struct Scratch {
+    virtual ~Scratch() = default;
+  };
+  std::unique_ptr<Scratch> scratch;
+  const void* scratchOwner = nullptr;
   /// Counters for statistics; structures add to them, callers may reset them.
   std::uint64_t queries = 0;
   std::uint64_t candidates = 0;  ///< points tested against the predicate
@@ -86,6 +92,17 @@ class InfluenceIndex {
     const double d2 = distance2(q, positions_[i]);
     if (d2 < r * r) ctx.result.push_back(Influence{i, std::sqrt(d2) / r});
   }
+  /// Puts ctx.result in ascending index order (for structures that find points out of order).
+  static void sortResult(QueryContext& ctx);
+  /// The context's scratch for this index, created by `make` on first use in this context.
+  template <class T, class Make>
+  T& scratch(QueryContext& ctx, const Make& make) const {
+    if (ctx.scratchOwner != this) {
+      ctx.scratch = make();
+      ctx.scratchOwner = this;
+    }
+    return static_cast<T&>(*ctx.scratch);
+  }
 
   std::shared_ptr<const PointSet> points_;
   const Vec3d* positions_;
@@ -100,8 +117,21 @@ class BruteForceIndex final : public InfluenceIndex {
   IndexStats stats() const override;
 };
 
-/// @brief Builds an index from a spec string: "brute", or "octree[:hmax=7,pmax=10,cache=on,...]"
-/// (see OctreeParams for all octree parameters).
+/// @brief Builds an index from a spec string:
+/// - `brute`;
+/// - `octree[:hmax=7,pmax=10,cache=on,prune=on,memory=4G]` (octree.hpp);
+/// - `vdb-grid[:voxel=V,memory=4G]`: a sparse OpenVDB tree whose voxels (edge V, default the
+///   mean radius) list the points whose ball touches them — the OpenVDB counterpart of the octree;
+/// - `particle-atlas[:mode=levels|iterator,search=4]`: OpenVDB's tools::ParticleAtlas; `levels`
+///   searches each level's PointIndexGrid within the level's largest radius, `iterator` uses the
+///   atlas iterator with radius search × the largest radius; both then filter exactly;
+/// - `point-index-grid[:voxel=V]`: OpenVDB's tools::PointIndexGrid (voxel default: the largest
+///   radius), searched within the largest radius, then filtered exactly;
+/// - `embree-bvh`: an Embree BVH over the balls' boxes queried with rtcPointQuery;
+/// - `kdtree[:ratio=2]`: nanoflann k-d trees, one per class of radii within a factor `ratio`,
+///   each searched within its class's largest radius, then filtered exactly.
+/// Every structure returns exactly the brute-force result (the shared predicate, ascending
+/// indices).
 /// @throws Error on an unknown name or parameter, or when construction exceeds a resource limit.
 std::unique_ptr<InfluenceIndex> makeIndex(std::shared_ptr<const PointSet> points,
                                           std::string_view spec);

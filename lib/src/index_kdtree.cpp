@@ -1,0 +1,115 @@
+// Influence index on nanoflann k-d trees: the points are split into classes of radii within a
+// factor `ratio`; each class's tree is searched within that class's largest radius and every
+// candidate passes the exact filter. Classes keep a few huge balls from inflating every search.
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <nanoflann.hpp>
+
+#include "index_factories.hpp"
+#include "pbvo/error.hpp"
+#include "pbvo/format.hpp"
+#include "spec.hpp"
+
+namespace pbvo::detail {
+
+namespace {
+
+struct ClassPoints {
+  std::vector<std::uint32_t> ids;
+  const Vec3d* positions;
+  std::size_t kdtree_get_point_count() const { return ids.size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t dim) const {
+    return positions[ids[i]][static_cast<int>(dim)];
+  }
+  template <class BBox>
+  bool kdtree_get_bbox(BBox&) const {
+    return false;
+  }
+};
+
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, ClassPoints>,
+                                                 ClassPoints, 3, std::uint32_t>;
+
+class KdTreeIndex final : public InfluenceIndex {
+ public:
+  KdTreeIndex(std::shared_ptr<const PointSet> points, double ratio)
+      : InfluenceIndex(std::move(points)) {
+    const auto start = std::chrono::steady_clock::now();
+    std::map<int, std::vector<std::uint32_t>> byClass;
+    const double rmin = points_->minRadius();
+    for (std::uint32_t i = 0; i < points_->size(); ++i)
+      byClass[static_cast<int>(std::floor(std::log(radii_[i] / rmin) / std::log(ratio)))].push_back(
+          i);
+    for (auto& [k, ids] : byClass) {
+      auto c = std::make_unique<Class>();
+      c->points.ids = std::move(ids);
+      c->points.positions = positions_;
+      for (const std::uint32_t i : c->points.ids)
+        c->maxRadius = std::max(c->maxRadius, radii_[i]);
+      c->tree = std::make_unique<Tree>(3, c->points, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+      c->tree->buildIndex();
+      stats_.bytes +=
+          c->tree->usedMemory(*c->tree) + c->points.ids.capacity() * sizeof(std::uint32_t);
+      classes_.push_back(std::move(c));
+    }
+    stats_.name = "kdtree";
+    stats_.parameters = "kdtree:ratio=" + formatDouble(ratio);
+    stats_.nodes = classes_.size();
+    stats_.buildSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  void query(const Vec3d& q, QueryContext& ctx) const override {
+    ctx.result.clear();
+    ++ctx.queries;
+    if (!isFinite(q)) return;
+    const double qp[3] = {q.x, q.y, q.z};
+    for (const auto& c : classes_) {
+      // Inflated so that nanoflann's own distance arithmetic never drops a ball the predicate
+      // keeps.
+      Collect collect{this, &q, &ctx, &c->points, c->maxRadius * c->maxRadius * (1 + 1e-9)};
+      c->tree->findNeighbors(collect, qp, nanoflann::SearchParams(32, 0, false));
+    }
+    sortResult(ctx);
+  }
+  IndexStats stats() const override { return stats_; }
+
+ private:
+  struct Class {
+    ClassPoints points;
+    double maxRadius = 0;
+    std::unique_ptr<Tree> tree;
+  };
+  // A nanoflann result set that applies the exact filter as candidates arrive.
+  struct Collect {
+    const KdTreeIndex* self;
+    const Vec3d* q;
+    QueryContext* ctx;
+    const ClassPoints* points;
+    double radius2;
+    std::size_t size() const { return ctx->result.size(); }
+    bool full() const { return true; }
+    bool addPoint(double, std::uint32_t i) {
+      ++ctx->candidates;
+      self->test(*q, points->ids[i], *ctx);
+      return true;
+    }
+    double worstDist() const { return radius2; }
+  };
+
+  std::vector<std::unique_ptr<Class>> classes_;
+  IndexStats stats_;
+};
+
+}  // namespace
+
+std::unique_ptr<InfluenceIndex> makeKdTreeIndex(std::shared_ptr<const PointSet> points,
+                                                Spec& spec) {
+  const double ratio = spec.number("ratio", 2.0);
+  if (!(ratio > 1)) throw Error("index kdtree: ratio must be > 1, got " + formatDouble(ratio));
+  spec.finish("ratio");
+  return std::make_unique<KdTreeIndex>(std::move(points), ratio);
+}
+
+}  // namespace pbvo::detail

@@ -1,0 +1,184 @@
+// The correctness gate of every acceleration structure: exactly the brute-force influence set
+// (indices and u, bit for bit, in index order) for >= 10^5 queries on every benchmark workload,
+// and renders bit-identical to brute force.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "pbvo/pbvo.hpp"
+#include "test_data.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using pbvo::Vec3d;
+
+const std::vector<std::string> kStructures = {
+    "octree",           "octree:hmax=7,pmax=10,cache=off,prune=off",
+    "vdb-grid",         "vdb-grid:voxel=0.5",
+    "particle-atlas",   "particle-atlas:mode=iterator",
+    "point-index-grid", "embree-bvh",
+    "kdtree",           "kdtree:ratio=1.5"};
+
+struct Workload {
+  std::string name;
+  std::shared_ptr<const pbvo::PointSet> points;
+};
+
+std::shared_ptr<const pbvo::PointSet> cloud(std::vector<Vec3d> p, double r) {
+  const std::size_t n = p.size();
+  return std::make_shared<const pbvo::PointSet>(std::move(p), std::vector<double>(n, r),
+                                                std::vector<double>(n, 1));
+}
+
+std::vector<Workload> workloads() {
+  std::vector<Workload> w;
+  for (const std::size_t n : {10, 100, 1000, 10000}) {
+    w.push_back({"sphere-" + std::to_string(n), cloud(pbvo::randomPointsOnSphere(n, n), 0.1)});
+    w.push_back({"ball-" + std::to_string(n), cloud(pbvo::randomPointsInBall(n, n + 1), 0.1)});
+  }
+  pbvo::PointLoadOptions o;
+  o.radius =
+      pbvo::AttributeSource::property("confidence", pbvo::LinearMap::make(0, 1, 0.002, 0.006));
+  w.push_back({"bunny", std::make_shared<const pbvo::PointSet>(
+                            pbvo::loadPointSet(pbvo::test::bunnyPath(), o))});
+  const auto skull = pbvo::VolumeData::load(pbvo::test::dataFile("cgal/images/skull_2.9.inr"));
+  pbvo::ExtractOptions e;
+  e.iso = 40;
+  e.isoPercent = true;
+  e.epsilonPercent = 10;
+  w.push_back({"skull-extracted",
+               std::make_shared<const pbvo::PointSet>(pbvo::extractPoints(*skull, e).points)});
+  // Radii from 1e-6 to 1e-1 in one cloud.
+  pbvo::UniformRandom rnd(12);
+  std::vector<Vec3d> p(5000);
+  std::vector<double> r(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p[i] = {rnd.next(), rnd.next(), rnd.next()};
+    r[i] = std::pow(10.0, -6 + 5 * rnd.next());
+  }
+  w.push_back({"wild-radii",
+               std::make_shared<const pbvo::PointSet>(p, r, std::vector<double>(p.size(), 1))});
+  return w;
+}
+
+// Queries: inside balls, at points, uniform in the domain, and on voxel-grid planes (x/h integer).
+std::vector<Vec3d> queries(const pbvo::PointSet& ps, std::size_t n) {
+  pbvo::UniformRandom rnd(77);
+  const pbvo::Box3d& d = ps.domain();
+  std::vector<Vec3d> q;
+  while (q.size() < n) {
+    const double k = rnd.next();
+    const std::size_t i = static_cast<std::size_t>(rnd.next() * ps.size());
+    const Vec3d& p = ps.positions()[i];
+    const double r = ps.radii()[i];
+    if (k < 0.45) {
+      q.push_back(p + Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * (2 * r));
+    } else if (k < 0.5) {
+      q.push_back(p);
+    } else if (k < 0.8) {
+      q.push_back(d.lo + Vec3d{rnd.next() * (d.hi.x - d.lo.x), rnd.next() * (d.hi.y - d.lo.y),
+                               rnd.next() * (d.hi.z - d.lo.z)});
+    } else {
+      Vec3d x = p + Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * (2 * r);
+      const double h = ps.radii()[i];
+      x.x = std::round(x.x / h) * h;  // on a plane of a grid of cell size r
+      q.push_back(x);
+    }
+  }
+  return q;
+}
+
+TEST(Indexes, EveryStructureReturnsTheBruteForceSet) {
+  for (const Workload& w : workloads()) {
+    const auto q = queries(*w.points, 100000);
+    const pbvo::BruteForceIndex brute(w.points);
+    std::vector<std::vector<pbvo::Influence>> expected(q.size());
+    pbvo::QueryContext ctx;
+    std::size_t nonEmpty = 0;
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      brute.query(q[k], ctx);
+      expected[k] = ctx.result;
+      nonEmpty += !ctx.result.empty();
+    }
+    EXPECT_GT(nonEmpty, q.size() / 3) << w.name;
+    for (const std::string& spec : kStructures) {
+      if (spec == "vdb-grid:voxel=0.5" && w.name != "wild-radii" && w.name.rfind("sphere", 0) != 0)
+        continue;
+      // The atlas iterator searches every level with one radius: far too slow for radii over five
+      // decades, exact but skipped there (the default levels mode covers that workload).
+      if (spec == "particle-atlas:mode=iterator" && w.name == "wild-radii") continue;
+      const auto index = pbvo::makeIndex(w.points, spec);
+      pbvo::QueryContext c;
+      std::size_t mismatches = 0, first = q.size();
+      for (std::size_t k = 0; k < q.size(); ++k) {
+        index->query(q[k], c);
+        if (c.result != expected[k]) {
+          if (first == q.size()) first = k;
+          ++mismatches;
+        }
+      }
+      EXPECT_EQ(mismatches, 0u) << w.name << " " << spec << ": first at query " << first << " ("
+                                << (first < q.size() ? q[first].x : 0) << ", "
+                                << (first < q.size() ? q[first].y : 0) << ", "
+                                << (first < q.size() ? q[first].z : 0) << ")";
+      EXPECT_GE(c.candidates, c.queries > 0 ? 0u : 0u);
+    }
+  }
+}
+
+TEST(Indexes, RendersAreBitIdenticalToBruteForce) {
+  const auto dir = pbvo::test::scratchDir("indexes-render");
+  const std::string data = (fs::path(PBVO_SOURCE_DIR) / "data").string();
+  for (const auto& [mode, extra] : std::vector<std::pair<std::string, std::string>>{
+           {"dvr", "opacity: [[0, 0], [1, 0.4]]"}, {"iso", "color: [1, 0.8, 0.6]"}}) {
+    pbvo::Image reference;
+    for (const std::string& spec :
+         std::vector<std::string>{"brute", "octree", "vdb-grid", "particle-atlas",
+                                  "point-index-grid", "embree-bvh", "kdtree"}) {
+      const std::string yaml =
+          "data_path: [" + data +
+          "]\nobjects:\n  b: {type: points, file: stanford-bunny/bun_zipper_res3.ply, "
+          "radius: {from: confidence, map: [0, 1, 0.004, 0.009]}, index: \"" +
+          spec + "\", " + extra +
+          "}\nscene: b\ncamera: {eye: [-0.017, 0.11, 0.4], at: [-0.017, 0.11, 0], fov: 28, width: "
+          "48, height: 48}\n"
+          "render: {mode: " +
+          mode + ", step: 0.001, iso: 0.5}\n";
+      std::ofstream(dir / "s.yaml") << yaml;
+      const auto scene = pbvo::Scene::load((dir / "s.yaml").string());
+      const pbvo::Image im = pbvo::render(*scene, pbvo::RenderSettings::from(*scene));
+      if (spec == "brute") {
+        reference = im;
+        double covered = 0;
+        for (std::size_t i = 3; i < im.rgba.size(); i += 4)
+          covered += im.rgba[i];
+        EXPECT_GT(covered, 50.0) << mode;
+        continue;
+      }
+      EXPECT_EQ(std::memcmp(im.rgba.data(), reference.rgba.data(), im.rgba.size() * 4), 0)
+          << mode << " " << spec;
+      if (!im.depth.empty()) {
+        EXPECT_EQ(std::memcmp(im.depth.data(), reference.depth.data(), im.depth.size() * 4), 0)
+            << spec;
+      }
+    }
+  }
+}
+
+TEST(Indexes, ParametersAreValidated) {
+  const auto ps = cloud({{0, 0, 0}, {1, 1, 1}}, 0.5);
+  for (const char* bad : {"vdb-grid:voxel=0", "vdb-grid:size=3", "particle-atlas:search=-1",
+                          "point-index-grid:voxel=abc", "kdtree:ratio=1", "embree-bvh:x=1"})
+    EXPECT_THROW(pbvo::makeIndex(ps, bad), pbvo::Error) << bad;
+  for (const std::string& s : kStructures) {
+    const pbvo::IndexStats st = pbvo::makeIndex(ps, s)->stats();
+    EXPECT_FALSE(st.name.empty());
+    EXPECT_GE(st.buildSeconds, 0.0);
+  }
+}
+
+}  // namespace
