@@ -6,3 +6,12 @@ target_compile_options(pbvo-make-cloud PRIVATE -Wall -Wextra)
 add_executable(pbvo-image-diff image_diff.cpp)
 target_link_libraries(pbvo-image-diff PRIVATE OpenImageIO::OpenImageIO)
 target_compile_options(pbvo-image-diff PRIVATE -Wall -Wextra)
+
+add_executable(pbvo-bench bench.cpp)
+target_link_libraries(pbvo-bench PRIVATE pbvo::pbvo CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb
+  OpenVDB::openvdb nanoflann::nanoflann)
+target_compile_options(pbvo-bench PRIVATE -Wall -Wextra -Wno-maybe-uninitialized)
+
+add_executable(pbvo-micro micro.cpp)
+target_link_libraries(pbvo-micro PRIVATE pbvo::pbvo benchmark::benchmark)
+target_compile_options(pbvo-micro PRIVATE -Wall -Wextra -Wno-maybe-uninitialized)

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "pbvo/error.hpp"
+#include "pbvo/generators.hpp"
 #include "pbvo/kernel.hpp"
 
 namespace {
@@ -273,6 +274,70 @@ TEST(Kernels, SpecRoundTrips) {
   }
   EXPECT_EQ(Kernel::parse("chen").spec(), "chen:alpha1=1.2,alpha2=3");
   EXPECT_EQ(Kernel::parse("blinn").spec(), "blinn:beta=2");
+}
+
+}  // namespace
+
+namespace {
+
+// ωW'' and ωWendland'' in closed form, to state the interpolation bound h² max|ω''| / 8.
+double maxSecondDerivativeWendland() {
+  return 20.0;
+}  // 20 (1-u)² (4u-1), largest at u = 0
+
+TEST(TabulatedKernel, ErrorWithinTheInterpolationBoundAndReportedMaximum) {
+  const Kernel exact(pbvo::WendlandKernel{});
+  pbvo::UniformRandom rnd(7);
+  double previous = 1;
+  for (std::size_t n : {256u, 1024u, 4096u, 65536u}) {
+    const pbvo::TabulatedKernel table(exact, n);
+    const double h = 1.0 / static_cast<double>(n - 1);
+    const double bound = h * h * maxSecondDerivativeWendland() / 8;
+    EXPECT_LE(table.maxError(), bound * (1 + 1e-9) + 1e-16) << n;
+    double worst = 0;
+    for (int i = 0; i < 200000; ++i) {
+      const double u = rnd.next();
+      const double e = std::abs(table.value(u) - exact.value(u));
+      worst = std::max(worst, e);
+      const pbvo::KernelSample s = table.sample(u);
+      ASSERT_EQ(s.value, table.value(u));
+      ASSERT_GE(s.value, 0.0);
+      ASSERT_LE(s.value, 1.0);
+    }
+    EXPECT_LE(worst, bound * (1 + 1e-9) + 1e-16) << n;
+    // The reported maximum is attained to within a few percent by random probing.
+    EXPECT_GE(worst, 0.5 * table.maxError()) << n;
+    // Quadratic convergence: ×4 the entries gives about 1/16 of the error.
+    EXPECT_LT(table.maxError(), previous / 8) << n;
+    previous = table.maxError();
+    EXPECT_EQ(table.value(1.0), 0.0);
+    EXPECT_EQ(table.value(std::nan("")), 0.0);
+    EXPECT_EQ(table.value(0.0), 1.0);
+  }
+}
+
+TEST(TabulatedKernel, KeepsBlinnsJumpAndChensSteepBoundary) {
+  const Kernel blinn = Kernel::parse("blinn:beta=2,table=1024");
+  EXPECT_NEAR(blinn.value(std::nextafter(1.0, 0.0)), std::exp(-2.0), 1e-12);
+  EXPECT_EQ(blinn.value(1.0), 0.0);
+  const Kernel chen = Kernel::parse("chen:alpha1=5,alpha2=20,table=65536");
+  const Kernel chenExact = Kernel::parse("chen:alpha1=5,alpha2=20");
+  for (double u = 0; u < 1; u += 1.0 / 4099) {
+    const double v = chen.value(u);
+    ASSERT_TRUE(v >= 0 && v <= 1) << u;
+    ASSERT_NEAR(v, chenExact.value(u), 1e-3) << u;
+  }
+}
+
+TEST(TabulatedKernel, SpecRoundTripsAndSizeIsValidated) {
+  for (const char* spec :
+       {"chen:alpha1=1.2,alpha2=3,table=4096", "wyvill:table=256", "blinn:beta=6,table=65536"}) {
+    EXPECT_EQ(Kernel::parse(spec).spec(), spec);
+  }
+  EXPECT_EQ(Kernel::parse("chen:table=300").spec(), "chen:alpha1=1.2,alpha2=3,table=300");
+  for (const char* bad : {"wyvill:table=1", "wyvill:table=2.5", "wyvill:table=-4",
+                          "wyvill:table=1e9", "wyvill:table=x"})
+    EXPECT_THROW(Kernel::parse(bad), pbvo::Error) << bad;
 }
 
 }  // namespace

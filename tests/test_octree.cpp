@@ -273,7 +273,7 @@ TEST(Octree, ParametersValidated) {
   auto ps = makeSet({{0, 0, 0}}, {1});
   for (const char* bad :
        {"octree:hmax=21", "octree:hmax=-1", "octree:hmax=2.5", "octree:pmax=0", "octree:pmax=abc",
-        "octree:cache=maybe", "octree:depth=3", "kdtree", "octree:memory=-5"}) {
+        "octree:cache=maybe", "octree:depth=3", "quadtree", "octree:memory=-5"}) {
     EXPECT_THROW(pbvo::makeIndex(ps, bad), pbvo::Error) << bad;
   }
   try {

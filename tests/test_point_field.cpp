@@ -168,4 +168,54 @@ TEST(PointField, FarTranslationOfTheBunny) {
   }
 }
 
+// rasterize(): vertex values are V rounded to float, and between vertices the sampler is the
+// trilinear interpolant of V at the eight corners (computed here independently).
+TEST(PointField, RasterIsTheTrilinearInterpolantOfVAtTheVertices) {
+  auto ps = randomCloud(300, 9, 0.05, 0.12);
+  auto index = std::shared_ptr<const pbvo::InfluenceIndex>(pbvo::makeIndex(ps, "brute"));
+  const pbvo::PointField field(index, pbvo::WendlandKernel{});
+  const double h = 0.037;
+  const auto raster = pbvo::rasterize(field, h);
+  const pbvo::Box3d& d = ps->domain();
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_EQ(raster->dims()[a], static_cast<std::int64_t>(std::ceil((d.hi[a] - d.lo[a]) / h)) + 1);
+    EXPECT_GE(d.lo[a] + static_cast<double>(raster->dims()[a] - 1) * h, d.hi[a]);
+  }
+  pbvo::VolumeSampler sampler(*raster);
+  pbvo::QueryContext ctx;
+  const auto vertex = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return static_cast<double>(static_cast<float>(field.value(
+        d.lo + Vec3d{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)} * h,
+        ctx)));
+  };
+  pbvo::UniformRandom rnd(3);
+  int nonzero = 0;
+  for (int n = 0; n < 5000; ++n) {
+    const Vec3d g{rnd.next() * static_cast<double>(raster->dims()[0] - 1),
+                  rnd.next() * static_cast<double>(raster->dims()[1] - 1),
+                  rnd.next() * static_cast<double>(raster->dims()[2] - 1)};
+    const auto i = static_cast<std::int64_t>(g.x), j = static_cast<std::int64_t>(g.y),
+               k = static_cast<std::int64_t>(g.z);
+    const double fx = g.x - i, fy = g.y - j, fz = g.z - k;
+    double ref = 0;
+    for (int c = 0; c < 8; ++c) {
+      const int dx = c & 1, dy = (c >> 1) & 1, dz = c >> 2;
+      ref += (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy) * (dz ? fz : 1 - fz) *
+             vertex(i + dx, j + dy, k + dz);
+    }
+    nonzero += ref > 0;
+    ASSERT_NEAR(sampler.sample(g), ref, 1e-6) << g.x << " " << g.y << " " << g.z;
+    if (n % 10 == 0) {
+      ASSERT_EQ(sampler.sample(
+                    Vec3d{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)}),
+                vertex(i, j, k));
+    }
+  }
+  EXPECT_GT(nonzero, 2000);
+  EXPECT_THROW(pbvo::rasterize(field, 0.0), pbvo::Error);
+  EXPECT_THROW(pbvo::rasterize(field, -1.0), pbvo::Error);
+  EXPECT_THROW(pbvo::rasterize(field, std::nan("")), pbvo::Error);
+  EXPECT_THROW(pbvo::rasterize(field, 1e-4, 1000000), pbvo::Error);  // ~10^12 vertices refused
+}
+
 }  // namespace

@@ -197,8 +197,8 @@ TEST(Render, BitIdenticalAcrossThreadsTilesAndSkipping) {
   }
 }
 
-// Only the bunny's non-empty octree leaves are sampled: a point-only scene skips most samples.
-TEST(Render, EmptyOctreeSegmentsAreSkippedExactly) {
+// Only the cells of the occupancy grid that balls reach are sampled: a point-only scene skips most.
+TEST(Render, EmptySegmentsOfPointObjectsAreSkippedExactly) {
   const auto dir = pbvo::test::scratchDir("render-points");
   const auto scene = sceneFrom(dir, "b.yaml", R"(
 data_path: [DATA]

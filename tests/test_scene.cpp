@@ -310,4 +310,34 @@ TEST(Scene, MalformedScenesReportFileLineColumn) {
   EXPECT_GE(files, 10);
 }
 
+// `raster: h` on a points object samples V pre-rasterised at vertices lo + (i, j, k)·h: exactly
+// float(V) at a vertex, and the exact object is unchanged beside it.
+TEST(Scene, RasterisedPointsAgreeWithTheFieldAtVertices) {
+  const auto dir = pbvo::test::scratchDir("scene-raster");
+  pbvo::writePointSetPly((dir / "two.ply").string(),
+                         pbvo::PointSet({{0, 0, 0}, {1, 0, 0}}, {1, 1}, {0.5, 1}));
+  const auto scene = pbvo::Scene::load(writeScene(dir, "r.yaml", R"(
+objects:
+  exact: {type: points, file: two.ply, radius: {from: radius}, value: {from: value}, kernel: sk97}
+  coarse:
+    type: points
+    file: two.ply
+    radius: {from: radius}
+    value: {from: value}
+    kernel: sk97
+    raster: 0.25
+    transform: {translate: [0, 10, 0]}
+scene: union(exact, coarse)
+)"));
+  // Domain lo = (-1, -1, -1); the vertex (5, 4, 4) is at (0.25, 0, 0): u = 0.25, 0.75.
+  const double w0 = std::pow(1 - 0.0625, 4), w1 = std::pow(1 - 0.5625, 4);
+  const double v = 0.5 * w0 + 1 * w1;  // w_sum < 1, η = 1: V = S
+  EXPECT_NEAR(at(*scene, {0.25, 0, 0}).opacity, v, 1e-15);
+  EXPECT_EQ(at(*scene, {0.25, 10, 0}).opacity, static_cast<double>(static_cast<float>(v)));
+  // Between vertices: the trilinear blend, close to but not equal to V.
+  const double mid = at(*scene, {0.375, 10, 0}).opacity;
+  EXPECT_NE(mid, at(*scene, {0.375, 0, 0}).opacity);
+  EXPECT_NEAR(mid, at(*scene, {0.375, 0, 0}).opacity, 0.05);
+}
+
 }  // namespace

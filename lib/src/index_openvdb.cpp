@@ -223,6 +223,10 @@ class ParticleAtlasIndex final : public InfluenceIndex {
         ++ctx.candidates;
         test(q, static_cast<std::uint32_t>(*it), ctx);
       }
+      // With a small search radius the iterator can report a particle twice.
+      sortResult(ctx);
+      ctx.result.erase(std::unique(ctx.result.begin(), ctx.result.end()), ctx.result.end());
+      return;
     } else {
       using Iterator = openvdb::tools::PointIndexIterator<openvdb::tools::PointIndexTree>;
       struct Levels final : QueryContext::Scratch {

@@ -47,6 +47,16 @@ IndexStats BruteForceIndex::stats() const {
 std::unique_ptr<InfluenceIndex> makeIndex(std::shared_ptr<const PointSet> points,
                                           std::string_view text) {
   detail::Spec spec(text, "index");
+  if (spec.name() == "auto") {
+    // The rule the benchmark suite measured (benchmarks/run, report "Acceleration structures"):
+    // brute force below 64 points, the octree when radii span more than a factor 16, else the
+    // VDB influence grid (fastest per query for uniform radii from 10^4 points on).
+    spec.finish("");
+    if (points->size() < 64) return std::make_unique<BruteForceIndex>(std::move(points));
+    if (points->maxRadius() > 16 * points->minRadius())
+      return makeIndex(std::move(points), "octree");
+    return makeIndex(std::move(points), "vdb-grid");
+  }
   if (spec.name() == "brute") {
     spec.finish("");
     return std::make_unique<BruteForceIndex>(std::move(points));

@@ -1,5 +1,6 @@
 #include "pbvo/kernel.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "pbvo/error.hpp"
@@ -26,8 +27,49 @@ ChenKernel::ChenKernel(double alpha1, double alpha2) : alpha1_(alpha1), alpha2_(
   }
 }
 
+TabulatedKernel::TabulatedKernel(const Kernel& base, std::size_t size)
+    : n_(size), baseSpec_(base.spec()) {
+  if (size < 2 || size > (std::size_t{1} << 24))
+    throw Error("kernel table: size must be in [2, 2^24], got " + std::to_string(size));
+  auto v = std::make_shared<std::vector<double>>(n_ + 1),
+       d = std::make_shared<std::vector<double>>(n_ + 1);
+  for (std::size_t k = 0; k < n_; ++k) {
+    // The last entry is the left limit at u = 1 (ωB jumps there).
+    const double u = k + 1 == n_ ? std::nextafter(1.0, 0.0)
+                                 : static_cast<double>(k) / static_cast<double>(n_ - 1);
+    const KernelSample s = base.sample(u);
+    (*v)[k] = s.value;
+    (*d)[k] = s.derivative;
+  }
+  (*v)[n_] = (*v)[n_ - 1];  // padding read by u = nextafter(1) with f ~ 0
+  (*d)[n_] = (*d)[n_ - 1];
+  values_ = std::move(v);
+  derivatives_ = std::move(d);
+  const std::size_t dense = std::size_t{1} << 20;
+  for (std::size_t i = 0; i <= dense; ++i) {
+    const double u = static_cast<double>(i) / static_cast<double>(dense);
+    maxError_ = std::max(maxError_, std::fabs(value(u) - base.value(u)));
+  }
+  for (std::size_t k = 0; k + 1 < n_; ++k) {
+    const double u = (k + 0.5) / static_cast<double>(n_ - 1);
+    maxError_ = std::max(maxError_, std::fabs(value(u) - base.value(u)));
+  }
+}
+
 Kernel Kernel::parse(std::string_view text) {
   detail::Spec s(text, "kernel");
+  const double table = s.number("table", 0);
+  if (table != 0) {
+    if (table != std::floor(table) || table < 2 || table > 16777216)
+      throw Error("kernel '" + std::string(text) + "': table must be an integer in [2, 2^24]");
+    std::string base(text);
+    const auto at = base.find("table=");
+    base.erase(at, base.find(',', at) == std::string::npos ? std::string::npos
+                                                           : base.find(',', at) - at + 1);
+    while (!base.empty() && (base.back() == ',' || base.back() == ':'))
+      base.pop_back();
+    return Kernel{TabulatedKernel(parse(base), static_cast<std::size_t>(table))};
+  }
   const std::string& n = s.name();
   if (n == "blinn") {
     Kernel k{BlinnKernel(s.number("beta", 2.0))};
@@ -67,6 +109,10 @@ std::string Kernel::spec() const {
       return "chen:alpha1=" + formatDouble(k.alpha1()) + ",alpha2=" + formatDouble(k.alpha2());
     }
     std::string operator()(const WendlandKernel&) const { return "wendland"; }
+    std::string operator()(const TabulatedKernel& k) const {
+      return k.baseSpec() + (k.baseSpec().find(':') == std::string::npos ? ":" : ",") +
+             "table=" + std::to_string(k.size());
+    }
   };
   return std::visit(Namer{}, k_);
 }

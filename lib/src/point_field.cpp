@@ -4,7 +4,9 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <array>
 #include <atomic>
+#include <cmath>
 
 #include "pbvo/error.hpp"
 
@@ -109,6 +111,38 @@ void PointField::valueGradients(std::span<const Vec3d> q, std::span<ValueGradien
 
 PointField::Counters PointField::batchCounters() const {
   return {totals_->queries.load(), totals_->candidates.load(), totals_->influences.load()};
+}
+
+std::shared_ptr<const VolumeData> rasterize(const PointField& field, double voxel,
+                                            std::uint64_t maxVoxels) {
+  if (!(std::isfinite(voxel) && voxel > 0))
+    throw Error("raster: the voxel size must be finite and > 0");
+  const Box3d& d = field.index().points().domain();
+  std::array<std::int64_t, 3> n{};
+  long double total = 1;
+  for (int a = 0; a < 3; ++a) {
+    n[a] = static_cast<std::int64_t>(std::ceil((d.hi[a] - d.lo[a]) / voxel)) + 1;
+    total *= static_cast<long double>(n[a]);
+  }
+  if (total > static_cast<long double>(maxVoxels))
+    throw Error("raster: voxel " + std::to_string(voxel) + " gives " +
+                std::to_string(static_cast<double>(total)) + " vertices, more than the limit of " +
+                std::to_string(maxVoxels));
+  std::vector<float> values(static_cast<std::size_t>(total));
+  tbb::enumerable_thread_specific<QueryContext> contexts;
+  tbb::parallel_for(std::int64_t{0}, n[2], [&](std::int64_t k) {
+    QueryContext& ctx = contexts.local();
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        const Vec3d p{d.lo.x + static_cast<double>(i) * voxel,
+                      d.lo.y + static_cast<double>(j) * voxel,
+                      d.lo.z + static_cast<double>(k) * voxel};
+        values[static_cast<std::size_t>(i + n[0] * (j + n[1] * k))] =
+            static_cast<float>(field.value(p, ctx));
+      }
+  });
+  return VolumeData::fromDense(n, values, {voxel, voxel, voxel},
+                               field.index().points().source() + " (raster)");
 }
 
 }  // namespace pbvo

@@ -118,6 +118,8 @@ class BruteForceIndex final : public InfluenceIndex {
 };
 
 /// @brief Builds an index from a spec string:
+/// - `auto`: brute force below 64 points, `octree` when the radii span more than a factor 16,
+///   else `vdb-grid` (the rule the benchmark suite justifies);
 /// - `brute`;
 /// - `octree[:hmax=7,pmax=10,cache=on,prune=on,memory=4G]` (octree.hpp);
 /// - `vdb-grid[:voxel=V,memory=4G]`: a sparse OpenVDB tree whose voxels (edge V, default the

@@ -31,9 +31,11 @@
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <variant>
+#include <vector>
 
 #include "pbvo/math.hpp"
 
@@ -180,17 +182,59 @@ class ChenKernel {
   std::uint64_t alpha2Int_ = 0;
 };
 
+class Kernel;
+
+/// @brief Any kernel tabulated at N equally spaced u in [0, 1] and linearly interpolated (values
+/// and derivatives): an approximation that trades accuracy for speed (ωC's log/expm1 become a
+/// lookup). The table's last entry is the left limit at u = 1, so ωB's jump is kept.
+///
+/// maxError() is the largest |ω_table - ω| measured on 2²⁰ + 1 evenly spaced u plus every
+/// midpoint between table entries (where linear interpolation errs most); for a C2 kernel it is
+/// bounded by h² max|ω''| / 8 with h = 1/(N - 1).
+class TabulatedKernel {
+ public:
+  /// @throws Error unless 2 <= size <= 2^24.
+  TabulatedKernel(const Kernel& base, std::size_t size);
+  std::size_t size() const { return n_; }
+  double maxError() const { return maxError_; }
+  const std::string& baseSpec() const { return baseSpec_; }
+  double value(double u) const {
+    if (!(u < 1.0)) return 0.0;
+    const double t = u * static_cast<double>(n_ - 1);
+    const std::size_t k = static_cast<std::size_t>(t);
+    const double f = t - static_cast<double>(k);
+    const double* v = values_->data();
+    return v[k] + f * (v[k + 1] - v[k]);
+  }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    const double t = u * static_cast<double>(n_ - 1);
+    const std::size_t k = static_cast<std::size_t>(t);
+    const double f = t - static_cast<double>(k);
+    const double* v = values_->data();
+    const double* d = derivatives_->data();
+    return {v[k] + f * (v[k + 1] - v[k]), d[k] + f * (d[k + 1] - d[k])};
+  }
+
+ private:
+  std::size_t n_;
+  std::string baseSpec_;
+  std::shared_ptr<const std::vector<double>> values_, derivatives_;  // n_ + 1 entries (padding)
+  double maxError_ = 0;
+};
+
 /// @brief Identifies a kernel family.
-enum class KernelType { Blinn, Nishimura, Wyvill, SK97, Chen, Wendland };
+enum class KernelType { Blinn, Nishimura, Wyvill, SK97, Chen, Wendland, Tabulated };
 
 /// @brief One of the six kernels, chosen at run time and dispatched once per batch via visit().
 ///
 /// Spec strings (used by tools and scene files): `blinn:beta=2`, `nishimura`, `wyvill`, `sk97`,
-/// `chen:alpha1=1.2,alpha2=3`, `wendland`. Omitted parameters take the defaults shown.
+/// `chen:alpha1=1.2,alpha2=3`, `wendland`. Omitted parameters take the defaults shown. Any of
+/// them with `table=N` (e.g. `chen:alpha1=1.2,alpha2=3,table=4096`) is tabulated.
 class Kernel {
  public:
   using Variant = std::variant<BlinnKernel, NishimuraKernel, WyvillKernel, SK97Kernel, ChenKernel,
-                               WendlandKernel>;
+                               WendlandKernel, TabulatedKernel>;
 
   /// The paper's recommended default, ωC with α1 = 1.2, α2 = 3.
   Kernel() : k_(ChenKernel{}) {}

@@ -21,6 +21,7 @@
 #include "pbvo/color.hpp"
 #include "pbvo/influence.hpp"
 #include "pbvo/kernel.hpp"
+#include "pbvo/volume.hpp"
 
 namespace pbvo {
 
@@ -69,5 +70,13 @@ class PointField {
   struct Totals;
   std::shared_ptr<Totals> totals_;
 };
+
+/// @brief V sampled at the vertices of a grid of edge `voxel` over the point set's domain, as a
+/// VolumeData for trilinear sampling: an approximation of the field (the benchmarks measure its
+/// error against its speed). Vertex (i, j, k) is at domain.lo + (i, j, k)·voxel, enough vertices
+/// to cover the domain. Parallel (TBB).
+/// @throws Error for a voxel <= 0 or more than `maxVoxels` vertices.
+std::shared_ptr<const VolumeData> rasterize(const PointField& field, double voxel,
+                                            std::uint64_t maxVoxels = std::uint64_t{1} << 31);
 
 }  // namespace pbvo

@@ -10,11 +10,12 @@
 ///
 /// Skipping. An Embree scene holds one user-geometry box per terminal instance (oriented boxes,
 /// tested exactly in the instance's frame); per ray every box interval is collected, and inside a
-/// point object whose octree knows empty regions only the stretches through non-empty octree
-/// leaves are kept. Only lattice samples inside the union of these intervals (each padded by Δ)
-/// are evaluated: elsewhere every terminal is absent or has O = 0, hence so has the scene, and a
-/// sample with O = 0 changes nothing. Skipping therefore never moves a sample and the image is
-/// bit-identical with it switched off (RenderSettings::skip = false).
+/// point object only the stretches through cells of its occupancy grid (64³ cells over its
+/// domain, marked where a ball's box reaches) are kept. Only lattice samples inside the union of
+/// these intervals (each padded by Δ) are evaluated: elsewhere every terminal is absent or has O =
+/// 0, hence so has the scene, and a sample with O = 0 changes nothing. Skipping therefore never
+/// moves a sample and the image is bit-identical with it switched off (RenderSettings::skip =
+/// false).
 ///
 /// DVR: α = 1 - (1 - O)^(ℓ/Δ_ref) for a segment of length ℓ (α = 1 where O = 1), composited front
 /// to back with premultiplied colour, C += (1 - A) α c, A += (1 - A) α; the ray stops once

@@ -128,8 +128,8 @@ struct TerminalInstance {
   std::string object;
   Box3d localBox;
   Affine3 toWorld;
-  /// Set for point objects whose opacity is 0 wherever no point influences (opacity(0) = 0) and
-  /// whose index knows its empty regions (the octree): emit(t0, t1) for the stretches of the ray
+  /// Set for point objects whose opacity is 0 wherever no point influences (opacity(0) = 0):
+  /// emit(t0, t1) for the stretches of the ray
   /// o + t d (in the instance's own frame) within [tmin, tmax] where points may influence. Outside
   /// them the object contributes O = 0.
   std::function<void(const Vec3d& o, const Vec3d& d, double tmin, double tmax,

@@ -4,26 +4,31 @@
 
 namespace pbvo {
 
-OccupancyGrid::OccupancyGrid(const Octree& tree, int resolution)
-    : box_(tree.rootBox()),
-      n_(resolution),
-      cells_(static_cast<std::size_t>(resolution) * resolution * resolution, 0) {
-  for (int a = 0; a < 3; ++a)
+OccupancyGrid::OccupancyGrid(const PointSet& points, int resolution)
+    : n_(resolution), cells_(static_cast<std::size_t>(resolution) * resolution * resolution, 0) {
+  // The domain rounded outwards, so that every ball lies strictly inside.
+  const Box3d& d = points.domain();
+  for (int a = 0; a < 3; ++a) {
+    box_.lo[a] = std::nextafter(d.lo[a], -INFINITY);
+    box_.hi[a] = std::nextafter(d.hi[a], INFINITY);
     cell_[a] = (box_.hi[a] - box_.lo[a]) / n_;
-  tree.forEachLeaf([&](const Box3d& b, int, std::span<const std::uint32_t> items) {
-    if (items.empty()) return;
+  }
+  auto cellOf = [&](double x, int a) {
+    return std::clamp(static_cast<int>(std::floor((x - box_.lo[a]) / cell_[a])), 0, n_ - 1);
+  };
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Vec3d& p = points.positions()[i];
+    const double r = points.radii()[i];
     int lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
-      lo[a] = std::clamp(static_cast<int>(std::floor((b.lo[a] - box_.lo[a]) / cell_[a])) - 1, 0,
-                         n_ - 1);
-      hi[a] = std::clamp(static_cast<int>(std::floor((b.hi[a] - box_.lo[a]) / cell_[a])) + 1, 0,
-                         n_ - 1);
+      lo[a] = std::max(cellOf(p[a] - r, a) - 1, 0);  // one cell of margin against rounding
+      hi[a] = std::min(cellOf(p[a] + r, a) + 1, n_ - 1);
     }
     for (int k = lo[2]; k <= hi[2]; ++k)
       for (int j = lo[1]; j <= hi[1]; ++j)
-        for (int i = lo[0]; i <= hi[0]; ++i)
-          cells_[(static_cast<std::size_t>(k) * n_ + j) * n_ + i] = 1;
-  });
+        for (int x = lo[0]; x <= hi[0]; ++x)
+          cells_[(static_cast<std::size_t>(k) * n_ + j) * n_ + x] = 1;
+  }
 }
 
 void OccupancyGrid::forEachOccupiedSegment(const Vec3d& o, const Vec3d& d, double tmin, double tmax,

@@ -1,21 +1,21 @@
-// A coarse grid over a point set's data domain marking where any point may influence, derived
-// from the octree's non-empty leaves; rays walk it with a 3D DDA (Amanatides & Woo) to find the
-// stretches worth sampling. Private.
+// A coarse grid over a point set's data domain marking every cell that a ball of influence
+// overlaps; rays walk it with a 3D DDA (Amanatides & Woo) to find the stretches worth sampling
+// (outside them no point influences, whatever index the object uses). Private.
 #pragma once
 
 #include <cstdint>
 #include <functional>
 #include <vector>
 
-#include "pbvo/octree.hpp"
+#include "pbvo/point_set.hpp"
 
 namespace pbvo {
 
 class OccupancyGrid {
  public:
-  /// Marks every cell that overlaps a non-empty terminal node of `tree` (conservative: a query
-  /// in an unmarked cell has no influencing point).
-  OccupancyGrid(const Octree& tree, int resolution);
+  /// Marks every cell overlapped by some ball's bounding box (conservative: a position in an
+  /// unmarked cell has no influencing point).
+  OccupancyGrid(const PointSet& points, int resolution);
 
   /// Calls f(t0, t1) for each run of marked cells the ray o + t d crosses within [tmin, tmax].
   void forEachOccupiedSegment(const Vec3d& o, const Vec3d& d, double tmin, double tmax,

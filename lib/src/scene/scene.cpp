@@ -3,7 +3,6 @@
 
 #include "occupancy.hpp"
 #include "pbvo/error.hpp"
-#include "pbvo/octree.hpp"
 #include "scene_impl.hpp"
 
 namespace pbvo {
@@ -30,9 +29,8 @@ struct PointScratch final : SourceScratch {
 class PointSource final : public Source {
  public:
   PointSource(std::shared_ptr<const InfluenceIndex> index, const Kernel& kernel, const Blend& blend)
-      : field_(std::move(index), kernel, blend) {
-    if (const auto* octree = dynamic_cast<const Octree*>(&field_.index()))
-      occupancy_ = std::make_unique<OccupancyGrid>(*octree, kOccupancyResolution);
+      : field_(std::move(index), kernel, blend),
+        occupancy_(std::make_unique<OccupancyGrid>(field_.index().points(), kOccupancyResolution)) {
   }
   const Box3d& dataBox() const override { return field_.index().points().domain(); }
   Box3d defaultWorldBox() const override { return dataBox(); }
@@ -49,7 +47,8 @@ class PointSource final : public Source {
   const OccupancyGrid* occupancy() const override { return occupancy_.get(); }
 
  private:
-  // 64³ cells: a ray crosses at most ~200 of them, far fewer than the octree's 128³ leaves.
+  // 64³ cells: a ray crosses at most ~200 of them, cheap to walk, fine enough to skip most of the
+  // empty space around a surface-like point cloud.
   static constexpr int kOccupancyResolution = 64;
   PointField field_;
   std::unique_ptr<OccupancyGrid> occupancy_;
@@ -83,6 +82,34 @@ class VolumeSource final : public Source {
 
  private:
   std::shared_ptr<const VolumeData> volume_;
+};
+
+class RasterSource final : public Source {
+ public:
+  RasterSource(std::shared_ptr<const VolumeData> v, const Vec3d& origin, double voxel)
+      : volume_(std::move(v)), origin_(origin), voxel_(voxel) {
+    const Box3d& d = volume_->indexDomain();
+    box_ = Box3d{origin + d.lo * voxel, origin + d.hi * voxel};
+  }
+  const Box3d& dataBox() const override { return box_; }
+  Box3d defaultWorldBox() const override { return box_; }
+  double smallestFeature() const override { return voxel_; }
+  std::unique_ptr<SourceScratch> makeScratch() const override {
+    return std::make_unique<VolumeScratch>(*volume_);
+  }
+  Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch* scratch) const override {
+    VolumeSampler& s = static_cast<VolumeScratch*>(scratch)->sampler;
+    const Vec3d index = (d - origin_) * (1.0 / voxel_);
+    if (!gradient) return {s.sample(index), {}, {}};
+    const ValueGradient vg = s.sampleGradient(index);
+    return {vg.value, vg.gradient * (1.0 / voxel_), {}};
+  }
+
+ private:
+  std::shared_ptr<const VolumeData> volume_;
+  Vec3d origin_;
+  double voxel_;
+  Box3d box_;
 };
 
 class ProceduralSource final : public Source {
@@ -205,6 +232,10 @@ std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> in
 }
 std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume) {
   return std::make_unique<VolumeSource>(std::move(volume));
+}
+std::unique_ptr<Source> makeRasterSource(std::shared_ptr<const VolumeData> raster,
+                                         const Vec3d& origin, double voxel) {
+  return std::make_unique<RasterSource>(std::move(raster), origin, voxel);
 }
 std::unique_ptr<Source> makeProceduralSource(const ProceduralField& field) {
   return std::make_unique<ProceduralSource>(field);

@@ -39,7 +39,7 @@ class Source {
   virtual std::unique_ptr<SourceScratch> makeScratch() const { return nullptr; }
   virtual Value evaluate(const Vec3d& d, bool gradient, bool color,
                          SourceScratch* scratch) const = 0;
-  /// Where a point source's points may influence (for skipping empty ray segments), else null.
+  /// Where a point source's balls lie (for skipping empty ray segments), else null.
   virtual const OccupancyGrid* occupancy() const { return nullptr; }
   std::size_t slot = 0;  ///< index of this source's scratch in a SceneContext
 };
@@ -90,5 +90,8 @@ std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> in
                                         const Kernel& kernel, const Blend& blend);
 std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume);
 std::unique_ptr<Source> makeProceduralSource(const ProceduralField& field);
+/// A point field pre-sampled on a grid (rasterize()): vertex (i, j, k) at origin + (i, j, k)·voxel.
+std::unique_ptr<Source> makeRasterSource(std::shared_ptr<const VolumeData> raster,
+                                         const Vec3d& origin, double voxel);
 
 }  // namespace pbvo

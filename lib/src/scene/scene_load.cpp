@@ -50,6 +50,7 @@ struct PointsSpec {
   AttributeSource radius, value;
   std::string index = "auto";
   FileLoc indexLoc;
+  std::optional<double> raster;  ///< pre-sample V on a grid of this edge (data units)
 };
 
 struct VolumeSpec {
@@ -327,6 +328,8 @@ class SceneParser {
       p.radius = attribute(radius, what + ": radius", true);
     if (const YAML::Node v = m.get("value"); v.IsDefined())
       p.value = attribute(v, what + ": value", false);
+    if (const YAML::Node r = m.get("raster"); r.IsDefined())
+      if (const auto v = r_.numberIn(r, what + ": raster", 0, INFINITY, true)) p.raster = *v;
     if (const YAML::Node i = m.get("index"); i.IsDefined()) {
       p.indexLoc = r_.loc(i);
       if (const auto spec = specString(i, what + ": index")) p.index = *spec;
@@ -841,8 +844,12 @@ class SceneParser {
           }
           st.files[fileStat[key]].objects.push_back(id);
           std::string spec = p->index;
-          if (spec == "auto") spec = ps->size() < 64 ? "brute" : "octree";
-          if (spec.rfind("octree", 0) == 0 && spec.find("memory=") == std::string::npos)
+          if (spec == "auto")
+            spec = ps->size() < 64
+                       ? "brute"
+                       : (ps->maxRadius() > 16 * ps->minRadius() ? "octree" : "vdb-grid");
+          if ((spec.rfind("octree", 0) == 0 || spec.rfind("vdb-grid", 0) == 0) &&
+              spec.find("memory=") == std::string::npos)
             spec += std::string(spec.find(':') == std::string::npos ? ":" : ",") +
                     "memory=" + std::to_string(options_.indexMemoryLimit);
           auto& index = indexes[key + "|" + spec];
@@ -859,7 +866,15 @@ class SceneParser {
             st.indexes.push_back({o.resolvedFile, {}, index->stats()});
           }
           st.indexes[indexStat[key + "|" + spec]].objects.push_back(id);
-          source = makePointSource(index, p->kernel, p->blend);
+          if (p->raster) {
+            const auto t = Clock::now();
+            const PointField field(index, p->kernel, p->blend);
+            const auto raster = rasterize(field, *p->raster, options_.maxVoxels);
+            indexSeconds += secondsSince(t);
+            source = makeRasterSource(raster, ps->domain().lo, *p->raster);
+          } else {
+            source = makePointSource(index, p->kernel, p->blend);
+          }
         } else if (auto* v = std::get_if<VolumeSpec>(&o.spec)) {
           std::string key = o.resolvedFile + "|" + v->load.grid;
           if (v->load.raw) {

@@ -1,0 +1,697 @@
+// pbvo-bench: the measurements of the benchmark suite (benchmarks/run drives it and writes the
+// report). Every number is measured in this run; nothing is asserted.
+//
+// Sections (all in one JSON file):
+//   indexes  build time, memory, single-thread time per query on camera-ray samples, candidates
+//            vs true influencers, speedup over brute force, 1 -> 2 thread scaling
+//   renders  DVR and iso render times per structure, speedup over brute force at equal work
+//   table2   the rows of Chen 2005 Table 2 (octree, h_max = 7, the paper's rule)
+//   error    error against run time of the approximate options on the bunny
+//   atlas    ParticleAtlas iterator misses against its search radius
+//   peers    raw candidate-search throughput of nanoflann-free brute force and the structures,
+//            plus the query set and our values for the VTK comparison (benchmarks/vtk_peer.py)
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/ParticleAtlas.h>
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nanoflann.hpp>
+#include <nlohmann/json.hpp>
+
+#include "pbvo/pbvo.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using pbvo::Vec3d;
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+struct Mode {
+  std::string name;
+  std::size_t queries;        // query set size
+  int renderSize, bruteSize;  // render sizes (brute force at the smaller one)
+  std::vector<std::size_t> scaling;
+  bool table1;  // all of n = 10 .. 10^4
+  std::vector<int> pmax;
+  int errorSize;
+};
+
+Mode modeFor(const std::string& m) {
+  if (m == "quick") return {"quick", 20000, 48, 24, {100000}, false, {1000, 100, 10}, 48};
+  if (m == "full")
+    return {"full",
+            100000,
+            256,
+            64,
+            {100000, 1000000, 10000000},
+            true,
+            {1000, 500, 100, 50, 40, 30, 20, 10},
+            256};
+  return {
+      "standard", 100000, 128, 48, {100000, 1000000}, true, {1000, 500, 100, 50, 40, 30, 20, 10},
+      128};
+}
+
+const std::vector<std::string> kStructures = {
+    "brute", "octree", "vdb-grid", "particle-atlas", "point-index-grid", "embree-bvh", "kdtree"};
+
+struct Workload {
+  std::string name, file, radiusYaml;  // file as a scene would load it
+  std::shared_ptr<const pbvo::PointSet> points;
+  std::string note;
+};
+
+std::shared_ptr<const pbvo::PointSet> withRadius(std::vector<Vec3d> p, double r) {
+  const std::size_t n = p.size();
+  return std::make_shared<const pbvo::PointSet>(std::move(p), std::vector<double>(n, r),
+                                                std::vector<double>(n, 1.0));
+}
+
+Workload synthetic(const fs::path& dir, const std::string& name,
+                   std::shared_ptr<const pbvo::PointSet> ps, const std::string& note) {
+  const std::string file = (dir / (name + ".ply")).string();
+  if (!fs::exists(file)) pbvo::writePointSetPly(file, *ps);
+  return {name, file, "{from: radius}", std::move(ps), note};
+}
+
+// Orthographic view along -z of the workload's domain; a lattice sample every `step` on each ray.
+struct View {
+  Vec3d centre;
+  double extent;
+};
+View viewOf(const pbvo::PointSet& ps) {
+  const pbvo::Box3d& d = ps.domain();
+  return {(d.lo + d.hi) * 0.5, std::max({d.hi.x - d.lo.x, d.hi.y - d.lo.y, d.hi.z - d.lo.z})};
+}
+
+std::vector<Vec3d> cameraSamples(const pbvo::PointSet& ps, std::size_t count) {
+  const View v = viewOf(ps);
+  const pbvo::Box3d& d = ps.domain();
+  const double step = 0.5 * ps.minRadius();
+  const int rays = 64;
+  std::vector<Vec3d> all;
+  for (int j = 0; j < rays; ++j)
+    for (int i = 0; i < rays; ++i) {
+      const double x = d.lo.x + (i + 0.5) / rays * (d.hi.x - d.lo.x),
+                   y = d.lo.y + (j + 0.5) / rays * (d.hi.y - d.lo.y);
+      for (double z = d.hi.z - 0.5 * step; z > d.lo.z; z -= step)
+        all.push_back({x, y, z});
+    }
+  (void)v;
+  // A deterministic subsample of `count` samples, in ray order (coherent, as a renderer queries).
+  std::vector<Vec3d> out;
+  const double stride = std::max(1.0, static_cast<double>(all.size()) / static_cast<double>(count));
+  for (double k = 0; k < static_cast<double>(all.size()) && out.size() < count; k += stride)
+    out.push_back(all[static_cast<std::size_t>(k)]);
+  return out;
+}
+
+std::string cameraYaml(const pbvo::PointSet& ps, int size) {
+  const View v = viewOf(ps);
+  std::ostringstream os;
+  os.precision(17);
+  os << "{type: perspective, eye: [" << v.centre.x << ", " << v.centre.y << ", "
+     << v.centre.z + 2.2 * v.extent << "], at: [" << v.centre.x << ", " << v.centre.y << ", "
+     << v.centre.z << "], up: [0, 1, 0], fov: 28, width: " << size << ", height: " << size << "}";
+  return os.str();
+}
+
+std::unique_ptr<pbvo::Scene> sceneFor(const fs::path& dir, const Workload& w,
+                                      const std::string& index, const std::string& mode, int size,
+                                      const std::string& extraObject = "",
+                                      const std::string& extraRender = "") {
+  const std::string body = "objects:\n  p: {type: points, file: \"" + w.file +
+                           "\", radius: " + w.radiusYaml + ", index: \"" + index +
+                           "\", opacity: [[0, 0], [1, 0.5]], color: [0.9, 0.8, 0.7]" + extraObject +
+                           "}\nscene: p\ncamera: " + cameraYaml(*w.points, size) +
+                           "\nrender: {mode: " + mode + ", iso: 0.5" + extraRender + "}\n";
+  const fs::path path = dir / "bench-scene.yaml";
+  std::ofstream(path) << body;
+  return pbvo::Scene::load(path.string());
+}
+
+struct Timed {
+  pbvo::Image image;
+  pbvo::RenderStats stats;
+  double loadSeconds = 0, indexSeconds = 0;
+};
+
+Timed renderScene(const pbvo::Scene& scene,
+                  const std::function<void(pbvo::RenderSettings&)>& adjust = {}) {
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(scene);
+  if (adjust) adjust(s);
+  Timed t;
+  t.image = pbvo::render(scene, s, &t.stats);
+  t.loadSeconds = scene.stats().loadSeconds;
+  t.indexSeconds = scene.stats().indexSeconds;
+  return t;
+}
+
+json imageError(const pbvo::Image& ref, const pbvo::Image& im) {
+  double sum = 0, maxAbs = 0;
+  for (std::size_t i = 0; i < ref.rgba.size(); ++i) {
+    const double d = static_cast<double>(ref.rgba[i]) - im.rgba[i];
+    sum += d * d;
+    maxAbs = std::max(maxAbs, std::fabs(d));
+  }
+  const double rmse = std::sqrt(sum / static_cast<double>(ref.rgba.size()));
+  return {
+      {"rmse", rmse}, {"psnr", rmse > 0 ? 20 * std::log10(1 / rmse) : 999.0}, {"max_abs", maxAbs}};
+}
+
+// ------------------------------------------------------------------------ sections
+json benchIndexes(const Mode& m, const std::vector<Workload>& workloads) {
+  json rows = json::array();
+  for (const Workload& w : workloads) {
+    const auto queries = cameraSamples(*w.points, m.queries);
+    std::cerr << "  indexes: " << w.name << " (" << w.points->size() << " points, "
+              << queries.size() << " queries)\n";
+    double bruteSeconds = 0;
+    for (const std::string& spec : kStructures) {
+      const auto t0 = Clock::now();
+      std::shared_ptr<const pbvo::InfluenceIndex> index;
+      try {
+        index = pbvo::makeIndex(w.points, spec);
+      } catch (const pbvo::Error& e) {  // e.g. the memory cap: reported, not fatal
+        rows.push_back({{"workload", w.name},
+                        {"points", w.points->size()},
+                        {"structure", spec},
+                        {"error", e.what()}});
+        continue;
+      }
+      const double build = since(t0);
+      // Brute force on a subset when the cloud is large (the per-query time is what compares).
+      std::size_t nq = queries.size();
+      if (spec == "brute")
+        nq = std::min(
+            nq, std::max<std::size_t>(
+                    200, static_cast<std::size_t>(2e9 / static_cast<double>(w.points->size()))));
+      pbvo::QueryContext ctx;
+      std::uint64_t influences = 0;
+      const auto t1 = Clock::now();
+      for (std::size_t k = 0; k < nq; ++k) {
+        index->query(queries[k], ctx);
+        influences += ctx.result.size();
+      }
+      const double perQuery = since(t1) / static_cast<double>(nq);
+      if (spec == "brute") bruteSeconds = perQuery;
+      // 1 -> 2 threads: throughput of the same queries.
+      double throughput[2] = {0, 0};
+      for (int threads = 1; threads <= 2; ++threads) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+        const auto t2 = Clock::now();
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nq, 512),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+                            pbvo::QueryContext c;
+                            for (std::size_t k = r.begin(); k != r.end(); ++k)
+                              index->query(queries[k], c);
+                          });
+        throughput[threads - 1] = static_cast<double>(nq) / since(t2);
+      }
+      const pbvo::IndexStats st = index->stats();
+      rows.push_back(
+          {{"workload", w.name},
+           {"points", w.points->size()},
+           {"structure", spec},
+           {"parameters", st.parameters},
+           {"build_seconds", build},
+           {"bytes", st.bytes},
+           {"queries", nq},
+           {"seconds_per_query", perQuery},
+           {"mean_candidates", static_cast<double>(ctx.candidates) / static_cast<double>(nq)},
+           {"mean_influences", static_cast<double>(influences) / static_cast<double>(nq)},
+           {"speedup_per_query", bruteSeconds / perQuery},
+           {"queries_per_second_1_thread", throughput[0]},
+           {"queries_per_second_2_threads", throughput[1]},
+           {"thread_scaling", throughput[1] / throughput[0]}});
+    }
+  }
+  return rows;
+}
+
+json benchRenders(const Mode& m, const fs::path& dir, const std::vector<Workload>& workloads) {
+  json rows = json::array();
+  for (const Workload& w : workloads) {
+    for (const std::string mode : {"dvr", "iso"}) {
+      std::cerr << "  renders: " << w.name << " " << mode << "\n";
+      double bruteSmall = 0;
+      pbvo::Image bruteImage;
+      for (const std::string& spec : kStructures) {
+        const auto scene = sceneFor(dir, w, spec, mode, m.bruteSize);
+        const Timed small = renderScene(*scene);
+        if (spec == "brute") {
+          bruteSmall = small.stats.seconds;
+          bruteImage = small.image;
+        }
+        json row = {{"workload", w.name},
+                    {"mode", mode},
+                    {"structure", spec},
+                    {"index_build_seconds", small.indexSeconds},
+                    {"size_small", m.bruteSize},
+                    {"render_seconds_small", small.stats.seconds},
+                    {"speedup_render", bruteSmall / small.stats.seconds},
+                    {"speedup_total", bruteSmall / (small.stats.seconds + small.indexSeconds)},
+                    {"identical_to_brute", small.image.rgba == bruteImage.rgba}};
+        if (spec != "brute") {
+          const auto big = sceneFor(dir, w, spec, mode, m.renderSize);
+          const Timed t = renderScene(*big);
+          row["size"] = m.renderSize;
+          row["render_seconds"] = t.stats.seconds;
+          row["samples"] = t.stats.samples;
+          row["samples_skipped"] = t.stats.samplesSkipped;
+          row["kernel_evaluations"] = t.stats.counters.influences;
+          row["candidates_tested"] = t.stats.counters.candidates;
+        }
+        rows.push_back(row);
+      }
+    }
+  }
+  return rows;
+}
+
+json benchTable2(const Mode& m, const fs::path& dir, const std::vector<Workload>& workloads) {
+  json rows = json::array();
+  for (const Workload& w : workloads) {
+    // The paper: DVR for the random clouds, direct surface rendering for the bunny.
+    const std::string mode = w.name == "bunny" ? "iso" : "dvr";
+    std::cerr << "  table2: " << w.name << " (" << mode << ")\n";
+    const Timed brute = renderScene(*sceneFor(dir, w, "brute", mode, m.bruteSize));
+    for (const int p : m.pmax) {
+      const std::string spec = "octree:hmax=7,pmax=" + std::to_string(p) + ",prune=off";
+      const auto scene = sceneFor(dir, w, spec, mode, m.bruteSize);
+      const Timed t = renderScene(*scene);
+      const pbvo::IndexStats st = scene->stats().indexes.at(0).stats;
+      rows.push_back({{"workload", w.name},
+                      {"mode", mode},
+                      {"pmax", p},
+                      {"size", m.bruteSize},
+                      {"preprocessing_seconds", st.buildSeconds},
+                      {"render_seconds", t.stats.seconds},
+                      {"brute_render_seconds", brute.stats.seconds},
+                      {"speedup", brute.stats.seconds / (st.buildSeconds + t.stats.seconds)},
+                      {"height", st.height},
+                      {"megabytes", static_cast<double>(st.bytes) / 1e6},
+                      {"min_points_per_leaf", st.minPointsPerLeaf},
+                      {"max_points_per_leaf", st.maxPointsPerLeaf}});
+    }
+  }
+  return rows;
+}
+
+// Chen 2005 Table 1: brute force against the octree (h_max = 7, p_max = 10) on the random clouds.
+json benchTable1(const Mode& m, const fs::path& dir, const std::vector<Workload>& clouds) {
+  json rows = json::array();
+  for (const Workload& w : clouds) {
+    std::cerr << "  table1: " << w.name << "\n";
+    const Timed brute = renderScene(*sceneFor(dir, w, "brute", "dvr", m.bruteSize));
+    const auto scene = sceneFor(dir, w, "octree:hmax=7,pmax=10,prune=off", "dvr", m.bruteSize);
+    const Timed tree = renderScene(*scene);
+    const double build = scene->stats().indexes.at(0).stats.buildSeconds;
+    rows.push_back({{"workload", w.name},
+                    {"points", w.points->size()},
+                    {"size", m.bruteSize},
+                    {"brute_render_seconds", brute.stats.seconds},
+                    {"octree_build_seconds", build},
+                    {"octree_render_seconds", tree.stats.seconds},
+                    {"speedup", brute.stats.seconds / (build + tree.stats.seconds)},
+                    {"identical", brute.image.rgba == tree.image.rgba}});
+  }
+  return rows;
+}
+
+json benchError(const Mode& m, const fs::path& dir, const Workload& bunny) {
+  json rows = json::array();
+  const double r = bunny.points->minRadius();
+  const double step0 = 0.5 * r;
+  auto run = [&](const std::string& option, const std::string& value,
+                 const std::string& extraObject, double step, double early,
+                 const pbvo::Image* ref) {
+    const auto scene =
+        sceneFor(dir, bunny, "octree", "dvr", m.errorSize, extraObject,
+                 ", step: " + std::to_string(step) + ", reference_step: " + std::to_string(step0) +
+                     ", early_termination: " + std::to_string(early));
+    const Timed t = renderScene(*scene);
+    json row = {{"option", option},
+                {"value", value},
+                {"build_seconds", t.indexSeconds},
+                {"render_seconds", t.stats.seconds},
+                {"seconds", t.indexSeconds + t.stats.seconds},
+                {"samples", t.stats.samples}};
+    if (ref) row.update(imageError(*ref, t.image));
+    return std::make_pair(row, t.image);
+  };
+  // The step sweep is measured against a render at 1/8 of the step; every other option against
+  // the exact render at the default step r/2, so that each row shows that option's own error.
+  std::cerr << "  error: references\n";
+  const auto [fineRow, fine] = run("reference", "step r/16, exact", "", step0 / 8, 1.0, nullptr);
+  rows.push_back(fineRow);
+  const auto [exactRow, ref] = run("reference", "step r/2, exact", "", step0, 1.0, &fine);
+  rows.push_back(exactRow);
+  for (const double f : {4.0, 2.0, 0.5, 0.25})
+    rows.push_back(run("step", pbvo::formatDouble(f) + " x r/2", "", step0 * f, 1.0, &fine).first);
+  for (const double f : {1.0, 0.5, 0.25})
+    rows.push_back(run("raster", "voxel " + pbvo::formatDouble(f) + " r",
+                       ", raster: " + pbvo::formatDouble(f * r), step0, 1.0, &ref)
+                       .first);
+  const std::vector<int> lut = m.name == "quick" ? std::vector<int>{256, 4096, 65536}
+                                                 : std::vector<int>{256, 1024, 4096, 16384, 65536};
+  for (const int n : lut) {
+    const pbvo::Kernel k =
+        pbvo::Kernel::parse("chen:alpha1=1.2,alpha2=3,table=" + std::to_string(n));
+    json row = run("kernel table", std::to_string(n) + " entries",
+                   ", kernel: \"chen:alpha1=1.2,alpha2=3,table=" + std::to_string(n) + "\"", step0,
+                   1.0, &ref)
+                   .first;
+    row["kernel_max_error"] = k.visit([](const auto& x) {
+      if constexpr (std::is_same_v<std::decay_t<decltype(x)>, pbvo::TabulatedKernel>)
+        return x.maxError();
+      else
+        return 0.0;
+    });
+    rows.push_back(row);
+  }
+  for (const double e : {0.9, 0.95, 0.99, 0.999})
+    rows.push_back(run("early termination", pbvo::formatDouble(e), "", step0, e, &ref).first);
+  return rows;
+}
+
+json benchAtlas(const Mode& m, const Workload& bunny) {
+  json rows = json::array();
+  // Queries inside the balls and exactly at the points, where a too small search misses.
+  pbvo::UniformRandom rnd(5);
+  std::vector<Vec3d> queries;
+  const pbvo::PointSet& ps = *bunny.points;
+  while (queries.size() < m.queries) {
+    const std::size_t i = static_cast<std::size_t>(rnd.next() * ps.size());
+    const double r = ps.radii()[i];
+    queries.push_back(queries.size() % 4 == 0
+                          ? ps.positions()[i]
+                          : ps.positions()[i] +
+                                Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * r);
+  }
+  const pbvo::BruteForceIndex brute(bunny.points);
+  std::vector<std::vector<pbvo::Influence>> expected(queries.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries.size(), 256),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      pbvo::QueryContext c;
+                      for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                        brute.query(queries[k], c);
+                        expected[k] = c.result;
+                      }
+                    });
+  for (const double s : {1e-6, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0}) {
+    const auto index = pbvo::makeIndex(
+        bunny.points, "particle-atlas:mode=iterator,search=" + pbvo::formatDouble(s));
+    pbvo::QueryContext c;
+    std::size_t wrong = 0, missed = 0;
+    const auto t = Clock::now();
+    for (std::size_t k = 0; k < queries.size(); ++k) {
+      index->query(queries[k], c);
+      if (c.result != expected[k]) {
+        ++wrong;
+        for (const pbvo::Influence& e : expected[k])
+          missed += std::find(c.result.begin(), c.result.end(), e) == c.result.end();
+      }
+    }
+    rows.push_back({{"search_factor", s},
+                    {"search_radius", s * bunny.points->maxRadius()},
+                    {"queries", queries.size()},
+                    {"queries_wrong", wrong},
+                    {"influences_missed", missed},
+                    {"seconds_per_query", since(t) / static_cast<double>(queries.size())},
+                    {"mean_candidates",
+                     static_cast<double>(c.candidates) / static_cast<double>(queries.size())}});
+  }
+  return rows;
+}
+
+// nanoflann's dataset adaptor over a point set.
+struct NanoflannCloud {
+  const pbvo::PointSet* ps;
+  std::size_t kdtree_get_point_count() const { return ps->size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t d) const {
+    return ps->positions()[i][static_cast<int>(d)];
+  }
+  template <class B>
+  bool kdtree_get_bbox(B&) const {
+    return false;
+  }
+};
+
+// Raw candidate searches (no exact filter, no kernel) and our full evaluation, on the peer
+// workload; also writes the queries and our values for benchmarks/vtk_peer.py.
+json benchPeers(const Mode& m, const fs::path& dir, const Workload& w, double radius, double beta) {
+  const auto queries = cameraSamples(*w.points, m.queries);
+  {
+    std::ofstream os(dir / "peer-queries.csv");
+    os.precision(17);
+    for (const Vec3d& q : queries)
+      os << q.x << "," << q.y << "," << q.z << "\n";
+    std::ofstream ps(dir / "peer-points.csv");
+    ps.precision(17);
+    for (std::size_t i = 0; i < w.points->size(); ++i) {
+      const Vec3d& p = w.points->positions()[i];
+      ps << p.x << "," << p.y << "," << p.z << "," << w.points->values()[i] << "\n";
+    }
+  }
+  json rows = json::array();
+  for (const std::string& spec : kStructures) {
+    std::shared_ptr<const pbvo::InfluenceIndex> index = pbvo::makeIndex(w.points, spec);
+    // Ours, as VTK computes it: Blinn exp(-beta u^2) with beta = sharpness^2, weights normalised
+    // (Eq. 2 with eta = 0), one radius for every point.
+    const pbvo::PointField field(index, pbvo::BlinnKernel(beta), pbvo::Blend::normalized(0.0));
+    std::vector<double> v(queries.size());
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    const auto t = Clock::now();
+    pbvo::QueryContext c;
+    for (std::size_t k = 0; k < queries.size(); ++k)
+      v[k] = field.value(queries[k], c);
+    const double s = since(t);
+    rows.push_back({{"implementation", "pbvo " + spec},
+                    {"what", "field value (Blinn, normalised)"},
+                    {"queries_per_second", static_cast<double>(queries.size()) / s}});
+    if (spec == "octree") {
+      std::ofstream os(dir / "peer-pbvo-values.csv");
+      os.precision(17);
+      for (const double x : v)
+        os << x << "\n";
+    }
+  }
+  // Raw candidate searches of the peer libraries themselves, within R (no exact filter, no kernel).
+  const pbvo::PointSet& ps = *w.points;
+  const double R = radius;
+  tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+  {
+    const NanoflannCloud cloud{&ps};
+    using Tree =
+        nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, NanoflannCloud>,
+                                            NanoflannCloud, 3, std::uint32_t>;
+    const auto t0 = Clock::now();
+    Tree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    tree.buildIndex();
+    const double build = since(t0);
+    std::vector<std::pair<std::uint32_t, double>> matches;
+    std::size_t found = 0;
+    const auto t = Clock::now();
+    for (const Vec3d& q : queries) {
+      const double qp[3] = {q.x, q.y, q.z};
+      found += tree.radiusSearch(qp, R * R, matches, nanoflann::SearchParams(32, 0, false));
+    }
+    rows.push_back(
+        {{"implementation", "nanoflann 1.4 radiusSearch"},
+         {"what", "raw: points within R"},
+         {"build_seconds", build},
+         {"queries_per_second", static_cast<double>(queries.size()) / since(t)},
+         {"mean_found", static_cast<double>(found) / static_cast<double>(queries.size())}});
+  }
+  {
+    openvdb::initialize();
+    struct Particles {
+      using PosType [[maybe_unused]] = openvdb::Vec3R;
+      using ScalarType [[maybe_unused]] = double;
+      const pbvo::PointSet* ps;
+      std::size_t size() const { return ps->size(); }
+      void getPos(std::size_t n, openvdb::Vec3R& x) const {
+        const Vec3d& p = ps->positions()[n];
+        x = openvdb::Vec3R(p.x, p.y, p.z);
+      }
+      void getRadius(std::size_t n, double& r) const { r = ps->radii()[n]; }
+    } particles{&ps};
+    const auto t0 = Clock::now();
+    const auto atlas = openvdb::tools::ParticleIndexAtlas::create(particles, R);
+    const double build = since(t0);
+    openvdb::tools::ParticleIndexAtlas::Iterator it(*atlas);
+    std::size_t found = 0;
+    const auto t = Clock::now();
+    for (const Vec3d& q : queries) {
+      it.worldSpaceSearchAndUpdate(openvdb::Vec3d(q.x, q.y, q.z), 4 * R, particles);
+      found += it.size();
+    }
+    rows.push_back(
+        {{"implementation", "OpenVDB 10 ParticleAtlas iterator"},
+         {"what", "raw: particles whose ball meets the sphere of radius 4R"},
+         {"build_seconds", build},
+         {"queries_per_second", static_cast<double>(queries.size()) / since(t)},
+         {"mean_found", static_cast<double>(found) / static_cast<double>(queries.size())}});
+  }
+  {
+    std::size_t found = 0;
+    const auto t = Clock::now();
+    for (const Vec3d& q : queries)
+      for (const Vec3d& p : ps.positions())
+        found += pbvo::distance2(q, p) < R * R;
+    rows.push_back(
+        {{"implementation", "brute force"},
+         {"what", "raw: points within R"},
+         {"queries_per_second", static_cast<double>(queries.size()) / since(t)},
+         {"mean_found", static_cast<double>(found) / static_cast<double>(queries.size())}});
+  }
+  return rows;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string modeName = "standard", out = "results/bench", data = "data";
+  std::vector<std::string> sections = {"indexes", "renders", "table1", "table2",
+                                       "error",   "atlas",   "peers"};
+  CLI::App app{"pbvo-bench: the measurements of benchmarks/run (JSON)"};
+  app.add_option("--mode", modeName, "quick | standard | full")
+      ->check(CLI::IsMember({"quick", "standard", "full"}));
+  app.add_option("--out", out, "Output folder");
+  app.add_option("--data", data, "The project's data folder");
+  app.add_option("--sections", sections, "Sections to run");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const Mode m = modeFor(modeName);
+    data =
+        fs::absolute(data).string();  // scenes written into `out` refer to files by absolute path
+    const fs::path dir = fs::absolute(out), work = dir / "workloads";
+    fs::create_directories(work);
+    json result = {{"mode", m.name}};
+    const auto start = Clock::now();
+    std::cerr << "pbvo-bench: preparing workloads\n";
+    // Table 1's generators (seeded), r = 0.1 in the unit sphere as for Table 2.
+    std::vector<Workload> table1;
+    for (const std::size_t n : m.table1 ? std::vector<std::size_t>{10, 100, 1000, 10000}
+                                        : std::vector<std::size_t>{1000, 10000}) {
+      table1.push_back(synthetic(work, "sphere-" + std::to_string(n),
+                                 withRadius(pbvo::randomPointsOnSphere(n, 1), 0.1),
+                                 "uniform on the unit sphere, r = 0.1"));
+      table1.push_back(synthetic(work, "ball-" + std::to_string(n),
+                                 withRadius(pbvo::randomPointsInBall(n, 2), 0.1),
+                                 "uniform in the unit ball, r = 0.1"));
+    }
+    pbvo::PointLoadOptions bo;
+    bo.radius =
+        pbvo::AttributeSource::property("confidence", pbvo::LinearMap::make(0, 1, 0.002, 0.006));
+    const std::string bunnyFile = (fs::path(data) / "stanford-bunny" / "bun_zipper.ply").string();
+    Workload bunny{"bunny", bunnyFile, "{from: confidence, map: [0, 1, 0.002, 0.006]}",
+                   std::make_shared<const pbvo::PointSet>(pbvo::loadPointSet(bunnyFile, bo)),
+                   "Stanford bunny, 35947 points, r from confidence in [0.002, 0.006]"};
+    const auto skullVolume =
+        pbvo::VolumeData::load((fs::path(data) / "cgal" / "images" / "skull_2.9.inr").string());
+    pbvo::ExtractOptions eo;
+    eo.iso = 40;
+    eo.isoPercent = true;
+    eo.epsilonPercent = 10;
+    eo.radius = 4;
+    const std::string skullFile = (work / "skull-extracted.vdb").string();
+    const pbvo::ExtractResult ex = pbvo::extractPoints(*skullVolume, eo);
+    pbvo::writePointSetVdb(skullFile, ex.points);
+    Workload skull{"skull-extracted", skullFile, "{from: pscale}",
+                   std::make_shared<const pbvo::PointSet>(ex.points),
+                   "skull_2.9.inr voxels in [40%, 50%] of the range, r = 4 voxels"};
+    pbvo::UniformRandom wr(12);
+    std::vector<Vec3d> wp(20000);
+    std::vector<double> wrad(wp.size());
+    for (std::size_t i = 0; i < wp.size(); ++i) {
+      wp[i] = {wr.next(), wr.next(), wr.next()};
+      wrad[i] = std::pow(10.0, -4 + 3 * wr.next());
+    }
+    Workload wild = synthetic(
+        work, "wild-radii",
+        std::make_shared<const pbvo::PointSet>(wp, wrad, std::vector<double>(wp.size(), 1.0)),
+        "20000 points in the unit cube, radii log-uniform in [1e-4, 1e-1]");
+    std::vector<Workload> scaling;
+    for (const std::size_t n : m.scaling) {
+      // Constant density: the ball's radius grows as n^(1/3) (10^4 points per unit ball).
+      const double R = std::cbrt(static_cast<double>(n) / 1e4);
+      scaling.push_back(synthetic(work, "ball-scaled-" + std::to_string(n),
+                                  withRadius(pbvo::randomPointsInBall(n, 3, R), 0.1),
+                                  "uniform in a ball of radius (n/10^4)^(1/3), r = 0.1"));
+    }
+    json workloadsJson = json::array();
+    for (const auto* list : {&table1, &scaling})
+      for (const Workload& w : *list)
+        workloadsJson.push_back({{"name", w.name}, {"points", w.points->size()}, {"note", w.note}});
+    for (const Workload* w : {&bunny, &skull, &wild})
+      workloadsJson.push_back(
+          {{"name", w->name}, {"points", w->points->size()}, {"note", w->note}});
+    result["workloads"] = workloadsJson;
+    result["query_set"] =
+        "lattice samples (step r_min / 2) of 64 x 64 orthographic rays along -z through the "
+        "domain, "
+        "subsampled evenly in ray order";
+    auto has = [&](const char* s) {
+      return std::find(sections.begin(), sections.end(), s) != sections.end();
+    };
+    if (has("indexes")) {
+      std::vector<Workload> all = table1;
+      all.push_back(bunny);
+      all.push_back(skull);
+      all.push_back(wild);
+      all.insert(all.end(), scaling.begin(), scaling.end());
+      result["indexes"] = benchIndexes(m, all);
+    }
+    Workload sphere = table1[table1.size() - 2], ball = table1.back();
+    if (has("renders"))
+      result["renders"] =
+          benchRenders(m, dir,
+                       m.name == "quick" ? std::vector<Workload>{bunny}
+                                         : std::vector<Workload>{bunny, sphere, ball, skull});
+    if (has("table1")) result["table1"] = benchTable1(m, dir, table1);
+    if (has("table2"))
+      result["table2"] =
+          benchTable2(m, dir,
+                      m.name == "quick" ? std::vector<Workload>{bunny}
+                                        : std::vector<Workload>{sphere, ball, bunny});
+    if (has("error")) result["error"] = benchError(m, dir, bunny);
+    if (has("atlas")) result["atlas"] = benchAtlas(m, bunny);
+    if (has("peers")) {
+      // A constant radius so that VTK's Gaussian kernel (one radius) computes the same field, and
+      // values varying over the bunny (v = 0.5 + 0.25 (sin 50x + cos 50y)) so that agreement means
+      // something.
+      std::vector<Vec3d> p = bunny.points->positions();
+      std::vector<double> v(p.size());
+      for (std::size_t i = 0; i < p.size(); ++i)
+        v[i] = 0.5 + 0.25 * (std::sin(50 * p[i].x) + std::cos(50 * p[i].y));
+      Workload peer = synthetic(
+          work, "bunny-r0.004",
+          std::make_shared<const pbvo::PointSet>(p, std::vector<double>(p.size(), 0.004), v),
+          "bunny points, r = 0.004, v = 0.5 + 0.25 (sin 50x + cos 50y)");
+      result["peers"] = benchPeers(m, dir, peer, 0.004, 4.0);
+      result["peer_workload"] = {
+          {"file", peer.file}, {"radius", 0.004}, {"sharpness", 2.0}, {"beta", 4.0}};
+    }
+    result["seconds"] = since(start);
+    std::ofstream(dir / "bench.json") << result.dump(2) << "\n";
+    std::cerr << "pbvo-bench: done in " << since(start) << " s -> " << (dir / "bench.json").string()
+              << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "pbvo-bench: error: " << e.what() << "\n";
+    return 2;
+  }
+  return 0;
+}
