@@ -5,11 +5,13 @@
 //   indexes  build time, memory, single-thread time per query on camera-ray samples, candidates
 //            vs true influencers, speedup over brute force, 1 -> 2 thread scaling
 //   renders  DVR and iso render times per structure, speedup over brute force at equal work
+//   table1   the rows of Chen 2005 Table 1 (brute force against the octree on the random clouds)
 //   table2   the rows of Chen 2005 Table 2 (octree, h_max = 7, the paper's rule)
 //   error    error against run time of the approximate options on the bunny
-//   atlas    ParticleAtlas iterator misses against its search radius
-//   peers    raw candidate-search throughput of nanoflann-free brute force and the structures,
-//            plus the query set and our values for the VTK comparison (benchmarks/vtk_peer.py)
+//   atlas    ParticleAtlas iterator results against brute force per search radius
+//   peers    field-value throughput of every structure and raw search throughput of nanoflann,
+//            the ParticleAtlas and brute force, plus the query set and our values for the VTK
+//            comparison (benchmarks/vtk_peer.py)
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/ParticleAtlas.h>
 #include <tbb/blocked_range.h>
@@ -22,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nanoflann.hpp>
 #include <nlohmann/json.hpp>
 
@@ -40,7 +43,7 @@ double since(Clock::time_point t) {
 struct Mode {
   std::string name;
   std::size_t queries;        // query set size
-  int renderSize, bruteSize;  // render sizes (brute force at the smaller one)
+  int renderSize, bruteSize;  // render sizes (brute force at the smaller one when they differ)
   std::vector<std::size_t> scaling;
   bool table1;  // all of n = 10 .. 10^4
   std::vector<int> pmax;
@@ -53,13 +56,13 @@ Mode modeFor(const std::string& m) {
     return {"full",
             100000,
             256,
-            64,
+            256,
             {100000, 1000000, 10000000},
             true,
             {1000, 500, 100, 50, 40, 30, 20, 10},
             256};
   return {
-      "standard", 100000, 128, 48, {100000, 1000000}, true, {1000, 500, 100, 50, 40, 30, 20, 10},
+      "standard", 100000, 128, 128, {100000, 1000000}, true, {1000, 500, 100, 50, 40, 30, 20, 10},
       128};
 }
 
@@ -96,7 +99,6 @@ View viewOf(const pbvo::PointSet& ps) {
 }
 
 std::vector<Vec3d> cameraSamples(const pbvo::PointSet& ps, std::size_t count) {
-  const View v = viewOf(ps);
   const pbvo::Box3d& d = ps.domain();
   const double step = 0.5 * ps.minRadius();
   const int rays = 64;
@@ -108,7 +110,6 @@ std::vector<Vec3d> cameraSamples(const pbvo::PointSet& ps, std::size_t count) {
       for (double z = d.hi.z - 0.5 * step; z > d.lo.z; z -= step)
         all.push_back({x, y, z});
     }
-  (void)v;
   // A deterministic subsample of `count` samples, in ray order (coherent, as a renderer queries).
   std::vector<Vec3d> out;
   const double stride = std::max(1.0, static_cast<double>(all.size()) / static_cast<double>(count));
@@ -158,6 +159,18 @@ Timed renderScene(const pbvo::Scene& scene,
   return t;
 }
 
+// Brute-force renders dominate the run time, and the renders, Table 1 and Table 2 sections
+// need the same (workload, mode, size): render each once.
+const Timed& bruteRender(const fs::path& dir, const Workload& w, const std::string& mode,
+                         int size) {
+  static std::map<std::string, Timed> cache;
+  const std::string key = w.name + "/" + mode + "/" + std::to_string(size);
+  auto it = cache.find(key);
+  if (it == cache.end())
+    it = cache.emplace(key, renderScene(*sceneFor(dir, w, "brute", mode, size))).first;
+  return it->second;
+}
+
 json imageError(const pbvo::Image& ref, const pbvo::Image& im) {
   double sum = 0, maxAbs = 0;
   for (std::size_t i = 0; i < ref.rgba.size(); ++i) {
@@ -177,6 +190,13 @@ json benchIndexes(const Mode& m, const std::vector<Workload>& workloads) {
     const auto queries = cameraSamples(*w.points, m.queries);
     std::cerr << "  indexes: " << w.name << " (" << w.points->size() << " points, "
               << queries.size() << " queries)\n";
+    const std::size_t bruteCount =
+        std::min(queries.size(),
+                 std::max<std::size_t>(
+                     200, static_cast<std::size_t>(2e9 / static_cast<double>(w.points->size()))));
+    std::vector<Vec3d> bruteQueries;
+    for (std::size_t k = 0; k < bruteCount; ++k)
+      bruteQueries.push_back(queries[k * queries.size() / bruteCount]);
     double bruteSeconds = 0;
     for (const std::string& spec : kStructures) {
       const auto t0 = Clock::now();
@@ -191,17 +211,15 @@ json benchIndexes(const Mode& m, const std::vector<Workload>& workloads) {
         continue;
       }
       const double build = since(t0);
-      // Brute force on a subset when the cloud is large (the per-query time is what compares).
-      std::size_t nq = queries.size();
-      if (spec == "brute")
-        nq = std::min(
-            nq, std::max<std::size_t>(
-                    200, static_cast<std::size_t>(2e9 / static_cast<double>(w.points->size()))));
+      // Brute force on an evenly spaced subset when the cloud is large (the per-query time is
+      // what compares).
+      const std::vector<Vec3d>& qs = spec == "brute" ? bruteQueries : queries;
+      const std::size_t nq = qs.size();
       pbvo::QueryContext ctx;
       std::uint64_t influences = 0;
       const auto t1 = Clock::now();
       for (std::size_t k = 0; k < nq; ++k) {
-        index->query(queries[k], ctx);
+        index->query(qs[k], ctx);
         influences += ctx.result.size();
       }
       const double perQuery = since(t1) / static_cast<double>(nq);
@@ -215,7 +233,7 @@ json benchIndexes(const Mode& m, const std::vector<Workload>& workloads) {
                           [&](const tbb::blocked_range<std::size_t>& r) {
                             pbvo::QueryContext c;
                             for (std::size_t k = r.begin(); k != r.end(); ++k)
-                              index->query(queries[k], c);
+                              index->query(qs[k], c);
                           });
         throughput[threads - 1] = static_cast<double>(nq) / since(t2);
       }
@@ -245,34 +263,29 @@ json benchRenders(const Mode& m, const fs::path& dir, const std::vector<Workload
   for (const Workload& w : workloads) {
     for (const std::string mode : {"dvr", "iso"}) {
       std::cerr << "  renders: " << w.name << " " << mode << "\n";
-      double bruteSmall = 0;
-      pbvo::Image bruteImage;
+      const Timed& brute = bruteRender(dir, w, mode, m.bruteSize);
       for (const std::string& spec : kStructures) {
-        const auto scene = sceneFor(dir, w, spec, mode, m.bruteSize);
-        const Timed small = renderScene(*scene);
-        if (spec == "brute") {
-          bruteSmall = small.stats.seconds;
-          bruteImage = small.image;
-        }
-        json row = {{"workload", w.name},
-                    {"mode", mode},
-                    {"structure", spec},
-                    {"index_build_seconds", small.indexSeconds},
-                    {"size_small", m.bruteSize},
-                    {"render_seconds_small", small.stats.seconds},
-                    {"speedup_render", bruteSmall / small.stats.seconds},
-                    {"speedup_total", bruteSmall / (small.stats.seconds + small.indexSeconds)},
-                    {"identical_to_brute", small.image.rgba == bruteImage.rgba}};
-        if (spec != "brute") {
-          const auto big = sceneFor(dir, w, spec, mode, m.renderSize);
-          const Timed t = renderScene(*big);
-          row["size"] = m.renderSize;
-          row["render_seconds"] = t.stats.seconds;
-          row["samples"] = t.stats.samples;
-          row["samples_skipped"] = t.stats.samplesSkipped;
-          row["kernel_evaluations"] = t.stats.counters.influences;
-          row["candidates_tested"] = t.stats.counters.candidates;
-        }
+        const Timed small =
+            spec == "brute" ? brute : renderScene(*sceneFor(dir, w, spec, mode, m.bruteSize));
+        json row = {
+            {"workload", w.name},
+            {"mode", mode},
+            {"structure", spec},
+            {"index_build_seconds", small.indexSeconds},
+            {"size_small", m.bruteSize},
+            {"render_seconds_small", small.stats.seconds},
+            {"speedup_render", brute.stats.seconds / small.stats.seconds},
+            {"speedup_total", brute.stats.seconds / (small.stats.seconds + small.indexSeconds)},
+            {"identical_to_brute", small.image.rgba == brute.image.rgba}};
+        const Timed big = m.renderSize == m.bruteSize || spec == "brute"
+                              ? small
+                              : renderScene(*sceneFor(dir, w, spec, mode, m.renderSize));
+        row["size"] = m.renderSize;
+        row["render_seconds"] = big.stats.seconds;
+        row["samples"] = big.stats.samples;
+        row["samples_skipped"] = big.stats.samplesSkipped;
+        row["kernel_evaluations"] = big.stats.counters.influences;
+        row["candidates_tested"] = big.stats.counters.candidates;
         rows.push_back(row);
       }
     }
@@ -286,7 +299,7 @@ json benchTable2(const Mode& m, const fs::path& dir, const std::vector<Workload>
     // The paper: DVR for the random clouds, direct surface rendering for the bunny.
     const std::string mode = w.name == "bunny" ? "iso" : "dvr";
     std::cerr << "  table2: " << w.name << " (" << mode << ")\n";
-    const Timed brute = renderScene(*sceneFor(dir, w, "brute", mode, m.bruteSize));
+    const Timed& brute = bruteRender(dir, w, mode, m.bruteSize);
     for (const int p : m.pmax) {
       const std::string spec = "octree:hmax=7,pmax=" + std::to_string(p) + ",prune=off";
       const auto scene = sceneFor(dir, w, spec, mode, m.bruteSize);
@@ -314,7 +327,7 @@ json benchTable1(const Mode& m, const fs::path& dir, const std::vector<Workload>
   json rows = json::array();
   for (const Workload& w : clouds) {
     std::cerr << "  table1: " << w.name << "\n";
-    const Timed brute = renderScene(*sceneFor(dir, w, "brute", "dvr", m.bruteSize));
+    const Timed& brute = bruteRender(dir, w, "dvr", m.bruteSize);
     const auto scene = sceneFor(dir, w, "octree:hmax=7,pmax=10,prune=off", "dvr", m.bruteSize);
     const Timed tree = renderScene(*scene);
     const double build = scene->stats().indexes.at(0).stats.buildSeconds;
@@ -386,52 +399,95 @@ json benchError(const Mode& m, const fs::path& dir, const Workload& bunny) {
   return rows;
 }
 
-json benchAtlas(const Mode& m, const Workload& bunny) {
-  json rows = json::array();
-  // Queries inside the balls and exactly at the points, where a too small search misses.
-  pbvo::UniformRandom rnd(5);
-  std::vector<Vec3d> queries;
-  const pbvo::PointSet& ps = *bunny.points;
-  while (queries.size() < m.queries) {
-    const std::size_t i = static_cast<std::size_t>(rnd.next() * ps.size());
-    const double r = ps.radii()[i];
-    queries.push_back(queries.size() % 4 == 0
-                          ? ps.positions()[i]
-                          : ps.positions()[i] +
-                                Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * r);
+// OpenVDB's ParticleAtlas needs a particle list with positions and radii.
+struct AtlasParticles {
+  using PosType [[maybe_unused]] = openvdb::Vec3R;
+  using ScalarType [[maybe_unused]] = double;
+  const pbvo::PointSet* ps;
+  std::size_t size() const { return ps->size(); }
+  void getPos(std::size_t n, openvdb::Vec3R& x) const {
+    const Vec3d& p = ps->positions()[n];
+    x = openvdb::Vec3R(p.x, p.y, p.z);
   }
-  const pbvo::BruteForceIndex brute(bunny.points);
-  std::vector<std::vector<pbvo::Influence>> expected(queries.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries.size(), 256),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      pbvo::QueryContext c;
-                      for (std::size_t k = r.begin(); k != r.end(); ++k) {
-                        brute.query(queries[k], c);
-                        expected[k] = c.result;
-                      }
-                    });
-  for (const double s : {1e-6, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0}) {
-    const auto index = pbvo::makeIndex(
-        bunny.points, "particle-atlas:mode=iterator,search=" + pbvo::formatDouble(s));
-    pbvo::QueryContext c;
-    std::size_t wrong = 0, missed = 0;
-    const auto t = Clock::now();
-    for (std::size_t k = 0; k < queries.size(); ++k) {
-      index->query(queries[k], c);
-      if (c.result != expected[k]) {
-        ++wrong;
-        for (const pbvo::Influence& e : expected[k])
-          missed += std::find(c.result.begin(), c.result.end(), e) == c.result.end();
-      }
+  void getRadius(std::size_t n, double& r) const { r = ps->radii()[n]; }
+};
+
+// OpenVDB's own ParticleAtlas iterator, raw (no pbvo code between): for a search radius R its
+// result should hold every particle whose ball meets the sphere (q, R), so every ball containing
+// q. Counted against brute force: queries missing an influencer, influencers missed, particles
+// reported twice. The atlas is built as pbvo builds it (finest voxel max(r_min, 1e-3 r_max)).
+json benchAtlas(const Mode& m, const std::vector<Workload>& workloads) {
+  openvdb::initialize();
+  json rows = json::array();
+  for (const Workload& w : workloads) {
+    const pbvo::PointSet& ps = *w.points;
+    std::cerr << "  atlas: " << w.name << "\n";
+    // Camera-ray samples (what a render asks), then queries inside the balls and at the points.
+    const std::size_t count = std::min<std::size_t>(m.queries, 20000);
+    std::vector<Vec3d> queries = cameraSamples(ps, count / 2);
+    pbvo::UniformRandom rnd(5);
+    while (queries.size() < count) {
+      const std::size_t i = static_cast<std::size_t>(rnd.next() * static_cast<double>(ps.size()));
+      const double r = ps.radii()[i];
+      queries.push_back(queries.size() % 4 == 0
+                            ? ps.positions()[i]
+                            : ps.positions()[i] +
+                                  Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * r);
     }
-    rows.push_back({{"search_factor", s},
-                    {"search_radius", s * bunny.points->maxRadius()},
-                    {"queries", queries.size()},
-                    {"queries_wrong", wrong},
-                    {"influences_missed", missed},
-                    {"seconds_per_query", since(t) / static_cast<double>(queries.size())},
-                    {"mean_candidates",
-                     static_cast<double>(c.candidates) / static_cast<double>(queries.size())}});
+    const pbvo::BruteForceIndex brute(w.points);
+    std::vector<std::vector<pbvo::Influence>> expected(queries.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries.size(), 256),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        pbvo::QueryContext c;
+                        for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                          brute.query(queries[k], c);
+                          expected[k] = c.result;
+                        }
+                      });
+    const AtlasParticles particles{&ps};
+    const double rmax = ps.maxRadius();
+    const auto atlas = openvdb::tools::ParticleIndexAtlas::create(
+        particles, std::max(ps.minRadius(), 1e-3 * rmax));
+    openvdb::tools::ParticleIndexAtlas::Iterator it(*atlas);
+    // Radii spanning three decades: search radii beyond 0.1 r_max make the fine levels enumerate
+    // millions of voxels per query (20000 queries at 0.1 take seconds, at 1 hours).
+    const bool wide = rmax > 16 * ps.minRadius();
+    const std::vector<double> factors = wide ? std::vector<double>{0, 1e-6, 1e-3, 1e-2, 0.03, 0.1}
+                                             : std::vector<double>{0, 1e-6, 0.25, 0.5, 1, 2, 4};
+    for (const double s : factors) {
+      std::size_t wrong = 0, missed = 0, duplicates = 0, reported = 0;
+      std::vector<std::uint32_t> got;
+      const auto t = Clock::now();
+      for (std::size_t k = 0; k < queries.size(); ++k) {
+        const Vec3d& q = queries[k];
+        it.worldSpaceSearchAndUpdate(openvdb::Vec3d(q.x, q.y, q.z), s * rmax, particles);
+        got.clear();
+        for (; it; ++it)
+          got.push_back(static_cast<std::uint32_t>(*it));
+        reported += got.size();
+        std::sort(got.begin(), got.end());
+        const auto last = std::unique(got.begin(), got.end());
+        duplicates += static_cast<std::size_t>(got.end() - last);
+        got.erase(last, got.end());
+        std::size_t miss = 0;
+        for (const pbvo::Influence& e : expected[k])
+          miss += !std::binary_search(got.begin(), got.end(), e.index);
+        missed += miss;
+        wrong += miss > 0;
+      }
+      std::cerr << "    search factor " << s << ": " << since(t) << " s\n";
+      rows.push_back(
+          {{"workload", w.name},
+           {"levels", atlas->levels()},
+           {"search_factor", s},
+           {"search_radius", s * rmax},
+           {"queries", queries.size()},
+           {"queries_missing_an_influencer", wrong},
+           {"influences_missed", missed},
+           {"duplicates_reported", duplicates},
+           {"seconds_per_query", since(t) / static_cast<double>(queries.size())},
+           {"mean_reported", static_cast<double>(reported) / static_cast<double>(queries.size())}});
+    }
   }
   return rows;
 }
@@ -517,17 +573,7 @@ json benchPeers(const Mode& m, const fs::path& dir, const Workload& w, double ra
   }
   {
     openvdb::initialize();
-    struct Particles {
-      using PosType [[maybe_unused]] = openvdb::Vec3R;
-      using ScalarType [[maybe_unused]] = double;
-      const pbvo::PointSet* ps;
-      std::size_t size() const { return ps->size(); }
-      void getPos(std::size_t n, openvdb::Vec3R& x) const {
-        const Vec3d& p = ps->positions()[n];
-        x = openvdb::Vec3R(p.x, p.y, p.z);
-      }
-      void getRadius(std::size_t n, double& r) const { r = ps->radii()[n]; }
-    } particles{&ps};
+    const AtlasParticles particles{&ps};
     const auto t0 = Clock::now();
     const auto atlas = openvdb::tools::ParticleIndexAtlas::create(particles, R);
     const double build = since(t0);
@@ -535,12 +581,12 @@ json benchPeers(const Mode& m, const fs::path& dir, const Workload& w, double ra
     std::size_t found = 0;
     const auto t = Clock::now();
     for (const Vec3d& q : queries) {
-      it.worldSpaceSearchAndUpdate(openvdb::Vec3d(q.x, q.y, q.z), 4 * R, particles);
+      it.worldSpaceSearchAndUpdate(openvdb::Vec3d(q.x, q.y, q.z), 0.0, particles);
       found += it.size();
     }
     rows.push_back(
         {{"implementation", "OpenVDB 10 ParticleAtlas iterator"},
-         {"what", "raw: particles whose ball meets the sphere of radius 4R"},
+         {"what", "raw: particles whose ball (radius R) holds q, duplicates included"},
          {"build_seconds", build},
          {"queries_per_second", static_cast<double>(queries.size()) / since(t)},
          {"mean_found", static_cast<double>(found) / static_cast<double>(queries.size())}});
@@ -668,7 +714,7 @@ int main(int argc, char** argv) {
                       m.name == "quick" ? std::vector<Workload>{bunny}
                                         : std::vector<Workload>{sphere, ball, bunny});
     if (has("error")) result["error"] = benchError(m, dir, bunny);
-    if (has("atlas")) result["atlas"] = benchAtlas(m, bunny);
+    if (has("atlas")) result["atlas"] = benchAtlas(m, {bunny, wild});
     if (has("peers")) {
       // A constant radius so that VTK's Gaussian kernel (one radius) computes the same field, and
       // values varying over the bunny (v = 0.5 + 0.25 (sin 50x + cos 50y)) so that agreement means

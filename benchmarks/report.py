@@ -7,36 +7,13 @@ import os
 import platform
 import sys
 
+from chen2005 import PAPER_BRUTE, PAPER_T1, PAPER_T2, PMAX
+
 OUT = sys.argv[1]
 B = json.load(open(f"{OUT}/bench.json"))
 MICRO = json.load(open(f"{OUT}/micro.json")) if os.path.exists(f"{OUT}/micro.json") else {"benchmarks": []}
 VTK = json.load(open(f"{OUT}/vtk.json")) if os.path.exists(f"{OUT}/vtk.json") else {"missing": "not run"}
 SECONDS = open(f"{OUT}/seconds.txt").read().strip() if os.path.exists(f"{OUT}/seconds.txt") else "?"
-
-# Chen 2005, Table 1 (seconds, 2 GHz Pentium 4): brute force, octree build, octree render, speedup.
-PAPER_T1 = {"sphere": {10: (16.62, 0.00, 14.68, 1.13), 100: (52.12, 0.00, 15.36, 3.39),
-                       1000: (413.61, 0.04, 17.92, 23.03), 10000: (2454.21, 2.38, 15.43, 137.8)},
-            "ball": {10: (16.68, 0.00, 17.34, 0.96), 100: (52.34, 0.00, 16.20, 3.23),
-                     1000: (419.38, 0.02, 20.22, 20.72), 10000: (3423.82, 1.08, 27.66, 119.13)}}
-# Chen 2005, Table 2: per p_max: preprocessing s, render s, speedup, height, MB, [min, max].
-PMAX = [1000, 500, 100, 50, 40, 30, 20, 10]
-PAPER_T2 = {
-    "sphere-10000": list(zip([0.03, 0.03, 0.07, 0.14, 0.18, 0.33, 0.47, 0.55],
-                             [154.32, 154.28, 34.90, 22.68, 20.11, 18.04, 16.67, 16.04],
-                             [15.90, 15.90, 70.18, 107.55, 120.96, 133.6, 143.19, 147.93],
-                             [3, 3, 5, 7, 7, 7, 7, 7], [0.156, 0.156, 0.634, 1.701, 2.661, 5.620, 9.385, 11.518],
-                             ["[4,411]", "[4,411]", "[1,94]", "[1,50]", "[1,48]", "[1,48]", "[1,48]", "[1,48]"])),
-    "ball-10000": list(zip([0.03, 0.04, 0.10, 0.24, 0.27, 0.51, 0.94, 1.07],
-                           [277.58, 174.52, 54.62, 42.40, 38.14, 35.09, 30.54, 29.14],
-                           [12.33, 19.61, 62.57, 80.30, 89.14, 96.17, 108.76, 113.33],
-                           [3, 4, 5, 6, 7, 7, 7, 7], [0.192, 0.312, 0.969, 3.207, 3.984, 8.948, 18.991, 22.877],
-                           ["[24,717]", "[24,498]", "[1,100]", "[1,50]", "[1,40]", "[1,32]", "[1,32]", "[1,32]"])),
-    "bunny": list(zip([0.24, 0.60, 4.27, 4.50, 4.53, 4.57, 4.56, 4.58],
-                      [249.17, 121.83, 52.06, 47.69, 46.70, 45.92, 45.20, 44.38],
-                      [104.81, 213.51, 464.06, 500.87, 510.26, 517.74, 525.33, 533.92],
-                      [5, 6, 7, 7, 7, 7, 7, 7], [2.064, 6.361, 65.181, 68.502, 69.039, 69.573, 70.052, 70.488],
-                      ["[2,999]", "[1,500]", "[1,375]", "[1,375]", "[1,375]", "[1.375]", "[1,375]", "[1,375]"])),
-}
 
 
 def cpu():
@@ -104,8 +81,8 @@ md.append("## Workloads\n")
 md.append(table(B["workloads"], [("workload", "name"), ("points", "points"), ("radius and placement", "note")]))
 md.append(f"\nQueries: {B['query_set']}. Renders: a perspective camera on the domain's centre from +z at 2.2× its "
           "extent, fov 28°, step = r_min/2 (the default), DVR with opacity [[0, 0], [1, 0.5]] of V, iso-surfaces "
-          "at O = 0.5. Brute force renders at the smaller size given in each table; every speedup compares "
-          "equal work (the same size).\n")
+          "at O = 0.5; renders use both cores (TBB tiles). Where brute force renders at a smaller size than the "
+          "structures, the table says so; every speedup compares equal work (the same size, the same rays).\n")
 
 # ---------------------------------------------------------------- structures
 idx = B.get("indexes", [])
@@ -127,14 +104,16 @@ if idx:
             md.append(f"\n{r['structure']}: not built — {r['error']}")
         md.append("")
     # index: auto
-    best = {}
+    fastest, cheapest = {}, {}
     for w in dict.fromkeys(r["workload"] for r in idx):
         rows = [r for r in idx if r["workload"] == w and r["structure"] != "brute" and "error" not in r]
-        b = min(rows, key=lambda r: r["seconds_per_query"])
-        best[w] = b["structure"]
-    md.append("Fastest structure per query: " + ", ".join(f"{w}: {s}" for w, s in best.items()) + ". This is "
-              "the basis of `index: auto` (influence.hpp): brute force below 64 points, the octree when radii span "
-              "more than a factor 16 (wild-radii), else the VDB influence grid.\n")
+        fastest[w] = min(rows, key=lambda r: r["seconds_per_query"])["structure"]
+        cheapest[w] = min(rows, key=lambda r: r["build_seconds"] + 1e6 * r["seconds_per_query"])["structure"]
+    md.append("Fastest structure per query: " + ", ".join(f"{w}: {s}" for w, s in fastest.items()) + ".\n")
+    md.append("Cheapest for a build plus 10⁶ queries (about one 128² render): "
+              + ", ".join(f"{w}: {s}" for w, s in cheapest.items()) + ".\n")
+    md.append("`index: auto` (influence.hpp) follows the second list between the octree and the VDB grid: the VDB "
+              "influence grid for 4096 to 500000 points whose radii span at most a factor 16, else the octree.\n")
 
 # ---------------------------------------------------------------- scaling plot
 try:
@@ -170,12 +149,16 @@ if ren:
     for (w, mode) in dict.fromkeys((r["workload"], r["mode"]) for r in ren):
         rows = [r for r in ren if r["workload"] == w and r["mode"] == mode]
         small, big = rows[0]["size_small"], next((r.get("size") for r in rows if r.get("size")), None)
-        md.append(f"**{w}, {mode}** — speedup at {small}² against brute force at {small}²; "
-                  f"the last column renders at {big}²\n")
-        md.append(table(rows, [("structure", "structure"), ("index build (s)", "index_build_seconds"),
-                               (f"render {small}² (s)", "render_seconds_small"), ("speedup (render)", "speedup_render"),
-                               ("speedup (build + render)", "speedup_total"), ("image = brute force", "identical_to_brute"),
-                               (f"render {big}² (s)", lambda r: r.get("render_seconds", "—"))]))
+        columns = [("structure", "structure"), ("index build (s)", "index_build_seconds"),
+                   (f"render {small}² (s)", "render_seconds_small"), ("speedup (render)", "speedup_render"),
+                   ("speedup (build + render)", "speedup_total"), ("image = brute force", "identical_to_brute")]
+        if big != small:
+            md.append(f"**{w}, {mode}** — speedups at {small}² against brute force at {small}²; "
+                      f"the last column renders at {big}²\n")
+            columns.append((f"render {big}² (s)", lambda r: "—" if r["structure"] == "brute" else r["render_seconds"]))
+        else:
+            md.append(f"**{w}, {mode}** — all at {small}², brute force included\n")
+        md.append(table(rows, columns))
         md.append("")
 
 # ---------------------------------------------------------------- Table 1
@@ -224,7 +207,8 @@ if t2:
         cols.append(line("actual octree height", lambda r: f"{r['height']}", 3))
         cols.append(line("octree space (MB)", lambda r: f"{r['megabytes']:.3g}", 4))
         cols.append(line("[min, max] points per leaf", lambda r: f"[{r['min_points_per_leaf']},{r['max_points_per_leaf']}]", 5))
-        md.append(f"**{w}** (brute force {rows[0]['brute_render_seconds']:.3g} s)\n")
+        md.append(f"**{w}** (brute force: ours {rows[0]['brute_render_seconds']:.3g} s \\| paper "
+                  f"{PAPER_BRUTE.get(w, '—')} s)\n")
         md.append("\n".join(cols))
         md.append("")
     if ren:
@@ -235,8 +219,9 @@ if t2:
             cand = [r for r in ren if r["workload"] == w and r["mode"] == mode and r["structure"] != "brute"]
             if cand:
                 b = max(cand, key=lambda r: r["speedup_total"])
-                md.append(f"- {w} ({mode}): **{b['structure']}**, {b['speedup_total']:.1f}× "
-                          f"({b['speedup_render']:.1f}× render only)")
+                c = max(cand, key=lambda r: r["speedup_render"])
+                md.append(f"- {w} ({mode}, {b['size_small']}²): build + render **{b['structure']}** "
+                          f"{b['speedup_total']:.1f}×; render only **{c['structure']}** {c['speedup_render']:.1f}×")
         md.append("")
 
 # ---------------------------------------------------------------- error against time
@@ -278,12 +263,20 @@ if err:
 atl = B.get("atlas", [])
 write_csv("atlas", atl)
 if atl:
-    md.append("## ParticleAtlas: exactness of its iterator against its search radius\n")
-    md.append("particle-atlas:mode=iterator on the bunny, queries inside the balls and at the points, against brute "
-              "force (after the exact filter and removing duplicates the iterator can report).\n")
-    md.append(table(atl, [("search radius / r_max", "search_factor"), ("queries", "queries"),
-                          ("queries wrong", "queries_wrong"), ("influences missed", "influences_missed"),
-                          ("µs / query", lambda r: 1e6 * r["seconds_per_query"]), ("candidates", "mean_candidates")]))
+    md.append("## OpenVDB ParticleAtlas: what its iterator returns against its search radius\n")
+    md.append("OpenVDB's own `ParticleIndexAtlas::Iterator::worldSpaceSearchAndUpdate(q, R)`, raw (no pbvo code "
+              "between), built as pbvo builds it; queries: half camera-ray samples as in the index tables, half inside the balls and exactly at the points; each result "
+              "checked against brute force for the balls containing q. pbvo's `particle-atlas` index filters every "
+              "candidate exactly and removes duplicates, and the correctness gate (tests/test_indexes.cpp) checks it.\n")
+    md.append(table(atl, [("workload", "workload"), ("levels", "levels"), ("R / r_max", "search_factor"),
+                          ("queries", "queries"), ("queries missing an influencer", "queries_missing_an_influencer"),
+                          ("influences missed", "influences_missed"), ("duplicates", "duplicates_reported"),
+                          ("µs / query", lambda r: 1e6 * r["seconds_per_query"]), ("mean reported", "mean_reported")]))
+    dup = [r["search_factor"] for r in atl if r["duplicates_reported"] > 0]
+    md.append(f"\nOver {sum(r['queries'] for r in atl)} queries the iterator missed "
+              f"{sum(r['influences_missed'] for r in atl)} influencers; it reported particles more than once "
+              f"in {len(dup)} of {len(atl)} rows (R / r_max up to {max(dup) if dup else '-'}). pbvo's "
+              "`particle-atlas:mode=iterator` therefore defaults to R = 0 and removes duplicates.\n")
     md.append("")
 
 # ---------------------------------------------------------------- peers

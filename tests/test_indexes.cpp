@@ -16,12 +16,17 @@ namespace {
 namespace fs = std::filesystem;
 using pbvo::Vec3d;
 
-const std::vector<std::string> kStructures = {
-    "octree",           "octree:hmax=7,pmax=10,cache=off,prune=off",
-    "vdb-grid",         "vdb-grid:voxel=0.5",
-    "particle-atlas",   "particle-atlas:mode=iterator",
-    "point-index-grid", "embree-bvh",
-    "kdtree",           "kdtree:ratio=1.5"};
+const std::vector<std::string> kStructures = {"octree",
+                                              "octree:hmax=7,pmax=10,cache=off,prune=off",
+                                              "vdb-grid",
+                                              "vdb-grid:voxel=0.5",
+                                              "particle-atlas",
+                                              "particle-atlas:mode=iterator",
+                                              "particle-atlas:mode=iterator,search=1",
+                                              "point-index-grid",
+                                              "embree-bvh",
+                                              "kdtree",
+                                              "kdtree:ratio=1.5"};
 
 struct Workload {
   std::string name;
@@ -108,9 +113,9 @@ TEST(Indexes, EveryStructureReturnsTheBruteForceSet) {
     for (const std::string& spec : kStructures) {
       if (spec == "vdb-grid:voxel=0.5" && w.name != "wild-radii" && w.name.rfind("sphere", 0) != 0)
         continue;
-      // The atlas iterator searches every level with one radius: far too slow for radii over five
-      // decades, exact but skipped there (the default levels mode covers that workload).
-      if (spec == "particle-atlas:mode=iterator" && w.name == "wild-radii") continue;
+      // A positive iterator radius makes the fine levels enumerate huge voxel regions when radii
+      // span five decades (hours here); exact but skipped there, radius 0 covers that workload.
+      if (spec == "particle-atlas:mode=iterator,search=1" && w.name == "wild-radii") continue;
       const auto index = pbvo::makeIndex(w.points, spec);
       pbvo::QueryContext c;
       std::size_t mismatches = 0, first = q.size();
@@ -179,6 +184,23 @@ TEST(Indexes, ParametersAreValidated) {
     EXPECT_FALSE(st.name.empty());
     EXPECT_GE(st.buildSeconds, 0.0);
   }
+}
+
+TEST(Indexes, AutoFollowsTheMeasuredRule) {
+  const auto pick = [](std::size_t n, double spread) {
+    auto p = pbvo::randomPointsInBall(n, 3);
+    std::vector<double> r(n, 0.01);
+    r[0] = 0.01 * spread;
+    auto ps = std::make_shared<const pbvo::PointSet>(std::move(p), std::move(r),
+                                                     std::vector<double>(n, 1));
+    return pbvo::makeIndex(ps, "auto")->stats().name;
+  };
+  EXPECT_EQ(pick(pbvo::kAutoGridMinPoints - 1, 1), "octree");
+  EXPECT_EQ(pick(pbvo::kAutoGridMinPoints, 1), "vdb-grid");
+  EXPECT_EQ(pick(pbvo::kAutoGridMinPoints, pbvo::kAutoGridMaxRadiusRatio), "vdb-grid");
+  EXPECT_EQ(pick(pbvo::kAutoGridMinPoints, 1.01 * pbvo::kAutoGridMaxRadiusRatio), "octree");
+  EXPECT_EQ(pick(pbvo::kAutoGridMaxPoints + 1, 1), "octree");
+  EXPECT_THROW(pbvo::makeIndex(cloud({{0, 0, 0}}, 1), "auto:x=1"), pbvo::Error);
 }
 
 }  // namespace

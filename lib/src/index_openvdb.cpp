@@ -182,10 +182,11 @@ class VdbGridIndex final : public InfluenceIndex {
 
 // ------------------------------------------------------------------------ ParticleAtlas
 // The atlas partitions the particles into levels of similar radii, each a PointIndexGrid. Its
-// own iterator searches (query radius + particle radius); measured here (OpenVDB 10.0), a query
-// radius below a few voxel sizes of a level misses balls around the query, so `mode=iterator`
-// searches with search × the largest radius (slow for widely varying radii: the fine levels
-// enumerate huge voxel regions). The default `mode=levels` queries every level's grid within
+// iterator reports the particles whose ball meets the query sphere; with query radius 0 (the
+// default of `mode=iterator`) that is every ball containing q. Measured by `pbvo-bench
+// --sections atlas` (OpenVDB 10.0, bunny and radii over three decades, 240000 queries, query
+// radii 0 to 4 r_max): no influencer missed, but particles reported several times at small
+// radii, hence the unique below. The default `mode=levels` queries every level's grid within
 // that level's largest radius instead. Both filter exactly.
 class ParticleAtlasIndex final : public InfluenceIndex {
  public:
@@ -223,7 +224,7 @@ class ParticleAtlasIndex final : public InfluenceIndex {
         ++ctx.candidates;
         test(q, static_cast<std::uint32_t>(*it), ctx);
       }
-      // With a small search radius the iterator can report a particle twice.
+      // With a small query radius the iterator reports some particles several times.
       sortResult(ctx);
       ctx.result.erase(std::unique(ctx.result.begin(), ctx.result.end()), ctx.result.end());
       return;
@@ -330,7 +331,9 @@ std::unique_ptr<InfluenceIndex> makeParticleAtlasIndex(std::shared_ptr<const Poi
   const std::string mode = spec.text("mode", "levels");
   if (mode != "levels" && mode != "iterator")
     throw Error("index particle-atlas: mode must be levels or iterator, got '" + mode + "'");
-  const double search = positive(spec, "search", 4.0);
+  const double search = spec.number("search", 0.0);
+  if (!(search >= 0))
+    throw Error("index particle-atlas: search must be >= 0, got " + formatDouble(search));
   spec.finish("mode, search");
   return std::make_unique<ParticleAtlasIndex>(std::move(points), mode == "iterator", search);
 }

@@ -48,14 +48,17 @@ std::unique_ptr<InfluenceIndex> makeIndex(std::shared_ptr<const PointSet> points
                                           std::string_view text) {
   detail::Spec spec(text, "index");
   if (spec.name() == "auto") {
-    // The rule the benchmark suite measured (benchmarks/run, report "Acceleration structures"):
-    // brute force below 64 points, the octree when radii span more than a factor 16, else the
-    // VDB influence grid (fastest per query for uniform radii from 10^4 points on).
+    // The rule the benchmark suite measured (benchmarks/run, report "Acceleration structures",
+    // cheapest build + 10^6 queries): the VDB influence grid for 4096 to 500000 points of
+    // similar radii; else the octree (cheapest for small sets; with radii spread over more than a
+    // factor 16 the grid's mean-radius voxels make large balls fill (2 r_max / r_mean)^3 voxels;
+    // above 500000 points the grid's build outgrows its faster queries).
     spec.finish("");
-    if (points->size() < 64) return std::make_unique<BruteForceIndex>(std::move(points));
-    if (points->maxRadius() > 16 * points->minRadius())
-      return makeIndex(std::move(points), "octree");
-    return makeIndex(std::move(points), "vdb-grid");
+    const std::size_t n = points->size();
+    if (n >= kAutoGridMinPoints && n <= kAutoGridMaxPoints &&
+        points->maxRadius() <= kAutoGridMaxRadiusRatio * points->minRadius())
+      return makeIndex(std::move(points), "vdb-grid");
+    return makeIndex(std::move(points), "octree");
   }
   if (spec.name() == "brute") {
     spec.finish("");

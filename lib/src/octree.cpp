@@ -1,5 +1,6 @@
 #include "pbvo/octree.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -79,17 +80,28 @@ struct Octree::Builder {
     const OctreeParams& p = tree.params_;
     if (depth >= p.maxDepth || items.size() < p.maxPoints) return makeLeaf(node, items);
     auto& lists = scratch[depth];
-    bool separates = false;
-    for (int c = 0; c < 8; ++c) {
-      const Box3d childBox = octreeChildBox(box, c);
-      auto& list = lists[c];
+    for (auto& list : lists)
       list.clear();
-      for (const std::uint32_t i : items) {
-        const double r = radii[i];
-        if (boxDistance2(positions[i], childBox) < r * r) list.push_back(i);
+    // boxDistance2 to each child box, factored: per axis the squared clamp distance to the lower
+    // and the upper half (the same operations as boxDistance2 on octreeChildBox, so the same
+    // bits), then each child sums its three halves in x, y, z order.
+    const Box3d lower = octreeChildBox(box, 0), upper = octreeChildBox(box, 7);
+    for (const std::uint32_t i : items) {
+      const Vec3d& q = positions[i];
+      double t[3][2];
+      for (int a = 0; a < 3; ++a) {
+        const double dl = std::clamp(q[a], lower.lo[a], lower.hi[a]) - q[a];
+        const double du = std::clamp(q[a], upper.lo[a], upper.hi[a]) - q[a];
+        t[a][0] = dl * dl;
+        t[a][1] = du * du;
       }
-      separates |= list.size() < items.size();
+      const double r2 = radii[i] * radii[i];
+      for (int c = 0; c < 8; ++c)
+        if (t[0][c & 1] + t[1][(c >> 1) & 1] + t[2][c >> 2] < r2) lists[c].push_back(i);
     }
+    bool separates = false;
+    for (const auto& list : lists)
+      separates |= list.size() < items.size();
     if (p.prune && !separates) return makeLeaf(node, items);
     addChildren(node);
     const std::uint32_t first = tree.nodes_[node].child;

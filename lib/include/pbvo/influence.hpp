@@ -117,16 +117,23 @@ class BruteForceIndex final : public InfluenceIndex {
   IndexStats stats() const override;
 };
 
+/// @brief Limits of the `auto` rule's choice of the VDB influence grid (see makeIndex).
+inline constexpr std::size_t kAutoGridMinPoints = 4096;
+inline constexpr std::size_t kAutoGridMaxPoints = 500000;
+inline constexpr double kAutoGridMaxRadiusRatio = 16;
+
 /// @brief Builds an index from a spec string:
-/// - `auto`: brute force below 64 points, `octree` when the radii span more than a factor 16,
-///   else `vdb-grid` (the rule the benchmark suite justifies);
+/// - `auto`: `vdb-grid` for kAutoGridMinPoints to kAutoGridMaxPoints points whose radii span at
+///   most a factor kAutoGridMaxRadiusRatio, else `octree` (the rule the benchmark suite
+///   justifies: the cheaper of the two for a build plus 10^6 queries on its workloads);
 /// - `brute`;
 /// - `octree[:hmax=7,pmax=10,cache=on,prune=on,memory=4G]` (octree.hpp);
 /// - `vdb-grid[:voxel=V,memory=4G]`: a sparse OpenVDB tree whose voxels (edge V, default the
 ///   mean radius) list the points whose ball touches them — the OpenVDB counterpart of the octree;
-/// - `particle-atlas[:mode=levels|iterator,search=4]`: OpenVDB's tools::ParticleAtlas; `levels`
+/// - `particle-atlas[:mode=levels|iterator,search=0]`: OpenVDB's tools::ParticleAtlas; `levels`
 ///   searches each level's PointIndexGrid within the level's largest radius, `iterator` uses the
-///   atlas iterator with radius search × the largest radius; both then filter exactly;
+///   atlas iterator (which adds each particle's radius) with query radius search × the largest
+///   radius; both then filter exactly;
 /// - `point-index-grid[:voxel=V]`: OpenVDB's tools::PointIndexGrid (voxel default: the largest
 ///   radius), searched within the largest radius, then filtered exactly;
 /// - `embree-bvh`: an Embree BVH over the balls' boxes queried with rtcPointQuery;
