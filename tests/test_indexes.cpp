@@ -118,9 +118,10 @@ TEST(Indexes, EveryStructureReturnsTheBruteForceSet) {
       if (spec == "particle-atlas:mode=iterator,search=1" && w.name == "wild-radii") continue;
       const auto index = pbvo::makeIndex(w.points, spec);
       pbvo::QueryContext c;
-      std::size_t mismatches = 0, first = q.size();
+      std::size_t mismatches = 0, first = q.size(), found = 0;
       for (std::size_t k = 0; k < q.size(); ++k) {
         index->query(q[k], c);
+        found += c.result.size();
         if (c.result != expected[k]) {
           if (first == q.size()) first = k;
           ++mismatches;
@@ -130,7 +131,9 @@ TEST(Indexes, EveryStructureReturnsTheBruteForceSet) {
                                 << (first < q.size() ? q[first].x : 0) << ", "
                                 << (first < q.size() ? q[first].y : 0) << ", "
                                 << (first < q.size() ? q[first].z : 0) << ")";
-      EXPECT_GE(c.candidates, c.queries > 0 ? 0u : 0u);
+      // Every reported influencer passed the exact test, so was counted as a candidate.
+      EXPECT_EQ(c.queries, q.size()) << w.name << " " << spec;
+      EXPECT_GE(c.candidates, found) << w.name << " " << spec;
     }
   }
 }
