@@ -4,8 +4,10 @@ add_executable(pbvo_tests
   test_blend.cpp
   test_cvg.cpp
   test_extract.cpp
+  test_hostile.cpp
   test_indexes.cpp
   test_kernels.cpp
+  test_numerics.cpp
   test_octree.cpp
   test_point_field.cpp
   test_point_io.cpp

@@ -341,3 +341,49 @@ scene: union(exact, coarse)
 }
 
 }  // namespace
+
+namespace {
+
+// Nesting levels = cvg objects + operators on the longest path; the limit is exact and
+// configurable, for operators inside one term and for chains of cvg objects alike.
+TEST(Scene, NestingLimitIsExactAndConfigurable) {
+  const auto dir = pbvo::test::scratchDir("scene-nesting");
+  const auto load = [&](const std::string& text, std::size_t limit) {
+    pbvo::SceneOptions o;
+    o.maxNesting = limit;
+    std::ofstream(dir / "n.yaml") << text;
+    return pbvo::Scene::load((dir / "n.yaml").string(), o);
+  };
+  const std::string s = "  s: {type: procedural, field: sphere}\n";
+  // A root term of 12 nested unions: 12 levels.
+  std::string term = "s";
+  for (int i = 0; i < 12; ++i)
+    term = "union(s, " + term + ")";
+  const std::string deep = "objects:\n" + s + "scene: \"" + term + "\"\n";
+  EXPECT_NO_THROW(load(deep, 12));
+  EXPECT_THROW(load(deep, 11), pbvo::Error);
+  // A chain of 6 cvg objects, each one union: 12 levels.
+  std::string chain = "objects:\n" + s;
+  for (int i = 0; i < 6; ++i)
+    chain += "  c" + std::to_string(i) + ": {type: cvg, term: \"union(s, " +
+             (i == 5 ? std::string("s") : "c" + std::to_string(i + 1)) + ")\"}\n";
+  chain += "scene: c0\n";
+  EXPECT_NO_THROW(load(chain, 12));
+  try {
+    load(chain, 11);
+    ADD_FAILURE() << "loaded beyond the limit";
+  } catch (const pbvo::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("nested deeper than the limit of 11 levels"),
+              std::string::npos)
+        << e.what();
+  }
+  // The root term's operators count on top of the chain.
+  std::string above = chain;
+  above.replace(above.find("scene: c0"), 9, "scene: \"union(s, c0)\"");
+  EXPECT_NO_THROW(load(above, 13));
+  EXPECT_THROW(load(above, 12), pbvo::Error);
+  EXPECT_THROW(load(chain, 0), pbvo::Error);
+  EXPECT_THROW(load(chain, pbvo::kMaxNestingLimit + 1), pbvo::Error);
+}
+
+}  // namespace

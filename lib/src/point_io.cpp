@@ -5,13 +5,18 @@
 #include <CGAL/Point_set_3.h>
 #include <CGAL/Point_set_3/IO.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <sstream>
+#include <utility>
 
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/error.hpp"
@@ -22,6 +27,75 @@
 namespace pbvo {
 
 namespace {
+
+// CGAL's readers report problems on std::cerr; capture them so that a tool prints one line naming
+// the file (and the line CGAL names) instead. The global stream is redirected under a mutex, so
+// CGAL reads are serialised (see loadPointSet).
+std::mutex cgalReadMutex;
+
+class CapturedCerr {
+ public:
+  CapturedCerr() : lock_(cgalReadMutex), old_(std::cerr.rdbuf(text_.rdbuf())) {}
+  ~CapturedCerr() { std::cerr.rdbuf(old_); }
+  CapturedCerr(const CapturedCerr&) = delete;
+  CapturedCerr& operator=(const CapturedCerr&) = delete;
+
+  /// Throws the first problem CGAL reported, if it named a line: "Error line 2 of file
+  /// (expected point coordinates)" -> path:2: expected point coordinates.
+  void throwReported(const std::string& path) const {
+    const auto [line, message] = first();
+    if (line > 0) throw Error(FileLoc{path, line}, message);
+  }
+
+ private:
+  std::pair<int, std::string> first() const {
+    std::string line = text_.str().substr(0, text_.str().find('\n'));
+    int number = 0;
+    if (const auto at = line.find("line "); at != std::string::npos) {
+      number = std::atoi(line.c_str() + at + 5);
+      if (const auto open = line.find('('); open != std::string::npos && line.back() == ')')
+        line = line.substr(open + 1, line.size() - open - 2);
+    }
+    return {number, line};
+  }
+
+  std::lock_guard<std::mutex> lock_;
+  std::ostringstream text_;
+  std::streambuf* old_;
+};
+
+// The vertex count an OFF header declares ("OFF", "COFF", "NOFF", ... then nv nf ne, comments
+// with #), so that a truncated file is refused: CGAL's reader stops quietly at the end.
+std::uint64_t offVertexCount(const std::string& path) {
+  std::ifstream is(path);
+  std::string token;
+  int line = 1;
+  const auto next = [&]() -> bool {
+    for (;;) {
+      int c = is.peek();
+      while (c != EOF && std::isspace(c)) {
+        if (c == '\n') ++line;
+        is.get();
+        c = is.peek();
+      }
+      if (c == '#') {
+        std::string skip;
+        std::getline(is, skip);
+        ++line;
+        continue;
+      }
+      return static_cast<bool>(is >> token);
+    }
+  };
+  if (!next() || token.size() < 3 || token.compare(token.size() - 3, 3, "OFF") != 0)
+    throw Error(FileLoc{path, line}, "not an OFF file (expected OFF, COFF, NOFF, ... first)");
+  if (!next()) throw Error(FileLoc{path, line}, "missing the vertex count after " + token);
+  char* end = nullptr;
+  const unsigned long long n = std::strtoull(token.c_str(), &end, 10);
+  if (*end != '\0' || token[0] == '-')
+    throw Error(FileLoc{path, line}, "expected the vertex count, got '" + token + "'");
+  return n;
+}
 
 using detail::PointTable;
 using detail::RawProperty;
@@ -380,11 +454,18 @@ PointTable readTable(const std::string& path) {
       throw Error(FileLoc{path},
                   std::to_string(vertex->count) + " vertices exceed the limit of 2^32 - 2");
     declared = vertex->count;
+    const CapturedCerr cgal;
     ok = CGAL::IO::read_PLY(path, ps);
   } else if (ext == ".xyz" || ext == ".pwn") {
+    const CapturedCerr cgal;
     ok = CGAL::IO::read_XYZ(path, ps);
+    if (!ok) cgal.throwReported(path);
   } else if (ext == ".off") {
+    declared = offVertexCount(path);
+    const CapturedCerr cgal;
     ok = CGAL::IO::read_OFF(path, ps);
+    if (!ok) cgal.throwReported(path);
+    ok = ps.size() == declared;
   } else {
     throw Error(FileLoc{path},
                 "unknown point file format '" + ext + "' (expected .ply, .xyz, .off or .vdb)");

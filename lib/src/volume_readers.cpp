@@ -3,14 +3,17 @@
 // zlib, which reads .inr and .inr.gz alike): CGAL's ImageIO reports failures on stderr and
 // allocates whatever a header claims.
 #include <nifti2_io.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <sstream>
 
 #include "pbvo/error.hpp"
@@ -263,14 +266,72 @@ DenseVolume readInr(const std::string& path, const VolumeLoadOptions& options) {
   return d;
 }
 
+// The nifti2 library prints some errors to stderr whatever its debug level; while it runs, file
+// descriptor 2 goes to a temporary file (under a mutex: NIfTI reads are serialised), so that the
+// tools print one line and the reason ends up in the Error.
+class CapturedStderr {
+ public:
+  CapturedStderr() : lock_(mutex()) {
+    std::fflush(stderr);
+    file_ = std::tmpfile();
+    saved_ = file_ ? ::dup(2) : -1;
+    if (saved_ >= 0) ::dup2(::fileno(file_), 2);
+  }
+  ~CapturedStderr() {
+    restore();
+    if (file_) std::fclose(file_);
+  }
+  CapturedStderr(const CapturedStderr&) = delete;
+  CapturedStderr& operator=(const CapturedStderr&) = delete;
+
+  /// The first line written, without nifti's "** ERROR: " prefix.
+  std::string first() {
+    restore();
+    if (!file_) return {};
+    std::rewind(file_);
+    char line[512] = {};
+    if (!std::fgets(line, sizeof line, file_)) return {};
+    std::string text(line);
+    if (!text.empty() && text.back() == '\n') text.pop_back();
+    for (const char* prefix : {"** ERROR: ", "** ERROR (", "** "})
+      if (text.rfind(prefix, 0) == 0) {
+        text.erase(0, std::strlen(prefix));
+        break;
+      }
+    return text;
+  }
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  void restore() {
+    if (saved_ < 0) return;
+    std::fflush(stderr);
+    ::dup2(saved_, 2);
+    ::close(saved_);
+    saved_ = -1;
+  }
+
+  std::lock_guard<std::mutex> lock_;
+  std::FILE* file_ = nullptr;
+  int saved_ = -1;
+};
+
 DenseVolume readNifti(const std::string& path, const VolumeLoadOptions& options) {
   const FileLoc where{path};
   nifti_set_debug_level(0);
   struct Free {
     void operator()(nifti_image* p) const { nifti_image_free(p); }
   };
+  CapturedStderr nifti;
   std::unique_ptr<nifti_image, Free> nim(nifti_image_read(path.c_str(), 0));
-  if (!nim) throw Error(where, "not a readable NIfTI file (bad or truncated header)");
+  if (!nim) {
+    const std::string reason = nifti.first();
+    throw Error(where, "not a readable NIfTI file (bad or truncated header" +
+                           (reason.empty() ? std::string() : ": " + reason) + ")");
+  }
   const std::array<std::int64_t, 3> dims{nim->nx, nim->ny, std::max<std::int64_t>(nim->nz, 1)};
   const std::uint64_t n = checkDims(path, dims, options);
   VoxelType vt;
@@ -303,8 +364,11 @@ DenseVolume readNifti(const std::string& path, const VolumeLoadOptions& options)
       throw Error(
           where, std::string("unsupported NIfTI datatype ") + nifti_datatype_string(nim->datatype));
   }
-  if (nifti_image_load(nim.get()) != 0 || !nim->data)
-    throw Error(where, "truncated or unreadable NIfTI voxel data");
+  if (nifti_image_load(nim.get()) != 0 || !nim->data) {
+    const std::string reason = nifti.first();
+    throw Error(where, "truncated or unreadable NIfTI voxel data" +
+                           (reason.empty() ? std::string() : " (" + reason + ")"));
+  }
   DenseVolume d;
   d.dims = dims;
   d.format = "nifti";

@@ -22,6 +22,7 @@ struct Options {
   std::optional<double> step, referenceStep, iso, earlyTermination;
   int threads = 0;
   bool noSkip = false, quiet = false;
+  pbvo::SceneOptions load;
 };
 
 int run(const Options& o) {
@@ -30,7 +31,7 @@ int run(const Options& o) {
   std::optional<tbb::global_control> threads;
   if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, o.threads);
   const auto total = Clock::now();
-  const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene);
+  const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene, o.load);
   pbvo::tools::printWarnings("cvg-render", scene->stats().warnings, o.quiet);
 
   pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
@@ -147,6 +148,14 @@ int main(int argc, char** argv) {
   app.add_option("--threads", o.threads, "Worker threads (default: all cores)")
       ->check(CLI::Range(1, 1024));
   app.add_option("--stats", o.stats, "Write timings and counters as JSON");
+  app.add_option("--max-nesting", o.load.maxNesting,
+                 "Refuse scene graphs nested deeper than this many operator levels")
+      ->check(CLI::Range(std::size_t{1}, pbvo::kMaxNestingLimit))
+      ->capture_default_str();
+  app.add_option("--max-voxels", o.load.maxVoxels,
+                 "Refuse volumes and rasters with more voxels than this")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40))
+      ->capture_default_str();
   app.add_flag("--no-skip", o.noSkip,
                "Evaluate every sample (no Embree box or empty-segment skipping)");
   app.add_flag("--quiet", o.quiet, "No progress bar, warnings or summary");

@@ -95,6 +95,9 @@ struct PointLoadOptions {
 ///         unreadable file, unknown format, bad header, truncated or malformed data, a missing
 ///         property (the message lists the available ones), a non-finite coordinate or
 ///         property, r <= 0 after mapping, an empty set.
+/// Thread-safe. CGAL's PLY/XYZ/OFF readers write their diagnostics to std::cerr, which pbvo
+/// captures into the Error: those reads are serialised process-wide, and while one runs, other
+/// threads' output to std::cerr is captured (and dropped) with it.
 PointSet loadPointSet(const std::string& path, const PointLoadOptions& options);
 
 /// @brief Writes x, y, z (double), radius, value (double) and, when present, red, green, blue

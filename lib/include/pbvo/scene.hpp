@@ -67,7 +67,13 @@ struct SceneOptions {
   std::vector<std::string> dataPaths;  ///< searched after the scene file's own data_path
   std::size_t indexMemoryLimit = std::size_t{4} << 30;
   std::uint64_t maxVoxels = std::uint64_t{1} << 31;
+  /// Longest chain of CVG operators and cvg objects from any object to a terminal; deeper scenes
+  /// are refused at load (evaluation recurses once per level). At most kMaxNestingLimit.
+  std::size_t maxNesting = 256;
 };
+
+/// @brief The largest accepted SceneOptions::maxNesting (bounds the recursion's stack use).
+inline constexpr std::size_t kMaxNestingLimit = 4096;
 
 /// @brief What loading a scene did, for --stats.
 struct SceneStats {

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 #include <tuple>
+#include <utility>
 #include <variant>
 
 #include "pbvo/format.hpp"
@@ -108,7 +109,7 @@ class SceneParser {
     if (scene.IsDefined()) {
       if (const auto text = r_.string(scene, "scene")) {
         try {
-          sceneTerm_ = detail::parseTerm(*text, termStart(r_, scene));
+          sceneTerm_ = detail::parseTerm(*text, termStart(r_, scene), options_.maxNesting);
         } catch (const Error& e) {
           r_.error(e.where(), "scene: " + e.message());
         }
@@ -282,7 +283,7 @@ class SceneParser {
       if (t.IsDefined())
         if (const auto text = r_.string(t, what + ": term")) {
           try {
-            c.term = detail::parseTerm(*text, termStart(r_, t));
+            c.term = detail::parseTerm(*text, termStart(r_, t), options_.maxNesting);
           } catch (const Error& e) {
             r_.error(e.where(), what + ": term: " + e.message());
           }
@@ -762,31 +763,66 @@ class SceneParser {
       if (!objects_.count(t->id))
         r_.error(t->loc, "unknown object id '" + t->id + "'" + suggestion(t->id));
     if (r_.failed()) return;
-    // Cycles through cvg objects: depth-first search with the path on a stack.
+    // Cycles and nesting: a depth-first search with the path on a stack. `depth` counts the cvg
+    // objects and operators above a term; the search stops at the nesting limit, so its own
+    // recursion is bounded too. height[id] = the levels below a finished object.
     std::map<std::string, int> state;  // 1 = on the stack, 2 = done
+    std::map<std::string, std::size_t> height;
     std::vector<std::string> stack;
-    std::function<void(const std::string&)> visit = [&](const std::string& id) {
-      state[id] = 1;
-      stack.push_back(id);
+    bool tooDeep = false;
+    const auto refuseDepth = [&](const FileLoc& at) {
+      if (!std::exchange(tooDeep, true))
+        r_.error(at, "the scene graph is nested deeper than the limit of " +
+                         std::to_string(options_.maxNesting) +
+                         " levels (SceneOptions::maxNesting, cvg-render --max-nesting)");
+    };
+    std::function<std::size_t(const Term&, std::size_t)> termHeight;
+    const auto visit = [&](const std::string& id, std::size_t depth) -> std::size_t {
+      std::size_t h = 0;
       if (const auto* c = std::get_if<CvgSpec>(&objects_.at(id).spec)) {
-        std::vector<const Term*> out;
-        detail::collectRefs(c->term, out);
-        for (const Term* t : out) {
-          if (state[t->id] == 1) {
-            std::string cycle;
-            for (auto it = std::find(stack.begin(), stack.end(), t->id); it != stack.end(); ++it)
-              cycle += *it + " -> ";
-            r_.error(t->loc, "cycle in the scene graph: " + cycle + t->id);
-          } else if (state[t->id] == 0) {
-            visit(t->id);
-          }
-        }
+        state[id] = 1;
+        stack.push_back(id);
+        h = 1 + termHeight(c->term, depth + 1);
+        stack.pop_back();
       }
-      stack.pop_back();
       state[id] = 2;
+      height[id] = h;
+      return h;
+    };
+    termHeight = [&](const Term& t, std::size_t depth) -> std::size_t {
+      if (tooDeep) return 0;
+      if (t.kind == Term::Kind::Ref) {
+        const int st = state[t.id];
+        if (st == 1) {
+          std::string cycle;
+          for (auto it = std::find(stack.begin(), stack.end(), t.id); it != stack.end(); ++it)
+            cycle += *it + " -> ";
+          r_.error(t.loc, "cycle in the scene graph: " + cycle + t.id);
+          return 0;
+        }
+        if (st == 2) {
+          if (depth + height[t.id] > options_.maxNesting) refuseDepth(t.loc);
+          return height[t.id];
+        }
+        if (depth >= options_.maxNesting &&
+            std::holds_alternative<CvgSpec>(objects_.at(t.id).spec)) {
+          refuseDepth(t.loc);
+          return 0;
+        }
+        return visit(t.id, depth);
+      }
+      if (depth >= options_.maxNesting) {
+        refuseDepth(t.loc);
+        return 0;
+      }
+      std::size_t h = 0;
+      for (const Term& o : t.operands)
+        h = std::max(h, termHeight(o, depth + 1));
+      return h + 1;
     };
     for (const std::string& id : order_)
-      if (state[id] == 0) visit(id);
+      if (state[id] == 0) visit(id, 0);
+    termHeight(sceneTerm_, 0);  // the root term's operators sit above everything it references
     if (r_.failed()) return;
     // Reachability from the root term, in first-reference order.
     std::function<void(const Term&)> mark = [&](const Term& t) {
@@ -1039,6 +1075,9 @@ class SceneParser {
 
 std::unique_ptr<Scene> Scene::load(const std::string& path, const SceneOptions& options) {
   const auto start = Clock::now();
+  if (options.maxNesting < 1 || options.maxNesting > kMaxNestingLimit)
+    throw Error("SceneOptions::maxNesting must be in [1, " + std::to_string(kMaxNestingLimit) +
+                "], got " + std::to_string(options.maxNesting));
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
     throw Error(FileLoc{path}, fs::exists(path, ec) ? "not a regular file" : "no such file");

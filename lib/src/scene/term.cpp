@@ -8,10 +8,11 @@ namespace {
 
 class Parser {
  public:
-  Parser(const std::string& text, const FileLoc& start) : s_(text), start_(start) {}
+  Parser(const std::string& text, const FileLoc& start, std::size_t maxDepth)
+      : s_(text), start_(start), maxDepth_(maxDepth) {}
 
   Term parse() {
-    Term t = term();
+    Term t = term(0);
     skipSpace();
     if (pos_ != s_.size()) fail("unexpected '" + std::string(1, s_[pos_]) + "' after the term");
     return t;
@@ -35,7 +36,7 @@ class Parser {
     return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
   }
 
-  Term term() {
+  Term term(std::size_t depth) {
     skipSpace();
     const std::size_t begin = pos_;
     if (pos_ >= s_.size()) fail("expected an object id or an operator");
@@ -60,9 +61,14 @@ class Parser {
       pos_ = begin;
       fail("unknown operator '" + t.id + "' (expected union, intersection, difference or blend)");
     }
+    if (depth >= maxDepth_) {
+      pos_ = begin;
+      fail("operators nested deeper than the limit of " + std::to_string(maxDepth_) +
+           " levels (SceneOptions::maxNesting, cvg-render --max-nesting)");
+    }
     ++pos_;  // '('
     for (;;) {
-      t.operands.push_back(term());
+      t.operands.push_back(term(depth + 1));
       skipSpace();
       if (pos_ < s_.size() && s_[pos_] == ',') {
         ++pos_;
@@ -85,13 +91,14 @@ class Parser {
 
   const std::string& s_;
   FileLoc start_;
+  std::size_t maxDepth_;
   std::size_t pos_ = 0;
 };
 
 }  // namespace
 
-Term parseTerm(const std::string& text, const FileLoc& start) {
-  return Parser(text, start).parse();
+Term parseTerm(const std::string& text, const FileLoc& start, std::size_t maxDepth) {
+  return Parser(text, start, maxDepth).parse();
 }
 
 void collectRefs(const Term& t, std::vector<const Term*>& out) {

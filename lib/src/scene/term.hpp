@@ -2,6 +2,7 @@
 // union, intersection, difference (exactly two operands) and blend. Private to the library.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -17,9 +18,11 @@ struct Term {
   std::vector<Term> operands;
 };
 
-/// Parses `text`, whose first character is at `start` (line and column).
+/// Parses `text`, whose first character is at `start` (line and column). Operators nested deeper
+/// than `maxDepth` are refused while parsing, so that neither the parser nor any later walk of the
+/// term recurses without bound.
 /// @throws Error at the exact line:column of the problem.
-Term parseTerm(const std::string& text, const FileLoc& start);
+Term parseTerm(const std::string& text, const FileLoc& start, std::size_t maxDepth);
 
 /// Appends the ids referenced by `t` to `out` (with their locations).
 void collectRefs(const Term& t, std::vector<const Term*>& out);
