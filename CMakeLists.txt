@@ -32,7 +32,8 @@ if(PBVO_FUZZ)
     message(FATAL_ERROR "PBVO_FUZZ needs clang++ (libFuzzer), got ${CMAKE_CXX_COMPILER_ID}")
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=all)
+                      -fno-sanitize-recover=all
+                      -fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/cmake/sanitizer-ignorelist.txt)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -149,6 +149,12 @@ TEST_F(Hostile, PointFiles) {
       {"wrong-type.ply",
        asciiPly("property quaternion x\nproperty float y\nproperty float z\n", 1, "0 0 0\n"),
        "wrong-type.ply"},
+      // Found by fuzz_points: CGAL dereferenced a null pointer for integer coordinates.
+      {"uchar-x.ply",
+       asciiPly("property uchar x\nproperty float y\nproperty float z\n", 1, "1 0 0\n"),
+       "uchar-x.ply: PLY vertex property x has type uchar"},
+      {"twice-x.ply", asciiPly("property float x\n" + kXyz, 1, "1 0 0 0\n"),
+       "twice-x.ply: PLY vertex property x appears 2 times"},
       {"nan.ply", asciiPly(kXyz, 2, "0 0 0\nnan 1 1\n"), "nan.ply"},
       {"inf.xyz", "0 0 0\ninf 1 1\n", "inf.xyz:2: expected point coordinates"},
       {"garbled.xyz", "0 0 0\n1 1 x\n", "garbled.xyz:2: expected point coordinates"},

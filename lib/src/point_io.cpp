@@ -443,12 +443,30 @@ PointTable readTable(const std::string& path) {
     for (const PlyElement& e : header.elements)
       if (e.name == "vertex" || e.name == "vertices") vertex = &e;
     if (!vertex) throw Error(FileLoc{path}, "PLY file has no vertex element");
+    // CGAL reads coordinates only as three float or three double properties (any other type
+    // makes its reader dereference a null pointer, found by fuzzing): check that here.
+    std::string coordinateType;
     for (const char* axis : {"x", "y", "z"}) {
-      bool found = false;
-      for (const PlyProperty& p : vertex->properties)
-        found |= (p.name == axis && !p.isList);
-      if (!found)
+      int found = 0;
+      for (const PlyProperty& p : vertex->properties) {
+        if (p.name != axis) continue;
+        ++found;
+        const std::string t = p.isList                                    ? "list"
+                              : p.type == "float" || p.type == "float32"  ? "float"
+                              : p.type == "double" || p.type == "float64" ? "double"
+                                                                          : p.type;
+        if (t != "float" && t != "double")
+          throw Error(FileLoc{path}, std::string("PLY vertex property ") + axis + " has type " + t +
+                                         "; coordinates must be float or double");
+        if (!coordinateType.empty() && t != coordinateType)
+          throw Error(FileLoc{path}, "PLY vertex properties x, y, z mix float and double");
+        coordinateType = t;
+      }
+      if (found == 0)
         throw Error(FileLoc{path}, std::string("PLY vertex element has no property ") + axis);
+      if (found > 1)
+        throw Error(FileLoc{path}, std::string("PLY vertex property ") + axis + " appears " +
+                                       std::to_string(found) + " times");
     }
     if (vertex->count >= std::numeric_limits<std::uint32_t>::max())
       throw Error(FileLoc{path},
