@@ -153,6 +153,8 @@ PlyHeader checkPlyHeader(const std::string& path) {
   while (lineNo < kMaxHeaderLines && std::getline(is, line)) {
     ++lineNo;
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (const auto nul = line.find('\0'); nul != std::string::npos)
+      fail(static_cast<int>(nul) + 1, "NUL byte in the PLY header");
     std::istringstream ls(line);
     std::string keyword;
     ls >> keyword;
@@ -441,7 +443,11 @@ PointTable readTable(const std::string& path) {
     const PlyHeader header = checkPlyHeader(path);
     const PlyElement* vertex = nullptr;
     for (const PlyElement& e : header.elements)
-      if (e.name == "vertex" || e.name == "vertices") vertex = &e;
+      if (e.name == "vertex" || e.name == "vertices") {
+        // CGAL reads the first: two would let this check and CGAL see different elements.
+        if (vertex) throw Error(FileLoc{path}, "PLY header defines the vertex element twice");
+        vertex = &e;
+      }
     if (!vertex) throw Error(FileLoc{path}, "PLY file has no vertex element");
     // CGAL reads coordinates only as three float or three double properties (any other type
     // makes its reader dereference a null pointer, found by fuzzing): check that here.
