@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "pbvo/pbvo.hpp"
 #include "test_data.hpp"
 
 namespace fs = std::filesystem;
@@ -308,6 +309,27 @@ TEST_F(Hostile, UnwritableOutputs) {
         {"unwritable", q(skull) + " --iso 50% -o " + q(target.string() + ".vdb") + " --quiet",
          target.filename().string() + ".vdb"});
   }
+}
+
+}  // namespace
+
+namespace {
+
+// Found by fuzz_points: a face claiming 2^31 - 1 indices kept CGAL's reader looping past the end
+// of the file. Only the vertex element is read now: the points load, the faces are ignored.
+TEST(HostileLoad, AbsurdListCountsAfterTheVerticesAreNotRead) {
+  const auto dir = pbvo::test::scratchDir("hostile-lists");
+  write(dir / "faces.ply",
+        asciiPly(kXyz, 3, "0 0 0\n1 0 0\n0 1 0\n")
+                .insert(asciiPly(kXyz, 3, "").find("end_header"),
+                        "element face 1\nproperty list int int vertex_indices\n") +
+            "2147483647 0 1 2\n");
+  pbvo::PointLoadOptions o;
+  o.radius = pbvo::AttributeSource::constant(0.1);
+  const pbvo::PointSet ps = pbvo::loadPointSet((dir / "faces.ply").string(), o);
+  ASSERT_EQ(ps.size(), 3u);
+  EXPECT_EQ(ps.positions()[1].x, 1.0);
+  EXPECT_EQ(ps.positions()[2].y, 1.0);
 }
 
 }  // namespace

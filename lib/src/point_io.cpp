@@ -5,6 +5,7 @@
 #include <CGAL/Point_set_3.h>
 #include <CGAL/Point_set_3/IO.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -243,6 +244,51 @@ PlyHeader checkPlyHeader(const std::string& path) {
   return h;
 }
 
+// The header and data of the vertex element alone, when it comes first and has no list
+// properties (the usual layout): CGAL then never parses the other elements, whose list counts
+// are not bounded by anything (a face claiming 2^31 indices made CGAL's reader loop for seconds
+// past the end of the file, found by fuzz_points). Empty when the layout differs.
+std::string vertexElementOnly(const std::string& path, const PlyHeader& h) {
+  if (h.elements.empty() || h.elements.front().name != "vertex") return {};
+  const PlyElement& v = h.elements.front();
+  std::size_t record = 0;
+  for (const PlyProperty& p : v.properties) {
+    if (p.isList) return {};
+    record += static_cast<std::size_t>(plyTypeSize(p.type));
+  }
+  std::ifstream is(path, std::ios::binary);
+  std::string out, line;
+  bool inVertex = false;
+  while (std::getline(is, line)) {
+    std::istringstream ls(line);
+    std::string keyword;
+    ls >> keyword;
+    if (keyword == "element") {
+      std::string name;
+      ls >> name;
+      inVertex = name == "vertex";
+    }
+    if (keyword == "end_header") {
+      out += line + "\n";
+      break;
+    }
+    if ((keyword != "element" && keyword != "property") || inVertex) out += line + "\n";
+  }
+  if (h.binary) {
+    // At most what the file holds: a header may claim far more than that.
+    const std::size_t bytes = static_cast<std::size_t>(
+        std::min<std::uintmax_t>(static_cast<std::uintmax_t>(v.count) * record, h.dataBytes));
+    const std::size_t at = out.size();
+    out.resize(at + bytes);
+    is.read(out.data() + at, static_cast<std::streamsize>(bytes));
+    out.resize(at + static_cast<std::size_t>(is.gcount()));
+  } else {
+    for (std::uint64_t k = 0; k < v.count && std::getline(is, line); ++k)
+      out += line + "\n";
+  }
+  return out;
+}
+
 // ---------------------------------------------------------------------------------------------
 // A CGAL point set, whose property types are only known at run time, as a PointTable.
 
@@ -479,7 +525,13 @@ PointTable readTable(const std::string& path) {
                   std::to_string(vertex->count) + " vertices exceed the limit of 2^32 - 2");
     declared = vertex->count;
     const CapturedCerr cgal;
-    ok = CGAL::IO::read_PLY(path, ps);
+    const std::string vertices = vertexElementOnly(path, header);
+    if (vertices.empty()) {
+      ok = CGAL::IO::read_PLY(path, ps);
+    } else {
+      std::istringstream in(vertices, std::ios::binary);
+      ok = CGAL::IO::read_PLY(in, ps);
+    }
   } else if (ext == ".xyz" || ext == ".pwn") {
     const CapturedCerr cgal;
     ok = CGAL::IO::read_XYZ(path, ps);
@@ -506,8 +558,24 @@ PointTable readTable(const std::string& path) {
 
 }  // namespace
 
+namespace {
+
+// CGAL's readers can throw standard exceptions on hostile data (a list property claiming 2^32
+// entries throws std::length_error, found by fuzz_points): report them as errors naming the file.
+PointTable readTableOrError(const std::string& path) {
+  try {
+    return readTable(path);
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(FileLoc{path}, std::string("malformed data (") + e.what() + ")");
+  }
+}
+
+}  // namespace
+
 PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
-  const PointTable table = readTable(path);
+  const PointTable table = readTableOrError(path);
   if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
   const AttributeSource radius = withDefault(table, options.radius, {"pscale", "radius"}, false);
   std::vector<double> radii = resolveAttribute(table, path, radius, "radius");
