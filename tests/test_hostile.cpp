@@ -155,13 +155,15 @@ TEST_F(Hostile, PointFiles) {
        asciiPly("property uchar x\nproperty float y\nproperty float z\n", 1, "1 0 0\n"),
        "uchar-x.ply: PLY vertex property x has type uchar"},
       {"twice-x.ply", asciiPly("property float x\n" + kXyz, 1, "1 0 0 0\n"),
-       "twice-x.ply: PLY vertex property x appears 2 times"},
+       "twice-x.ply: PLY vertex property x appears more than once"},
       // Found by fuzz_points too: a second vertex element that CGAL would not read.
       {"two-vertex-elements.ply",
        "ply\nformat ascii 1.0\nelement vertex 1\nproperty int x\nproperty float y\nproperty "
        "float z\nelement vertex 1\n" +
            kXyz + "end_header\n1 0 0\n1 0 0\n",
        "two-vertex-elements.ply: PLY header defines the vertex element twice"},
+      {"twice-c.ply", asciiPly(kXyz + "property short c\nproperty float c\n", 1, "0 0 0 1 1\n"),
+       "twice-c.ply: PLY vertex property c appears more than once"},
       {"nan.ply", asciiPly(kXyz, 2, "0 0 0\nnan 1 1\n"), "nan.ply"},
       {"inf.xyz", "0 0 0\ninf 1 1\n", "inf.xyz:2: expected point coordinates"},
       {"garbled.xyz", "0 0 0\n1 1 x\n", "garbled.xyz:2: expected point coordinates"},

@@ -495,14 +495,20 @@ PointTable readTable(const std::string& path) {
         vertex = &e;
       }
     if (!vertex) throw Error(FileLoc{path}, "PLY file has no vertex element");
+    // CGAL dereferences a null pointer when two vertex properties share a name (fuzz_points).
+    for (std::size_t a = 0; a < vertex->properties.size(); ++a)
+      for (std::size_t b = a + 1; b < vertex->properties.size(); ++b)
+        if (vertex->properties[a].name == vertex->properties[b].name)
+          throw Error(FileLoc{path}, "PLY vertex property " + vertex->properties[a].name +
+                                         " appears more than once");
     // CGAL reads coordinates only as three float or three double properties (any other type
     // makes its reader dereference a null pointer, found by fuzzing): check that here.
     std::string coordinateType;
     for (const char* axis : {"x", "y", "z"}) {
-      int found = 0;
+      bool found = false;
       for (const PlyProperty& p : vertex->properties) {
         if (p.name != axis) continue;
-        ++found;
+        found = true;
         const std::string t = p.isList                                    ? "list"
                               : p.type == "float" || p.type == "float32"  ? "float"
                               : p.type == "double" || p.type == "float64" ? "double"
@@ -514,11 +520,8 @@ PointTable readTable(const std::string& path) {
           throw Error(FileLoc{path}, "PLY vertex properties x, y, z mix float and double");
         coordinateType = t;
       }
-      if (found == 0)
+      if (!found)
         throw Error(FileLoc{path}, std::string("PLY vertex element has no property ") + axis);
-      if (found > 1)
-        throw Error(FileLoc{path}, std::string("PLY vertex property ") + axis + " appears " +
-                                       std::to_string(found) + " times");
     }
     if (vertex->count >= std::numeric_limits<std::uint32_t>::max())
       throw Error(FileLoc{path},
