@@ -164,6 +164,14 @@ TEST_F(Hostile, PointFiles) {
        "two-vertex-elements.ply: PLY header defines the vertex element twice"},
       {"twice-c.ply", asciiPly(kXyz + "property short c\nproperty float c\n", 1, "0 0 0 1 1\n"),
        "twice-c.ply: PLY vertex property c appears more than once"},
+      // Found by fuzz_points: a vertex list claiming 2^31 entries kept CGAL looping.
+      {"vertex-list.ply", asciiPly(kXyz + "property list int int ids\n", 1, "0 0 0 2147483647 1\n"),
+       "vertex-list.ply: PLY vertex property ids is a list"},
+      {"faces-first.ply",
+       "ply\nformat ascii 1.0\nelement face 1\nproperty list uchar int vertex_indices\nelement "
+       "vertex 1\n" +
+           kXyz + "end_header\n3 0 0 0\n0 0 0\n",
+       "faces-first.ply: the PLY vertex element must be the first element"},
       {"nan.ply", asciiPly(kXyz, 2, "0 0 0\nnan 1 1\n"), "nan.ply"},
       {"inf.xyz", "0 0 0\ninf 1 1\n", "inf.xyz:2: expected point coordinates"},
       {"garbled.xyz", "0 0 0\n1 1 x\n", "garbled.xyz:2: expected point coordinates"},

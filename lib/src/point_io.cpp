@@ -244,18 +244,15 @@ PlyHeader checkPlyHeader(const std::string& path) {
   return h;
 }
 
-// The header and data of the vertex element alone, when it comes first and has no list
-// properties (the usual layout): CGAL then never parses the other elements, whose list counts
-// are not bounded by anything (a face claiming 2^31 indices made CGAL's reader loop for seconds
-// past the end of the file, found by fuzz_points). Empty when the layout differs.
+// The header and data of the vertex element alone: CGAL then never parses the other elements,
+// whose list counts are bounded by nothing (a face claiming 2^31 indices made CGAL's reader loop
+// for seconds past the end of the file, found by fuzz_points). The header check guarantees that
+// the vertex element comes first and has no list properties.
 std::string vertexElementOnly(const std::string& path, const PlyHeader& h) {
-  if (h.elements.empty() || h.elements.front().name != "vertex") return {};
   const PlyElement& v = h.elements.front();
   std::size_t record = 0;
-  for (const PlyProperty& p : v.properties) {
-    if (p.isList) return {};
+  for (const PlyProperty& p : v.properties)
     record += static_cast<std::size_t>(plyTypeSize(p.type));
-  }
   std::ifstream is(path, std::ios::binary);
   std::string out, line;
   bool inVertex = false;
@@ -495,6 +492,14 @@ PointTable readTable(const std::string& path) {
         vertex = &e;
       }
     if (!vertex) throw Error(FileLoc{path}, "PLY file has no vertex element");
+    // Only the vertex element is handed to CGAL (vertexElementOnly): it must come first and hold
+    // scalar properties, whose records have a known size.
+    if (vertex != &header.elements.front() || vertex->name != "vertex")
+      throw Error(FileLoc{path}, "the PLY vertex element must be the first element, named vertex");
+    for (const PlyProperty& p : vertex->properties)
+      if (p.isList)
+        throw Error(FileLoc{path}, "PLY vertex property " + p.name +
+                                       " is a list; pbvo reads scalar vertex properties only");
     // CGAL dereferences a null pointer when two vertex properties share a name (fuzz_points).
     for (std::size_t a = 0; a < vertex->properties.size(); ++a)
       for (std::size_t b = a + 1; b < vertex->properties.size(); ++b)
@@ -528,13 +533,8 @@ PointTable readTable(const std::string& path) {
                   std::to_string(vertex->count) + " vertices exceed the limit of 2^32 - 2");
     declared = vertex->count;
     const CapturedCerr cgal;
-    const std::string vertices = vertexElementOnly(path, header);
-    if (vertices.empty()) {
-      ok = CGAL::IO::read_PLY(path, ps);
-    } else {
-      std::istringstream in(vertices, std::ios::binary);
-      ok = CGAL::IO::read_PLY(in, ps);
-    }
+    std::istringstream in(vertexElementOnly(path, header), std::ios::binary);
+    ok = CGAL::IO::read_PLY(in, ps);
   } else if (ext == ".xyz" || ext == ".pwn") {
     const CapturedCerr cgal;
     ok = CGAL::IO::read_XYZ(path, ps);
