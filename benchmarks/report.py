@@ -259,6 +259,49 @@ if err:
         fig.savefig(f"{OUT}/pareto-bunny.png", dpi=110)
         md.append("![bunny: error against time](pareto-bunny.png)\n")
 
+# ---------------------------------------------------------------- stiff integrands
+stiff = B.get("stiff", [])
+write_csv("stiff", stiff)
+if stiff:
+    md.append("## A stiff integrand: uniform steps against adaptive refinement (DVR)\n")
+    md.append("A transfer function jumping from 0 to O at F = 0.5 (docs/numerics.md). `sphere`: the procedural "
+              "sphere, O = 0.3 on the ball r = 1/4, error against the closed-form image A = 1 − 0.7^(L/0.01). "
+              "Cloud: the field V of the cloud, O = 0.5 above V = 0.5, error against a uniform render at 1/128 of "
+              "step 0.02. Refinement: `refine_threshold` 0.1, `refine_factor` n. Error over RGBA in [0, 1].\n")
+    for w in dict.fromkeys(r["workload"] for r in stiff):
+        md.append(f"### {w}\n")
+        md.append(table([r for r in stiff if r["workload"] == w],
+                        [("step", "step"), ("refine n", lambda r: r["refine_factor"] or "—"),
+                         ("render (s), best of 3", "render_seconds"), ("lattice samples", "samples"),
+                         ("refined segments", "refined_segments"), ("sub-samples", "refinement_samples"),
+                         ("RMSE", "rmse"), ("max |Δ|", "max_abs")]))
+        md.append("")
+    if HAVE_PLT:
+        workloads = list(dict.fromkeys(r["workload"] for r in stiff))
+        fig, axes = plt.subplots(1, len(workloads), figsize=(6 * len(workloads), 4.6), squeeze=False)
+        for ax, w in zip(axes[0], workloads):
+            rows = [r for r in stiff if r["workload"] == w]
+            uniform = sorted((r for r in rows if not r["refine_factor"]), key=lambda r: r["render_seconds"])
+            ax.plot([r["render_seconds"] for r in uniform], [max(r["rmse"], 1e-9) for r in uniform], "o-",
+                    label="uniform step")
+            for r in uniform:
+                ax.annotate(fmt(r["step"]), (r["render_seconds"], max(r["rmse"], 1e-9)), fontsize=6,
+                            xytext=(3, 2), textcoords="offset points")
+            for step in dict.fromkeys(r["step"] for r in rows if r["refine_factor"]):
+                ref = [r for r in rows if r["refine_factor"] and r["step"] == step]
+                ax.plot([r["render_seconds"] for r in ref], [max(r["rmse"], 1e-9) for r in ref], "s--",
+                        label=f"step {fmt(step)}, refined n = " + ", ".join(str(r["refine_factor"]) for r in ref))
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("render time (s)")
+            ax.set_ylabel("RMSE")
+            ax.set_title(f"{w}: steep transfer function")
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(f"{OUT}/stiff-refinement.png", dpi=110)
+        md.append("![steep transfer function: error against time](stiff-refinement.png)\n")
+
 # ---------------------------------------------------------------- ParticleAtlas
 atl = B.get("atlas", [])
 write_csv("atlas", atl)

@@ -352,4 +352,103 @@ TEST(Numerics, ScalesOfOneMillionthAndOneMillionRenderTheSameImage) {
   EXPECT_LT(worst, 1e-4);
 }
 
+// A steep transfer function (O jumps from 0 to 0.3 at F = 0.5, i.e. on the sphere r = 1/4 about
+// (½, ½, ½)) under orthographic rays along z: the exact accumulated alpha of a ray at distance d
+// from the centre is 1 - 0.7^(L/Δref) with the chord L = 2 sqrt(1/16 - d²). The midpoint rule
+// misplaces each end of the chord by at most half a (sub-)segment h, so |ΔL| <= h and |ΔA| <=
+// ln(1/0.7) h / Δref; without refinement h = Δ, with refinement h = Δ/n wherever a sample lies
+// inside the ball (L > Δ), so that both jumps are seen.
+TEST(Numerics, AdaptiveRefinementMeetsTheClosedFormBoundForASteepTransferFunction) {
+  const double step = 0.01, chordMin = step;
+  const auto s = scene("refine.yaml",
+                       "objects:\n  s: {type: procedural, field: sphere, opacity: [[0, 0], [0.5, "
+                       "0], [0.500000001, 0.3], [1, 0.3]], color: [1, 1, 1]}\nscene: s\ncamera: "
+                       "{type: orthographic, eye: [0.5, 0.5, 3], at: [0.5, 0.5, 0.5], up: [0, 1, "
+                       "0], view_height: 0.6, width: 48, height: 48}\nrender: {mode: dvr, step: "
+                       "0.01, reference_step: 0.01, early_termination: 1}\n");
+  const pbvo::RenderSettings base = pbvo::RenderSettings::from(*s);
+  const pbvo::Camera camera(base.camera);
+  // Worst |ΔA| over the pixels whose chord is longer than chordMin.
+  const auto worstError = [&](const pbvo::Image& im) {
+    double worst = 0;
+    for (int y = 0; y < im.height; ++y)
+      for (int x = 0; x < im.width; ++x) {
+        const pbvo::Ray r = camera.ray(x + 0.5, y + 0.5);
+        const double d2 = pbvo::sqr(r.origin.x - 0.5) + pbvo::sqr(r.origin.y - 0.5);
+        const double chord = d2 < 1.0 / 16 ? 2 * std::sqrt(1.0 / 16 - d2) : 0;
+        if (chord <= chordMin) continue;
+        worst = std::max(worst, std::abs(im.pixel(x, y)[3] - (1 - std::pow(0.7, chord / step))));
+      }
+    return worst;
+  };
+  const double slope = std::log(1 / 0.7) / step;
+  // The opacity ramp is 1e-9 wide in F (5e-10 in r); float pixels round by 6e-8.
+  const double slack = slope * 2e-9 + 1e-7;
+  pbvo::RenderStats plain;
+  const pbvo::Image unrefined = pbvo::render(*s, base, &plain);
+  const double unrefinedError = worstError(unrefined);
+  EXPECT_LE(unrefinedError, slope * step + slack);
+  EXPECT_EQ(plain.refinedSegments, 0u);
+  for (const int n : {4, 16, 64}) {
+    pbvo::RenderSettings r = base;
+    r.render.refineThreshold = 0.1;
+    r.render.refineFactor = n;
+    pbvo::RenderStats st;
+    const pbvo::Image im = pbvo::render(*s, r, &st);
+    expectFiniteInUnitRange(im, "refined");
+    const double error = worstError(im);
+    EXPECT_LE(error, slope * step / n + slack) << "n = " << n;
+    EXPECT_LT(error, unrefinedError / (n / 2.0)) << "n = " << n;
+    // Two segments around each of the two jumps on the rays through the ball (fewer on grazing
+    // rays); nothing else changes by more than the threshold.
+    EXPECT_GT(st.refinedSegments, 0u);
+    EXPECT_LE(st.refinedSegments, 4u * 48 * 48);
+    EXPECT_EQ(st.refinementSamples, st.refinedSegments * n);
+    EXPECT_EQ(st.samples, plain.samples);
+  }
+  // A threshold no change of O can exceed refines nothing: the image is bit-identical.
+  pbvo::RenderSettings never = base;
+  never.render.refineThreshold = 1.0;
+  pbvo::RenderStats st;
+  EXPECT_EQ(pbvo::render(*s, never, &st).rgba, unrefined.rgba);
+  EXPECT_EQ(st.refinedSegments, 0u);
+}
+
+// Skipped samples count as O = 0 for the refinement test, which they are: with skipping on and
+// off the refined image is bit-identical, and refining a smooth transfer function is a no-op.
+TEST(Numerics, AdaptiveRefinementIgnoresSkippingAndSmoothChanges) {
+  const std::string objects =
+      "objects:\n  a: {type: procedural, field: sphere, opacity: OPACITY, color: [1, 0.5, 0.2], "
+      "transform: {scale: 0.3, translate: [0.1, 0.35, 0.35]}}\n  b: {type: procedural, field: "
+      "sphere, opacity: OPACITY, color: [0.2, 0.5, 1], transform: {scale: 0.3, translate: [0.6, "
+      "0.35, 0.35]}}\nscene: union(a, b)\ncamera: {type: perspective, eye: [0.5, 0.5, 2], at: "
+      "[0.5, 0.5, 0.5], fov: 40, width: 40, height: 40}\nrender: {mode: dvr, step: 0.004, "
+      "refine_threshold: 0.05, refine_factor: 8, shading: true}\n";
+  const auto withOpacity = [&](const std::string& tf) {
+    std::string text = objects;
+    for (std::size_t at; (at = text.find("OPACITY")) != std::string::npos;)
+      text.replace(at, 7, tf);
+    return text;
+  };
+  const auto steep =
+      scene("refine-skip.yaml", withOpacity("[[0, 0], [0.5, 0], [0.5000001, 0.6], [1, 0.6]]"));
+  pbvo::RenderSettings on = pbvo::RenderSettings::from(*steep), off = on;
+  off.skip = false;
+  pbvo::RenderStats son, soff;
+  const pbvo::Image a = pbvo::render(*steep, on, &son), b = pbvo::render(*steep, off, &soff);
+  EXPECT_EQ(a.rgba, b.rgba);
+  EXPECT_GT(son.samplesSkipped, 0u);
+  EXPECT_EQ(soff.samplesSkipped, 0u);
+  EXPECT_GT(son.refinedSegments, 0u);
+  EXPECT_EQ(son.refinedSegments, soff.refinedSegments);
+  // Linear 0 -> 0.3 over F in [0, 1]: |∇F| = 2 in the object's frame, 2/0.3 in the world, so
+  // O changes by at most 0.3 · (2/0.3) · Δ = 0.008 < 0.05 from one sample to the next.
+  const auto smooth = scene("refine-smooth.yaml", withOpacity("[[0, 0], [1, 0.3]]"));
+  pbvo::RenderSettings r = pbvo::RenderSettings::from(*smooth), plainSettings = r;
+  plainSettings.render.refineThreshold.reset();
+  pbvo::RenderStats st;
+  EXPECT_EQ(pbvo::render(*smooth, r, &st).rgba, pbvo::render(*smooth, plainSettings).rgba);
+  EXPECT_EQ(st.refinedSegments, 0u);
+}
+
 }  // namespace

@@ -235,6 +235,36 @@ TEST(Render, RefusesAStepFarBelowTheSceneSize) {
   EXPECT_THROW(pbvo::render(*scene, s), pbvo::Error);
 }
 
+TEST(Render, RefinementSettingsAreValidatedAndCountInTheSampleLimit) {
+  const auto dir = pbvo::test::scratchDir("render-refine");
+  const auto scene = sceneFrom(dir, "s.yaml", kSphereScene);
+  const auto message = [&](const pbvo::RenderSettings& s) {
+    try {
+      pbvo::render(*scene, s);
+    } catch (const pbvo::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+  s.camera.width = s.camera.height = 4;
+  s.render.mode = pbvo::RenderSpec::Mode::Dvr;
+  s.render.step = 0.01;
+  s.render.refineThreshold = 0.0;
+  EXPECT_EQ(message(s), "render: refine_threshold must be in (0, 1], got 0");
+  s.render.refineThreshold = 0.1;
+  s.render.refineFactor = 1;
+  EXPECT_EQ(message(s), "render: refine_factor must be in [2, 1024], got 1");
+  // The diagonal over the step, times refine_factor + 1, must stay within maxSamplesPerRay.
+  s.render.refineFactor = 1024;
+  const double diagonal = pbvo::length(scene->bounds().extent());
+  s.maxSamplesPerRay = static_cast<std::uint64_t>(std::floor(diagonal / 0.01 * 1025));
+  EXPECT_EQ(message(s).find("render: step 0.01 with refine_factor 1024 would take up to"), 0u)
+      << message(s);
+  s.maxSamplesPerRay = static_cast<std::uint64_t>(std::ceil(diagonal / 0.01 * 1025));
+  EXPECT_EQ(message(s), "no error");
+}
+
 TEST(Render, ImageFiles) {
   const auto dir = pbvo::test::scratchDir("render-files");
   pbvo::Image im(3, 2, true);

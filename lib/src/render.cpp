@@ -12,6 +12,7 @@
 #include <cmath>
 #include <mutex>
 #include <numbers>
+#include <optional>
 
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
@@ -189,6 +190,14 @@ struct ThreadState {
   std::unique_ptr<SceneContext> ctx;
   std::vector<Interval> intervals;
   std::uint64_t rays = 0, samples = 0, skipped = 0, refinements = 0, merged = 0;
+  std::uint64_t refinedSegments = 0, refinementSamples = 0;
+};
+
+// DVR with refinement: a lattice sample whose segment waits for its successor's opacity.
+struct PendingSample {
+  std::uint64_t k = 0;
+  VolumeSample v;
+  std::optional<double> previous;  ///< O of sample k - 1 (none for k = 0)
 };
 
 class Marcher {
@@ -200,6 +209,7 @@ class Marcher {
         boxes_(boxes),
         step_(step),
         refStep_(refStep),
+        refine_(s.render.mode == RenderSpec::Mode::Dvr && s.render.refineThreshold.has_value()),
         bounds_(scene.bounds()),
         dvrFlags_(kEvalColor | (s.render.shading ? kEvalGradient : 0u)) {}
 
@@ -232,8 +242,9 @@ class Marcher {
     }
     ts.merged += iv.size();
     const bool iso = s_.render.mode == RenderSpec::Mode::Iso;
-    std::uint64_t evaluated = 0, lastK = total;  // lastK: the lattice index where marching ended
+    std::uint64_t evaluated = 0, lastEvaluated = 0;
     bool done = false;
+    std::optional<PendingSample> pending;
     for (const Interval& in : iv) {
       if (done) break;
       // Lattice samples t_k = tin + (k + ½)Δ inside [in.t0, in.t1].
@@ -246,37 +257,86 @@ class Marcher {
       for (std::uint64_t k = ka; k <= kb; ++k) {
         const double t = tin + (static_cast<double>(k) + 0.5) * step_;
         ++evaluated;
+        lastEvaluated = k;
         if (iso) {
           const double o =
               scene_.evaluate(ray.origin + ray.direction * t, kEvalOpacity, *ts.ctx).opacity;
           if (o >= s_.render.iso) {
             shadeIso(ray, k == 0 ? tin : t - step_, t, k == 0, px, ts);
             done = true;
-            lastK = k;
+            break;
+          }
+        } else if (!refine_) {
+          const VolumeSample v =
+              scene_.evaluate(ray.origin + ray.direction * t, dvrFlags_, *ts.ctx);
+          if (compositeSample(v, segmentLength(tin, tout, k), ray.direction, px)) {
+            done = true;
             break;
           }
         } else {
-          VolumeSample v = scene_.evaluate(ray.origin + ray.direction * t, dvrFlags_, *ts.ctx);
-          if (v.opacity > 0.0) {
-            if (s_.render.shading && length(v.gradient) > 0)
-              v.color = shade(v.color, v.gradient * (-1.0 / length(v.gradient)), ray.direction);
-            const double seg = std::min(step_, tout - (tin + static_cast<double>(k) * step_));
-            composite(v, seg, px);
-            if (px.a >= s_.render.earlyTermination) {
-              done = true;
-              lastK = k;
-              break;
-            }
+          PendingSample next{k, scene_.evaluate(ray.origin + ray.direction * t, dvrFlags_, *ts.ctx),
+                             std::nullopt};
+          // A lattice sample that was skipped lies outside every active interval: O = 0 there.
+          if (k > 0) next.previous = pending && pending->k + 1 == k ? pending->v.opacity : 0.0;
+          if (pending && finishSegment(ray, tin, tout, *pending,
+                                       pending->k + 1 == k ? next.v.opacity : 0.0, px, ts)) {
+            done = true;
+            break;
           }
+          pending = next;
         }
       }
     }
+    if (pending && !done)
+      done =
+          finishSegment(ray, tin, tout, *pending,
+                        pending->k + 1 < total ? std::optional<double>(0.0) : std::nullopt, px, ts);
     ts.samples += evaluated;
-    ts.skipped += (done ? lastK + 1 : total) - evaluated;
+    ts.skipped += (done ? lastEvaluated + 1 : total) - evaluated;
     return px;
   }
 
  private:
+  // Segment k is [tin + kΔ, tin + (k + 1)Δ], the last one clipped at tout.
+  double segmentLength(double tin, double tout, std::uint64_t k) const {
+    return std::min(step_, tout - (tin + static_cast<double>(k) * step_));
+  }
+
+  // Shades (if asked) and composites a DVR sample standing for `segment`; true once the ray
+  // is opaque enough to stop.
+  bool compositeSample(VolumeSample v, double segment, const Vec3d& direction,
+                       PixelResult& px) const {
+    if (!(v.opacity > 0.0)) return false;
+    if (s_.render.shading && length(v.gradient) > 0)
+      v.color = shade(v.color, v.gradient * (-1.0 / length(v.gradient)), direction);
+    composite(v, segment, px);
+    return px.a >= s_.render.earlyTermination;
+  }
+
+  // Adaptive refinement: a segment whose sample differs in O from a neighbouring sample by more
+  // than the threshold holds a steep change somewhere within half a step of its ends, so it is
+  // integrated as refineFactor sub-segments, each sampled at its own midpoint. Otherwise its
+  // sample is composited exactly as without refinement.
+  bool finishSegment(const Ray& ray, double tin, double tout, const PendingSample& p,
+                     std::optional<double> nextOpacity, PixelResult& px, ThreadState& ts) const {
+    const double eps = *s_.render.refineThreshold, o = p.v.opacity;
+    const bool steep = (p.previous && std::fabs(o - *p.previous) > eps) ||
+                       (nextOpacity && std::fabs(*nextOpacity - o) > eps);
+    const double seg = segmentLength(tin, tout, p.k);
+    if (!steep) return compositeSample(p.v, seg, ray.direction, px);
+    ++ts.refinedSegments;
+    const int n = s_.render.refineFactor;
+    const double a = tin + static_cast<double>(p.k) * step_, h = seg / n;
+    for (int j = 0; j < n; ++j) {
+      ++ts.refinementSamples;
+      const double t = a + (j + 0.5) * h;
+      if (compositeSample(scene_.evaluate(ray.origin + ray.direction * t, dvrFlags_, *ts.ctx), h,
+                          ray.direction, px))
+        return true;
+    }
+    return false;
+  }
+
   void composite(const VolumeSample& v, double segment, PixelResult& px) const {
     double alpha;
     if (v.opacity >= 1.0)
@@ -346,6 +406,7 @@ class Marcher {
   const RenderSettings& s_;
   const EmbreeBoxes* boxes_;
   double step_, refStep_;
+  bool refine_;
   Box3d bounds_;
   unsigned dvrFlags_;
 };
@@ -375,12 +436,22 @@ Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
         "render.step)");
   if (!(std::isfinite(refStep) && refStep > 0))
     throw Error("render: reference_step must be finite and > 0");
+  const bool refine = s.render.mode == RenderSpec::Mode::Dvr && s.render.refineThreshold;
+  if (refine && !(*s.render.refineThreshold > 0 && *s.render.refineThreshold <= 1))
+    throw Error("render: refine_threshold must be in (0, 1], got " +
+                formatDouble(*s.render.refineThreshold));
+  if (refine && !(s.render.refineFactor >= 2 && s.render.refineFactor <= kMaxRefineFactor))
+    throw Error("render: refine_factor must be in [2, " + std::to_string(kMaxRefineFactor) +
+                "], got " + std::to_string(s.render.refineFactor));
   const Box3d bounds = scene.bounds();
   if (!bounds.empty()) {
+    // Refinement can at worst sample every segment refine_factor times.
+    const double perSegment = refine ? s.render.refineFactor + 1.0 : 1.0;
     const double diagonal = length(bounds.extent());
-    if (diagonal / step > static_cast<double>(s.maxSamplesPerRay))
-      throw Error("render: step " + formatDouble(step) + " would take up to " +
-                  formatDouble(std::ceil(diagonal / step)) +
+    if (diagonal / step * perSegment > static_cast<double>(s.maxSamplesPerRay))
+      throw Error("render: step " + formatDouble(step) +
+                  (refine ? " with refine_factor " + std::to_string(s.render.refineFactor) : "") +
+                  " would take up to " + formatDouble(std::ceil(diagonal / step * perSegment)) +
                   " samples along a ray through the scene (" + formatDouble(diagonal) +
                   " across), more than the limit of " + std::to_string(s.maxSamplesPerRay) +
                   "; choose a larger render.step");
@@ -451,6 +522,8 @@ Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
       stats->samples += ts.samples;
       stats->samplesSkipped += ts.skipped;
       stats->refinements += ts.refinements;
+      stats->refinedSegments += ts.refinedSegments;
+      stats->refinementSamples += ts.refinementSamples;
       stats->intervals += ts.merged;
       stats->counters += ts.ctx->counters();
     }

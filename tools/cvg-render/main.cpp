@@ -19,7 +19,8 @@ namespace {
 struct Options {
   std::string scene, out, stats, mode;
   std::optional<int> width, height, spp, tile;
-  std::optional<double> step, referenceStep, iso, earlyTermination;
+  std::optional<double> step, referenceStep, iso, earlyTermination, refineThreshold;
+  std::optional<int> refineFactor;
   int threads = 0;
   bool noSkip = false, quiet = false;
   pbvo::SceneOptions load;
@@ -43,6 +44,8 @@ int run(const Options& o) {
   if (o.iso) s.render.iso = *o.iso;
   if (o.earlyTermination) s.render.earlyTermination = *o.earlyTermination;
   if (o.tile) s.render.tileSize = *o.tile;
+  if (o.refineThreshold) s.render.refineThreshold = *o.refineThreshold;
+  if (o.refineFactor) s.render.refineFactor = *o.refineFactor;
   if (!o.mode.empty())
     s.render.mode = o.mode == "iso" ? pbvo::RenderSpec::Mode::Iso : pbvo::RenderSpec::Mode::Dvr;
   if (!s.camera.given && !o.quiet)
@@ -93,6 +96,9 @@ int run(const Options& o) {
         {"reference_step", rs.referenceStep},
         {"early_termination", s.render.earlyTermination},
         {"iso", s.render.iso},
+        {"refine_threshold", s.render.refineThreshold ? nlohmann::json(*s.render.refineThreshold)
+                                                      : nlohmann::json(nullptr)},
+        {"refine_factor", s.render.refineFactor},
         {"skip", s.skip},
         {"tiles", rs.tiles},
         {"tile_size", s.render.tileSize},
@@ -101,6 +107,8 @@ int run(const Options& o) {
                  {"samples_evaluated", rs.samples},
                  {"samples_skipped", rs.samplesSkipped},
                  {"iso_refinement_evaluations", rs.refinements},
+                 {"refined_segments", rs.refinedSegments},
+                 {"refinement_samples", rs.refinementSamples},
                  {"active_intervals", rs.intervals},
                  {"field_evaluations", rs.counters.terminalEvaluations},
                  {"kernel_evaluations", rs.counters.influences},
@@ -144,6 +152,11 @@ int main(int argc, char** argv) {
   app.add_option("--early-termination", o.earlyTermination,
                  "Accumulated alpha that ends a ray (1 disables)")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--refine-threshold", o.refineThreshold,
+                 "DVR: refine segments where O changes by more than this between samples")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--refine-factor", o.refineFactor, "DVR: sub-segments per refined segment")
+      ->check(CLI::Range(2, pbvo::kMaxRefineFactor));
   app.add_option("--tile", o.tile, "Tile size in pixels")->check(CLI::Range(1, 4096));
   app.add_option("--threads", o.threads, "Worker threads (default: all cores)")
       ->check(CLI::Range(1, 1024));

@@ -21,6 +21,16 @@
 /// to back with premultiplied colour, C += (1 - A) α c, A += (1 - A) α; the ray stops once
 /// A >= early_termination.
 ///
+/// Adaptive refinement (DVR, render.refine_threshold ε set). A fixed step locates a jump of O
+/// only to within a step, an error of first order in Δ (docs/numerics.md). A segment is refined
+/// when its sample's O differs by more than ε from the sample before or after it (a skipped
+/// sample counts as O = 0, which it is, so skipping still never changes the image); a jump
+/// between two samples thus refines both segments around it, each integrated as
+/// n = refine_factor sub-segments of length ℓ/n sampled at their midpoints, and the jump is
+/// located to within Δ/n. Other segments are composited exactly as without refinement (with ε
+/// = 1 nothing is refined and the image is bit-identical). A feature thinner than Δ that no
+/// sample hits is not detected. Iso mode ignores refinement: it already bisects the crossing.
+///
 /// Iso: the first lattice sample with O >= τ brackets the crossing with its predecessor (or
 /// t_in), refined by bisection to |Δt| <= Δ·2⁻¹⁶. Depth = the hit's distance along the ray.
 ///
@@ -83,10 +93,12 @@ struct RenderStats {
   bool stepFromScene = false;  ///< false: derived from the smallest feature
   int tiles = 0, threads = 0;
   std::uint64_t rays = 0;
-  std::uint64_t samples = 0;         ///< lattice samples evaluated
-  std::uint64_t samplesSkipped = 0;  ///< lattice samples not evaluated thanks to skipping
-  std::uint64_t refinements = 0;     ///< extra evaluations of iso bisection and shading
-  std::uint64_t intervals = 0;       ///< active intervals after merging
+  std::uint64_t samples = 0;            ///< lattice samples evaluated
+  std::uint64_t samplesSkipped = 0;     ///< lattice samples not evaluated thanks to skipping
+  std::uint64_t refinements = 0;        ///< extra evaluations of iso bisection and shading
+  std::uint64_t refinedSegments = 0;    ///< DVR segments integrated as sub-segments
+  std::uint64_t refinementSamples = 0;  ///< evaluations at sub-segment midpoints
+  std::uint64_t intervals = 0;          ///< active intervals after merging
   SceneCounters counters;
 };
 

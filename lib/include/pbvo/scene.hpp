@@ -60,7 +60,15 @@ struct RenderSpec {
   /// DVR: shade each sample with the headlight below (iso-surfaces are always shaded).
   bool shading = false;
   double ambient = 0.15, diffuse = 0.75, specular = 0.25, shininess = 32;
+  /// DVR adaptive refinement near steep opacity changes: a segment whose sample's O differs
+  /// from a neighbouring sample's by more than this is integrated as refineFactor sub-segments.
+  /// Unset: off. In (0, 1].
+  std::optional<double> refineThreshold;
+  int refineFactor = 8;  ///< sub-segments per refined segment, in [2, kMaxRefineFactor]
 };
+
+/// @brief The largest accepted RenderSpec::refineFactor.
+inline constexpr int kMaxRefineFactor = 1024;
 
 /// @brief Options for Scene::load.
 struct SceneOptions {

@@ -748,6 +748,12 @@ class SceneParser {
     if (const YAML::Node x = m.get("tile"); x.IsDefined())
       if (const auto v = r_.integerIn(x, "render: tile", 1, 4096))
         s.tileSize = static_cast<int>(*v);
+    if (const YAML::Node x = m.get("refine_threshold"); x.IsDefined())
+      if (const auto v = r_.numberIn(x, "render: refine_threshold", 0, 1, true, false))
+        s.refineThreshold = *v;
+    if (const YAML::Node x = m.get("refine_factor"); x.IsDefined())
+      if (const auto v = r_.integerIn(x, "render: refine_factor", 2, kMaxRefineFactor))
+        s.refineFactor = static_cast<int>(*v);
     m.finish();
   }
 
