@@ -327,6 +327,27 @@ TEST(RenderCli, RendersAndReportsErrors) {
   for (const char* key : {"parse_seconds", "load_seconds", "index_build_seconds", "render_seconds"})
     EXPECT_TRUE(j["timings"].contains(key)) << key;
   EXPECT_GT(j["peak_memory_bytes"].get<double>(), 0);
+  EXPECT_EQ(j["work"]["refined_segments"], 0);
+  EXPECT_TRUE(j["render"]["refine_threshold"].is_null());
+  // The sphere's opacity jumps by 0.05 at its boundary: a threshold of 0.01 refines there.
+  ASSERT_EQ(run("'" + (dir / "s.yaml").string() + "' -o '" + (dir / "r.png").string() +
+                    "' --width 32 --height 32 --refine-threshold 0.01 --refine-factor 4 --stats '" +
+                    (dir / "r.json").string() + "' --quiet",
+                &err),
+            0)
+      << err;
+  std::ifstream rs(dir / "r.json");
+  const auto r = nlohmann::json::parse(rs);
+  EXPECT_EQ(r["render"]["refine_threshold"], 0.01);
+  EXPECT_EQ(r["render"]["refine_factor"], 4);
+  EXPECT_GT(r["work"]["refined_segments"].get<int>(), 0);
+  EXPECT_EQ(r["work"]["refinement_samples"], 4 * r["work"]["refined_segments"].get<int>());
+  EXPECT_EQ(run("'" + (dir / "s.yaml").string() + "' -o '" + (dir / "q.png").string() +
+                    "' --refine-threshold 0.01 --refine-factor 1 --quiet",
+                &err),
+            2);
+  EXPECT_NE(err.find("--refine-factor"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir / "q.png"));
   // Errors: one line each, exit 2, no output file.
   EXPECT_EQ(run("'" + (dir / "s.yaml").string() + "' -o '" + (dir / "x.bmp").string() + "'", &err),
             2);
