@@ -27,6 +27,15 @@ if(PBVO_SANITIZE)
   add_compile_options(-fsanitize=${PBVO_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${PBVO_SANITIZE})
 endif()
+# ThreadSanitizer must see oneTBB's own hand-off of tasks between threads, which happens inside
+# libtbb.so: Debian's is not instrumented, so every parallel_for body would be reported as racing
+# with the code that prepared its data. scripts/test --tsan builds an instrumented libtbb.so.12
+# (same version, same headers) and names its folder here; DT_RPATH (not RUNPATH) makes OpenVDB
+# and Embree load it too.
+set(PBVO_TSAN_TBB_LIBDIR "" CACHE PATH "Folder of a ThreadSanitizer-instrumented libtbb.so.12")
+if(PBVO_TSAN_TBB_LIBDIR)
+  add_link_options("LINKER:--disable-new-dtags,-rpath,${PBVO_TSAN_TBB_LIBDIR}")
+endif()
 if(PBVO_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "PBVO_FUZZ needs clang++ (libFuzzer), got ${CMAKE_CXX_COMPILER_ID}")

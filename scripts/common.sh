@@ -5,6 +5,9 @@ set -euo pipefail
 PBVO_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${PBVO_BUILD_DIR:-$PBVO_ROOT/build}"
 JOBS="${PBVO_JOBS:-$(nproc)}"
+# ccache: hash paths relative to the checkout, so that a fresh clone elsewhere (CI) reuses the
+# objects of earlier builds.
+export CCACHE_BASEDIR="$PBVO_ROOT" CCACHE_NOHASHDIR=1
 
 # Debian 12 packages pbvo needs to build, test and run.
 PBVO_PACKAGES=(
@@ -13,6 +16,7 @@ PBVO_PACKAGES=(
   libcgal-dev libtbb-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libnanoflann-dev
   libnifti2-dev libgtest-dev libbenchmark-dev
   libcgal-demo mricron-data libopenvdb-tools python3-matplotlib
+  curl ca-certificates xz-utils  # scripts/test --tsan: the oneTBB source
 )
 
 say() { printf '\033[1m[pbvo]\033[0m %s\n' "$*" >&2; }
@@ -81,6 +85,8 @@ ensure_build() {
   if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
     say "configuring $BUILD_DIR (Release)"
     cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  elif [ $# -gt 0 ]; then
+    cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" "$@" >/dev/null  # options may have changed
   fi
   say "building with $JOBS jobs"
   cmake --build "$BUILD_DIR" -j "$JOBS"
