@@ -27,4 +27,10 @@ target_compile_definitions(pbvo_tests PRIVATE
   PBVO_RENDER_EXE="$<TARGET_FILE:cvg-render>"
   PBVO_EXTRACT_EXE="$<TARGET_FILE:pbvo-extract>")
 add_dependencies(pbvo_tests pbvo-probe cvg-render pbvo-extract)
-gtest_discover_tests(pbvo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# Sanitized builds run the brute-force comparisons 5-20 times slower.
+if(PBVO_SANITIZE)
+  set(PBVO_TEST_TIMEOUT 3600)
+else()
+  set(PBVO_TEST_TIMEOUT 600)
+endif()
+gtest_discover_tests(pbvo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${PBVO_TEST_TIMEOUT})
