@@ -46,6 +46,12 @@ if(PBVO_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The warnings every target of the project compiles with (linked privately, never exported).
+add_library(pbvo_warnings INTERFACE)
+target_compile_options(pbvo_warnings INTERFACE -Wall -Wextra
+  # GCC 12 reports false maybe-uninitialized warnings inside std::variant copies.
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")

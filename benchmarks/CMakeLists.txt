@@ -1,17 +1,17 @@
 # Benchmarks are programs and scripts apart from the tests: they measure, they do not assert.
 add_executable(pbvo-make-cloud make_cloud.cpp)
 target_link_libraries(pbvo-make-cloud PRIVATE pbvo::pbvo CLI11::CLI11)
-target_compile_options(pbvo-make-cloud PRIVATE -Wall -Wextra)
+target_link_libraries(pbvo-make-cloud PRIVATE pbvo_warnings)
 
 add_executable(pbvo-image-diff image_diff.cpp)
 target_link_libraries(pbvo-image-diff PRIVATE OpenImageIO::OpenImageIO)
-target_compile_options(pbvo-image-diff PRIVATE -Wall -Wextra)
+target_link_libraries(pbvo-image-diff PRIVATE pbvo_warnings)
 
 add_executable(pbvo-bench bench.cpp)
 target_link_libraries(pbvo-bench PRIVATE pbvo::pbvo CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb
   OpenVDB::openvdb nanoflann::nanoflann)
-target_compile_options(pbvo-bench PRIVATE -Wall -Wextra -Wno-maybe-uninitialized)
+target_link_libraries(pbvo-bench PRIVATE pbvo_warnings)
 
 add_executable(pbvo-micro micro.cpp)
 target_link_libraries(pbvo-micro PRIVATE pbvo::pbvo benchmark::benchmark)
-target_compile_options(pbvo-micro PRIVATE -Wall -Wextra -Wno-maybe-uninitialized)
+target_link_libraries(pbvo-micro PRIVATE pbvo_warnings)

@@ -1,12 +1,12 @@
 # Finds every dependency of pbvo the standard way, working around the Debian 12 packaging quirks
-# listed in DEVELOPERS.md. Each quirk is fixed here once, so targets below can link plainly.
+# (each explained where it is fixed, once), so that targets below can link plainly.
 
 find_package(Threads REQUIRED)
 find_package(TBB REQUIRED CONFIG)
 
 # Debian ships FindOpenVDB.cmake outside CMake's default module path.
-list(APPEND CMAKE_MODULE_PATH "/usr/lib/x86_64-linux-gnu/cmake/OpenVDB" "/usr/lib/cmake/OpenVDB"
-     "/usr/local/lib/cmake/OpenVDB")
+list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB"
+     "/usr/lib/cmake/OpenVDB" "/usr/local/lib/cmake/OpenVDB")
 find_package(OpenVDB REQUIRED)
 
 find_package(embree 3 REQUIRED)

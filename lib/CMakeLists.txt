@@ -1,47 +1,50 @@
 configure_file(include/pbvo/version.hpp.in "${CMAKE_CURRENT_BINARY_DIR}/include/pbvo/version.hpp" @ONLY)
 
 add_library(pbvo SHARED
-  src/atomic_file.cpp
-  src/blend.cpp
-  src/coordinates.cpp
-  src/error.cpp
-  src/extract.cpp
-  src/format.cpp
-  src/generators.cpp
-  src/image.cpp
-  src/index_embree.cpp
-  src/index_kdtree.cpp
-  src/index_openvdb.cpp
-  src/influence.cpp
-  src/kernel.cpp
-  src/octree.cpp
-  src/point_field.cpp
-  src/point_io.cpp
-  src/point_set.cpp
-  src/point_vdb.cpp
-  src/procedural.cpp
-  src/render.cpp
+  src/core/atomic_file.cpp
+  src/core/coordinates.cpp
+  src/core/error.cpp
+  src/core/format.cpp
+  src/core/generators.cpp
+  src/core/image.cpp
+  src/core/spec.cpp
+  src/core/transfer.cpp
+  src/core/transform.cpp
+  src/index/index_embree.cpp
+  src/index/index_kdtree.cpp
+  src/index/index_openvdb.cpp
+  src/index/influence.cpp
+  src/index/octree.cpp
+  src/points/blend.cpp
+  src/points/kernel.cpp
+  src/points/point_field.cpp
+  src/points/point_io.cpp
+  src/points/point_set.cpp
+  src/points/point_vdb.cpp
+  src/render/render.cpp
+  src/render/render_mode.cpp
   src/scene/occupancy.cpp
   src/scene/scene.cpp
   src/scene/scene_load.cpp
   src/scene/term.cpp
   src/scene/yaml_reader.cpp
-  src/spec.cpp
-  src/transfer.cpp
-  src/transform.cpp
-  src/volume.cpp
-  src/volume_readers.cpp
+  src/volume/extract.cpp
+  src/volume/procedural.cpp
+  src/volume/volume.cpp
+  src/volume/volume_readers.cpp
 )
 add_library(pbvo::pbvo ALIAS pbvo)
 target_include_directories(pbvo PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Private headers are included by folder ("index/index_factories.hpp"), from src/.
+target_include_directories(pbvo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(pbvo PUBLIC cxx_std_20)
 # No FMA contraction: every influence structure must round distance tests identically (math.hpp).
-target_compile_options(pbvo PRIVATE -Wall -Wextra -ffp-contract=off)
+target_compile_options(pbvo PRIVATE -ffp-contract=off)
 # Public headers use only the standard library; the heavy dependencies stay private.
-target_link_libraries(pbvo PRIVATE TBB::tbb CGAL::CGAL OpenVDB::openvdb embree OpenImageIO::OpenImageIO nanoflann::nanoflann
+target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL OpenVDB::openvdb embree OpenImageIO::OpenImageIO nanoflann::nanoflann
   yaml-cpp pbvo_nifti2 ZLIB::ZLIB)
 set_target_properties(pbvo PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}

@@ -16,7 +16,8 @@ PBVO_PACKAGES=(
   libcgal-dev libtbb-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libnanoflann-dev
   libnifti2-dev libgtest-dev libbenchmark-dev
   libcgal-demo mricron-data libopenvdb-tools python3-matplotlib
-  curl ca-certificates xz-utils  # scripts/test --tsan: the oneTBB source
+  python3-vtk9  # benchmarks/run: the VTK peer
+  dpkg-dev xz-utils  # scripts/test --tsan: apt-get source and dpkg-source of oneTBB
 )
 
 say() { printf '\033[1m[pbvo]\033[0m %s\n' "$*" >&2; }
@@ -34,32 +35,10 @@ ensure_packages() {
   "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 }
 
-# Third-party data is never committed: it is copied into the ignored data/ folder.
+# Real volume data from Debian packages, copied into the ignored part of data/: the MRI head of
+# mricron-data and the CT skull and meshes of libcgal-demo's data archive. (The Stanford bunny,
+# data/stanford-bunny/, is committed.)
 ensure_data() {
-  local bunny="$PBVO_ROOT/data/stanford-bunny/bun_zipper.ply"
-  if [ ! -f "$bunny" ]; then
-    local src=""
-    # The shared data folder sits beside the checkout on the development machines.
-    for d in "${PBVO_BUNNY_DIR:-}" "$PBVO_ROOT/../shared/data/stanford-bunny" \
-             /work/shared/data/stanford-bunny; do
-      [ -n "$d" ] && [ -f "$d/bun_zipper.ply" ] && src="$d" && break
-    done
-    if [ -n "$src" ]; then
-      mkdir -p "$PBVO_ROOT/data/stanford-bunny"
-      cp "$src"/*.ply "$src"/*.txt "$PBVO_ROOT/data/stanford-bunny/" 2>/dev/null || true
-      say "copied the Stanford bunny from $src into data/stanford-bunny/"
-    else
-      say "WARNING: the Stanford bunny is missing. Put bun_zipper.ply (from"
-      say "  http://graphics.stanford.edu/data/3Dscanrep/, 'bunny.tar.gz', file bunny/reconstruction/bun_zipper.ply)"
-      say "  into $PBVO_ROOT/data/stanford-bunny/ or set PBVO_BUNNY_DIR; tests that need it will fail."
-    fi
-  fi
-  ensure_package_data
-}
-
-# Real volume data from Debian packages: the MRI head of mricron-data and the CT skull, meshes
-# and point sets of libcgal-demo's data archive.
-ensure_package_data() {
   local mri="$PBVO_ROOT/data/mri/ch2.nii.gz" src="/usr/share/mricron/templates/ch2.nii.gz"
   if [ ! -f "$mri" ]; then
     if [ -f "$src" ]; then

@@ -18,8 +18,7 @@ add_executable(pbvo_tests
 )
 target_link_libraries(pbvo_tests PRIVATE pbvo::pbvo GTest::gtest GTest::gtest_main
   nlohmann_json::nlohmann_json ZLIB::ZLIB OpenImageIO::OpenImageIO TBB::tbb)
-# GCC 12 reports false maybe-uninitialized warnings inside std::variant copies.
-target_compile_options(pbvo_tests PRIVATE -Wall -Wextra -Wno-maybe-uninitialized)
+target_link_libraries(pbvo_tests PRIVATE pbvo_warnings)
 target_compile_definitions(pbvo_tests PRIVATE
   PBVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PBVO_BINARY_DIR="${PROJECT_BINARY_DIR}"

@@ -1,5 +1,5 @@
-// Locating test data that is not committed (third-party files): the project's data/ folder,
-// filled by scripts/test, then ../shared/data beside the checkout.
+// Locating test data in the project's data/ folder: the committed Stanford bunny and the files
+// scripts/test copies there from Debian packages (mricron-data, libcgal-demo).
 #pragma once
 
 #include <gtest/gtest.h>
@@ -12,15 +12,10 @@ namespace pbvo::test {
 /// Path of a data file such as "stanford-bunny/bun_zipper.ply"; fails the test with a message
 /// saying where to get it when it is missing.
 inline std::string dataFile(const std::string& relative) {
-  for (const std::filesystem::path& dir :
-       {std::filesystem::path(PBVO_SOURCE_DIR) / "data",
-        std::filesystem::path(PBVO_SOURCE_DIR) / ".." / "shared" / "data"}) {
-    const auto p = dir / relative;
-    if (std::filesystem::exists(p)) return p.string();
-  }
+  const auto p = std::filesystem::path(PBVO_SOURCE_DIR) / "data" / relative;
+  if (std::filesystem::exists(p)) return p.string();
   ADD_FAILURE() << "test data '" << relative << "' not found in " << PBVO_SOURCE_DIR
-                << "/data: run scripts/test (it copies ../shared/data), or get the Stanford bunny "
-                   "from http://graphics.stanford.edu/data/3Dscanrep/ into data/stanford-bunny/";
+                << "/data: run scripts/test (it copies the files of Debian packages there)";
   return {};
 }
 

@@ -140,7 +140,23 @@ TEST(Indexes, EveryStructureReturnsTheBruteForceSet) {
 
 TEST(Indexes, RendersAreBitIdenticalToBruteForce) {
   const auto dir = pbvo::test::scratchDir("indexes-render");
-  const std::string data = (fs::path(PBVO_SOURCE_DIR) / "data").string();
+  // Every 19th bunny point (1892, about the size of Stanford's decimated bun_zipper_res3), so that
+  // brute force renders in a second.
+  {
+    pbvo::PointLoadOptions lo;
+    lo.radius =
+        pbvo::AttributeSource::property("confidence", pbvo::LinearMap::make(0, 1, 0.004, 0.009));
+    const pbvo::PointSet all = pbvo::loadPointSet(pbvo::test::bunnyPath(), lo);
+    std::vector<Vec3d> p;
+    std::vector<double> r, v;
+    for (std::size_t i = 0; i < all.size(); i += 19) {
+      p.push_back(all.positions()[i]);
+      r.push_back(all.radii()[i]);
+      v.push_back(all.values()[i]);
+    }
+    pbvo::writePointSetPly((dir / "bunny-19.ply").string(),
+                           pbvo::PointSet(std::move(p), std::move(r), std::move(v)));
+  }
   for (const auto& [mode, extra] : std::vector<std::pair<std::string, std::string>>{
            {"dvr", "opacity: [[0, 0], [1, 0.4]]"}, {"iso", "color: [1, 0.8, 0.6]"}}) {
     pbvo::Image reference;
@@ -148,10 +164,7 @@ TEST(Indexes, RendersAreBitIdenticalToBruteForce) {
          std::vector<std::string>{"brute", "octree", "vdb-grid", "particle-atlas",
                                   "point-index-grid", "embree-bvh", "kdtree"}) {
       const std::string yaml =
-          "data_path: [" + data +
-          "]\nobjects:\n  b: {type: points, file: stanford-bunny/bun_zipper_res3.ply, "
-          "radius: {from: confidence, map: [0, 1, 0.004, 0.009]}, index: \"" +
-          spec + "\", " + extra +
+          "objects:\n  b: {type: points, file: bunny-19.ply, index: \"" + spec + "\", " + extra +
           "}\nscene: b\ncamera: {eye: [-0.017, 0.11, 0.4], at: [-0.017, 0.11, 0], fov: 28, width: "
           "48, height: 48}\n"
           "render: {mode: " +

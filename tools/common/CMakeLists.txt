@@ -1,4 +1,4 @@
 add_library(pbvo_tool_support STATIC tool_support.cpp)
 target_include_directories(pbvo_tool_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pbvo_tool_support PUBLIC pbvo::pbvo nlohmann_json::nlohmann_json)
-target_compile_options(pbvo_tool_support PRIVATE -Wall -Wextra)
+target_link_libraries(pbvo_tool_support PRIVATE pbvo_warnings)

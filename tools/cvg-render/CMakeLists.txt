@@ -1,5 +1,5 @@
 add_executable(cvg-render main.cpp)
 target_link_libraries(cvg-render PRIVATE pbvo_tool_support CLI11::CLI11 TBB::tbb)
-target_compile_options(cvg-render PRIVATE -Wall -Wextra)
+target_link_libraries(cvg-render PRIVATE pbvo_warnings)
 set_target_properties(cvg-render PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS cvg-render RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -47,7 +47,7 @@ int run(const Options& o) {
   if (o.refineThreshold) s.render.refineThreshold = *o.refineThreshold;
   if (o.refineFactor) s.render.refineFactor = *o.refineFactor;
   if (!o.mode.empty())
-    s.render.mode = o.mode == "iso" ? pbvo::RenderSpec::Mode::Iso : pbvo::RenderSpec::Mode::Dvr;
+    s.render.mode = *pbvo::parseRenderMode(o.mode);  // CLI11 checked the name
   if (!s.camera.given && !o.quiet)
     std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
   s.skip = !o.noSkip;
@@ -71,7 +71,7 @@ int run(const Options& o) {
   const double writeSeconds = secondsSince(writeStart);
   if (!o.quiet)
     std::cerr << "cvg-render: " << o.out << ": " << s.camera.width << "x" << s.camera.height << ", "
-              << (s.render.mode == pbvo::RenderSpec::Mode::Iso ? "iso" : "dvr") << ", step "
+              << pbvo::toString(s.render.mode) << ", step "
               << pbvo::formatDouble(rs.step)
               << (rs.stepFromScene ? "" : " (from the smallest feature)") << ", " << rs.seconds
               << " s\n";
@@ -89,7 +89,7 @@ int run(const Options& o) {
         {"width", s.camera.width},
         {"height", s.camera.height},
         {"spp", s.camera.spp},
-        {"mode", s.render.mode == pbvo::RenderSpec::Mode::Iso ? "iso" : "dvr"},
+        {"mode", pbvo::toString(s.render.mode)},
         {"step", rs.step},
         {"step_source", rs.stepFromScene ? "scene or command line" : "0.5 x smallest feature"},
         {"smallest_feature", scene->smallestFeature()},
@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--reference-step", o.referenceStep, "Reference step of the opacity correction")
       ->check(CLI::PositiveNumber);
-  app.add_option("--mode", o.mode, "dvr | iso")->check(CLI::IsMember({"dvr", "iso"}));
+  app.add_option("--mode", o.mode, "Render mode")->check(CLI::IsMember(pbvo::renderModeNames()));
   app.add_option("--iso", o.iso, "Iso-surface threshold on O, in (0, 1]")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--early-termination", o.earlyTermination,

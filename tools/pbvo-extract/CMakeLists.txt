@@ -1,5 +1,5 @@
 add_executable(pbvo-extract main.cpp)
 target_link_libraries(pbvo-extract PRIVATE pbvo_tool_support CLI11::CLI11 TBB::tbb)
-target_compile_options(pbvo-extract PRIVATE -Wall -Wextra)
+target_link_libraries(pbvo-extract PRIVATE pbvo_warnings)
 set_target_properties(pbvo-extract PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS pbvo-extract RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,5 +1,5 @@
 add_executable(pbvo-probe main.cpp)
 target_link_libraries(pbvo-probe PRIVATE pbvo_tool_support CLI11::CLI11 TBB::tbb)
-target_compile_options(pbvo-probe PRIVATE -Wall -Wextra)
+target_link_libraries(pbvo-probe PRIVATE pbvo_warnings)
 set_target_properties(pbvo-probe PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS pbvo-probe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

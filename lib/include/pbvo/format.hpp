@@ -4,6 +4,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace pbvo {
 
@@ -14,5 +15,8 @@ std::string formatDouble(double v);
 /// @brief Parses a finite double from the whole of `s` (surrounding blanks and a leading '+'
 /// allowed). @returns false, leaving `out` unchanged, if `s` is not exactly a finite number.
 bool parseDouble(std::string_view s, double& out);
+
+/// @brief Names joined for a message: "a", "a or b", "a, b or c".
+std::string oneOf(const std::vector<std::string>& names);
 
 }  // namespace pbvo

@@ -25,6 +25,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "pbvo/color.hpp"
@@ -66,6 +67,14 @@ struct RenderSpec {
   std::optional<double> refineThreshold;
   int refineFactor = 8;  ///< sub-segments per refined segment, in [2, kMaxRefineFactor]
 };
+
+/// @brief Every render mode's name, in declaration order ("dvr", "iso"): the one list that the
+/// scene loader, cvg-render's --mode and their messages use.
+const std::vector<std::string>& renderModeNames();
+/// @brief The mode called `name`, or std::nullopt for an unknown name.
+std::optional<RenderSpec::Mode> parseRenderMode(std::string_view name);
+/// @brief The name of `mode` ("dvr" or "iso").
+std::string_view toString(RenderSpec::Mode mode);
 
 /// @brief The largest accepted RenderSpec::refineFactor.
 inline constexpr int kMaxRefineFactor = 1024;

@@ -1,4 +1,4 @@
-#include "occupancy.hpp"
+#include "scene/occupancy.hpp"
 
 #include <cmath>
 

@@ -1,9 +1,9 @@
 // Scene evaluation: the CVG operators over the node DAG, terminal objects and their sources.
 #include <functional>
 
-#include "occupancy.hpp"
+#include "scene/occupancy.hpp"
 #include "pbvo/error.hpp"
-#include "scene_impl.hpp"
+#include "scene/scene_impl.hpp"
 
 namespace pbvo {
 

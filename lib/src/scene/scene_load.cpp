@@ -15,9 +15,9 @@
 
 #include "pbvo/format.hpp"
 #include "pbvo/point_io.hpp"
-#include "scene_impl.hpp"
-#include "term.hpp"
-#include "yaml_reader.hpp"
+#include "scene/scene_impl.hpp"
+#include "scene/term.hpp"
+#include "scene/yaml_reader.hpp"
 
 namespace pbvo {
 
@@ -718,12 +718,10 @@ class SceneParser {
     RenderSpec& s = render_;
     if (const YAML::Node x = m.get("mode"); x.IsDefined())
       if (const auto v = r_.string(x, "render: mode")) {
-        if (*v == "dvr")
-          s.mode = RenderSpec::Mode::Dvr;
-        else if (*v == "iso")
-          s.mode = RenderSpec::Mode::Iso;
+        if (const auto mode = parseRenderMode(*v))
+          s.mode = *mode;
         else
-          r_.error(x, "render: mode must be dvr or iso, got '" + *v + "'");
+          r_.error(x, "render: mode must be " + oneOf(renderModeNames()) + ", got '" + *v + "'");
       }
     if (const YAML::Node x = m.get("step"); x.IsDefined())
       if (const auto v = r_.numberIn(x, "render: step", 0, INFINITY, true)) s.step = *v;
@@ -886,10 +884,7 @@ class SceneParser {
           }
           st.files[fileStat[key]].objects.push_back(id);
           std::string spec = p->index;
-          if (spec == "auto")
-            spec = ps->size() < 64
-                       ? "brute"
-                       : (ps->maxRadius() > 16 * ps->minRadius() ? "octree" : "vdb-grid");
+          if (spec == "auto") spec = autoIndexName(*ps);
           if ((spec.rfind("octree", 0) == 0 || spec.rfind("vdb-grid", 0) == 0) &&
               spec.find("memory=") == std::string::npos)
             spec += std::string(spec.find(':') == std::string::npos ? ":" : ",") +

@@ -1,4 +1,4 @@
-#include "term.hpp"
+#include "scene/term.hpp"
 
 #include <cctype>
 

@@ -1,4 +1,4 @@
-#include "yaml_reader.hpp"
+#include "scene/yaml_reader.hpp"
 
 #include <cmath>
 

@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "index_factories.hpp"
+#include "index/index_factories.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/octree.hpp"
-#include "spec.hpp"
+#include "core/spec.hpp"
 
 namespace pbvo {
 
@@ -44,21 +44,25 @@ IndexStats BruteForceIndex::stats() const {
   return s;
 }
 
+std::string_view autoIndexName(const PointSet& points) {
+  // The rule the benchmark suite measured (benchmarks/run, report "Acceleration structures",
+  // cheapest build + 10^6 queries): the VDB influence grid for 4096 to 500000 points of
+  // similar radii; else the octree (cheapest for small sets; with radii spread over more than a
+  // factor 16 the grid's mean-radius voxels make large balls fill (2 r_max / r_mean)^3 voxels;
+  // above 500000 points the grid's build outgrows its faster queries).
+  const std::size_t n = points.size();
+  if (n >= kAutoGridMinPoints && n <= kAutoGridMaxPoints &&
+      points.maxRadius() <= kAutoGridMaxRadiusRatio * points.minRadius())
+    return "vdb-grid";
+  return "octree";
+}
+
 std::unique_ptr<InfluenceIndex> makeIndex(std::shared_ptr<const PointSet> points,
                                           std::string_view text) {
   detail::Spec spec(text, "index");
   if (spec.name() == "auto") {
-    // The rule the benchmark suite measured (benchmarks/run, report "Acceleration structures",
-    // cheapest build + 10^6 queries): the VDB influence grid for 4096 to 500000 points of
-    // similar radii; else the octree (cheapest for small sets; with radii spread over more than a
-    // factor 16 the grid's mean-radius voxels make large balls fill (2 r_max / r_mean)^3 voxels;
-    // above 500000 points the grid's build outgrows its faster queries).
     spec.finish("");
-    const std::size_t n = points->size();
-    if (n >= kAutoGridMinPoints && n <= kAutoGridMaxPoints &&
-        points->maxRadius() <= kAutoGridMaxRadiusRatio * points->minRadius())
-      return makeIndex(std::move(points), "vdb-grid");
-    return makeIndex(std::move(points), "octree");
+    return makeIndex(points, autoIndexName(*points));
   }
   if (spec.name() == "brute") {
     spec.finish("");

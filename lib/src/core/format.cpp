@@ -25,4 +25,11 @@ bool parseDouble(std::string_view s, double& out) {
   return true;
 }
 
+std::string oneOf(const std::vector<std::string>& names) {
+  std::string s;
+  for (std::size_t i = 0; i < names.size(); ++i)
+    s += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+  return s;
+}
+
 }  // namespace pbvo

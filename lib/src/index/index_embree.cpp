@@ -6,9 +6,9 @@
 #include <chrono>
 #include <cmath>
 
-#include "index_factories.hpp"
+#include "index/index_factories.hpp"
 #include "pbvo/error.hpp"
-#include "spec.hpp"
+#include "core/spec.hpp"
 
 namespace pbvo::detail {
 

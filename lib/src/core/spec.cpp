@@ -1,4 +1,4 @@
-#include "spec.hpp"
+#include "core/spec.hpp"
 
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"

@@ -22,8 +22,8 @@
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
-#include "point_table.hpp"
-#include "spec.hpp"
+#include "points/point_table.hpp"
+#include "core/spec.hpp"
 
 namespace pbvo {
 

@@ -18,7 +18,7 @@
 
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
-#include "volume_impl.hpp"
+#include "volume/volume_impl.hpp"
 
 namespace pbvo {
 

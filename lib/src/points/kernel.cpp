@@ -5,7 +5,7 @@
 
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
-#include "spec.hpp"
+#include "core/spec.hpp"
 
 namespace pbvo {
 

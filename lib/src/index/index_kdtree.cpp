@@ -6,10 +6,10 @@
 #include <map>
 #include <nanoflann.hpp>
 
-#include "index_factories.hpp"
+#include "index/index_factories.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
-#include "spec.hpp"
+#include "core/spec.hpp"
 
 namespace pbvo::detail {
 

@@ -11,11 +11,11 @@
 #include <cmath>
 #include <numeric>
 
-#include "index_factories.hpp"
+#include "index/index_factories.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
-#include "spec.hpp"
-#include "volume_impl.hpp"
+#include "core/spec.hpp"
+#include "volume/volume_impl.hpp"
 
 namespace pbvo::detail {
 

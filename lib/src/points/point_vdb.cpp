@@ -10,8 +10,8 @@
 
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/error.hpp"
-#include "point_table.hpp"
-#include "volume_impl.hpp"
+#include "points/point_table.hpp"
+#include "volume/volume_impl.hpp"
 
 namespace pbvo::detail {
 

@@ -11,7 +11,7 @@
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
-#include "volume_impl.hpp"
+#include "volume/volume_impl.hpp"
 
 namespace pbvo {
 
