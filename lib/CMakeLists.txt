@@ -21,8 +21,13 @@ add_library(pbvo SHARED
   src/points/point_io.cpp
   src/points/point_set.cpp
   src/points/point_vdb.cpp
+  src/render/box_traversal.cpp
+  src/render/camera.cpp
+  src/render/dvr.cpp
+  src/render/integrator_registry.cpp
+  src/render/iso.cpp
   src/render/render.cpp
-  src/render/render_mode.cpp
+  src/render/sample_lattice.cpp
   src/scene/occupancy.cpp
   src/scene/scene.cpp
   src/scene/scene_load.cpp

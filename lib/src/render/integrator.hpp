@@ -1,0 +1,97 @@
+// The integrator interface: what a render mode computes along each ray. The tile loop
+// (render.cpp) calls Integrator::trace once per ray; an integrator that marches the sample
+// lattice derives from LatticeIntegrator and supplies a RayIntegral, the per-ray part.
+#pragma once
+
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "render/sample_lattice.hpp"
+
+namespace pbvo {
+
+/// @brief What one ray brings to its pixel: premultiplied colour and alpha, and the distance
+/// along the ray to the surface it hit (∞: none).
+struct RayResult {
+  double r = 0, g = 0, b = 0, a = 0;
+  double depth = INFINITY;
+};
+
+/// @brief One thread's work counters, summed into RenderStats.
+struct TraceCounters {
+  std::uint64_t rays = 0, samples = 0, skipped = 0, intervals = 0;
+  std::uint64_t refinements = 0, refinedSegments = 0, refinementSamples = 0;
+};
+
+/// @brief One worker thread's scratch: its scene context, the current ray's active intervals
+/// (reused from ray to ray) and its counters.
+struct ThreadState {
+  std::unique_ptr<SceneContext> ctx;
+  std::vector<Interval> intervals;
+  TraceCounters counters;
+};
+
+/// @brief What an integrator is made from; it lives as long as the render.
+struct IntegratorSetup {
+  const Scene& scene;
+  const RenderSpec& render;
+  double referenceStep;  ///< Δ_ref of the opacity correction
+};
+
+/// @brief A render mode's integrator, shared by the worker threads.
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  /// @brief The ray's contribution; the one virtual call per ray.
+  virtual RayResult trace(const Ray& ray, const SampleLattice& lattice,
+                          ThreadState& thread) const = 0;
+  /// @brief Whether the image gets a depth channel (RayResult::depth).
+  virtual bool producesDepth() const = 0;
+  /// @brief The most evaluations one lattice segment may cost (for the per-ray sample limit).
+  virtual SegmentCost segmentCost() const = 0;
+};
+
+/// @brief The integrator of setup.render.mode, from the render-mode table
+/// (integrator_registry.cpp). @throws Error for invalid settings of that mode.
+std::unique_ptr<Integrator> makeIntegrator(const IntegratorSetup& setup);
+
+/// @brief The per-ray part of a lattice integrator: made at the start of a ray, then
+/// take(k, t_k) for each active lattice sample in ray order, true to end the ray (early exit);
+/// unless a take ended it, finish() once after the last sample (true if it ended the ray there);
+/// then result().
+template <class R>
+concept RayIntegration = requires(R integral, std::uint64_t k, double t) {
+  { integral.take(k, t) } -> std::same_as<bool>;
+  { integral.finish() } -> std::same_as<bool>;
+  { integral.result() } -> std::same_as<RayResult>;
+};
+
+/// @brief Base of the integrators that march the sample lattice: trace() walks a ray's active
+/// samples through Derived::RayIntegral, constructed from (const Derived&, ray, RayLattice,
+/// ThreadState&), whose calls inline into the walk (no virtual call per sample), and counts
+/// rays, samples, skipped samples and intervals.
+template <class Derived>
+class LatticeIntegrator : public Integrator {
+ public:
+  RayResult trace(const Ray& ray, const SampleLattice& lattice,
+                  ThreadState& thread) const final {
+    using Integral = typename Derived::RayIntegral;
+    static_assert(RayIntegration<Integral>);
+    ++thread.counters.rays;
+    const std::optional<RayLattice> l = lattice.start(ray, thread.intervals);
+    if (!l) return {};
+    thread.counters.intervals += thread.intervals.size();
+    Integral integral(static_cast<const Derived&>(*this), ray, *l, thread);
+    LatticeWalk walk = walkActiveSamples(
+        *l, thread.intervals, [&](std::uint64_t k, double t) { return integral.take(k, t); });
+    if (!walk.stopped) walk.stopped = integral.finish();
+    thread.counters.samples += walk.evaluated;
+    thread.counters.skipped += walk.skipped(l->total);
+    return integral.result();
+  }
+};
+
+}  // namespace pbvo

@@ -1,0 +1,102 @@
+// The sample lattice along a ray, t_k = t_in + (k + ½)Δ, its segments, and skipping: only the
+// lattice samples inside the ray's active intervals are taken.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "render/box_traversal.hpp"
+
+namespace pbvo {
+
+/// @brief One ray's lattice: samples t_k = t_in + (k + ½)Δ for k < total, with t_in and t_out
+/// the ray's entry into and exit from the scene's bounds. Sample k stands for segment k,
+/// [t_in + kΔ, t_in + (k + 1)Δ], the last one clipped at t_out.
+struct RayLattice {
+  double tin = 0, tout = INFINITY, step = 0;
+  std::uint64_t total = 0;
+
+  /// @brief t_k.
+  double sample(std::uint64_t k) const { return tin + (static_cast<double>(k) + 0.5) * step; }
+  /// @brief Where segment k starts.
+  double segmentStart(std::uint64_t k) const { return tin + static_cast<double>(k) * step; }
+  /// @brief The length of segment k: Δ, or less for the last one.
+  double segmentLength(std::uint64_t k) const { return std::min(step, tout - segmentStart(k)); }
+};
+
+/// @brief What one walk along a ray's lattice did.
+struct LatticeWalk {
+  std::uint64_t evaluated = 0;      ///< samples taken
+  std::uint64_t lastEvaluated = 0;  ///< the index k of the last of them
+  bool stopped = false;             ///< the integrator ended the ray (early exit)
+
+  /// @brief The lattice samples that skipping spared, up to where the ray ended.
+  std::uint64_t skipped(std::uint64_t total) const {
+    return (stopped ? lastEvaluated + 1 : total) - evaluated;
+  }
+};
+
+/// @brief The lattice of one render: its step Δ over the scene's bounds and, with skipping, the
+/// box traversal that gives each ray its active intervals.
+class SampleLattice {
+ public:
+  /// `boxes` null: no skipping, the whole of [t_in, t_out] is active.
+  SampleLattice(const Box3d& bounds, double step, const BoxTraversal* boxes);
+
+  /// @brief The ray's lattice, with its active intervals (padded by Δ, disjoint, in ray order)
+  /// in `intervals`; std::nullopt (and `intervals` untouched) if the ray takes no sample.
+  std::optional<RayLattice> start(const Ray& ray, std::vector<Interval>& intervals) const;
+
+ private:
+  Box3d bounds_;
+  double step_;
+  const BoxTraversal* boxes_;
+};
+
+/// @brief Calls take(k, t_k) for each lattice sample inside one of `intervals` (disjoint, in ray
+/// order), in ray order, until take returns true (the integrator's early exit). The samples
+/// outside every interval are skipped: there the scene has O = 0, so they would change nothing.
+template <class Take>
+LatticeWalk walkActiveSamples(const RayLattice& lattice, const std::vector<Interval>& intervals,
+                              Take&& take) {
+  LatticeWalk walk;
+  for (const Interval& in : intervals) {
+    const double k0 = std::ceil((in.t0 - lattice.tin) / lattice.step - 0.5),
+                 k1 = std::floor((in.t1 - lattice.tin) / lattice.step - 0.5);
+    if (k1 < 0) continue;
+    const std::uint64_t ka = static_cast<std::uint64_t>(std::max(0.0, k0));
+    const std::uint64_t kb =
+        std::min<std::uint64_t>(lattice.total - 1, static_cast<std::uint64_t>(k1));
+    for (std::uint64_t k = ka; k <= kb; ++k) {
+      ++walk.evaluated;
+      walk.lastEvaluated = k;
+      if (take(k, lattice.sample(k))) {
+        walk.stopped = true;
+        return walk;
+      }
+    }
+  }
+  return walk;
+}
+
+/// @brief Δ: render.step, or half the scene's smallest feature.
+/// @throws Error if that is not finite and > 0.
+double latticeStep(const Scene& scene, const RenderSpec& render);
+
+/// @brief The most evaluations one lattice segment may cost, and the setting that makes it more
+/// than one (named in the sample limit's message; empty for one).
+struct SegmentCost {
+  double evaluations = 1;
+  std::string setting;
+};
+
+/// @brief The per-ray sample limit. @throws Error if a ray across `bounds` could take more than
+/// `limit` evaluations with step Δ = `step` at `cost` per segment.
+void checkSampleLimit(const Box3d& bounds, double step, const SegmentCost& cost,
+                      std::uint64_t limit);
+
+}  // namespace pbvo
