@@ -175,12 +175,29 @@ bool identical(const pbvo::Image& a, const pbvo::Image& b) {
          (a.depth.empty() || std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * 4) == 0);
 }
 
+// The render modes as docs/scene-format.md names them, in RenderSpec::Mode's order; each name
+// and its mode map to each other, and an unknown name to none.
+TEST(Render, ModeNamesMatchTheDocumentedModes) {
+  EXPECT_EQ(pbvo::renderModeNames(), (std::vector<std::string>{"dvr", "iso"}));
+  EXPECT_EQ(pbvo::parseRenderMode("dvr"), pbvo::RenderSpec::Mode::Dvr);
+  EXPECT_EQ(pbvo::parseRenderMode("iso"), pbvo::RenderSpec::Mode::Iso);
+  for (const std::string& name : pbvo::renderModeNames()) {
+    const auto mode = pbvo::parseRenderMode(name);
+    ASSERT_TRUE(mode) << name;
+    EXPECT_EQ(pbvo::toString(*mode), name);
+  }
+  EXPECT_FALSE(pbvo::parseRenderMode("fast"));
+  EXPECT_FALSE(pbvo::parseRenderMode("DVR"));
+}
+
 // The example scene (points, procedural cylinder, MRI volume, transforms, difference and union):
-// bit-identical for 1 and 2 threads, any tile size, and with skipping on or off.
+// bit-identical for 1 and 2 threads, any tile size, and with skipping on or off, in every mode.
 TEST(Render, BitIdenticalAcrossThreadsTilesAndSkipping) {
   const auto scene =
       pbvo::Scene::load((fs::path(PBVO_SOURCE_DIR) / "scenes" / "example.yaml").string());
-  for (const auto mode : {pbvo::RenderSpec::Mode::Dvr, pbvo::RenderSpec::Mode::Iso}) {
+  for (const std::string& name : pbvo::renderModeNames()) {
+    SCOPED_TRACE(name);
+    const pbvo::RenderSpec::Mode mode = *pbvo::parseRenderMode(name);
     pbvo::RenderStats skipped, full;
     const pbvo::Image a = renderWith(*scene, 1, true, mode, &skipped);
     const pbvo::Image b = renderWith(*scene, 2, true, mode, nullptr, 7);

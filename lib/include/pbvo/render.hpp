@@ -3,19 +3,30 @@
 /// iso-surface rendering, TBB-parallel over image tiles, with Embree traversal of the scene's
 /// terminal boxes.
 ///
+/// Structure (lib/src/render/, one file per phase): the tile loop (render.cpp) runs over image
+/// tiles in parallel, over each pixel's strata, and hands each stratum's ray (camera.cpp) to the
+/// integrator of the render mode (integrator.hpp). An integrator marches the ray's sample
+/// lattice (sample_lattice.hpp), taking only the samples inside the ray's active intervals from
+/// the box traversal (box_traversal.cpp), and may end the ray early. DVR (dvr.cpp, with adaptive
+/// refinement) and iso (iso.cpp) are the integrators; one table (integrator_registry.cpp) gives
+/// each RenderSpec::Mode its name (parseRenderMode, toString, renderModeNames) and its
+/// integrator.
+///
 /// Rays and samples. One ray per pixel centre (or per stratum centre of an s × s grid with
 /// spp = s²). Along each ray the samples lie on the lattice t_k = t_in + (k + ½)Δ, t_in the ray's
 /// entry into the scene's bounding box, up to its exit t_out; each sample stands for the segment
-/// [t_in + kΔ, t_in + (k+1)Δ] (the last one clipped at t_out).
+/// [t_in + kΔ, t_in + (k+1)Δ] (the last one clipped at t_out). A render whose rays could take
+/// more than RenderSettings::maxSamplesPerRay evaluations is refused.
 ///
 /// Skipping. An Embree scene holds one user-geometry box per terminal instance (oriented boxes,
 /// tested exactly in the instance's frame); per ray every box interval is collected, and inside a
 /// point object only the stretches through cells of its occupancy grid (64³ cells over its
 /// domain, marked where a ball's box reaches) are kept. Only lattice samples inside the union of
 /// these intervals (each padded by Δ) are evaluated: elsewhere every terminal is absent or has O =
-/// 0, hence so has the scene, and a sample with O = 0 changes nothing. Skipping therefore never
-/// moves a sample and the image is bit-identical with it switched off (RenderSettings::skip =
-/// false).
+/// 0, hence so has the scene (every CVG operator keeps O = 0 outside all its operands' terminals,
+/// a column of the CVG operator table in lib/src/scene/), and a sample with O = 0 changes
+/// nothing. Skipping therefore never moves a sample and the image is bit-identical with it
+/// switched off (RenderSettings::skip = false).
 ///
 /// DVR: α = 1 - (1 - O)^(ℓ/Δ_ref) for a segment of length ℓ (α = 1 where O = 1), composited front
 /// to back with premultiplied colour, C += (1 - A) α c, A += (1 - A) α; the ray stops once

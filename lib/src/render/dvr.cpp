@@ -36,15 +36,13 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
     return {render_.refineFactor + 1.0, "refine_factor " + std::to_string(render_.refineFactor)};
   }
 
-  class RayIntegral {
+  class RayIntegral : public RayIntegralBase<DvrIntegrator> {
    public:
-    RayIntegral(const DvrIntegrator& dvr, const Ray& ray, const RayLattice& lattice,
-                ThreadState& thread)
-        : dvr_(dvr), ray_(ray), lattice_(lattice), thread_(thread) {}
+    using RayIntegralBase::RayIntegralBase;
 
     bool take(std::uint64_t k, double t) {
       const VolumeSample v = evaluate(t);
-      if (!dvr_.refine_) return compositeSample(v, lattice_.segmentLength(k));
+      if (!integrator_.refine_) return compositeSample(v, lattice_.segmentLength(k));
       // With refinement a sample's segment waits for its successor's O.
       PendingSample next{k, v, std::nullopt};
       // A lattice sample that was skipped lies outside every active interval: O = 0 there.
@@ -61,8 +59,6 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
                                                                        : std::nullopt);
     }
 
-    RayResult result() const { return px_; }
-
    private:
     // A lattice sample whose segment waits for its successor's opacity.
     struct PendingSample {
@@ -72,18 +68,19 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
     };
 
     VolumeSample evaluate(double t) const {
-      return dvr_.scene_.evaluate(ray_.origin + ray_.direction * t, dvr_.flags_, *thread_.ctx);
+      return integrator_.scene_.evaluate(ray_.origin + ray_.direction * t, integrator_.flags_,
+                                         *thread_.ctx);
     }
 
     // Shades (if asked) and composites a sample standing for `segment`; true once the ray is
     // opaque enough to stop.
     bool compositeSample(VolumeSample v, double segment) {
       if (!(v.opacity > 0.0)) return false;
-      if (dvr_.render_.shading && length(v.gradient) > 0)
+      if (integrator_.render_.shading && length(v.gradient) > 0)
         v.color = headlight(v.color, v.gradient * (-1.0 / length(v.gradient)), ray_.direction,
-                            dvr_.render_);
+                            integrator_.render_);
       composite(v, segment);
-      return px_.a >= dvr_.render_.earlyTermination;
+      return px_.a >= integrator_.render_.earlyTermination;
     }
 
     // Adaptive refinement: a segment whose sample differs in O from a neighbouring sample by
@@ -91,13 +88,13 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
     // it is integrated as refineFactor sub-segments, each sampled at its own midpoint. Otherwise
     // its sample is composited exactly as without refinement.
     bool finishSegment(const PendingSample& p, std::optional<double> nextOpacity) {
-      const double eps = *dvr_.render_.refineThreshold, o = p.v.opacity;
+      const double eps = *integrator_.render_.refineThreshold, o = p.v.opacity;
       const bool steep = (p.previous && std::fabs(o - *p.previous) > eps) ||
                          (nextOpacity && std::fabs(*nextOpacity - o) > eps);
       const double seg = lattice_.segmentLength(p.k);
       if (!steep) return compositeSample(p.v, seg);
       ++thread_.counters.refinedSegments;
-      const int n = dvr_.render_.refineFactor;
+      const int n = integrator_.render_.refineFactor;
       const double a = lattice_.segmentStart(p.k), h = seg / n;
       for (int j = 0; j < n; ++j) {
         ++thread_.counters.refinementSamples;
@@ -108,7 +105,7 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
 
     // α = 1 - (1 - O)^(ℓ/Δref), composited front to back with premultiplied colour.
     void composite(const VolumeSample& v, double segment) {
-      const double refStep = dvr_.refStep_;
+      const double refStep = integrator_.refStep_;
       double alpha;
       if (v.opacity >= 1.0)
         alpha = 1.0;
@@ -123,11 +120,6 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
       px_.a += w;
     }
 
-    const DvrIntegrator& dvr_;
-    const Ray& ray_;
-    const RayLattice& lattice_;
-    ThreadState& thread_;
-    RayResult px_;
     std::optional<PendingSample> pending_;
   };
 

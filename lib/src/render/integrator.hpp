@@ -69,15 +69,34 @@ concept RayIntegration = requires(R integral, std::uint64_t k, double t) {
   { integral.result() } -> std::same_as<RayResult>;
 };
 
+/// @brief What a RayIntegral of integrator I works with: the integrator, the ray, its lattice
+/// and the thread's state, and the ray's result so far.
+template <class I>
+class RayIntegralBase {
+ public:
+  RayIntegralBase(const I& integrator, const Ray& ray, const RayLattice& lattice,
+                  ThreadState& thread)
+      : integrator_(integrator), ray_(ray), lattice_(lattice), thread_(thread) {}
+
+  /// @brief The ray's contribution to its pixel.
+  RayResult result() const { return px_; }
+
+ protected:
+  const I& integrator_;
+  const Ray& ray_;
+  const RayLattice& lattice_;
+  ThreadState& thread_;
+  RayResult px_;
+};
+
 /// @brief Base of the integrators that march the sample lattice: trace() walks a ray's active
-/// samples through Derived::RayIntegral, constructed from (const Derived&, ray, RayLattice,
-/// ThreadState&), whose calls inline into the walk (no virtual call per sample), and counts
-/// rays, samples, skipped samples and intervals.
+/// samples through Derived::RayIntegral (a RayIntegralBase<Derived> and a RayIntegration),
+/// whose calls inline into the walk (no virtual call per sample), and counts rays, samples,
+/// skipped samples and intervals.
 template <class Derived>
 class LatticeIntegrator : public Integrator {
  public:
-  RayResult trace(const Ray& ray, const SampleLattice& lattice,
-                  ThreadState& thread) const final {
+  RayResult trace(const Ray& ray, const SampleLattice& lattice, ThreadState& thread) const final {
     using Integral = typename Derived::RayIntegral;
     static_assert(RayIntegration<Integral>);
     ++thread.counters.rays;

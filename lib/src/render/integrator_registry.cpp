@@ -1,5 +1,7 @@
 // The render modes: one table row per RenderSpec::Mode with its name and its integrator. The
 // scene loader and cvg-render take the names from here (parseRenderMode, renderModeNames).
+// A new mode is its value in RenderSpec::Mode (scene.hpp), its integrator in a file of its own
+// (a LatticeIntegrator, integrator.hpp) listed in lib/CMakeLists.txt, and its row here.
 #include <array>
 #include <string>
 

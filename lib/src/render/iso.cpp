@@ -18,25 +18,21 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
   // Bisection and shading cost a number of evaluations per ray, not per segment.
   SegmentCost segmentCost() const override { return {}; }
 
-  class RayIntegral {
+  class RayIntegral : public RayIntegralBase<IsoIntegrator> {
    public:
-    RayIntegral(const IsoIntegrator& iso, const Ray& ray, const RayLattice& lattice,
-                ThreadState& thread)
-        : iso_(iso), ray_(ray), lattice_(lattice), thread_(thread) {}
+    using RayIntegralBase::RayIntegralBase;
 
     bool take(std::uint64_t k, double t) {
-      if (!(opacityAt(ray_.origin + ray_.direction * t) >= iso_.render_.iso)) return false;
+      if (!(opacityAt(ray_.origin + ray_.direction * t) >= integrator_.render_.iso)) return false;
       shadeHit(k == 0 ? lattice_.tin : t - lattice_.step, t, k == 0);
       return true;
     }
 
     bool finish() { return false; }  // no crossing on this ray
 
-    RayResult result() const { return px_; }
-
    private:
     double opacityAt(const Vec3d& p) {
-      return iso_.scene_.evaluate(p, kEvalOpacity, *thread_.ctx).opacity;
+      return integrator_.scene_.evaluate(p, kEvalOpacity, *thread_.ctx).opacity;
     }
     // O at ray parameter t, counted as a refinement evaluation.
     double opacityAlongRay(double t) {
@@ -46,7 +42,7 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
 
     // lo: O < τ (unless firstSample, where lo is the box entry and is tested), hi: O >= τ.
     void shadeHit(double lo, double hi, bool firstSample) {
-      const double tau = iso_.render_.iso, step = lattice_.step;
+      const double tau = integrator_.render_.iso, step = lattice_.step;
       if (firstSample && opacityAlongRay(lo) >= tau) hi = lo;
       const double tol = step * 0x1p-16;
       while (hi - lo > tol) {
@@ -58,7 +54,8 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
       }
       const Vec3d p = ray_.origin + ray_.direction * hi;
       ++thread_.counters.refinements;
-      const VolumeSample s = iso_.scene_.evaluate(p, kEvalColor | kEvalGradient, *thread_.ctx);
+      const VolumeSample s =
+          integrator_.scene_.evaluate(p, kEvalColor | kEvalGradient, *thread_.ctx);
       Vec3d n = s.gradient * -1.0;
       if (!(length(n) > 0)) {  // a kink or plateau: central differences
         const double h = 0.5 * step;
@@ -71,19 +68,13 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
         }
       }
       n = length(n) > 0 ? n * (1.0 / length(n)) : ray_.direction * -1.0;
-      const Rgbd c = headlight(s.color, n, ray_.direction, iso_.render_);
+      const Rgbd c = headlight(s.color, n, ray_.direction, integrator_.render_);
       px_.r = c.r;
       px_.g = c.g;
       px_.b = c.b;
       px_.a = 1.0;
       px_.depth = hi;
     }
-
-    const IsoIntegrator& iso_;
-    const Ray& ray_;
-    const RayLattice& lattice_;
-    ThreadState& thread_;
-    RayResult px_;
   };
 
  private:
