@@ -111,13 +111,18 @@ TEST(ProbeCli, StatsJson) {
   EXPECT_EQ(countLines(slurp(dir / "o.csv")), 1001u);
   const auto j = nlohmann::json::parse(slurp(dir / "s.json"));
   EXPECT_EQ(j["points"]["count"], 35947);
-  EXPECT_EQ(j["index"]["name"], "octree");
-  EXPECT_EQ(j["index"]["height"], 7);
-  EXPECT_GE(j["index"]["min_points_per_leaf"].get<int>(), 1);
-  EXPECT_GT(j["index"]["bytes"].get<double>(), 0);
-  EXPECT_EQ(j["queries"]["count"], 1000);
-  EXPECT_GE(j["queries"]["candidates_tested"].get<double>(),
-            j["queries"]["influences"].get<double>());
+  const auto& index = j["index"]["built"].at(0);
+  EXPECT_EQ(index["name"], "octree");
+  EXPECT_EQ(index["height"], 7);
+  EXPECT_GE(index["min_points_per_leaf"].get<int>(), 1);
+  EXPECT_GT(index["bytes"].get<double>(), 0);
+  EXPECT_EQ(j["work"]["queries"], 1000);
+  EXPECT_GE(j["work"]["candidates_tested"].get<double>(),
+            j["work"]["kernel_evaluations"].get<double>());
+  // The layout every tool shares (docs/stats.md).
+  EXPECT_EQ(j["tool"], "pbvo-probe");
+  EXPECT_TRUE(j["timings"].contains("total_seconds"));
+  EXPECT_GT(j["peak_memory_bytes"].get<double>(), 0);
 }
 
 TEST(ProbeCli, ExtremeCloudsFinishWithFiniteOutput) {
@@ -231,9 +236,9 @@ TEST(ProbeCli, SceneMode) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.out, "x,y,z,O,R,G,B\n-0.0378297,0.12794,0.00447467,1,0.9,0.75,0.6\n5,5,5,0,0,0,0\n");
   const auto j = nlohmann::json::parse(slurp(dir / "s.json"));
-  EXPECT_EQ(j["files_loaded"].size(), 2u);
-  EXPECT_EQ(j["indexes_built"].size(), 1u);
-  EXPECT_EQ(j["evaluation"]["samples"], 2);
+  EXPECT_EQ(j["scene"]["files_loaded"].size(), 2u);
+  EXPECT_EQ(j["index"]["built"].size(), 1u);
+  EXPECT_EQ(j["work"]["scene_evaluations"], 2);
   const ProbeRun bad = probe(
       dir, "--scene '" + scene + "' --queries '" + (dir / "q.csv").string() + "' --kernel wyvill");
   EXPECT_EQ(bad.status, 2);

@@ -1,5 +1,4 @@
 // cvg-render: renders a CVG scene file to an image (DVR or direct iso-surface rendering).
-#include <tbb/global_control.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -8,11 +7,11 @@
 #include <optional>
 #include <string>
 
-#include "pbvo/atomic_file.hpp"
 #include "pbvo/format.hpp"
 #include "pbvo/render.hpp"
 #include "pbvo/scene.hpp"
-#include "tool_support.hpp"
+#include "stats_json.hpp"
+#include "tool_main.hpp"
 
 namespace {
 
@@ -29,9 +28,7 @@ struct Options {
 int run(const Options& o) {
   using pbvo::tools::Clock;
   using pbvo::tools::secondsSince;
-  std::optional<tbb::global_control> threads;
-  if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, o.threads);
-  const auto total = Clock::now();
+  const pbvo::tools::ThreadLimit threads(o.threads);
   const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene, o.load);
   pbvo::tools::printWarnings("cvg-render", scene->stats().warnings, o.quiet);
 
@@ -46,8 +43,7 @@ int run(const Options& o) {
   if (o.tile) s.render.tileSize = *o.tile;
   if (o.refineThreshold) s.render.refineThreshold = *o.refineThreshold;
   if (o.refineFactor) s.render.refineFactor = *o.refineFactor;
-  if (!o.mode.empty())
-    s.render.mode = *pbvo::parseRenderMode(o.mode);  // CLI11 checked the name
+  if (!o.mode.empty()) s.render.mode = *pbvo::parseRenderMode(o.mode);  // CLI11 checked the name
   if (!s.camera.given && !o.quiet)
     std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
   s.skip = !o.noSkip;
@@ -71,21 +67,24 @@ int run(const Options& o) {
   const double writeSeconds = secondsSince(writeStart);
   if (!o.quiet)
     std::cerr << "cvg-render: " << o.out << ": " << s.camera.width << "x" << s.camera.height << ", "
-              << pbvo::toString(s.render.mode) << ", step "
-              << pbvo::formatDouble(rs.step)
+              << pbvo::toString(s.render.mode) << ", step " << pbvo::formatDouble(rs.step)
               << (rs.stepFromScene ? "" : " (from the smallest feature)") << ", " << rs.seconds
               << " s\n";
 
   if (!o.stats.empty()) {
     const pbvo::SceneStats& ss = scene->stats();
-    nlohmann::json j = pbvo::tools::toJson(ss);
-    j["scene"] = o.scene;
-    j["output"] = o.out;
-    j["timings"] = {
-        {"parse_seconds", ss.parseSeconds},       {"load_seconds", ss.loadSeconds},
-        {"index_build_seconds", ss.indexSeconds}, {"render_seconds", rs.seconds},
-        {"write_seconds", writeSeconds},          {"total_seconds", secondsSince(total)}};
-    j["render"] = {
+    nlohmann::json timings = pbvo::tools::sceneTimings(ss);
+    timings["render_seconds"] = rs.seconds;
+    timings["write_seconds"] = writeSeconds;
+    nlohmann::json work = pbvo::tools::sceneWork(rs.counters);
+    work.update({{"rays", rs.rays},
+                 {"samples_evaluated", rs.samples},
+                 {"samples_skipped", rs.samplesSkipped},
+                 {"iso_refinement_evaluations", rs.refinements},
+                 {"refined_segments", rs.refinedSegments},
+                 {"refinement_samples", rs.refinementSamples},
+                 {"active_intervals", rs.intervals}});
+    const nlohmann::json render = {
         {"width", s.camera.width},
         {"height", s.camera.height},
         {"spp", s.camera.spp},
@@ -101,22 +100,15 @@ int run(const Options& o) {
         {"refine_factor", s.render.refineFactor},
         {"skip", s.skip},
         {"tiles", rs.tiles},
-        {"tile_size", s.render.tileSize},
-        {"threads", rs.threads}};
-    j["work"] = {{"rays", rs.rays},
-                 {"samples_evaluated", rs.samples},
-                 {"samples_skipped", rs.samplesSkipped},
-                 {"iso_refinement_evaluations", rs.refinements},
-                 {"refined_segments", rs.refinedSegments},
-                 {"refinement_samples", rs.refinementSamples},
-                 {"active_intervals", rs.intervals},
-                 {"field_evaluations", rs.counters.terminalEvaluations},
-                 {"kernel_evaluations", rs.counters.influences},
-                 {"candidates_tested", rs.counters.candidates},
-                 {"point_queries", rs.counters.pointQueries},
-                 {"box_skips", rs.counters.boxSkips}};
-    j["peak_memory_bytes"] = pbvo::tools::peakMemoryBytes();
-    pbvo::writeFileAtomically(o.stats, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+        {"tile_size", s.render.tileSize}};
+    pbvo::tools::writeStats(o.stats, "cvg-render",
+                            {{"inputs", {{"scene", o.scene}}},
+                             {"outputs", {{"image", o.out}}},
+                             {"timings", timings},
+                             {"work", work},
+                             {"index", pbvo::tools::indexSection(ss.indexes)},
+                             {"scene", pbvo::tools::sceneSection(*scene)},
+                             {"render", render}});
   }
   return 0;
 }
@@ -158,9 +150,8 @@ int main(int argc, char** argv) {
   app.add_option("--refine-factor", o.refineFactor, "DVR: sub-segments per refined segment")
       ->check(CLI::Range(2, pbvo::kMaxRefineFactor));
   app.add_option("--tile", o.tile, "Tile size in pixels")->check(CLI::Range(1, 4096));
-  app.add_option("--threads", o.threads, "Worker threads (default: all cores)")
-      ->check(CLI::Range(1, 1024));
-  app.add_option("--stats", o.stats, "Write timings and counters as JSON");
+  pbvo::tools::addThreadsOption(app, o.threads);
+  pbvo::tools::addStatsOption(app, o.stats);
   app.add_option("--max-nesting", o.load.maxNesting,
                  "Refuse scene graphs nested deeper than this many operator levels")
       ->check(CLI::Range(std::size_t{1}, pbvo::kMaxNestingLimit))
@@ -172,13 +163,5 @@ int main(int argc, char** argv) {
   app.add_flag("--no-skip", o.noSkip,
                "Evaluate every sample (no Embree box or empty-segment skipping)");
   app.add_flag("--quiet", o.quiet, "No progress bar, warnings or summary");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "cvg-render: error: " << e.what() << " (see --help)\n";
-    return 2;
-  }
-  return pbvo::tools::guardedMain("cvg-render", [&] { return run(o); });
+  return pbvo::tools::toolMain("cvg-render", app, argc, argv, [&] { return run(o); });
 }

@@ -1,19 +1,17 @@
 // pbvo-extract: voxels near an iso-surface of a volume as a point set (Chen 2005 section 4.3).
-#include <tbb/global_control.h>
-
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
 
-#include "pbvo/atomic_file.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/extract.hpp"
 #include "pbvo/format.hpp"
 #include "pbvo/point_io.hpp"
 #include "pbvo/volume.hpp"
-#include "tool_support.hpp"
+#include "stats_json.hpp"
+#include "tool_main.hpp"
 
 namespace {
 
@@ -40,8 +38,7 @@ std::pair<double, bool> numberOrPercent(const std::string& text, const char* wha
 }
 
 int run(const Options& o) {
-  std::optional<tbb::global_control> threads;
-  if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, o.threads);
+  const pbvo::tools::ThreadLimit threads(o.threads);
   const std::string ext = std::filesystem::path(o.out).extension().string();
   if (ext != ".vdb" && ext != ".ply")
     throw pbvo::Error(pbvo::FileLoc{o.out}, "the output must be .vdb (OpenVDB points) or .ply");
@@ -124,31 +121,31 @@ int run(const Options& o) {
                       : "")
               << " -> " << o.out << " (" << r.seconds << " s)\n";
   }
-  if (!o.stats.empty()) {
-    const nlohmann::json j = {
-        {"input", o.input},
-        {"output", o.out},
-        {"dims", volume->dims()},
-        {"voxel_size", {volume->voxelSize().x, volume->voxelSize().y, volume->voxelSize().z}},
-        {"value_range", {volume->minValue(), volume->maxValue()}},
-        {"iso", r.tau},
-        {"epsilon", r.epsilon},
-        {"epsilon_percent", e.epsilonPercent},
-        {"direction", above ? "above" : "below"},
-        {"direction_automatic", r.directionAutomatic},
-        {"boundary_median", r.boundaryMedian},
-        {"selected_range", {r.lo, r.hi}},
-        {"points", r.points.size()},
-        {"radius_voxels", r.radiusVoxels},
-        {"radius_automatic", r.radiusAutomatic},
-        {"spacing_voxels", r.spacingVoxels},
-        {"voxels_visited", r.voxelsVisited},
-        {"load_seconds", loadSeconds},
-        {"extract_seconds", r.seconds},
-        {"write_seconds", writeSeconds},
-        {"peak_memory_bytes", pbvo::tools::peakMemoryBytes()}};
-    pbvo::writeFileAtomically(o.stats, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
-  }
+  if (!o.stats.empty())
+    pbvo::tools::writeStats(
+        o.stats, "pbvo-extract",
+        {{"inputs", {{"volume", o.input}}},
+         {"outputs", {{"points", o.out}}},
+         {"timings",
+          {{"load_seconds", loadSeconds},
+           {"extract_seconds", r.seconds},
+           {"write_seconds", writeSeconds}}},
+         {"work", {{"voxels_visited", r.voxelsVisited}, {"points_extracted", r.points.size()}}},
+         {"volume",
+          {{"dims", volume->dims()},
+           {"voxel_size", {volume->voxelSize().x, volume->voxelSize().y, volume->voxelSize().z}},
+           {"value_range", {volume->minValue(), volume->maxValue()}}}},
+         {"extract",
+          {{"iso", r.tau},
+           {"epsilon", r.epsilon},
+           {"epsilon_percent", e.epsilonPercent},
+           {"direction", above ? "above" : "below"},
+           {"direction_automatic", r.directionAutomatic},
+           {"boundary_median", r.boundaryMedian},
+           {"selected_range", {r.lo, r.hi}},
+           {"radius_voxels", r.radiusVoxels},
+           {"radius_automatic", r.radiusAutomatic},
+           {"spacing_voxels", r.spacingVoxels}}}});
   return 0;
 }
 
@@ -192,17 +189,8 @@ int main(int argc, char** argv) {
   app.add_option("--voxel-size", o.voxelSize, "Override the voxel size")
       ->check(CLI::PositiveNumber);
   app.add_flag("--world", o.world, "Write world positions (voxel coordinates x voxel size)");
-  app.add_option("--stats", o.stats, "Write the choices, counts and timings as JSON");
-  app.add_option("--threads", o.threads, "Worker threads (default: all cores)")
-      ->check(CLI::Range(1, 1024));
+  pbvo::tools::addStatsOption(app, o.stats);
+  pbvo::tools::addThreadsOption(app, o.threads);
   app.add_flag("--quiet", o.quiet, "No summary on stderr");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "pbvo-extract: error: " << e.what() << " (see --help)\n";
-    return 2;
-  }
-  return pbvo::tools::guardedMain("pbvo-extract", [&] { return run(o); });
+  return pbvo::tools::toolMain("pbvo-extract", app, argc, argv, [&] { return run(o); });
 }

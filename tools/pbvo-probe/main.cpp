@@ -2,7 +2,6 @@
 // (O, R, G, B), at the positions of a CSV file.
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
 #include <CLI/CLI.hpp>
@@ -14,7 +13,8 @@
 
 #include "pbvo/pbvo.hpp"
 #include "pbvo/scene.hpp"
-#include "tool_support.hpp"
+#include "stats_json.hpp"
+#include "tool_main.hpp"
 
 namespace {
 
@@ -89,9 +89,11 @@ pbvo::AttributeSource attribute(const char* what, const std::optional<double>& c
   return pbvo::AttributeSource::property(from, pbvo::LinearMap::parse(map, "--" + name + "-map"));
 }
 
-// Writes "x,y,z,<values>" rows to --out (atomically) or stdout.
-void writeRows(const Options& o, const std::vector<pbvo::Vec3d>& queries, const std::string& header,
-               const std::function<void(std::size_t, std::string&)>& values) {
+// Writes "x,y,z,<values>" rows to --out (atomically) or stdout; returns the seconds it took.
+double writeRows(const Options& o, const std::vector<pbvo::Vec3d>& queries,
+                 const std::string& header,
+                 const std::function<void(std::size_t, std::string&)>& values) {
+  const auto start = Clock::now();
   auto write = [&](std::ostream& os) {
     os << header << "\n";
     std::string line;
@@ -110,17 +112,17 @@ void writeRows(const Options& o, const std::vector<pbvo::Vec3d>& queries, const 
   } else {
     pbvo::writeFileAtomically(o.out, write);
   }
+  return secondsSince(start);
+}
+
+// The stats' `outputs` section: the values file ("-": stdout) and its columns.
+nlohmann::json outputs(const Options& o, const std::string& header) {
+  return {{"values", o.out.empty() ? "-" : o.out}, {"columns", header}};
 }
 
 void append(std::string& line, double v) {
   line += ',';
   line += pbvo::formatDouble(v);
-}
-
-int threadCount(const Options& o) {
-  return o.threads > 0 ? o.threads
-                       : static_cast<int>(tbb::global_control::active_value(
-                             tbb::global_control::max_allowed_parallelism));
 }
 
 int runPoints(const Options& o) {
@@ -142,7 +144,7 @@ int runPoints(const Options& o) {
 
   auto t = Clock::now();
   const std::vector<pbvo::Vec3d> queries = readQueries(o.queries);
-  const double parseSeconds = secondsSince(t);
+  const double readSeconds = secondsSince(t);
   t = Clock::now();
   auto points = std::make_shared<const pbvo::PointSet>(pbvo::loadPointSet(o.points, load));
   const double loadSeconds = secondsSince(t);
@@ -161,43 +163,46 @@ int runPoints(const Options& o) {
   }
   const double querySeconds = secondsSince(t);
 
-  writeRows(o, queries, o.gradient ? "x,y,z,V,dV/dx,dV/dy,dV/dz" : "x,y,z,V",
-            [&](std::size_t i, std::string& line) {
-              if (!o.gradient) return append(line, values[i]);
-              append(line, grads[i].value);
-              for (int a = 0; a < 3; ++a)
-                append(line, grads[i].gradient[a]);
-            });
+  const std::string header = o.gradient ? "x,y,z,V,dV/dx,dV/dy,dV/dz" : "x,y,z,V";
+  const double writeSeconds = writeRows(o, queries, header, [&](std::size_t i, std::string& line) {
+    if (!o.gradient) return append(line, values[i]);
+    append(line, grads[i].value);
+    for (int a = 0; a < 3; ++a)
+      append(line, grads[i].gradient[a]);
+  });
 
   if (!o.stats.empty()) {
     const pbvo::PointField::Counters c = field.batchCounters();
+    const pbvo::IndexStats is = index->stats();
     const pbvo::Box3d& d = points->domain();
     const double n = static_cast<double>(std::max<std::uint64_t>(c.queries, 1));
-    const nlohmann::json j = {
-        {"points",
-         {{"file", o.points},
-          {"count", points->size()},
-          {"domain", {{d.lo.x, d.lo.y, d.lo.z}, {d.hi.x, d.hi.y, d.hi.z}}},
-          {"radius_min", points->minRadius()},
-          {"radius_max", points->maxRadius()},
-          {"radius", load.radius.describe()},
-          {"value", load.value.describe()},
-          {"load_seconds", loadSeconds}}},
-        {"kernel", kernel.spec()},
-        {"blend", o.blend == "sum" ? "eq1" : "eq2:eta=" + pbvo::formatDouble(blend.eta())},
-        {"index", pbvo::tools::toJson(index->stats())},
-        {"queries",
-         {{"file", o.queries},
-          {"count", queries.size()},
-          {"parse_seconds", parseSeconds},
-          {"evaluate_seconds", querySeconds},
-          {"gradient", o.gradient},
-          {"candidates_tested", c.candidates},
-          {"influences", c.influences},
-          {"mean_candidates", static_cast<double>(c.candidates) / n},
-          {"mean_influences", static_cast<double>(c.influences) / n}}},
-        {"threads", threadCount(o)}};
-    pbvo::writeFileAtomically(o.stats, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+    pbvo::tools::writeStats(
+        o.stats, "pbvo-probe",
+        {{"inputs", {{"points", o.points}, {"queries", o.queries}}},
+         {"outputs", outputs(o, header)},
+         {"timings",
+          {{"queries_read_seconds", readSeconds},
+           {"load_seconds", loadSeconds},
+           {"index_build_seconds", is.buildSeconds},
+           {"evaluate_seconds", querySeconds},
+           {"write_seconds", writeSeconds}}},
+         {"work",
+          {{"queries", queries.size()},
+           {"candidates_tested", c.candidates},
+           {"kernel_evaluations", c.influences},
+           {"mean_candidates_per_query", static_cast<double>(c.candidates) / n},
+           {"mean_kernel_evaluations_per_query", static_cast<double>(c.influences) / n}}},
+         {"index", pbvo::tools::indexSection({{o.points, {}, is}})},
+         {"points",
+          {{"count", points->size()},
+           {"domain", {{d.lo.x, d.lo.y, d.lo.z}, {d.hi.x, d.hi.y, d.hi.z}}},
+           {"radius_min", points->minRadius()},
+           {"radius_max", points->maxRadius()},
+           {"radius", load.radius.describe()},
+           {"value", load.value.describe()}}},
+         {"field",
+          {{"kernel", kernel.spec()},
+           {"blend", o.blend == "sum" ? "eq1" : "eq2:eta=" + pbvo::formatDouble(blend.eta())}}}});
   }
   return 0;
 }
@@ -209,7 +214,7 @@ int runScene(const Options& o, const CLI::App& app) {
       throw pbvo::Error(std::string(opt) + " applies to --points; a scene sets it per object");
   auto t = Clock::now();
   const std::vector<pbvo::Vec3d> queries = readQueries(o.queries);
-  const double parseSeconds = secondsSince(t);
+  const double readSeconds = secondsSince(t);
   const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene);
   pbvo::tools::printWarnings("pbvo-probe", scene->stats().warnings, o.quiet);
 
@@ -226,31 +231,33 @@ int runScene(const Options& o, const CLI::App& app) {
                     });
   const double evaluateSeconds = secondsSince(t);
 
-  writeRows(o, queries, o.gradient ? "x,y,z,O,R,G,B,dO/dx,dO/dy,dO/dz" : "x,y,z,O,R,G,B",
-            [&](std::size_t i, std::string& line) {
-              const pbvo::VolumeSample& s = samples[i];
-              for (const double v : {s.opacity, s.color.r, s.color.g, s.color.b})
-                append(line, v);
-              if (o.gradient)
-                for (int a = 0; a < 3; ++a)
-                  append(line, s.gradient[a]);
-            });
+  const std::string header = o.gradient ? "x,y,z,O,R,G,B,dO/dx,dO/dy,dO/dz" : "x,y,z,O,R,G,B";
+  const double writeSeconds = writeRows(o, queries, header, [&](std::size_t i, std::string& line) {
+    const pbvo::VolumeSample& s = samples[i];
+    for (const double v : {s.opacity, s.color.r, s.color.g, s.color.b})
+      append(line, v);
+    if (o.gradient)
+      for (int a = 0; a < 3; ++a)
+        append(line, s.gradient[a]);
+  });
 
   if (!o.stats.empty()) {
     pbvo::SceneCounters total;
     for (const auto& c : contexts)
       total += c->counters();
-    const pbvo::Box3d b = scene->bounds();
-    nlohmann::json j = pbvo::tools::toJson(scene->stats());
-    j["scene"] = o.scene;
-    j["bounds"] = {{b.lo.x, b.lo.y, b.lo.z}, {b.hi.x, b.hi.y, b.hi.z}};
-    j["evaluation"] = pbvo::tools::toJson(total);
-    j["queries"] = {{"file", o.queries},
-                    {"count", queries.size()},
-                    {"parse_seconds", parseSeconds},
-                    {"evaluate_seconds", evaluateSeconds}};
-    j["threads"] = threadCount(o);
-    pbvo::writeFileAtomically(o.stats, [&](std::ostream& os) { os << j.dump(2) << "\n"; });
+    nlohmann::json timings = pbvo::tools::sceneTimings(scene->stats());
+    timings.update({{"queries_read_seconds", readSeconds},
+                    {"evaluate_seconds", evaluateSeconds},
+                    {"write_seconds", writeSeconds}});
+    nlohmann::json work = pbvo::tools::sceneWork(total);
+    work["queries"] = queries.size();
+    pbvo::tools::writeStats(o.stats, "pbvo-probe",
+                            {{"inputs", {{"scene", o.scene}, {"queries", o.queries}}},
+                             {"outputs", outputs(o, header)},
+                             {"timings", timings},
+                             {"work", work},
+                             {"index", pbvo::tools::indexSection(scene->stats().indexes)},
+                             {"scene", pbvo::tools::sceneSection(*scene)}});
   }
   return 0;
 }
@@ -296,22 +303,13 @@ int main(int argc, char** argv) {
                  "point-index-grid[:voxel=V] | embree-bvh | kdtree[:ratio=2]")
       ->capture_default_str();
   app.add_flag("--gradient", o.gradient, "Add the analytic gradient columns");
-  app.add_option("--stats", o.stats, "Write statistics and timings as JSON");
-  app.add_option("--threads", o.threads, "Worker threads (default: all cores)");
+  pbvo::tools::addStatsOption(app, o.stats);
+  pbvo::tools::addThreadsOption(app, o.threads);
   app.add_flag("--quiet", o.quiet, "No warnings on stderr");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "pbvo-probe: error: " << e.what() << " (see --help)\n";
-    return 2;
-  }
-  return pbvo::tools::guardedMain("pbvo-probe", [&] {
+  return pbvo::tools::toolMain("pbvo-probe", app, argc, argv, [&] {
     if (o.points.empty() == o.scene.empty())
       throw pbvo::Error("give exactly one of --points FILE or --scene FILE");
-    std::optional<tbb::global_control> threads;
-    if (o.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, o.threads);
+    const pbvo::tools::ThreadLimit threads(o.threads);
     return o.scene.empty() ? runPoints(o) : runScene(o, app);
   });
 }

@@ -1,39 +1,16 @@
-#include "tool_support.hpp"
+#include "stats_json.hpp"
 
 #include <sys/resource.h>
 
-#include <iostream>
-#include <new>
-#include <sstream>
+#include <ostream>
 
-#include "pbvo/error.hpp"
+#include "pbvo/atomic_file.hpp"
+#include "pbvo/version.hpp"
+#include "tool_main.hpp"
 
 namespace pbvo::tools {
 
-int guardedMain(const char* tool, const std::function<int()>& body) {
-  auto report = [&](const std::string& what) {
-    std::istringstream lines(what);
-    std::string line;
-    while (std::getline(lines, line))
-      std::cerr << tool << ": error: " << line << "\n";
-  };
-  try {
-    return body();
-  } catch (const Error& e) {
-    report(e.what());
-  } catch (const std::bad_alloc&) {
-    report("out of memory");
-  } catch (const std::exception& e) {
-    report(e.what());
-  }
-  return 2;
-}
-
-void printWarnings(const char* tool, const std::vector<std::string>& warnings, bool quiet) {
-  if (quiet) return;
-  for (const std::string& w : warnings)
-    std::cerr << tool << ": warning: " << w << "\n";
-}
+namespace {
 
 std::size_t peakMemoryBytes() {
   rusage u{};
@@ -56,8 +33,22 @@ nlohmann::json toJson(const IndexStats& s) {
           {"stored_indices", s.storedIndices}};
 }
 
-nlohmann::json toJson(const SceneStats& s) {
-  nlohmann::json files = nlohmann::json::array(), indexes = nlohmann::json::array();
+}  // namespace
+
+nlohmann::json indexSection(const std::vector<SceneStats::Index>& built) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const SceneStats::Index& i : built) {
+    nlohmann::json j = toJson(i.stats);
+    j["file"] = i.file;
+    j["objects"] = i.objects;
+    list.push_back(j);
+  }
+  return {{"built", list}};
+}
+
+nlohmann::json sceneSection(const Scene& scene) {
+  const SceneStats& s = scene.stats();
+  nlohmann::json files = nlohmann::json::array();
   for (const auto& f : s.files)
     files.push_back({{"path", f.path},
                      {"kind", f.kind},
@@ -65,32 +56,39 @@ nlohmann::json toJson(const SceneStats& s) {
                      {"seconds", f.seconds},
                      {"bytes", f.bytes},
                      {"elements", f.elements}});
-  for (const auto& i : s.indexes) {
-    nlohmann::json j = toJson(i.stats);
-    j["file"] = i.file;
-    j["objects"] = i.objects;
-    indexes.push_back(j);
-  }
+  const Box3d b = scene.bounds();
   return {{"files_loaded", files},
-          {"indexes_built", indexes},
           {"reachable_objects", s.reachable},
           {"unreachable_objects_not_loaded", s.unreachable},
           {"terminal_instances", s.terminalInstances},
           {"warnings", s.warnings},
-          {"parse_seconds", s.parseSeconds},
+          {"bounds", {{b.lo.x, b.lo.y, b.lo.z}, {b.hi.x, b.hi.y, b.hi.z}}}};
+}
+
+nlohmann::json sceneTimings(const SceneStats& s) {
+  return {{"parse_seconds", s.parseSeconds},
           {"load_seconds", s.loadSeconds},
           {"index_build_seconds", s.indexSeconds}};
 }
 
-nlohmann::json toJson(const SceneCounters& c) {
-  return {{"samples", c.samples},
+nlohmann::json sceneWork(const SceneCounters& c) {
+  return {{"scene_evaluations", c.samples},
           {"node_visits", c.nodeVisits},
           {"box_skips", c.boxSkips},
-          {"terminal_evaluations", c.terminalEvaluations},
+          {"field_evaluations", c.terminalEvaluations},
           {"color_evaluations", c.colorEvaluations},
           {"point_queries", c.pointQueries},
           {"candidates_tested", c.candidates},
           {"kernel_evaluations", c.influences}};
+}
+
+void writeStats(const std::string& path, const char* tool, nlohmann::json sections) {
+  sections["tool"] = tool;
+  sections["version"] = PBVO_VERSION_STRING;
+  sections["threads"] = activeThreads();
+  sections["timings"]["total_seconds"] = secondsSinceStart();
+  sections["peak_memory_bytes"] = peakMemoryBytes();
+  writeFileAtomically(path, [&](std::ostream& os) { os << sections.dump(2) << "\n"; });
 }
 
 }  // namespace pbvo::tools
