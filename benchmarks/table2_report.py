@@ -1,11 +1,11 @@
-#!/usr/bin/env python3
-"""Formats the pbvo-probe --stats files of benchmarks/octree-table2 beside the paper's Table 2."""
+#!/usr/bin/python3
+"""Formats the pbvo-probe --stats files (docs/stats.md) of benchmarks/octree-table2 beside the
+paper's Table 2."""
 import json
-import os
-import platform
 import sys
 
 from chen2005 import PAPER_T2, PMAX
+from report_common import machine
 
 # Per cloud: preprocessing s, speedup, height, MB, [min, max] points per leaf of the paper's rows.
 PAPER = {w: dict(pre=[r[0] for r in rows], speedup=[r[2] for r in rows], height=[r[3] for r in rows],
@@ -18,38 +18,30 @@ TITLES = {"sphere": "10000 random points on a spherical surface (r = 0.1, unit s
 
 
 def main(out):
-    cpu = "unknown CPU"
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    print(f"Machine: {cpu}, {os.cpu_count()} cores, {platform.system()} {platform.release()}\n")
+    print(f"Machine: {machine()}\n")
     for w in ["sphere", "ball", "bunny"]:
         brute = json.load(open(f"{out}/{w}-brute.json"))
-        bq = brute["queries"]
-        tb = bq["evaluate_seconds"]
+        count, tb = brute["work"]["queries"], brute["timings"]["evaluate_seconds"]
         print(f"### {TITLES[w]}\n")
-        print(f"Brute force: {bq['count']} field evaluations in {tb:.3f} s "
-              f"({bq['mean_candidates']:.0f} candidates per query). Paper: cells are ours | paper.\n")
+        print(f"Brute force: {count} field evaluations in {tb:.3f} s "
+              f"({brute['work']['mean_candidates_per_query']:.0f} candidates per query). Paper: cells are ours | "
+              "paper.\n")
         print("| p_max | " + " | ".join(str(p) for p in PMAX) + " |")
         print("|---|" + "---|" * len(PMAX))
         rows = {k: [] for k in ["pre", "query", "speed_eval", "speed", "height", "mb", "leaf", "cand"]}
         for i, p in enumerate(PMAX):
             s = json.load(open(f"{out}/{w}-p{p}.json"))
-            ix, q = s["index"], s["queries"]
+            ix, evaluate = s["index"]["built"][0], s["timings"]["evaluate_seconds"]
             pp = PAPER[w]
             rows["pre"].append(f"{ix['build_seconds']:.3f} \\| {pp['pre'][i]}")
-            rows["query"].append(f"{q['evaluate_seconds']:.3f}")
-            rows["speed_eval"].append(f"{tb / q['evaluate_seconds']:.1f}")
-            rows["speed"].append(f"{tb / (ix['build_seconds'] + q['evaluate_seconds']):.1f} \\| {pp['speedup'][i]}")
+            rows["query"].append(f"{evaluate:.3f}")
+            rows["speed_eval"].append(f"{tb / evaluate:.1f}")
+            rows["speed"].append(f"{tb / (ix['build_seconds'] + evaluate):.1f} \\| {pp['speedup'][i]}")
             rows["height"].append(f"{ix['height']} \\| {pp['height'][i]}")
             rows["mb"].append(f"{ix['megabytes']:.3f} \\| {pp['mb'][i]}")
             rows["leaf"].append(f"[{ix['min_points_per_leaf']},{ix['max_points_per_leaf']}] \\| {pp['leaf'][i]}")
-            rows["cand"].append(f"{q['mean_candidates']:.1f}")
-        labels = {"pre": "preprocessing time (s)", "query": f"{bq['count']} evaluations (s)",
+            rows["cand"].append(f"{s['work']['mean_candidates_per_query']:.1f}")
+        labels = {"pre": "preprocessing time (s)", "query": f"{count} evaluations (s)",
                   "speed_eval": "speedup brute/eval (ours only)",
                   "speed": "speedup brute/(pre + eval)", "height": "actual octree height",
                   "mb": "octree space (MB)", "leaf": "[min, max] points per leaf", "cand": "mean candidates / query"}
