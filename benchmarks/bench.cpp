@@ -1,19 +1,8 @@
 // pbvo-bench: the measurements of the benchmark suite (benchmarks/run drives it and writes the
 // report). Every number is measured in this run; nothing is asserted.
 //
-// Sections (all in one JSON file):
-//   indexes  build time, memory, single-thread time per query on camera-ray samples, candidates
-//            vs true influencers, speedup over brute force, 1 -> 2 thread scaling
-//   renders  DVR and iso render times per structure, speedup over brute force at equal work
-//   table1   the rows of Chen 2005 Table 1 (brute force against the octree on the random clouds)
-//   table2   the rows of Chen 2005 Table 2 (octree, h_max = 7, the paper's rule)
-//   error    error against run time of the approximate options on the bunny
-//   stiff    a jump in the transfer function (a stiff integrand): uniform steps against adaptive
-//            refinement, error against run time (closed-form and fine-step references)
-//   atlas    ParticleAtlas iterator results against brute force per search radius
-//   peers    field-value throughput of every structure and raw search throughput of nanoflann,
-//            the ParticleAtlas and brute force, plus the query set and our values for the VTK
-//            comparison (benchmarks/vtk_peer.py)
+// Its sections (kSections at the end of this file, listed by --help) each write their rows under
+// their name in one JSON file, bench.json, beside the workloads and the query set.
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/ParticleAtlas.h>
 #include <tbb/blocked_range.h>
@@ -695,18 +684,163 @@ json benchPeers(const Mode& m, const fs::path& dir, const Workload& w, double ra
   return rows;
 }
 
+// ------------------------------------------------------------------------ workloads
+// The peers' workload: one radius of influence for every point, and VTK's Gaussian kernel of
+// sharpness s, which equals Blinn's with beta = s^2 (benchmarks/vtk_peer.py).
+constexpr double kPeerRadius = 0.004, kPeerSharpness = 2.0,
+                 kPeerBeta = kPeerSharpness * kPeerSharpness;
+
+struct Workloads {
+  std::vector<Workload> table1;   // Table 1's clouds, sphere and ball per n
+  std::vector<Workload> scaling;  // balls of constant density, n = Mode::scaling
+  Workload bunny, skull, wild, peer;
+  const Workload& sphere() const { return table1[table1.size() - 2]; }  // the largest of each
+  const Workload& ball() const { return table1.back(); }
+};
+
+Workloads prepareWorkloads(const Mode& m, const std::string& data, const fs::path& work) {
+  Workloads w;
+  // Table 1's generators (seeded), r = 0.1 in the unit sphere as for Table 2.
+  for (const std::size_t n : m.table1 ? std::vector<std::size_t>{10, 100, 1000, 10000}
+                                      : std::vector<std::size_t>{1000, 10000}) {
+    w.table1.push_back(synthetic(work, "sphere-" + std::to_string(n),
+                                 withRadius(pbvo::randomPointsOnSphere(n, 1), 0.1),
+                                 "uniform on the unit sphere, r = 0.1"));
+    w.table1.push_back(synthetic(work, "ball-" + std::to_string(n),
+                                 withRadius(pbvo::randomPointsInBall(n, 2), 0.1),
+                                 "uniform in the unit ball, r = 0.1"));
+  }
+  pbvo::PointLoadOptions bo;
+  bo.radius =
+      pbvo::AttributeSource::property("confidence", pbvo::LinearMap::make(0, 1, 0.002, 0.006));
+  const std::string bunnyFile = (fs::path(data) / "stanford-bunny" / "bun_zipper.ply").string();
+  w.bunny = {"bunny", bunnyFile, "{from: confidence, map: [0, 1, 0.002, 0.006]}",
+             std::make_shared<const pbvo::PointSet>(pbvo::loadPointSet(bunnyFile, bo)),
+             "Stanford bunny, 35947 points, r from confidence in [0.002, 0.006]"};
+  const auto skullVolume =
+      pbvo::VolumeData::load((fs::path(data) / "cgal" / "images" / "skull_2.9.inr").string());
+  pbvo::ExtractOptions eo;
+  eo.iso = 40;
+  eo.isoPercent = true;
+  eo.epsilonPercent = 10;
+  eo.radius = 4;
+  const std::string skullFile = (work / "skull-extracted.vdb").string();
+  const pbvo::ExtractResult ex = pbvo::extractPoints(*skullVolume, eo);
+  pbvo::writePointSetVdb(skullFile, ex.points);
+  w.skull = {"skull-extracted", skullFile, "{from: pscale}",
+             std::make_shared<const pbvo::PointSet>(ex.points),
+             "skull_2.9.inr voxels in [40%, 50%] of the range, r = 4 voxels"};
+  pbvo::UniformRandom wr(12);
+  std::vector<Vec3d> wp(20000);
+  std::vector<double> wrad(wp.size());
+  for (std::size_t i = 0; i < wp.size(); ++i) {
+    wp[i] = {wr.next(), wr.next(), wr.next()};
+    wrad[i] = std::pow(10.0, -4 + 3 * wr.next());
+  }
+  w.wild = synthetic(
+      work, "wild-radii",
+      std::make_shared<const pbvo::PointSet>(wp, wrad, std::vector<double>(wp.size(), 1.0)),
+      "20000 points in the unit cube, radii log-uniform in [1e-4, 1e-1]");
+  for (const std::size_t n : m.scaling) {
+    // Constant density: the ball's radius grows as n^(1/3) (10^4 points per unit ball).
+    const double R = std::cbrt(static_cast<double>(n) / 1e4);
+    w.scaling.push_back(synthetic(work, "ball-scaled-" + std::to_string(n),
+                                  withRadius(pbvo::randomPointsInBall(n, 3, R), 0.1),
+                                  "uniform in a ball of radius (n/10^4)^(1/3), r = 0.1"));
+  }
+  // The peers' workload: a constant radius so that VTK's Gaussian kernel (one radius) computes
+  // the same field, and values varying over the bunny (v = 0.5 + 0.25 (sin 50x + cos 50y)) so
+  // that agreement means something.
+  std::vector<Vec3d> p = w.bunny.points->positions();
+  std::vector<double> v(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i)
+    v[i] = 0.5 + 0.25 * (std::sin(50 * p[i].x) + std::cos(50 * p[i].y));
+  w.peer = synthetic(
+      work, "bunny-r0.004",
+      std::make_shared<const pbvo::PointSet>(p, std::vector<double>(p.size(), kPeerRadius), v),
+      "bunny points, r = 0.004, v = 0.5 + 0.25 (sin 50x + cos 50y)");
+  return w;
+}
+
+// ------------------------------------------------------------------------ the section table
+struct Run {
+  const Mode& mode;
+  fs::path dir;  // the output folder
+  const Workloads& w;
+};
+
+struct Section {
+  const char* name;      // the key of its rows in bench.json
+  const char* measures;  // for --help
+  std::function<json(const Run&)> run;
+};
+
+const std::vector<Section> kSections = {
+    {"indexes",
+     "build time, memory, single-thread time per query on camera-ray samples, candidates vs true "
+     "influencers, speedup over brute force, 1 -> 2 thread scaling",
+     [](const Run& r) {
+       std::vector<Workload> all = r.w.table1;
+       all.insert(all.end(), {r.w.bunny, r.w.skull, r.w.wild});
+       all.insert(all.end(), r.w.scaling.begin(), r.w.scaling.end());
+       return benchIndexes(r.mode, all);
+     }},
+    {"renders", "DVR and iso render times per structure, speedup over brute force at equal work",
+     [](const Run& r) {
+       return benchRenders(r.mode, r.dir,
+                           r.mode.name == "quick" ? std::vector<Workload>{r.w.bunny}
+                                                  : std::vector<Workload>{r.w.bunny, r.w.sphere(),
+                                                                          r.w.ball(), r.w.skull});
+     }},
+    {"table1",
+     "the rows of Chen 2005 Table 1 (brute force against the octree on the random clouds)",
+     [](const Run& r) { return benchTable1(r.mode, r.dir, r.w.table1); }},
+    {"table2", "the rows of Chen 2005 Table 2 (octree, h_max = 7, the paper's rule)",
+     [](const Run& r) {
+       return benchTable2(r.mode, r.dir,
+                          r.mode.name == "quick"
+                              ? std::vector<Workload>{r.w.bunny}
+                              : std::vector<Workload>{r.w.sphere(), r.w.ball(), r.w.bunny});
+     }},
+    {"error", "error against run time of the approximate options on the bunny",
+     [](const Run& r) { return benchError(r.mode, r.dir, r.w.bunny); }},
+    {"stiff",
+     "a jump in the transfer function (a stiff integrand): uniform steps against adaptive "
+     "refinement, error against run time (closed-form and fine-step references)",
+     [](const Run& r) {
+       return benchStiff(r.mode, r.dir,
+                         *std::find_if(r.w.table1.begin(), r.w.table1.end(),
+                                       [](const Workload& w) { return w.name == "ball-1000"; }));
+     }},
+    {"atlas", "ParticleAtlas iterator results against brute force per search radius",
+     [](const Run& r) {
+       return benchAtlas(r.mode, {r.w.bunny, r.w.wild});
+     }},
+    {"peers",
+     "field-value throughput of every structure and raw search throughput of nanoflann, the "
+     "ParticleAtlas and brute force, plus the query set and our values for the VTK comparison "
+     "(benchmarks/vtk_peer.py)",
+     [](const Run& r) { return benchPeers(r.mode, r.dir, r.w.peer, kPeerRadius, kPeerBeta); }},
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string modeName = "standard", out = "results/bench", data = "data";
-  std::vector<std::string> sections = {"indexes", "renders", "table1", "table2",
-                                       "error",   "stiff",   "atlas",  "peers"};
+  std::vector<std::string> sections, names;
+  std::string help = "Sections (all by default; each writes its rows under its name):\n";
+  for (const Section& s : kSections) {
+    sections.push_back(s.name);
+    names.push_back(s.name);
+    help += "  " + std::string(s.name) + ": " + s.measures + "\n";
+  }
   CLI::App app{"pbvo-bench: the measurements of benchmarks/run (JSON)"};
   app.add_option("--mode", modeName, "quick | standard | full")
       ->check(CLI::IsMember({"quick", "standard", "full"}));
   app.add_option("--out", out, "Output folder");
   app.add_option("--data", data, "The project's data folder");
-  app.add_option("--sections", sections, "Sections to run");
+  app.add_option("--sections", sections, "Sections to run (below)")->check(CLI::IsMember(names));
+  app.footer(help);
   CLI11_PARSE(app, argc, argv);
   try {
     const Mode m = modeFor(modeName);
@@ -717,114 +851,27 @@ int main(int argc, char** argv) {
     json result = {{"mode", m.name}};
     const auto start = Clock::now();
     std::cerr << "pbvo-bench: preparing workloads\n";
-    // Table 1's generators (seeded), r = 0.1 in the unit sphere as for Table 2.
-    std::vector<Workload> table1;
-    for (const std::size_t n : m.table1 ? std::vector<std::size_t>{10, 100, 1000, 10000}
-                                        : std::vector<std::size_t>{1000, 10000}) {
-      table1.push_back(synthetic(work, "sphere-" + std::to_string(n),
-                                 withRadius(pbvo::randomPointsOnSphere(n, 1), 0.1),
-                                 "uniform on the unit sphere, r = 0.1"));
-      table1.push_back(synthetic(work, "ball-" + std::to_string(n),
-                                 withRadius(pbvo::randomPointsInBall(n, 2), 0.1),
-                                 "uniform in the unit ball, r = 0.1"));
-    }
-    pbvo::PointLoadOptions bo;
-    bo.radius =
-        pbvo::AttributeSource::property("confidence", pbvo::LinearMap::make(0, 1, 0.002, 0.006));
-    const std::string bunnyFile = (fs::path(data) / "stanford-bunny" / "bun_zipper.ply").string();
-    Workload bunny{"bunny", bunnyFile, "{from: confidence, map: [0, 1, 0.002, 0.006]}",
-                   std::make_shared<const pbvo::PointSet>(pbvo::loadPointSet(bunnyFile, bo)),
-                   "Stanford bunny, 35947 points, r from confidence in [0.002, 0.006]"};
-    const auto skullVolume =
-        pbvo::VolumeData::load((fs::path(data) / "cgal" / "images" / "skull_2.9.inr").string());
-    pbvo::ExtractOptions eo;
-    eo.iso = 40;
-    eo.isoPercent = true;
-    eo.epsilonPercent = 10;
-    eo.radius = 4;
-    const std::string skullFile = (work / "skull-extracted.vdb").string();
-    const pbvo::ExtractResult ex = pbvo::extractPoints(*skullVolume, eo);
-    pbvo::writePointSetVdb(skullFile, ex.points);
-    Workload skull{"skull-extracted", skullFile, "{from: pscale}",
-                   std::make_shared<const pbvo::PointSet>(ex.points),
-                   "skull_2.9.inr voxels in [40%, 50%] of the range, r = 4 voxels"};
-    pbvo::UniformRandom wr(12);
-    std::vector<Vec3d> wp(20000);
-    std::vector<double> wrad(wp.size());
-    for (std::size_t i = 0; i < wp.size(); ++i) {
-      wp[i] = {wr.next(), wr.next(), wr.next()};
-      wrad[i] = std::pow(10.0, -4 + 3 * wr.next());
-    }
-    Workload wild = synthetic(
-        work, "wild-radii",
-        std::make_shared<const pbvo::PointSet>(wp, wrad, std::vector<double>(wp.size(), 1.0)),
-        "20000 points in the unit cube, radii log-uniform in [1e-4, 1e-1]");
-    std::vector<Workload> scaling;
-    for (const std::size_t n : m.scaling) {
-      // Constant density: the ball's radius grows as n^(1/3) (10^4 points per unit ball).
-      const double R = std::cbrt(static_cast<double>(n) / 1e4);
-      scaling.push_back(synthetic(work, "ball-scaled-" + std::to_string(n),
-                                  withRadius(pbvo::randomPointsInBall(n, 3, R), 0.1),
-                                  "uniform in a ball of radius (n/10^4)^(1/3), r = 0.1"));
-    }
+    const Workloads w = prepareWorkloads(m, data, work);
     json workloadsJson = json::array();
-    for (const auto* list : {&table1, &scaling})
-      for (const Workload& w : *list)
-        workloadsJson.push_back({{"name", w.name}, {"points", w.points->size()}, {"note", w.note}});
-    for (const Workload* w : {&bunny, &skull, &wild})
+    for (const auto* list : {&w.table1, &w.scaling})
+      for (const Workload& x : *list)
+        workloadsJson.push_back({{"name", x.name}, {"points", x.points->size()}, {"note", x.note}});
+    for (const Workload* x : {&w.bunny, &w.skull, &w.wild})
       workloadsJson.push_back(
-          {{"name", w->name}, {"points", w->points->size()}, {"note", w->note}});
+          {{"name", x->name}, {"points", x->points->size()}, {"note", x->note}});
     result["workloads"] = workloadsJson;
     result["query_set"] =
         "lattice samples (step r_min / 2) of 64 x 64 orthographic rays along -z through the "
         "domain, "
         "subsampled evenly in ray order";
-    auto has = [&](const char* s) {
-      return std::find(sections.begin(), sections.end(), s) != sections.end();
-    };
-    if (has("indexes")) {
-      std::vector<Workload> all = table1;
-      all.push_back(bunny);
-      all.push_back(skull);
-      all.push_back(wild);
-      all.insert(all.end(), scaling.begin(), scaling.end());
-      result["indexes"] = benchIndexes(m, all);
-    }
-    Workload sphere = table1[table1.size() - 2], ball = table1.back();
-    if (has("renders"))
-      result["renders"] =
-          benchRenders(m, dir,
-                       m.name == "quick" ? std::vector<Workload>{bunny}
-                                         : std::vector<Workload>{bunny, sphere, ball, skull});
-    if (has("table1")) result["table1"] = benchTable1(m, dir, table1);
-    if (has("table2"))
-      result["table2"] =
-          benchTable2(m, dir,
-                      m.name == "quick" ? std::vector<Workload>{bunny}
-                                        : std::vector<Workload>{sphere, ball, bunny});
-    if (has("error")) result["error"] = benchError(m, dir, bunny);
-    if (has("stiff"))
-      result["stiff"] =
-          benchStiff(m, dir, *std::find_if(table1.begin(), table1.end(), [](const Workload& w) {
-                       return w.name == "ball-1000";
-                     }));
-    if (has("atlas")) result["atlas"] = benchAtlas(m, {bunny, wild});
-    if (has("peers")) {
-      // A constant radius so that VTK's Gaussian kernel (one radius) computes the same field, and
-      // values varying over the bunny (v = 0.5 + 0.25 (sin 50x + cos 50y)) so that agreement means
-      // something.
-      std::vector<Vec3d> p = bunny.points->positions();
-      std::vector<double> v(p.size());
-      for (std::size_t i = 0; i < p.size(); ++i)
-        v[i] = 0.5 + 0.25 * (std::sin(50 * p[i].x) + std::cos(50 * p[i].y));
-      Workload peer = synthetic(
-          work, "bunny-r0.004",
-          std::make_shared<const pbvo::PointSet>(p, std::vector<double>(p.size(), 0.004), v),
-          "bunny points, r = 0.004, v = 0.5 + 0.25 (sin 50x + cos 50y)");
-      result["peers"] = benchPeers(m, dir, peer, 0.004, 4.0);
-      result["peer_workload"] = {
-          {"file", peer.file}, {"radius", 0.004}, {"sharpness", 2.0}, {"beta", 4.0}};
-    }
+    result["peer_workload"] = {{"file", w.peer.file},
+                               {"radius", kPeerRadius},
+                               {"sharpness", kPeerSharpness},
+                               {"beta", kPeerBeta}};
+    const Run run{m, dir, w};
+    for (const Section& s : kSections)
+      if (std::find(sections.begin(), sections.end(), s.name) != sections.end())
+        result[s.name] = s.run(run);
     result["seconds"] = since(start);
     std::ofstream(dir / "bench.json") << result.dump(2) << "\n";
     std::cerr << "pbvo-bench: done in " << since(start) << " s -> " << (dir / "bench.json").string()
