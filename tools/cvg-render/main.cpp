@@ -43,7 +43,8 @@ int run(const Options& o) {
   if (o.tile) s.render.tileSize = *o.tile;
   if (o.refineThreshold) s.render.refineThreshold = *o.refineThreshold;
   if (o.refineFactor) s.render.refineFactor = *o.refineFactor;
-  if (!o.mode.empty()) s.render.mode = *pbvo::parseRenderMode(o.mode);  // CLI11 checked the name
+  if (!o.mode.empty())
+    s.render.mode = *pbvo::parseRenderMode(o.mode);  // CLI11 checked the name
   if (!s.camera.given && !o.quiet)
     std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
   s.skip = !o.noSkip;
@@ -67,7 +68,8 @@ int run(const Options& o) {
   const double writeSeconds = secondsSince(writeStart);
   if (!o.quiet)
     std::cerr << "cvg-render: " << o.out << ": " << s.camera.width << "x" << s.camera.height << ", "
-              << pbvo::toString(s.render.mode) << ", step " << pbvo::formatDouble(rs.step)
+              << pbvo::toString(s.render.mode) << ", step "
+              << pbvo::formatDouble(rs.step)
               << (rs.stepFromScene ? "" : " (from the smallest feature)") << ", " << rs.seconds
               << " s\n";
 
