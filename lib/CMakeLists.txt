@@ -2,6 +2,7 @@ configure_file(include/pbvo/version.hpp.in "${CMAKE_CURRENT_BINARY_DIR}/include/
 
 add_library(pbvo SHARED
   src/core/atomic_file.cpp
+  src/core/closest.cpp
   src/core/coordinates.cpp
   src/core/error.cpp
   src/core/format.cpp

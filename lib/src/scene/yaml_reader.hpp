@@ -9,13 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "core/closest.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/math.hpp"
 
 namespace pbvo::detail {
-
-/// The candidate closest to `word` by edit distance if it is a near miss (distance <= 2), else "".
-std::string closest(const std::string& word, const std::vector<std::string>& candidates);
 
 class YamlReader {
  public:
