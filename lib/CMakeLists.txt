@@ -11,11 +11,17 @@ add_library(pbvo SHARED
   src/core/spec.cpp
   src/core/transfer.cpp
   src/core/transform.cpp
-  src/index/index_embree.cpp
-  src/index/index_kdtree.cpp
-  src/index/index_openvdb.cpp
+  src/index/auto_rule.cpp
+  src/index/brute_force.cpp
+  src/index/embree_bvh.cpp
+  src/index/index_registry.cpp
+  src/index/index_spec.cpp
   src/index/influence.cpp
+  src/index/kdtree.cpp
   src/index/octree.cpp
+  src/index/particle_atlas.cpp
+  src/index/point_index_grid.cpp
+  src/index/vdb_grid.cpp
   src/points/blend.cpp
   src/points/kernel.cpp
   src/points/point_field.cpp

@@ -72,19 +72,37 @@ struct IndexStats {
 };
 
 /// @brief The interface of every acceleration structure (see the file comment).
+///
+/// query() is the one frame around every structure's search: it clears the result, counts the
+/// query, answers non-finite positions (which no ball holds) with nothing, lets the structure
+/// gather the candidates that pass test(), and puts the result in ascending index order when the
+/// structure declared that it gathers out of order.
 class InfluenceIndex {
  public:
   virtual ~InfluenceIndex() = default;
 
-  /// Replaces ctx.result with the points influencing q, in ascending index order.
-  virtual void query(const Vec3d& q, QueryContext& ctx) const = 0;
+  /// @brief Replaces ctx.result with the points influencing q, in ascending index order.
+  void query(const Vec3d& q, QueryContext& ctx) const {
+    ctx.result.clear();
+    ++ctx.queries;
+    if (!isFinite(q)) return;
+    gather(q, ctx);
+    if (gathered_ != Gathered::inIndexOrder) putInIndexOrder(ctx);
+  }
+  /// @brief Build statistics (name, parameters, time, memory, shape).
   virtual IndexStats stats() const = 0;
 
+  /// @brief The indexed point set.
   const PointSet& points() const { return *points_; }
+  /// @brief The indexed point set, shared.
   const std::shared_ptr<const PointSet>& pointsPtr() const { return points_; }
 
  protected:
-  explicit InfluenceIndex(std::shared_ptr<const PointSet> points);
+  /// How a structure's gather leaves ctx.result: query() sorts (and removes repeats) only when
+  /// needed.
+  enum class Gathered { inIndexOrder, outOfOrder, outOfOrderWithRepeats };
+
+  InfluenceIndex(std::shared_ptr<const PointSet> points, Gathered gathered);
 
   /// Appends i to ctx.result if it influences q: the one predicate all structures share.
   void test(const Vec3d& q, std::uint32_t i, QueryContext& ctx) const {
@@ -92,8 +110,22 @@ class InfluenceIndex {
     const double d2 = distance2(q, positions_[i]);
     if (d2 < r * r) ctx.result.push_back(Influence{i, std::sqrt(d2) / r});
   }
-  /// Puts ctx.result in ascending index order (for structures that find points out of order).
-  static void sortResult(QueryContext& ctx);
+  /// Counts and tests every point index an iterator yields (OpenVDB's protocol:
+  /// `for (; it; ++it) *it`).
+  template <class Iterator>
+  void testEach(const Vec3d& q, Iterator& it, QueryContext& ctx) const {
+    for (; it; ++it) {
+      ++ctx.candidates;
+      test(q, static_cast<std::uint32_t>(*it), ctx);
+    }
+  }
+  /// Counts and tests `count` point indices stored at `items`.
+  void testEach(const Vec3d& q, const std::uint32_t* items, std::uint64_t count,
+                QueryContext& ctx) const {
+    ctx.candidates += count;
+    for (std::uint64_t k = 0; k < count; ++k)
+      test(q, items[k], ctx);
+  }
   /// The context's scratch for this index, created by `make` on first use in this context.
   template <class T, class Make>
   T& scratch(QueryContext& ctx, const Make& make) const {
@@ -107,17 +139,27 @@ class InfluenceIndex {
   std::shared_ptr<const PointSet> points_;
   const Vec3d* positions_;
   const double* radii_;
+
+ private:
+  /// The structure's search: appends to ctx.result (empty; q finite) every point influencing q,
+  /// each through test(), in the order the constructor declared.
+  virtual void gather(const Vec3d& q, QueryContext& ctx) const = 0;
+  void putInIndexOrder(QueryContext& ctx) const;
+
+  Gathered gathered_;
 };
 
 /// @brief Tests every point: O(n) per query, no memory, the reference for all other structures.
 class BruteForceIndex final : public InfluenceIndex {
  public:
   explicit BruteForceIndex(std::shared_ptr<const PointSet> points);
-  void query(const Vec3d& q, QueryContext& ctx) const override;
   IndexStats stats() const override;
+
+ private:
+  void gather(const Vec3d& q, QueryContext& ctx) const override;
 };
 
-/// @brief Limits of the `auto` rule's choice of the VDB influence grid (see makeIndex).
+/// @brief Limits of the `auto` rule's choice of the VDB influence grid (see autoIndexName).
 inline constexpr std::size_t kAutoGridMinPoints = 4096;
 inline constexpr std::size_t kAutoGridMaxPoints = 500000;
 inline constexpr double kAutoGridMaxRadiusRatio = 16;
@@ -127,26 +169,41 @@ inline constexpr double kAutoGridMaxRadiusRatio = 16;
 /// `octree`. The one rule: makeIndex, the scene loader and pbvo-probe all resolve `auto` here.
 std::string_view autoIndexName(const PointSet& points);
 
-/// @brief Builds an index from a spec string:
-/// - `auto`: `vdb-grid` for kAutoGridMinPoints to kAutoGridMaxPoints points whose radii span at
-///   most a factor kAutoGridMaxRadiusRatio, else `octree` (the rule the benchmark suite
-///   justifies: the cheaper of the two for a build plus 10^6 queries on its workloads);
-/// - `brute`;
-/// - `octree[:hmax=7,pmax=10,cache=on,prune=on,memory=4G]` (octree.hpp);
-/// - `vdb-grid[:voxel=V,memory=4G]`: a sparse OpenVDB tree whose voxels (edge V, default the
-///   mean radius) list the points whose ball touches them — the OpenVDB counterpart of the octree;
-/// - `particle-atlas[:mode=levels|iterator,search=0]`: OpenVDB's tools::ParticleAtlas; `levels`
-///   searches each level's PointIndexGrid within the level's largest radius, `iterator` uses the
-///   atlas iterator (which adds each particle's radius) with query radius search × the largest
-///   radius; both then filter exactly;
-/// - `point-index-grid[:voxel=V]`: OpenVDB's tools::PointIndexGrid (voxel default: the largest
-///   radius), searched within the largest radius, then filtered exactly;
-/// - `embree-bvh`: an Embree BVH over the balls' boxes queried with rtcPointQuery;
-/// - `kdtree[:ratio=2]`: nanoflann k-d trees, one per class of radii within a factor `ratio`,
-///   each searched within its class's largest radius, then filtered exactly.
-/// Every structure returns exactly the brute-force result (the shared predicate, ascending
-/// indices).
-/// @throws Error on an unknown name or parameter, or when construction exceeds a resource limit.
+namespace detail {
+class IndexSpec;
+}
+
+/// @brief One parameter of a registered structure's spec (`name:key=value,...`).
+struct IndexParameter {
+  std::string name;
+  std::string
+      defaultValue;  ///< as written in a spec; a symbol (r_mean, r_max) that `meaning` explains
+  std::string meaning;
+};
+
+/// @brief One entry of the index registry: what makeIndex, the tools' help, the docs, the tests
+/// and the benchmarks know about a structure.
+struct IndexType {
+  std::string name;
+  std::string synopsis;
+  std::vector<IndexParameter> parameters;
+  /// Builds the structure from its parsed spec; called by makeIndex (the parser is private).
+  std::unique_ptr<InfluenceIndex> (*factory)(std::shared_ptr<const PointSet> points,
+                                             detail::IndexSpec& spec);
+
+  /// @brief The spec with every parameter at its default, e.g. `kdtree[:ratio=2]`.
+  std::string usage() const;
+};
+
+/// @brief The registry: every structure makeIndex builds, `auto` first, then brute force (the
+/// reference), then the accelerated structures.
+const std::vector<IndexType>& indexTypes();
+
+/// @brief Builds the registered structure a spec `name[:key=value,...]` names (see indexTypes()
+/// for the names, parameters and defaults; octree.hpp for the octree). Every structure returns
+/// exactly the brute-force result (the shared predicate, ascending indices).
+/// @throws Error on an unknown name (listing the registry's names) or parameter, or when
+/// construction exceeds a resource limit.
 std::unique_ptr<InfluenceIndex> makeIndex(std::shared_ptr<const PointSet> points,
                                           std::string_view spec);
 

@@ -58,7 +58,6 @@ class Octree final : public InfluenceIndex {
   /// Builds the tree. @throws Error on invalid parameters or when memoryLimit would be exceeded.
   Octree(std::shared_ptr<const PointSet> points, const OctreeParams& params = {});
 
-  void query(const Vec3d& q, QueryContext& ctx) const override;
   IndexStats stats() const override;
   const OctreeParams& params() const { return params_; }
   /// The root box: the data domain rounded outwards by one ulp.
@@ -69,6 +68,8 @@ class Octree final : public InfluenceIndex {
       const std::function<void(const Box3d&, int, std::span<const std::uint32_t>)>& f) const;
 
  private:
+  void gather(const Vec3d& q, QueryContext& ctx) const override;
+
   struct Node {
     std::uint64_t offset = 0;  ///< leaf: (block << 32) | position of its first index in the block
     std::uint32_t count = 0;   ///< leaf: number of indices

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <limits>
 
+#include "index/build_timer.hpp"
+#include "index/index_spec.hpp"
+#include "index/index_types.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
 
@@ -111,9 +113,9 @@ struct Octree::Builder {
 };
 
 Octree::Octree(std::shared_ptr<const PointSet> points, const OctreeParams& params)
-    : InfluenceIndex(std::move(points)), params_(params) {
+    : InfluenceIndex(std::move(points), Gathered::inIndexOrder), params_(params) {
   params_.validate();
-  const auto start = std::chrono::steady_clock::now();
+  const detail::BuildTimer timer;
   const Box3d& d = points_->domain();
   constexpr double inf = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {
@@ -150,14 +152,11 @@ Octree::Octree(std::shared_ptr<const PointSet> points, const OctreeParams& param
     stats_.maxPointsPerLeaf = std::max(stats_.maxPointsPerLeaf, items.size());
   });
   if (stats_.nonEmptyTerminalNodes == 0) stats_.minPointsPerLeaf = 0;
-  stats_.buildSeconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats_.buildSeconds = timer.seconds();
 }
 
-void Octree::query(const Vec3d& q, QueryContext& ctx) const {
-  ctx.result.clear();
-  ++ctx.queries;
-  if (!root_.contains(q)) return;  // outside the domain (or NaN): nothing can influence q
+void Octree::gather(const Vec3d& q, QueryContext& ctx) const {
+  if (!root_.contains(q)) return;  // outside the domain: nothing can influence q
   QueryContext::Cursor& cur = ctx.cursor;
   const bool cached = params_.lastLeafCache && cur.owner == this && cur.box.contains(q);
   if (cached) {
@@ -177,10 +176,7 @@ void Octree::query(const Vec3d& q, QueryContext& ctx) const {
     cur.box = box;
   }
   const Node& leaf = nodes_[cur.node];
-  const std::uint32_t* items = leafItems(leaf);
-  ctx.candidates += leaf.count;
-  for (std::uint32_t k = 0; k < leaf.count; ++k)
-    test(q, items[k], ctx);
+  testEach(q, leafItems(leaf), leaf.count, ctx);
 }
 
 IndexStats Octree::stats() const {
@@ -208,6 +204,41 @@ void Octree::forEachLeaf(
       stack.push_back(
           {n.child + static_cast<std::uint64_t>(c), octreeChildBox(it.box, c), it.depth + 1});
   }
+}
+
+IndexType detail::octreeIndexType() {
+  const OctreeParams d;
+  return {
+      "octree",
+      "the octree of Chen 2005 section 5.2 (octree.hpp): a query tests the points of the "
+      "terminal node holding it",
+      {{"hmax", std::to_string(d.maxDepth), "h_max, the deepest level: an integer in [0, 20]"},
+       {"pmax", std::to_string(d.maxPoints),
+        "p_max: nodes with fewer points are terminal, an integer >= 1"},
+       {"cache", d.lastLeafCache ? "on" : "off",
+        "start from the previous query's terminal node (the last-octant cache)"},
+       {"prune", d.prune ? "on" : "off",
+        "keep a node terminal when splitting cannot separate its points (off: the paper's rule)"},
+       {"memory", std::to_string(d.memoryLimit >> 30) + "G",
+        "bytes for nodes and stored indices (suffix K, M or G)"}},
+      [](std::shared_ptr<const PointSet> points,
+         IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+        OctreeParams p;
+        const double hmax = spec.number("hmax", p.maxDepth);
+        const double pmax = spec.number("pmax", static_cast<double>(p.maxPoints));
+        if (hmax != std::floor(hmax) || hmax < 0 || hmax > 20)
+          throw Error("index '" + spec.text() + "': hmax must be an integer in [0, 20]");
+        if (pmax != std::floor(pmax) || pmax < 1 || pmax > 4e9)
+          throw Error("index '" + spec.text() + "': pmax must be an integer >= 1");
+        p.maxDepth = static_cast<int>(hmax);
+        p.maxPoints = static_cast<std::size_t>(pmax);
+        p.lastLeafCache = spec.flag("cache", p.lastLeafCache);
+        p.prune = spec.flag("prune", p.prune);
+        p.memoryLimit =
+            static_cast<std::size_t>(spec.bytes("memory", static_cast<double>(p.memoryLimit)));
+        spec.finish();
+        return std::make_unique<Octree>(std::move(points), p);
+      }};
 }
 
 }  // namespace pbvo

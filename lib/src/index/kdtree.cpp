@@ -1,15 +1,15 @@
 // Influence index on nanoflann k-d trees: the points are split into classes of radii within a
 // factor `ratio`; each class's tree is searched within that class's largest radius and every
 // candidate passes the exact filter. Classes keep a few huge balls from inflating every search.
-#include <chrono>
 #include <cmath>
 #include <map>
 #include <nanoflann.hpp>
 
-#include "index/index_factories.hpp"
+#include "index/build_timer.hpp"
+#include "index/index_spec.hpp"
+#include "index/index_types.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
-#include "core/spec.hpp"
 
 namespace pbvo::detail {
 
@@ -34,8 +34,8 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<do
 class KdTreeIndex final : public InfluenceIndex {
  public:
   KdTreeIndex(std::shared_ptr<const PointSet> points, double ratio)
-      : InfluenceIndex(std::move(points)) {
-    const auto start = std::chrono::steady_clock::now();
+      : InfluenceIndex(std::move(points), Gathered::outOfOrder) {
+    const BuildTimer timer;
     std::map<int, std::vector<std::uint32_t>> byClass;
     const double rmin = points_->minRadius();
     for (std::uint32_t i = 0; i < points_->size(); ++i)
@@ -56,14 +56,12 @@ class KdTreeIndex final : public InfluenceIndex {
     stats_.name = "kdtree";
     stats_.parameters = "kdtree:ratio=" + formatDouble(ratio);
     stats_.nodes = classes_.size();
-    stats_.buildSeconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats_.buildSeconds = timer.seconds();
   }
+  IndexStats stats() const override { return stats_; }
 
-  void query(const Vec3d& q, QueryContext& ctx) const override {
-    ctx.result.clear();
-    ++ctx.queries;
-    if (!isFinite(q)) return;
+ private:
+  void gather(const Vec3d& q, QueryContext& ctx) const override {
     const double qp[3] = {q.x, q.y, q.z};
     for (const auto& c : classes_) {
       // Inflated so that nanoflann's own distance arithmetic never drops a ball the predicate
@@ -71,11 +69,8 @@ class KdTreeIndex final : public InfluenceIndex {
       Collect collect{this, &q, &ctx, &c->points, c->maxRadius * c->maxRadius * (1 + 1e-9)};
       c->tree->findNeighbors(collect, qp, nanoflann::SearchParams(32, 0, false));
     }
-    sortResult(ctx);
   }
-  IndexStats stats() const override { return stats_; }
 
- private:
   struct Class {
     ClassPoints points;
     double maxRadius = 0;
@@ -104,12 +99,19 @@ class KdTreeIndex final : public InfluenceIndex {
 
 }  // namespace
 
-std::unique_ptr<InfluenceIndex> makeKdTreeIndex(std::shared_ptr<const PointSet> points,
-                                                Spec& spec) {
-  const double ratio = spec.number("ratio", 2.0);
-  if (!(ratio > 1)) throw Error("index kdtree: ratio must be > 1, got " + formatDouble(ratio));
-  spec.finish("ratio");
-  return std::make_unique<KdTreeIndex>(std::move(points), ratio);
+IndexType kdTreeIndexType() {
+  return {"kdtree",
+          "nanoflann k-d trees, one per class of radii within a factor `ratio`, each searched "
+          "within its class's largest radius, then the exact filter",
+          {{"ratio", "2", "largest radius ratio within one class, > 1"}},
+          [](std::shared_ptr<const PointSet> points,
+             IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+            const double ratio = spec.number("ratio", 2.0);
+            if (!(ratio > 1))
+              throw Error("index kdtree: ratio must be > 1, got " + formatDouble(ratio));
+            spec.finish();
+            return std::make_unique<KdTreeIndex>(std::move(points), ratio);
+          }};
 }
 
 }  // namespace pbvo::detail

@@ -3,12 +3,12 @@
 #include <embree3/rtcore.h>
 
 #include <atomic>
-#include <chrono>
 #include <cmath>
 
-#include "index/index_factories.hpp"
+#include "index/build_timer.hpp"
+#include "index/index_spec.hpp"
+#include "index/index_types.hpp"
 #include "pbvo/error.hpp"
-#include "core/spec.hpp"
 
 namespace pbvo::detail {
 
@@ -16,8 +16,9 @@ namespace {
 
 class EmbreeIndex final : public InfluenceIndex {
  public:
-  explicit EmbreeIndex(std::shared_ptr<const PointSet> points) : InfluenceIndex(std::move(points)) {
-    const auto start = std::chrono::steady_clock::now();
+  explicit EmbreeIndex(std::shared_ptr<const PointSet> points)
+      : InfluenceIndex(std::move(points), Gathered::outOfOrder) {
+    const BuildTimer timer;
     device_ = rtcNewDevice(nullptr);
     if (!device_) throw Error("embree-bvh: cannot create an Embree device");
     // Embree has no memory query; its allocations are counted as they happen.
@@ -42,18 +43,17 @@ class EmbreeIndex final : public InfluenceIndex {
     stats_.name = "embree-bvh";
     stats_.parameters = "embree-bvh";
     stats_.bytes = static_cast<std::size_t>(std::max(0LL, bytes_.load()));
-    stats_.buildSeconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats_.buildSeconds = timer.seconds();
   }
   ~EmbreeIndex() override {
     rtcReleaseScene(scene_);
     rtcReleaseDevice(device_);
   }
 
-  void query(const Vec3d& q, QueryContext& ctx) const override {
-    ctx.result.clear();
-    ++ctx.queries;
-    if (!isFinite(q)) return;
+  IndexStats stats() const override { return stats_; }
+
+ private:
+  void gather(const Vec3d& q, QueryContext& ctx) const override {
     RTCPointQuery pq;
     pq.x = static_cast<float>(q.x);
     pq.y = static_cast<float>(q.y);
@@ -64,11 +64,7 @@ class EmbreeIndex final : public InfluenceIndex {
     rtcInitPointQueryContext(&pc);
     Visit visit{this, &q, &ctx};
     rtcPointQuery(scene_, &pq, &pc, visitBall, &visit);
-    sortResult(ctx);
   }
-  IndexStats stats() const override { return stats_; }
-
- private:
   struct Visit {
     const EmbreeIndex* self;
     const Vec3d* q;
@@ -107,10 +103,16 @@ class EmbreeIndex final : public InfluenceIndex {
 
 }  // namespace
 
-std::unique_ptr<InfluenceIndex> makeEmbreeIndex(std::shared_ptr<const PointSet> points,
-                                                Spec& spec) {
-  spec.finish("");
-  return std::make_unique<EmbreeIndex>(std::move(points));
+IndexType embreeBvhIndexType() {
+  return {"embree-bvh",
+          "an Embree BVH over the balls' bounding boxes, queried with rtcPointQuery, then the "
+          "exact filter",
+          {},
+          [](std::shared_ptr<const PointSet> points,
+             IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+            spec.finish();
+            return std::make_unique<EmbreeIndex>(std::move(points));
+          }};
 }
 
 }  // namespace pbvo::detail
