@@ -68,8 +68,14 @@ Mode modeFor(const std::string& m) {
       128};
 }
 
-const std::vector<std::string> kStructures = {
-    "brute", "octree", "vdb-grid", "particle-atlas", "point-index-grid", "embree-bvh", "kdtree"};
+// Every registered structure, brute force first (the speedups divide by its time); not `auto`,
+// which only stands for one of the others.
+const std::vector<std::string> kStructures = [] {
+  std::vector<std::string> names = {"brute"};
+  for (const pbvo::IndexType& t : pbvo::indexTypes())
+    if (t.name != "brute" && t.name != "auto") names.push_back(t.name);
+  return names;
+}();
 
 struct Workload {
   std::string name, file, radiusYaml;  // file as a scene would load it

@@ -2,9 +2,13 @@
 // of one influence query per structure on the bunny (camera-ray-like coherent queries).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "pbvo/pbvo.hpp"
 
@@ -76,13 +80,23 @@ BENCHMARK_CAPTURE(kernelValue, wendland, "wendland");
 BENCHMARK_CAPTURE(kernelValue, chen_table_4096, "chen:alpha1=1.2,alpha2=3,table=4096");
 BENCHMARK_CAPTURE(kernelSample, chen_1_2_3, "chen:alpha1=1.2,alpha2=3");
 BENCHMARK_CAPTURE(kernelSample, wyvill, "wyvill");
-BENCHMARK_CAPTURE(indexQuery, brute, "brute");
-BENCHMARK_CAPTURE(indexQuery, octree, "octree");
-BENCHMARK_CAPTURE(indexQuery, octree_nocache, "octree:cache=off");
-BENCHMARK_CAPTURE(indexQuery, vdb_grid, "vdb-grid");
-BENCHMARK_CAPTURE(indexQuery, particle_atlas, "particle-atlas");
-BENCHMARK_CAPTURE(indexQuery, point_index_grid, "point-index-grid");
-BENCHMARK_CAPTURE(indexQuery, embree_bvh, "embree-bvh");
-BENCHMARK_CAPTURE(indexQuery, kdtree, "kdtree");
 
-BENCHMARK_MAIN();
+// One indexQuery per registered structure (not `auto`, which stands for one of them), named as
+// the structure with '_' for '-', and the octree without its last-octant cache.
+int main(int argc, char** argv) {
+  std::vector<std::pair<std::string, std::string>> queries;
+  for (const pbvo::IndexType& t : pbvo::indexTypes()) {
+    if (t.name == "auto") continue;
+    std::string name = t.name;
+    std::replace(name.begin(), name.end(), '-', '_');
+    queries.emplace_back(name, t.name);
+    if (t.name == "octree") queries.emplace_back("octree_nocache", "octree:cache=off");
+  }
+  for (const auto& [name, spec] : queries)
+    benchmark::RegisterBenchmark(("indexQuery/" + name).c_str(), indexQuery, spec.c_str());
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include "pbvo/pbvo.hpp"
 #include "test_data.hpp"
@@ -16,17 +17,26 @@ namespace {
 namespace fs = std::filesystem;
 using pbvo::Vec3d;
 
-const std::vector<std::string> kStructures = {"octree",
-                                              "octree:hmax=7,pmax=10,cache=off,prune=off",
-                                              "vdb-grid",
-                                              "vdb-grid:voxel=0.5",
-                                              "particle-atlas",
-                                              "particle-atlas:mode=iterator",
-                                              "particle-atlas:mode=iterator,search=1",
-                                              "point-index-grid",
-                                              "embree-bvh",
-                                              "kdtree",
-                                              "kdtree:ratio=1.5"};
+// Every registered structure (`auto` included), so that registering one puts it under the gate.
+std::vector<std::string> registeredNames() {
+  std::vector<std::string> names;
+  for (const pbvo::IndexType& t : pbvo::indexTypes())
+    names.push_back(t.name);
+  return names;
+}
+
+// The structures compared with brute force: every registered one but the reference itself, and
+// parameterised variants.
+std::vector<std::string> structuresUnderTest() {
+  std::vector<std::string> specs;
+  for (const std::string& name : registeredNames())
+    if (name != "brute") specs.push_back(name);
+  for (const char* variant : {"octree:hmax=7,pmax=10,cache=off,prune=off", "vdb-grid:voxel=0.5",
+                              "particle-atlas:mode=iterator",
+                              "particle-atlas:mode=iterator,search=1", "kdtree:ratio=1.5"})
+    specs.push_back(variant);
+  return specs;
+}
 
 struct Workload {
   std::string name;
@@ -110,7 +120,7 @@ TEST(Indexes, EveryStructureReturnsTheBruteForceSet) {
       nonEmpty += !ctx.result.empty();
     }
     EXPECT_GT(nonEmpty, q.size() / 3) << w.name;
-    for (const std::string& spec : kStructures) {
+    for (const std::string& spec : structuresUnderTest()) {
       if (spec == "vdb-grid:voxel=0.5" && w.name != "wild-radii" && w.name.rfind("sphere", 0) != 0)
         continue;
       // A positive iterator radius makes the fine levels enumerate huge voxel regions when radii
@@ -160,9 +170,10 @@ TEST(Indexes, RendersAreBitIdenticalToBruteForce) {
   for (const auto& [mode, extra] : std::vector<std::pair<std::string, std::string>>{
            {"dvr", "opacity: [[0, 0], [1, 0.4]]"}, {"iso", "color: [1, 0.8, 0.6]"}}) {
     pbvo::Image reference;
-    for (const std::string& spec :
-         std::vector<std::string>{"brute", "octree", "vdb-grid", "particle-atlas",
-                                  "point-index-grid", "embree-bvh", "kdtree"}) {
+    std::vector<std::string> specs = {"brute"};  // the reference first
+    for (const std::string& name : registeredNames())
+      if (name != "brute") specs.push_back(name);
+    for (const std::string& spec : specs) {
       const std::string yaml =
           "objects:\n  b: {type: points, file: bunny-19.ply, index: \"" + spec + "\", " + extra +
           "}\nscene: b\ncamera: {eye: [-0.017, 0.11, 0.4], at: [-0.017, 0.11, 0], fov: 28, width: "
@@ -195,11 +206,77 @@ TEST(Indexes, ParametersAreValidated) {
   for (const char* bad : {"vdb-grid:voxel=0", "vdb-grid:size=3", "particle-atlas:search=-1",
                           "point-index-grid:voxel=abc", "kdtree:ratio=1", "embree-bvh:x=1"})
     EXPECT_THROW(pbvo::makeIndex(ps, bad), pbvo::Error) << bad;
-  for (const std::string& s : kStructures) {
+  for (const std::string& s : structuresUnderTest()) {
     const pbvo::IndexStats st = pbvo::makeIndex(ps, s)->stats();
     EXPECT_FALSE(st.name.empty());
     EXPECT_GE(st.buildSeconds, 0.0);
   }
+}
+
+// Each registered parameter is read by its factory (a malformed value is its error, not "unknown
+// parameter"), and the registered defaults are the ones the factory uses: the spec written out
+// with every default builds the same structure as the bare name.
+TEST(Indexes, RegistryParametersAreTheFactoriesParameters) {
+  const auto ps = cloud({{0, 0, 0}, {1, 1, 1}}, 0.5);
+  // The symbolic defaults, as their meanings define them (both radii are 0.5).
+  const std::map<std::string, std::string> symbols = {{"r_mean", "0.5"}, {"r_max", "0.5"}};
+  for (const pbvo::IndexType& t : pbvo::indexTypes()) {
+    SCOPED_TRACE(t.name);
+    EXPECT_FALSE(t.synopsis.empty());
+    std::string withDefaults = t.name;
+    for (const pbvo::IndexParameter& p : t.parameters) {
+      EXPECT_FALSE(p.meaning.empty()) << p.name;
+      try {
+        pbvo::makeIndex(ps, t.name + ":" + p.name + "=@");
+        ADD_FAILURE() << p.name << "=@ accepted";
+      } catch (const pbvo::Error& e) {
+        EXPECT_EQ(std::string(e.what()).find("unknown parameter"), std::string::npos) << e.what();
+      }
+      const auto symbol = symbols.find(p.defaultValue);
+      withDefaults += (withDefaults == t.name ? ":" : ",") + p.name + "=" +
+                      (symbol == symbols.end() ? p.defaultValue : symbol->second);
+    }
+    EXPECT_EQ(pbvo::makeIndex(ps, withDefaults)->stats().parameters,
+              pbvo::makeIndex(ps, t.name)->stats().parameters)
+        << withDefaults;
+  }
+  EXPECT_EQ(pbvo::indexTypes().front().name, "auto");
+}
+
+TEST(Indexes, UnknownNamesListTheRegistry) {
+  const auto ps = cloud({{0, 0, 0}}, 1);
+  for (const auto& [spec, suggestion] :
+       std::vector<std::pair<std::string, std::string>>{{"octre", "octree"},
+                                                        {"kd-tree:ratio=2", "kdtree"},
+                                                        {"vdbgrid", "vdb-grid"},
+                                                        {"quadtree", ""}}) {
+    try {
+      pbvo::makeIndex(ps, spec);
+      ADD_FAILURE() << spec << " accepted";
+    } catch (const pbvo::Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("index '" + spec + "': unknown structure"), std::string::npos) << m;
+      for (const std::string& name : registeredNames())
+        EXPECT_NE(m.find(name), std::string::npos) << name << " missing in: " << m;
+      if (suggestion.empty())
+        EXPECT_EQ(m.find("did you mean"), std::string::npos) << m;
+      else
+        EXPECT_NE(m.find("did you mean '" + suggestion + "'?"), std::string::npos) << m;
+    }
+  }
+}
+
+// docs/scene-format.md's `index` row is written by hand: it must show every registered structure
+// with its parameters and defaults, and the `auto` rule as the registry states it.
+TEST(Indexes, SceneFormatDocumentsEveryRegisteredStructure) {
+  std::ifstream is(fs::path(PBVO_SOURCE_DIR) / "docs" / "scene-format.md");
+  std::string line, row;
+  while (std::getline(is, line))
+    if (line.rfind("| `index` |", 0) == 0) row = line;
+  ASSERT_FALSE(row.empty()) << "no `index` row in docs/scene-format.md";
+  for (const pbvo::IndexType& t : pbvo::indexTypes())
+    EXPECT_NE(row.find("`" + t.usage() + "`"), std::string::npos) << t.usage();
+  EXPECT_NE(row.find(pbvo::indexTypes().front().synopsis), std::string::npos);
 }
 
 TEST(Indexes, AutoFollowsTheMeasuredRule) {

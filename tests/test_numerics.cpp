@@ -148,8 +148,9 @@ std::shared_ptr<const pbvo::PointSet> cloud(std::vector<Vec3d> p, std::vector<do
 void expectStructuresExact(const std::shared_ptr<const pbvo::PointSet>& ps,
                            const std::vector<Vec3d>& queries, const std::string& what) {
   const pbvo::BruteForceIndex brute(ps);
-  for (const char* spec : {"auto", "octree", "vdb-grid", "particle-atlas", "point-index-grid",
-                           "embree-bvh", "kdtree"}) {
+  for (const pbvo::IndexType& type : pbvo::indexTypes()) {
+    if (type.name == "brute") continue;  // the reference
+    const std::string& spec = type.name;
     std::unique_ptr<pbvo::InfluenceIndex> index;
     try {
       index = pbvo::makeIndex(ps, spec);

@@ -290,11 +290,10 @@ int main(int argc, char** argv) {
   app.add_option("--value-map", o.valueMap, "IN_LO,IN_HI,OUT_LO,OUT_HI linear map of the property");
   app.add_option("--eta", o.eta, "eta of Eq. (2), in [0, 1] (default 1)");
   app.add_option("--blend", o.blend, "eq2 (Eq. 2, default) or sum (Eq. 1)")->capture_default_str();
-  app.add_option("--index", o.index,
-                 "auto | brute | octree[:hmax=7,pmax=10,cache=on,prune=on,memory=4G] | "
-                 "vdb-grid[:voxel=V,memory=4G] | particle-atlas[:mode=levels|iterator,search=0] | "
-                 "point-index-grid[:voxel=V] | embree-bvh | kdtree[:ratio=2]")
-      ->capture_default_str();
+  std::string indexHelp;  // the registry's structures with their defaults
+  for (const pbvo::IndexType& t : pbvo::indexTypes())
+    indexHelp += (indexHelp.empty() ? "" : " | ") + t.usage();
+  app.add_option("--index", o.index, indexHelp)->capture_default_str();
   app.add_flag("--gradient", o.gradient, "Add the analytic gradient columns");
   app.add_option("--stats", o.stats, "Write statistics and timings as JSON");
   app.add_option("--threads", o.threads, "Worker threads (default: all cores)");
