@@ -5,6 +5,7 @@ add_executable(pbvo_tests
   test_cvg.cpp
   test_extract.cpp
   test_hostile.cpp
+  test_index_auto.cpp
   test_indexes.cpp
   test_kernels.cpp
   test_numerics.cpp
