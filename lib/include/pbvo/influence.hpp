@@ -176,8 +176,8 @@ class IndexSpec;
 /// @brief One parameter of a registered structure's spec (`name:key=value,...`).
 struct IndexParameter {
   std::string name;
-  std::string
-      defaultValue;  ///< as written in a spec; a symbol (r_mean, r_max) that `meaning` explains
+  /// As written in a spec, or a symbol (r_mean, r_max) that `meaning` defines.
+  std::string defaultValue;
   std::string meaning;
 };
 
