@@ -94,7 +94,9 @@ TEST_P(AutoIndex, SceneLoaderAndProbeChooseTheSameStructure) {
   std::stringstream probeErr;
   probeErr << std::ifstream(err).rdbuf();
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << cmd << "\n" << probeErr.str();
-  const std::string fromProbe = nlohmann::json::parse(std::ifstream(stats))["index"]["name"];
+  const auto probeStats = nlohmann::json::parse(std::ifstream(stats));
+  ASSERT_EQ(probeStats["index"]["built"].size(), 1u);
+  const std::string fromProbe = probeStats["index"]["built"][0]["name"];
 
   EXPECT_EQ(fromScene, expected);
   EXPECT_EQ(fromProbe, expected);
