@@ -29,9 +29,14 @@ add_library(pbvo SHARED
   src/scene/term.cpp
   src/scene/yaml_reader.cpp
   src/volume/extract.cpp
+  src/volume/inr_reader.cpp
+  src/volume/nifti_reader.cpp
   src/volume/procedural.cpp
+  src/volume/raw_reader.cpp
+  src/volume/reader_support.cpp
+  src/volume/vdb_reader.cpp
   src/volume/volume.cpp
-  src/volume/volume_readers.cpp
+  src/volume/volume_formats.cpp
 )
 add_library(pbvo::pbvo ALIAS pbvo)
 target_include_directories(pbvo PUBLIC

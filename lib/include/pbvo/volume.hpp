@@ -1,5 +1,5 @@
 /// @file volume.hpp
-/// @brief Volume datasets in sparse OpenVDB FloatGrids, loaded from .vdb, NIfTI, INR and raw files.
+/// @brief Volume datasets in sparse OpenVDB FloatGrids, loaded from the registered file formats.
 ///
 /// A VolumeData is a scalar dataset in an OpenVDB FloatGrid (background 0; voxels equal to 0 are
 /// inactive, so empty space costs nothing), sampled trilinearly with openvdb::tools::BoxSampler.
@@ -8,13 +8,8 @@
 /// k); a .vdb grid spans its active voxels' bounding box. Orientation matrices of the files (NIfTI
 /// qform/sform) are not applied: place the data with the scene's bbox/transform instead.
 ///
-/// Formats (by extension unless a raw layout is given):
-/// - `.vdb`: the named FloatGrid (or the first FloatGrid); voxel size from its transform.
-/// - `.nii`, `.nii.gz`: NIfTI-1/2 via the nifti2 library; the first 3D volume; scl_slope/scl_inter
-///   applied; voxel size from pixdim.
-/// - `.inr`, `.inr.gz`: INRIMAGE-4 (as in CGAL's data); unsigned/signed fixed 8/16/32 bits and
-///   float 32/64, little- or big-endian per CPU=; voxel size from VX/VY/VZ.
-/// - raw: dims, voxel type, endianness and header offset from RawLayout.
+/// Formats: the registry listed by volumeFormats() (one row per format: name, file-name endings,
+/// synopsis); VolumeData::load picks a format by the file's ending, or raw with a RawLayout.
 /// Headers are checked before any allocation: dimensions must be positive and their product
 /// within VolumeLoadOptions::maxVoxels, and the file must be large enough for the data.
 ///
@@ -48,6 +43,21 @@ struct RawLayout {
   bool bigEndian = false;
   std::uint64_t offset = 0;  ///< bytes to skip before the voxel data
 };
+
+/// @brief A file format that VolumeData::load reads: one row of the volume format registry.
+struct VolumeFormat {
+  std::string name;  ///< VolumeData::format() of the volumes it reads: "inr", "nifti", ...
+  /// Lower-case file-name endings (".nii.gz"), matched ignoring case; none for raw, which reads
+  /// any file name with a RawLayout.
+  std::vector<std::string> endings;
+  std::string synopsis;  ///< what it reads, one line (help texts, docs/scene-format.md)
+};
+
+/// @brief The registered volume formats, in the order their endings are matched and listed.
+const std::vector<VolumeFormat>& volumeFormats();
+
+/// @brief The registered file-name endings, comma-separated: ".inr, .inr.gz, .nii, ...".
+std::string volumeFileEndings();
 
 /// @brief Options for VolumeData::load.
 struct VolumeLoadOptions {
@@ -83,7 +93,7 @@ class VolumeData {
   std::size_t activeVoxels() const;
   std::size_t memoryBytes() const;
   const std::string& source() const;
-  /// "vdb", "nifti", "inr" or "raw"/"dense".
+  /// The name of the VolumeFormat it was read with (volumeFormats()), or "dense" (fromDense).
   const std::string& format() const;
 
   /// Writes the grid to a .vdb file (named `gridName`), atomically.

@@ -1,5 +1,5 @@
-// VolumeData: sparse OpenVDB FloatGrids, .vdb input/output and trilinear sampling.
-#include <openvdb/io/File.h>
+// VolumeData: sparse OpenVDB FloatGrids loaded through the format registry, dense arrays made
+// sparse, .vdb output and trilinear sampling.
 #include <openvdb/io/Stream.h>
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/Interpolation.h>
@@ -11,6 +11,8 @@
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
+#include "volume/reader_support.hpp"
+#include "volume/volume_formats.hpp"
 #include "volume/volume_impl.hpp"
 
 namespace pbvo {
@@ -20,17 +22,7 @@ void initializeOpenVdb() {
   std::call_once(once, [] { openvdb::initialize(); });
 }
 
-namespace {
-
-bool endsWith(const std::string& s, const std::string& suffix) {
-  if (s.size() < suffix.size()) return false;
-  for (std::size_t i = 0; i < suffix.size(); ++i)
-    if (std::tolower(static_cast<unsigned char>(s[s.size() - suffix.size() + i])) != suffix[i])
-      return false;
-  return true;
-}
-
-std::unique_ptr<VolumeData::Impl> fromDenseVolume(DenseVolume&& d, std::string source) {
+void storeDense(DenseVolume&& d, const std::string& source, VolumeData::Impl& volume) {
   initializeOpenVdb();
   const FileLoc where{source};
   for (int a = 0; a < 3; ++a)
@@ -41,9 +33,8 @@ std::unique_ptr<VolumeData::Impl> fromDenseVolume(DenseVolume&& d, std::string s
   const std::size_t n = static_cast<std::size_t>(d.dims[0]) * static_cast<std::size_t>(d.dims[1]) *
                         static_cast<std::size_t>(d.dims[2]);
   if (d.values.size() != n) throw Error(where, "voxel count does not match the dimensions");
-  auto impl = std::make_unique<VolumeData::Impl>();
-  impl->minValue = std::numeric_limits<double>::infinity();
-  impl->maxValue = -std::numeric_limits<double>::infinity();
+  volume.minValue = std::numeric_limits<double>::infinity();
+  volume.maxValue = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
     const float v = d.values[i];
     if (!std::isfinite(v)) {
@@ -52,100 +43,25 @@ std::unique_ptr<VolumeData::Impl> fromDenseVolume(DenseVolume&& d, std::string s
       throw Error(where, "voxel (" + std::to_string(i % nx) + ", " + std::to_string((i / nx) % ny) +
                              ", " + std::to_string(i / (nx * ny)) + ") is not finite");
     }
-    impl->minValue = std::min<double>(impl->minValue, v);
-    impl->maxValue = std::max<double>(impl->maxValue, v);
+    volume.minValue = std::min<double>(volume.minValue, v);
+    volume.maxValue = std::max<double>(volume.maxValue, v);
   }
   const openvdb::CoordBBox bbox(
       openvdb::Coord(0, 0, 0),
       openvdb::Coord(static_cast<int>(d.dims[0] - 1), static_cast<int>(d.dims[1] - 1),
                      static_cast<int>(d.dims[2] - 1)));
   openvdb::tools::Dense<float, openvdb::tools::LayoutXYZ> dense(bbox, d.values.data());
-  impl->grid = openvdb::FloatGrid::create(0.0f);
-  openvdb::tools::copyFromDense(dense, *impl->grid, 0.0f);  // zeros stay inactive background
+  volume.grid = openvdb::FloatGrid::create(0.0f);
+  openvdb::tools::copyFromDense(dense, *volume.grid, 0.0f);  // zeros stay inactive background
   openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(1.0);
   xform->preScale(openvdb::Vec3d(d.voxelSize.x, d.voxelSize.y, d.voxelSize.z));
-  impl->grid->setTransform(xform);
-  impl->grid->setGridClass(openvdb::GRID_FOG_VOLUME);
-  impl->dims = d.dims;
-  impl->domain = Box3d{{0, 0, 0},
-                       {static_cast<double>(d.dims[0] - 1), static_cast<double>(d.dims[1] - 1),
-                        static_cast<double>(d.dims[2] - 1)}};
-  impl->voxelSize = d.voxelSize;
-  impl->source = std::move(source);
-  impl->format = d.format;
-  return impl;
-}
-
-std::unique_ptr<VolumeData::Impl> readVdb(const std::string& path,
-                                          const VolumeLoadOptions& options) {
-  initializeOpenVdb();
-  const FileLoc where{path};
-  openvdb::GridBase::Ptr base;
-  std::string available;
-  try {
-    openvdb::io::File file(path);
-    file.open(false);
-    for (auto it = file.beginName(); it != file.endName(); ++it) {
-      const openvdb::GridBase::Ptr meta = file.readGridMetadata(it.gridName());
-      available += (available.empty() ? "" : ", ") + it.gridName() + " (" + meta->valueType() + ")";
-      if (base) continue;
-      if (options.grid.empty() ? meta->isType<openvdb::FloatGrid>() : it.gridName() == options.grid)
-        base = file.readGrid(it.gridName());
-    }
-    file.close();
-  } catch (const openvdb::Exception& e) {
-    throw Error(where, std::string("cannot read the OpenVDB file: ") + e.what());
-  }
-  if (!base)
-    throw Error(where, (options.grid.empty() ? std::string("no float grid")
-                                             : "no grid named '" + options.grid + "'") +
-                           " (grids: " + (available.empty() ? "none" : available) + ")");
-  auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
-  if (!grid)
-    throw Error(where,
-                "grid '" + base->getName() + "' is not a float grid (grids: " + available + ")");
-  const openvdb::CoordBBox box = grid->evalActiveVoxelBoundingBox();
-  if (box.empty()) throw Error(where, "grid '" + grid->getName() + "' has no active voxels");
-  const openvdb::Index64 voxels = box.volume();
-  if (voxels > options.maxVoxels)
-    throw Error(where, "the active bounding box holds " + std::to_string(voxels) +
-                           " voxels, more than the limit of " + std::to_string(options.maxVoxels));
-  auto impl = std::make_unique<VolumeData::Impl>();
-  const openvdb::Vec3d vs = grid->voxelSize();
-  impl->voxelSize = options.voxelSize ? *options.voxelSize : Vec3d{vs.x(), vs.y(), vs.z()};
-  impl->domain = Box3d{{double(box.min().x()), double(box.min().y()), double(box.min().z())},
-                       {double(box.max().x()), double(box.max().y()), double(box.max().z())}};
-  for (int a = 0; a < 3; ++a)
-    impl->dims[a] = box.dim()[a];
-  impl->minValue = std::numeric_limits<double>::infinity();
-  impl->maxValue = -std::numeric_limits<double>::infinity();
-  if (grid->activeVoxelCount() < voxels) impl->minValue = impl->maxValue = grid->background();
-  for (auto it = grid->cbeginValueOn(); it; ++it) {
-    const float v = *it;
-    if (!std::isfinite(v))
-      throw Error(where, "grid '" + grid->getName() + "' holds a non-finite value");
-    impl->minValue = std::min<double>(impl->minValue, v);
-    impl->maxValue = std::max<double>(impl->maxValue, v);
-  }
-  impl->grid = grid;
-  impl->source = path;
-  impl->format = "vdb";
-  return impl;
-}
-
-}  // namespace
-
-VoxelType parseVoxelType(const std::string& name) {
-  if (name == "uint8" || name == "uchar") return VoxelType::UInt8;
-  if (name == "int8" || name == "char") return VoxelType::Int8;
-  if (name == "uint16" || name == "ushort") return VoxelType::UInt16;
-  if (name == "int16" || name == "short") return VoxelType::Int16;
-  if (name == "uint32" || name == "uint") return VoxelType::UInt32;
-  if (name == "int32" || name == "int") return VoxelType::Int32;
-  if (name == "float32" || name == "float") return VoxelType::Float32;
-  if (name == "float64" || name == "double") return VoxelType::Float64;
-  throw Error("unknown voxel type '" + name +
-              "' (expected uint8, int8, uint16, int16, uint32, int32, float32 or float64)");
+  volume.grid->setTransform(xform);
+  volume.grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+  volume.dims = d.dims;
+  volume.domain = Box3d{{0, 0, 0},
+                        {static_cast<double>(d.dims[0] - 1), static_cast<double>(d.dims[1] - 1),
+                         static_cast<double>(d.dims[2] - 1)}};
+  volume.voxelSize = d.voxelSize;
 }
 
 VolumeData::VolumeData(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -157,20 +73,11 @@ std::shared_ptr<const VolumeData> VolumeData::load(const std::string& path,
   if (!std::filesystem::is_regular_file(path, ec))
     throw Error(FileLoc{path},
                 std::filesystem::exists(path, ec) ? "not a regular file" : "no such file");
-  std::unique_ptr<Impl> impl;
-  if (options.raw) {
-    impl = fromDenseVolume(readRaw(path, *options.raw, options), path);
-  } else if (endsWith(path, ".vdb")) {
-    impl = readVdb(path, options);
-  } else if (endsWith(path, ".nii") || endsWith(path, ".nii.gz")) {
-    impl = fromDenseVolume(readNifti(path, options), path);
-  } else if (endsWith(path, ".inr") || endsWith(path, ".inr.gz")) {
-    impl = fromDenseVolume(readInr(path, options), path);
-  } else {
-    throw Error(
-        FileLoc{path},
-        "unknown volume format (expected .vdb, .nii, .nii.gz, .inr, .inr.gz, or a raw layout)");
-  }
+  const VolumeFormatReader& reader = volumeFormatFor(path, options);
+  auto impl = std::make_unique<Impl>();
+  reader.read(path, options, *impl);
+  impl->source = path;
+  impl->format = reader.format.name;
   return std::shared_ptr<const VolumeData>(new VolumeData(std::move(impl)));
 }
 
@@ -178,9 +85,11 @@ std::shared_ptr<const VolumeData> VolumeData::fromDense(const std::array<std::in
                                                         const std::vector<float>& values,
                                                         const Vec3d& voxelSize,
                                                         std::string source) {
-  DenseVolume d{dims, values, voxelSize, "dense"};
-  return std::shared_ptr<const VolumeData>(
-      new VolumeData(fromDenseVolume(std::move(d), std::move(source))));
+  auto impl = std::make_unique<Impl>();
+  storeDense(DenseVolume{dims, values, voxelSize}, source, *impl);
+  impl->source = std::move(source);
+  impl->format = "dense";
+  return std::shared_ptr<const VolumeData>(new VolumeData(std::move(impl)));
 }
 
 const Box3d& VolumeData::indexDomain() const {

@@ -1,0 +1,127 @@
+// The NIfTI format: NIfTI-1/2 through the nifti2 library, the header checked against the
+// allocation limit before the voxels are loaded.
+#include <nifti2_io.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <mutex>
+#include <utility>
+
+#include "pbvo/error.hpp"
+#include "volume/reader_support.hpp"
+#include "volume/volume_formats.hpp"
+
+namespace pbvo {
+
+namespace {
+
+// The nifti2 library prints some errors to stderr whatever its debug level; while it runs, file
+// descriptor 2 goes to a temporary file (under a mutex: NIfTI reads are serialised), so that the
+// tools print one line and the reason ends up in the Error.
+class CapturedStderr {
+ public:
+  CapturedStderr() : lock_(mutex()) {
+    std::fflush(stderr);
+    file_ = std::tmpfile();
+    saved_ = file_ ? ::dup(2) : -1;
+    if (saved_ >= 0) ::dup2(::fileno(file_), 2);
+  }
+  ~CapturedStderr() {
+    restore();
+    if (file_) std::fclose(file_);
+  }
+  CapturedStderr(const CapturedStderr&) = delete;
+  CapturedStderr& operator=(const CapturedStderr&) = delete;
+
+  /// The first line written, without nifti's "** ERROR: " prefix.
+  std::string first() {
+    restore();
+    if (!file_) return {};
+    std::rewind(file_);
+    char line[512] = {};
+    if (!std::fgets(line, sizeof line, file_)) return {};
+    std::string text(line);
+    if (!text.empty() && text.back() == '\n') text.pop_back();
+    for (const char* prefix : {"** ERROR: ", "** ERROR (", "** "})
+      if (text.rfind(prefix, 0) == 0) {
+        text.erase(0, std::strlen(prefix));
+        break;
+      }
+    return text;
+  }
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  void restore() {
+    if (saved_ < 0) return;
+    std::fflush(stderr);
+    ::dup2(saved_, 2);
+    ::close(saved_);
+    saved_ = -1;
+  }
+
+  std::lock_guard<std::mutex> lock_;
+  std::FILE* file_ = nullptr;
+  int saved_ = -1;
+};
+
+// The NIfTI datatypes read, and their voxel types.
+constexpr std::pair<int, VoxelType> kNiftiTypes[] = {
+    {DT_UINT8, VoxelType::UInt8},     {DT_INT8, VoxelType::Int8},
+    {DT_UINT16, VoxelType::UInt16},   {DT_INT16, VoxelType::Int16},
+    {DT_UINT32, VoxelType::UInt32},   {DT_INT32, VoxelType::Int32},
+    {DT_FLOAT32, VoxelType::Float32}, {DT_FLOAT64, VoxelType::Float64}};
+
+}  // namespace
+
+void readNifti(const std::string& path, const VolumeLoadOptions& options,
+               VolumeData::Impl& volume) {
+  const FileLoc where{path};
+  nifti_set_debug_level(0);
+  struct Free {
+    void operator()(nifti_image* p) const { nifti_image_free(p); }
+  };
+  CapturedStderr nifti;
+  std::unique_ptr<nifti_image, Free> nim(nifti_image_read(path.c_str(), 0));
+  if (!nim) {
+    const std::string reason = nifti.first();
+    throw Error(where, "not a readable NIfTI file (bad or truncated header" +
+                           (reason.empty() ? std::string() : ": " + reason) + ")");
+  }
+  const std::array<std::int64_t, 3> dims{nim->nx, nim->ny, std::max<std::int64_t>(nim->nz, 1)};
+  const std::uint64_t n = checkDims(path, dims, options);
+  const auto type = std::find_if(std::begin(kNiftiTypes), std::end(kNiftiTypes),
+                                 [&](const auto& t) { return t.first == nim->datatype; });
+  if (type == std::end(kNiftiTypes))
+    throw Error(where,
+                std::string("unsupported NIfTI datatype ") + nifti_datatype_string(nim->datatype));
+  const VoxelType vt = type->second;
+  if (nifti_image_load(nim.get()) != 0 || !nim->data) {
+    const std::string reason = nifti.first();
+    throw Error(where, "truncated or unreadable NIfTI voxel data" +
+                           (reason.empty() ? std::string() : " (" + reason + ")"));
+  }
+  DenseVolume d;
+  d.dims = dims;
+  // The first 3D volume; nifti2 has already swapped the bytes to the native order.
+  convertVoxels(static_cast<const unsigned char*>(nim->data), n, vt,
+                std::endian::native == std::endian::big, d.values);
+  if (nim->scl_slope != 0 && std::isfinite(nim->scl_slope) && std::isfinite(nim->scl_inter) &&
+      !(nim->scl_slope == 1 && nim->scl_inter == 0))
+    for (float& v : d.values)
+      v = static_cast<float>(v * nim->scl_slope + nim->scl_inter);
+  auto spacing = [](double v) { return std::isfinite(v) && v > 0 ? v : 1.0; };
+  d.voxelSize = voxelSizeOr(options, {spacing(std::fabs(nim->dx)), spacing(std::fabs(nim->dy)),
+                                      spacing(std::fabs(nim->dz))});
+  storeDense(std::move(d), path, volume);
+}
+
+}  // namespace pbvo

@@ -1,0 +1,104 @@
+// Voxel types and the checks shared by the volume format readers (reader_support.hpp).
+#include "volume/reader_support.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+#include <iterator>
+
+#include "pbvo/error.hpp"
+#include "pbvo/format.hpp"
+
+namespace pbvo {
+
+namespace {
+
+template <class T>
+void convert(const unsigned char* bytes, std::size_t n, bool swap, std::vector<float>& out) {
+  out.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    unsigned char b[sizeof(T)];
+    std::memcpy(b, bytes + i * sizeof(T), sizeof(T));
+    if (swap) std::reverse(b, b + sizeof(T));
+    T v;
+    std::memcpy(&v, b, sizeof(T));
+    out[i] = static_cast<float>(v);
+  }
+}
+
+// A voxel type: its names in raw layouts (the first one listed in messages), its size and its
+// conversion to float.
+struct StoredType {
+  VoxelType type;
+  const char* name;
+  const char* alias;
+  std::size_t bytes;
+  void (*convert)(const unsigned char* bytes, std::size_t n, bool swap, std::vector<float>& out);
+};
+
+template <class T>
+constexpr StoredType stored(VoxelType type, const char* name, const char* alias) {
+  return {type, name, alias, sizeof(T), &convert<T>};
+}
+
+// Every VoxelType, once.
+constexpr StoredType kStoredTypes[] = {
+    stored<std::uint8_t>(VoxelType::UInt8, "uint8", "uchar"),
+    stored<std::int8_t>(VoxelType::Int8, "int8", "char"),
+    stored<std::uint16_t>(VoxelType::UInt16, "uint16", "ushort"),
+    stored<std::int16_t>(VoxelType::Int16, "int16", "short"),
+    stored<std::uint32_t>(VoxelType::UInt32, "uint32", "uint"),
+    stored<std::int32_t>(VoxelType::Int32, "int32", "int"),
+    stored<float>(VoxelType::Float32, "float32", "float"),
+    stored<double>(VoxelType::Float64, "float64", "double"),
+};
+
+const StoredType& storedType(VoxelType type) {
+  return *std::find_if(std::begin(kStoredTypes), std::end(kStoredTypes),
+                       [&](const StoredType& s) { return s.type == type; });
+}
+
+}  // namespace
+
+VoxelType parseVoxelType(const std::string& name) {
+  std::vector<std::string> names;
+  for (const StoredType& s : kStoredTypes) {
+    if (name == s.name || name == s.alias) return s.type;
+    names.emplace_back(s.name);
+  }
+  throw Error("unknown voxel type '" + name + "' (expected " + oneOf(names) + ")");
+}
+
+std::size_t voxelBytes(VoxelType type) {
+  return storedType(type).bytes;
+}
+
+std::uint64_t checkDims(const std::string& path, const std::array<std::int64_t, 3>& dims,
+                        const VolumeLoadOptions& options) {
+  long double n = 1;
+  for (int a = 0; a < 3; ++a) {
+    if (dims[a] < 1)
+      throw Error(FileLoc{path}, "volume dimensions must be positive, got " +
+                                     std::to_string(dims[0]) + " x " + std::to_string(dims[1]) +
+                                     " x " + std::to_string(dims[2]));
+    n *= static_cast<long double>(dims[a]);
+  }
+  if (n > static_cast<long double>(options.maxVoxels))
+    throw Error(FileLoc{path}, "volume of " + std::to_string(dims[0]) + " x " +
+                                   std::to_string(dims[1]) + " x " + std::to_string(dims[2]) +
+                                   " voxels exceeds the limit of " +
+                                   std::to_string(options.maxVoxels) + " voxels");
+  return static_cast<std::uint64_t>(n);
+}
+
+void convertVoxels(const unsigned char* bytes, std::size_t n, VoxelType type, bool bigEndian,
+                   std::vector<float>& out) {
+  const bool swap = bigEndian != (std::endian::native == std::endian::big);
+  storedType(type).convert(bytes, n, swap, out);
+}
+
+Vec3d voxelSizeOr(const VolumeLoadOptions& options, const Vec3d& fromFile) {
+  return options.voxelSize ? *options.voxelSize : fromFile;
+}
+
+}  // namespace pbvo

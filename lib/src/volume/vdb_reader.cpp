@@ -1,0 +1,66 @@
+// The OpenVDB format: a FloatGrid of a .vdb file, kept sparse (no dense copy).
+#include <openvdb/io/File.h>
+
+#include <cmath>
+#include <limits>
+
+#include "pbvo/error.hpp"
+#include "volume/reader_support.hpp"
+#include "volume/volume_formats.hpp"
+#include "volume/volume_impl.hpp"
+
+namespace pbvo {
+
+void readVdb(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume) {
+  initializeOpenVdb();
+  const FileLoc where{path};
+  openvdb::GridBase::Ptr base;
+  std::string available;
+  try {
+    openvdb::io::File file(path);
+    file.open(false);
+    for (auto it = file.beginName(); it != file.endName(); ++it) {
+      const openvdb::GridBase::Ptr meta = file.readGridMetadata(it.gridName());
+      available += (available.empty() ? "" : ", ") + it.gridName() + " (" + meta->valueType() + ")";
+      if (base) continue;
+      if (options.grid.empty() ? meta->isType<openvdb::FloatGrid>() : it.gridName() == options.grid)
+        base = file.readGrid(it.gridName());
+    }
+    file.close();
+  } catch (const openvdb::Exception& e) {
+    throw Error(where, std::string("cannot read the OpenVDB file: ") + e.what());
+  }
+  if (!base)
+    throw Error(where, (options.grid.empty() ? std::string("no float grid")
+                                             : "no grid named '" + options.grid + "'") +
+                           " (grids: " + (available.empty() ? "none" : available) + ")");
+  auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+  if (!grid)
+    throw Error(where,
+                "grid '" + base->getName() + "' is not a float grid (grids: " + available + ")");
+  const openvdb::CoordBBox box = grid->evalActiveVoxelBoundingBox();
+  if (box.empty()) throw Error(where, "grid '" + grid->getName() + "' has no active voxels");
+  const openvdb::Index64 voxels = box.volume();
+  if (voxels > options.maxVoxels)
+    throw Error(where, "the active bounding box holds " + std::to_string(voxels) +
+                           " voxels, more than the limit of " + std::to_string(options.maxVoxels));
+  const openvdb::Vec3d vs = grid->voxelSize();
+  volume.voxelSize = voxelSizeOr(options, {vs.x(), vs.y(), vs.z()});
+  volume.domain = Box3d{{double(box.min().x()), double(box.min().y()), double(box.min().z())},
+                        {double(box.max().x()), double(box.max().y()), double(box.max().z())}};
+  for (int a = 0; a < 3; ++a)
+    volume.dims[a] = box.dim()[a];
+  volume.minValue = std::numeric_limits<double>::infinity();
+  volume.maxValue = -std::numeric_limits<double>::infinity();
+  if (grid->activeVoxelCount() < voxels) volume.minValue = volume.maxValue = grid->background();
+  for (auto it = grid->cbeginValueOn(); it; ++it) {
+    const float v = *it;
+    if (!std::isfinite(v))
+      throw Error(where, "grid '" + grid->getName() + "' holds a non-finite value");
+    volume.minValue = std::min<double>(volume.minValue, v);
+    volume.maxValue = std::max<double>(volume.maxValue, v);
+  }
+  volume.grid = grid;
+}
+
+}  // namespace pbvo
