@@ -38,20 +38,12 @@ PointTable readPointDataGrid(const std::string& path) {
   const FileLoc where{path};
   PointDataGrid::Ptr grid;
   std::string available;
-  try {
-    openvdb::io::File file(path);
-    file.open(false);
-    for (auto it = file.beginName(); it != file.endName(); ++it) {
-      const openvdb::GridBase::Ptr meta = file.readGridMetadata(it.gridName());
-      available += (available.empty() ? "" : ", ") + it.gridName();
-      if (grid || !meta->isType<PointDataGrid>()) continue;
-      if (it.gridName() == "points" || !grid)
-        grid = openvdb::gridPtrCast<PointDataGrid>(file.readGrid(it.gridName()));
-    }
-    file.close();
-  } catch (const openvdb::Exception& e) {
-    throw Error(where, std::string("cannot read the OpenVDB file: ") + e.what());
-  }
+  forEachVdbGrid(path, [&](openvdb::io::File& file, const std::string& name,
+                           const openvdb::GridBase& metadata) {
+    available += (available.empty() ? "" : ", ") + name;
+    if (grid || !metadata.isType<PointDataGrid>()) return;
+    if (name == "points" || !grid) grid = openvdb::gridPtrCast<PointDataGrid>(file.readGrid(name));
+  });
   if (!grid)
     throw Error(where,
                 "no point data grid (grids: " + (available.empty() ? "none" : available) + ")");

@@ -1,6 +1,4 @@
 // The OpenVDB format: a FloatGrid of a .vdb file, kept sparse (no dense copy).
-#include <openvdb/io/File.h>
-
 #include <cmath>
 #include <limits>
 
@@ -11,25 +9,32 @@
 
 namespace pbvo {
 
-void readVdb(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume) {
+void forEachVdbGrid(const std::string& path,
+                    const std::function<void(openvdb::io::File& file, const std::string& name,
+                                             const openvdb::GridBase& metadata)>& visit) {
   initializeOpenVdb();
-  const FileLoc where{path};
-  openvdb::GridBase::Ptr base;
-  std::string available;
   try {
     openvdb::io::File file(path);
     file.open(false);
-    for (auto it = file.beginName(); it != file.endName(); ++it) {
-      const openvdb::GridBase::Ptr meta = file.readGridMetadata(it.gridName());
-      available += (available.empty() ? "" : ", ") + it.gridName() + " (" + meta->valueType() + ")";
-      if (base) continue;
-      if (options.grid.empty() ? meta->isType<openvdb::FloatGrid>() : it.gridName() == options.grid)
-        base = file.readGrid(it.gridName());
-    }
+    for (auto it = file.beginName(); it != file.endName(); ++it)
+      visit(file, it.gridName(), *file.readGridMetadata(it.gridName()));
     file.close();
   } catch (const openvdb::Exception& e) {
-    throw Error(where, std::string("cannot read the OpenVDB file: ") + e.what());
+    throw Error(FileLoc{path}, std::string("cannot read the OpenVDB file: ") + e.what());
   }
+}
+
+void readVdb(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume) {
+  const FileLoc where{path};
+  openvdb::GridBase::Ptr base;
+  std::string available;
+  forEachVdbGrid(path, [&](openvdb::io::File& file, const std::string& name,
+                           const openvdb::GridBase& metadata) {
+    available += (available.empty() ? "" : ", ") + name + " (" + metadata.valueType() + ")";
+    if (base) return;
+    if (options.grid.empty() ? metadata.isType<openvdb::FloatGrid>() : name == options.grid)
+      base = file.readGrid(name);
+  });
   if (!base)
     throw Error(where, (options.grid.empty() ? std::string("no float grid")
                                              : "no grid named '" + options.grid + "'") +

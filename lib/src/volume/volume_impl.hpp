@@ -3,6 +3,9 @@
 
 #include <openvdb/openvdb.h>
 
+#include <functional>
+#include <string>
+
 #include "pbvo/volume.hpp"
 
 namespace pbvo {
@@ -18,5 +21,12 @@ struct VolumeData::Impl {
 
 /// Calls openvdb::initialize() once.
 void initializeOpenVdb();
+
+/// Opens the .vdb file at `path` and calls `visit` with each grid's name and metadata, in file
+/// order; `visit` may read the grid with file.readGrid(name) (vdb_reader.cpp).
+/// @throws Error naming the file when OpenVDB cannot read it.
+void forEachVdbGrid(const std::string& path,
+                    const std::function<void(openvdb::io::File& file, const std::string& name,
+                                             const openvdb::GridBase& metadata)>& visit);
 
 }  // namespace pbvo
