@@ -1,23 +1,30 @@
-// libFuzzer harness: volume headers and data (INR, NIfTI, .vdb, raw); the first byte picks one.
+// libFuzzer harness: volume headers and data in every registered format. The first byte picks the
+// format (byte % formats) and, for a format with several endings, the ending ((byte / formats) %
+// endings): with the registry's rows inr, nifti, vdb, raw, the selectors 0-5 mean what they meant
+// before the registry (0 .inr, 1 .nii, 2 .vdb, 3 raw, 4 .inr.gz, 5 .nii.gz), as the seeds of
+// scripts/fuzz expect. For raw, the next five bytes give the layout.
 #include "fuzz_input.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/volume.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 6) return 0;
-  static const char* const kExtensions[] = {".inr", ".nii", ".vdb", ".raw", ".inr.gz", ".nii.gz"};
-  const int kind = data[0] % 6;
+  const std::vector<pbvo::VolumeFormat>& formats = pbvo::volumeFormats();
+  const pbvo::VolumeFormat& format = formats[data[0] % formats.size()];
   pbvo::VolumeLoadOptions options;
   options.maxVoxels = std::uint64_t{1} << 22;
-  if (kind == 3) {  // raw: the next bytes give the layout
+  std::string ending = ".raw";
+  if (format.endings.empty()) {
     pbvo::RawLayout raw;
     raw.dims = {data[1] % 17, data[2] % 17, data[3] % 17};
     raw.type = static_cast<pbvo::VoxelType>(data[4] % 8);
     raw.bigEndian = data[5] & 1;
     raw.offset = data[5] >> 1;
     options.raw = raw;
+  } else {
+    ending = format.endings[(data[0] / formats.size()) % format.endings.size()];
   }
-  const std::string path = pbvo::fuzz::writeInput(data + 6, size - 6, kExtensions[kind]);
+  const std::string path = pbvo::fuzz::writeInput(data + 6, size - 6, ending);
   try {
     pbvo::VolumeData::load(path, options);
   } catch (const pbvo::Error&) {
