@@ -152,6 +152,19 @@ int run(const Options& o) {
   return 0;
 }
 
+// The volume format registry, one line per format, for the help's footer.
+std::string volumeFormatsHelp() {
+  std::string text = "Volume formats:\n";
+  for (const pbvo::VolumeFormat& f : pbvo::volumeFormats()) {
+    std::string endings;
+    for (const std::string& ending : f.endings)
+      endings += (endings.empty() ? "" : ", ") + ending;
+    text += "  " + f.name + " (" + (endings.empty() ? "--dims/--type" : endings) +
+            "): " + f.synopsis + "\n";
+  }
+  return text;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -168,10 +181,10 @@ int main(int argc, char** argv) {
       "of\n"
       "the value range. auto direction: above if the median of the boundary voxels is below iso.\n"
       "auto radius: max(4, 2 (V/N)^(1/3)) voxels for N points whose bounding box holds V voxels.\n"
-      "Positions are voxel coordinates (with --world: times the voxel size).\n"
-      "Exit status: 0 on success, 2 on bad options or input.");
+      "Positions are voxel coordinates (with --world: times the voxel size).\n" +
+      volumeFormatsHelp() + "Exit status: 0 on success, 2 on bad options or input.");
   app.add_option("input", o.input,
-                 "Volume: .vdb, .nii, .nii.gz, .inr, .inr.gz, or raw with --dims/--type")
+                 "Volume: " + pbvo::volumeFileEndings() + ", or raw with --dims/--type")
       ->required();
   app.add_option("-o,--out", o.out, "Output .vdb or .ply")->required();
   app.add_option("--iso", o.iso, "Iso value: absolute, or a percentage of the value range (40%)")
