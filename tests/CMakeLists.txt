@@ -17,7 +17,7 @@ add_executable(pbvo_tests
   test_volume.cpp
 )
 target_link_libraries(pbvo_tests PRIVATE pbvo::pbvo GTest::gtest GTest::gtest_main
-  nlohmann_json::nlohmann_json ZLIB::ZLIB OpenImageIO::OpenImageIO TBB::tbb)
+  nlohmann_json::nlohmann_json ZLIB::ZLIB OpenImageIO::OpenImageIO TBB::tbb OpenVDB::openvdb)
 target_link_libraries(pbvo_tests PRIVATE pbvo_warnings)
 target_compile_definitions(pbvo_tests PRIVATE
   PBVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

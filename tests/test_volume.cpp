@@ -1,13 +1,22 @@
-// Volume loaders and trilinear sampling against independent decodings of the same files.
+// Volume loaders and trilinear sampling against independent decodings of the same files, and
+// every registered format against files of known voxels that the tests write themselves.
 #include <gtest/gtest.h>
+#include <openvdb/io/Stream.h>
+#include <openvdb/openvdb.h>
 #include <zlib.h>
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
 
 #include "pbvo/error.hpp"
+#include "pbvo/format.hpp"
 #include "pbvo/generators.hpp"
 #include "pbvo/volume.hpp"
 #include "test_data.hpp"
@@ -219,6 +228,286 @@ TEST(Volume, NiftiHeadMatchesItsBytes) {
   EXPECT_EQ(vol->dims(), n);
   EXPECT_EQ(vol->format(), "nifti");
   expectSamplesMatch(*vol, dense, n, 1e-6);
+}
+
+// The known volume of the format tests: distinct non-zero integers (so that every encoding below
+// holds them exactly and none is inactive background), negative in the middle slice.
+constexpr std::array<std::int64_t, 3> kKnownDims{5, 4, 3};
+const Vec3d kKnownVoxelSize{0.5, 1.25, 2};
+
+float knownVoxel(std::int64_t i, std::int64_t j, std::int64_t k) {
+  const auto v = static_cast<float>(1 + i + kKnownDims[0] * (j + kKnownDims[1] * k));
+  return k == 1 ? -v : v;
+}
+
+// `v` in the given byte order.
+template <class T>
+void appendValue(std::string& bytes, T v, bool bigEndian) {
+  unsigned char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof v);
+  if (bigEndian != (std::endian::native == std::endian::big)) std::reverse(b, b + sizeof(T));
+  bytes.append(reinterpret_cast<const char*>(b), sizeof b);
+}
+
+// The known voxels, x fastest, each stored as T((v - inter) / slope).
+template <class T>
+std::string knownVoxels(bool bigEndian, double slope = 1, double inter = 0) {
+  std::string bytes;
+  for (std::int64_t k = 0; k < kKnownDims[2]; ++k)
+    for (std::int64_t j = 0; j < kKnownDims[1]; ++j)
+      for (std::int64_t i = 0; i < kKnownDims[0]; ++i)
+        appendValue(bytes, static_cast<T>((knownVoxel(i, j, k) - inter) / slope), bigEndian);
+  return bytes;
+}
+
+// INRIMAGE-4: a 256-byte text header ending with "##}\n", then the voxels.
+std::string inrFile(const std::string& type, int bits, const std::string& cpu,
+                    const std::string& voxels) {
+  std::string h = "#INRIMAGE-4#{\nXDIM=" + std::to_string(kKnownDims[0]) +
+                  "\nYDIM=" + std::to_string(kKnownDims[1]) +
+                  "\nZDIM=" + std::to_string(kKnownDims[2]) + "\nVDIM=1\nTYPE=" + type +
+                  "\nPIXSIZE=" + std::to_string(bits) + " bits\nCPU=" + cpu +
+                  "\nVX=" + pbvo::formatDouble(kKnownVoxelSize.x) +
+                  "\nVY=" + pbvo::formatDouble(kKnownVoxelSize.y) +
+                  "\nVZ=" + pbvo::formatDouble(kKnownVoxelSize.z) + "\n";
+  h.resize(252, '\n');
+  return h + "##}\n" + voxels;
+}
+
+template <class T>
+void put(std::string& bytes, std::size_t at, T v) {
+  std::memcpy(bytes.data() + at, &v, sizeof v);
+}
+
+// NIfTI-1 single file: the 348-byte header (offsets of nifti1.h), 4 extension bytes, the voxels.
+std::string nifti1File(std::int16_t datatype, std::int16_t bitpix, float slope, float inter,
+                       const std::string& voxels) {
+  std::string h(352, '\0');
+  put(h, 0, std::int32_t{348});
+  for (std::size_t a = 0; a < 8; ++a) {  // dim[0] = 3 axes; dim, pixdim [1..3] = x, y, z
+    const bool axis = a >= 1 && a <= 3;
+    put(h, 40 + 2 * a, std::int16_t(a == 0 ? 3 : axis ? kKnownDims[a - 1] : 1));
+    put(h, 76 + 4 * a, float(axis ? kKnownVoxelSize[int(a) - 1] : 1));
+  }
+  put(h, 70, datatype);
+  put(h, 72, bitpix);
+  put(h, 108, 352.0f);  // vox_offset
+  put(h, 112, slope);
+  put(h, 116, inter);
+  std::memcpy(h.data() + 344, "n+1\0", 4);
+  return h + voxels;
+}
+
+// NIfTI-2 single file: the 540-byte header (offsets of nifti2.h), 4 extension bytes, the voxels.
+std::string nifti2File(std::int16_t datatype, std::int16_t bitpix, double slope, double inter,
+                       const std::string& voxels) {
+  std::string h(544, '\0');
+  put(h, 0, std::int32_t{540});
+  std::memcpy(h.data() + 4, "n+2\0\r\n\032\n", 8);
+  put(h, 12, datatype);
+  put(h, 14, bitpix);
+  for (std::size_t a = 0; a < 8; ++a) {
+    const bool axis = a >= 1 && a <= 3;
+    put(h, 16 + 8 * a, std::int64_t(a == 0 ? 3 : axis ? kKnownDims[a - 1] : 1));
+    put(h, 104 + 8 * a, axis ? kKnownVoxelSize[int(a) - 1] : 1.0);
+  }
+  put(h, 168, std::int64_t{544});  // vox_offset
+  put(h, 176, slope);
+  put(h, 184, inter);
+  return h + voxels;
+}
+
+// A .vdb stream written by OpenVDB itself: an int grid, then the known voxels in a FloatGrid with
+// voxel (0, 0, 0) at `origin`.
+std::string vdbFile(const openvdb::Coord& origin) {
+  openvdb::initialize();
+  auto labels = openvdb::Int32Grid::create(0);
+  labels->setName("labels");
+  labels->tree().setValue(origin, 7);
+  auto grid = openvdb::FloatGrid::create(0.0f);
+  grid->setName("density");
+  openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(1.0);
+  xform->preScale(openvdb::Vec3d(kKnownVoxelSize.x, kKnownVoxelSize.y, kKnownVoxelSize.z));
+  grid->setTransform(xform);
+  auto voxels = grid->getAccessor();
+  for (int k = 0; k < kKnownDims[2]; ++k)
+    for (int j = 0; j < kKnownDims[1]; ++j)
+      for (int i = 0; i < kKnownDims[0]; ++i)
+        voxels.setValue(origin.offsetBy(i, j, k), knownVoxel(i, j, k));
+  std::ostringstream os(std::ios::binary);
+  openvdb::io::Stream(os).write(openvdb::GridPtrVec{labels, grid});
+  return os.str();
+}
+
+// One way of storing the known volume in a format.
+struct Encoding {
+  std::string what;
+  std::string bytes;
+  std::optional<pbvo::RawLayout> raw{};  // the layout a raw file is read with
+  Vec3d voxelSize = kKnownVoxelSize;
+  Vec3d origin{0, 0, 0};  // the index coordinates of voxel (0, 0, 0)
+};
+
+// The encodings of each format, by format name: every registered format needs an entry.
+std::map<std::string, std::vector<Encoding>> knownEncodings() {
+  using pbvo::VoxelType;
+  return {
+      {"inr",
+       {{"signed fixed 16 bits, CPU=sun (big-endian)",
+         inrFile("signed fixed", 16, "sun", knownVoxels<std::int16_t>(true))},
+        {"float 32 bits, CPU=decm (little-endian)",
+         inrFile("float", 32, "decm", knownVoxels<float>(false))}}},
+      {"nifti",
+       {{"NIfTI-1, int16 with scl_slope 0.5 and scl_inter 3",
+         nifti1File(4, 16, 0.5f, 3.0f, knownVoxels<std::int16_t>(false, 0.5, 3))},
+        {"NIfTI-2, float64 with scl_slope 2 and scl_inter -1",
+         nifti2File(64, 64, 2.0, -1.0, knownVoxels<double>(false, 2, -1))}}},
+      {"vdb",
+       {{"a FloatGrid after an Int32Grid",
+         vdbFile({-2, 3, 10}),
+         {},
+         kKnownVoxelSize,
+         {-2, 3, 10}}}},
+      {"raw",
+       {{"float32 big-endian after 7 header bytes",
+         std::string(7, 'h') + knownVoxels<float>(true),
+         pbvo::RawLayout{kKnownDims, VoxelType::Float32, true, 7},
+         {1, 1, 1}},
+        {"int8",
+         knownVoxels<std::int8_t>(false),
+         pbvo::RawLayout{kKnownDims, VoxelType::Int8, false, 0},
+         {1, 1, 1}}}},
+  };
+}
+
+void writeFile(const std::filesystem::path& path, const std::string& bytes, bool gzip) {
+  if (!gzip) {
+    std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<long>(bytes.size()));
+    return;
+  }
+  gzFile gz = gzopen(path.string().c_str(), "wb");
+  gzwrite(gz, bytes.data(), static_cast<unsigned>(bytes.size()));
+  gzclose(gz);
+}
+
+std::string joined(const std::vector<std::string>& endings) {
+  std::string s;
+  for (const std::string& e : endings)
+    s += (s.empty() ? "" : ", ") + e;
+  return s;
+}
+
+// The endings of all registered formats, in registry order.
+std::vector<std::string> registeredEndings() {
+  std::vector<std::string> endings;
+  for (const pbvo::VolumeFormat& f : pbvo::volumeFormats())
+    endings.insert(endings.end(), f.endings.begin(), f.endings.end());
+  return endings;
+}
+
+// Every row of the registry, with each of its file-name endings (.gz ones gzip-compressed) and
+// each encoding above, reads back the known voxels one by one.
+TEST(Volume, EveryRegisteredFormatReadsKnownVoxels) {
+  const auto dir = pbvo::test::scratchDir("formats");
+  const auto encodings = knownEncodings();
+  double lowest = 1e300, highest = -1e300;
+  for (std::int64_t k = 0; k < kKnownDims[2]; ++k)
+    for (std::int64_t j = 0; j < kKnownDims[1]; ++j)
+      for (std::int64_t i = 0; i < kKnownDims[0]; ++i) {
+        lowest = std::min<double>(lowest, knownVoxel(i, j, k));
+        highest = std::max<double>(highest, knownVoxel(i, j, k));
+      }
+  for (const pbvo::VolumeFormat& format : pbvo::volumeFormats()) {
+    const auto found = encodings.find(format.name);
+    if (found == encodings.end()) {
+      ADD_FAILURE() << "the registered volume format '" << format.name
+                    << "' has no test case: add its encodings to knownEncodings()";
+      continue;
+    }
+    const std::vector<std::string> endings =
+        format.endings.empty() ? std::vector<std::string>{".bin"} : format.endings;
+    for (const std::string& ending : endings)
+      for (std::size_t e = 0; e < found->second.size(); ++e) {
+        const Encoding& encoding = found->second[e];
+        SCOPED_TRACE(format.name + " " + ending + ": " + encoding.what);
+        const auto path = dir / (format.name + "-" + std::to_string(e) + ending);
+        writeFile(path, encoding.bytes, ending.ends_with(".gz"));
+        pbvo::VolumeLoadOptions options;
+        options.raw = encoding.raw;
+        const auto vol = pbvo::VolumeData::load(path.string(), options);
+        EXPECT_EQ(vol->format(), format.name);
+        EXPECT_EQ(vol->dims(), kKnownDims);
+        EXPECT_EQ(vol->voxelSize(), encoding.voxelSize);
+        EXPECT_EQ(vol->indexDomain().lo, encoding.origin);
+        EXPECT_EQ(vol->activeVoxels(),
+                  static_cast<std::size_t>(kKnownDims[0] * kKnownDims[1] * kKnownDims[2]));
+        EXPECT_EQ(vol->minValue(), lowest);
+        EXPECT_EQ(vol->maxValue(), highest);
+        pbvo::VolumeSampler sampler(*vol);
+        int wrong = 0;
+        std::ostringstream firstWrong;
+        for (std::int64_t k = 0; k < kKnownDims[2]; ++k)
+          for (std::int64_t j = 0; j < kKnownDims[1]; ++j)
+            for (std::int64_t i = 0; i < kKnownDims[0]; ++i) {
+              const double got =
+                  sampler.sample(encoding.origin + Vec3d{double(i), double(j), double(k)});
+              if (got != knownVoxel(i, j, k) && wrong++ == 0)
+                firstWrong << "voxel (" << i << ", " << j << ", " << k << ") reads " << got
+                           << " instead of " << knownVoxel(i, j, k);
+            }
+        EXPECT_EQ(wrong, 0) << firstWrong.str();
+      }
+  }
+  for (const auto& [name, unused] : encodings)
+    EXPECT_TRUE(std::any_of(pbvo::volumeFormats().begin(), pbvo::volumeFormats().end(),
+                            [&](const pbvo::VolumeFormat& f) { return f.name == name; }))
+        << "test case for the unregistered volume format '" << name << "'";
+}
+
+TEST(Volume, UnknownFormatListsTheRegisteredEndings) {
+  const std::string endings = joined(registeredEndings());
+  EXPECT_EQ(pbvo::volumeFileEndings(), endings);
+  const auto path = pbvo::test::scratchDir("unknown-format") / "v.xyz";
+  std::ofstream(path) << "0 0 0\n";
+  try {
+    pbvo::VolumeData::load(path.string());
+    ADD_FAILURE();
+  } catch (const pbvo::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown volume format (expected " + endings +
+                                         ", or a raw layout)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// docs/scene-format.md: the `file` key names every registered ending, and its table of formats
+// is the registry, row by row.
+TEST(Volume, SceneFormatDocListsTheRegisteredFormats) {
+  std::ifstream is(std::filesystem::path(PBVO_SOURCE_DIR) / "docs" / "scene-format.md");
+  ASSERT_TRUE(is);
+  std::vector<std::string> rows, expected;
+  std::string line, fileRow;
+  bool inTable = false;
+  while (std::getline(is, line)) {
+    if (line.rfind("| `file` |", 0) == 0) fileRow = line;
+    if (line == "| format | file names | reads |") {
+      inTable = true;
+    } else if (inTable && line.empty()) {
+      break;
+    } else if (inTable && line.rfind("|---", 0) != 0) {
+      rows.push_back(line);
+    }
+  }
+  for (const pbvo::VolumeFormat& f : pbvo::volumeFormats()) {
+    expected.push_back("| `" + f.name + "` | " +
+                       (f.endings.empty() ? "any, with `raw`" : joined(f.endings)) + " | " +
+                       f.synopsis + " |");
+  }
+  EXPECT_EQ(rows, expected);
+  EXPECT_EQ(
+      fileRow.rfind("| `file` | " + joined(registeredEndings()) + ", or a raw file with `raw`", 0),
+      0u)
+      << fileRow;
 }
 
 }  // namespace
