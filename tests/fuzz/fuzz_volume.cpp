@@ -2,7 +2,8 @@
 // format (byte % formats) and, for a format with several endings, the ending ((byte / formats) %
 // endings): with the registry's rows inr, nifti, vdb, raw, the selectors 0-5 mean what they meant
 // before the registry (0 .inr, 1 .nii, 2 .vdb, 3 raw, 4 .inr.gz, 5 .nii.gz), as the seeds of
-// scripts/fuzz expect. For raw, the next five bytes give the layout.
+// scripts/fuzz expect; a new row moves the selectors from 4 up (its seeds' first bytes then need
+// the new values). For raw, the next five bytes give the layout.
 #include "fuzz_input.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/volume.hpp"
