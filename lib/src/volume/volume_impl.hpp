@@ -3,6 +3,9 @@
 
 #include <openvdb/openvdb.h>
 
+#include <functional>
+#include <string>
+
 #include "pbvo/volume.hpp"
 
 namespace pbvo {
@@ -16,21 +19,14 @@ struct VolumeData::Impl {
   std::string source, format;
 };
 
-/// A dense volume as read from a file, before it becomes a sparse grid.
-struct DenseVolume {
-  std::array<std::int64_t, 3> dims{};
-  std::vector<float> values;  // x fastest
-  Vec3d voxelSize{1, 1, 1};
-  std::string format;
-};
-
-/// Readers of the dense formats (volume_readers.cpp). @throws Error naming the file.
-DenseVolume readNifti(const std::string& path, const VolumeLoadOptions& options);
-DenseVolume readInr(const std::string& path, const VolumeLoadOptions& options);
-DenseVolume readRaw(const std::string& path, const RawLayout& layout,
-                    const VolumeLoadOptions& options);
-
 /// Calls openvdb::initialize() once.
 void initializeOpenVdb();
+
+/// Opens the .vdb file at `path` and calls `visit` with each grid's name and metadata, in file
+/// order; `visit` may read the grid with file.readGrid(name) (vdb_reader.cpp).
+/// @throws Error naming the file when OpenVDB cannot read it.
+void forEachVdbGrid(const std::string& path,
+                    const std::function<void(openvdb::io::File& file, const std::string& name,
+                                             const openvdb::GridBase& metadata)>& visit);
 
 }  // namespace pbvo
