@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "pbvo/pbvo.hpp"
 #include "test_data.hpp"
@@ -203,6 +204,17 @@ TEST(Extract, ToolWritesBothFormatsAndRefusesBadInput) {
       0);
   EXPECT_EQ(pbvo::loadPointSet((dir / "s.vdb").string(), {}).size(),
             pbvo::loadPointSet((dir / "s.ply").string(), {}).size());
+  // The stats layout every tool shares (docs/stats.md), with the count the file itself holds.
+  const auto stats = nlohmann::json::parse(std::ifstream(dir / "s.json"));
+  EXPECT_EQ(stats["tool"], "pbvo-extract");
+  for (const char* key : {"version", "inputs", "outputs", "timings", "work", "index"})
+    EXPECT_TRUE(stats.contains(key)) << key;
+  EXPECT_TRUE(stats["index"]["built"].empty());
+  EXPECT_GT(stats["peak_memory_bytes"].get<double>(), 0);
+  EXPECT_GE(stats["timings"]["total_seconds"].get<double>(),
+            stats["timings"]["load_seconds"].get<double>());
+  EXPECT_EQ(stats["work"]["points_extracted"].get<std::size_t>(),
+            pbvo::loadPointSet((dir / "s.vdb").string(), {}).size());
   for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
            {"--iso abc", "--iso must be a number or a percentage"},
            {"--iso 40% --epsilon 150%", "epsilon must be in [0%, 100%]"},

@@ -131,6 +131,7 @@ int run(const Options& o) {
            {"extract_seconds", r.seconds},
            {"write_seconds", writeSeconds}}},
          {"work", {{"voxels_visited", r.voxelsVisited}, {"points_extracted", r.points.size()}}},
+         {"index", pbvo::tools::indexSection({})},  // builds none: the same layout, empty
          {"volume",
           {{"dims", volume->dims()},
            {"voxel_size", {volume->voxelSize().x, volume->voxelSize().y, volume->voxelSize().z}},
