@@ -167,8 +167,12 @@ TEST(Indexes, RendersAreBitIdenticalToBruteForce) {
     pbvo::writePointSetPly((dir / "bunny-19.ply").string(),
                            pbvo::PointSet(std::move(p), std::move(r), std::move(v)));
   }
-  for (const auto& [mode, extra] : std::vector<std::pair<std::string, std::string>>{
-           {"dvr", "opacity: [[0, 0], [1, 0.4]]"}, {"iso", "color: [1, 0.8, 0.6]"}}) {
+  // The object settings each render mode is checked with; a mode without an entry fails here.
+  const std::map<std::string, std::string> objectSettings = {
+      {"dvr", "opacity: [[0, 0], [1, 0.4]]"}, {"iso", "color: [1, 0.8, 0.6]"}};
+  for (const std::string& mode : pbvo::renderModeNames()) {
+    ASSERT_TRUE(objectSettings.count(mode)) << "no settings for render mode " << mode;
+    const std::string& extra = objectSettings.at(mode);
     pbvo::Image reference;
     std::vector<std::string> specs = {"brute"};  // the reference first
     for (const std::string& name : registeredNames())
