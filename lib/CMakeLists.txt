@@ -23,6 +23,7 @@ add_library(pbvo SHARED
   src/points/point_vdb.cpp
   src/render/render.cpp
   src/render/render_mode.cpp
+  src/scene/cvg.cpp
   src/scene/occupancy.cpp
   src/scene/scene.cpp
   src/scene/scene_load.cpp

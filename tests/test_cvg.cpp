@@ -2,8 +2,12 @@
 // values computed by hand.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "pbvo/coordinates.hpp"
 #include "pbvo/cvg.hpp"
@@ -71,6 +75,78 @@ TEST(Cvg, BlendAddsAndMixesColours) {
   const VolumeSample tie = pbvo::cvgBlend(sample(0.3, red), sample(0.3, blue));
   EXPECT_DOUBLE_EQ(tie.color.r, 0.5);
   EXPECT_DOUBLE_EQ(tie.color.b, 0.5);
+}
+
+TEST(CvgOperatorTable, EveryRowIsFoundByItsNameAndItsOperator) {
+  for (const pbvo::CvgOperatorRule& row : pbvo::kCvgOperators) {
+    EXPECT_EQ(pbvo::findCvgOperator(row.name), &row) << row.name;
+    EXPECT_EQ(&pbvo::cvgOperatorRule(row.op), &row) << row.name;
+    EXPECT_LE(row.minOperands, row.maxOperands) << row.name;
+  }
+  EXPECT_EQ(pbvo::findCvgOperator("unite"), nullptr);
+  EXPECT_EQ(pbvo::cvgOperatorNames(),
+            (std::vector<std::string>{"union", "intersection", "difference", "blend"}));
+}
+
+// What a node OP(o1, ..., on) is, as its row's absent rule and combine function define it:
+// std::nullopt where the node is absent; operands[i] is std::nullopt where operand i is.
+std::optional<VolumeSample> evaluateRow(const pbvo::CvgOperatorRule& row,
+                                        const std::vector<std::optional<VolumeSample>>& operands) {
+  std::optional<VolumeSample> s;
+  for (std::size_t i = 0; i < operands.size(); ++i) {
+    if (!operands[i]) {
+      if (row.absent == pbvo::CvgAbsentRule::Empties ||
+          (row.absent == pbvo::CvgAbsentRule::FirstDecides && i == 0))
+        return std::nullopt;
+      continue;
+    }
+    s = s ? row.combine(*s, *operands[i]) : *operands[i];
+    if (row.stopsAtZero && s->opacity == 0.0) break;
+  }
+  return s;
+}
+
+// Every row on random operand boxes and positions (an operand is absent where its box does not
+// contain the position): operands that are all absent or have O = 0 give O = 0 exactly when the
+// row says it preserves "O = 0 outside every terminal", and wherever the node has O > 0 the
+// position lies in the box the row's box rule gives.
+TEST(CvgOperatorTable, EveryRowKeepsZeroOutsideTerminalsAndOpacityInsideItsBox) {
+  pbvo::UniformRandom rnd(12);
+  const auto vec = [&](double lo, double width) {
+    return Vec3d{lo + width * rnd.next(), lo + width * rnd.next(), lo + width * rnd.next()};
+  };
+  for (const pbvo::CvgOperatorRule& row : pbvo::kCvgOperators) {
+    bool zeroFromZeros = true;
+    int visible = 0, outsideTheBox = 0;
+    for (int trial = 0; trial < 40000; ++trial) {
+      const bool zeroOperands = trial % 2 == 1;
+      const std::size_t n =
+          std::clamp<std::size_t>(2 + trial % 4, row.minOperands, row.maxOperands);
+      const Vec3d p = vec(-0.5, 5);
+      std::vector<pbvo::Box3d> boxes;
+      std::vector<std::optional<VolumeSample>> operands;
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec3d lo = vec(0, 1.5);
+        boxes.push_back({lo, lo + vec(1.5, 2)});
+        const double o = zeroOperands || rnd.next() < 0.2 ? 0.0 : rnd.next();
+        operands.push_back(
+            boxes.back().contains(p)
+                ? std::optional(sample(o, Rgbd{rnd.next(), rnd.next(), rnd.next()}, vec(-1, 2)))
+                : std::nullopt);
+      }
+      const std::optional<VolumeSample> s = evaluateRow(row, operands);
+      const double o = s ? s->opacity : 0.0;
+      if (zeroOperands) {
+        zeroFromZeros = zeroFromZeros && o == 0.0;
+      } else if (o > 0.0) {
+        ++visible;
+        if (!row.box(boxes).contains(p)) ++outsideTheBox;
+      }
+    }
+    EXPECT_GT(visible, 200) << row.name;
+    EXPECT_EQ(outsideTheBox, 0) << row.name;
+    EXPECT_EQ(zeroFromZeros, row.preservesZeroOutside) << row.name;
+  }
 }
 
 TEST(Procedural, FieldsMatchTheirFormulas) {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <string>
 
 #include "pbvo/pbvo.hpp"
 #include "pbvo/scene.hpp"
@@ -199,6 +200,15 @@ scene: )" + term + "\n"));
   u->evaluate(onlyB, pbvo::kEvalOpacity, *ctx);
   EXPECT_EQ(ctx->counters().terminalEvaluations, 1u);
   EXPECT_EQ(ctx->counters().boxSkips, 1u);
+}
+
+// docs/scene-format.md has a line for every operator of the table.
+TEST(Scene, TheFormatDocsNameEveryOperator) {
+  std::ifstream is(fs::path(PBVO_SOURCE_DIR) / "docs" / "scene-format.md");
+  const std::string docs((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+  ASSERT_FALSE(docs.empty());
+  for (const pbvo::CvgOperatorRule& row : pbvo::kCvgOperators)
+    EXPECT_NE(docs.find("| `" + std::string(row.name) + "("), std::string::npos) << row.name;
 }
 
 TEST(Scene, TransformsBoxesAndGradients) {

@@ -12,9 +12,9 @@
 /// thrown together as an ErrorList of "file:line:col: message" lines.
 ///
 /// Evaluation: Scene::evaluate returns (O, R, G, B) at a world position. A node whose box does
-/// not contain the position is not evaluated below it and counts as absent: union and blend skip
-/// it, intersection becomes empty, difference with an absent subtrahend is the minuend. Colour is
-/// only computed when asked for (kEvalColor), the opacity gradient likewise (kEvalGradient).
+/// not contain the position is not evaluated below it and counts as absent; an operator's box and
+/// what it does with an absent operand are its row of kCvgOperators (cvg.hpp). Colour is only
+/// computed when asked for (kEvalColor), the opacity gradient likewise (kEvalGradient).
 ///
 /// Thread safety: a Scene is immutable after load; evaluate() may run on many threads at once,
 /// each with its own SceneContext (makeContext()).

@@ -1,4 +1,5 @@
 // Scene evaluation: the CVG operators over the node DAG, terminal objects and their sources.
+#include <algorithm>
 #include <functional>
 
 #include "scene/occupancy.hpp"
@@ -187,34 +188,24 @@ VolumeSample evaluateNode(const SceneNode& n, const Vec3d& parentP, unsigned fla
     case SceneNode::Kind::Group:
       s = evaluateNode(*n.children[0], p, flags, ctx, present);
       break;
-    case SceneNode::Kind::Union:
-    case SceneNode::Kind::Blend: {
+    case SceneNode::Kind::Operator: {
+      const CvgOperatorRule& rule = *n.rule;
       present = false;
-      for (const SceneNode* c : n.children) {
-        const VolumeSample v = evaluateNode(*c, p, flags, ctx, childPresent);
-        if (!childPresent) continue;  // an absent operand leaves the other one
-        s = !present ? v : (n.kind == SceneNode::Kind::Union ? cvgUnion(s, v) : cvgBlend(s, v));
-        present = true;
-      }
-      break;
-    }
-    case SceneNode::Kind::Intersection:
       for (std::size_t i = 0; i < n.children.size(); ++i) {
-        const VolumeSample v = evaluateNode(*n.children[i], p, flags, ctx, childPresent);
-        if (!childPresent) {  // intersection with an absent operand is empty
-          present = false;
-          return {};
+        const unsigned operandFlags = i == 0 || rule.laterColoursUsed ? flags : flags & ~kEvalColor;
+        const VolumeSample v = evaluateNode(*n.children[i], p, operandFlags, ctx, childPresent);
+        if (!childPresent) {
+          if (rule.absent == CvgAbsentRule::Empties ||
+              (rule.absent == CvgAbsentRule::FirstDecides && i == 0)) {
+            present = false;
+            return {};
+          }
+          continue;  // left out
         }
-        s = i == 0 ? v : cvgIntersection(s, v);
+        s = present ? rule.combine(s, v) : v;
+        present = true;
+        if (rule.stopsAtZero && s.opacity == 0.0) break;
       }
-      break;
-    case SceneNode::Kind::Difference: {
-      s = evaluateNode(*n.children[0], p, flags, ctx, present);
-      if (!present || s.opacity == 0.0) break;  // nothing left to subtract from
-      // The subtrahend's colour is never used.
-      const VolumeSample b =
-          evaluateNode(*n.children[1], p, flags & ~kEvalColor, ctx, childPresent);
-      if (childPresent) s = cvgDifference(s, b);
       break;
     }
   }
@@ -294,6 +285,11 @@ const SceneStats& Scene::stats() const {
 const std::string& Scene::path() const {
   return impl_->path;
 }
+
+// The renderer evaluates only samples inside these instances (render.hpp) and takes O = 0
+// elsewhere: exact only while every operator preserves "O = 0 outside every terminal" (cvg.hpp).
+static_assert(std::ranges::all_of(kCvgOperators, &CvgOperatorRule::preservesZeroOutside),
+              "an operator without preservesZeroOutside needs the renderer to stop skipping");
 
 std::vector<TerminalInstance> Scene::terminalInstances() const {
   std::vector<TerminalInstance> out;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "pbvo/coordinates.hpp"
+#include "pbvo/cvg.hpp"
 #include "pbvo/point_field.hpp"
 #include "pbvo/procedural.hpp"
 #include "pbvo/scene.hpp"
@@ -53,10 +54,13 @@ struct ColorSpec {
 };
 
 struct SceneNode {
-  enum class Kind { Terminal, Group, Union, Intersection, Difference, Blend };
+  /// Terminal: an object with a source; Group: a cvg object (its term, one child, and a
+  /// transform); Operator: an operator of a term, evaluated as its row of kCvgOperators says.
+  enum class Kind { Terminal, Group, Operator };
   Kind kind = Kind::Group;
   std::string name;  ///< object id, or the operator for anonymous term nodes
   std::vector<const SceneNode*> children;
+  const CvgOperatorRule* rule = nullptr;  ///< Operator nodes only
   bool transformed = false;
   Affine3 toParent, fromParent;
   Box3d localBox;   ///< in the node's own frame: a position outside is not evaluated below

@@ -76,14 +76,6 @@ struct ObjectSpec {
   std::string resolvedFile;
 };
 
-bool isIdentifier(const std::string& s) {
-  if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
-  for (const char c : s)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
-      return false;
-  return s != "union" && s != "intersection" && s != "difference" && s != "blend";
-}
-
 // Where a term's first character is: quoted scalars start one column after their mark.
 FileLoc termStart(const YamlReader& r, const YAML::Node& n) {
   FileLoc l = r.loc(n);
@@ -239,7 +231,7 @@ class SceneParser {
     std::set<std::string> seen;
     for (auto it = objects.begin(); it != objects.end(); ++it) {
       const std::string id = it->first.Scalar();
-      if (!isIdentifier(id)) {
+      if (!detail::isObjectId(id)) {
         r_.error(
             it->first,
             "object id '" + id +
@@ -795,7 +787,7 @@ class SceneParser {
     };
     termHeight = [&](const Term& t, std::size_t depth) -> std::size_t {
       if (tooDeep) return 0;
-      if (t.kind == Term::Kind::Ref) {
+      if (t.isRef()) {
         const int st = state[t.id];
         if (st == 1) {
           std::string cycle;
@@ -830,7 +822,7 @@ class SceneParser {
     if (r_.failed()) return;
     // Reachability from the root term, in first-reference order.
     std::function<void(const Term&)> mark = [&](const Term& t) {
-      if (t.kind != Term::Kind::Ref) {
+      if (!t.isRef()) {
         for (const Term& o : t.operands)
           mark(o);
         return;
@@ -1020,40 +1012,17 @@ class SceneParser {
 
   const SceneNode* buildTerm(Scene::Impl& impl, const Term& t,
                              std::map<std::string, const SceneNode*>& built) {
-    if (t.kind == Term::Kind::Ref) return buildObject(impl, t.id, built);
-    static const std::map<Term::Kind, std::pair<SceneNode::Kind, const char*>> kinds = {
-        {Term::Kind::Union, {SceneNode::Kind::Union, "union"}},
-        {Term::Kind::Intersection, {SceneNode::Kind::Intersection, "intersection"}},
-        {Term::Kind::Difference, {SceneNode::Kind::Difference, "difference"}},
-        {Term::Kind::Blend, {SceneNode::Kind::Blend, "blend"}}};
-    const auto& [kind, name] = kinds.at(t.kind);
-    SceneNode* n = newNode(impl, kind, name);
-    for (const Term& o : t.operands)
+    if (t.isRef()) return buildObject(impl, t.id, built);
+    const CvgOperatorRule& rule = cvgOperatorRule(*t.op);
+    SceneNode* n = newNode(impl, SceneNode::Kind::Operator, std::string(rule.name));
+    n->rule = &rule;
+    std::vector<Box3d> boxes;
+    for (const Term& o : t.operands) {
       n->children.push_back(buildTerm(impl, o, built));
-    Box3d box;
-    switch (kind) {
-      case SceneNode::Kind::Union:
-      case SceneNode::Kind::Blend:
-        for (const SceneNode* c : n->children) {
-          if (c->parentBox.empty()) continue;
-          box.expand(c->parentBox.lo);
-          box.expand(c->parentBox.hi);
-        }
-        break;
-      case SceneNode::Kind::Intersection:
-        box = n->children[0]->parentBox;
-        for (const SceneNode* c : n->children)
-          for (int a = 0; a < 3; ++a) {
-            box.lo[a] = std::max(box.lo[a], c->parentBox.lo[a]);
-            box.hi[a] = std::min(box.hi[a], c->parentBox.hi[a]);
-          }
-        break;
-      default:
-        box = n->children[0]->parentBox;
-        break;
+      boxes.push_back(n->children.back()->parentBox);
     }
-    n->localBox = box;
-    n->parentBox = box;
+    n->localBox = rule.box(boxes);
+    n->parentBox = n->localBox;
     return n;
   }
 

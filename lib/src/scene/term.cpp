@@ -2,9 +2,19 @@
 
 #include <cctype>
 
+#include "pbvo/format.hpp"
+
 namespace pbvo::detail {
 
 namespace {
+
+bool idStart(char c) {
+  return std::isalpha(static_cast<unsigned char>(c)) || c == '_';
+}
+
+bool idChar(char c) {
+  return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+}
 
 class Parser {
  public:
@@ -32,35 +42,25 @@ class Parser {
       ++pos_;
   }
 
-  static bool identChar(char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
-  }
-
   Term term(std::size_t depth) {
     skipSpace();
     const std::size_t begin = pos_;
     if (pos_ >= s_.size()) fail("expected an object id or an operator");
-    if (!(std::isalpha(static_cast<unsigned char>(s_[pos_])) || s_[pos_] == '_'))
+    if (!idStart(s_[pos_]))
       fail("expected an object id or an operator, got '" + std::string(1, s_[pos_]) + "'");
-    while (pos_ < s_.size() && identChar(s_[pos_]))
+    while (pos_ < s_.size() && idChar(s_[pos_]))
       ++pos_;
     Term t;
     t.id = s_.substr(begin, pos_ - begin);
     t.loc = at(begin);
     skipSpace();
     if (pos_ >= s_.size() || s_[pos_] != '(') return t;  // a reference
-    if (t.id == "union")
-      t.kind = Term::Kind::Union;
-    else if (t.id == "intersection")
-      t.kind = Term::Kind::Intersection;
-    else if (t.id == "difference")
-      t.kind = Term::Kind::Difference;
-    else if (t.id == "blend")
-      t.kind = Term::Kind::Blend;
-    else {
+    const CvgOperatorRule* rule = findCvgOperator(t.id);
+    if (!rule) {
       pos_ = begin;
-      fail("unknown operator '" + t.id + "' (expected union, intersection, difference or blend)");
+      fail("unknown operator '" + t.id + "' (expected " + oneOf(cvgOperatorNames()) + ")");
     }
+    t.op = rule->op;
     if (depth >= maxDepth_) {
       pos_ = begin;
       fail("operators nested deeper than the limit of " + std::to_string(maxDepth_) +
@@ -82,9 +82,15 @@ class Parser {
                             : "missing ')'");
     }
     const std::size_t n = t.operands.size();
-    if (t.kind == Term::Kind::Difference && n != 2)
-      throw Error(t.loc, "difference takes exactly 2 operands, got " + std::to_string(n));
-    if (n < 2) throw Error(t.loc, t.id + " takes at least 2 operands, got " + std::to_string(n));
+    if (n < rule->minOperands || n > rule->maxOperands) {
+      const bool few = n < rule->minOperands;
+      const char* bound = rule->minOperands == rule->maxOperands ? "exactly"
+                          : few                                  ? "at least"
+                                                                 : "at most";
+      throw Error(t.loc, t.id + " takes " + bound + " " +
+                             std::to_string(few ? rule->minOperands : rule->maxOperands) +
+                             " operands, got " + std::to_string(n));
+    }
     t.id.clear();
     return t;
   }
@@ -97,12 +103,19 @@ class Parser {
 
 }  // namespace
 
+bool isObjectId(const std::string& s) {
+  if (s.empty() || !idStart(s[0])) return false;
+  for (const char c : s)
+    if (!idChar(c)) return false;
+  return !findCvgOperator(s);
+}
+
 Term parseTerm(const std::string& text, const FileLoc& start, std::size_t maxDepth) {
   return Parser(text, start, maxDepth).parse();
 }
 
 void collectRefs(const Term& t, std::vector<const Term*>& out) {
-  if (t.kind == Term::Kind::Ref) {
+  if (t.isRef()) {
     out.push_back(&t);
     return;
   }

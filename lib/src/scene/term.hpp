@@ -1,22 +1,28 @@
-// The CVG term language of scene files: an object id, or OP(term, term, ...) with OP one of
-// union, intersection, difference (exactly two operands) and blend. Private to the library.
+// The CVG term language of scene files: an object id, or OP(term, term, ...) with OP the name of a
+// row of kCvgOperators (cvg.hpp), which also gives its number of operands. Private to the library.
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "pbvo/cvg.hpp"
 #include "pbvo/error.hpp"
 
 namespace pbvo::detail {
 
 struct Term {
-  enum class Kind { Ref, Union, Intersection, Difference, Blend };
-  Kind kind = Kind::Ref;
-  std::string id;  ///< Ref: the object id
-  FileLoc loc;     ///< where the id or operator name starts
+  std::optional<CvgOperator> op;  ///< unset: a reference to the object `id`
+  std::string id;                 ///< a reference's object id
+  FileLoc loc;                    ///< where the id or operator name starts
   std::vector<Term> operands;
+  bool isRef() const { return !op; }
 };
+
+/// Whether `s` can name an object: a letter or '_', then letters, digits, '_', '-' or '.', and not
+/// an operator's name.
+bool isObjectId(const std::string& s);
 
 /// Parses `text`, whose first character is at `start` (line and column). Operators nested deeper
 /// than `maxDepth` are refused while parsing, so that neither the parser nor any later walk of the
