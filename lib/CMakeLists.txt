@@ -23,11 +23,19 @@ add_library(pbvo SHARED
   src/points/point_vdb.cpp
   src/render/render.cpp
   src/render/render_mode.cpp
+  src/scene/build_graph.cpp
   src/scene/cvg.cpp
+  src/scene/diagnostics.cpp
+  src/scene/load_sources.cpp
   src/scene/occupancy.cpp
+  src/scene/parse_sections.cpp
+  src/scene/parse_terminals.cpp
+  src/scene/parse_transform.cpp
+  src/scene/resolve_files.cpp
   src/scene/scene.cpp
   src/scene/scene_load.cpp
   src/scene/term.cpp
+  src/scene/validate.cpp
   src/scene/yaml_reader.cpp
   src/volume/extract.cpp
   src/volume/procedural.cpp

@@ -1,5 +1,5 @@
 // Typed, location-aware access to a YAML document that collects every error instead of stopping
-// at the first (pbrt-style: each problem reported as file:line:col). Private to the library.
+// at the first (Diagnostics: each problem reported as file:line:col). Private to the library.
 #pragma once
 
 #include <yaml-cpp/yaml.h>
@@ -11,23 +11,18 @@
 
 #include "pbvo/error.hpp"
 #include "pbvo/math.hpp"
+#include "scene/diagnostics.hpp"
 
 namespace pbvo::detail {
 
-/// The candidate closest to `word` by edit distance if it is a near miss (distance <= 2), else "".
-std::string closest(const std::string& word, const std::vector<std::string>& candidates);
-
-class YamlReader {
+class YamlReader : public Diagnostics {
  public:
   explicit YamlReader(std::string file) : file_(std::move(file)) {}
 
   const std::string& file() const { return file_; }
   FileLoc loc(const YAML::Node& n) const;
-  void error(const FileLoc& where, const std::string& message);
+  using Diagnostics::error;
   void error(const YAML::Node& n, const std::string& message) { error(loc(n), message); }
-  bool failed() const { return !errors_.empty(); }
-  /// Throws ErrorList with everything collected so far, if anything.
-  void throwIfFailed() const;
 
   // Each reader returns nullopt (after recording an error naming `what`) on a wrong type or a
   // value outside the range.
@@ -45,7 +40,6 @@ class YamlReader {
 
  private:
   std::string file_;
-  std::vector<Error> errors_;
 };
 
 /// Reads a YAML map key by key; finish() reports every key that was never asked for.

@@ -1,0 +1,124 @@
+// Graph building: the node DAG of the root term with every node's box, then what is counted over
+// every path from the root (terminal instances, the smallest feature).
+#include <algorithm>
+#include <cmath>
+#include <functional>
+
+#include "scene/load_phases.hpp"
+
+namespace pbvo::detail {
+
+namespace {
+
+// A length scale of an affine map: its smallest column norm (exact for scalings and rotations).
+double smallestColumnNorm(const Affine3& t) {
+  double s = INFINITY;
+  for (int c = 0; c < 3; ++c)
+    s = std::min(s, std::sqrt(sqr(t.linear(0, c)) + sqr(t.linear(1, c)) + sqr(t.linear(2, c))));
+  return s;
+}
+
+// An object's transform, and its box in the parent's frame.
+void finishBoxes(SceneNode& n, const std::optional<Affine3>& transform) {
+  if (transform && !transform->isIdentity()) {
+    n.transformed = true;
+    n.toParent = *transform;
+    n.fromParent = transform->inverse();
+    n.parentBox = n.toParent.applyToBox(n.localBox);
+  } else {
+    n.parentBox = n.localBox;
+  }
+}
+
+class GraphBuilder {
+ public:
+  GraphBuilder(const SceneSpec& spec, const std::map<std::string, const Source*>& sources,
+               Scene::Impl& impl)
+      : spec_(spec), sources_(sources), impl_(impl) {}
+
+  const SceneNode* term(const Term& t) {
+    if (t.isRef()) return object(t.id);
+    const CvgOperatorRule& rule = cvgOperatorRule(*t.op);
+    SceneNode* n = newNode(SceneNode::Kind::Operator, std::string(rule.name));
+    n->rule = &rule;
+    std::vector<Box3d> boxes;
+    for (const Term& o : t.operands) {
+      n->children.push_back(term(o));
+      boxes.push_back(n->children.back()->parentBox);
+    }
+    n->localBox = rule.box(boxes);
+    n->parentBox = n->localBox;
+    return n;
+  }
+
+ private:
+  SceneNode* newNode(SceneNode::Kind kind, std::string name) {
+    impl_.nodes.push_back(std::make_unique<SceneNode>());
+    SceneNode* n = impl_.nodes.back().get();
+    n->kind = kind;
+    n->name = std::move(name);
+    return n;
+  }
+
+  // One node per object, however many terms use it.
+  const SceneNode* object(const std::string& id) {
+    if (auto it = built_.find(id); it != built_.end()) return it->second;
+    const ObjectSpec& o = spec_.objects.at(id);
+    SceneNode* n;
+    if (const auto* c = std::get_if<CvgSpec>(&o.spec)) {
+      n = newNode(SceneNode::Kind::Group, id);
+      const SceneNode* child = term(c->term);
+      n->children.push_back(child);
+      n->localBox = child->parentBox;
+    } else {
+      n = newNode(SceneNode::Kind::Terminal, id);
+      n->source = sources_.at(id);
+      n->localBox = o.common.bbox ? *o.common.bbox : n->source->defaultWorldBox();
+      n->worldToData = BoxMap(n->localBox, n->source->dataBox());
+      n->opacity = o.common.opacity;
+      n->color = o.common.color;
+    }
+    finishBoxes(*n, o.common.transform);
+    built_[id] = n;
+    return n;
+  }
+
+  const SceneSpec& spec_;
+  const std::map<std::string, const Source*>& sources_;
+  Scene::Impl& impl_;
+  std::map<std::string, const SceneNode*> built_;
+};
+
+}  // namespace
+
+void buildGraph(const SceneSpec& spec, const std::map<std::string, const Source*>& sources,
+                Scene::Impl& impl) {
+  impl.root = GraphBuilder(spec, sources, impl).term(spec.root);
+  // Instances and the smallest feature, over every path from the root.
+  std::map<const SceneNode*, std::size_t> paths;
+  std::function<std::size_t(const SceneNode*)> count = [&](const SceneNode* n) -> std::size_t {
+    if (auto it = paths.find(n); it != paths.end()) return it->second;
+    std::size_t c = n->kind == SceneNode::Kind::Terminal ? 1 : 0;
+    for (const SceneNode* child : n->children)
+      c += count(child);
+    return paths[n] = c;
+  };
+  impl.stats.terminalInstances = impl.root ? count(impl.root) : 0;
+  // The smallest feature in world units: a terminal's own, scaled by each transform above it.
+  std::map<const SceneNode*, double> feature;
+  std::function<double(const SceneNode*)> smallest = [&](const SceneNode* n) -> double {
+    if (auto it = feature.find(n); it != feature.end()) return it->second;
+    double f = INFINITY;
+    if (n->kind == SceneNode::Kind::Terminal) {
+      const Vec3d k = n->worldToData.scale();
+      f = n->source->smallestFeature() / std::max({k.x, k.y, k.z});
+    }
+    for (const SceneNode* c : n->children)
+      f = std::min(f, smallest(c));
+    if (n->transformed) f *= smallestColumnNorm(n->toParent);
+    return feature[n] = f;
+  };
+  impl.smallestFeature = impl.root ? smallest(impl.root) : INFINITY;
+}
+
+}  // namespace pbvo::detail

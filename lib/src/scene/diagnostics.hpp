@@ -1,0 +1,27 @@
+// Errors collected with their file:line:col instead of stopping at the first (pbrt-style), and
+// the "did you mean" of their messages. Every phase of Scene::load reports through one of these;
+// only the parse phase knows YAML (yaml_reader.hpp). Private to the library.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "pbvo/error.hpp"
+
+namespace pbvo::detail {
+
+/// The candidate closest to `word` by edit distance if it is a near miss (distance <= 2), else "".
+std::string closest(const std::string& word, const std::vector<std::string>& candidates);
+
+class Diagnostics {
+ public:
+  void error(const FileLoc& where, const std::string& message);
+  bool failed() const { return !errors_.empty(); }
+  /// Throws ErrorList with everything collected so far, if anything.
+  void throwIfFailed() const;
+
+ private:
+  std::vector<Error> errors_;
+};
+
+}  // namespace pbvo::detail

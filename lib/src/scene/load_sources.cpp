@@ -1,0 +1,196 @@
+// Loading: the reachable terminal objects' data, each distinct file once and each distinct
+// (point set, index) once, found again through typed cache keys.
+#include <array>
+#include <functional>
+#include <map>
+#include <memory>
+#include <tuple>
+
+#include "pbvo/point_io.hpp"
+#include "scene/load_phases.hpp"
+
+namespace pbvo::detail {
+
+namespace {
+
+// The fields of an AttributeSource that decide what it reads (the others keep their defaults).
+auto attributeFields(const AttributeSource& a) {
+  const LinearMap& m = a.map();
+  return std::tuple(a.kind(), a.constantValue(), a.propertyName(), a.hasMap(), m.inLo, m.inHi,
+                    m.outLo, m.outHi);
+}
+
+// What loadPointSet makes of a file: objects with equal keys share one PointSet.
+struct PointSetKey {
+  std::string file;
+  AttributeSource radius, value;
+  ColorSource::Kind color;
+
+  bool operator<(const PointSetKey& o) const {
+    return std::make_tuple(std::cref(file), attributeFields(radius), attributeFields(value),
+                           color) < std::make_tuple(std::cref(o.file), attributeFields(o.radius),
+                                                    attributeFields(o.value), o.color);
+  }
+};
+
+// Objects with equal keys share one index: the same point set and the same index spec.
+struct IndexKey {
+  PointSetKey points;
+  std::string spec;  ///< "name:key=value,...", after `auto` and the memory limit are filled in
+
+  bool operator<(const IndexKey& o) const {
+    return std::tie(points, spec) < std::tie(o.points, o.spec);
+  }
+};
+
+// The fields of a raw layout and of a voxel size override, unset ones all alike.
+auto rawLayoutFields(const std::optional<RawLayout>& r) {
+  return r ? std::tuple(true, r->dims, r->type, r->bigEndian, r->offset)
+           : std::tuple(false, std::array<std::int64_t, 3>{}, VoxelType{}, false, std::uint64_t{0});
+}
+auto voxelSizeFields(const std::optional<Vec3d>& s) {
+  return s ? std::tuple(true, s->x, s->y, s->z) : std::tuple(false, 0.0, 0.0, 0.0);
+}
+
+// What VolumeData::load makes of a file (maxVoxels is one limit for the whole scene).
+struct VolumeKey {
+  std::string file;
+  VolumeLoadOptions load;
+
+  bool operator<(const VolumeKey& o) const {
+    return std::make_tuple(std::cref(file), std::cref(load.grid), rawLayoutFields(load.raw),
+                           voxelSizeFields(load.voxelSize)) <
+           std::make_tuple(std::cref(o.file), std::cref(o.load.grid), rawLayoutFields(o.load.raw),
+                           voxelSizeFields(o.load.voxelSize));
+  }
+};
+
+// A loaded item and its entry in SceneStats (files or indexes), to which each user is added.
+template <class T>
+struct Cached {
+  std::shared_ptr<const T> item;
+  std::size_t stat = 0;
+};
+
+class SourceLoader {
+ public:
+  SourceLoader(const SceneOptions& options, SceneStats& stats) : options_(options), st_(stats) {}
+
+  std::unique_ptr<Source> points(const ObjectSpec& o, const PointsSpec& p) {
+    PointLoadOptions lo;
+    lo.radius = p.radius;
+    lo.value = p.value;
+    lo.color.kind = o.common.color.kind == ColorSpec::Kind::PerPoint ? ColorSource::Kind::Properties
+                                                                     : ColorSource::Kind::None;
+    const PointSetKey key{o.resolvedFile, lo.radius, lo.value, lo.color.kind};
+    auto& ps = pointSets_[key];
+    if (!ps.item) {
+      const auto t = Clock::now();
+      ps.item = std::make_shared<const PointSet>(loadPointSet(o.resolvedFile, lo));
+      ps.stat = st_.files.size();
+      st_.files.push_back(
+          {o.resolvedFile, "points", {}, secondsSince(t), ps.item->memoryBytes(), ps.item->size()});
+    }
+    st_.files[ps.stat].objects.push_back(o.id);
+    std::string spec = p.index;
+    if (spec == "auto") spec = autoIndexName(*ps.item);
+    if ((spec.rfind("octree", 0) == 0 || spec.rfind("vdb-grid", 0) == 0) &&
+        spec.find("memory=") == std::string::npos)
+      spec += std::string(spec.find(':') == std::string::npos ? ":" : ",") +
+              "memory=" + std::to_string(options_.indexMemoryLimit);
+    auto& index = indexes_[IndexKey{key, spec}];
+    if (!index.item) {
+      const auto t = Clock::now();
+      try {
+        index.item = makeIndex(ps.item, spec);
+      } catch (const Error& e) {
+        throw Error(p.indexLoc.file.empty() ? o.loc : p.indexLoc,
+                    "object '" + o.id + "': " + e.message());
+      }
+      indexSeconds_ += secondsSince(t);
+      index.stat = st_.indexes.size();
+      st_.indexes.push_back({o.resolvedFile, {}, index.item->stats()});
+    }
+    st_.indexes[index.stat].objects.push_back(o.id);
+    if (!p.raster) return makePointSource(index.item, p.kernel, p.blend);
+    const auto t = Clock::now();
+    const PointField field(index.item, p.kernel, p.blend);
+    const auto raster = rasterize(field, *p.raster, options_.maxVoxels);
+    indexSeconds_ += secondsSince(t);
+    return makeRasterSource(raster, ps.item->domain().lo, *p.raster);
+  }
+
+  std::unique_ptr<Source> volume(const ObjectSpec& o, const VolumeSpec& v) {
+    auto& vol = volumes_[VolumeKey{o.resolvedFile, v.load}];
+    if (!vol.item) {
+      const auto t = Clock::now();
+      vol.item = VolumeData::load(o.resolvedFile, v.load);
+      vol.stat = st_.files.size();
+      st_.files.push_back({o.resolvedFile,
+                           "volume",
+                           {},
+                           secondsSince(t),
+                           vol.item->memoryBytes(),
+                           vol.item->activeVoxels()});
+    }
+    st_.files[vol.stat].objects.push_back(o.id);
+    for (int a = 0; a < 3; ++a)
+      if (vol.item->dims()[a] < 2)
+        throw Error(v.fileLoc, "object '" + o.id + "': a volume needs at least 2 voxels per axis");
+    return makeVolumeSource(vol.item);
+  }
+
+  /// Seconds spent building indexes and rasters (SceneStats::indexSeconds).
+  double indexSeconds() const { return indexSeconds_; }
+
+ private:
+  const SceneOptions& options_;
+  SceneStats& st_;
+  std::map<PointSetKey, Cached<PointSet>> pointSets_;
+  std::map<IndexKey, Cached<InfluenceIndex>> indexes_;
+  std::map<VolumeKey, Cached<VolumeData>> volumes_;
+  double indexSeconds_ = 0;
+};
+
+}  // namespace
+
+std::map<std::string, const Source*> loadSources(const SceneSpec& spec,
+                                                 const std::vector<std::string>& reachable,
+                                                 const std::string& scenePath,
+                                                 const SceneOptions& options, Scene::Impl& impl,
+                                                 Diagnostics& d) {
+  std::map<std::string, const Source*> sources;
+  SourceLoader loader(options, impl.stats);
+  const auto start = Clock::now();
+  for (const std::string& id : reachable) {
+    const ObjectSpec& o = spec.objects.at(id);
+    try {
+      std::unique_ptr<Source> source;
+      if (const auto* p = std::get_if<PointsSpec>(&o.spec))
+        source = loader.points(o, *p);
+      else if (const auto* v = std::get_if<VolumeSpec>(&o.spec))
+        source = loader.volume(o, *v);
+      else if (const auto* pr = std::get_if<ProceduralSpec>(&o.spec))
+        source = makeProceduralSource(*pr->field);
+      if (source) {
+        source->slot = impl.sources.size();
+        sources[id] = source.get();
+        impl.sources.push_back(std::move(source));
+      }
+    } catch (const Error& e) {
+      // Errors located in the scene file stand as they are; data-file errors get the location
+      // of the object's `file:` key in front.
+      if (e.where().file == scenePath) {
+        d.error(e.where(), e.message());
+      } else {
+        const FileLoc* fileKey = o.dataFileLoc();
+        d.error(fileKey ? *fileKey : o.loc, "object '" + id + "': " + e.what());
+      }
+    }
+  }
+  impl.stats.indexSeconds = loader.indexSeconds();
+  impl.stats.loadSeconds = secondsSince(start) - loader.indexSeconds();
+  return sources;
+}
+
+}  // namespace pbvo::detail

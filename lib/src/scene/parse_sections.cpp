@@ -1,0 +1,209 @@
+// The parse phase's sections: data_path, objects (dispatching on their type), the scene term,
+// camera and render.
+#include <cmath>
+#include <set>
+#include <tuple>
+
+#include "pbvo/format.hpp"
+#include "scene/scene_parse.hpp"
+
+namespace pbvo::detail {
+
+namespace {
+
+// Where a term's first character is: quoted scalars start one column after their mark.
+FileLoc termStart(const YamlReader& r, const YAML::Node& n) {
+  FileLoc l = r.loc(n);
+  if (n.Tag() == "!" && l.column > 0) ++l.column;
+  return l;
+}
+
+void parseDataPath(YamlReader& r, const YAML::Node& n, std::vector<std::string>& dataPath) {
+  if (!n.IsDefined()) return;
+  if (n.IsScalar()) {
+    dataPath.push_back(n.Scalar());
+    return;
+  }
+  if (!n.IsSequence()) {
+    r.error(n, "data_path must be a folder or a list of folders");
+    return;
+  }
+  for (const YAML::Node& d : n)
+    if (const auto s = r.string(d, "data_path entry")) dataPath.push_back(*s);
+}
+
+void parseObject(YamlReader& r, ObjectSpec& o, const YAML::Node& node,
+                 const SceneOptions& options) {
+  MapReader m(r, node, "object '" + o.id + "'");
+  if (!m.valid()) return;
+  const YAML::Node typeNode = m.require("type");
+  const auto type = typeNode.IsDefined() ? r.string(typeNode, "type") : std::nullopt;
+  if (!type) return;
+  o.type = *type;
+  const std::string what = "object '" + o.id + "'";
+  if (o.type == "points") {
+    o.spec = parsePoints(r, m, what);
+    parseCommon(r, m, o.common, what, true);
+  } else if (o.type == "volume") {
+    o.spec = parseVolume(r, m, what, options.maxVoxels);
+    parseCommon(r, m, o.common, what, false);
+  } else if (o.type == "procedural") {
+    o.spec = parseProcedural(r, m, what);
+    parseCommon(r, m, o.common, what, false);
+  } else if (o.type == "cvg") {
+    CvgSpec c;
+    const YAML::Node t = m.require("term");
+    if (t.IsDefined())
+      if (const auto text = r.string(t, what + ": term")) {
+        try {
+          c.term = parseTerm(*text, termStart(r, t), options.maxNesting);
+        } catch (const Error& e) {
+          r.error(e.where(), what + ": term: " + e.message());
+        }
+      }
+    o.common.transform = parseTransform(r, m.get("transform"), what);
+    o.spec = std::move(c);
+  } else {
+    r.error(typeNode,
+            what + ": unknown type '" + o.type + "' (expected points, volume, procedural or cvg)");
+    return;
+  }
+  m.finish();
+}
+
+void parseObjects(YamlReader& r, const YAML::Node& objects, const SceneOptions& options,
+                  SceneSpec& spec) {
+  if (!objects.IsMap()) {
+    r.error(objects, "objects must be a map of id: object");
+    return;
+  }
+  std::set<std::string> seen;
+  for (auto it = objects.begin(); it != objects.end(); ++it) {
+    const std::string id = it->first.Scalar();
+    if (!isObjectId(id)) {
+      r.error(it->first,
+              "object id '" + id +
+                  "' must start with a letter or '_', contain only letters, digits, '_', '-', '.', "
+                  "and not be an operator name");
+      continue;
+    }
+    if (!seen.insert(id).second) {
+      r.error(it->first, "object id '" + id + "' defined twice");
+      continue;
+    }
+    ObjectSpec o;
+    o.id = id;
+    o.loc = r.loc(it->first);
+    parseObject(r, o, it->second, options);
+    spec.order.push_back(id);
+    spec.objects.emplace(id, std::move(o));
+  }
+}
+
+CameraSpec parseCamera(YamlReader& r, const YAML::Node& n) {
+  CameraSpec c;
+  MapReader m(r, n, "camera");
+  if (!m.valid()) return c;
+  c.given = true;
+  if (const YAML::Node t = m.get("type"); t.IsDefined())
+    if (const auto s = r.string(t, "camera: type")) {
+      if (*s == "perspective")
+        c.type = CameraSpec::Type::Perspective;
+      else if (*s == "orthographic")
+        c.type = CameraSpec::Type::Orthographic;
+      else
+        r.error(t, "camera: type must be perspective or orthographic, got '" + *s + "'");
+    }
+  auto vec = [&](const char* key, Vec3d& out) {
+    if (const YAML::Node v = m.get(key); v.IsDefined())
+      if (const auto x = r.vec3(v, std::string("camera: ") + key)) out = *x;
+  };
+  vec("eye", c.eye);
+  vec("at", c.at);
+  vec("up", c.up);
+  if (const YAML::Node f = m.get("fov"); f.IsDefined())
+    if (const auto v = r.numberIn(f, "camera: fov", 0, 180, true, true)) c.fov = *v;
+  if (const YAML::Node h = m.get("view_height"); h.IsDefined())
+    if (const auto v = r.numberIn(h, "camera: view_height", 0, INFINITY, true)) c.viewHeight = *v;
+  if (const YAML::Node w = m.get("width"); w.IsDefined())
+    if (const auto v = r.integerIn(w, "camera: width", 1, 32768)) c.width = static_cast<int>(*v);
+  if (const YAML::Node h = m.get("height"); h.IsDefined())
+    if (const auto v = r.integerIn(h, "camera: height", 1, 32768)) c.height = static_cast<int>(*v);
+  if (const YAML::Node s = m.get("spp"); s.IsDefined())
+    if (const auto v = r.integerIn(s, "camera: spp", 1, 1024)) c.spp = static_cast<int>(*v);
+  m.finish();
+  if (length(c.at - c.eye) == 0) r.error(n, "camera: eye and at must differ");
+  return c;
+}
+
+RenderSpec parseRender(YamlReader& r, const YAML::Node& n) {
+  RenderSpec s;
+  MapReader m(r, n, "render");
+  if (!m.valid()) return s;
+  if (const YAML::Node x = m.get("mode"); x.IsDefined())
+    if (const auto v = r.string(x, "render: mode")) {
+      if (const auto mode = parseRenderMode(*v))
+        s.mode = *mode;
+      else
+        r.error(x, "render: mode must be " + oneOf(renderModeNames()) + ", got '" + *v + "'");
+    }
+  if (const YAML::Node x = m.get("step"); x.IsDefined())
+    if (const auto v = r.numberIn(x, "render: step", 0, INFINITY, true)) s.step = *v;
+  if (const YAML::Node x = m.get("reference_step"); x.IsDefined())
+    if (const auto v = r.numberIn(x, "render: reference_step", 0, INFINITY, true))
+      s.referenceStep = *v;
+  if (const YAML::Node x = m.get("early_termination"); x.IsDefined())
+    if (const auto v = r.numberIn(x, "render: early_termination", 0, 1, true))
+      s.earlyTermination = *v;
+  if (const YAML::Node x = m.get("background"); x.IsDefined())
+    if (const auto v = r.vec3(x, "render: background")) s.background = {v->x, v->y, v->z};
+  if (const YAML::Node x = m.get("iso"); x.IsDefined())
+    if (const auto v = r.numberIn(x, "render: iso", 0, 1, true, false)) s.iso = *v;
+  if (const YAML::Node x = m.get("shading"); x.IsDefined())
+    if (const auto v = r.boolean(x, "render: shading")) s.shading = *v;
+  for (auto [key, out, hi] : {std::tuple{"ambient", &s.ambient, 1.0},
+                              {"diffuse", &s.diffuse, 1.0},
+                              {"specular", &s.specular, 1.0},
+                              {"shininess", &s.shininess, 1e4}})
+    if (const YAML::Node x = m.get(key); x.IsDefined())
+      if (const auto v = r.numberIn(x, std::string("render: ") + key, 0, hi)) *out = *v;
+  if (const YAML::Node x = m.get("tile"); x.IsDefined())
+    if (const auto v = r.integerIn(x, "render: tile", 1, 4096)) s.tileSize = static_cast<int>(*v);
+  if (const YAML::Node x = m.get("refine_threshold"); x.IsDefined())
+    if (const auto v = r.numberIn(x, "render: refine_threshold", 0, 1, true, false))
+      s.refineThreshold = *v;
+  if (const YAML::Node x = m.get("refine_factor"); x.IsDefined())
+    if (const auto v = r.integerIn(x, "render: refine_factor", 2, kMaxRefineFactor))
+      s.refineFactor = static_cast<int>(*v);
+  m.finish();
+  return s;
+}
+
+}  // namespace
+
+SceneSpec parseSceneFile(YamlReader& r, const YAML::Node& root, const SceneOptions& options) {
+  SceneSpec spec;
+  MapReader top(r, root, "the scene file");
+  if (!top.valid()) return spec;
+  parseDataPath(r, top.get("data_path"), spec.dataPath);
+  const YAML::Node objects = top.require("objects");
+  const YAML::Node scene = top.require("scene");
+  const YAML::Node camera = top.get("camera");
+  const YAML::Node render = top.get("render");
+  top.finish();
+  if (objects.IsDefined()) parseObjects(r, objects, options, spec);
+  if (scene.IsDefined()) {
+    if (const auto text = r.string(scene, "scene")) {
+      try {
+        spec.root = parseTerm(*text, termStart(r, scene), options.maxNesting);
+      } catch (const Error& e) {
+        r.error(e.where(), "scene: " + e.message());
+      }
+    }
+  }
+  if (camera.IsDefined()) spec.camera = parseCamera(r, camera);
+  if (render.IsDefined()) spec.render = parseRender(r, render);
+  return spec;
+}
+
+}  // namespace pbvo::detail

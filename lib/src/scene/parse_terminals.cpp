@@ -1,0 +1,290 @@
+// The parse phase's terminal objects: points, volumes, procedural fields, the keys they all
+// take (bbox, transform, opacity) and their colour.
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include "scene/scene_parse.hpp"
+
+namespace pbvo::detail {
+
+namespace {
+
+// A kernel or index given as "name:key=value,..." or as a map {name: ..., key: value}.
+std::optional<std::string> specString(YamlReader& r, const YAML::Node& n, const std::string& what) {
+  if (n.IsScalar()) return n.Scalar();
+  MapReader m(r, n, what);
+  if (!m.valid()) return std::nullopt;
+  const YAML::Node name = m.require("name");
+  if (!name.IsDefined()) return std::nullopt;
+  const auto nm = r.string(name, what + ": name");
+  if (!nm) return std::nullopt;
+  std::string spec = *nm, sep = ":";
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    const std::string key = it->first.Scalar();
+    if (key == "name") continue;
+    m.get(key);
+    if (!it->second.IsScalar()) {
+      r.error(it->second, what + ": parameter '" + key + "' must be a scalar");
+      return std::nullopt;
+    }
+    spec += sep + key + "=" + it->second.Scalar();
+    sep = ",";
+  }
+  return spec;
+}
+
+AttributeSource attribute(YamlReader& r, const YAML::Node& n, const std::string& what,
+                          bool positive) {
+  if (n.IsScalar()) {
+    const auto v = positive ? r.numberIn(n, what, 0, INFINITY, true) : r.number(n, what);
+    return v ? AttributeSource::constant(*v) : AttributeSource{};
+  }
+  MapReader m(r, n, what);
+  if (!m.valid()) return {};
+  const YAML::Node from = m.require("from");
+  const YAML::Node map = m.get("map");
+  m.finish();
+  if (!from.IsDefined()) return {};
+  const auto name = r.string(from, what + ": from");
+  if (!name) return {};
+  if (!map.IsDefined()) return AttributeSource::property(*name);
+  if (!map.IsSequence() || map.size() != 4) {
+    r.error(map, what + ": map must be [IN_LO, IN_HI, OUT_LO, OUT_HI]");
+    return {};
+  }
+  double v[4];
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto x = r.number(map[i], what + ": map");
+    if (!x) return {};
+    v[i] = *x;
+  }
+  try {
+    return AttributeSource::property(*name, LinearMap::make(v[0], v[1], v[2], v[3]));
+  } catch (const Error& e) {
+    r.error(map, what + ": " + e.message());
+    return {};
+  }
+}
+
+ColorSpec parseColor(YamlReader& r, const YAML::Node& n, const std::string& what, bool points) {
+  ColorSpec c;
+  if (n.IsScalar() && n.Scalar() == "per-point") {
+    if (!points) r.error(n, what + ": color 'per-point' applies to point objects only");
+    c.kind = ColorSpec::Kind::PerPoint;
+    return c;
+  }
+  if (n.IsSequence() && n.size() == 3 && n[0].IsScalar()) {
+    if (const auto v = r.vec3(n, what + ": color")) {
+      if (!(v->x >= 0 && v->x <= 1 && v->y >= 0 && v->y <= 1 && v->z >= 0 && v->z <= 1))
+        r.error(n, what + ": color components must be in [0, 1]");
+      c.constant = {v->x, v->y, v->z};
+    }
+    return c;
+  }
+  if (n.IsSequence() && n.size() > 0 && n[0].IsSequence()) {
+    if (const auto rows = r.rows(n, what + ": color", 4)) {
+      std::vector<std::pair<double, Rgbd>> pts;
+      for (const auto& row : *rows)
+        pts.push_back({row[0], Rgbd{row[1], row[2], row[3]}});
+      try {
+        c.transfer.emplace(std::move(pts));
+        c.kind = ColorSpec::Kind::Transfer;
+      } catch (const Error& e) {
+        r.error(n, what + ": " + e.message());
+      }
+    }
+    return c;
+  }
+  r.error(n, what + ": color must be [r, g, b], a transfer function [[s, r, g, b], ...]" +
+                 std::string(points ? " or per-point" : ""));
+  return c;
+}
+
+}  // namespace
+
+PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
+  PointsSpec p;
+  const YAML::Node file = m.require("file");
+  if (file.IsDefined())
+    if (const auto f = r.string(file, what + ": file")) p.file = *f, p.fileLoc = r.loc(file);
+  if (const YAML::Node k = m.get("kernel"); k.IsDefined()) {
+    if (const auto spec = specString(r, k, what + ": kernel")) {
+      try {
+        p.kernel = Kernel::parse(*spec);
+      } catch (const Error& e) {
+        r.error(k, what + ": " + e.message());
+      }
+    }
+  }
+  double eta = 1.0;
+  if (const YAML::Node e = m.get("eta"); e.IsDefined())
+    if (const auto v = r.numberIn(e, what + ": eta", 0, 1)) eta = *v;
+  p.blend = Blend::normalized(eta);
+  if (const YAML::Node b = m.get("blend"); b.IsDefined())
+    if (const auto s = r.string(b, what + ": blend")) {
+      if (*s == "sum")
+        p.blend = Blend::sum();
+      else if (*s != "eq2")
+        r.error(b, what + ": blend must be eq2 (Eq. 2) or sum (Eq. 1), got '" + *s + "'");
+    }
+  // Unset radius and value take the file's pscale/radius and value properties (point_io.hpp).
+  if (const YAML::Node radius = m.get("radius"); radius.IsDefined())
+    p.radius = attribute(r, radius, what + ": radius", true);
+  if (const YAML::Node v = m.get("value"); v.IsDefined())
+    p.value = attribute(r, v, what + ": value", false);
+  if (const YAML::Node raster = m.get("raster"); raster.IsDefined())
+    if (const auto v = r.numberIn(raster, what + ": raster", 0, INFINITY, true)) p.raster = *v;
+  if (const YAML::Node i = m.get("index"); i.IsDefined()) {
+    p.indexLoc = r.loc(i);
+    if (const auto spec = specString(r, i, what + ": index")) p.index = *spec;
+  }
+  return p;
+}
+
+VolumeSpec parseVolume(YamlReader& r, MapReader& m, const std::string& what,
+                       std::uint64_t maxVoxels) {
+  VolumeSpec v;
+  v.load.maxVoxels = maxVoxels;
+  const YAML::Node file = m.require("file");
+  if (file.IsDefined())
+    if (const auto f = r.string(file, what + ": file")) v.file = *f, v.fileLoc = r.loc(file);
+  if (const YAML::Node g = m.get("grid"); g.IsDefined())
+    if (const auto s = r.string(g, what + ": grid")) v.load.grid = *s;
+  if (const YAML::Node vs = m.get("voxel_size"); vs.IsDefined()) {
+    if (vs.IsScalar()) {
+      if (const auto s = r.numberIn(vs, what + ": voxel_size", 0, INFINITY, true))
+        v.load.voxelSize = Vec3d{*s, *s, *s};
+    } else if (const auto s3 = r.vec3(vs, what + ": voxel_size")) {
+      if (s3->x > 0 && s3->y > 0 && s3->z > 0)
+        v.load.voxelSize = *s3;
+      else
+        r.error(vs, what + ": voxel_size must be > 0");
+    }
+  }
+  if (const YAML::Node raw = m.get("raw"); raw.IsDefined()) {
+    MapReader rm(r, raw, what + ": raw");
+    if (rm.valid()) {
+      RawLayout layout;
+      const YAML::Node dims = rm.require("dims");
+      if (dims.IsDefined()) {
+        if (!dims.IsSequence() || dims.size() != 3)
+          r.error(dims, what + ": raw: dims must be [Nx, Ny, Nz]");
+        else
+          for (std::size_t a = 0; a < 3; ++a)
+            if (const auto d = r.integerIn(dims[a], what + ": raw: dims", 1, 1ll << 31))
+              layout.dims[a] = *d;
+      }
+      if (const YAML::Node t = rm.require("type"); t.IsDefined())
+        if (const auto s = r.string(t, what + ": raw: type")) {
+          try {
+            layout.type = parseVoxelType(*s);
+          } catch (const Error& e) {
+            r.error(t, what + ": raw: " + e.message());
+          }
+        }
+      if (const YAML::Node e = rm.get("endian"); e.IsDefined())
+        if (const auto s = r.string(e, what + ": raw: endian")) {
+          if (*s == "big")
+            layout.bigEndian = true;
+          else if (*s != "little")
+            r.error(e, what + ": raw: endian must be little or big, got '" + *s + "'");
+        }
+      if (const YAML::Node o = rm.get("offset"); o.IsDefined())
+        if (const auto off = r.integerIn(o, what + ": raw: offset", 0, 1ll << 53))
+          layout.offset = static_cast<std::uint64_t>(*off);
+      rm.finish();
+      v.load.raw = layout;
+    }
+  }
+  return v;
+}
+
+ProceduralSpec parseProcedural(YamlReader& r, MapReader& m, const std::string& what) {
+  ProceduralSpec p;
+  const YAML::Node field = m.require("field");
+  const YAML::Node value = m.get("value");
+  const YAML::Node res = m.get("resolution"), seed = m.get("seed"), oct = m.get("octaves"),
+                   lac = m.get("lacunarity"), gain = m.get("gain");
+  if (!field.IsDefined()) return p;
+  const auto name = r.string(field, what + ": field");
+  if (!name) return p;
+  auto unused = [&](const YAML::Node& n, const char* key) {
+    if (n.IsDefined())
+      r.error(n, what + ": '" + key + "' does not apply to the " + *name + " field");
+  };
+  if (*name != "constant") unused(value, "value");
+  if (*name != "random")
+    for (auto [n, key] : {std::pair{res, "resolution"},
+                          {seed, "seed"},
+                          {oct, "octaves"},
+                          {lac, "lacunarity"},
+                          {gain, "gain"}})
+      unused(n, key);
+  if (*name == "sphere")
+    p.field = ProceduralField::sphere();
+  else if (*name == "cylinder")
+    p.field = ProceduralField::cylinder();
+  else if (*name == "parabolic")
+    p.field = ProceduralField::parabolic();
+  else if (*name == "hyperbolic")
+    p.field = ProceduralField::hyperbolic();
+  else if (*name == "constant") {
+    if (!value.IsDefined())
+      r.error(field, what + ": the constant field needs 'value'");
+    else if (const auto v = r.number(value, what + ": value"))
+      p.field = ProceduralField::constant(*v);
+  } else if (*name == "random") {
+    RandomFieldParams rp;
+    if (res.IsDefined())
+      if (const auto v = r.integerIn(res, what + ": resolution", 2, 512))
+        rp.resolution = static_cast<int>(*v);
+    if (seed.IsDefined())
+      if (const auto v = r.integerIn(seed, what + ": seed", 0, 1ll << 53))
+        rp.seed = static_cast<std::uint64_t>(*v);
+    if (oct.IsDefined())
+      if (const auto v = r.integerIn(oct, what + ": octaves", 1, 16))
+        rp.octaves = static_cast<int>(*v);
+    if (lac.IsDefined())
+      if (const auto v = r.numberIn(lac, what + ": lacunarity", 0, 64, true)) rp.lacunarity = *v;
+    if (gain.IsDefined())
+      if (const auto v = r.numberIn(gain, what + ": gain", 0, 1, true)) rp.gain = *v;
+    p.field = ProceduralField::random(rp);
+  } else {
+    r.error(field, what + ": unknown field '" + *name +
+                       "' (expected sphere, cylinder, parabolic, hyperbolic, random or constant)");
+  }
+  return p;
+}
+
+void parseCommon(YamlReader& r, MapReader& m, CommonSpec& c, const std::string& what, bool points) {
+  if (const YAML::Node b = m.get("bbox"); b.IsDefined())
+    if (const auto rows = r.rows(b, what + ": bbox", 3)) {
+      if (rows->size() != 2) {
+        r.error(b, what + ": bbox must be [[x0, y0, z0], [x1, y1, z1]]");
+      } else {
+        Box3d box{{(*rows)[0][0], (*rows)[0][1], (*rows)[0][2]},
+                  {(*rows)[1][0], (*rows)[1][1], (*rows)[1][2]}};
+        if (!(box.lo.x < box.hi.x && box.lo.y < box.hi.y && box.lo.z < box.hi.z))
+          r.error(b, what + ": bbox needs x0 < x1, y0 < y1 and z0 < z1");
+        else
+          c.bbox = box;
+      }
+    }
+  c.transform = parseTransform(r, m.get("transform"), what);
+  if (const YAML::Node o = m.get("opacity"); o.IsDefined())
+    if (const auto rows = r.rows(o, what + ": opacity", 2)) {
+      std::vector<std::pair<double, double>> pts;
+      for (const auto& row : *rows)
+        pts.emplace_back(row[0], row[1]);
+      try {
+        c.opacity.emplace(std::move(pts));
+      } catch (const Error& e) {
+        r.error(o, what + ": " + e.message());
+      }
+    }
+  if (const YAML::Node col = m.get("color"); col.IsDefined())
+    c.color = parseColor(r, col, what, points);
+}
+
+}  // namespace pbvo::detail
