@@ -144,6 +144,57 @@ scene: union(bunny, b1, b2, b3)
             4u);  // one point evaluation per sample: boxes skip the rest
 }
 
+// A file is read once per distinct way of reading it (radius, value, colour; raw layout, voxel
+// size) and an index built once per distinct (point set, index spec).
+TEST(Scene, OneLoadPerDistinctReadingAndOneIndexPerDistinctSpec) {
+  const auto dir = pbvo::test::scratchDir("scene-cache-keys");
+  pbvo::writePointSetPly(
+      (dir / "p.ply").string(),
+      pbvo::PointSet({{0, 0, 0}, {0.5, 0, 0}}, {0.5, 0.5}, {1, 0.5}, {{1, 0, 0}, {0, 0, 1}}));
+  std::string voxels(64, '\0');
+  for (std::size_t i = 0; i < voxels.size(); ++i)
+    voxels[i] = static_cast<char>(i);
+  std::ofstream(dir / "v.raw", std::ios::binary) << voxels;
+  const auto scene = pbvo::Scene::load(writeScene(dir, "keys.yaml", R"(
+objects:
+  a: {type: points, file: p.ply, radius: 0.5}
+  b: {type: points, file: p.ply, radius: 0.5, transform: {translate: [1, 0, 0]}}
+  c: {type: points, file: p.ply, radius: 0.4}
+  d: {type: points, file: p.ply, radius: {from: radius}}
+  e: {type: points, file: p.ply, radius: {from: radius, map: [0, 1, 0.3, 0.6]}}
+  f: {type: points, file: p.ply, radius: {from: radius, map: [0, 1, 0.3, 0.6]}, color: per-point}
+  g: {type: points, file: p.ply, radius: 0.5, index: brute}
+  h: {type: points, file: p.ply, radius: 0.5, value: 0.5, index: brute}
+  va: {type: volume, file: v.raw, raw: {dims: [4, 4, 4], type: uint8}}
+  vb: {type: volume, file: v.raw, raw: {dims: [4, 4, 4], type: uint8}, transform: {scale: 2}}
+  vc: {type: volume, file: v.raw, raw: {dims: [4, 4, 4], type: uint8}, voxel_size: 2}
+  vd: {type: volume, file: v.raw, raw: {dims: [4, 4, 4], type: uint8}, voxel_size: [2, 2, 2]}
+  ve: {type: volume, file: v.raw, raw: {dims: [4, 4, 2], type: uint16}}
+  vf: {type: volume, file: v.raw, raw: {dims: [4, 4, 2], type: uint16, endian: big}}
+  vg: {type: volume, file: v.raw, raw: {dims: [4, 4, 3], type: uint8, offset: 16}}
+scene: union(a, b, c, d, e, f, g, h, va, vb, vc, vd, ve, vf, vg)
+)"));
+  const pbvo::SceneStats& st = scene->stats();
+  std::vector<std::vector<std::string>> files, indexes;
+  for (const auto& f : st.files)
+    files.push_back(f.objects);
+  for (const auto& i : st.indexes)
+    indexes.push_back(i.objects);
+  using Groups = std::vector<std::vector<std::string>>;
+  EXPECT_EQ(files, (Groups{{"a", "b", "g"},
+                           {"c"},
+                           {"d"},
+                           {"e"},
+                           {"f"},
+                           {"h"},
+                           {"va", "vb"},
+                           {"vc", "vd"},
+                           {"ve"},
+                           {"vf"},
+                           {"vg"}}));
+  EXPECT_EQ(indexes, (Groups{{"a", "b"}, {"c"}, {"d"}, {"e"}, {"f"}, {"g"}, {"h"}}));
+}
+
 TEST(Scene, UnreachableObjectsAreNotLoaded) {
   const auto dir = pbvo::test::scratchDir("scene-unreachable");
   const std::string path = writeScene(dir, "u.yaml", R"(

@@ -13,7 +13,8 @@
 /// selected operand for max/min, ∇O1 - ∇O2 or 0 for difference, ∇O1 + ∇O2 or 0 for blend).
 ///
 /// Adding an operator: its function below, its enumerator in CvgOperator, its row in
-/// kCvgOperators, and its line in docs/scene-format.md (a test checks that the docs name it).
+/// kCvgOperators, and its line in docs/scene-format.md (a test checks that the docs name it); the
+/// list of names in the message that tests/scenes/bad/09-unknown-operator.yaml expects grows too.
 #pragma once
 
 #include <algorithm>
@@ -130,8 +131,8 @@ inline constexpr std::size_t kAnyNumberOfOperands = std::numeric_limits<std::siz
 /// (render.hpp): it evaluates only the samples inside some terminal instance's box (inside a point
 /// object, only those in its occupied cells) and takes every other sample as O = 0, which is exact
 /// only because every operator has this property. scene.cpp checks that every row has it
-/// (static_assert): an operator without it needs the renderer to stop skipping for scenes that use
-/// it first.
+/// (static_assert): before an operator without it can be added, the renderer must stop skipping
+/// for the scenes that use it.
 struct CvgOperatorRule {
   CvgOperator op;
   std::string_view name;  ///< as written in terms: name(t1, t2, ...)
@@ -154,14 +155,46 @@ struct CvgOperatorRule {
 
 /// @brief Every CVG operator, one row each, in CvgOperator's order.
 inline constexpr auto kCvgOperators = std::to_array<CvgOperatorRule>({
-    {CvgOperator::Union, "union", 2, kAnyNumberOfOperands, cvgHullBox, CvgAbsentRule::LeftOut,
-     cvgUnion, true, false, true},
-    {CvgOperator::Intersection, "intersection", 2, kAnyNumberOfOperands, cvgOverlapBox,
-     CvgAbsentRule::Empties, cvgIntersection, true, false, true},
-    {CvgOperator::Difference, "difference", 2, 2, cvgFirstBox, CvgAbsentRule::FirstDecides,
-     cvgDifference, false, true, true},
-    {CvgOperator::Blend, "blend", 2, kAnyNumberOfOperands, cvgHullBox, CvgAbsentRule::LeftOut,
-     cvgBlend, true, false, true},
+    {.op = CvgOperator::Union,
+     .name = "union",
+     .minOperands = 2,
+     .maxOperands = kAnyNumberOfOperands,
+     .box = cvgHullBox,
+     .absent = CvgAbsentRule::LeftOut,
+     .combine = cvgUnion,
+     .laterColoursUsed = true,
+     .stopsAtZero = false,
+     .preservesZeroOutside = true},
+    {.op = CvgOperator::Intersection,
+     .name = "intersection",
+     .minOperands = 2,
+     .maxOperands = kAnyNumberOfOperands,
+     .box = cvgOverlapBox,
+     .absent = CvgAbsentRule::Empties,
+     .combine = cvgIntersection,
+     .laterColoursUsed = true,
+     .stopsAtZero = false,
+     .preservesZeroOutside = true},
+    {.op = CvgOperator::Difference,
+     .name = "difference",
+     .minOperands = 2,
+     .maxOperands = 2,
+     .box = cvgFirstBox,
+     .absent = CvgAbsentRule::FirstDecides,
+     .combine = cvgDifference,
+     .laterColoursUsed = false,
+     .stopsAtZero = true,
+     .preservesZeroOutside = true},
+    {.op = CvgOperator::Blend,
+     .name = "blend",
+     .minOperands = 2,
+     .maxOperands = kAnyNumberOfOperands,
+     .box = cvgHullBox,
+     .absent = CvgAbsentRule::LeftOut,
+     .combine = cvgBlend,
+     .laterColoursUsed = true,
+     .stopsAtZero = false,
+     .preservesZeroOutside = true},
 });
 
 static_assert(
