@@ -24,7 +24,8 @@
 /// domain, marked where a ball's box reaches) are kept. Only lattice samples inside the union of
 /// these intervals (each padded by Δ) are evaluated: elsewhere every terminal is absent or has O =
 /// 0, hence so has the scene (every CVG operator keeps O = 0 outside all its operands' terminals,
-/// a column of the CVG operator table in lib/src/scene/), and a sample with O = 0 changes
+/// CvgOperatorRule::preservesZeroOutside in cvg.hpp, which scene.cpp static_asserts for every
+/// row), and a sample with O = 0 changes
 /// nothing. Skipping therefore never moves a sample and the image is bit-identical with it
 /// switched off (RenderSettings::skip = false).
 ///

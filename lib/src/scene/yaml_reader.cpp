@@ -31,14 +31,6 @@ FileLoc YamlReader::loc(const YAML::Node& n) const {
   return FileLoc{file_, m.line + 1, m.column + 1};
 }
 
-void YamlReader::error(const FileLoc& where, const std::string& message) {
-  errors_.emplace_back(where, message);
-}
-
-void YamlReader::throwIfFailed() const {
-  if (!errors_.empty()) throw ErrorList(errors_);
-}
-
 std::optional<double> YamlReader::number(const YAML::Node& n, const std::string& what) {
   double v = 0;
   if (!n.IsScalar() || !parseDouble(n.Scalar(), v)) {

@@ -1,5 +1,5 @@
 // Typed, location-aware access to a YAML document that collects every error instead of stopping
-// at the first (pbrt-style: each problem reported as file:line:col). Private to the library.
+// at the first (Diagnostics: each problem reported as file:line:col). Private to the library.
 #pragma once
 
 #include <yaml-cpp/yaml.h>
@@ -9,23 +9,20 @@
 #include <string>
 #include <vector>
 
-#include "core/closest.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/math.hpp"
+#include "scene/diagnostics.hpp"
 
 namespace pbvo::detail {
 
-class YamlReader {
+class YamlReader : public Diagnostics {
  public:
   explicit YamlReader(std::string file) : file_(std::move(file)) {}
 
   const std::string& file() const { return file_; }
   FileLoc loc(const YAML::Node& n) const;
-  void error(const FileLoc& where, const std::string& message);
+  using Diagnostics::error;
   void error(const YAML::Node& n, const std::string& message) { error(loc(n), message); }
-  bool failed() const { return !errors_.empty(); }
-  /// Throws ErrorList with everything collected so far, if anything.
-  void throwIfFailed() const;
 
   // Each reader returns nullopt (after recording an error naming `what`) on a wrong type or a
   // value outside the range.
@@ -43,7 +40,6 @@ class YamlReader {
 
  private:
   std::string file_;
-  std::vector<Error> errors_;
 };
 
 /// Reads a YAML map key by key; finish() reports every key that was never asked for.
