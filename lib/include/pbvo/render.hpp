@@ -25,9 +25,8 @@
 /// these intervals (each padded by Δ) are evaluated: elsewhere every terminal is absent or has O =
 /// 0, hence so has the scene (every CVG operator keeps O = 0 outside all its operands' terminals,
 /// CvgOperatorRule::preservesZeroOutside in cvg.hpp, which scene.cpp static_asserts for every
-/// row), and a sample with O = 0 changes
-/// nothing. Skipping therefore never moves a sample and the image is bit-identical with it
-/// switched off (RenderSettings::skip = false).
+/// row), and a sample with O = 0 changes nothing. Skipping therefore never moves a sample and the
+/// image is bit-identical with it switched off (RenderSettings::skip = false).
 ///
 /// DVR: α = 1 - (1 - O)^(ℓ/Δ_ref) for a segment of length ℓ (α = 1 where O = 1), composited front
 /// to back with premultiplied colour, C += (1 - A) α c, A += (1 - A) α; the ray stops once
