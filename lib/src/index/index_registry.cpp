@@ -2,6 +2,7 @@
 #include <algorithm>
 
 #include "core/closest.hpp"
+#include "core/row_names.hpp"
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
 #include "pbvo/error.hpp"
@@ -32,9 +33,7 @@ std::unique_ptr<InfluenceIndex> makeIndex(std::shared_ptr<const PointSet> points
   const auto type = std::find_if(types.begin(), types.end(),
                                  [&](const IndexType& t) { return t.name == parsed.name(); });
   if (type == types.end()) {
-    std::vector<std::string> names;
-    for (const IndexType& t : types)
-      names.push_back(t.name);
+    const std::vector<std::string> names = detail::rowNames(types);
     const std::string best = detail::closest(parsed.name(), names);
     throw Error("index '" + std::string(text) + "': unknown structure (expected " + oneOf(names) +
                 ")" + (best.empty() ? "" : "; did you mean '" + best + "'?"));

@@ -5,6 +5,7 @@
 #include <array>
 #include <string>
 
+#include "core/row_names.hpp"
 #include "pbvo/error.hpp"
 #include "render/integrator.hpp"
 
@@ -46,12 +47,7 @@ const RenderMode& row(RenderSpec::Mode mode) {
 }  // namespace
 
 const std::vector<std::string>& renderModeNames() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> v;
-    for (const RenderMode& m : kRenderModes)
-      v.emplace_back(m.name);
-    return v;
-  }();
+  static const std::vector<std::string> names = detail::rowNames(kRenderModes);
   return names;
 }
 

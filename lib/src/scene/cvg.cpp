@@ -1,14 +1,11 @@
 #include "pbvo/cvg.hpp"
 
+#include "core/row_names.hpp"
+
 namespace pbvo {
 
 const std::vector<std::string>& cvgOperatorNames() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> v;
-    for (const CvgOperatorRule& r : kCvgOperators)
-      v.emplace_back(r.name);
-    return v;
-  }();
+  static const std::vector<std::string> names = detail::rowNames(kCvgOperators);
   return names;
 }
 

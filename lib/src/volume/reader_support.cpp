@@ -6,6 +6,7 @@
 #include <cstring>
 #include <iterator>
 
+#include "core/row_names.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
 
@@ -61,12 +62,10 @@ const StoredType& storedType(VoxelType type) {
 }  // namespace
 
 VoxelType parseVoxelType(const std::string& name) {
-  std::vector<std::string> names;
-  for (const StoredType& s : kStoredTypes) {
+  for (const StoredType& s : kStoredTypes)
     if (name == s.name || name == s.alias) return s.type;
-    names.emplace_back(s.name);
-  }
-  throw Error("unknown voxel type '" + name + "' (expected " + oneOf(names) + ")");
+  throw Error("unknown voxel type '" + name + "' (expected " +
+              oneOf(detail::rowNames(kStoredTypes)) + ")");
 }
 
 std::size_t voxelBytes(VoxelType type) {
