@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -100,6 +101,8 @@ TEST_P(AutoIndex, SceneLoaderAndProbeChooseTheSameStructure) {
 
   EXPECT_EQ(fromScene, expected);
   EXPECT_EQ(fromProbe, expected);
+  std::cout << c.name << ": scene loader " << fromScene << ", pbvo-probe " << fromProbe
+            << ", autoIndexName " << expected << "\n";
   fs::remove_all(dir);  // up to 0.4 GB
 }
 
