@@ -490,10 +490,10 @@ struct AtlasParticles {
   const pbvo::PointSet* ps;
   std::size_t size() const { return ps->size(); }
   void getPos(std::size_t n, openvdb::Vec3R& x) const {
-    const Vec3d& p = ps->positions()[n];
+    const Vec3d& p = ps->position(n);
     x = openvdb::Vec3R(p.x, p.y, p.z);
   }
-  void getRadius(std::size_t n, double& r) const { r = ps->radii()[n]; }
+  void getRadius(std::size_t n, double& r) const { r = ps->radius(n); }
 };
 
 // OpenVDB's own ParticleAtlas iterator, raw (no pbvo code between): for a search radius R its
@@ -512,10 +512,10 @@ json benchAtlas(const Mode& m, const std::vector<Workload>& workloads) {
     pbvo::UniformRandom rnd(5);
     while (queries.size() < count) {
       const std::size_t i = static_cast<std::size_t>(rnd.next() * static_cast<double>(ps.size()));
-      const double r = ps.radii()[i];
+      const double r = ps.radius(i);
       queries.push_back(queries.size() % 4 == 0
-                            ? ps.positions()[i]
-                            : ps.positions()[i] +
+                            ? ps.position(i)
+                            : ps.position(i) +
                                   Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * r);
     }
     const pbvo::BruteForceIndex brute(w.points);
@@ -581,7 +581,7 @@ struct NanoflannCloud {
   const pbvo::PointSet* ps;
   std::size_t kdtree_get_point_count() const { return ps->size(); }
   double kdtree_get_pt(std::size_t i, std::size_t d) const {
-    return ps->positions()[i][static_cast<int>(d)];
+    return ps->position(i)[static_cast<int>(d)];
   }
   template <class B>
   bool kdtree_get_bbox(B&) const {
@@ -601,8 +601,8 @@ json benchPeers(const Mode& m, const fs::path& dir, const Workload& w, double ra
     std::ofstream ps(dir / "peer-points.csv");
     ps.precision(17);
     for (std::size_t i = 0; i < w.points->size(); ++i) {
-      const Vec3d& p = w.points->positions()[i];
-      ps << p.x << "," << p.y << "," << p.z << "," << w.points->values()[i] << "\n";
+      const Vec3d& p = w.points->position(i);
+      ps << p.x << "," << p.y << "," << p.z << "," << w.points->value(i) << "\n";
     }
   }
   json rows = json::array();
@@ -677,9 +677,10 @@ json benchPeers(const Mode& m, const fs::path& dir, const Workload& w, double ra
   }
   {
     std::size_t found = 0;
+    const std::vector<Vec3d> positions = ps.copyPositions();
     const auto t = Clock::now();
     for (const Vec3d& q : queries)
-      for (const Vec3d& p : ps.positions())
+      for (const Vec3d& p : positions)
         found += pbvo::distance2(q, p) < R * R;
     rows.push_back(
         {{"implementation", "brute force"},
@@ -757,7 +758,7 @@ Workloads prepareWorkloads(const Mode& m, const std::string& data, const fs::pat
   // The peers' workload: a constant radius so that VTK's Gaussian kernel (one radius) computes
   // the same field, and values varying over the bunny (v = 0.5 + 0.25 (sin 50x + cos 50y)) so
   // that agreement means something.
-  std::vector<Vec3d> p = w.bunny.points->positions();
+  std::vector<Vec3d> p = w.bunny.points->copyPositions();
   std::vector<double> v(p.size());
   for (std::size_t i = 0; i < p.size(); ++i)
     v[i] = 0.5 + 0.25 * (std::sin(50 * p[i].x) + std::cos(50 * p[i].y));

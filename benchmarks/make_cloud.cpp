@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
       pbvo::writeFileAtomically(out, [&](std::ostream& os) {
         os << "x,y,z\n";
         for (std::size_t i = 0; i < n; ++i) {
-          const pbvo::Vec3d& c = ps.positions()[static_cast<std::size_t>(rnd.next() * ps.size())];
+          const pbvo::Vec3d& c = ps.position(static_cast<std::size_t>(rnd.next() * ps.size()));
           const pbvo::Vec3d q =
               c + pbvo::Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} *
                       (2 * jitter * radius);

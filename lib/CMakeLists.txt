@@ -13,6 +13,7 @@ add_library(pbvo SHARED
   src/core/transform.cpp
   src/index/auto_rule.cpp
   src/index/brute_force.cpp
+  src/index/cell_grid.cpp
   src/index/embree_bvh.cpp
   src/index/index_registry.cpp
   src/index/index_spec.cpp
@@ -25,6 +26,7 @@ add_library(pbvo SHARED
   src/points/blend.cpp
   src/points/kernel.cpp
   src/points/point_field.cpp
+  src/points/ply.cpp
   src/points/point_io.cpp
   src/points/point_set.cpp
   src/points/point_vdb.cpp

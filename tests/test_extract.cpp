@@ -68,9 +68,9 @@ TEST(Extract, CountsEqualABruteForceCountOverTheVoxels) {
     // Every point is a selected voxel, once.
     std::vector<std::size_t> ids;
     for (std::size_t i = 0; i < r.points.size(); ++i) {
-      const pbvo::Vec3d& p = r.points.positions()[i];
+      const pbvo::Vec3d& p = r.points.position(i);
       const std::size_t id = static_cast<std::size_t>(p.x + 64 * (p.y + 64 * p.z));
-      ASSERT_EQ(static_cast<float>(r.points.values()[i]), voxels[id]);
+      ASSERT_EQ(static_cast<float>(r.points.value(i)), voxels[id]);
       ids.push_back(id);
     }
     std::sort(ids.begin(), ids.end());
@@ -90,12 +90,12 @@ TEST(Extract, AutomaticDirectionAndRadius) {
   EXPECT_LT(r.boundaryMedian, r.tau);
   // r = max(4, 2 (V/N)^(1/3)) over the extracted voxels' bounding box, recomputed here.
   pbvo::Box3d box;
-  for (const pbvo::Vec3d& p : r.points.positions())
+  for (const pbvo::Vec3d& p : r.points.copyPositions())
     box.expand(p);
   const double v =
       (box.hi.x - box.lo.x + 1) * (box.hi.y - box.lo.y + 1) * (box.hi.z - box.lo.z + 1);
   EXPECT_NEAR(r.radiusVoxels, std::max(4.0, 2 * std::cbrt(v / r.points.size())), 1e-12);
-  EXPECT_EQ(r.points.radii()[0], r.radiusVoxels);
+  EXPECT_EQ(r.points.radius(0), static_cast<float>(r.radiusVoxels));  // radii are float
   // An inverted volume (bright outside): below.
   std::vector<float> inverted = skullVoxels();
   for (float& x : inverted)
@@ -106,8 +106,8 @@ TEST(Extract, AutomaticDirectionAndRadius) {
   o.radius = 2.5;
   o.normalizedValue = true;
   const pbvo::ExtractResult rn = pbvo::extractPoints(*skull, o);
-  EXPECT_EQ(rn.points.radii()[0], 2.5);
-  for (const double x : rn.points.values()) {
+  EXPECT_EQ(rn.points.radius(0), 2.5);
+  for (const double x : rn.points.copyValues()) {
     ASSERT_GE(x, 0.0);
     ASSERT_LE(x, 1.0);
   }
@@ -118,8 +118,8 @@ TEST(Extract, AutomaticDirectionAndRadius) {
 std::vector<std::array<double, 5>> sortedRows(const pbvo::PointSet& ps) {
   std::vector<std::array<double, 5>> rows;
   for (std::size_t i = 0; i < ps.size(); ++i) {
-    const pbvo::Vec3d& p = ps.positions()[i];
-    rows.push_back({p.x, p.y, p.z, ps.radii()[i], ps.values()[i]});
+    const pbvo::Vec3d& p = ps.position(i);
+    rows.push_back({p.x, p.y, p.z, ps.radius(i), ps.value(i)});
   }
   std::sort(rows.begin(), rows.end());
   return rows;
@@ -134,12 +134,12 @@ TEST(Extract, VdbAndPlyRoundTripsAreExact) {
   o.epsilonPercent = 10;
   const pbvo::ExtractResult r = pbvo::extractPoints(*skull, o);
   // The .vdb stores float attributes: compare against the float-rounded originals.
-  std::vector<double> radii(r.points.radii()), values(r.points.values());
+  std::vector<double> radii(r.points.copyRadii()), values(r.points.copyValues());
   for (double& x : radii)
     x = static_cast<float>(x);
   for (double& x : values)
     x = static_cast<float>(x);
-  const pbvo::PointSet asFloat(r.points.positions(), radii, values);
+  const pbvo::PointSet asFloat(r.points.copyPositions(), radii, values);
   const std::string vdb = (dir / "skull.vdb").string(), ply = (dir / "skull.ply").string();
   pbvo::writePointSetVdb(vdb, r.points);
   pbvo::writePointSetPly(ply, r.points);
@@ -160,9 +160,9 @@ TEST(Extract, VdbAndPlyRoundTripsAreExact) {
   const pbvo::PointSet c = pbvo::loadPointSet((dir / "c.vdb").string(), lo);
   ASSERT_TRUE(c.hasColors());
   for (std::size_t i = 0; i < 2; ++i) {
-    const std::size_t j = c.positions()[i] == coloured.positions()[0] ? 0 : 1;
-    EXPECT_EQ(c.colors()[i], coloured.colors()[j]);
-    EXPECT_EQ(c.values()[i], coloured.values()[j]);
+    const std::size_t j = c.position(i) == coloured.position(0) ? 0 : 1;
+    EXPECT_EQ(c.color(i), coloured.color(j));
+    EXPECT_EQ(c.value(i), coloured.value(j));
   }
   // vdb_print (Debian libopenvdb-tools) lists the grid, its attributes in the metadata.
   const std::string listing = (dir / "vdb_print.txt").string();

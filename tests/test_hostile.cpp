@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "pbvo/pbvo.hpp"
+#include "stored_points.hpp"
 #include "test_data.hpp"
 
 namespace fs = std::filesystem;
@@ -338,8 +339,8 @@ TEST(HostileLoad, AbsurdListCountsAfterTheVerticesAreNotRead) {
   o.radius = pbvo::AttributeSource::constant(0.1);
   const pbvo::PointSet ps = pbvo::loadPointSet((dir / "faces.ply").string(), o);
   ASSERT_EQ(ps.size(), 3u);
-  EXPECT_EQ(ps.positions()[1].x, 1.0);
-  EXPECT_EQ(ps.positions()[2].y, 1.0);
+  EXPECT_EQ(ps.position(pbvo::test::storedIndex(ps, 1)).x, 1.0);
+  EXPECT_EQ(ps.position(pbvo::test::storedIndex(ps, 2)).y, 1.0);
 }
 
 }  // namespace

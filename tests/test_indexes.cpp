@@ -88,8 +88,8 @@ std::vector<Vec3d> queries(const pbvo::PointSet& ps, std::size_t n) {
   while (q.size() < n) {
     const double k = rnd.next();
     const std::size_t i = static_cast<std::size_t>(rnd.next() * ps.size());
-    const Vec3d& p = ps.positions()[i];
-    const double r = ps.radii()[i];
+    const Vec3d& p = ps.position(i);
+    const double r = ps.radius(i);
     if (k < 0.45) {
       q.push_back(p + Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * (2 * r));
     } else if (k < 0.5) {
@@ -99,7 +99,7 @@ std::vector<Vec3d> queries(const pbvo::PointSet& ps, std::size_t n) {
                                rnd.next() * (d.hi.z - d.lo.z)});
     } else {
       Vec3d x = p + Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * (2 * r);
-      const double h = ps.radii()[i];
+      const double h = ps.radius(i);
       x.x = std::round(x.x / h) * h;  // on a plane of a grid of cell size r
       q.push_back(x);
     }
@@ -160,9 +160,9 @@ TEST(Indexes, RendersAreBitIdenticalToBruteForce) {
     std::vector<Vec3d> p;
     std::vector<double> r, v;
     for (std::size_t i = 0; i < all.size(); i += 19) {
-      p.push_back(all.positions()[i]);
-      r.push_back(all.radii()[i]);
-      v.push_back(all.values()[i]);
+      p.push_back(all.position(i));
+      r.push_back(all.radius(i));
+      v.push_back(all.value(i));
     }
     pbvo::writePointSetPly((dir / "bunny-19.ply").string(),
                            pbvo::PointSet(std::move(p), std::move(r), std::move(v)));

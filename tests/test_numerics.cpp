@@ -175,9 +175,9 @@ std::vector<Vec3d> queriesAround(const pbvo::PointSet& ps, std::size_t n, std::u
   std::vector<Vec3d> q;
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = static_cast<std::size_t>(rnd.next() * static_cast<double>(ps.size()));
-    const double r = ps.radii()[i] * 1.2;
-    q.push_back(k % 5 == 0 ? ps.positions()[i]
-                           : ps.positions()[i] +
+    const double r = ps.radius(i) * 1.2;
+    q.push_back(k % 5 == 0 ? ps.position(i)
+                           : ps.position(i) +
                                  Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * r);
   }
   return q;
@@ -218,7 +218,7 @@ TEST(Numerics, DegenerateClouds) {
   const auto ps = cloud(coincident, std::vector<double>(coincident.size(), 0.01));
   const pbvo::PointField f(pbvo::makeIndex(ps, "auto"), pbvo::Kernel{}, pbvo::Blend{});
   double mean = 0;
-  for (const double v : ps->values())
+  for (const double v : ps->copyValues())
     mean += v;
   mean /= static_cast<double>(ps->size());
   pbvo::QueryContext c;

@@ -47,11 +47,11 @@ std::vector<Vec3d> makeQueries(const pbvo::PointSet& ps, const pbvo::Octree& tre
                    d.lo.z + rnd.next() * (d.hi.z - d.lo.z)});
     } else if (kind < 0.6) {
       const std::size_t i = static_cast<std::size_t>(rnd.next() * ps.size());
-      const double r = ps.radii()[i];
-      q.push_back(ps.positions()[i] +
+      const double r = ps.radius(i);
+      q.push_back(ps.position(i) +
                   Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * (2.2 * r));
     } else if (kind < 0.65) {
-      q.push_back(ps.positions()[static_cast<std::size_t>(rnd.next() * ps.size())]);
+      q.push_back(ps.position(static_cast<std::size_t>(rnd.next() * ps.size())));
     } else {
       // A point on the boundary of a leaf: each axis independently at lo, hi or inside.
       const pbvo::Box3d& b = leaves[static_cast<std::size_t>(rnd.next() * leaves.size())];
@@ -159,7 +159,7 @@ TEST(Octree, LeafListsAreExactlyTheIntersectingBalls) {
     stored += items.size();
     std::vector<std::uint32_t> expected;
     for (std::uint32_t i = 0; i < ps->size(); ++i)
-      if (pbvo::boxDistance2(ps->positions()[i], box) < ps->radii()[i] * ps->radii()[i])
+      if (pbvo::boxDistance2(ps->position(i), box) < ps->radius(i) * ps->radius(i))
         expected.push_back(i);
     ASSERT_EQ(std::vector<std::uint32_t>(items.begin(), items.end()), expected);
     // Terminal because of h_max, p_max or (prune) a list that every child would receive whole.
@@ -168,7 +168,7 @@ TEST(Octree, LeafListsAreExactlyTheIntersectingBalls) {
       const pbvo::Box3d child = pbvo::octreeChildBox(box, c);
       for (const std::uint32_t i : items)
         inseparable &=
-            pbvo::boxDistance2(ps->positions()[i], child) < ps->radii()[i] * ps->radii()[i];
+            pbvo::boxDistance2(ps->position(i), child) < ps->radius(i) * ps->radius(i);
     }
     EXPECT_TRUE(depth == 5 || items.size() < 20 || inseparable);
   });

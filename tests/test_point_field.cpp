@@ -28,16 +28,18 @@ std::shared_ptr<const pbvo::PointSet> randomCloud(std::size_t n, std::uint64_t s
 }
 
 TEST(PointField, TwoPointsByHand) {
-  // p0 at the origin r = 1, p1 at (1, 0, 0) r = 2; q = (0.5, 0, 0): u0 = 0.5, u1 = 0.25.
+  // p0 at the origin r = 1, p1 at (1, 0, 0) r = 2; q = (0.5, 0, 0): u0 = 0.5, u1 = 0.25. The
+  // values are stored as float: the closed forms below use the stored 0.4f and 0.8f.
   auto ps = std::make_shared<const pbvo::PointSet>(std::vector<Vec3d>{{0, 0, 0}, {1, 0, 0}},
                                                    std::vector<double>{1, 2},
                                                    std::vector<double>{0.4, 0.8});
+  const double v0 = 0.4f, v1 = 0.8f;
   auto index = std::make_shared<pbvo::BruteForceIndex>(ps);
   pbvo::QueryContext ctx;
   const Vec3d q{0.5, 0, 0};
   const double w0 = 1 - (4 * std::pow(0.5, 6) - 17 * std::pow(0.5, 4) + 22 * 0.25) / 9;
   const double w1 = 1 - (4 * std::pow(0.25, 6) - 17 * std::pow(0.25, 4) + 22 * 0.0625) / 9;
-  const double s = w0 * 0.4 + w1 * 0.8, w = w0 + w1;
+  const double s = w0 * v0 + w1 * v1, w = w0 + w1;
   ASSERT_GT(w, 1.0);
   EXPECT_NEAR(pbvo::PointField(index, pbvo::WyvillKernel{}).value(q, ctx), s / w, 1e-15);
   EXPECT_NEAR(pbvo::PointField(index, pbvo::WyvillKernel{}, pbvo::Blend::sum()).value(q, ctx), s,
@@ -47,7 +49,7 @@ TEST(PointField, TwoPointsByHand) {
   const Vec3d q2{-0.9, 0, 0};
   const double a0 = 1 - (4 * std::pow(0.9, 6) - 17 * std::pow(0.9, 4) + 22 * 0.81) / 9;
   const double a1 = 1 - (4 * std::pow(0.95, 6) - 17 * std::pow(0.95, 4) + 22 * 0.9025) / 9;
-  const double s2 = a0 * 0.4 + a1 * 0.8, wsum2 = a0 + a1;
+  const double s2 = a0 * v0 + a1 * v1, wsum2 = a0 + a1;
   ASSERT_LT(wsum2, 1.0);
   EXPECT_NEAR(
       pbvo::PointField(index, pbvo::WyvillKernel{}, pbvo::Blend::normalized(0.5)).value(q2, ctx),
@@ -135,11 +137,11 @@ TEST(PointField, FarTranslationOfTheBunny) {
   ASSERT_FALSE(path.empty());
   auto original = std::make_shared<const pbvo::PointSet>(pbvo::loadPointSet(path, opts));
   const Vec3d t{1e6, 1e6, 1e6};
-  std::vector<Vec3d> moved = original->positions();
+  std::vector<Vec3d> moved = original->copyPositions();
   for (Vec3d& p : moved)
     p += t;
-  auto translated = std::make_shared<const pbvo::PointSet>(std::move(moved), original->radii(),
-                                                           original->values());
+  auto translated = std::make_shared<const pbvo::PointSet>(std::move(moved), original->copyRadii(),
+                                                           original->copyValues());
   for (const char* k : {"chen:alpha1=1.2,alpha2=3", "wyvill", "blinn:beta=2", "wendland"}) {
     const pbvo::PointField f0(
         std::shared_ptr<const pbvo::InfluenceIndex>(pbvo::makeIndex(original, "octree")),
@@ -152,7 +154,7 @@ TEST(PointField, FarTranslationOfTheBunny) {
     int nonzero = 0;
     double worst = 0;
     for (int i = 0; i < 20000; ++i) {
-      const Vec3d& p = original->positions()[i % original->size()];
+      const Vec3d& p = original->position(i % original->size());
       const Vec3d q = p + Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * 0.008;
       const double v0 = f0.value(q, c0), v1 = f1.value(q + t, c1);
       ASSERT_TRUE(std::isfinite(v1));

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "pbvo/pbvo.hpp"
+#include "stored_points.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -49,19 +50,22 @@ TEST(PointIO, BunnyWithPaperMapping) {
   ASSERT_FALSE(path.empty());
   const pbvo::PointSet ps = pbvo::loadPointSet(path, o);
   ASSERT_EQ(ps.size(), 35947u);
-  // First vertex of bun_zipper.ply: -0.0378297 0.12794 0.00447467 0.850855 0.5
-  EXPECT_EQ(ps.positions()[0].x, static_cast<double>(-0.0378297f));
-  EXPECT_EQ(ps.positions()[0].y, static_cast<double>(0.12794f));
-  EXPECT_NEAR(ps.radii()[0], 0.002 + 0.850855 * 0.004, 1e-9);
-  EXPECT_EQ(ps.values()[0], 0.5);
+  // First vertex of bun_zipper.ply: -0.0378297 0.12794 0.00447467 0.850855 0.5. Float data are
+  // stored exactly (see blockOrigin in point_set.cpp); the radius and value are float.
+  const std::size_t first = pbvo::test::storedIndex(ps, 0);
+  EXPECT_EQ(ps.position(first).x, static_cast<double>(-0.0378297f));
+  EXPECT_EQ(ps.position(first).y, static_cast<double>(0.12794f));
+  EXPECT_EQ(ps.position(first).z, static_cast<double>(0.00447467f));
+  EXPECT_NEAR(ps.radius(first), 0.002 + 0.850855 * 0.004, 1e-9);
+  EXPECT_EQ(ps.value(first), 0.5);
   EXPECT_GE(ps.minRadius(), 0.002);
   EXPECT_LE(ps.maxRadius(), 0.006);
   // The paper's data domain, computed independently here.
   pbvo::Box3d d;
   for (std::size_t i = 0; i < ps.size(); ++i) {
-    const double r = ps.radii()[i];
-    d.expand(ps.positions()[i] - Vec3d{r, r, r});
-    d.expand(ps.positions()[i] + Vec3d{r, r, r});
+    const double r = ps.radius(i);
+    d.expand(ps.position(i) - Vec3d{r, r, r});
+    d.expand(ps.position(i) + Vec3d{r, r, r});
   }
   EXPECT_EQ(ps.domain(), d);
   EXPECT_FALSE(ps.hasColors());
@@ -94,11 +98,20 @@ TEST(PointIO, PlyRoundTripBinaryAndAscii) {
     o.value = pbvo::AttributeSource::property("value");
     const pbvo::PointSet back = pbvo::loadPointSet(path, o);
     ASSERT_EQ(back.size(), 3u);
-    EXPECT_EQ(back.positions(), ps.positions()) << "ascii=" << ascii;
-    EXPECT_EQ(back.radii(), ps.radii());
-    EXPECT_EQ(back.values(), ps.values());
-    ASSERT_TRUE(back.hasColors());
-    EXPECT_EQ(back.colors()[1].g, 128 / 255.0f);
+    // The file holds the stored points in stored order: back's input i is ps's point i. Storing
+    // again may move a position by at most kPositionTolerance * r; radii, values and colours are
+    // float in both and exact.
+    for (std::size_t i = 0; i < back.size(); ++i) {
+      const std::size_t j = back.inputIndex(i);
+      EXPECT_LE(std::sqrt(pbvo::distance2(back.position(i), ps.position(j))),
+                pbvo::kPositionTolerance * ps.radius(j))
+          << "ascii=" << ascii << " point " << j;
+      EXPECT_EQ(back.radius(i), ps.radius(j));
+      EXPECT_EQ(back.value(i), ps.value(j));
+      ASSERT_TRUE(back.hasColors());
+      EXPECT_EQ(back.color(i), ps.color(j));
+    }
+    EXPECT_EQ(ps.color(pbvo::test::storedIndex(ps, 1)).g, 128 / 255.0f);
   }
   // No temporary file left behind.
   for (const auto& entry : std::filesystem::directory_iterator(dir))
@@ -110,14 +123,14 @@ TEST(PointIO, XyzAndOff) {
   const std::string xyz = writeText(dir / "p.xyz", "0 0 0\n1 2 3\n-1.5 0.25 4\n");
   const pbvo::PointSet a = pbvo::loadPointSet(xyz, constantRadius(0.1));
   ASSERT_EQ(a.size(), 3u);
-  EXPECT_EQ(a.positions()[2], (Vec3d{-1.5, 0.25, 4}));
-  EXPECT_EQ(a.radii()[1], 0.1);
-  EXPECT_EQ(a.values()[1], 1.0);
+  EXPECT_EQ(a.position(pbvo::test::storedIndex(a, 2)), (Vec3d{-1.5, 0.25, 4}));
+  EXPECT_EQ(a.radius(1), static_cast<double>(0.1f));  // radii are stored as float
+  EXPECT_EQ(a.value(1), 1.0);
   const std::string off =
       writeText(dir / "p.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n");
   const pbvo::PointSet b = pbvo::loadPointSet(off, constantRadius(0.2));
   ASSERT_EQ(b.size(), 4u);
-  EXPECT_EQ(b.positions()[3], (Vec3d{0, 0, 1}));
+  EXPECT_EQ(b.position(pbvo::test::storedIndex(b, 3)), (Vec3d{0, 0, 1}));
 }
 
 TEST(PointIO, ColoursFromUcharProperties) {
@@ -129,7 +142,7 @@ TEST(PointIO, ColoursFromUcharProperties) {
                                      "0 0 0 255 0 51\n1 1 1 0 255 0\n");
   const pbvo::PointSet ps = pbvo::loadPointSet(path, constantRadius(0.5));
   ASSERT_TRUE(ps.hasColors());
-  EXPECT_EQ(ps.colors()[0], (pbvo::Rgb{1.0f, 0.0f, 0.2f}));
+  EXPECT_EQ(ps.color(pbvo::test::storedIndex(ps, 0)), (pbvo::Rgb{1.0f, 0.0f, 0.2f}));
   pbvo::PointLoadOptions none = constantRadius(0.5);
   none.color.kind = pbvo::ColorSource::Kind::None;
   EXPECT_FALSE(pbvo::loadPointSet(path, none).hasColors());

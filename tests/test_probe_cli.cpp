@@ -48,7 +48,7 @@ fs::path writeBunnyQueries(const fs::path& dir, std::size_t n) {
   std::ofstream os(path);
   os << "x,y,z\n";
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec3d& p = ps.positions()[static_cast<std::size_t>(rnd.next() * ps.size())];
+    const Vec3d& p = ps.position(static_cast<std::size_t>(rnd.next() * ps.size()));
     const Vec3d q = p + Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * 0.012;
     os << pbvo::formatDouble(q.x) << "," << pbvo::formatDouble(q.y) << ","
        << pbvo::formatDouble(q.z) << "\n";
@@ -127,17 +127,17 @@ TEST(ProbeCli, StatsJson) {
 
 TEST(ProbeCli, ExtremeCloudsFinishWithFiniteOutput) {
   const auto dir = pbvo::test::scratchDir("probe-extreme");
-  // 10^5 coincident points.
+  // 10^5 coincident points; v = 0.75, exact in the float storage of values.
   const std::size_t n = 100000;
   pbvo::writePointSetPly((dir / "coincident.ply").string(),
                          pbvo::PointSet(std::vector<Vec3d>(n, Vec3d{0.5, 0.5, 0.5}),
-                                        std::vector<double>(n, 0.01), std::vector<double>(n, 0.8)));
+                                        std::vector<double>(n, 0.01), std::vector<double>(n, 0.75)));
   std::ofstream(dir / "q1.csv") << "0.5,0.5,0.5\n0.5,0.5,0.505\n0.5,0.5,0.52\n";
   const ProbeRun a =
       probe(dir, "--points '" + (dir / "coincident.ply").string() + "' --queries '" +
                      (dir / "q1.csv").string() + "' --radius-from radius --value-from value");
   ASSERT_EQ(a.status, 0) << a.err;
-  EXPECT_EQ(a.out, "x,y,z,V\n0.5,0.5,0.5,0.8\n0.5,0.5,0.505,0.8\n0.5,0.5,0.52,0\n");
+  EXPECT_EQ(a.out, "x,y,z,V\n0.5,0.5,0.5,0.75\n0.5,0.5,0.505,0.75\n0.5,0.5,0.52,0\n");
   // The paper's rule without pruning copies every index into each node down to h_max: refused.
   const ProbeRun b = probe(dir, "--points '" + (dir / "coincident.ply").string() + "' --queries '" +
                                     (dir / "q1.csv").string() +
@@ -180,12 +180,12 @@ TEST(ProbeCli, FarTranslatedBunnyGivesTheSameField) {
   o.radius =
       pbvo::AttributeSource::property("confidence", pbvo::LinearMap::make(0, 1, 0.002, 0.006));
   const pbvo::PointSet ps = pbvo::loadPointSet(pbvo::test::bunnyPath(), o);
-  std::vector<Vec3d> moved = ps.positions();
+  std::vector<Vec3d> moved = ps.copyPositions();
   const Vec3d t{1e6, 1e6, 1e6};
   for (Vec3d& p : moved)
     p += t;
   pbvo::writePointSetPly((dir / "far.ply").string(),
-                         pbvo::PointSet(moved, ps.radii(), ps.values()));
+                         pbvo::PointSet(moved, ps.copyRadii(), ps.copyValues()));
   pbvo::writePointSetPly((dir / "near.ply").string(), ps);
   const fs::path q = writeBunnyQueries(dir, 5000);
   {

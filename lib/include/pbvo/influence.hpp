@@ -106,8 +106,8 @@ class InfluenceIndex {
 
   /// Appends i to ctx.result if it influences q: the one predicate all structures share.
   void test(const Vec3d& q, std::uint32_t i, QueryContext& ctx) const {
-    const double r = radii_[i];
-    const double d2 = distance2(q, positions_[i]);
+    const double r = set_->radius(i);
+    const double d2 = distance2(q, set_->position(i));
     if (d2 < r * r) ctx.result.push_back(Influence{i, std::sqrt(d2) / r});
   }
   /// Counts and tests every point index an iterator yields (OpenVDB's protocol:
@@ -137,8 +137,7 @@ class InfluenceIndex {
   }
 
   std::shared_ptr<const PointSet> points_;
-  const Vec3d* positions_;
-  const double* radii_;
+  const PointSet* set_;  ///< points_.get(), one indirection less in test()
 
  private:
   /// The structure's search: appends to ctx.result (empty; q finite) every point influencing q,

@@ -1,18 +1,35 @@
 /// @file point_set.hpp
-/// @brief A point cloud with per-point radius of influence, value and optional colour.
+/// @brief A point cloud with per-point radius of influence, value and optional colour, stored
+/// compactly in Morton order.
 ///
 /// A PointSet is the data of a point-based volume object (PBVO, Chen 2005 section 3.1): points
 /// p_i with radius of influence r_i > 0 and a value v_i (later mapped to opacity), optionally an
-/// RGB colour. Attributes are stored structure-of-arrays, one contiguous array per attribute.
+/// RGB colour. Its data coordinate domain is exactly the paper's (section 4.1):
+/// [min_i(p_i - r_i), max_i(p_i + r_i)] per axis, over the stored positions and radii.
 ///
-/// Its data coordinate domain is exactly the paper's (section 4.1):
-/// [min_i(p_i - r_i), max_i(p_i + r_i)] per axis.
+/// Storage (about 24.5 bytes per point, 36.5 with colour, instead of 40 / 52 in doubles):
+/// - Points are reordered along a Morton (Z-order) curve of their positions, so that nearby
+///   points are nearby in memory: point i of the set is input point inputIndex(i) (4 bytes per
+///   point, so that results can be mapped back to the caller's own arrays).
+/// - Positions are 32-bit fixed-point offsets from a double origin shared by each block of
+///   2^blockShift() consecutive points: p = origin + k * quantum with integer k and quantum =
+///   2^(E-30), 2^E the power of two at least the block's extent. Because Morton blocks are
+///   spatially compact, the rounding (at most quantum / 2 per axis) is relative to the block's
+///   extent, not to the distance from the coordinate origin or to the cloud's extent: a cloud at
+///   1e7 keeps the precision it has at 0. Construction measures the largest error relative to each
+///   point's own radius, positionError(), and halves the block size until it is at most
+///   kPositionTolerance; at one point per block the origin is the input position itself, so the
+///   bound always holds. Float input coordinates are stored exactly whenever the block's extent is
+///   at most 128 times the coordinate (both are then multiples of the quantum).
+/// - Radius and value are float (relative rounding 2^-24), colours float RGB.
+/// Every structure, field and renderer reads the stored values, so all of them agree exactly.
 ///
 /// Lifetime and thread safety: a PointSet is validated when constructed and immutable afterwards;
 /// any number of threads may read it concurrently. Indexes and fields hold it by shared_ptr.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -21,24 +38,47 @@
 
 namespace pbvo {
 
-/// @brief Validated, immutable point cloud (see the file comment).
+/// @brief The largest stored-position error PointSet allows, relative to the point's radius:
+/// |stored p_i - given p_i| <= kPositionTolerance * r_i, so u_i moves by at most this much.
+inline constexpr double kPositionTolerance = 0x1p-27;  // ≈ 7.5e-9
+
+/// @brief Per-point attributes as a loader produces them (one entry per point; colours empty or
+/// one per point). Radius and value are already float: the precision the set stores.
+struct PointArrays {
+  std::vector<Vec3d> positions;
+  std::vector<float> radii;
+  std::vector<float> values;
+  std::vector<Rgb> colors;
+};
+
+/// @brief Validated, immutable point cloud in compact Morton-ordered storage (see the file
+/// comment).
 class PointSet {
  public:
-  /// Takes the attribute arrays and validates them.
-  /// @param colors empty, or one colour per point.
+  /// Takes the attribute arrays, validates them and stores them (see the file comment).
   /// @param source names the data in error messages (usually the file name).
-  /// @throws Error naming `source` and the offending point index: sizes differ, no points, more
-  ///         than 2^32 - 1 points, a non-finite coordinate/radius/value, r_i <= 0, or a colour
-  ///         component outside [0, 1].
+  /// @throws Error naming `source` and the offending input point index: sizes differ, no points,
+  ///         more than 2^32 - 2 points, a non-finite coordinate/radius/value, r_i <= 0, a radius
+  ///         or value outside float's normal range, or a colour component outside [0, 1].
+  explicit PointSet(PointArrays arrays, std::string source = {});
+  /// The same from double attributes (rounded to float after validation).
   PointSet(std::vector<Vec3d> positions, std::vector<double> radii, std::vector<double> values,
            std::vector<Rgb> colors = {}, std::string source = {});
 
-  std::size_t size() const { return positions_.size(); }
-  const std::vector<Vec3d>& positions() const { return positions_; }
-  const std::vector<double>& radii() const { return radii_; }
-  const std::vector<double>& values() const { return values_; }
-  /// Empty when the set has no per-point colour.
-  const std::vector<Rgb>& colors() const { return colors_; }
+  std::size_t size() const { return offsets_.size(); }
+  /// The stored position of point i (block origin + float offset).
+  Vec3d position(std::size_t i) const {
+    const Block& b = blocks_[i >> blockShift_];
+    const Offset& k = offsets_[i];
+    return {b.origin.x + k.x * b.quantum, b.origin.y + k.y * b.quantum,
+            b.origin.z + k.z * b.quantum};
+  }
+  double radius(std::size_t i) const { return radii_[i]; }
+  double value(std::size_t i) const { return values_[i]; }
+  /// The index of point i in the arrays the set was constructed from.
+  std::uint32_t inputIndex(std::size_t i) const { return inputIndex_[i]; }
+  /// Requires hasColors().
+  const Rgb& color(std::size_t i) const { return colors_[i]; }
   bool hasColors() const { return !colors_.empty(); }
   const std::string& source() const { return source_; }
 
@@ -46,17 +86,40 @@ class PointSet {
   const Box3d& domain() const { return domain_; }
   double minRadius() const { return minRadius_; }
   double maxRadius() const { return maxRadius_; }
-  /// Bytes held by the attribute arrays.
+  /// max_i |stored p_i - given p_i| / r_i, at most kPositionTolerance. Storing stored positions
+  /// again (e.g. after writing and reading a file) moves them by at most this much once more.
+  double positionError() const { return positionError_; }
+  /// log2 of the points per block origin (0 to 6).
+  unsigned blockShift() const { return blockShift_; }
+  /// Copies of the stored attributes in stored order (for writers, bindings and tests; O(n)).
+  std::vector<Vec3d> copyPositions() const;
+  std::vector<double> copyRadii() const { return {radii_.begin(), radii_.end()}; }
+  std::vector<double> copyValues() const { return {values_.begin(), values_.end()}; }
+  const std::vector<Rgb>& colors() const { return colors_; }
+
+  /// Bytes held by the attribute arrays and block origins.
   std::size_t memoryBytes() const;
 
  private:
-  std::vector<Vec3d> positions_;
-  std::vector<double> radii_;
-  std::vector<double> values_;
+  void store(PointArrays& arrays);
+
+  struct Block {
+    Vec3d origin;
+    double quantum = 1;
+  };
+  struct Offset {
+    std::int32_t x = 0, y = 0, z = 0;
+  };
+  std::vector<Block> blocks_;
+  std::vector<Offset> offsets_;
+  std::vector<float> radii_;
+  std::vector<float> values_;
   std::vector<Rgb> colors_;
+  std::vector<std::uint32_t> inputIndex_;
   std::string source_;
   Box3d domain_;
-  double minRadius_ = 0, maxRadius_ = 0;
+  double minRadius_ = 0, maxRadius_ = 0, positionError_ = 0;
+  unsigned blockShift_ = 0;
 };
 
 }  // namespace pbvo

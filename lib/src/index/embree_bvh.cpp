@@ -78,8 +78,8 @@ class EmbreeIndex final : public InfluenceIndex {
   }
   static void bounds(const RTCBoundsFunctionArguments* args) {
     const auto* self = static_cast<const EmbreeIndex*>(args->geometryUserPtr);
-    const Vec3d& p = self->positions_[args->primID];
-    const double r = self->radii_[args->primID];
+    const Vec3d p = self->set_->position(args->primID);
+    const double r = self->set_->radius(args->primID);
     auto down = [](double v) {
       return std::nextafter(static_cast<float>(v - 1e-6 * (1 + std::fabs(v))), -INFINITY);
     };

@@ -13,7 +13,8 @@ namespace pbvo {
 const std::vector<IndexType>& indexTypes() {
   static const std::vector<IndexType> types = {
       detail::autoIndexType(),          detail::bruteForceIndexType(),
-      detail::octreeIndexType(),        detail::vdbGridIndexType(),
+      detail::cellGridIndexType(),      detail::octreeIndexType(),
+      detail::vdbGridIndexType(),
       detail::particleAtlasIndexType(), detail::pointIndexGridIndexType(),
       detail::embreeBvhIndexType(),     detail::kdTreeIndexType()};
   return types;

@@ -14,5 +14,6 @@ IndexType particleAtlasIndexType();
 IndexType pointIndexGridIndexType();
 IndexType embreeBvhIndexType();
 IndexType kdTreeIndexType();
+IndexType cellGridIndexType();
 
 }  // namespace pbvo::detail

@@ -9,8 +9,7 @@ namespace pbvo {
 InfluenceIndex::InfluenceIndex(std::shared_ptr<const PointSet> points, Gathered gathered)
     : points_(std::move(points)), gathered_(gathered) {
   if (!points_) throw Error("influence index: no point set given");
-  positions_ = points_->positions().data();
-  radii_ = points_->radii().data();
+  set_ = points_.get();
 }
 
 void InfluenceIndex::putInIndexOrder(QueryContext& ctx) const {

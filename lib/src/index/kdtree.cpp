@@ -17,10 +17,10 @@ namespace {
 
 struct ClassPoints {
   std::vector<std::uint32_t> ids;
-  const Vec3d* positions;
+  const PointSet* set;
   std::size_t kdtree_get_point_count() const { return ids.size(); }
   double kdtree_get_pt(std::size_t i, std::size_t dim) const {
-    return positions[ids[i]][static_cast<int>(dim)];
+    return set->position(ids[i])[static_cast<int>(dim)];
   }
   template <class BBox>
   bool kdtree_get_bbox(BBox&) const {
@@ -39,14 +39,14 @@ class KdTreeIndex final : public InfluenceIndex {
     std::map<int, std::vector<std::uint32_t>> byClass;
     const double rmin = points_->minRadius();
     for (std::uint32_t i = 0; i < points_->size(); ++i)
-      byClass[static_cast<int>(std::floor(std::log(radii_[i] / rmin) / std::log(ratio)))].push_back(
+      byClass[static_cast<int>(std::floor(std::log(set_->radius(i) / rmin) / std::log(ratio)))].push_back(
           i);
     for (auto& [k, ids] : byClass) {
       auto c = std::make_unique<Class>();
       c->points.ids = std::move(ids);
-      c->points.positions = positions_;
+      c->points.set = set_;
       for (const std::uint32_t i : c->points.ids)
-        c->maxRadius = std::max(c->maxRadius, radii_[i]);
+        c->maxRadius = std::max(c->maxRadius, set_->radius(i));
       c->tree = std::make_unique<Tree>(3, c->points, nanoflann::KDTreeSingleIndexAdaptorParams(16));
       c->tree->buildIndex();
       stats_.bytes +=

@@ -28,8 +28,7 @@ std::string OctreeParams::spec() const {
 
 struct Octree::Builder {
   Octree& tree;
-  const Vec3d* positions;
-  const double* radii;
+  const PointSet& points;
   // scratch[d][c]: the point list of child c of the node being split at depth d. Siblings are
   // built one after another, so one set of eight lists per depth suffices.
   std::vector<std::array<std::vector<std::uint32_t>, 8>> scratch;
@@ -89,7 +88,7 @@ struct Octree::Builder {
     // bits), then each child sums its three halves in x, y, z order.
     const Box3d lower = octreeChildBox(box, 0), upper = octreeChildBox(box, 7);
     for (const std::uint32_t i : items) {
-      const Vec3d& q = positions[i];
+      const Vec3d q = points.position(i);
       double t[3][2];
       for (int a = 0; a < 3; ++a) {
         const double dl = std::clamp(q[a], lower.lo[a], lower.hi[a]) - q[a];
@@ -97,7 +96,7 @@ struct Octree::Builder {
         t[a][0] = dl * dl;
         t[a][1] = du * du;
       }
-      const double r2 = radii[i] * radii[i];
+      const double r2 = points.radius(i) * points.radius(i);
       for (int c = 0; c < 8; ++c)
         if (t[0][c & 1] + t[1][(c >> 1) & 1] + t[2][c >> 2] < r2) lists[c].push_back(i);
     }
@@ -123,7 +122,7 @@ Octree::Octree(std::shared_ptr<const PointSet> points, const OctreeParams& param
     root_.hi[a] = std::nextafter(d.hi[a], inf);
   }
 
-  Builder builder{*this, positions_, radii_, {}};
+  Builder builder{*this, *points_, {}};
   builder.scratch.resize(static_cast<std::size_t>(params_.maxDepth) + 1);
   std::vector<std::uint32_t> all(points_->size());
   for (std::size_t i = 0; i < all.size(); ++i)

@@ -44,8 +44,8 @@ class VdbGridIndex final : public InfluenceIndex {
           auto& out = local.local();
           std::size_t added = 0;
           for (std::size_t i = r.begin(); i != r.end(); ++i) {
-            const Vec3d& p = ps.positions()[i];
-            const double rad = ps.radii()[i];
+            const Vec3d p = ps.position(i);
+            const double rad = ps.radius(i);
             int lo[3], hi[3];
             for (int a = 0; a < 3; ++a) {
               lo[a] = cell(p[a] - rad);
@@ -155,9 +155,10 @@ IndexType vdbGridIndexType() {
             "bytes for the build's (voxel, point) pairs (suffix K, M or G)"}},
           [](std::shared_ptr<const PointSet> points,
              IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
-            const double mean =
-                std::accumulate(points->radii().begin(), points->radii().end(), 0.0) /
-                points->size();
+            double sum = 0;
+            for (std::size_t i = 0; i < points->size(); ++i)
+              sum += points->radius(i);
+            const double mean = sum / static_cast<double>(points->size());
             const double voxel = spec.positiveNumber("voxel", mean);
             const auto memory = static_cast<std::size_t>(
                 spec.bytes("memory", static_cast<double>(kDefaultMemoryLimit)));

@@ -21,8 +21,8 @@ class VdbParticles {
   explicit VdbParticles(const PointSet& ps)
       : ps_(ps), scale_(std::exp2(std::round(-std::log2(ps.maxRadius())))) {}
   std::size_t size() const { return ps_.size(); }
-  void getPos(std::size_t n, openvdb::Vec3R& xyz) const { xyz = scaled(ps_.positions()[n]); }
-  void getRadius(std::size_t n, double& r) const { r = ps_.radii()[n] * scale_; }
+  void getPos(std::size_t n, openvdb::Vec3R& xyz) const { xyz = scaled(ps_.position(n)); }
+  void getRadius(std::size_t n, double& r) const { r = ps_.radius(n) * scale_; }
   openvdb::Vec3d scaled(const Vec3d& p) const {
     return openvdb::Vec3d(p.x * scale_, p.y * scale_, p.z * scale_);
   }

@@ -28,31 +28,30 @@ PointField::Sample PointField::sample(const Vec3d& q, QueryContext& ctx, bool gr
                                       bool color) const {
   index_->query(q, ctx);
   const PointSet& ps = index_->points();
-  const double* v = ps.values().data();
-  const Vec3d* p = ps.positions().data();
-  const double* r = ps.radii().data();
-  const Rgb* c = color && ps.hasColors() ? ps.colors().data() : nullptr;
+  const bool c = color && ps.hasColors();
   BlendSums sums;
   BlendGradients grads;
   Rgbd colorSum;
   kernel_.visit([&](const auto& k) {
     for (const Influence& inf : ctx.result) {
       const std::uint32_t i = inf.index;
+      const double v = ps.value(i);
       if (!gradient) {
         const double w = k.value(inf.u);
-        sums.add(w, v[i]);
-        if (c) colorSum += Rgbd::from(c[i]) * w;
+        sums.add(w, v);
+        if (c) colorSum += Rgbd::from(ps.color(i)) * w;
         continue;
       }
       const KernelSample s = k.sample(inf.u);
-      sums.add(s.value, v[i]);
-      if (c) colorSum += Rgbd::from(c[i]) * s.value;
+      sums.add(s.value, v);
+      if (c) colorSum += Rgbd::from(ps.color(i)) * s.value;
       if (inf.u > 0.0 && s.derivative != 0.0) {
         // ∇u = (q - p) / (r |q - p|) = e / (u r) with e = (q - p) / r, |e| = u
-        const Vec3d e = (q - p[i]) * (1.0 / r[i]);
-        const Vec3d gw = e * (s.derivative / (inf.u * r[i]));
+        const double r = ps.radius(i);
+        const Vec3d e = (q - ps.position(i)) * (1.0 / r);
+        const Vec3d gw = e * (s.derivative / (inf.u * r));
         grads.w += gw;
-        grads.wv += gw * v[i];
+        grads.wv += gw * v;
       }
     }
   });

@@ -14,14 +14,17 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
+#include "points/ply.hpp"
 #include "points/point_table.hpp"
 #include "core/spec.hpp"
 
@@ -98,7 +101,15 @@ std::uint64_t offVertexCount(const std::string& path) {
   return n;
 }
 
+using detail::checkPlyHeader;
+using detail::checkVertexElement;
+using detail::PlyElement;
+using detail::PlyHeader;
+using detail::PlyProperty;
+using detail::plyTypeSize;
 using detail::PointTable;
+using detail::readBinaryVertices;
+using detail::vertexElementOnly;
 using detail::RawProperty;
 using CgalKernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using CgalPointSet = CGAL::Point_set_3<CgalKernel::Point_3>;
@@ -108,182 +119,6 @@ std::string lowerExtension(const std::string& path) {
   for (char& c : ext)
     c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return ext;
-}
-
-// ---------------------------------------------------------------------------------------------
-// PLY header check. CGAL's reader ignores property types it does not know (misaligning all data
-// after them) and reserves the declared vertex count, so the header is validated here first.
-
-struct PlyProperty {
-  std::string name, type;
-  bool isList = false;
-  std::string countType;
-};
-
-struct PlyElement {
-  std::string name;
-  std::uint64_t count = 0;
-  std::vector<PlyProperty> properties;
-};
-
-struct PlyHeader {
-  bool binary = false;
-  std::vector<PlyElement> elements;
-  std::uintmax_t dataBytes = 0;  // bytes after end_header
-};
-
-int plyTypeSize(const std::string& t) {
-  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32")
-    return 4;
-  if (t == "double" || t == "float64") return 8;
-  return 0;
-}
-
-PlyHeader checkPlyHeader(const std::string& path) {
-  std::ifstream is(path, std::ios::binary);
-  PlyHeader h;
-  std::string line;
-  int lineNo = 0;
-  bool sawFormat = false, sawEnd = false;
-  constexpr int kMaxHeaderLines = 10000;
-  auto fail = [&](int column, const std::string& msg) -> void {
-    throw Error(FileLoc{path, lineNo, column}, msg);
-  };
-  while (lineNo < kMaxHeaderLines && std::getline(is, line)) {
-    ++lineNo;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (const auto nul = line.find('\0'); nul != std::string::npos)
-      fail(static_cast<int>(nul) + 1, "NUL byte in the PLY header");
-    std::istringstream ls(line);
-    std::string keyword;
-    ls >> keyword;
-    const int keywordColumn = static_cast<int>(line.find_first_not_of(" \t")) + 1;
-    if (lineNo == 1) {
-      if (keyword != "ply") fail(1, "not a PLY file (the first line must be 'ply')");
-      continue;
-    }
-    if (keyword == "format") {
-      std::string fmt, version;
-      ls >> fmt >> version;
-      if (fmt == "ascii")
-        h.binary = false;
-      else if (fmt == "binary_little_endian" || fmt == "binary_big_endian")
-        h.binary = true;
-      else
-        fail(keywordColumn + 7, "unknown PLY format '" + fmt + "'");
-      sawFormat = true;
-    } else if (keyword == "element") {
-      PlyElement e;
-      std::string count;
-      ls >> e.name >> count;
-      double n = 0;
-      if (e.name.empty() || !parseDouble(count, n) || n < 0 || n != std::floor(n))
-        fail(keywordColumn, "expected 'element NAME COUNT'");
-      if (n > 1e15)
-        fail(keywordColumn, "element '" + e.name + "' declares an absurd count " + count);
-      e.count = static_cast<std::uint64_t>(n);
-      h.elements.push_back(std::move(e));
-    } else if (keyword == "property") {
-      if (h.elements.empty()) fail(keywordColumn, "property before any element");
-      PlyProperty p;
-      ls >> p.type;
-      if (p.type == "list") {
-        p.isList = true;
-        std::string itemType;
-        ls >> p.countType >> itemType >> p.name;
-        if (plyTypeSize(p.countType) == 0 || plyTypeSize(itemType) == 0 || p.name.empty())
-          fail(keywordColumn,
-               "expected 'property list COUNT_TYPE ITEM_TYPE NAME' with known types");
-        p.type = itemType;
-      } else {
-        const int typeColumn = static_cast<int>(line.find(p.type, keywordColumn + 8)) + 1;
-        ls >> p.name;
-        if (plyTypeSize(p.type) == 0)
-          fail(typeColumn, "unknown property type '" + p.type +
-                               "' (expected char, uchar, short, ushort, int, uint, float, double)");
-        if (p.name.empty()) fail(static_cast<int>(line.size()) + 1, "property without a name");
-      }
-      h.elements.back().properties.push_back(std::move(p));
-    } else if (keyword == "comment" || keyword == "obj_info" || keyword.empty()) {
-      continue;
-    } else if (keyword == "end_header") {
-      sawEnd = true;
-      break;
-    } else {
-      fail(keywordColumn, "unknown PLY header keyword '" + keyword + "'");
-    }
-  }
-  if (lineNo == 0) throw Error(FileLoc{path}, "the file is empty");
-  if (!sawEnd) throw Error(FileLoc{path, lineNo}, "PLY header has no end_header line");
-  if (!sawFormat) throw Error(FileLoc{path, 2}, "PLY header has no format line");
-  const std::uintmax_t headerBytes = static_cast<std::uintmax_t>(is.tellg());
-  const std::uintmax_t size = std::filesystem::file_size(path);
-  h.dataBytes = size > headerBytes ? size - headerBytes : 0;
-
-  // The least number of bytes the declared elements can occupy: binary, the fixed sizes (a list
-  // at least its count); ascii, one digit and one separator per value.
-  long double minimum = 0;
-  for (const PlyElement& e : h.elements) {
-    long double perItem = 0;
-    for (const PlyProperty& p : e.properties)
-      perItem += h.binary ? (p.isList ? plyTypeSize(p.countType) : plyTypeSize(p.type)) : 2;
-    minimum += perItem * static_cast<long double>(e.count);
-  }
-  if (!h.binary && minimum > 0) minimum -= 1;  // the last value needs no separator
-  if (minimum > static_cast<long double>(h.dataBytes)) {
-    std::ostringstream msg;
-    msg << "truncated file: the header declares";
-    for (const PlyElement& e : h.elements)
-      msg << " " << e.count << " " << e.name;
-    msg << ", which need at least " << static_cast<std::uintmax_t>(minimum) << " bytes, but only "
-        << h.dataBytes << " bytes follow the header";
-    throw Error(FileLoc{path}, msg.str());
-  }
-  return h;
-}
-
-// The header and data of the vertex element alone: CGAL then never parses the other elements,
-// whose list counts are bounded by nothing (a face claiming 2^31 indices made CGAL's reader loop
-// for seconds past the end of the file, found by fuzz_points). The header check guarantees that
-// the vertex element comes first and has no list properties.
-std::string vertexElementOnly(const std::string& path, const PlyHeader& h) {
-  const PlyElement& v = h.elements.front();
-  std::size_t record = 0;
-  for (const PlyProperty& p : v.properties)
-    record += static_cast<std::size_t>(plyTypeSize(p.type));
-  std::ifstream is(path, std::ios::binary);
-  std::string out, line;
-  bool inVertex = false;
-  while (std::getline(is, line)) {
-    std::istringstream ls(line);
-    std::string keyword;
-    ls >> keyword;
-    if (keyword == "element") {
-      std::string name;
-      ls >> name;
-      inVertex = name == "vertex";
-    }
-    if (keyword == "end_header") {
-      out += line + "\n";
-      break;
-    }
-    if ((keyword != "element" && keyword != "property") || inVertex) out += line + "\n";
-  }
-  if (h.binary) {
-    // At most what the file holds: a header may claim far more than that.
-    const std::size_t bytes = static_cast<std::size_t>(
-        std::min<std::uintmax_t>(static_cast<std::uintmax_t>(v.count) * record, h.dataBytes));
-    const std::size_t at = out.size();
-    out.resize(at + bytes);
-    is.read(out.data() + at, static_cast<std::streamsize>(bytes));
-    out.resize(at + static_cast<std::size_t>(is.gcount()));
-  } else {
-    for (std::uint64_t k = 0; k < v.count && std::getline(is, line); ++k)
-      out += line + "\n";
-  }
-  return out;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -325,82 +160,125 @@ PointTable toTable(const CgalPointSet& ps, const std::string& path) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Attribute mapping, the same for every format.
+// Attribute mapping, the same for every format: a plan resolved against the file's property
+// names, then applied vertex by vertex (by the table readers and by the parallel binary PLY
+// reader alike).
 
-std::string availableProperties(const PointTable& t) {
+/// A file's vertex properties besides x, y, z: name -> the integer type's maximum (0 for float
+/// types), for colour scaling.
+using Catalog = std::map<std::string, double>;
+
+std::string availableProperties(const Catalog& c) {
   std::string list = "x, y, z";
-  for (const auto& [name, p] : t.properties)
+  for (const auto& [name, max] : c)
     list += ", " + name;
   return list;
 }
 
-const RawProperty& requireProperty(const PointTable& t, const std::string& path,
-                                   const std::string& name, const char* role) {
-  const auto it = t.properties.find(name);
-  if (it == t.properties.end())
+void requireProperty(const Catalog& c, const std::string& path, const std::string& name,
+                     const char* role) {
+  if (!c.count(name))
     throw Error(FileLoc{path}, std::string("no vertex property '") + name + "' for the " + role +
-                                   " (available: " + availableProperties(t) + ")");
-  return it->second;
+                                   " (available: " + availableProperties(c) + ")");
 }
 
 // Unset attributes take the property names pbvo-extract (and Houdini) write, if present.
-AttributeSource withDefault(const PointTable& t, const AttributeSource& src,
+AttributeSource withDefault(const Catalog& c, const AttributeSource& src,
                             std::initializer_list<const char*> names, bool constantOne) {
   if (src.kind() != AttributeSource::Kind::Unset) return src;
   for (const char* n : names)
-    if (t.properties.count(n)) return AttributeSource::property(n);
+    if (c.count(n)) return AttributeSource::property(n);
   return constantOne ? AttributeSource::constant(1.0) : src;
 }
 
-std::vector<double> resolveAttribute(const PointTable& t, const std::string& path,
-                                     const AttributeSource& src, const char* role) {
-  switch (src.kind()) {
-    case AttributeSource::Kind::Unset:
-      throw Error(FileLoc{path}, std::string("no ") + role +
-                                     " given: use a constant or a vertex property (available: " +
-                                     availableProperties(t) + ")");
-    case AttributeSource::Kind::Constant:
-      return std::vector<double>(t.positions.size(), src.constantValue());
-    case AttributeSource::Kind::Property: {
-      std::vector<double> v = requireProperty(t, path, src.propertyName(), role).values;
-      for (std::size_t i = 0; i < v.size(); ++i) {
-        if (!std::isfinite(v[i]))
-          throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": property '" +
-                                         src.propertyName() + "' is " + formatDouble(v[i]));
-        if (src.hasMap()) v[i] = src.map()(v[i]);
+/// What every vertex's radius, value and colour come from; `properties` lists the file
+/// properties the plan reads, in the order apply() takes their raw values.
+struct AttributePlan {
+  AttributeSource radius, value;
+  enum class Colors { None, Constant, Properties } colors = Colors::None;
+  Rgb constantColor;
+  double channelMax[3] = {0, 0, 0};
+  std::vector<std::string> properties;
+  int radiusSlot = -1, valueSlot = -1, colorSlot = -1;  // indices into `properties`
+  std::string path;
+
+  AttributePlan(const Catalog& c, const std::string& file, const PointLoadOptions& o)
+      : path(file) {
+    radius = withDefault(c, o.radius, {"pscale", "radius"}, false);
+    value = withDefault(c, o.value, {"value"}, true);
+    for (auto [src, role, slot] : {std::tuple{&radius, "radius", &radiusSlot},
+                                   std::tuple{&value, "value", &valueSlot}}) {
+      if (src->kind() == AttributeSource::Kind::Unset)
+        throw Error(FileLoc{path}, std::string("no ") + role +
+                                       " given: use a constant or a vertex property (available: " +
+                                       availableProperties(c) + ")");
+      if (src->kind() == AttributeSource::Kind::Property) {
+        requireProperty(c, path, src->propertyName(), role);
+        *slot = static_cast<int>(properties.size());
+        properties.push_back(src->propertyName());
       }
-      return v;
+    }
+    using K = ColorSource::Kind;
+    const ColorSource& cs = o.color;
+    if (cs.kind == K::Constant) {
+      colors = Colors::Constant;
+      constantColor = cs.constant;
+    } else if (cs.kind == K::Properties ||
+               (cs.kind == K::Auto && c.count(cs.red) && c.count(cs.green) && c.count(cs.blue))) {
+      colors = Colors::Properties;
+      colorSlot = static_cast<int>(properties.size());
+      int k = 0;
+      for (const std::string* name : {&cs.red, &cs.green, &cs.blue}) {
+        requireProperty(c, path, *name, "colour");
+        channelMax[k++] = c.at(*name);
+        properties.push_back(*name);
+      }
     }
   }
-  return {};
-}
 
-std::vector<Rgb> resolveColors(const PointTable& t, const std::string& path,
-                               const ColorSource& src) {
-  using K = ColorSource::Kind;
-  if (src.kind == K::None) return {};
-  if (src.kind == K::Constant) return std::vector<Rgb>(t.positions.size(), src.constant);
-  const bool all =
-      t.properties.count(src.red) && t.properties.count(src.green) && t.properties.count(src.blue);
-  if (src.kind == K::Auto && !all) return {};
-  const RawProperty* channels[3] = {&requireProperty(t, path, src.red, "colour"),
-                                    &requireProperty(t, path, src.green, "colour"),
-                                    &requireProperty(t, path, src.blue, "colour")};
-  std::vector<Rgb> colors(t.positions.size());
-  for (std::size_t i = 0; i < colors.size(); ++i) {
-    float c[3];
+  double attribute(const AttributeSource& src, int slot, const double* raw, std::size_t i) const {
+    if (src.kind() == AttributeSource::Kind::Constant) return src.constantValue();
+    const double v = raw[slot];
+    if (!std::isfinite(v))
+      throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": property '" +
+                                     src.propertyName() + "' is " + formatDouble(v));
+    return src.hasMap() ? src.map()(v) : v;
+  }
+
+  /// Stores vertex i (position p, raw values of `properties`) into a, which has room for it.
+  void apply(std::size_t i, const Vec3d& p, const double* raw, PointArrays& a) const {
+    if (!isFinite(p))
+      throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": non-finite coordinate");
+    a.positions[i] = p;
+    const double r = attribute(radius, radiusSlot, raw, i);
+    if (!(r > 0))
+      throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": radius " + formatDouble(r) +
+                                     " (" + radius.describe() + ") must be > 0");
+    a.radii[i] = static_cast<float>(r);
+    a.values[i] = static_cast<float>(attribute(value, valueSlot, raw, i));
+    if (colors == Colors::Constant) a.colors[i] = constantColor;
+    if (colors != Colors::Properties) return;
+    float ch[3];
     for (int k = 0; k < 3; ++k) {
-      const RawProperty& p = *channels[k];
-      const double v = p.integerMax > 0 ? p.values[i] / p.integerMax : p.values[i];
+      const double x = raw[colorSlot + k];
+      const double v = channelMax[k] > 0 ? x / channelMax[k] : x;
       if (!(v >= 0.0 && v <= 1.0))
         throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": colour component " +
                                        formatDouble(v) + " outside [0, 1]");
-      c[k] = static_cast<float>(v);
+      ch[k] = static_cast<float>(v);
     }
-    colors[i] = Rgb{c[0], c[1], c[2]};
+    a.colors[i] = Rgb{ch[0], ch[1], ch[2]};
   }
-  return colors;
-}
+
+  PointArrays allocate(std::size_t n) const {
+    PointArrays a;
+    a.positions.resize(n);
+    a.radii.resize(n);
+    a.values.resize(n);
+    if (colors != Colors::None) a.colors.resize(n);
+    return a;
+  }
+};
 
 }  // namespace
 
@@ -484,53 +362,7 @@ PointTable readTable(const std::string& path) {
   std::uint64_t declared = 0;
   if (ext == ".ply") {
     const PlyHeader header = checkPlyHeader(path);
-    const PlyElement* vertex = nullptr;
-    for (const PlyElement& e : header.elements)
-      if (e.name == "vertex" || e.name == "vertices") {
-        // CGAL reads the first: two would let this check and CGAL see different elements.
-        if (vertex) throw Error(FileLoc{path}, "PLY header defines the vertex element twice");
-        vertex = &e;
-      }
-    if (!vertex) throw Error(FileLoc{path}, "PLY file has no vertex element");
-    // Only the vertex element is handed to CGAL (vertexElementOnly): it must come first and hold
-    // scalar properties, whose records have a known size.
-    if (vertex != &header.elements.front() || vertex->name != "vertex")
-      throw Error(FileLoc{path}, "the PLY vertex element must be the first element, named vertex");
-    for (const PlyProperty& p : vertex->properties)
-      if (p.isList)
-        throw Error(FileLoc{path}, "PLY vertex property " + p.name +
-                                       " is a list; pbvo reads scalar vertex properties only");
-    // CGAL dereferences a null pointer when two vertex properties share a name (fuzz_points).
-    for (std::size_t a = 0; a < vertex->properties.size(); ++a)
-      for (std::size_t b = a + 1; b < vertex->properties.size(); ++b)
-        if (vertex->properties[a].name == vertex->properties[b].name)
-          throw Error(FileLoc{path}, "PLY vertex property " + vertex->properties[a].name +
-                                         " appears more than once");
-    // CGAL reads coordinates only as three float or three double properties (any other type
-    // makes its reader dereference a null pointer, found by fuzzing): check that here.
-    std::string coordinateType;
-    for (const char* axis : {"x", "y", "z"}) {
-      bool found = false;
-      for (const PlyProperty& p : vertex->properties) {
-        if (p.name != axis) continue;
-        found = true;
-        const std::string t = p.isList                                    ? "list"
-                              : p.type == "float" || p.type == "float32"  ? "float"
-                              : p.type == "double" || p.type == "float64" ? "double"
-                                                                          : p.type;
-        if (t != "float" && t != "double")
-          throw Error(FileLoc{path}, std::string("PLY vertex property ") + axis + " has type " + t +
-                                         "; coordinates must be float or double");
-        if (!coordinateType.empty() && t != coordinateType)
-          throw Error(FileLoc{path}, "PLY vertex properties x, y, z mix float and double");
-        coordinateType = t;
-      }
-      if (!found)
-        throw Error(FileLoc{path}, std::string("PLY vertex element has no property ") + axis);
-    }
-    if (vertex->count >= std::numeric_limits<std::uint32_t>::max())
-      throw Error(FileLoc{path},
-                  std::to_string(vertex->count) + " vertices exceed the limit of 2^32 - 2");
+    const PlyElement* vertex = &checkVertexElement(path, header);
     declared = vertex->count;
     const CapturedCerr cgal;
     std::istringstream in(vertexElementOnly(path, header), std::ios::binary);
@@ -563,6 +395,45 @@ PointTable readTable(const std::string& path) {
 
 namespace {
 
+// A binary PLY file straight into PointArrays, in parallel and without a second copy of the
+// cloud (no CGAL point set, no table of doubles): at 10^7-10^8 points the CGAL path needs
+// several times the cloud's size. Other formats, and ASCII PLY, return nothing.
+std::optional<PointArrays> readBinaryPly(const std::string& path, const PointLoadOptions& options) {
+  if (lowerExtension(path) != ".ply") return std::nullopt;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return std::nullopt;  // readTable says why
+  const PlyHeader header = checkPlyHeader(path);
+  if (!header.binary) return std::nullopt;
+  const PlyElement& vertex = checkVertexElement(path, header);
+  if (vertex.count == 0) throw Error(FileLoc{path}, "the file holds no points");
+  Catalog catalog;
+  std::map<std::string, std::size_t> column;
+  for (std::size_t k = 0; k < vertex.properties.size(); ++k) {
+    const PlyProperty& p = vertex.properties[k];
+    column[p.name] = k;
+    if (p.name == "x" || p.name == "y" || p.name == "z") continue;
+    const bool isFloat = p.type == "float" || p.type == "float32" || p.type == "double" ||
+                         p.type == "float64";
+    const int bits = 8 * plyTypeSize(p.type);
+    const bool isSigned = p.type == "char" || p.type == "short" || p.type.rfind("int", 0) == 0;
+    catalog[p.name] = isFloat ? 0.0 : std::ldexp(1.0, isSigned ? bits - 1 : bits) - 1;
+  }
+  const AttributePlan plan(catalog, path, options);
+  std::vector<std::size_t> columns = {column.at("x"), column.at("y"), column.at("z")};
+  for (const std::string& name : plan.properties)
+    columns.push_back(column.at(name));
+  PointArrays a = plan.allocate(static_cast<std::size_t>(vertex.count));
+  readBinaryVertices(path, header, columns,
+                     [&](std::size_t first, std::size_t count, const double* rows) {
+                       const std::size_t width = columns.size();
+                       for (std::size_t i = 0; i < count; ++i) {
+                         const double* row = rows + i * width;
+                         plan.apply(first + i, Vec3d{row[0], row[1], row[2]}, row + 3, a);
+                       }
+                     });
+  return a;
+}
+
 // CGAL's readers can throw standard exceptions on hostile data (a list property claiming 2^32
 // entries throws std::length_error, found by fuzz_points): report them as errors naming the file.
 PointTable readTableOrError(const std::string& path) {
@@ -578,21 +449,25 @@ PointTable readTableOrError(const std::string& path) {
 }  // namespace
 
 PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
+  if (std::optional<PointArrays> a = readBinaryPly(path, options))
+    return PointSet(std::move(*a), path);
   const PointTable table = readTableOrError(path);
   if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
-  const AttributeSource radius = withDefault(table, options.radius, {"pscale", "radius"}, false);
-  std::vector<double> radii = resolveAttribute(table, path, radius, "radius");
-  for (std::size_t k = 0; k < radii.size(); ++k)
-    if (!(radii[k] > 0))
-      throw Error(FileLoc{path}, "vertex " + std::to_string(k) + ": radius " +
-                                     formatDouble(radii[k]) + " (" + radius.describe() +
-                                     ") must be > 0");
-  std::vector<double> values =
-      resolveAttribute(table, path, withDefault(table, options.value, {"value"}, true), "value");
-  std::vector<Rgb> colors = resolveColors(table, path, options.color);
-  std::vector<Vec3d> positions = table.positions;
-  return PointSet(std::move(positions), std::move(radii), std::move(values), std::move(colors),
-                  path);
+  Catalog catalog;
+  for (const auto& [name, p] : table.properties)
+    catalog.emplace(name, p.integerMax);
+  const AttributePlan plan(catalog, path, options);
+  std::vector<const RawProperty*> columns;
+  for (const std::string& name : plan.properties)
+    columns.push_back(&table.properties.at(name));
+  PointArrays a = plan.allocate(table.positions.size());
+  std::vector<double> raw(columns.size());
+  for (std::size_t i = 0; i < table.positions.size(); ++i) {
+    for (std::size_t k = 0; k < columns.size(); ++k)
+      raw[k] = columns[k]->values[i];
+    plan.apply(i, table.positions[i], raw.data(), a);
+  }
+  return PointSet(std::move(a), path);
 }
 
 void writePointSetPly(const std::string& path, const PointSet& points, bool ascii) {
@@ -606,12 +481,12 @@ void writePointSetPly(const std::string& path, const PointSet& points, bool asci
       rgb[k] =
           ps.add_property_map<unsigned char>(k == 0 ? "red" : (k == 1 ? "green" : "blue"), 0).first;
   for (std::size_t i = 0; i < points.size(); ++i) {
-    const Vec3d& p = points.positions()[i];
+    const Vec3d p = points.position(i);
     const auto it = ps.insert(CgalKernel::Point_3(p.x, p.y, p.z));
-    radius[*it] = points.radii()[i];
-    value[*it] = points.values()[i];
+    radius[*it] = points.radius(i);
+    value[*it] = points.value(i);
     if (points.hasColors()) {
-      const Rgb& c = points.colors()[i];
+      const Rgb& c = points.color(i);
       const float ch[3] = {c.r, c.g, c.b};
       for (int k = 0; k < 3; ++k)
         rgb[k][*it] = static_cast<unsigned char>(std::lround(ch[k] * 255.0f));

@@ -97,8 +97,10 @@ void writePointDataGrid(const std::string& path, const PointSet& points) {
   initializeOpenVdb();
   std::vector<openvdb::Vec3R> positions;
   positions.reserve(points.size());
-  for (const Vec3d& p : points.positions())
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Vec3d p = points.position(i);
     positions.emplace_back(p.x, p.y, p.z);
+  }
   const openvdb::points::PointAttributeVector<openvdb::Vec3R> wrapper(positions);
   // A power-of-two voxel size keeps world -> voxel-offset -> world exact for dyadic positions.
   const double suggested = openvdb::points::computeVoxelSize(wrapper, 8);
@@ -115,12 +117,17 @@ void writePointDataGrid(const std::string& path, const PointSet& points) {
     openvdb::points::populateAttribute(tree, indexGrid->tree(), name,
                                        openvdb::points::PointAttributeVector<float>(values));
   };
-  attribute("pscale", std::vector<float>(points.radii().begin(), points.radii().end()));
-  attribute("value", std::vector<float>(points.values().begin(), points.values().end()));
+  std::vector<float> radii(points.size()), values(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    radii[i] = static_cast<float>(points.radius(i));
+    values[i] = static_cast<float>(points.value(i));
+  }
+  attribute("pscale", radii);
+  attribute("value", values);
   if (points.hasColors()) {
     std::vector<openvdb::Vec3f> cd;
-    for (const Rgb& c : points.colors())
-      cd.emplace_back(c.r, c.g, c.b);
+    for (std::size_t i = 0; i < points.size(); ++i)
+      cd.emplace_back(points.color(i).r, points.color(i).g, points.color(i).b);
     openvdb::points::appendAttribute<openvdb::Vec3f>(tree, "Cd");
     openvdb::points::populateAttribute(tree, indexGrid->tree(), "Cd",
                                        openvdb::points::PointAttributeVector<openvdb::Vec3f>(cd));

@@ -17,8 +17,8 @@ OccupancyGrid::OccupancyGrid(const PointSet& points, int resolution)
     return std::clamp(static_cast<int>(std::floor((x - box_.lo[a]) / cell_[a])), 0, n_ - 1);
   };
   for (std::size_t i = 0; i < points.size(); ++i) {
-    const Vec3d& p = points.positions()[i];
-    const double r = points.radii()[i];
+    const Vec3d p = points.position(i);
+    const double r = points.radius(i);
     int lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
       lo[a] = std::max(cellOf(p[a] - r, a) - 1, 0);  // one cell of margin against rounding
