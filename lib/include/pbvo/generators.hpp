@@ -24,6 +24,10 @@ class UniformRandom {
   std::mt19937_64 rng_;
 };
 
+/// @brief A unit vector uniformly distributed over directions: z uniform in [-1, 1] and a uniform
+/// azimuth (Archimedes' hat-box theorem); draws two numbers from `rnd`.
+Vec3d randomDirection(UniformRandom& rnd);
+
 /// @brief n points uniformly distributed on the sphere |p - center| = radius (Table 1, group 1).
 std::vector<Vec3d> randomPointsOnSphere(std::size_t n, std::uint64_t seed, double radius = 1.0,
                                         const Vec3d& center = {});

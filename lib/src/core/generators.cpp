@@ -5,17 +5,12 @@
 
 namespace pbvo {
 
-namespace {
-
-// A uniform direction: z uniform in [-1, 1] and a uniform azimuth (Archimedes' hat-box theorem).
 Vec3d randomDirection(UniformRandom& rnd) {
   const double z = 2.0 * rnd.next() - 1.0;
   const double phi = 2.0 * std::numbers::pi * rnd.next();
   const double s = std::sqrt(std::max(0.0, 1.0 - z * z));
   return {s * std::cos(phi), s * std::sin(phi), z};
 }
-
-}  // namespace
 
 std::vector<Vec3d> randomPointsOnSphere(std::size_t n, std::uint64_t seed, double radius,
                                         const Vec3d& center) {
