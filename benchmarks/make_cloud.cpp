@@ -2,86 +2,114 @@
 // random clouds), and query sets sampled around a point file's points.
 #include <CLI/CLI.hpp>
 #include <cmath>
-#include <fstream>
-#include <iostream>
+#include <limits>
+#include <string>
+#include <vector>
 
 #include "pbvo/pbvo.hpp"
+#include "tool_main.hpp"
 
-int main(int argc, char** argv) {
-  CLI::App app{"pbvo-make-cloud: write a seeded random point cloud (PLY) or a query set (CSV)"};
-  app.require_subcommand(1);
+namespace {
+
+struct CloudOptions {
   std::string kind = "sphere", out;
   std::size_t n = 10000;
   std::uint64_t seed = 1;
   double radius = 0.14;
   double rmin = 1e-8;
+};
+
+// The kinds of the paper's tables: built in memory with a given radius, double precision.
+void writeTableCloud(const CloudOptions& o) {
+  std::vector<pbvo::Vec3d> p;
+  std::vector<double> r(o.n, o.radius);
+  if (o.kind == "sphere") {
+    p = pbvo::randomPointsOnSphere(o.n, o.seed);
+  } else if (o.kind == "ball") {
+    p = pbvo::randomPointsInBall(o.n, o.seed);
+  } else if (o.kind == "coincident") {
+    p.assign(o.n, pbvo::Vec3d{});
+  } else {
+    if (!(o.rmin > 0 && o.rmin <= o.radius)) throw pbvo::Error("--rmin must be in (0, --radius]");
+    pbvo::UniformRandom rnd(o.seed);
+    p.resize(o.n);
+    for (std::size_t i = 0; i < o.n; ++i) {
+      p[i] = {rnd.next(), rnd.next(), rnd.next()};
+      r[i] = o.rmin * std::pow(o.radius / o.rmin, rnd.next());
+    }
+  }
+  pbvo::writePointSetPly(o.out,
+                         pbvo::PointSet(std::move(p), std::move(r), std::vector<double>(o.n, 1.0)));
+}
+
+void writeCloud(const CloudOptions& o, const CLI::App& cmd) {
+  const bool table =
+      o.kind == "sphere" || o.kind == "ball" || o.kind == "coincident" || o.kind == "radii";
+  if (!table)
+    throw pbvo::Error("--kind must be sphere, ball, coincident or radii, got '" + o.kind + "'");
+  // An option the kind ignores is a mistake in the command line: say so rather than surprise.
+  auto only = [&](const char* option, bool applies, const char* kinds) {
+    if (cmd.count(option) > 0 && !applies)
+      throw pbvo::Error(std::string(option) + " applies to --kind " + kinds + " only");
+  };
+  only("--rmin", o.kind == "radii", "radii");
+  // pbvo's readers hold at most 2^32 - 2 points (lib/src/points/point_io.cpp).
+  constexpr std::size_t kMaxPoints = std::numeric_limits<std::uint32_t>::max() - 1;
+  if (o.n == 0 || o.n > kMaxPoints)
+    throw pbvo::Error("--n must be in [1, " + std::to_string(kMaxPoints) + "], got " +
+                      std::to_string(o.n));
+  writeTableCloud(o);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"pbvo-make-cloud: write a seeded random point cloud (PLY) or a query set (CSV)"};
+  app.require_subcommand(1);
+  CloudOptions o;
   auto* cloud = app.add_subcommand(
       "cloud",
       "n points on (sphere) or in (ball) the unit sphere, all at the origin (coincident), or in "
       "the unit cube with log-uniform radii in [--rmin, --radius] (radii)");
-  cloud->add_option("--kind", kind, "sphere | ball | coincident | radii")->capture_default_str();
-  cloud->add_option("--rmin", rmin, "Smallest radius for --kind radii")->capture_default_str();
-  cloud->add_option("--n", n, "Number of points")->capture_default_str();
-  cloud->add_option("--seed", seed, "Random seed")->capture_default_str();
-  cloud->add_option("--radius", radius, "Radius of influence of every point")
+  cloud->add_option("--kind", o.kind, "sphere | ball | coincident | radii")->capture_default_str();
+  cloud->add_option("--rmin", o.rmin, "Smallest radius for --kind radii")->capture_default_str();
+  cloud->add_option("--n", o.n, "Number of points")->capture_default_str();
+  cloud->add_option("--seed", o.seed, "Random seed")->capture_default_str();
+  cloud->add_option("--radius", o.radius, "Radius of influence of every point")
       ->capture_default_str();
-  cloud->add_option("-o,--out", out, "Output .ply")->required();
+  cloud->add_option("-o,--out", o.out, "Output .ply")->required();
 
   std::string points;
   double jitter = 1.5;
   auto* queries = app.add_subcommand("queries", "n positions around the points of a point file");
   queries->add_option("--points", points, "Point file")->required();
-  queries->add_option("--n", n, "Number of queries")->capture_default_str();
-  queries->add_option("--seed", seed, "Random seed")->capture_default_str();
-  queries->add_option("--radius", radius, "Offsets are uniform in a cube of +-jitter*radius")
+  queries->add_option("--n", o.n, "Number of queries")->capture_default_str();
+  queries->add_option("--seed", o.seed, "Random seed")->capture_default_str();
+  queries->add_option("--radius", o.radius, "Offsets are uniform in a cube of +-jitter*radius")
       ->capture_default_str();
   queries->add_option("--jitter", jitter, "Offset scale")->capture_default_str();
-  queries->add_option("-o,--out", out, "Output .csv")->required();
-  CLI11_PARSE(app, argc, argv);
+  queries->add_option("-o,--out", o.out, "Output .csv")->required();
 
-  try {
+  return pbvo::tools::toolMain("pbvo-make-cloud", app, argc, argv, [&] {
     if (*cloud) {
-      std::vector<pbvo::Vec3d> p;
-      std::vector<double> r(n, radius);
-      if (kind == "sphere") {
-        p = pbvo::randomPointsOnSphere(n, seed);
-      } else if (kind == "ball") {
-        p = pbvo::randomPointsInBall(n, seed);
-      } else if (kind == "coincident") {
-        p.assign(n, pbvo::Vec3d{});
-      } else if (kind == "radii") {
-        if (!(rmin > 0 && rmin <= radius)) throw pbvo::Error("--rmin must be in (0, --radius]");
-        pbvo::UniformRandom rnd(seed);
-        p.resize(n);
-        for (std::size_t i = 0; i < n; ++i) {
-          p[i] = {rnd.next(), rnd.next(), rnd.next()};
-          r[i] = rmin * std::pow(radius / rmin, rnd.next());
-        }
-      } else {
-        throw pbvo::Error("--kind must be sphere, ball, coincident or radii");
-      }
-      pbvo::writePointSetPly(
-          out, pbvo::PointSet(std::move(p), std::move(r), std::vector<double>(n, 1.0)));
-    } else {
-      pbvo::PointLoadOptions o;
-      o.radius = pbvo::AttributeSource::constant(radius);
-      const pbvo::PointSet ps = pbvo::loadPointSet(points, o);
-      pbvo::UniformRandom rnd(seed);
-      pbvo::writeFileAtomically(out, [&](std::ostream& os) {
-        os << "x,y,z\n";
-        for (std::size_t i = 0; i < n; ++i) {
-          const pbvo::Vec3d& c = ps.positions()[static_cast<std::size_t>(rnd.next() * ps.size())];
-          const pbvo::Vec3d q =
-              c + pbvo::Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} *
-                      (2 * jitter * radius);
-          os << pbvo::formatDouble(q.x) << "," << pbvo::formatDouble(q.y) << ","
-             << pbvo::formatDouble(q.z) << "\n";
-        }
-      });
+      writeCloud(o, *cloud);
+      return 0;
     }
-  } catch (const std::exception& e) {
-    std::cerr << "pbvo-make-cloud: error: " << e.what() << "\n";
-    return 2;
-  }
-  return 0;
+    pbvo::PointLoadOptions load;
+    load.radius = pbvo::AttributeSource::constant(o.radius);
+    const pbvo::PointSet ps = pbvo::loadPointSet(points, load);
+    pbvo::UniformRandom rnd(o.seed);
+    pbvo::writeFileAtomically(o.out, [&](std::ostream& os) {
+      os << "x,y,z\n";
+      for (std::size_t i = 0; i < o.n; ++i) {
+        const pbvo::Vec3d& c = ps.positions()[static_cast<std::size_t>(rnd.next() * ps.size())];
+        const pbvo::Vec3d q =
+            c + pbvo::Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} *
+                    (2 * jitter * o.radius);
+        os << pbvo::formatDouble(q.x) << "," << pbvo::formatDouble(q.y) << ","
+           << pbvo::formatDouble(q.z) << "\n";
+      }
+    });
+    return 0;
+  });
 }
