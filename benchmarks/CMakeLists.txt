@@ -1,6 +1,7 @@
 # Benchmarks are programs and scripts apart from the tests: they measure, they do not assert.
 add_executable(pbvo-make-cloud make_cloud.cpp cloud_kinds.cpp cloud_ply.cpp)
-target_link_libraries(pbvo-make-cloud PRIVATE pbvo::pbvo pbvo_tool_support CLI11::CLI11 TBB::tbb)
+target_link_libraries(pbvo-make-cloud PRIVATE pbvo::pbvo pbvo_tool_support CLI11::CLI11 CGAL::CGAL
+  TBB::tbb)
 target_link_libraries(pbvo-make-cloud PRIVATE pbvo_warnings)
 
 add_executable(pbvo-image-diff image_diff.cpp)

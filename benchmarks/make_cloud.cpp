@@ -1,8 +1,9 @@
 // pbvo-make-cloud: the seeded synthetic workloads of the benchmarks: the paper's Table 1/2
-// random clouds, large clouds (10^6 to 10^8 points) in a ball or on a sphere with radii from
-// the sampling density, and query sets sampled around a point file's points.
+// random clouds, large clouds (10^6 to 10^8 points) on a mesh, in a ball or on a sphere with
+// radii from the sampling density, and query sets sampled around a point file's points.
 #include <CLI/CLI.hpp>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -16,7 +17,7 @@
 namespace {
 
 struct CloudOptions {
-  std::string kind = "sphere", out;
+  std::string kind = "sphere", out, mesh;
   std::size_t n = 10000;
   std::uint64_t seed = 1;
   double radius = 0.14;
@@ -58,7 +59,18 @@ void writeDensityCloud(const CloudOptions& o) {
                              " neighbours=" + pbvo::formatDouble(o.neighbours) +
                              " seed=" + std::to_string(o.seed);
   const pbvo::tools::ThreadLimit threads(o.threads);
-  if (o.kind == "volume") {
+  if (o.kind == "mesh") {
+    if (o.mesh.empty()) throw pbvo::Error("--kind mesh needs --mesh FILE");
+    const cloud::SurfaceSampler surface(o.mesh);
+    const double radius = cloud::surfaceDensityRadius(o.neighbours, surface.area(), o.n);
+    const std::string name = std::filesystem::path(o.mesh).filename().string();
+    cloud::writeCloudPly(o.out, o.n,
+                         {"pbvo-make-cloud kind=mesh mesh=" + name + " " + common,
+                          "area=" + pbvo::formatDouble(surface.area()) +
+                              " triangles=" + std::to_string(surface.triangleCount()) +
+                              " radius=" + pbvo::formatDouble(radius)},
+                         surface.sampler(o.seed, radius));
+  } else if (o.kind == "volume") {
     const double radius = cloud::ballDensityRadius(o.neighbours, o.n);
     cloud::writeCloudPly(
         o.out, o.n,
@@ -79,10 +91,11 @@ void writeDensityCloud(const CloudOptions& o) {
 void writeCloud(const CloudOptions& o, const CLI::App& cmd) {
   const bool table =
       o.kind == "sphere" || o.kind == "ball" || o.kind == "coincident" || o.kind == "radii";
-  const bool density = o.kind == "volume" || o.kind == "spread";
+  const bool density = o.kind == "mesh" || o.kind == "volume" || o.kind == "spread";
   if (!table && !density)
-    throw pbvo::Error("--kind must be sphere, ball, coincident, radii, volume or spread, got '" +
-                      o.kind + "'");
+    throw pbvo::Error(
+        "--kind must be sphere, ball, coincident, radii, mesh, volume or spread, got '" + o.kind +
+        "'");
   // An option the kind ignores is a mistake in the command line: say so rather than surprise.
   auto only = [&](const char* option, bool applies, const char* kinds) {
     if (cmd.count(option) > 0 && !applies)
@@ -90,9 +103,10 @@ void writeCloud(const CloudOptions& o, const CLI::App& cmd) {
   };
   only("--radius", table, "sphere, ball, coincident and radii");
   only("--rmin", o.kind == "radii", "radii");
-  only("--neighbours", density, "volume and spread");
+  only("--neighbours", density, "mesh, volume and spread");
+  only("--mesh", o.kind == "mesh", "mesh");
   only("--spread", o.kind == "spread", "spread");
-  only("--threads", density, "volume and spread");
+  only("--threads", density, "mesh, volume and spread");
   // pbvo's readers hold at most 2^32 - 2 points (lib/src/points/point_io.cpp).
   constexpr std::size_t kMaxPoints = std::numeric_limits<std::uint32_t>::max() - 1;
   if (o.n == 0 || o.n > kMaxPoints)
@@ -115,11 +129,12 @@ int main(int argc, char** argv) {
       "n points with a given --radius on (sphere) or in (ball) the unit sphere, all at the origin "
       "(coincident), or in the unit cube with log-uniform radii in [--rmin, --radius] (radii); "
       "or, streamed in bounded memory for 10^6 to 10^8 points, with radii from the sampling "
-      "density: uniform in the unit ball (volume), or on the unit sphere with log-uniform radii "
-      "(spread). The streamed kinds write binary float x y z radius value, a smooth value in "
-      "[0.5, 1] and a colour (uchar red green blue) from the surface normal (spread) or the "
-      "position (volume); the file depends on --seed only, not on --threads");
-  cloud->add_option("--kind", o.kind, "sphere | ball | coincident | radii | volume | spread")
+      "density: uniform on the surface of --mesh (mesh), in the unit ball (volume), or on the "
+      "unit sphere with log-uniform radii (spread). The streamed kinds write binary float "
+      "x y z radius value, a smooth value in [0.5, 1] and a colour (uchar red green blue) from "
+      "the surface normal (mesh, spread) or the position (volume); the file depends on --seed "
+      "only, not on --threads");
+  cloud->add_option("--kind", o.kind, "sphere | ball | coincident | radii | mesh | volume | spread")
       ->capture_default_str();
   cloud->add_option("--rmin", o.rmin, "Smallest radius for --kind radii")->capture_default_str();
   cloud->add_option("--n", o.n, "Number of points")->capture_default_str();
@@ -130,9 +145,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cloud
       ->add_option("--neighbours", o.neighbours,
-                   "K (volume, spread): the radius makes a ball around a point hold about K "
-                   "points: volume r = cbrt(K / N), spread the geometric mean r = sqrt(4 K / N)")
+                   "K (mesh, volume, spread): the radius makes a ball around a point hold about "
+                   "K points: mesh r = sqrt(K A / (pi N)) with A the mesh area, volume "
+                   "r = cbrt(K / N), spread the geometric mean r = sqrt(4 K / N)")
       ->capture_default_str();
+  cloud->add_option("--mesh", o.mesh, "Triangle or polygon mesh to sample (--kind mesh)");
   cloud
       ->add_option("--spread", o.spread,
                    "F >= 1 (--kind spread): radii are log-uniform in [r / sqrt(F), r sqrt(F)]")
