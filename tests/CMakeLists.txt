@@ -27,6 +27,13 @@ target_compile_definitions(pbvo_tests PRIVATE
   PBVO_RENDER_EXE="$<TARGET_FILE:cvg-render>"
   PBVO_EXTRACT_EXE="$<TARGET_FILE:pbvo-extract>")
 add_dependencies(pbvo_tests pbvo-probe cvg-render pbvo-extract)
+# pbvo-make-cloud is a benchmark program; its streamed kinds are tested when it is built.
+if(PBVO_BUILD_BENCHMARKS)
+  target_sources(pbvo_tests PRIVATE test_make_cloud.cpp)
+  target_compile_definitions(pbvo_tests PRIVATE
+    PBVO_MAKE_CLOUD_EXE="$<TARGET_FILE:pbvo-make-cloud>")
+  add_dependencies(pbvo_tests pbvo-make-cloud)
+endif()
 # Sanitized builds run the brute-force comparisons 5-20 times slower.
 if(PBVO_SANITIZE)
   set(PBVO_TEST_TIMEOUT 3600)
