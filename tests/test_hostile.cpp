@@ -18,31 +18,15 @@
 #include "pbvo/pbvo.hpp"
 #include "stored_points.hpp"
 #include "test_data.hpp"
+#include "tool_run.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct ToolRun {
-  int status;
-  std::string err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream is(p, std::ios::binary);
-  std::stringstream ss;
-  ss << is.rdbuf();
-  return ss.str();
-}
-
-// `timeout` turns a hang into exit status 124, a failure like any other.
-ToolRun runTool(const std::string& exe, const std::string& args, const fs::path& dir) {
-  const fs::path err = dir / "stderr.txt";
-  const std::string cmd =
-      "timeout 120 " + exe + " " + args + " > /dev/null 2> '" + err.string() + "'";
-  const int raw = std::system(cmd.c_str());
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(err)};
-}
+using pbvo::test::runTool;
+using pbvo::test::slurp;
+using pbvo::test::ToolRun;
 
 std::string q(const fs::path& p) {
   return "'" + p.string() + "'";

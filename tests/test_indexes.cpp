@@ -296,7 +296,9 @@ TEST(Indexes, AutoFollowsTheMeasuredRule) {
   EXPECT_EQ(pick(pbvo::kAutoGridMinPoints, 1), "vdb-grid");
   EXPECT_EQ(pick(pbvo::kAutoGridMinPoints, pbvo::kAutoGridMaxRadiusRatio), "vdb-grid");
   EXPECT_EQ(pick(pbvo::kAutoGridMinPoints, 1.01 * pbvo::kAutoGridMaxRadiusRatio), "octree");
-  EXPECT_EQ(pick(pbvo::kAutoGridMaxPoints + 1, 1), "octree");
+  // Above the grid's range the cell grid, whatever the radii (it splits them into classes).
+  EXPECT_EQ(pick(pbvo::kAutoGridMaxPoints + 1, 1), "cell-grid");
+  EXPECT_EQ(pick(pbvo::kAutoGridMaxPoints + 1, 100), "cell-grid");
   EXPECT_THROW(pbvo::makeIndex(cloud({{0, 0, 0}}, 1), "auto:x=1"), pbvo::Error);
 }
 

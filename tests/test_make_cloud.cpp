@@ -17,30 +17,18 @@
 
 #include "pbvo/pbvo.hpp"
 #include "test_data.hpp"
+#include "tool_run.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using pbvo::Vec3d;
 
-struct ToolRun {
-  int status;
-  std::string err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream is(p, std::ios::binary);
-  std::stringstream ss;
-  ss << is.rdbuf();
-  return ss.str();
-}
+using pbvo::test::slurp;
+using pbvo::test::ToolRun;
 
 ToolRun makeCloud(const fs::path& dir, const std::string& args) {
-  const fs::path err = dir / "stderr.txt";
-  const std::string cmd =
-      std::string(PBVO_MAKE_CLOUD_EXE) + " " + args + " > /dev/null 2> '" + err.string() + "'";
-  const int raw = std::system(cmd.c_str());
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(err)};
+  return pbvo::test::runTool(PBVO_MAKE_CLOUD_EXE, args, dir);
 }
 
 struct Point {

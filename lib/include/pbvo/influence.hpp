@@ -163,9 +163,9 @@ inline constexpr std::size_t kAutoGridMinPoints = 4096;
 inline constexpr std::size_t kAutoGridMaxPoints = 500000;
 inline constexpr double kAutoGridMaxRadiusRatio = 16;
 
-/// @brief The structure `auto` stands for with this point set: `vdb-grid` for kAutoGridMinPoints
-/// to kAutoGridMaxPoints points whose radii span at most a factor kAutoGridMaxRadiusRatio, else
-/// `octree`. The one rule: makeIndex, the scene loader and pbvo-probe all resolve `auto` here.
+/// @brief The structure `auto` stands for with this point set: `cell-grid` above
+/// kAutoGridMaxPoints points; `vdb-grid` for kAutoGridMinPoints to kAutoGridMaxPoints points whose
+/// radii span at most a factor kAutoGridMaxRadiusRatio; else `octree`. The one rule: makeIndex, the scene loader and pbvo-probe all resolve `auto` here.
 std::string_view autoIndexName(const PointSet& points);
 
 namespace detail {

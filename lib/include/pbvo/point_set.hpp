@@ -7,20 +7,21 @@
 /// RGB colour. Its data coordinate domain is exactly the paper's (section 4.1):
 /// [min_i(p_i - r_i), max_i(p_i + r_i)] per axis, over the stored positions and radii.
 ///
-/// Storage (about 24.5 bytes per point, 36.5 with colour, instead of 40 / 52 in doubles):
+/// Storage (about 20.6 bytes per point, 32.6 with colour, plus 4 for inputIndex, instead of
+/// 40 / 52 in doubles):
 /// - Points are reordered along a Morton (Z-order) curve of their positions, so that nearby
 ///   points are nearby in memory: point i of the set is input point inputIndex(i) (4 bytes per
 ///   point, so that results can be mapped back to the caller's own arrays).
 /// - Positions are 32-bit fixed-point offsets from a double origin shared by each block of
-///   2^blockShift() consecutive points: p = origin + k * quantum with integer k and quantum =
+///   kBlockPoints consecutive points: p = origin + k * quantum with integer k and quantum =
 ///   2^(E-30), 2^E the power of two at least the block's extent. Because Morton blocks are
 ///   spatially compact, the rounding (at most quantum / 2 per axis) is relative to the block's
 ///   extent, not to the distance from the coordinate origin or to the cloud's extent: a cloud at
-///   1e7 keeps the precision it has at 0. Construction measures the largest error relative to each
-///   point's own radius, positionError(), and halves the block size until it is at most
-///   kPositionTolerance; at one point per block the origin is the input position itself, so the
-///   bound always holds. Float input coordinates are stored exactly whenever the block's extent is
-///   at most 128 times the coordinate (both are then multiples of the quantum).
+///   1e7 keeps the precision it has at 0. Construction measures each point's error relative to its
+///   own radius; a block where it exceeds kPositionTolerance (a block straddling a jump of the
+///   Morton curve between distant clusters, or with tiny radii) keeps its positions exactly, in
+///   double, so the bound always holds. Float input coordinates are stored exactly whenever the
+///   block's extent is at most 128 times the coordinate (both are then multiples of the quantum).
 /// - Radius and value are float (relative rounding 2^-24), colours float RGB.
 /// Every structure, field and renderer reads the stored values, so all of them agree exactly.
 ///
@@ -40,7 +41,9 @@ namespace pbvo {
 
 /// @brief The largest stored-position error PointSet allows, relative to the point's radius:
 /// |stored p_i - given p_i| <= kPositionTolerance * r_i, so u_i moves by at most this much.
-inline constexpr double kPositionTolerance = 0x1p-27;  // ≈ 7.5e-9
+inline constexpr double kPositionTolerance = 0x1p-24;  // ≈ 6e-8
+/// @brief Points per block origin (see the file comment).
+inline constexpr std::size_t kBlockPoints = 64;
 
 /// @brief Per-point attributes as a loader produces them (one entry per point; colours empty or
 /// one per point). Radius and value are already float: the precision the set stores.
@@ -68,7 +71,9 @@ class PointSet {
   std::size_t size() const { return offsets_.size(); }
   /// The stored position of point i (block origin + float offset).
   Vec3d position(std::size_t i) const {
-    const Block& b = blocks_[i >> blockShift_];
+    const Block& b = blocks_[i / kBlockPoints];
+    if (b.quantum == 0) [[unlikely]]
+      return exact_[b.exact + i % kBlockPoints];
     const Offset& k = offsets_[i];
     return {b.origin.x + k.x * b.quantum, b.origin.y + k.y * b.quantum,
             b.origin.z + k.z * b.quantum};
@@ -89,8 +94,8 @@ class PointSet {
   /// max_i |stored p_i - given p_i| / r_i, at most kPositionTolerance. Storing stored positions
   /// again (e.g. after writing and reading a file) moves them by at most this much once more.
   double positionError() const { return positionError_; }
-  /// log2 of the points per block origin (0 to 6).
-  unsigned blockShift() const { return blockShift_; }
+  /// Points kept exactly in double (their block's fixed-point error would exceed the tolerance).
+  std::size_t exactPoints() const { return exact_.size(); }
   /// Copies of the stored attributes in stored order (for writers, bindings and tests; O(n)).
   std::vector<Vec3d> copyPositions() const;
   std::vector<double> copyRadii() const { return {radii_.begin(), radii_.end()}; }
@@ -102,16 +107,25 @@ class PointSet {
 
  private:
   void store(PointArrays& arrays);
+  struct Block;
+  struct Offset;
+  /// Sets `block`'s frame and the offsets of stored points lo..hi-1 (input order[j]); returns
+  /// their largest error relative to the radius (infinite when a value does not fit).
+  static double frameBlock(const PointArrays& a, const std::vector<std::uint32_t>& order,
+                           std::size_t lo, std::size_t hi, const Box3d& box, Block& block,
+                           std::vector<Offset>& offsets);
 
   struct Block {
     Vec3d origin;
-    double quantum = 1;
+    double quantum = 1;       ///< 0: the block's positions are exact_[exact ...]
+    std::uint32_t exact = 0;  ///< first entry in exact_ when quantum is 0
   };
   struct Offset {
     std::int32_t x = 0, y = 0, z = 0;
   };
   std::vector<Block> blocks_;
   std::vector<Offset> offsets_;
+  std::vector<Vec3d> exact_;
   std::vector<float> radii_;
   std::vector<float> values_;
   std::vector<Rgb> colors_;
@@ -119,7 +133,6 @@ class PointSet {
   std::string source_;
   Box3d domain_;
   double minRadius_ = 0, maxRadius_ = 0, positionError_ = 0;
-  unsigned blockShift_ = 0;
 };
 
 }  // namespace pbvo

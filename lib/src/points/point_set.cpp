@@ -19,7 +19,6 @@ namespace pbvo {
 
 namespace {
 
-constexpr unsigned kMaxBlockShift = 6;  // 64 points per origin: 24/64 bytes per point
 constexpr std::size_t kGrain = std::size_t{1} << 14;
 
 [[noreturn]] void fail(const std::string& source, std::size_t i, const std::string& what) {
@@ -233,44 +232,35 @@ void PointSet::store(PointArrays& a) {
   inputIndex_ = mortonOrder(a.positions);
   const std::vector<std::uint32_t>& order = inputIndex_;
   offsets_.resize(n);
-  for (unsigned shift = kMaxBlockShift;; --shift) {
-    const std::size_t blocks = ((n - 1) >> shift) + 1;
-    blocks_.assign(blocks, Block{});
-    blockShift_ = shift;
-    tbb::combinable<double> worst([] { return 0.0; });
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, blocks, 256),
-        [&](const tbb::blocked_range<std::size_t>& r) {
-          double& w = worst.local();
-          for (std::size_t b = r.begin(); b != r.end(); ++b) {
-            const std::size_t lo = b << shift, hi = std::min(n, (b + 1) << shift);
-            Box3d box;
-            for (std::size_t j = lo; j < hi; ++j)
-              box.expand(a.positions[order[j]]);
-            const std::pair<Vec3d, double> frame = blockFrame(box);
-            const Vec3d& o = frame.first;
-            const double quantum = frame.second;
-            blocks_[b] = Block{o, quantum};
-            // Offsets beyond 2^30 quanta (only when the frame overflowed) count as infinitely
-            // wrong.
-            const auto quantise = [quantum](double p, double origin, bool& ok) {
-              const double k = std::nearbyint((p - origin) / quantum);
-              ok = ok && std::abs(k) <= 0x1p30;
-              return ok ? static_cast<std::int32_t>(k) : 0;
-            };
-            for (std::size_t j = lo; j < hi; ++j) {
-              const Vec3d& p = a.positions[order[j]];
-              bool ok = true;
-              offsets_[j] = Offset{quantise(p.x, o.x, ok), quantise(p.y, o.y, ok),
-                                   quantise(p.z, o.z, ok)};
-              const double e = ok ? std::sqrt(distance2(position(j), p)) / a.radii[order[j]]
-                                  : std::numeric_limits<double>::infinity();
-              w = e <= w ? w : (std::isnan(e) ? std::numeric_limits<double>::infinity() : e);
-            }
-          }
-        });
-    positionError_ = worst.combine([](double x, double y) { return std::max(x, y); });
-    if (positionError_ <= kPositionTolerance || shift == 0) break;
+  const std::size_t blocks = (n + kBlockPoints - 1) / kBlockPoints;
+  blocks_.assign(blocks, Block{});
+  // Each block's frame and offsets; a block whose worst error exceeds the tolerance is marked
+  // (quantum 0) and filled with exact positions below.
+  tbb::combinable<double> worst([] { return 0.0; });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 256),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      double& w = worst.local();
+                      for (std::size_t b = r.begin(); b != r.end(); ++b) {
+                        const std::size_t lo = b * kBlockPoints;
+                        const std::size_t hi = std::min(n, lo + kBlockPoints);
+                        Box3d box;
+                        for (std::size_t j = lo; j < hi; ++j)
+                          box.expand(a.positions[order[j]]);
+                        const double e = frameBlock(a, order, lo, hi, box, blocks_[b], offsets_);
+                        if (e <= kPositionTolerance)
+                          w = std::max(w, e);
+                        else
+                          blocks_[b].quantum = 0;
+                      }
+                    });
+  positionError_ = worst.combine([](double x, double y) { return std::max(x, y); });
+  for (std::size_t b = 0; b < blocks; ++b) {
+    if (blocks_[b].quantum != 0) continue;
+    blocks_[b].exact = static_cast<std::uint32_t>(exact_.size());
+    for (std::size_t j = b * kBlockPoints; j < std::min(n, (b + 1) * kBlockPoints); ++j) {
+      exact_.push_back(a.positions[order[j]]);
+      offsets_[j] = Offset{};
+    }
   }
   std::vector<Vec3d>().swap(a.positions);
   radii_ = gather(a.radii, order);
@@ -317,8 +307,36 @@ std::vector<Vec3d> PointSet::copyPositions() const {
   return out;
 }
 
+double PointSet::frameBlock(const PointArrays& a, const std::vector<std::uint32_t>& order,
+                            std::size_t lo, std::size_t hi, const Box3d& box, Block& block,
+                            std::vector<Offset>& offsets) {
+  const std::pair<Vec3d, double> frame = blockFrame(box);
+  const Vec3d& o = frame.first;
+  const double quantum = frame.second;
+  block = Block{o, quantum, 0};
+  double worst = 0;
+  for (std::size_t j = lo; j < hi; ++j) {
+    const Vec3d& p = a.positions[order[j]];
+    bool ok = true;
+    // Beyond 2^30 quanta only when the frame overflowed: then the block is kept exactly.
+    const auto quantise = [&](double x, double origin) {
+      const double k = std::nearbyint((x - origin) / quantum);
+      ok = ok && std::abs(k) <= 0x1p30;
+      return ok ? static_cast<std::int32_t>(k) : 0;
+    };
+    const Offset k{quantise(p.x, o.x), quantise(p.y, o.y), quantise(p.z, o.z)};
+    offsets[j] = k;
+    const Vec3d stored{o.x + k.x * quantum, o.y + k.y * quantum, o.z + k.z * quantum};
+    const double e = std::sqrt(distance2(stored, p)) / a.radii[order[j]];
+    if (!ok || !(e <= worst || e > worst)) return std::numeric_limits<double>::infinity();
+    worst = std::max(worst, e);
+  }
+  return worst;
+}
+
 std::size_t PointSet::memoryBytes() const {
   return blocks_.capacity() * sizeof(Block) + offsets_.capacity() * sizeof(Offset) +
+         exact_.capacity() * sizeof(Vec3d) +
          radii_.capacity() * sizeof(float) + values_.capacity() * sizeof(float) +
          colors_.capacity() * sizeof(Rgb) + inputIndex_.capacity() * sizeof(std::uint32_t);
 }
