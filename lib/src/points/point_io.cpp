@@ -24,6 +24,7 @@
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
+#include "core/huge_pages.hpp"
 #include "points/ply.hpp"
 #include "points/point_table.hpp"
 #include "core/spec.hpp"
@@ -272,10 +273,10 @@ struct AttributePlan {
 
   PointArrays allocate(std::size_t n) const {
     PointArrays a;
-    a.positions.resize(n);
-    a.radii.resize(n);
-    a.values.resize(n);
-    if (colors != Colors::None) a.colors.resize(n);
+    detail::resizeHuge(a.positions, n);
+    detail::resizeHuge(a.radii, n);
+    detail::resizeHuge(a.values, n);
+    if (colors != Colors::None) detail::resizeHuge(a.colors, n);
     return a;
   }
 };

@@ -12,6 +12,7 @@
 #include <limits>
 #include <utility>
 
+#include "core/huge_pages.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
 
@@ -104,8 +105,9 @@ Box3d bounds(const std::vector<Vec3d>& p) {
 
 /// The permutation that sorts the points along a Morton curve of 2^21 cells per axis over their
 /// bounding cube; ties keep the input order, so the result depends on the input alone. A stable
-/// counting sort on the top 3k bits (buckets of a few hundred points on average) followed by a
-/// sort inside each bucket: O(n) passes plus small, cache-resident sorts.
+/// counting sort on the top 3k bits (2^3k up to n / 8 buckets, at most 2^21: a surface fills few
+/// of them, so they must be many) followed by a sort inside each bucket: O(n) passes plus small,
+/// cache-resident sorts.
 std::vector<std::uint32_t> mortonOrder(const std::vector<Vec3d>& p) {
   const std::size_t n = p.size();
   const Box3d box = bounds(p);
@@ -115,7 +117,8 @@ std::vector<std::uint32_t> mortonOrder(const std::vector<Vec3d>& p) {
   // A coincident cloud (extent 0) or one whose extent overflows gets key 0 everywhere: the order
   // stays the input order, which positionError() then judges like any other.
   const double scale = extent > 0 && std::isfinite(kCells / extent) ? kCells / extent : 0.0;
-  std::vector<std::uint64_t> keys(n);
+  std::vector<std::uint64_t> keys;
+  detail::resizeHuge(keys, n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t i = r.begin(); i != r.end(); ++i) {
@@ -130,7 +133,7 @@ std::vector<std::uint32_t> mortonOrder(const std::vector<Vec3d>& p) {
                       }
                     });
   int k = 0;
-  while (k < 7 && (std::size_t{1} << (3 * (k + 1))) * 256 <= n)
+  while (k < 7 && (std::size_t{1} << (3 * (k + 1))) * 8 <= n)
     ++k;
   const unsigned drop = 63 - 3 * static_cast<unsigned>(k);
   std::vector<std::uint32_t> start((std::size_t{1} << (3 * k)) + 1, 0);
@@ -138,7 +141,8 @@ std::vector<std::uint32_t> mortonOrder(const std::vector<Vec3d>& p) {
     ++start[(keys[i] >> drop) + 1];
   for (std::size_t b = 1; b < start.size(); ++b)
     start[b] += start[b - 1];
-  std::vector<std::uint32_t> order(n);
+  std::vector<std::uint32_t> order;
+  detail::resizeHuge(order, n);
   {
     std::vector<std::uint32_t> cursor(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < n; ++i)
@@ -182,7 +186,8 @@ std::pair<Vec3d, double> blockFrame(const Box3d& box) {
 
 template <class T>
 std::vector<T> gather(std::vector<T>& from, const std::vector<std::uint32_t>& order) {
-  std::vector<T> to(order.size());
+  std::vector<T> to;
+  detail::resizeHuge(to, order.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), kGrain),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t j = r.begin(); j != r.end(); ++j)
@@ -231,7 +236,7 @@ void PointSet::store(PointArrays& a) {
   const std::size_t n = a.positions.size();
   inputIndex_ = mortonOrder(a.positions);
   const std::vector<std::uint32_t>& order = inputIndex_;
-  offsets_.resize(n);
+  detail::resizeHuge(offsets_, n);
   const std::size_t blocks = (n + kBlockPoints - 1) / kBlockPoints;
   blocks_.assign(blocks, Block{});
   // Each block's frame and offsets; a block whose worst error exceeds the tolerance is marked
@@ -298,7 +303,8 @@ void PointSet::store(PointArrays& a) {
 }
 
 std::vector<Vec3d> PointSet::copyPositions() const {
-  std::vector<Vec3d> out(size());
+  std::vector<Vec3d> out;
+  detail::resizeHuge(out, size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, size(), kGrain),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t i = r.begin(); i != r.end(); ++i)
