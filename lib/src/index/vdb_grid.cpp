@@ -1,6 +1,21 @@
 // The VDB influence grid: a sparse OpenVDB tree whose voxels list the points whose ball touches
 // them, the OpenVDB counterpart of the octree.
+//
+// Built as a counting sort of the (voxel, point) pairs of every ball-voxel overlap, so that a pair
+// is never stored but as its final 4-byte entry of one flat array (sorting 16-byte pairs, from
+// thread-local vectors copied into one, cost ~800 bytes and ~5 us per point for ~20 pairs each).
+// Its passes:
+//   1. the leaves that the balls' boxes reach are created (thread-local leaf masks, united);
+//   2. each ball adds one to the count of every voxel it touches (atomic, in the shared leaves);
+//   3. the touched voxels are numbered and their lists laid out in one array (prefix sums);
+//   4. each ball writes its index into the list of every voxel it touches (atomic cursors);
+//   5. each list is sorted, since threads write in no particular order and a query gathers in
+//      index order.
+// Passes 2 and 4 visit the same voxels through the same test (forEachVoxelTouched), so the counts
+// and the writes agree exactly.
 #include <openvdb/openvdb.h>
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tree/LeafManager.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
@@ -8,6 +23,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numeric>
 
 #include "index/build_timer.hpp"
@@ -23,78 +39,31 @@ namespace {
 
 constexpr std::size_t kDefaultMemoryLimit = std::size_t{4} << 30;
 
+// A voxel's value is, during the build, the number of balls touching it, then its ordinal (its
+// list's position in offsets_). 32 bits hold both: a ball touches a voxel once, a PointSet has
+// fewer than 2^32 points, and more than 2^32 voxels are refused.
+using Tree = openvdb::UInt32Tree;
+using Leaf = Tree::LeafNodeType;
+// Memory of one leaf: the node and its dense value buffer (allocated whatever its occupancy).
+constexpr std::size_t kLeafBytes = sizeof(Leaf) + Leaf::SIZE * sizeof(Tree::ValueType);
+
 class VdbGridIndex final : public InfluenceIndex {
  public:
   VdbGridIndex(std::shared_ptr<const PointSet> points, double voxel, std::size_t memoryLimit)
-      : InfluenceIndex(std::move(points), Gathered::inIndexOrder), h_(voxel) {
+      : InfluenceIndex(std::move(points), Gathered::inIndexOrder), h_(voxel), limit_(memoryLimit) {
     initializeOpenVdb();
     const BuildTimer timer;
-    const PointSet& ps = *points_;
-    // (voxel, point) pairs of every ball-voxel overlap, from all threads, then sorted.
-    struct Pair {
-      openvdb::Coord ijk;
-      std::uint32_t point;
-    };
-    tbb::enumerable_thread_specific<std::vector<Pair>> local;
-    std::atomic<std::size_t> total{0};
-    const std::size_t maxPairs = memoryLimit / (sizeof(Pair) + sizeof(std::uint32_t));
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, ps.size(), 1024),
-        [&](const tbb::blocked_range<std::size_t>& r) {
-          auto& out = local.local();
-          std::size_t added = 0;
-          for (std::size_t i = r.begin(); i != r.end(); ++i) {
-            const Vec3d& p = ps.positions()[i];
-            const double rad = ps.radii()[i];
-            int lo[3], hi[3];
-            for (int a = 0; a < 3; ++a) {
-              lo[a] = cell(p[a] - rad);
-              hi[a] = cell(p[a] + rad);
-            }
-            for (int z = lo[2]; z <= hi[2]; ++z)
-              for (int y = lo[1]; y <= hi[1]; ++y)
-                for (int x = lo[0]; x <= hi[0]; ++x)
-                  if (boxDistance2(p, voxelBox(x, y, z)) < rad * rad) {
-                    out.push_back({openvdb::Coord(x, y, z), static_cast<std::uint32_t>(i)});
-                    ++added;
-                  }
-          }
-          if (total += added; total > maxPairs)
-            throw Error("vdb-grid: construction would exceed the memory limit of " +
-                        std::to_string(memoryLimit) +
-                        " bytes; raise it (vdb-grid:memory=...) or use a larger voxel");
-        });
-    std::vector<Pair> pairs;
-    pairs.reserve(total);
-    for (auto& v : local)
-      pairs.insert(pairs.end(), v.begin(), v.end());
-    std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
-      return a.ijk < b.ijk || (a.ijk == b.ijk && a.point < b.point);
-    });
-    grid_ = openvdb::Int32Grid::create(-1);
-    auto acc = grid_->getAccessor();
-    indices_.reserve(pairs.size());
-    for (std::size_t k = 0; k < pairs.size();) {
-      std::size_t e = k;
-      while (e < pairs.size() && pairs[e].ijk == pairs[k].ijk)
-        ++e;
-      if (offsets_.size() >= static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
-        throw Error("vdb-grid: more than 2^31 occupied voxels; use a larger voxel");
-      acc.setValue(pairs[k].ijk, static_cast<std::int32_t>(offsets_.size()));
-      offsets_.push_back(indices_.size());
-      for (std::size_t j = k; j < e; ++j)
-        indices_.push_back(pairs[j].point);
-      k = e;
-    }
-    offsets_.push_back(indices_.size());
+    touchLeaves();
+    const std::uint64_t pairs = countPairs();
+    numberVoxels(pairs);
+    fillLists(pairs);
     stats_.name = "vdb-grid";
     stats_.parameters = "vdb-grid:voxel=" + formatDouble(h_);
-    stats_.bytes = grid_->memUsage() + offsets_.capacity() * sizeof(std::uint64_t) +
-                   indices_.capacity() * sizeof(std::uint32_t);
+    stats_.bytes = structureBytes(offsets_.size() - 1, pairs);
     stats_.nodes = offsets_.size() - 1;
     stats_.terminalNodes = stats_.nonEmptyTerminalNodes = offsets_.size() - 1;
-    stats_.storedIndices = indices_.size();
-    stats_.minPointsPerLeaf = indices_.size();
+    stats_.storedIndices = pairs;
+    stats_.minPointsPerLeaf = pairs;
     for (std::size_t c = 0; c + 1 < offsets_.size(); ++c) {
       const std::size_t n = offsets_[c + 1] - offsets_[c];
       stats_.minPointsPerLeaf = std::min(stats_.minPointsPerLeaf, n);
@@ -108,10 +77,10 @@ class VdbGridIndex final : public InfluenceIndex {
  private:
   void gather(const Vec3d& q, QueryContext& ctx) const override {
     struct Acc final : QueryContext::Scratch {
-      explicit Acc(const openvdb::Int32Grid& g) : acc(g.getConstAccessor()) {}
-      openvdb::Int32Grid::ConstAccessor acc;
+      explicit Acc(const Tree& t) : acc(t) {}
+      openvdb::tree::ValueAccessor<const Tree> acc;
     };
-    auto& acc = scratch<Acc>(ctx, [&] { return std::make_unique<Acc>(*grid_); }).acc;
+    auto& acc = scratch<Acc>(ctx, [&] { return std::make_unique<Acc>(tree_); }).acc;
     int c[3];
     for (int a = 0; a < 3; ++a) {
       const double f = std::floor(q[a] / h_);
@@ -121,11 +90,171 @@ class VdbGridIndex final : public InfluenceIndex {
       if (q[a] < c[a] * h_) --c[a];
       if (q[a] > (c[a] + 1) * h_) ++c[a];
     }
-    std::int32_t id;
+    Tree::ValueType id;
     if (!acc.probeValue(openvdb::Coord(c[0], c[1], c[2]), id)) return;
-    const std::uint64_t b = offsets_[static_cast<std::size_t>(id)],
-                        e = offsets_[static_cast<std::size_t>(id) + 1];
-    testEach(q, indices_.data() + b, e - b, ctx);
+    const std::uint64_t b = offsets_[id], e = offsets_[id + 1];
+    testEach(q, indices_.get() + b, e - b, ctx);
+  }
+
+  // Calls f(ijk) for every voxel that point i's ball touches: the one ball-voxel test of the
+  // build, shared by the counting and the filling pass.
+  template <class F>
+  void forEachVoxelTouched(std::size_t i, F&& f) const {
+    const Vec3d& p = positions_[i];
+    const double rad = radii_[i];
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = cell(p[a] - rad);
+      hi[a] = cell(p[a] + rad);
+    }
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x)
+          if (boxDistance2(p, voxelBox(x, y, z)) < rad * rad) f(openvdb::Coord(x, y, z));
+  }
+
+  // Pass 1: creates every leaf that a ball's box reaches, so that pass 2 can count into a tree
+  // whose shape no longer changes. Each thread marks leaves in its own mask, one bit per leaf
+  // (coordinates >> LOG2DIM), tiny next to the leaves themselves.
+  void touchLeaves() {
+    tbb::enumerable_thread_specific<openvdb::MaskTree> marks;
+    tbb::enumerable_thread_specific<std::size_t> marked(0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points_->size(), 1024),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(marks.local());
+                        std::size_t& count = marked.local();
+                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                          int lo[3], hi[3];
+                          double box = 1;
+                          for (int a = 0; a < 3; ++a) {
+                            lo[a] = cell(positions_[i][a] - radii_[i]) >> Leaf::LOG2DIM;
+                            hi[a] = cell(positions_[i][a] + radii_[i]) >> Leaf::LOG2DIM;
+                            box *= hi[a] - lo[a] + 1.0;
+                          }
+                          // One huge ball over tiny voxels: refused before its loop starts.
+                          if (box * kLeafBytes > static_cast<double>(limit_)) refuse();
+                          for (int z = lo[2]; z <= hi[2]; ++z)
+                            for (int y = lo[1]; y <= hi[1]; ++y)
+                              for (int x = lo[0]; x <= hi[0]; ++x)
+                                if (const openvdb::Coord c(x, y, z); !acc.isValueOn(c)) {
+                                  acc.setValueOn(c);
+                                  ++count;
+                                }
+                          // A thread's leaves are a subset of all: over the limit alone, all are.
+                          if (count * kLeafBytes > limit_) refuse();
+                        }
+                      });
+    openvdb::MaskTree all;
+    for (openvdb::MaskTree& m : marks)
+      all.topologyUnion(m);
+    if (all.activeVoxelCount() * kLeafBytes > limit_) refuse();
+    for (auto leaf = all.cbeginLeaf(); leaf; ++leaf)
+      for (auto on = leaf->cbeginValueOn(); on; ++on)
+        tree_.touchLeaf(on.getCoord() << Leaf::LOG2DIM);
+  }
+
+  // Pass 2: the number of balls touching each voxel, counted into the leaves' value buffers
+  // (atomic: threads share the leaves); the counted voxels are made active and leaves left
+  // without any are pruned. Returns the number of (voxel, point) pairs.
+  std::uint64_t countPairs() {
+    std::atomic<std::uint64_t> total{0};
+    const std::uint64_t maxPairs = limit_ / sizeof(std::uint32_t);
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, points_->size(), 1024),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          openvdb::tree::ValueAccessor<Tree> acc(tree_);
+          std::uint64_t added = 0;
+          for (std::size_t k = r.begin(); k != r.end(); ++k)
+            forEachVoxelTouched(k, [&](const openvdb::Coord& c) {
+              Leaf* leaf = acc.probeLeaf(c);  // created by touchLeaves
+              std::atomic_ref<Tree::ValueType>(leaf->buffer().data()[Leaf::coordToOffset(c)])
+                  .fetch_add(1, std::memory_order_relaxed);
+              ++added;
+            });
+          // Bounds the work of many overlapping balls (the lists alone too big).
+          if ((total += added) > maxPairs) refuse();
+        });
+    forEachLeaf(openvdb::tree::LeafManager<Tree>(tree_), [](Leaf& leaf, std::size_t) {
+      for (openvdb::Index n = 0; n < Leaf::SIZE; ++n)
+        leaf.setActiveState(n, leaf.getValue(n) != 0);
+    });
+    openvdb::tools::pruneInactive(tree_);
+    return total;
+  }
+
+  // Numbers the active voxels in the tree's leaf order and lays out their lists: offsets_[v] is
+  // where voxel v's list starts in indices_, offsets_[voxels] = pairs. The counts in the tree
+  // become the ordinals. 64-bit offsets: the lists of a large cloud may exceed 2^32 entries.
+  void numberVoxels(std::uint64_t pairs) {
+    openvdb::tree::LeafManager<Tree> leaves(tree_);
+    const std::size_t n = leaves.leafCount();
+    std::vector<std::uint64_t> leafVoxels(n + 1, 0), leafPairs(n + 1, 0);
+    forEachLeaf(leaves, [&](const Leaf& leaf, std::size_t k) {
+      leafVoxels[k] = leaf.onVoxelCount();
+      for (auto on = leaf.cbeginValueOn(); on; ++on)
+        leafPairs[k] += *on;
+    });
+    std::exclusive_scan(leafVoxels.begin(), leafVoxels.end(), leafVoxels.begin(), std::uint64_t{0});
+    std::exclusive_scan(leafPairs.begin(), leafPairs.end(), leafPairs.begin(), std::uint64_t{0});
+    const std::uint64_t voxels = leafVoxels[n];
+    if (voxels > std::numeric_limits<Tree::ValueType>::max())
+      throw Error("vdb-grid: more than 2^32 occupied voxels; use a larger voxel");
+    if (structureBytes(voxels, pairs) > limit_) refuse();
+    offsets_.resize(voxels + 1);
+    offsets_[voxels] = pairs;
+    forEachLeaf(leaves, [&](Leaf& leaf, std::size_t k) {
+      std::uint64_t v = leafVoxels[k], start = leafPairs[k];
+      for (auto on = leaf.beginValueOn(); on; ++on, ++v) {
+        offsets_[v] = start;
+        start += *on;
+        on.setValue(static_cast<Tree::ValueType>(v));
+      }
+    });
+  }
+
+  // Passes 4 and 5: every ball's index into the lists of the voxels it touches, then each list
+  // in ascending index order.
+  void fillLists(std::uint64_t pairs) {
+    // Every entry is written below: no zero-filling pass over the largest array.
+    indices_ = std::make_unique_for_overwrite<std::uint32_t[]>(pairs);
+    // offsets_[v] serves as voxel v's write cursor: afterwards it holds the list's end, which is
+    // the next list's start, so shifting by one restores the starts.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points_->size(), 1024),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        openvdb::tree::ValueAccessor<const Tree> acc(tree_);
+                        for (std::size_t k = r.begin(); k != r.end(); ++k)
+                          forEachVoxelTouched(k, [&](const openvdb::Coord& c) {
+                            const std::uint64_t slot =
+                                std::atomic_ref<std::uint64_t>(offsets_[acc.getValue(c)])
+                                    .fetch_add(1, std::memory_order_relaxed);
+                            indices_[slot] = static_cast<std::uint32_t>(k);
+                          });
+                      });
+    std::copy_backward(offsets_.begin(), offsets_.end() - 2, offsets_.end() - 1);
+    offsets_[0] = 0;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, offsets_.size() - 1, 4096),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t v = r.begin(); v != r.end(); ++v)
+                          std::sort(indices_.get() + offsets_[v], indices_.get() + offsets_[v + 1]);
+                      });
+  }
+
+  // f(leaf, k) for every leaf k of `leaves`, in parallel.
+  template <class F>
+  static void forEachLeaf(const openvdb::tree::LeafManager<Tree>& leaves, F&& f) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaves.leafCount(), 16),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t k = r.begin(); k != r.end(); ++k)
+                          f(leaves.leaf(k), k);
+                      });
+  }
+  std::size_t structureBytes(std::uint64_t voxels, std::uint64_t pairs) const {
+    return tree_.memUsage() + (voxels + 1) * sizeof(std::uint64_t) + pairs * sizeof(std::uint32_t);
+  }
+  [[noreturn]] void refuse() const {
+    throw Error("vdb-grid: construction would exceed the memory limit of " +
+                std::to_string(limit_) +
+                " bytes; raise it (vdb-grid:memory=...) or use a larger voxel");
   }
   int cell(double x) const {
     const double f = std::floor(x / h_);
@@ -138,9 +267,10 @@ class VdbGridIndex final : public InfluenceIndex {
   }
 
   double h_;
-  openvdb::Int32Grid::Ptr grid_;
+  std::size_t limit_;
+  Tree tree_;
   std::vector<std::uint64_t> offsets_;
-  std::vector<std::uint32_t> indices_;
+  std::unique_ptr<std::uint32_t[]> indices_;
   IndexStats stats_;
 };
 
@@ -152,7 +282,8 @@ IndexType vdbGridIndexType() {
           "OpenVDB counterpart of the octree); a query tests the list of its voxel",
           {{"voxel", "r_mean", "voxel edge in data units, > 0; default r_mean, the mean radius"},
            {"memory", std::to_string(kDefaultMemoryLimit >> 30) + "G",
-            "bytes for the build's (voxel, point) pairs (suffix K, M or G)"}},
+            "bytes for the structure: the tree and its voxels' point lists, 4 bytes per (voxel, "
+            "point) pair (suffix K, M or G)"}},
           [](std::shared_ptr<const PointSet> points,
              IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
             const double mean =
