@@ -4,7 +4,7 @@
 // Built as a counting sort of the (voxel, point) pairs of every ball-voxel overlap, so that a pair
 // is never stored but as its final 4-byte entry of one flat array (sorting 16-byte pairs, from
 // thread-local vectors copied into one, cost ~800 bytes and ~5 us per point for ~20 pairs each).
-// Its passes:
+// The points are visited in the order of the leaf holding their centre (spatialOrder), then:
 //   1. the leaves that the balls' boxes reach are created (thread-local leaf masks, united);
 //   2. each ball adds one to the count of every voxel it touches (atomic, in the shared leaves);
 //   3. the touched voxels are numbered and their lists laid out in one array (prefix sums);
@@ -18,6 +18,7 @@
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <atomic>
@@ -53,10 +54,14 @@ class VdbGridIndex final : public InfluenceIndex {
       : InfluenceIndex(std::move(points), Gathered::inIndexOrder), h_(voxel), limit_(memoryLimit) {
     initializeOpenVdb();
     const BuildTimer timer;
-    touchLeaves();
-    const std::uint64_t pairs = countPairs();
-    numberVoxels(pairs);
-    fillLists(pairs);
+    std::uint64_t pairs;
+    {
+      const std::vector<std::uint32_t> order = spatialOrder();
+      touchLeaves(order);
+      pairs = countPairs(order);
+      numberVoxels(pairs);
+      fillLists(order, pairs);
+    }
     stats_.name = "vdb-grid";
     stats_.parameters = "vdb-grid:voxel=" + formatDouble(h_);
     stats_.bytes = structureBytes(offsets_.size() - 1, pairs);
@@ -113,17 +118,48 @@ class VdbGridIndex final : public InfluenceIndex {
           if (boxDistance2(p, voxelBox(x, y, z)) < rad * rad) f(openvdb::Coord(x, y, z));
   }
 
+  // The points by the leaf holding their centre, (x, y, z) order: consecutive points then touch
+  // the same few leaves and voxel lists, so the passes' look-ups and list writes stay in cache
+  // (in a random input order nearly every write to the lists was a cache miss).
+  std::vector<std::uint32_t> spatialOrder() const {
+    struct Item {
+      openvdb::Coord leaf;
+      std::uint32_t point;
+    };
+    const std::size_t n = points_->size();
+    std::vector<Item> items(n);
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const Vec3d& p = positions_[i];
+            items[i] = {openvdb::Coord(cell(p.x), cell(p.y), cell(p.z)) >> Leaf::LOG2DIM,
+                        static_cast<std::uint32_t>(i)};
+          }
+        });
+    tbb::parallel_sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
+      return a.leaf < b.leaf || (a.leaf == b.leaf && a.point < b.point);
+    });
+    std::vector<std::uint32_t> order(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t k = r.begin(); k != r.end(); ++k)
+                          order[k] = items[k].point;
+                      });
+    return order;
+  }
+
   // Pass 1: creates every leaf that a ball's box reaches, so that pass 2 can count into a tree
   // whose shape no longer changes. Each thread marks leaves in its own mask, one bit per leaf
   // (coordinates >> LOG2DIM), tiny next to the leaves themselves.
-  void touchLeaves() {
+  void touchLeaves(const std::vector<std::uint32_t>& order) {
     tbb::enumerable_thread_specific<openvdb::MaskTree> marks;
     tbb::enumerable_thread_specific<std::size_t> marked(0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points_->size(), 1024),
                       [&](const tbb::blocked_range<std::size_t>& r) {
                         openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(marks.local());
                         std::size_t& count = marked.local();
-                        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                        for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                          const std::size_t i = order[k];
                           int lo[3], hi[3];
                           double box = 1;
                           for (int a = 0; a < 3; ++a) {
@@ -156,7 +192,7 @@ class VdbGridIndex final : public InfluenceIndex {
   // Pass 2: the number of balls touching each voxel, counted into the leaves' value buffers
   // (atomic: threads share the leaves); the counted voxels are made active and leaves left
   // without any are pruned. Returns the number of (voxel, point) pairs.
-  std::uint64_t countPairs() {
+  std::uint64_t countPairs(const std::vector<std::uint32_t>& order) {
     std::atomic<std::uint64_t> total{0};
     const std::uint64_t maxPairs = limit_ / sizeof(std::uint32_t);
     tbb::parallel_for(
@@ -165,7 +201,7 @@ class VdbGridIndex final : public InfluenceIndex {
           openvdb::tree::ValueAccessor<Tree> acc(tree_);
           std::uint64_t added = 0;
           for (std::size_t k = r.begin(); k != r.end(); ++k)
-            forEachVoxelTouched(k, [&](const openvdb::Coord& c) {
+            forEachVoxelTouched(order[k], [&](const openvdb::Coord& c) {
               Leaf* leaf = acc.probeLeaf(c);  // created by touchLeaves
               std::atomic_ref<Tree::ValueType>(leaf->buffer().data()[Leaf::coordToOffset(c)])
                   .fetch_add(1, std::memory_order_relaxed);
@@ -214,7 +250,7 @@ class VdbGridIndex final : public InfluenceIndex {
 
   // Passes 4 and 5: every ball's index into the lists of the voxels it touches, then each list
   // in ascending index order.
-  void fillLists(std::uint64_t pairs) {
+  void fillLists(const std::vector<std::uint32_t>& order, std::uint64_t pairs) {
     // Every entry is written below: no zero-filling pass over the largest array.
     indices_ = std::make_unique_for_overwrite<std::uint32_t[]>(pairs);
     // offsets_[v] serves as voxel v's write cursor: afterwards it holds the list's end, which is
@@ -223,11 +259,11 @@ class VdbGridIndex final : public InfluenceIndex {
                       [&](const tbb::blocked_range<std::size_t>& r) {
                         openvdb::tree::ValueAccessor<const Tree> acc(tree_);
                         for (std::size_t k = r.begin(); k != r.end(); ++k)
-                          forEachVoxelTouched(k, [&](const openvdb::Coord& c) {
+                          forEachVoxelTouched(order[k], [&](const openvdb::Coord& c) {
                             const std::uint64_t slot =
                                 std::atomic_ref<std::uint64_t>(offsets_[acc.getValue(c)])
                                     .fetch_add(1, std::memory_order_relaxed);
-                            indices_[slot] = static_cast<std::uint32_t>(k);
+                            indices_[slot] = order[k];
                           });
                       });
     std::copy_backward(offsets_.begin(), offsets_.end() - 2, offsets_.end() - 1);
