@@ -255,17 +255,24 @@ class VdbGridIndex final : public InfluenceIndex {
     indices_ = std::make_unique_for_overwrite<std::uint32_t[]>(pairs);
     // offsets_[v] serves as voxel v's write cursor: afterwards it holds the list's end, which is
     // the next list's start, so shifting by one restores the starts.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points_->size(), 1024),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        openvdb::tree::ValueAccessor<const Tree> acc(tree_);
-                        for (std::size_t k = r.begin(); k != r.end(); ++k)
-                          forEachVoxelTouched(order[k], [&](const openvdb::Coord& c) {
-                            const std::uint64_t slot =
-                                std::atomic_ref<std::uint64_t>(offsets_[acc.getValue(c)])
-                                    .fetch_add(1, std::memory_order_relaxed);
-                            indices_[slot] = order[k];
-                          });
-                      });
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, points_->size(), 1024),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          openvdb::tree::ValueAccessor<const Tree> acc(tree_);
+          // A ball's slots first, then its writes: a locked add waits for the stores before it,
+          // so interleaved, each list write's cache miss stalled the next cursor; batched, the
+          // misses overlap.
+          std::vector<std::uint64_t> slots;
+          for (std::size_t k = r.begin(); k != r.end(); ++k) {
+            slots.clear();
+            forEachVoxelTouched(order[k], [&](const openvdb::Coord& c) {
+              slots.push_back(std::atomic_ref<std::uint64_t>(offsets_[acc.getValue(c)])
+                                  .fetch_add(1, std::memory_order_relaxed));
+            });
+            for (const std::uint64_t slot : slots)
+              indices_[slot] = order[k];
+          }
+        });
     std::copy_backward(offsets_.begin(), offsets_.end() - 2, offsets_.end() - 1);
     offsets_[0] = 0;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, offsets_.size() - 1, 4096),
