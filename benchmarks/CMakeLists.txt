@@ -15,3 +15,8 @@ target_link_libraries(pbvo-bench PRIVATE pbvo_warnings)
 add_executable(pbvo-micro micro.cpp)
 target_link_libraries(pbvo-micro PRIVATE pbvo::pbvo benchmark::benchmark)
 target_link_libraries(pbvo-micro PRIVATE pbvo_warnings)
+
+add_executable(pbvo-point-store-bench point_store_bench.cpp)
+target_link_libraries(pbvo-point-store-bench PRIVATE pbvo::pbvo CLI11::CLI11
+  nlohmann_json::nlohmann_json TBB::tbb OpenVDB::openvdb)
+target_link_libraries(pbvo-point-store-bench PRIVATE pbvo_warnings)
