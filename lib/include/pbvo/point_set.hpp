@@ -31,6 +31,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -109,11 +110,10 @@ class PointSet {
   void store(PointArrays& arrays);
   struct Block;
   struct Offset;
-  /// Sets `block`'s frame and the offsets of stored points lo..hi-1 (input order[j]); returns
+  /// Sets `block`'s frame (from the block's bounding box) and the offsets of its points; returns
   /// their largest error relative to the radius (infinite when a value does not fit).
-  static double frameBlock(const PointArrays& a, const std::vector<std::uint32_t>& order,
-                           std::size_t lo, std::size_t hi, const Box3d& box, Block& block,
-                           std::vector<Offset>& offsets);
+  static double frameBlock(std::span<const Vec3d> positions, std::span<const float> radii,
+                           const Box3d& box, Block& block, Offset* offsets);
 
   struct Block {
     Vec3d origin;

@@ -6,10 +6,12 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <utility>
 
 #include "core/huge_pages.hpp"
@@ -248,10 +250,19 @@ void PointSet::store(PointArrays& a) {
                       for (std::size_t b = r.begin(); b != r.end(); ++b) {
                         const std::size_t lo = b * kBlockPoints;
                         const std::size_t hi = std::min(n, lo + kBlockPoints);
+                        // One random read per point (the input is in file order), then all
+                        // work on the block's copy.
+                        std::array<Vec3d, kBlockPoints> p;
+                        std::array<float, kBlockPoints> radius;
                         Box3d box;
-                        for (std::size_t j = lo; j < hi; ++j)
-                          box.expand(a.positions[order[j]]);
-                        const double e = frameBlock(a, order, lo, hi, box, blocks_[b], offsets_);
+                        for (std::size_t j = lo; j < hi; ++j) {
+                          p[j - lo] = a.positions[order[j]];
+                          radius[j - lo] = a.radii[order[j]];
+                          box.expand(p[j - lo]);
+                        }
+                        const double e = frameBlock(std::span(p.data(), hi - lo),
+                                                    std::span(radius.data(), hi - lo), box,
+                                                    blocks_[b], offsets_.data() + lo);
                         if (e <= kPositionTolerance)
                           w = std::max(w, e);
                         else
@@ -313,16 +324,15 @@ std::vector<Vec3d> PointSet::copyPositions() const {
   return out;
 }
 
-double PointSet::frameBlock(const PointArrays& a, const std::vector<std::uint32_t>& order,
-                            std::size_t lo, std::size_t hi, const Box3d& box, Block& block,
-                            std::vector<Offset>& offsets) {
+double PointSet::frameBlock(std::span<const Vec3d> positions, std::span<const float> radii,
+                            const Box3d& box, Block& block, Offset* offsets) {
   const std::pair<Vec3d, double> frame = blockFrame(box);
   const Vec3d& o = frame.first;
   const double quantum = frame.second;
   block = Block{o, quantum, 0};
   double worst = 0;
-  for (std::size_t j = lo; j < hi; ++j) {
-    const Vec3d& p = a.positions[order[j]];
+  for (std::size_t j = 0; j < positions.size(); ++j) {
+    const Vec3d& p = positions[j];
     bool ok = true;
     // Beyond 2^30 quanta only when the frame overflowed: then the block is kept exactly.
     const auto quantise = [&](double x, double origin) {
@@ -333,7 +343,7 @@ double PointSet::frameBlock(const PointArrays& a, const std::vector<std::uint32_
     const Offset k{quantise(p.x, o.x), quantise(p.y, o.y), quantise(p.z, o.z)};
     offsets[j] = k;
     const Vec3d stored{o.x + k.x * quantum, o.y + k.y * quantum, o.z + k.z * quantum};
-    const double e = std::sqrt(distance2(stored, p)) / a.radii[order[j]];
+    const double e = std::sqrt(distance2(stored, p)) / radii[j];
     if (!ok || !(e <= worst || e > worst)) return std::numeric_limits<double>::infinity();
     worst = std::max(worst, e);
   }

@@ -1,5 +1,10 @@
 #include "scene/occupancy.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 
 namespace pbvo {
@@ -16,19 +21,30 @@ OccupancyGrid::OccupancyGrid(const PointSet& points, int resolution)
   auto cellOf = [&](double x, int a) {
     return std::clamp(static_cast<int>(std::floor((x - box_.lo[a]) / cell_[a])), 0, n_ - 1);
   };
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Vec3d p = points.position(i);
-    const double r = points.radius(i);
-    int lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::max(cellOf(p[a] - r, a) - 1, 0);  // one cell of margin against rounding
-      hi[a] = std::min(cellOf(p[a] + r, a) + 1, n_ - 1);
-    }
-    for (int k = lo[2]; k <= hi[2]; ++k)
-      for (int j = lo[1]; j <= hi[1]; ++j)
-        for (int x = lo[0]; x <= hi[0]; ++x)
-          cells_[(static_cast<std::size_t>(k) * n_ + j) * n_ + x] = 1;
-  }
+  // In parallel (10^8 points took 7 s alone); threads only ever store 1, through atomic_ref so
+  // that concurrent stores to one cell are defined. Consecutive points (Morton order) usually
+  // cover the same cells: a range equal to the previous one is skipped.
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, points.size(), 1 << 14),
+      [&](const tbb::blocked_range<std::size_t>& range) {
+        int last[6] = {-1, -1, -1, -1, -1, -1};
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const Vec3d p = points.position(i);
+          const double r = points.radius(i);
+          int c[6];
+          for (int a = 0; a < 3; ++a) {
+            c[a] = std::max(cellOf(p[a] - r, a) - 1, 0);  // one cell of margin against rounding
+            c[a + 3] = std::min(cellOf(p[a] + r, a) + 1, n_ - 1);
+          }
+          if (std::equal(c, c + 6, last)) continue;
+          std::copy(c, c + 6, last);
+          for (int k = c[2]; k <= c[5]; ++k)
+            for (int j = c[1]; j <= c[4]; ++j)
+              for (int x = c[0]; x <= c[3]; ++x)
+                std::atomic_ref<std::uint8_t>(cells_[(static_cast<std::size_t>(k) * n_ + j) * n_ + x])
+                    .store(1, std::memory_order_relaxed);
+        }
+      });
 }
 
 void OccupancyGrid::forEachOccupiedSegment(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
