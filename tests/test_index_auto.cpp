@@ -12,15 +12,8 @@
 #include <sstream>
 
 #include "pbvo/pbvo.hpp"
+#include "sanitized.hpp"
 #include "test_data.hpp"
-
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define PBVO_TEST_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define PBVO_TEST_SANITIZED 1
-#endif
-#endif
 
 namespace {
 

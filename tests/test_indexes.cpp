@@ -10,6 +10,7 @@
 #include <map>
 
 #include "pbvo/pbvo.hpp"
+#include "sanitized.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -107,9 +108,10 @@ std::vector<Vec3d> queries(const pbvo::PointSet& ps, std::size_t n) {
   return q;
 }
 
-TEST(Indexes, EveryStructureReturnsTheBruteForceSet) {
-  for (const Workload& w : workloads()) {
-    const auto q = queries(*w.points, 100000);
+/// Every structure under test against brute force on `count` queries of the workload.
+void expectEveryStructureMatchesBruteForce(const Workload& w, std::size_t count) {
+  {
+    const auto q = queries(*w.points, count);
     const pbvo::BruteForceIndex brute(w.points);
     std::vector<std::vector<pbvo::Influence>> expected(q.size());
     pbvo::QueryContext ctx;
@@ -146,6 +148,22 @@ TEST(Indexes, EveryStructureReturnsTheBruteForceSet) {
       EXPECT_GE(c.candidates, found) << w.name << " " << spec;
     }
   }
+}
+
+TEST(Indexes, EveryStructureReturnsTheBruteForceSet) {
+  for (const Workload& w : workloads())
+    expectEveryStructureMatchesBruteForce(w, 100000);
+}
+
+// The gate at scale: 10^6 points on the unit sphere, r giving about 13 influencers on the surface
+// (r^2 = 4 * 13 / n), as the scale benchmarks use.
+TEST(Indexes, EveryStructureReturnsTheBruteForceSetOnAMillionPoints) {
+#ifdef PBVO_TEST_SANITIZED
+  GTEST_SKIP() << "10^6 points under every structure are left to the unsanitized suite";
+#endif
+  const std::size_t n = 1000000;
+  expectEveryStructureMatchesBruteForce(
+      {"sphere-1e6", cloud(pbvo::randomPointsOnSphere(n, 11), std::sqrt(52.0 / n))}, 3000);
 }
 
 TEST(Indexes, RendersAreBitIdenticalToBruteForce) {
