@@ -4,6 +4,10 @@
 /// The root is the point set's data domain. A point is stored in every node whose box its ball of
 /// influence intersects (exact sphere-box test, so a point may belong to many terminal nodes).
 /// A node becomes terminal when its depth reaches h_max or it holds fewer than p_max points.
+/// By default h_max follows the radii (OctreeParams::kAutoDepth, `hmax=auto`, autoOctreeDepth):
+/// a fixed h_max = 7 leaves terminal nodes many radii wide on 10^7-point clouds. With hmax=auto the
+/// root is the cube on the domain's centre whose edge is the domain's longest, so that nodes are
+/// cubes. The paper's tables pass hmax=7 explicitly (the root is then the domain itself).
 /// Terminal nodes store 32-bit point indices only, in ascending order. A query descends to the
 /// terminal node containing q and tests its points; with the last-octant cache on, it first tries
 /// the terminal node of the thread's previous query (the paper's coherence between consecutive
@@ -12,7 +16,8 @@
 /// Exactness: the sphere-box test uses boxDistance2 and the point test distance2 (math.hpp),
 /// whose roundings are monotone in the same operations, so every point that passes the point test
 /// for some q in a closed node box passed the node's box test. The root box is the domain rounded
-/// outwards by one ulp, so no query outside it can be influenced. Queries exactly on node faces
+/// outwards by one ulp (with hmax=auto a cube containing it), so no query outside it can be
+/// influenced. Queries exactly on node faces
 /// are answered from either neighbour, with the same result.
 ///
 /// Extension (on by default, `prune=off` restores the paper's rule exactly): a node whose eight
@@ -40,7 +45,8 @@ namespace pbvo {
 
 /// @brief Construction parameters of the paper's octree.
 struct OctreeParams {
-  int maxDepth = 7;            ///< h_max, in [0, 20]
+  static constexpr int kAutoDepth = -1;
+  int maxDepth = kAutoDepth;   ///< h_max in [0, 20], or kAutoDepth: autoOctreeDepth(points)
   std::size_t maxPoints = 10;  ///< p_max >= 1: nodes with fewer points are terminal
   bool lastLeafCache = true;   ///< start from the previous query's terminal node
   bool prune = true;           ///< keep a node terminal if splitting cannot separate points
@@ -48,9 +54,19 @@ struct OctreeParams {
 
   /// @throws Error naming the parameter and its range.
   void validate() const;
-  /// "octree:hmax=7,pmax=10,cache=on,prune=on,memory=4G"
+  /// "octree:hmax=7,pmax=10,cache=on,prune=on,memory=4G" (hmax=auto for kAutoDepth)
   std::string spec() const;
 };
+
+/// @brief h_max following the radii: the shallowest depth whose nodes are at most 2 r_median wide
+/// along the domain's longest axis, and never shallower than the paper's 7 (nor deeper than 20).
+///
+/// Why 2 r: a terminal node of edge e holds every point within r of it, so a query tests about
+/// ((e + 2r) / 2r)^k times its influencers (k = 2 on a surface, 3 in a volume), while each point
+/// is stored in about ((e + 2r) / e)^k nodes. At e = 2r both factors are 2^k; halving e further
+/// saves under a third of the tests for 2.25^k (surface) to 3.4^k (volume) times the memory.
+/// The median (of at most 65536 evenly spaced radii) keeps a few huge balls from setting it.
+int autoOctreeDepth(const PointSet& points);
 
 /// @brief The paper's octree (see the file comment).
 class Octree final : public InfluenceIndex {
@@ -60,7 +76,7 @@ class Octree final : public InfluenceIndex {
 
   IndexStats stats() const override;
   const OctreeParams& params() const { return params_; }
-  /// The root box: the data domain rounded outwards by one ulp.
+  /// The root box: the data domain (hmax=auto: the cube on its centre) rounded outwards by one ulp.
   const Box3d& rootBox() const { return root_; }
 
   /// Calls f(box, depth, indices) for every terminal node, depth first (for tests and tools).

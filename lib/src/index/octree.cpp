@@ -13,15 +13,32 @@
 
 namespace pbvo {
 
+int autoOctreeDepth(const PointSet& points) {
+  constexpr int kPaperDepth = 7, kDeepest = 20;
+  if (points.size() == 0) return kPaperDepth;
+  const std::size_t stride = std::max<std::size_t>(1, points.size() / 65536);
+  std::vector<double> radii;
+  for (std::size_t i = 0; i < points.size(); i += stride)
+    radii.push_back(points.radius(i));
+  const auto mid = radii.begin() + static_cast<std::ptrdiff_t>(radii.size() / 2);
+  std::nth_element(radii.begin(), mid, radii.end());
+  const Box3d& d = points.domain();
+  const double edge = std::max({d.hi.x - d.lo.x, d.hi.y - d.lo.y, d.hi.z - d.lo.z});
+  const double levels = std::ceil(std::log2(edge / (2 * *mid)));
+  return static_cast<int>(std::clamp(levels, double{kPaperDepth}, double{kDeepest}));
+}
+
 void OctreeParams::validate() const {
-  if (maxDepth < 0 || maxDepth > 20)
-    throw Error("octree: hmax must be an integer in [0, 20], got " + std::to_string(maxDepth));
+  if (maxDepth != kAutoDepth && (maxDepth < 0 || maxDepth > 20))
+    throw Error("octree: hmax must be an integer in [0, 20] or auto, got " +
+                std::to_string(maxDepth));
   if (maxPoints < 1) throw Error("octree: pmax must be an integer >= 1, got 0");
   if (memoryLimit < 1024) throw Error("octree: memory limit must be at least 1 KiB");
 }
 
 std::string OctreeParams::spec() const {
-  return "octree:hmax=" + std::to_string(maxDepth) + ",pmax=" + std::to_string(maxPoints) +
+  return "octree:hmax=" + (maxDepth == kAutoDepth ? "auto" : std::to_string(maxDepth)) +
+         ",pmax=" + std::to_string(maxPoints) +
          ",cache=" + (lastLeafCache ? "on" : "off") + ",prune=" + (prune ? "on" : "off") +
          ",memory=" + std::to_string(memoryLimit);
 }
@@ -29,6 +46,7 @@ std::string OctreeParams::spec() const {
 struct Octree::Builder {
   Octree& tree;
   const PointSet& points;
+  int depth = 0;  // h_max, resolved
   // scratch[d][c]: the point list of child c of the node being split at depth d. Siblings are
   // built one after another, so one set of eight lists per depth suffices.
   std::vector<std::array<std::vector<std::uint32_t>, 8>> scratch;
@@ -79,7 +97,7 @@ struct Octree::Builder {
 
   void build(std::size_t node, const Box3d& box, int depth, std::span<const std::uint32_t> items) {
     const OctreeParams& p = tree.params_;
-    if (depth >= p.maxDepth || items.size() < p.maxPoints) return makeLeaf(node, items);
+    if (depth >= this->depth || items.size() < p.maxPoints) return makeLeaf(node, items);
     auto& lists = scratch[depth];
     for (auto& list : lists)
       list.clear();
@@ -114,16 +132,26 @@ struct Octree::Builder {
 Octree::Octree(std::shared_ptr<const PointSet> points, const OctreeParams& params)
     : InfluenceIndex(std::move(points), Gathered::inIndexOrder), params_(params) {
   params_.validate();
+  const int depth =
+      params_.maxDepth == OctreeParams::kAutoDepth ? autoOctreeDepth(*points_) : params_.maxDepth;
   const detail::BuildTimer timer;
   const Box3d& d = points_->domain();
   constexpr double inf = std::numeric_limits<double>::infinity();
+  // With hmax=auto the root is a cube on the domain's centre: the depth rule then means the same
+  // on every axis (the domain's own box halves a thin axis as often as a long one, and a ball
+  // spanning a thin axis is copied into every node across it).
+  const Vec3d e = d.extent();
+  const double half = params_.maxDepth == OctreeParams::kAutoDepth
+                          ? 0.5 * std::max({e.x, e.y, e.z})
+                          : 0.0;
   for (int a = 0; a < 3; ++a) {
-    root_.lo[a] = std::nextafter(d.lo[a], -inf);
-    root_.hi[a] = std::nextafter(d.hi[a], inf);
+    const double centre = d.lo[a] + 0.5 * e[a];
+    root_.lo[a] = std::nextafter(std::min(d.lo[a], centre - half), -inf);
+    root_.hi[a] = std::nextafter(std::max(d.hi[a], centre + half), inf);
   }
 
-  Builder builder{*this, *points_, {}};
-  builder.scratch.resize(static_cast<std::size_t>(params_.maxDepth) + 1);
+  Builder builder{*this, *points_, depth, {}};
+  builder.scratch.resize(static_cast<std::size_t>(depth) + 1);
   std::vector<std::uint32_t> all(points_->size());
   for (std::size_t i = 0; i < all.size(); ++i)
     all[i] = static_cast<std::uint32_t>(i);
@@ -135,7 +163,9 @@ Octree::Octree(std::shared_ptr<const PointSet> points, const OctreeParams& param
   if (!blocks_.empty()) blocks_.back().shrink_to_fit();
 
   stats_.name = "octree";
-  stats_.parameters = params_.spec();
+  OctreeParams resolved = params_;  // as other structures do, report the value used
+  resolved.maxDepth = depth;
+  stats_.parameters = resolved.spec();
   stats_.bytes = nodes_.capacity() * sizeof(Node);
   for (const auto& b : blocks_)
     stats_.bytes += b.capacity() * sizeof(std::uint32_t);
@@ -211,7 +241,9 @@ IndexType detail::octreeIndexType() {
       "octree",
       "the octree of Chen 2005 section 5.2 (octree.hpp): a query tests the points of the "
       "terminal node holding it",
-      {{"hmax", std::to_string(d.maxDepth), "h_max, the deepest level: an integer in [0, 20]"},
+      {{"hmax", "auto",
+        "h_max, the deepest level: an integer in [0, 20], or auto: nodes down to 2 r_median wide, "
+        "at least 7 levels (autoOctreeDepth in octree.hpp)"},
        {"pmax", std::to_string(d.maxPoints),
         "p_max: nodes with fewer points are terminal, an integer >= 1"},
        {"cache", d.lastLeafCache ? "on" : "off",
@@ -223,13 +255,16 @@ IndexType detail::octreeIndexType() {
       [](std::shared_ptr<const PointSet> points,
          IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
         OctreeParams p;
-        const double hmax = spec.number("hmax", p.maxDepth);
+        const std::string hmaxText = spec.word("hmax", "auto");
         const double pmax = spec.number("pmax", static_cast<double>(p.maxPoints));
-        if (hmax != std::floor(hmax) || hmax < 0 || hmax > 20)
-          throw Error("index '" + spec.text() + "': hmax must be an integer in [0, 20]");
+        if (hmaxText != "auto") {
+          double hmax = 0;
+          if (!parseDouble(hmaxText, hmax) || hmax != std::floor(hmax) || hmax < 0 || hmax > 20)
+            throw Error("index '" + spec.text() + "': hmax must be an integer in [0, 20] or auto");
+          p.maxDepth = static_cast<int>(hmax);
+        }
         if (pmax != std::floor(pmax) || pmax < 1 || pmax > 4e9)
           throw Error("index '" + spec.text() + "': pmax must be an integer >= 1");
-        p.maxDepth = static_cast<int>(hmax);
         p.maxPoints = static_cast<std::size_t>(pmax);
         p.lastLeafCache = spec.flag("cache", p.lastLeafCache);
         p.prune = spec.flag("prune", p.prune);
