@@ -6,11 +6,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 
 #include "index/build_timer.hpp"
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
+#include "index/radius_classes.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
 #include "volume/volume_impl.hpp"
@@ -65,31 +65,12 @@ class CellGridIndex final : public InfluenceIndex {
     const BuildTimer timer;
     const PointSet& ps = *points_;
     const std::size_t n = ps.size();
-    // Class k holds radii in (r_max / ratio^(k+1), r_max / ratio^k].
-    const double rmax = ps.maxRadius();
-    const auto classOf = [&](std::size_t i) {
-      return static_cast<int>(std::floor(std::log(rmax / ps.radius(i)) / std::log(ratio)));
-    };
-    std::map<int, std::vector<std::uint32_t>> members;
-    if (ps.minRadius() * ratio > rmax) {
-      members[0];  // one class, the whole set: no id list
-    } else {
-      for (std::size_t i = 0; i < n; ++i)
-        members[classOf(i)].push_back(static_cast<std::uint32_t>(i));
-    }
     const Vec3d extent = ps.domain().extent();
     const double widest = std::max({extent.x, extent.y, extent.z});
-    for (auto& [k, ids] : members) {
+    for (RadiusClass& members : radiusClasses(ps, ratio)) {
       auto c = std::make_unique<Class>();
-      c->ids = std::move(ids);
-      double radius = 0;
-      if (c->ids.empty()) {
-        radius = rmax;
-      } else {
-        for (const std::uint32_t i : c->ids)
-          radius = std::max(radius, ps.radius(i));
-      }
-      c->cell = std::max(radius * kCellMargin, widest / kMaxCellsPerAxis);
+      c->cell = std::max(members.maxRadius * kCellMargin, widest / kMaxCellsPerAxis);
+      c->ids = std::move(members.ids);
       c->scale = std::exp2(std::round(-std::log2(c->cell)));
       c->xform = openvdb::math::Transform::createLinearTransform(c->cell * c->scale);
       const ClassParticles particles{ps, *c, lo_, c->ids.empty() ? n : c->ids.size()};

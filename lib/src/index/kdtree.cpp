@@ -1,13 +1,12 @@
 // Influence index on nanoflann k-d trees: the points are split into classes of radii within a
 // factor `ratio`; each class's tree is searched within that class's largest radius and every
 // candidate passes the exact filter. Classes keep a few huge balls from inflating every search.
-#include <cmath>
-#include <map>
 #include <nanoflann.hpp>
 
 #include "index/build_timer.hpp"
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
+#include "index/radius_classes.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
 
@@ -16,11 +15,11 @@ namespace pbvo::detail {
 namespace {
 
 struct ClassPoints {
-  std::vector<std::uint32_t> ids;
+  RadiusClass members;
   const PointSet* set;
-  std::size_t kdtree_get_point_count() const { return ids.size(); }
+  std::size_t kdtree_get_point_count() const { return members.size(*set); }
   double kdtree_get_pt(std::size_t i, std::size_t dim) const {
-    return set->position(ids[i])[static_cast<int>(dim)];
+    return set->position(members.id(i))[static_cast<int>(dim)];
   }
   template <class BBox>
   bool kdtree_get_bbox(BBox&) const {
@@ -36,21 +35,15 @@ class KdTreeIndex final : public InfluenceIndex {
   KdTreeIndex(std::shared_ptr<const PointSet> points, double ratio)
       : InfluenceIndex(std::move(points), Gathered::outOfOrder) {
     const BuildTimer timer;
-    std::map<int, std::vector<std::uint32_t>> byClass;
-    const double rmin = points_->minRadius();
-    for (std::uint32_t i = 0; i < points_->size(); ++i)
-      byClass[static_cast<int>(std::floor(std::log(set_->radius(i) / rmin) / std::log(ratio)))].push_back(
-          i);
-    for (auto& [k, ids] : byClass) {
+    for (RadiusClass& members : radiusClasses(*points_, ratio)) {
       auto c = std::make_unique<Class>();
-      c->points.ids = std::move(ids);
+      c->maxRadius = members.maxRadius;
+      c->points.members = std::move(members);
       c->points.set = set_;
-      for (const std::uint32_t i : c->points.ids)
-        c->maxRadius = std::max(c->maxRadius, set_->radius(i));
       c->tree = std::make_unique<Tree>(3, c->points, nanoflann::KDTreeSingleIndexAdaptorParams(16));
       c->tree->buildIndex();
-      stats_.bytes +=
-          c->tree->usedMemory(*c->tree) + c->points.ids.capacity() * sizeof(std::uint32_t);
+      stats_.bytes += c->tree->usedMemory(*c->tree) +
+                      c->points.members.ids.capacity() * sizeof(std::uint32_t);
       classes_.push_back(std::move(c));
     }
     stats_.name = "kdtree";
@@ -87,7 +80,7 @@ class KdTreeIndex final : public InfluenceIndex {
     bool full() const { return true; }
     bool addPoint(double, std::uint32_t i) {
       ++ctx->candidates;
-      self->test(*q, points->ids[i], *ctx);
+      self->test(*q, points->members.id(i), *ctx);
       return true;
     }
     double worstDist() const { return radius2; }
