@@ -72,6 +72,16 @@ std::vector<Point> readCloud(const fs::path& path) {
   return points;
 }
 
+// Runs `pbvo-make-cloud cloud ARGS -o DIR/cloud.ply` in a fresh scratch folder and reads the
+// cloud back; a failed run fails the test and gives no points.
+std::vector<Point> generate(const std::string& scratch, const std::string& args) {
+  const auto dir = pbvo::test::scratchDir(scratch);
+  const fs::path out = dir / "cloud.ply";
+  const ToolRun r = makeCloud(dir, "cloud " + args + " -o '" + out.string() + "'");
+  EXPECT_EQ(r.status, 0) << r.err;
+  return r.status == 0 ? readCloud(out) : std::vector<Point>{};
+}
+
 // The box [0,1] x [0,2] x [0,3] as six outward quads (the tool triangulates them): area 22.
 constexpr Vec3d kBox{1, 2, 3};
 fs::path writeBox(const fs::path& dir) {
@@ -163,20 +173,16 @@ TEST(MakeCloud, MeshPointsLieOnTheBoxWithCountsByAreaAndNormalColours) {
   std::map<std::array<int, 3>, std::size_t> written, loaded;
   for (const Point& p : points)
     ++written[p.rgb];
-  for (const pbvo::Rgb& c : ps.colors())
+  for (const pbvo::Rgb& c : ps.copyColors())
     ++loaded[{static_cast<int>(std::lround(c.r * 255)), static_cast<int>(std::lround(c.g * 255)),
               static_cast<int>(std::lround(c.b * 255))}];
   EXPECT_EQ(loaded, written);
 }
 
 TEST(MakeCloud, VolumeIsUniformInTheUnitBall) {
-  const auto dir = pbvo::test::scratchDir("make-cloud-volume");
-  const fs::path out = dir / "ball.ply";
   constexpr std::size_t n = 200000;
-  const ToolRun r = makeCloud(dir, "cloud --kind volume --n " + std::to_string(n) +
-                                       " --neighbours 20 -o '" + out.string() + "'");
-  ASSERT_EQ(r.status, 0) << r.err;
-  const std::vector<Point> points = readCloud(out);
+  const std::vector<Point> points =
+      generate("make-cloud-volume", "--kind volume --n " + std::to_string(n) + " --neighbours 20");
   ASSERT_EQ(points.size(), n);
   double cubes = 0;
   Vec3d mean;
@@ -193,15 +199,13 @@ TEST(MakeCloud, VolumeIsUniformInTheUnitBall) {
 }
 
 TEST(MakeCloud, SpreadRadiiAreLogUniformAroundTheDensityRadius) {
-  const auto dir = pbvo::test::scratchDir("make-cloud-spread");
-  const fs::path out = dir / "spread.ply";
   constexpr std::size_t n = 100000;
-  const ToolRun r = makeCloud(dir, "cloud --kind spread --n " + std::to_string(n) +
-                                       " --spread 9 -o '" + out.string() + "'");
-  ASSERT_EQ(r.status, 0) << r.err;
+  const std::vector<Point> points =
+      generate("make-cloud-spread", "--kind spread --n " + std::to_string(n) + " --spread 9");
+  ASSERT_EQ(points.size(), n);
   const double r0 = std::sqrt(4.0 * 13 / n), half = std::log(9.0) / 2;
   double sum = 0, lo = 1e9, hi = -1e9;
-  for (const Point& p : readCloud(out)) {
+  for (const Point& p : points) {
     ASSERT_NEAR(pbvo::length(p.p), 1, 1e-6);
     const double l = std::log(p.radius / r0);
     ASSERT_TRUE(l >= -half - 1e-6 && l <= half + 1e-6) << p.radius;

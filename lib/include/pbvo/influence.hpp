@@ -16,6 +16,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -106,8 +108,15 @@ class InfluenceIndex {
 
   /// Appends i to ctx.result if it influences q: the one predicate all structures share.
   void test(const Vec3d& q, std::uint32_t i, QueryContext& ctx) const {
+    testAt(q, i, set_->position(i), ctx);
+  }
+  /// test() with point i's stored position `p` already decoded.
+  void testAt(const Vec3d& q, std::uint32_t i, const Vec3d& p, QueryContext& ctx) const {
+    testDistance2(i, distance2(q, p), ctx);
+  }
+  /// test() with d2 = distance2(q, position(i)) already computed.
+  void testDistance2(std::uint32_t i, double d2, QueryContext& ctx) const {
     const double r = set_->radius(i);
-    const double d2 = distance2(q, set_->position(i));
     if (d2 < r * r) ctx.result.push_back(Influence{i, std::sqrt(d2) / r});
   }
   /// Counts and tests every point index an iterator yields (OpenVDB's protocol:
@@ -158,15 +167,38 @@ class BruteForceIndex final : public InfluenceIndex {
   void gather(const Vec3d& q, QueryContext& ctx) const override;
 };
 
-/// @brief Limits of the `auto` rule's choice of the VDB influence grid (see autoIndexName).
-inline constexpr std::size_t kAutoGridMinPoints = 4096;
-inline constexpr std::size_t kAutoGridMaxPoints = 500000;
+/// @brief One measurement behind `auto`: a structure's index build (wall time per point) and its
+/// render cost per sample along camera rays (core time) at one cloud size, on the reference
+/// machine (benchmarks/run --full, section "Scaling"; docs/scene-format.md lists the table).
+struct AutoCost {
+  std::string_view structure;
+  double points;           ///< cloud size of the measurement
+  double buildNsPerPoint;  ///< index build, wall time over n
+  double sampleNs;         ///< render time x threads over the samples evaluated
+};
+/// @brief The measurements of the `auto` rule, grouped by structure, ascending in points.
+std::span<const AutoCost> autoCosts();
+/// @brief Threads of the reference machine: a sample's wall time is sampleNs / kAutoCostThreads.
+inline constexpr double kAutoCostThreads = 2;
+/// @brief The queries `auto` assumes when the job does not say: about one 128² DVR.
+inline constexpr double kAutoDefaultQueries = 1e6;
+/// @brief `vdb-grid` is left out when the radii span more than this factor (its voxels follow
+/// the mean radius, so large balls fill (2 r_max / r_mean)^3 voxels each).
 inline constexpr double kAutoGridMaxRadiusRatio = 16;
 
-/// @brief The structure `auto` stands for with this point set: `cell-grid` above
-/// kAutoGridMaxPoints points; `vdb-grid` for kAutoGridMinPoints to kAutoGridMaxPoints points whose
-/// radii span at most a factor kAutoGridMaxRadiusRatio; else `octree`. The one rule: makeIndex, the scene loader and pbvo-probe all resolve `auto` here.
-std::string_view autoIndexName(const PointSet& points);
+/// @brief The modelled seconds of building `structure` over n points and answering `queries`
+/// queries, on the reference machine: autoCosts() interpolated log-log between sizes, constant per
+/// point below the smallest size and above the largest; brute force exactly n tests per sample.
+/// nullopt when the structure is not in the table or was not measured up to n (it failed or was
+/// not run at a larger size).
+std::optional<double> autoCostSeconds(std::string_view structure, double n, double queries);
+
+/// @brief The structure `auto` stands for: the least autoCostSeconds for this point set and
+/// job, vdb-grid excluded for radii spread beyond kAutoGridMaxRadiusRatio. The one rule: makeIndex
+/// ("auto:queries=N"), the scene loader (queries estimated from its camera, step and the
+/// cloud's occupied volume) and pbvo-probe (its query count) all resolve `auto` here.
+std::string_view autoIndexName(const PointSet& points,
+                               double expectedQueries = kAutoDefaultQueries);
 
 namespace detail {
 class IndexSpec;

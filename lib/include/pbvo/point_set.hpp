@@ -31,7 +31,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <span>
 #include <string>
 #include <vector>
 
@@ -45,6 +44,19 @@ namespace pbvo {
 inline constexpr double kPositionTolerance = 0x1p-24;  // ≈ 6e-8
 /// @brief Points per block origin (see the file comment).
 inline constexpr std::size_t kBlockPoints = 64;
+
+namespace detail {
+/// The frame of a block of kBlockPoints stored points (PointSet's layout, inline for position()).
+struct PointBlock {
+  Vec3d origin;
+  double quantum = 1;       ///< 0: the block's positions are exact ones, from `exact` on
+  std::uint32_t exact = 0;  ///< first entry in the exact positions when quantum is 0
+};
+/// A stored position: origin + quantum x (x, y, z).
+struct PointOffset {
+  std::int32_t x = 0, y = 0, z = 0;
+};
+}  // namespace detail
 
 /// @brief Per-point attributes as a loader produces them (one entry per point; colours empty or
 /// one per point). Radius and value are already float: the precision the set stores.
@@ -79,6 +91,9 @@ class PointSet {
     return {b.origin.x + k.x * b.quantum, b.origin.y + k.y * b.quantum,
             b.origin.z + k.z * b.quantum};
   }
+  /// The stored positions of block b's points, [b kBlockPoints, min(n, (b + 1) kBlockPoints)),
+  /// into `out` (the values of position(), for loops over whole blocks); returns their count.
+  std::size_t blockPositions(std::size_t b, Vec3d* out) const;
   double radius(std::size_t i) const { return radii_[i]; }
   double value(std::size_t i) const { return values_[i]; }
   /// The index of point i in the arrays the set was constructed from.
@@ -101,28 +116,15 @@ class PointSet {
   std::vector<Vec3d> copyPositions() const;
   std::vector<double> copyRadii() const { return {radii_.begin(), radii_.end()}; }
   std::vector<double> copyValues() const { return {values_.begin(), values_.end()}; }
-  const std::vector<Rgb>& colors() const { return colors_; }
+  std::vector<Rgb> copyColors() const { return colors_; }
 
   /// Bytes held by the attribute arrays and block origins.
   std::size_t memoryBytes() const;
 
  private:
   void store(PointArrays& arrays);
-  struct Block;
-  struct Offset;
-  /// Sets `block`'s frame (from the block's bounding box) and the offsets of its points; returns
-  /// their largest error relative to the radius (infinite when a value does not fit).
-  static double frameBlock(std::span<const Vec3d> positions, std::span<const float> radii,
-                           const Box3d& box, Block& block, Offset* offsets);
-
-  struct Block {
-    Vec3d origin;
-    double quantum = 1;       ///< 0: the block's positions are exact_[exact ...]
-    std::uint32_t exact = 0;  ///< first entry in exact_ when quantum is 0
-  };
-  struct Offset {
-    std::int32_t x = 0, y = 0, z = 0;
-  };
+  using Block = detail::PointBlock;
+  using Offset = detail::PointOffset;
   std::vector<Block> blocks_;
   std::vector<Offset> offsets_;
   std::vector<Vec3d> exact_;

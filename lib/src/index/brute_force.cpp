@@ -1,3 +1,5 @@
+#include <array>
+
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
 
@@ -7,10 +9,19 @@ BruteForceIndex::BruteForceIndex(std::shared_ptr<const PointSet> points)
     : InfluenceIndex(std::move(points), Gathered::inIndexOrder) {}
 
 void BruteForceIndex::gather(const Vec3d& q, QueryContext& ctx) const {
-  const auto n = static_cast<std::uint32_t>(points_->size());
-  ctx.candidates += n;
-  for (std::uint32_t i = 0; i < n; ++i)
-    test(q, i, ctx);
+  const PointSet& ps = *points_;
+  ctx.candidates += ps.size();
+  // Block by block: one block frame per 64 points instead of one lookup per point, and the
+  // distances in a loop of their own (distance2's operations, vectorised).
+  std::array<Vec3d, kBlockPoints> p;
+  std::array<double, kBlockPoints> d2;
+  for (std::size_t b = 0, lo = 0; lo < ps.size(); ++b, lo += kBlockPoints) {
+    const std::size_t count = ps.blockPositions(b, p.data());
+    for (std::size_t j = 0; j < count; ++j)
+      d2[j] = distance2(q, p[j]);
+    for (std::size_t j = 0; j < count; ++j)
+      testDistance2(static_cast<std::uint32_t>(lo + j), d2[j], ctx);
+  }
 }
 
 IndexStats BruteForceIndex::stats() const {

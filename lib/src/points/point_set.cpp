@@ -186,6 +186,34 @@ std::pair<Vec3d, double> blockFrame(const Box3d& box) {
           std::ldexp(1.0, exponent - 30)};
 }
 
+/// Sets `block`'s frame (from the block's bounding box) and the offsets of its points; returns
+/// their largest error relative to the radius (infinite when a value does not fit).
+double frameBlock(std::span<const Vec3d> positions, std::span<const float> radii,
+                  const Box3d& box, detail::PointBlock& block, detail::PointOffset* offsets) {
+  const std::pair<Vec3d, double> frame = blockFrame(box);
+  const Vec3d& o = frame.first;
+  const double quantum = frame.second;
+  block = detail::PointBlock{o, quantum, 0};
+  double worst = 0;
+  for (std::size_t j = 0; j < positions.size(); ++j) {
+    const Vec3d& p = positions[j];
+    bool ok = true;
+    // Beyond 2^30 quanta only when the frame overflowed: then the block is kept exactly.
+    const auto quantise = [&](double x, double origin) {
+      const double k = std::nearbyint((x - origin) / quantum);
+      ok = ok && std::abs(k) <= 0x1p30;
+      return ok ? static_cast<std::int32_t>(k) : 0;
+    };
+    const detail::PointOffset k{quantise(p.x, o.x), quantise(p.y, o.y), quantise(p.z, o.z)};
+    offsets[j] = k;
+    const Vec3d stored{o.x + k.x * quantum, o.y + k.y * quantum, o.z + k.z * quantum};
+    const double e = std::sqrt(distance2(stored, p)) / radii[j];
+    if (!ok || !(e <= worst || e > worst)) return std::numeric_limits<double>::infinity();
+    worst = std::max(worst, e);
+  }
+  return worst;
+}
+
 template <class T>
 std::vector<T> gather(std::vector<T>& from, const std::vector<std::uint32_t>& order) {
   std::vector<T> to;
@@ -324,30 +352,18 @@ std::vector<Vec3d> PointSet::copyPositions() const {
   return out;
 }
 
-double PointSet::frameBlock(std::span<const Vec3d> positions, std::span<const float> radii,
-                            const Box3d& box, Block& block, Offset* offsets) {
-  const std::pair<Vec3d, double> frame = blockFrame(box);
-  const Vec3d& o = frame.first;
-  const double quantum = frame.second;
-  block = Block{o, quantum, 0};
-  double worst = 0;
-  for (std::size_t j = 0; j < positions.size(); ++j) {
-    const Vec3d& p = positions[j];
-    bool ok = true;
-    // Beyond 2^30 quanta only when the frame overflowed: then the block is kept exactly.
-    const auto quantise = [&](double x, double origin) {
-      const double k = std::nearbyint((x - origin) / quantum);
-      ok = ok && std::abs(k) <= 0x1p30;
-      return ok ? static_cast<std::int32_t>(k) : 0;
-    };
-    const Offset k{quantise(p.x, o.x), quantise(p.y, o.y), quantise(p.z, o.z)};
-    offsets[j] = k;
-    const Vec3d stored{o.x + k.x * quantum, o.y + k.y * quantum, o.z + k.z * quantum};
-    const double e = std::sqrt(distance2(stored, p)) / radii[j];
-    if (!ok || !(e <= worst || e > worst)) return std::numeric_limits<double>::infinity();
-    worst = std::max(worst, e);
+std::size_t PointSet::blockPositions(std::size_t b, Vec3d* out) const {
+  const std::size_t lo = b * kBlockPoints, count = std::min(kBlockPoints, size() - lo);
+  const Block& k = blocks_[b];
+  if (k.quantum == 0) {
+    std::copy_n(exact_.data() + k.exact, count, out);
+    return count;
   }
-  return worst;
+  const Offset* o = offsets_.data() + lo;
+  for (std::size_t j = 0; j < count; ++j)  // position()'s arithmetic, block by block
+    out[j] = {k.origin.x + o[j].x * k.quantum, k.origin.y + o[j].y * k.quantum,
+              k.origin.z + o[j].z * k.quantum};
+  return count;
 }
 
 std::size_t PointSet::memoryBytes() const {
