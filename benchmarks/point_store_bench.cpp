@@ -4,13 +4,13 @@
 //   - OpenVDB's PointDataGrid (tools::createPointIndexGrid, points::createPointDataGrid, float
 //     attributes appended and populated), positions with NullCodec (float) or
 //     FixedPointCodec<false> (16 bits), voxel chosen for ~8 points per active voxel;
-//   - a structure of arrays of float offsets relative to a double origin per block of 64
-//     Morton-sorted points (12 bytes of position + 4 radius + 4 value per point, 24 per block).
+//   - pbvo::PointSet, the store the library uses: 32-bit fixed-point offsets from a double origin
+//     per block of 64 Morton-sorted points, float radius and value (point_set.hpp).
 // For each: build seconds, bytes per point (the structure's own count, and the resident memory the
 // build added), the cost of reading every point's world position (and radius and value) the way
 // an influence query would, and the largest position error against the double input, for the
-// cloud at the origin and translated by --shift along x. The PointSet's own layout (three doubles
-// per position, double radius and value) is timed as the reference. Nothing is asserted.
+// cloud at the origin and translated by --shift along x. Plain double arrays (the layout before
+// the compact store) are timed as the reference. Nothing is asserted.
 #include <malloc.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/points/PointAttribute.h>
@@ -20,8 +20,6 @@
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
-#include <tbb/parallel_sort.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -40,6 +38,7 @@
 #include <vector>
 
 #include "pbvo/generators.hpp"
+#include "pbvo/point_set.hpp"
 
 namespace {
 
@@ -311,193 +310,79 @@ Row measureVdb(const std::string& name, Cloud& c, double voxel, double shift, in
 }
 
 // ---------------------------------------------------------------------------------------------
-// Structure of arrays of float offsets per block of 64 Morton-sorted points.
+// pbvo::PointSet itself: Morton order, 32-bit fixed-point offsets per block of 64 points, float
+// radius and value (point_set.hpp).
 
-constexpr std::size_t kBlock = 64;
-
-struct BlockStore {
-  std::vector<vdb::Vec3d> origin;  // per block: the centre of its points' box
-  std::vector<float> x, y, z;      // per point: position - its block's origin
-  std::vector<float> radius, value;
-  std::vector<std::uint32_t> input;  // the input index of each stored point (error check only)
-  double tKeys = 0, tSort = 0, tFill = 0;
-  std::size_t bytes() const {
-    return origin.size() * sizeof(vdb::Vec3d) +
-           (x.size() + y.size() + z.size() + radius.size() + value.size()) * sizeof(float);
+pbvo::PointSet buildPointSet(const Cloud& c) {
+  pbvo::PointArrays a;
+  a.positions.resize(c.size());
+  a.radii.resize(c.size());
+  a.values.resize(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const vdb::Vec3d p = c.position(i);
+    a.positions[i] = {p.x(), p.y(), p.z()};
+    a.radii[i] = static_cast<float>(c.r[i]);
+    a.values[i] = static_cast<float>(c.v[i]);
   }
-};
-
-// 21 bits per axis interleaved (x lowest).
-std::uint64_t spread21(std::uint64_t v) {
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffULL;
-  v = (v | v << 16) & 0x1f0000ff0000ffULL;
-  v = (v | v << 8) & 0x100f00f00f00f00fULL;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-  v = (v | v << 2) & 0x1249249249249249ULL;
-  return v;
+  return pbvo::PointSet(std::move(a), "sphere cloud");
 }
 
-BlockStore buildBlocks(const Cloud& c) {
-  BlockStore s;
-  const std::size_t n = c.size();
-  auto t = Clock::now();
-  // The cloud's box, then a Morton key of each point on a 2^21 lattice over it.
-  using Box = std::pair<vdb::Vec3d, vdb::Vec3d>;
-  const double inf = std::numeric_limits<double>::infinity();
-  const Box box = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, n, 65536), Box{vdb::Vec3d(inf), vdb::Vec3d(-inf)},
-      [&](const tbb::blocked_range<std::size_t>& r, Box b) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) {
-          const vdb::Vec3d p = c.position(i);
-          b.first = vdb::math::minComponent(b.first, p);
-          b.second = vdb::math::maxComponent(b.second, p);
-        }
-        return b;
-      },
-      [](const Box& a, const Box& b) {
-        return Box{vdb::math::minComponent(a.first, b.first),
-                   vdb::math::maxComponent(a.second, b.second)};
-      });
-  struct Item {
-    std::uint64_t key;
-    std::uint32_t point;
-  };
-  std::vector<Item> items(n);
-  const vdb::Vec3d extent = box.second - box.first;
-  const double cells = double(1 << 21) - 1;
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, n, 65536), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) {
-          const vdb::Vec3d p = c.position(i);
-          std::uint64_t key = 0;
-          for (int a = 0; a < 3; ++a) {
-            const double u = extent[a] > 0 ? (p[a] - box.first[a]) / extent[a] * cells : 0;
-            key |= spread21(static_cast<std::uint64_t>(u)) << a;
-          }
-          items[i] = {key, static_cast<std::uint32_t>(i)};
-        }
-      });
-  s.tKeys = since(t);
-  t = Clock::now();
-  tbb::parallel_sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
-    return a.key < b.key || (a.key == b.key && a.point < b.point);
-  });
-  s.tSort = since(t);
-  t = Clock::now();
-  const std::size_t blocks = (n + kBlock - 1) / kBlock;
-  s.origin.resize(blocks);
-  for (auto* a : {&s.x, &s.y, &s.z, &s.radius, &s.value})
-    a->resize(n);
-  s.input.resize(n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 256),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t b = r.begin(); b != r.end(); ++b) {
-                        const std::size_t k0 = b * kBlock, k1 = std::min(n, k0 + kBlock);
-                        vdb::Vec3d lo(inf), hi(-inf);
-                        for (std::size_t k = k0; k < k1; ++k) {
-                          const vdb::Vec3d p = c.position(items[k].point);
-                          lo = vdb::math::minComponent(lo, p);
-                          hi = vdb::math::maxComponent(hi, p);
-                        }
-                        const vdb::Vec3d o = (lo + hi) * 0.5;
-                        s.origin[b] = o;
-                        for (std::size_t k = k0; k < k1; ++k) {
-                          const std::uint32_t i = items[k].point;
-                          const vdb::Vec3d d = c.position(i) - o;
-                          s.x[k] = static_cast<float>(d.x());
-                          s.y[k] = static_cast<float>(d.y());
-                          s.z[k] = static_cast<float>(d.z());
-                          s.radius[k] = static_cast<float>(c.r[i]);
-                          s.value[k] = static_cast<float>(c.v[i]);
-                          s.input[k] = i;
-                        }
-                      }
-                    });
-  s.tFill = since(t);
-  return s;
-}
-
-double blockIterate(const BlockStore& s, bool attributes) {
+double pointSetIterate(const pbvo::PointSet& s, bool attributes) {
   double sum = 0;
-  const std::size_t n = s.x.size();
-  for (std::size_t b = 0; b < s.origin.size(); ++b) {
-    const vdb::Vec3d o = s.origin[b];
-    const std::size_t k1 = std::min(n, (b + 1) * kBlock);
-    for (std::size_t k = b * kBlock; k < k1; ++k) {
-      const double wx = o.x() + s.x[k], wy = o.y() + s.y[k], wz = o.z() + s.z[k];
-      sum += wx + wy + wz;
-      if (attributes) sum += s.radius[k] + s.value[k];
-    }
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const pbvo::Vec3d p = s.position(i);
+    sum += p.x + p.y + p.z;
+    if (attributes) sum += s.radius(i) + s.value(i);
   }
   return sum;
 }
 
-// Also gives each block's largest |offset| (what bounds its rounding error), when asked.
-double blockError(const BlockStore& s, const Cloud& c,
-                  std::vector<double>* blockOffsets = nullptr) {
+double pointSetError(const pbvo::PointSet& s, const Cloud& c) {
   double err = 0;
-  if (blockOffsets) blockOffsets->assign(s.origin.size(), 0);
-  for (std::size_t k = 0; k < s.x.size(); ++k) {
-    if (blockOffsets) {
-      double& m = (*blockOffsets)[k / kBlock];
-      m = std::max(
-          {m, double(std::fabs(s.x[k])), double(std::fabs(s.y[k])), double(std::fabs(s.z[k]))});
-    }
-    const vdb::Vec3d& o = s.origin[k / kBlock];
-    const vdb::Vec3d w(o.x() + s.x[k], o.y() + s.y[k], o.z() + s.z[k]);
-    err = std::max(err, maxAbsError(w, c.position(s.input[k])));
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const pbvo::Vec3d p = s.position(i);
+    err = std::max(err, maxAbsError(vdb::Vec3d(p.x, p.y, p.z), c.position(s.inputIndex(i))));
   }
   return err;
 }
 
-Row measureBlocks(Cloud& c, double shift, int repeat) {
+Row measurePointSet(Cloud& c, double shift, int repeat) {
   Row row;
-  row.store = "SoA float offsets / block of 64";
+  row.store = "pbvo::PointSet (fixed-point offsets / block of 64)";
   const std::size_t n = c.size();
   for (const double dx : {0.0, shift}) {
     c.shift = dx;
     const std::size_t rss0 = beginPhase();
-    BlockStore s = buildBlocks(c);
+    const auto t = Clock::now();
+    const pbvo::PointSet s = buildPointSet(c);
+    const double build = since(t);
     const std::size_t peak = phasePeak();
     if (dx == 0) {
-      row.buildSeconds = s.tKeys + s.tSort + s.tFill;
-      char parts[128];
-      std::snprintf(parts, sizeof parts, "keys %.2f + sort %.2f + fill %.2f", s.tKeys, s.tSort,
-                    s.tFill);
-      row.buildParts = parts;
-      row.bytesPerPoint = static_cast<double>(s.bytes()) / static_cast<double>(n);
-      // The input map (kept for the error check) is not part of the store: its 4 bytes per
-      // point are taken off.
-      row.buildRssPerPoint = static_cast<double>(peak - rss0) / static_cast<double>(n) - 4;
-      row.iterPositions = timeLoop(repeat, n, [&] { return blockIterate(s, false); });
-      row.iterAll = timeLoop(repeat, n, [&] { return blockIterate(s, true); });
-      std::vector<double> offsets;
-      row.errOrigin = blockError(s, c, &offsets);
-      std::sort(offsets.begin(), offsets.end());
-      const auto at = [&](double q) {
-        return offsets[static_cast<std::size_t>(q * static_cast<double>(offsets.size() - 1))];
-      };
-      char note[240];
+      row.buildSeconds = build;
+      row.bytesPerPoint = static_cast<double>(s.memoryBytes()) / static_cast<double>(n);
+      row.buildRssPerPoint = static_cast<double>(peak - rss0) / static_cast<double>(n);
+      row.iterPositions = timeLoop(repeat, n, [&] { return pointSetIterate(s, false); });
+      row.iterAll = timeLoop(repeat, n, [&] { return pointSetIterate(s, true); });
+      row.errOrigin = pointSetError(s, c);
+      char note[200];
       std::snprintf(note, sizeof note,
-                    "SoA: %zu blocks; largest |offset| from the block's origin: median %.3g, "
-                    "99.9%% %.3g, max %.3g (blocks straddling a Morton jump); the rounding error "
-                    "is at most |offset| * 2^-24",
-                    offsets.size(), at(0.5), at(0.999), offsets.back());
+                    "PointSet: %zu points in exact (double) blocks; largest error over the "
+                    "radius %.3g (bound 2^-24 = %.3g); its bytes include the 4-byte input index",
+                    s.exactPoints(), s.positionError(), pbvo::kPositionTolerance);
       row.note = note;
     } else {
-      row.errShifted = blockError(s, c);
+      row.errShifted = pointSetError(s, c);
     }
   }
   c.shift = 0;
   return row;
 }
 
-// The input layout itself (pbvo::PointSet: Vec3d positions, double radii and values), and the
-// error of plain float coordinates, as references.
+// The layout PointSet had before the compact store (Vec3d positions, double radii and values),
+// and the error of plain float coordinates, as references.
 Row measureDoubles(Cloud& c, double shift, int repeat) {
   Row row;
-  row.store = "reference: double arrays (PointSet)";
+  row.store = "reference: double arrays";
   const std::size_t n = c.size();
   row.bytesPerPoint = sizeof(pbvo::Vec3d) + 2 * sizeof(double);
   row.iterPositions = timeLoop(repeat, n, [&] {
@@ -588,7 +473,7 @@ json toJson(const Row& r) {
 int main(int argc, char** argv) {
   CLI::App app{
       "pbvo-point-store-bench: OpenVDB PointDataGrid (float or 16-bit fixed-point positions) "
-      "against float offsets per block of 64 Morton-sorted points, as point stores: build time, "
+      "against pbvo::PointSet (fixed-point offsets per block of 64 Morton-sorted points), as point stores: build time, "
       "bytes per point, position access time and precision, on a seeded unit-sphere cloud"};
   std::vector<std::size_t> sizes = {1000000, 10000000};
   double pointsPerVoxel = 8, shift = 1e6;
@@ -623,7 +508,7 @@ int main(int argc, char** argv) {
                                                       voxel, shift, repeat, activeNull));
     rows.push_back(measureVdb<vdb::points::FixedPointCodec<false>>(
         "PointDataGrid, P FixedPointCodec<false> (16 bit)", c, voxel, shift, repeat, activeFixed));
-    rows.push_back(measureBlocks(c, shift, repeat));
+    rows.push_back(measurePointSet(c, shift, repeat));
     rows.push_back(measureDoubles(c, shift, repeat));
     rows.push_back(measureFloats(c, shift));
     processPeak = std::max(processPeak, statusBytes("VmHWM:"));
