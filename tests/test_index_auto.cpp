@@ -1,6 +1,6 @@
-// One `auto` rule: for the same cloud the scene loader (`index: auto`), pbvo-probe (`--index
-// auto`) and autoIndexName choose the same structure, from 10^3 to 10^7 points and with radii
-// spread beyond the rule's factor.
+// One `auto` rule: for the same cloud and the same job the scene loader (`index: auto`),
+// pbvo-probe (`--index auto`) and autoIndexName choose the same structure, from 10^3 to 10^7
+// points and with radii spread beyond the rule's factor; and a scene's job is its render.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -58,10 +58,13 @@ TEST_P(AutoIndex, SceneLoaderAndProbeChooseTheSameStructure) {
 #endif
   const fs::path dir = pbvo::test::scratchDir("index-auto-" + c.name);
   const fs::path file = dir / "cloud.ply";
-  std::string expected;
+  // Three jobs: the probe's 2 queries, a scene told 10^9 queries, and the scene's own camera.
+  constexpr double kSceneQueries = 1e9;
+  std::string forProbe, forScene;
   {
     const pbvo::PointSet cloud = makeCloud(c);
-    expected = pbvo::autoIndexName(cloud);
+    forProbe = pbvo::autoIndexName(cloud, 2);
+    forScene = pbvo::autoIndexName(cloud, kSceneQueries);
     pbvo::writePointSetPly(file.string(), cloud);
   }
   // One radius is given on both paths as a number; spread radii come from the file.
@@ -72,9 +75,20 @@ TEST_P(AutoIndex, SceneLoaderAndProbeChooseTheSameStructure) {
     std::ofstream(dir / "scene.yaml")
         << "objects:\n  cloud: {type: points, file: cloud.ply, index: auto"
         << (radius.empty() ? "" : ", radius: " + radius) << "}\nscene: cloud\n";
-    const auto scene = pbvo::Scene::load((dir / "scene.yaml").string());
+    pbvo::SceneOptions told;
+    told.job.queries = kSceneQueries;
+    const auto scene = pbvo::Scene::load((dir / "scene.yaml").string(), told);
     ASSERT_EQ(scene->stats().indexes.size(), 1u);
     fromScene = scene->stats().indexes[0].stats.name;
+    EXPECT_EQ(scene->stats().indexes[0].autoExpectedQueries, kSceneQueries);
+  }
+  {
+    // Its own job: the estimate is reported, and the choice is the rule's for it.
+    const auto scene = pbvo::Scene::load((dir / "scene.yaml").string());
+    const auto& built = scene->stats().indexes.at(0);
+    EXPECT_GT(built.autoExpectedQueries, 0);
+    const pbvo::PointSet cloud = makeCloud(c);
+    EXPECT_EQ(built.stats.name, pbvo::autoIndexName(cloud, built.autoExpectedQueries));
   }
 
   std::ofstream(dir / "queries.csv") << "x,y,z\n0,0,0\n0.05,0,0\n";
@@ -92,14 +106,15 @@ TEST_P(AutoIndex, SceneLoaderAndProbeChooseTheSameStructure) {
   ASSERT_EQ(probeStats["index"]["built"].size(), 1u);
   const std::string fromProbe = probeStats["index"]["built"][0]["name"];
 
-  EXPECT_EQ(fromScene, expected);
-  EXPECT_EQ(fromProbe, expected);
-  std::cout << c.name << ": scene loader " << fromScene << ", pbvo-probe " << fromProbe
-            << ", autoIndexName " << expected << "\n";
+  EXPECT_EQ(fromScene, forScene);
+  EXPECT_EQ(fromProbe, forProbe);
+  EXPECT_EQ(probeStats["index"]["built"][0]["auto_expected_queries"], 2);
+  std::cout << c.name << ": scene loader (10^9 queries) " << fromScene << ", pbvo-probe (2 queries) "
+            << fromProbe << ", autoIndexName " << forScene << " and " << forProbe << "\n";
   fs::remove_all(dir);  // up to 0.4 GB
 }
 
-// Both of the rule's answers occur: 10^5 points of one radius are the VDB grid's range.
+// The clouds cover the table's sizes and a radius spread beyond the VDB grid's factor.
 INSTANTIATE_TEST_SUITE_P(Clouds, AutoIndex,
                          testing::Values(Cloud{"sphere_1e3", 1000, true, 1},
                                          Cloud{"sphere_1e5", 100000, true, 1},

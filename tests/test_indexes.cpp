@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 
 #include "pbvo/pbvo.hpp"
 #include "sanitized.hpp"
@@ -301,23 +302,108 @@ TEST(Indexes, SceneFormatDocumentsEveryRegisteredStructure) {
   EXPECT_NE(row.find(pbvo::indexTypes().front().synopsis), std::string::npos);
 }
 
-TEST(Indexes, AutoFollowsTheMeasuredRule) {
-  const auto pick = [](std::size_t n, double spread) {
+// The rule's limits, each found in the measured table independently of the rule's search: one
+// query never pays for a build (brute force), 10^13 queries cost the sample time alone, and in
+// between the rule is the least of build + queries x sample over the rows at that size.
+TEST(Indexes, AutoWeighsTheBuildAgainstTheJob) {
+  const auto costs = pbvo::autoCosts();
+  ASSERT_FALSE(costs.empty());
+  const auto pick = [](std::size_t n, double spread, double queries) {
     auto p = pbvo::randomPointsInBall(n, 3);
     std::vector<double> r(n, 0.01);
     r[0] = 0.01 * spread;
     auto ps = std::make_shared<const pbvo::PointSet>(std::move(p), std::move(r),
                                                      std::vector<double>(n, 1));
-    return pbvo::makeIndex(ps, "auto")->stats().name;
+    const std::string spec = "auto:queries=" + pbvo::formatDouble(queries);
+    const std::string viaRegistry = pbvo::makeIndex(ps, spec)->stats().name;
+    EXPECT_EQ(viaRegistry, pbvo::autoIndexName(*ps, queries)) << spec;
+    return viaRegistry;
   };
-  EXPECT_EQ(pick(pbvo::kAutoGridMinPoints - 1, 1), "octree");
-  EXPECT_EQ(pick(pbvo::kAutoGridMinPoints, 1), "vdb-grid");
-  EXPECT_EQ(pick(pbvo::kAutoGridMinPoints, pbvo::kAutoGridMaxRadiusRatio), "vdb-grid");
-  EXPECT_EQ(pick(pbvo::kAutoGridMinPoints, 1.01 * pbvo::kAutoGridMaxRadiusRatio), "octree");
-  // Above the grid's range the cell grid, whatever the radii (it splits them into classes).
-  EXPECT_EQ(pick(pbvo::kAutoGridMaxPoints + 1, 1), "cell-grid");
-  EXPECT_EQ(pick(pbvo::kAutoGridMaxPoints + 1, 100), "cell-grid");
+  for (const double n : {1e4, 1e5, 1e6}) {
+#ifdef PBVO_TEST_SANITIZED
+    if (n > 1e5) continue;  // 10^6-point builds are left to the unsanitized suite
+#endif
+    const double brute = 1e-9 * costs.front().sampleNs * n / costs.front().points;
+    ASSERT_EQ(costs.front().structure, "brute");
+    // The least modelled cost of 10^7 queries over this size's rows, brute force included.
+    std::string middle = "brute", fastestSample, fastestNarrow;
+    double middleCost = 1e7 * brute / pbvo::kAutoCostThreads, sample = INFINITY,
+           narrow = INFINITY;
+    for (const pbvo::AutoCost& c : costs) {
+      if (c.points != n || c.structure == "brute") continue;
+      const double cost =
+          1e-9 * (c.buildNsPerPoint * n + c.sampleNs * 1e7 / pbvo::kAutoCostThreads);
+      if (cost < middleCost) middleCost = cost, middle = c.structure;
+      if (c.sampleNs < sample) sample = c.sampleNs, fastestSample = c.structure;
+      if (c.structure != "vdb-grid" && c.sampleNs < narrow)
+        narrow = c.sampleNs, fastestNarrow = c.structure;
+    }
+    ASSERT_FALSE(fastestSample.empty()) << "no row at n = " << n;
+    const auto points = static_cast<std::size_t>(n);
+    EXPECT_EQ(pick(points, 1, 1), "brute") << n;
+    EXPECT_EQ(pick(points, 1, 1e7), middle) << n;
+    EXPECT_EQ(pick(points, 1, 1e13), fastestSample) << n;
+    // Radii spread beyond the factor: never the VDB grid, whatever the job.
+    EXPECT_EQ(pick(points, 1.01 * pbvo::kAutoGridMaxRadiusRatio, 1e13), fastestNarrow) << n;
+  }
+  // At each measured size the modelled cost is the row itself: build n x ns + queries x ns / threads.
+  for (const pbvo::AutoCost& c : costs) {
+    if (c.structure == "brute") continue;
+    const auto cost = pbvo::autoCostSeconds(c.structure, c.points, 1e7);
+    ASSERT_TRUE(cost) << c.structure << " " << c.points;
+    EXPECT_NEAR(*cost, 1e-9 * (c.buildNsPerPoint * c.points + c.sampleNs * 1e7 / pbvo::kAutoCostThreads),
+                1e-9 * *cost);
+  }
+  // Brute force tests n points per sample: its cost grows exactly with n.
+  EXPECT_NEAR(*pbvo::autoCostSeconds("brute", 2e4, 1e6), 2 * *pbvo::autoCostSeconds("brute", 1e4, 1e6),
+              1e-12);
+  EXPECT_FALSE(pbvo::autoCostSeconds("no-such-structure", 1e4, 1));
   EXPECT_THROW(pbvo::makeIndex(cloud({{0, 0, 0}}, 1), "auto:x=1"), pbvo::Error);
+  EXPECT_THROW(pbvo::makeIndex(cloud({{0, 0, 0}}, 1), "auto:queries=-1"), pbvo::Error);
+}
+
+// Beyond the largest measured size only the structures measured there remain candidates.
+TEST(Indexes, AutoBeyondTheTableKeepsOnlyStructuresMeasuredAtItsEnd) {
+  double largest = 0;
+  for (const pbvo::AutoCost& c : pbvo::autoCosts())
+    largest = std::max(largest, c.points);
+  for (const pbvo::AutoCost& c : pbvo::autoCosts()) {
+    if (c.structure == "brute") continue;
+    double last = 0;
+    for (const pbvo::AutoCost& d : pbvo::autoCosts())
+      if (d.structure == c.structure) last = std::max(last, d.points);
+    EXPECT_EQ(pbvo::autoCostSeconds(c.structure, 10 * largest, 1e9).has_value(), last == largest)
+        << c.structure;
+  }
+}
+
+// docs/scene-format.md's table of the rule's measurements (the rows under "### The `auto`
+// table") is the table the rule uses, row for row.
+TEST(Indexes, SceneFormatDocumentsTheAutoTable) {
+  std::ifstream is(fs::path(PBVO_SOURCE_DIR) / "docs" / "scene-format.md");
+  std::string line;
+  while (std::getline(is, line) && line != "### The `auto` table") {
+  }
+  ASSERT_EQ(line, "### The `auto` table");
+  std::vector<std::string> documented, used;
+  while (std::getline(is, line) && line.rfind("#", 0) != 0) {
+    std::vector<std::string> cells;
+    std::stringstream row(line);
+    for (std::string cell; std::getline(row, cell, '|');)
+      if (cell.find_first_not_of(' ') != std::string::npos)
+        cells.push_back(cell.substr(cell.find_first_not_of(' '),
+                                    cell.find_last_not_of(' ') - cell.find_first_not_of(' ') + 1));
+    double v[3];
+    if (cells.size() != 4 || !pbvo::parseDouble(cells[1], v[0]) ||
+        !pbvo::parseDouble(cells[2], v[1]) || !pbvo::parseDouble(cells[3], v[2]))
+      continue;  // the header and the separator
+    documented.push_back(cells[0] + " " + pbvo::formatDouble(v[0]) + " " +
+                         pbvo::formatDouble(v[1]) + " " + pbvo::formatDouble(v[2]));
+  }
+  for (const pbvo::AutoCost& c : pbvo::autoCosts())
+    used.push_back(std::string(c.structure) + " " + pbvo::formatDouble(c.points) + " " +
+                   pbvo::formatDouble(c.buildNsPerPoint) + " " + pbvo::formatDouble(c.sampleNs));
+  EXPECT_EQ(documented, used);
 }
 
 }  // namespace

@@ -157,8 +157,8 @@ TEST(Scene, OneLoadPerDistinctReadingAndOneIndexPerDistinctSpec) {
   std::ofstream(dir / "v.raw", std::ios::binary) << voxels;
   const auto scene = pbvo::Scene::load(writeScene(dir, "keys.yaml", R"(
 objects:
-  a: {type: points, file: p.ply, radius: 0.5}
-  b: {type: points, file: p.ply, radius: 0.5, transform: {translate: [1, 0, 0]}}
+  a: {type: points, file: p.ply, radius: 0.5, index: octree}
+  b: {type: points, file: p.ply, radius: 0.5, index: octree, transform: {translate: [1, 0, 0]}}
   c: {type: points, file: p.ply, radius: 0.4}
   d: {type: points, file: p.ply, radius: {from: radius}}
   e: {type: points, file: p.ply, radius: {from: radius, map: [0, 1, 0.3, 0.6]}}
@@ -193,6 +193,35 @@ scene: union(a, b, c, d, e, f, g, h, va, vb, vc, vd, ve, vf, vg)
                            {"vf"},
                            {"vg"}}));
   EXPECT_EQ(indexes, (Groups{{"a", "b"}, {"c"}, {"d"}, {"e"}, {"f"}, {"g"}, {"h"}}));
+}
+
+// The job a caller loads a scene for is checked before anything is read, naming the field.
+TEST(Scene, RenderJobIsValidated) {
+  const auto dir = pbvo::test::scratchDir("scene-job");
+  const std::string path = writeScene(dir, "j.yaml", R"(
+objects:
+  s: {type: procedural, field: sphere}
+scene: s
+)");
+  const auto fails = [&](const std::string& what, const auto& set) {
+    pbvo::SceneOptions o;
+    set(o.job);
+    try {
+      pbvo::Scene::load(path, o);
+      ADD_FAILURE() << "no error for " << what;
+    } catch (const pbvo::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("SceneOptions::job." + what), std::string::npos)
+          << e.what();
+    }
+  };
+  fails("width", [](pbvo::RenderJob& j) { j.width = 0; });
+  fails("spp", [](pbvo::RenderJob& j) { j.spp = -3; });
+  fails("step", [](pbvo::RenderJob& j) { j.step = -1.0; });
+  fails("step", [](pbvo::RenderJob& j) { j.step = std::nan(""); });
+  fails("queries", [](pbvo::RenderJob& j) { j.queries = -1.0; });
+  pbvo::SceneOptions ok;
+  ok.job.width = 64, ok.job.height = 32, ok.job.spp = 4, ok.job.step = 0.01, ok.job.queries = 0.0;
+  EXPECT_NO_THROW(pbvo::Scene::load(path, ok));
 }
 
 TEST(Scene, UnreachableObjectsAreNotLoaded) {

@@ -41,6 +41,7 @@ nlohmann::json indexSection(const std::vector<SceneStats::Index>& built) {
     nlohmann::json j = toJson(i.stats);
     j["file"] = i.file;
     j["objects"] = i.objects;
+    if (i.autoExpectedQueries > 0) j["auto_expected_queries"] = i.autoExpectedQueries;
     list.push_back(j);
   }
   return {{"built", list}};

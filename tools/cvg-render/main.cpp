@@ -29,7 +29,9 @@ int run(const Options& o) {
   using pbvo::tools::Clock;
   using pbvo::tools::secondsSince;
   const pbvo::tools::ThreadLimit threads(o.threads);
-  const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene, o.load);
+  pbvo::SceneOptions load = o.load;
+  load.job = {o.width, o.height, o.spp, o.step, std::nullopt};
+  const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene, load);
   pbvo::tools::printWarnings("cvg-render", scene->stats().warnings, o.quiet);
 
   pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);

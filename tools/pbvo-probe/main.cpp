@@ -148,7 +148,10 @@ int runPoints(const Options& o) {
   t = Clock::now();
   auto points = std::make_shared<const pbvo::PointSet>(pbvo::loadPointSet(o.points, load));
   const double loadSeconds = secondsSince(t);
-  std::shared_ptr<const pbvo::InfluenceIndex> index = pbvo::makeIndex(points, o.index);
+  // `auto` weighs the build against this job's queries.
+  const std::string spec =
+      o.index == "auto" ? "auto:queries=" + std::to_string(queries.size()) : o.index;
+  std::shared_ptr<const pbvo::InfluenceIndex> index = pbvo::makeIndex(points, spec);
   const pbvo::PointField field(index, kernel, blend);
 
   t = Clock::now();
@@ -192,7 +195,9 @@ int runPoints(const Options& o) {
            {"kernel_evaluations", c.influences},
            {"mean_candidates_per_query", static_cast<double>(c.candidates) / n},
            {"mean_kernel_evaluations_per_query", static_cast<double>(c.influences) / n}}},
-         {"index", pbvo::tools::indexSection({{o.points, {}, is}})},
+         {"index", pbvo::tools::indexSection(
+                       {{o.points, {}, is,
+                         o.index == "auto" ? static_cast<double>(queries.size()) : 0.0}})},
          {"points",
           {{"count", points->size()},
            {"domain", {{d.lo.x, d.lo.y, d.lo.z}, {d.hi.x, d.hi.y, d.hi.z}}},
@@ -215,7 +220,9 @@ int runScene(const Options& o, const CLI::App& app) {
   auto t = Clock::now();
   const std::vector<pbvo::Vec3d> queries = readQueries(o.queries);
   const double readSeconds = secondsSince(t);
-  const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene);
+  pbvo::SceneOptions load;
+  load.job.queries = static_cast<double>(queries.size());
+  const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene, load);
   pbvo::tools::printWarnings("pbvo-probe", scene->stats().warnings, o.quiet);
 
   t = Clock::now();

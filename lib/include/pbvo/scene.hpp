@@ -79,6 +79,15 @@ std::string_view toString(RenderSpec::Mode mode);
 /// @brief The largest accepted RenderSpec::refineFactor.
 inline constexpr int kMaxRefineFactor = 1024;
 
+/// @brief The job a scene is loaded for, where the caller overrides the scene file: a render's
+/// size and step (cvg-render --width, --height, --spp, --step), or a query count (pbvo-probe).
+/// `index: auto` weighs each structure's build time against the queries of the job.
+struct RenderJob {
+  std::optional<int> width, height, spp;
+  std::optional<double> step;
+  std::optional<double> queries;  ///< queries per point object; else estimated from the render
+};
+
 /// @brief Options for Scene::load.
 struct SceneOptions {
   std::vector<std::string> dataPaths;  ///< searched after the scene file's own data_path
@@ -87,6 +96,7 @@ struct SceneOptions {
   /// Longest chain of CVG operators and cvg objects from any object to a terminal; deeper scenes
   /// are refused at load (evaluation recurses once per level). At most kMaxNestingLimit.
   std::size_t maxNesting = 256;
+  RenderJob job;
 };
 
 /// @brief The largest accepted SceneOptions::maxNesting (bounds the recursion's stack use).
@@ -105,6 +115,8 @@ struct SceneStats {
     std::string file;
     std::vector<std::string> objects;
     IndexStats stats;
+    /// `index: auto`: the queries the rule expected of the job (else 0).
+    double autoExpectedQueries = 0;
   };
   std::vector<File> files;               ///< each distinct loaded file once
   std::vector<Index> indexes;            ///< each built index once

@@ -1,37 +1,136 @@
-// `auto`: the one rule choosing a structure for a point set, and its registry entry.
+// `auto`: the one rule choosing a structure for a point set and a job, and its registry entry.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
+#include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
 
 namespace pbvo {
 
-std::string_view autoIndexName(const PointSet& points) {
-  // The rule the benchmark suite measured (benchmarks/run, report "Acceleration structures",
-  // cheapest build + 10^6 queries): the VDB influence grid for 4096 to 500000 points of
-  // similar radii; else the octree (cheapest for small sets; with radii spread over more than a
-  // factor 16 the grid's mean-radius voxels make large balls fill (2 r_max / r_mean)^3 voxels;
-  // above 500000 points the grid's build outgrows its faster queries).
-  // Above 500000 points the cell grid: it builds in O(n) (61 ns per point on a 10^7-point mesh
-  // sample, against 7.6 s for the octree, whose fixed h_max left 309 candidates per query) and
-  // rendered that cloud's 256^2 DVR in 1.08 s against 3.14 s for point-index-grid (one run,
-  // 2 cores; docs/numerics.md, "Scale").
-  const std::size_t n = points.size();
-  if (n > kAutoGridMaxPoints) return "cell-grid";
-  if (n >= kAutoGridMinPoints && points.maxRadius() <= kAutoGridMaxRadiusRatio * points.minRadius())
-    return "vdb-grid";
-  return "octree";
+namespace {
+
+// benchmarks/run --full, section "Scaling" (benchmarks/scaling.py): mesh-sampled dragon clouds,
+// 512² DVR with shading, one cvg-render process per row; grouped by structure, ascending in n.
+// MEASURED-TABLE
+constexpr AutoCost kCosts[] = {
+    {"brute", 1e4, 0, 2.29e4},
+    {"cell-grid", 1e4, 275, 351},
+    {"cell-grid", 1e5, 66.9, 235},
+    {"cell-grid", 1e6, 55.8, 177},
+    {"cell-grid", 1e7, 68, 121},
+    {"cell-grid", 1e8, 63.7, 123},
+    {"octree", 1e4, 2.57e4, 221},
+    {"octree", 1e5, 2.23e3, 161},
+    {"octree", 1e6, 1.19e3, 128},
+    {"octree", 1e7, 574, 79},
+    {"vdb-grid", 1e4, 1.85e3, 247},
+    {"vdb-grid", 1e5, 731, 170},
+    {"vdb-grid", 1e6, 733, 110},
+    {"vdb-grid", 1e7, 660, 95.8},
+    {"particle-atlas", 1e4, 526, 636},
+    {"particle-atlas", 1e5, 83, 559},
+    {"particle-atlas", 1e6, 55.3, 398},
+    {"particle-atlas", 1e7, 66.9, 239},
+    {"particle-atlas", 1e8, 63.3, 209},
+    {"point-index-grid", 1e4, 528, 844},
+    {"point-index-grid", 1e5, 89.4, 565},
+    {"point-index-grid", 1e6, 53.7, 383},
+    {"point-index-grid", 1e7, 67.5, 240},
+    {"point-index-grid", 1e8, 69.9, 219},
+    {"embree-bvh", 1e4, 720, 406},
+    {"embree-bvh", 1e5, 522, 296},
+    {"embree-bvh", 1e6, 424, 218},
+    {"embree-bvh", 1e7, 374, 127},
+    {"embree-bvh", 1e8, 422, 125},
+    {"kdtree", 1e4, 325, 540},
+    {"kdtree", 1e5, 383, 453},
+    {"kdtree", 1e6, 440, 307},
+    {"kdtree", 1e7, 584, 206},
+    {"kdtree", 1e8, 779, 187},
+};
+
+std::vector<AutoCost> rowsOf(std::string_view structure) {
+  std::vector<AutoCost> rows;
+  for (const AutoCost& c : kCosts)
+    if (c.structure == structure) rows.push_back(c);
+  return rows;
+}
+
+double largestMeasured() {
+  double n = 0;
+  for (const AutoCost& c : kCosts)
+    n = std::max(n, c.points);
+  return n;
+}
+
+double logInterpolate(double x0, double y0, double x1, double y1, double x) {
+  const double t = std::log(x / x0) / std::log(x1 / x0);
+  return std::exp(std::log(y0) + t * (std::log(y1) - std::log(y0)));
+}
+
+}  // namespace
+
+std::span<const AutoCost> autoCosts() {
+  return kCosts;
+}
+
+std::optional<double> autoCostSeconds(std::string_view structure, double n, double queries) {
+  const std::vector<AutoCost> rows = rowsOf(structure);
+  if (rows.empty() || n <= 0) return std::nullopt;
+  double build = 0, sample = 0;  // ns per point (wall), ns per sample (core)
+  if (structure == "brute") {
+    // Its cost is exact: no build, every point tested at every sample.
+    sample = rows.front().sampleNs * n / rows.front().points;
+  } else if (n <= rows.front().points) {
+    build = rows.front().buildNsPerPoint, sample = rows.front().sampleNs;
+  } else if (n >= rows.back().points) {
+    // Beyond the table's largest size only the structures measured there, per point constant.
+    if (n > rows.back().points && rows.back().points < largestMeasured()) return std::nullopt;
+    build = rows.back().buildNsPerPoint, sample = rows.back().sampleNs;
+  } else {
+    const auto hi = std::find_if(rows.begin(), rows.end(),
+                                 [&](const AutoCost& c) { return c.points >= n; });
+    const auto lo = hi - 1;
+    build = logInterpolate(lo->points, lo->buildNsPerPoint, hi->points, hi->buildNsPerPoint, n);
+    sample = logInterpolate(lo->points, lo->sampleNs, hi->points, hi->sampleNs, n);
+  }
+  return 1e-9 * (build * n + sample * queries / kAutoCostThreads);
+}
+
+std::string_view autoIndexName(const PointSet& points, double expectedQueries) {
+  const double n = static_cast<double>(points.size());
+  const bool spread = points.maxRadius() > kAutoGridMaxRadiusRatio * points.minRadius();
+  std::string_view best = "octree";
+  double bestCost = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < std::size(kCosts); ++k) {
+    const AutoCost& c = kCosts[k];
+    if (k > 0 && kCosts[k - 1].structure == c.structure) continue;  // one cost per structure
+    // The VDB grid's voxels follow the mean radius: with radii spread wider than the factor, the
+    // large balls fill (2 r_max / r_mean)^3 voxels each and its memory, not its speed, decides.
+    if (spread && c.structure == "vdb-grid") continue;
+    const std::optional<double> cost = autoCostSeconds(c.structure, n, expectedQueries);
+    if (cost && *cost < bestCost) best = c.structure, bestCost = *cost;
+  }
+  return best;
 }
 
 IndexType detail::autoIndexType() {
   return {"auto",
-          "vdb-grid for " + std::to_string(kAutoGridMinPoints) + " to " +
-              std::to_string(kAutoGridMaxPoints) + " points whose radii span at most a factor " +
-              formatDouble(kAutoGridMaxRadiusRatio) + ", cell-grid above " +
-              std::to_string(kAutoGridMaxPoints) + " points, else octree",
-          {},
+          "the structure with the least build time plus queries x time per sample, both measured "
+          "per structure and size on this project's reference machine (autoCosts(), "
+          "docs/scene-format.md), vdb-grid only for radii within a factor " +
+              formatDouble(kAutoGridMaxRadiusRatio),
+          {{"queries", formatDouble(kAutoDefaultQueries),
+            "the expected number of queries (scenes estimate it from the camera and the step)"}},
           [](std::shared_ptr<const PointSet> points, IndexSpec& spec) {
+            const double queries = spec.number("queries", kAutoDefaultQueries);
+            if (!(queries >= 0))
+              throw Error("index '" + spec.text() + "': queries must be a number >= 0");
             spec.finish();
-            const std::string_view name = autoIndexName(*points);
+            const std::string_view name = autoIndexName(*points, queries);
             return makeIndex(std::move(points), name);
           }};
 }

@@ -9,6 +9,7 @@
 
 #include "pbvo/point_io.hpp"
 #include "scene/load_phases.hpp"
+#include "scene/occupancy.hpp"
 
 namespace pbvo::detail {
 
@@ -73,9 +74,23 @@ struct Cached {
   std::size_t stat = 0;
 };
 
+// The queries a render makes of a point set, for `auto`: rays x the lattice samples a ray spends
+// in occupied cells. A convex box's mean projected area is a quarter of its surface (Cauchy), so
+// a ray crossing the domain meets V_occupied / (S / 4) of occupied length on average; every ray
+// is taken to cross it (an upper bound). Early termination and empty cells inside occupied runs
+// are not modelled: on the 10^7-point dragon scene it is 1.44 times the samples evaluated, at 256²
+// and at 512² alike.
+double expectedRenderQueries(const OccupancyGrid& grid, double rays, double step) {
+  const Vec3d e = grid.box().extent();
+  const double meanProjectedArea = 0.5 * (e.x * e.y + e.y * e.z + e.z * e.x);
+  if (!(meanProjectedArea > 0 && step > 0)) return rays;
+  return rays * grid.occupiedVolume() / meanProjectedArea / step;
+}
+
 class SourceLoader {
  public:
-  SourceLoader(const SceneOptions& options, SceneStats& stats) : options_(options), st_(stats) {}
+  SourceLoader(const SceneOptions& options, const SceneSpec& spec, SceneStats& stats)
+      : options_(options), spec_(spec), st_(stats) {}
 
   std::unique_ptr<Source> points(const ObjectSpec& o, const PointsSpec& p) {
     PointLoadOptions lo;
@@ -93,8 +108,27 @@ class SourceLoader {
           {o.resolvedFile, "points", {}, secondsSince(t), ps.item->memoryBytes(), ps.item->size()});
     }
     st_.files[ps.stat].objects.push_back(o.id);
+    auto& occupancy = occupancy_[key];
+    if (!occupancy && !p.raster)
+      occupancy = std::make_shared<const OccupancyGrid>(*ps.item, OccupancyGrid::kResolution);
     std::string spec = p.index;
-    if (spec == "auto") spec = autoIndexName(*ps.item);
+    double autoQueries = 0;
+    if (spec == "auto") {
+      const CameraSpec& c = spec_.camera;
+      const RenderJob& job = options_.job;
+      const double rays = static_cast<double>(job.width.value_or(c.width)) *
+                          job.height.value_or(c.height) * job.spp.value_or(c.spp);
+      const double step =
+          job.step.value_or(spec_.render.step.value_or(0.5 * ps.item->minRadius()));
+      const Vec3d e = ps.item->domain().extent();
+      // A raster samples the field once per grid vertex, a render along its rays.
+      autoQueries =
+          job.queries  ? *job.queries
+          : p.raster   ? e.x * e.y * e.z / (*p.raster * *p.raster * *p.raster)
+          : occupancy  ? expectedRenderQueries(*occupancy, rays, step)
+                       : rays;
+      spec = autoIndexName(*ps.item, autoQueries);
+    }
     // Structures with a memory cap (a `memory` parameter in the registry) get the scene's limit
     // unless the spec sets its own.
     const auto& types = indexTypes();
@@ -118,10 +152,10 @@ class SourceLoader {
       }
       indexSeconds_ += secondsSince(t);
       index.stat = st_.indexes.size();
-      st_.indexes.push_back({o.resolvedFile, {}, index.item->stats()});
+      st_.indexes.push_back({o.resolvedFile, {}, index.item->stats(), autoQueries});
     }
     st_.indexes[index.stat].objects.push_back(o.id);
-    if (!p.raster) return makePointSource(index.item, p.kernel, p.blend);
+    if (!p.raster) return makePointSource(index.item, p.kernel, p.blend, occupancy);
     const auto t = Clock::now();
     const PointField field(index.item, p.kernel, p.blend);
     const auto raster = rasterize(field, *p.raster, options_.maxVoxels);
@@ -154,8 +188,10 @@ class SourceLoader {
 
  private:
   const SceneOptions& options_;
+  const SceneSpec& spec_;
   SceneStats& st_;
   std::map<PointSetKey, Cached<PointSet>> pointSets_;
+  std::map<PointSetKey, std::shared_ptr<const OccupancyGrid>> occupancy_;
   std::map<IndexKey, Cached<InfluenceIndex>> indexes_;
   std::map<VolumeKey, Cached<VolumeData>> volumes_;
   double indexSeconds_ = 0;
@@ -169,7 +205,7 @@ std::map<std::string, const Source*> loadSources(const SceneSpec& spec,
                                                  const SceneOptions& options, Scene::Impl& impl,
                                                  Diagnostics& d) {
   std::map<std::string, const Source*> sources;
-  SourceLoader loader(options, impl.stats);
+  SourceLoader loader(options, spec, impl.stats);
   const auto start = Clock::now();
   for (const std::string& id : reachable) {
     const ObjectSpec& o = spec.objects.at(id);

@@ -91,4 +91,9 @@ void OccupancyGrid::forEachOccupiedSegment(const Vec3d& o, const Vec3d& d, doubl
   if (open) f(r0, t1);
 }
 
+double OccupancyGrid::occupiedVolume() const {
+  const auto marked = std::count_if(cells_.begin(), cells_.end(), [](std::uint8_t c) { return c; });
+  return static_cast<double>(marked) * cell_.x * cell_.y * cell_.z;
+}
+
 }  // namespace pbvo

@@ -13,6 +13,10 @@ namespace pbvo {
 
 class OccupancyGrid {
  public:
+  /// 64³ cells: a ray crosses at most ~200 of them, cheap to walk, fine enough to skip most of the
+  /// empty space around a surface-like point cloud.
+  static constexpr int kResolution = 64;
+
   /// Marks every cell overlapped by some ball's bounding box (conservative: a position in an
   /// unmarked cell has no influencing point).
   OccupancyGrid(const PointSet& points, int resolution);
@@ -20,6 +24,9 @@ class OccupancyGrid {
   /// Calls f(t0, t1) for each run of marked cells the ray o + t d crosses within [tmin, tmax].
   void forEachOccupiedSegment(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
                               const std::function<void(double, double)>& f) const;
+  /// The volume of the marked cells.
+  double occupiedVolume() const;
+  const Box3d& box() const { return box_; }
 
  private:
   bool marked(int i, int j, int k) const {

@@ -29,10 +29,9 @@ struct PointScratch final : SourceScratch {
 
 class PointSource final : public Source {
  public:
-  PointSource(std::shared_ptr<const InfluenceIndex> index, const Kernel& kernel, const Blend& blend)
-      : field_(std::move(index), kernel, blend),
-        occupancy_(std::make_unique<OccupancyGrid>(field_.index().points(), kOccupancyResolution)) {
-  }
+  PointSource(std::shared_ptr<const InfluenceIndex> index, const Kernel& kernel, const Blend& blend,
+              std::shared_ptr<const OccupancyGrid> occupancy)
+      : field_(std::move(index), kernel, blend), occupancy_(std::move(occupancy)) {}
   const Box3d& dataBox() const override { return field_.index().points().domain(); }
   Box3d defaultWorldBox() const override { return dataBox(); }
   double smallestFeature() const override { return field_.index().points().minRadius(); }
@@ -48,11 +47,8 @@ class PointSource final : public Source {
   const OccupancyGrid* occupancy() const override { return occupancy_.get(); }
 
  private:
-  // 64³ cells: a ray crosses at most ~200 of them, cheap to walk, fine enough to skip most of the
-  // empty space around a surface-like point cloud.
-  static constexpr int kOccupancyResolution = 64;
   PointField field_;
-  std::unique_ptr<OccupancyGrid> occupancy_;
+  std::shared_ptr<const OccupancyGrid> occupancy_;
 };
 
 struct VolumeScratch final : SourceScratch {
@@ -218,8 +214,9 @@ VolumeSample evaluateNode(const SceneNode& n, const Vec3d& parentP, unsigned fla
 }  // namespace
 
 std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> index,
-                                        const Kernel& kernel, const Blend& blend) {
-  return std::make_unique<PointSource>(std::move(index), kernel, blend);
+                                        const Kernel& kernel, const Blend& blend,
+                                        std::shared_ptr<const OccupancyGrid> occupancy) {
+  return std::make_unique<PointSource>(std::move(index), kernel, blend, std::move(occupancy));
 }
 std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume) {
   return std::make_unique<VolumeSource>(std::move(volume));

@@ -90,8 +90,10 @@ struct Scene::Impl {
 };
 
 // Sources (scene.cpp).
+/// `occupancy`: the grid of the index's point set (built once per point set by the loader).
 std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> index,
-                                        const Kernel& kernel, const Blend& blend);
+                                        const Kernel& kernel, const Blend& blend,
+                                        std::shared_ptr<const OccupancyGrid> occupancy);
 std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume);
 std::unique_ptr<Source> makeProceduralSource(const ProceduralField& field);
 /// A point field pre-sampled on a grid (rasterize()): vertex (i, j, k) at origin + (i, j, k)·voxel.

@@ -2,10 +2,12 @@
 // data files found (resolve_files.cpp) -> reachable data loaded once (load_sources.cpp) -> the
 // node DAG (build_graph.cpp). Every phase collects all its errors, with file:line:col, before
 // the load stops.
+#include <cmath>
 #include <filesystem>
 #include <set>
 
 #include "scene/load_phases.hpp"
+#include "pbvo/format.hpp"
 #include "scene/scene_parse.hpp"
 
 namespace pbvo {
@@ -17,6 +19,17 @@ std::unique_ptr<Scene> Scene::load(const std::string& path, const SceneOptions& 
   if (options.maxNesting < 1 || options.maxNesting > kMaxNestingLimit)
     throw Error("SceneOptions::maxNesting must be in [1, " + std::to_string(kMaxNestingLimit) +
                 "], got " + std::to_string(options.maxNesting));
+  const RenderJob& job = options.job;
+  for (const auto& [name, v] : {std::pair{"width", job.width}, std::pair{"height", job.height},
+                                std::pair{"spp", job.spp}})
+    if (v && *v < 1)
+      throw Error("SceneOptions::job." + std::string(name) + " must be >= 1, got " +
+                  std::to_string(*v));
+  if (job.step && !(std::isfinite(*job.step) && *job.step > 0))
+    throw Error("SceneOptions::job.step must be finite and > 0, got " + formatDouble(*job.step));
+  if (job.queries && !(std::isfinite(*job.queries) && *job.queries >= 0))
+    throw Error("SceneOptions::job.queries must be finite and >= 0, got " +
+                formatDouble(*job.queries));
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
     throw Error(FileLoc{path}, fs::exists(path, ec) ? "not a regular file" : "no such file");
