@@ -847,8 +847,16 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "Output folder");
   app.add_option("--data", data, "The project's data folder");
   app.add_option("--sections", sections, "Sections to run (below)")->check(CLI::IsMember(names));
+  bool listStructures = false;
+  app.add_flag("--list-structures", listStructures,
+               "Print the structures every section compares, one per line, and exit");
   app.footer(help);
   CLI11_PARSE(app, argc, argv);
+  if (listStructures) {
+    for (const std::string& s : kStructures)
+      std::cout << s << "\n";
+    return 0;
+  }
   try {
     const Mode m = modeFor(modeName);
     data =

@@ -95,6 +95,47 @@ def indexes(inp, idx):
     return md
 
 
+def scaling_rows(inp):
+    return load_json(f"{inp.out}/scaling.json", [])
+
+
+def scaling(inp, rows):
+    ok = [r for r in rows if "error" not in r]
+    md = [f"Clouds sampled from the CGAL dragon mesh at about 13 points per ball (pbvo-make-cloud --kind mesh), "
+          f"benchmarks/scenes/dragon.yaml (DVR, shading) at {rows[0]['size']}², one cvg-render process per row "
+          "(benchmarks/scaling.py). Bytes per point: the point set as stored, the index, and the process's peak "
+          "RSS over n. ns per sample: render time × threads over the samples evaluated (core time per sample "
+          "along the camera rays, every cost of a sample included); fewer of them meet a ball as n grows (the "
+          "occupancy grid is 64³ whatever the radii). Probe: pbvo-probe on 10⁵ queries within one radius of "
+          "random points, in random order (a constant number of influencers, no ray coherence), core ns per "
+          "query.\n",
+          table(ok, [("points", "points"), ("structure", "structure"), ("load (s)", "load_seconds"),
+                     ("build (s)", "build_seconds"), ("B/pt points", "point_bytes_per_point"),
+                     ("B/pt index", "index_bytes_per_point"), ("B/pt peak RSS", "peak_rss_bytes_per_point"),
+                     ("ns / sample", "ns_per_sample"), ("candidates / sample", "candidates_per_sample"),
+                     ("kernels / sample", "influences_per_sample"), ("render (s)", "render_seconds"),
+                     ("probe ns / query", lambda r: r.get("probe_ns_per_query", "")),
+                     ("probe influencers", lambda r: r.get("probe_influences_per_query", ""))])]
+    for r in rows:
+        if "error" in r:
+            md.append(f"\n{r['points']:,} points, {r['structure']}: {r['error']}")
+    md.append("")
+    if plt and ok:
+        def draw(fig):
+            axes = fig.subplots(1, 4)
+            for key, label, ax in (("ns_per_sample", "ns per sample along rays (core)", axes[0]),
+                                   ("probe_ns_per_query", "ns per probe query (core)", axes[1]),
+                                   ("build_seconds", "build (s)", axes[2]),
+                                   ("peak_rss_bytes_per_point", "peak RSS bytes per point", axes[3])):
+                for s in dict.fromkeys(r["structure"] for r in ok):
+                    pts = sorted((r["points"], r[key]) for r in ok if r["structure"] == s and r.get(key, 0) > 0)
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=s)
+                log_axes(ax, "points", label, legend_size=6)
+            return "scaling: ns per sample, build time and peak RSS per point against points"
+        md.append(plot(inp.out, "scaling-dragon.png", draw, (19, 4.5)))
+    return md
+
+
 def renders(inp, ren):
     md = []
     for (w, mode) in dict.fromkeys((r["workload"], r["mode"]) for r in ren):
@@ -301,6 +342,7 @@ class Section:
 SECTIONS = [
     Section("indexes", "Acceleration structures (exact, all behind one interface)", indexes),
     Section("renders", "Renders per structure", renders),
+    Section("scaling", "Scaling: 10⁴ to 10⁸ points per structure", scaling, scaling_rows),
     Section("table1", "Chen 2005 Table 1 beside ours", table1),
     Section("table2", "Chen 2005 Table 2 beside ours", table2),
     Section("error", "Error against run time (bunny, DVR)", error),
