@@ -80,8 +80,8 @@ def indexes(inp, idx):
     md.append("Fastest structure per query: " + ", ".join(f"{w}: {s}" for w, s in fastest.items()) + ".\n")
     md.append("Cheapest for a build plus 10⁶ queries (about one 128² render): "
               + ", ".join(f"{w}: {s}" for w, s in cheapest.items()) + ".\n")
-    md.append("`index: auto` (influence.hpp) follows the second list between the octree and the VDB grid: the VDB "
-              "influence grid for 4096 to 500000 points whose radii span at most a factor 16, else the octree.\n")
+    md.append("`index: auto` weighs each structure's build against the job's queries with the measured costs of the "
+              "scaling section (docs/scene-format.md, \"The `auto` table\").\n")
     scal = [r for r in idx if r["workload"].startswith("ball-") and "error" not in r]
     if plt and scal:
         def draw(fig):
