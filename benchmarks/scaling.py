@@ -13,8 +13,8 @@ one radius of random points, in random order: a constant number of influencers p
 n, and no ray coherence to hide the memory traffic of a large cloud.
 
 A structure is not run at a size when its run at the previous size projects beyond the budget
-(linear in n: time over RUN_BUDGET_S or peak RSS over 0.8 of this machine's memory); the row says
-so with the projection. Brute force, whose cost is n per sample, runs at 10^4 points only.
+(load, build and peak RSS linear in n, the render 1.5 times longer: time over RUN_BUDGET_S or
+peak RSS over 0.8 of this machine's memory); the row says so with the projection. Brute force, whose cost is n per sample, runs at 10^4 points only.
 
 Usage: scaling.py OUT BUILD MODE   (MODE: quick | standard | full)"""
 import json

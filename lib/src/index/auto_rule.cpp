@@ -14,7 +14,6 @@ namespace {
 
 // benchmarks/run --full, section "Scaling" (benchmarks/scaling.py): mesh-sampled dragon clouds,
 // 512² DVR with shading, one cvg-render process per row; grouped by structure, ascending in n.
-// MEASURED-TABLE
 constexpr AutoCost kCosts[] = {
     {"brute", 1e4, 0, 1.91e4},
     {"cell-grid", 1e4, 205, 283},
