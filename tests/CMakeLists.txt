@@ -12,6 +12,7 @@ add_executable(pbvo_tests
   test_octree.cpp
   test_point_field.cpp
   test_point_io.cpp
+  test_point_set.cpp
   test_probe_cli.cpp
   test_render.cpp
   test_scene.cpp

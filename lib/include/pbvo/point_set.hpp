@@ -56,6 +56,7 @@ struct PointBlock {
 struct PointOffset {
   std::int32_t x = 0, y = 0, z = 0;
 };
+class PointSource;
 }  // namespace detail
 
 /// @brief Per-point attributes as a loader produces them (one entry per point; colours empty or
@@ -80,6 +81,8 @@ class PointSet {
   /// The same from double attributes (rounded to float after validation).
   PointSet(std::vector<Vec3d> positions, std::vector<double> radii, std::vector<double> values,
            std::vector<Rgb> colors = {}, std::string source = {});
+  /// The same from a source read in chunks (the library's loaders stream files through it).
+  PointSet(const detail::PointSource& points, std::string source);
 
   std::size_t size() const { return offsets_.size(); }
   /// The stored position of point i (block origin + float offset).
@@ -122,7 +125,9 @@ class PointSet {
   std::size_t memoryBytes() const;
 
  private:
-  void store(PointArrays& arrays);
+  void store(const detail::PointSource& points);
+  template <class Coordinate>
+  void storeSorted(const detail::PointSource& points, const Box3d& box);
   using Block = detail::PointBlock;
   using Offset = detail::PointOffset;
   std::vector<Block> blocks_;

@@ -1,14 +1,13 @@
 #include "points/ply.hpp"
 
 #include <fcntl.h>
-#include <tbb/parallel_for.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
-#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -16,6 +15,7 @@
 
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
+#include "points/point_source.hpp"
 
 namespace pbvo::detail {
 
@@ -299,33 +299,33 @@ void readBinaryVertices(
   if (file.fd < 0) throw Error(FileLoc{path}, "cannot open the file for reading");
   constexpr std::size_t kChunk = std::size_t{1} << 16;  // vertices per read
   const std::size_t n = static_cast<std::size_t>(v.count);
-  const std::size_t chunks = (n + kChunk - 1) / kChunk;
-  std::vector<std::exception_ptr> errors(chunks);
-  tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
-    try {
-      const std::size_t first = c * kChunk, count = std::min(kChunk, n - first);
-      std::vector<unsigned char> bytes(count * record);
-      std::size_t done = 0;
-      while (done < bytes.size()) {
-        const ssize_t got = ::pread(file.fd, bytes.data() + done, bytes.size() - done,
-                                    static_cast<off_t>(h.dataOffset + first * record + done));
-        if (got <= 0)
-          throw Error(FileLoc{path}, "truncated or unreadable data at vertex " +
-                                         std::to_string(first + done / record) + " of " +
-                                         std::to_string(n));
-        done += static_cast<std::size_t>(got);
-      }
-      std::vector<double> rows(count * cols.size());
-      for (std::size_t i = 0; i < count; ++i)
-        for (std::size_t k = 0; k < cols.size(); ++k)
-          rows[i * cols.size() + k] = decode(bytes.data() + i * record + cols[k].offset, cols[k], swap);
-      consume(first, count, rows.data());
-    } catch (...) {
-      errors[c] = std::current_exception();
+  // Buffers per thread, not per chunk: fresh memory costs a page fault per 4 KiB page.
+  struct Buffers {
+    std::vector<unsigned char> bytes;
+    std::vector<double> rows;
+  };
+  tbb::enumerable_thread_specific<Buffers> buffers;
+  forEachChunkInOrder((n + kChunk - 1) / kChunk, [&](std::size_t c) {
+    const std::size_t first = c * kChunk, count = std::min(kChunk, n - first);
+    Buffers& b = buffers.local();
+    b.bytes.resize(count * record);
+    std::size_t done = 0;
+    while (done < b.bytes.size()) {
+      const ssize_t got = ::pread(file.fd, b.bytes.data() + done, b.bytes.size() - done,
+                                  static_cast<off_t>(h.dataOffset + first * record + done));
+      if (got <= 0)
+        throw Error(FileLoc{path}, "truncated or unreadable data at vertex " +
+                                       std::to_string(first + done / record) + " of " +
+                                       std::to_string(n));
+      done += static_cast<std::size_t>(got);
     }
+    b.rows.resize(count * cols.size());
+    for (std::size_t i = 0; i < count; ++i)
+      for (std::size_t k = 0; k < cols.size(); ++k)
+        b.rows[i * cols.size() + k] =
+            decode(b.bytes.data() + i * record + cols[k].offset, cols[k], swap);
+    consume(first, count, b.rows.data());
   });
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
 }
 
 }  // namespace pbvo::detail

@@ -47,8 +47,8 @@ const PlyElement& checkVertexElement(const std::string& path, const PlyHeader& h
 std::string vertexElementOnly(const std::string& path, const PlyHeader& h);
 
 /// Reads the vertex properties `columns` (indices into the vertex element's properties) of a
-/// binary PLY file in parallel chunks, through pread, without holding more than the chunks in
-/// flight: consume(first, count, rows) gets `count` rows of columns.size() doubles for vertices
+/// binary PLY file in parallel chunks of 2^16 vertices, through pread into per-thread buffers,
+/// without holding more than the chunks in flight: consume(first, count, rows) gets `count` rows of columns.size() doubles for vertices
 /// first, first + 1, ...; calls for different chunks run concurrently. Of the errors thrown, the
 /// one of the earliest chunk is rethrown. @throws Error naming the file when it cannot be read.
 void readBinaryVertices(

@@ -4,6 +4,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Point_set_3.h>
 #include <CGAL/Point_set_3/IO.h>
+#include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
 #include <cctype>
@@ -26,6 +27,7 @@
 #include "pbvo/format.hpp"
 #include "core/huge_pages.hpp"
 #include "points/ply.hpp"
+#include "points/point_source.hpp"
 #include "points/point_table.hpp"
 #include "core/spec.hpp"
 
@@ -246,18 +248,20 @@ struct AttributePlan {
     return src.hasMap() ? src.map()(v) : v;
   }
 
-  /// Stores vertex i (position p, raw values of `properties`) into a, which has room for it.
-  void apply(std::size_t i, const Vec3d& p, const double* raw, PointArrays& a) const {
+  /// Stores vertex i (position p, raw values of `properties`) at entry `at` of a, which has room
+  /// for it.
+  void apply(std::size_t i, std::size_t at, const Vec3d& p, const double* raw,
+             PointArrays& a) const {
     if (!isFinite(p))
       throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": non-finite coordinate");
-    a.positions[i] = p;
+    a.positions[at] = p;
     const double r = attribute(radius, radiusSlot, raw, i);
     if (!(r > 0))
       throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": radius " + formatDouble(r) +
                                      " (" + radius.describe() + ") must be > 0");
-    a.radii[i] = static_cast<float>(r);
-    a.values[i] = static_cast<float>(attribute(value, valueSlot, raw, i));
-    if (colors == Colors::Constant) a.colors[i] = constantColor;
+    a.radii[at] = static_cast<float>(r);
+    a.values[at] = static_cast<float>(attribute(value, valueSlot, raw, i));
+    if (colors == Colors::Constant) a.colors[at] = constantColor;
     if (colors != Colors::Properties) return;
     float ch[3];
     for (int k = 0; k < 3; ++k) {
@@ -268,16 +272,15 @@ struct AttributePlan {
                                        formatDouble(v) + " outside [0, 1]");
       ch[k] = static_cast<float>(v);
     }
-    a.colors[i] = Rgb{ch[0], ch[1], ch[2]};
+    a.colors[at] = Rgb{ch[0], ch[1], ch[2]};
   }
 
-  PointArrays allocate(std::size_t n) const {
-    PointArrays a;
+  /// Room for n vertices in `a` (kept when it has it already).
+  void allocate(std::size_t n, PointArrays& a) const {
     detail::resizeHuge(a.positions, n);
     detail::resizeHuge(a.radii, n);
     detail::resizeHuge(a.values, n);
     if (colors != Colors::None) detail::resizeHuge(a.colors, n);
-    return a;
   }
 };
 
@@ -396,14 +399,51 @@ PointTable readTable(const std::string& path) {
 
 namespace {
 
-// A binary PLY file straight into PointArrays, in parallel and without a second copy of the
-// cloud (no CGAL point set, no table of doubles): at 10^7-10^8 points the CGAL path needs
-// several times the cloud's size. Other formats, and ASCII PLY, return nothing.
-std::optional<PointArrays> readBinaryPly(const std::string& path, const PointLoadOptions& options) {
+// The vertices of a binary PLY file, decoded chunk by chunk on every pass (PointSet reads its
+// source three times; from the page cache that costs less than holding the cloud in input order:
+// 32 bytes per point, and at 10^8 points the random reads of it were half of the load).
+class PlySource final : public detail::PointSource {
+ public:
+  PlySource(std::string path, PlyHeader header, std::vector<std::size_t> columns,
+            AttributePlan plan)
+      : path_(std::move(path)),
+        header_(std::move(header)),
+        columns_(std::move(columns)),
+        plan_(std::move(plan)) {}
+  std::size_t size() const override { return static_cast<std::size_t>(header_.elements[0].count); }
+  bool hasColors() const override { return plan_.colors != AttributePlan::Colors::None; }
+  void forEachChunk(const std::function<void(const detail::PointChunk&)>& consume) const override {
+    tbb::enumerable_thread_specific<PointArrays> buffers;
+    readBinaryVertices(path_, header_, columns_,
+                       [&](std::size_t first, std::size_t count, const double* rows) {
+                         PointArrays& a = buffers.local();
+                         plan_.allocate(count, a);
+                         const std::size_t width = columns_.size();
+                         for (std::size_t j = 0; j < count; ++j) {
+                           const double* row = rows + j * width;
+                           plan_.apply(first + j, j, Vec3d{row[0], row[1], row[2]}, row + 3, a);
+                         }
+                         consume(detail::PointChunk{first, count, a.positions.data(),
+                                                    a.radii.data(), a.values.data(),
+                                                    hasColors() ? a.colors.data() : nullptr});
+                       });
+  }
+
+ private:
+  std::string path_;
+  PlyHeader header_;
+  std::vector<std::size_t> columns_;
+  AttributePlan plan_;
+};
+
+// A binary PLY file straight into a PointSet, in parallel and without a copy of the cloud in
+// input order (no CGAL point set, no table of doubles, no PointArrays): at 10^7-10^8 points the
+// CGAL path needs several times the cloud's size. Other formats, and ASCII PLY, return nothing.
+std::optional<PointSet> readBinaryPly(const std::string& path, const PointLoadOptions& options) {
   if (lowerExtension(path) != ".ply") return std::nullopt;
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return std::nullopt;  // readTable says why
-  const PlyHeader header = checkPlyHeader(path);
+  PlyHeader header = checkPlyHeader(path);
   if (!header.binary) return std::nullopt;
   const PlyElement& vertex = checkVertexElement(path, header);
   if (vertex.count == 0) throw Error(FileLoc{path}, "the file holds no points");
@@ -419,20 +459,11 @@ std::optional<PointArrays> readBinaryPly(const std::string& path, const PointLoa
     const bool isSigned = p.type == "char" || p.type == "short" || p.type.rfind("int", 0) == 0;
     catalog[p.name] = isFloat ? 0.0 : std::ldexp(1.0, isSigned ? bits - 1 : bits) - 1;
   }
-  const AttributePlan plan(catalog, path, options);
+  AttributePlan plan(catalog, path, options);
   std::vector<std::size_t> columns = {column.at("x"), column.at("y"), column.at("z")};
   for (const std::string& name : plan.properties)
     columns.push_back(column.at(name));
-  PointArrays a = plan.allocate(static_cast<std::size_t>(vertex.count));
-  readBinaryVertices(path, header, columns,
-                     [&](std::size_t first, std::size_t count, const double* rows) {
-                       const std::size_t width = columns.size();
-                       for (std::size_t i = 0; i < count; ++i) {
-                         const double* row = rows + i * width;
-                         plan.apply(first + i, Vec3d{row[0], row[1], row[2]}, row + 3, a);
-                       }
-                     });
-  return a;
+  return PointSet(PlySource(path, std::move(header), std::move(columns), std::move(plan)), path);
 }
 
 // CGAL's readers can throw standard exceptions on hostile data (a list property claiming 2^32
@@ -450,8 +481,7 @@ PointTable readTableOrError(const std::string& path) {
 }  // namespace
 
 PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
-  if (std::optional<PointArrays> a = readBinaryPly(path, options))
-    return PointSet(std::move(*a), path);
+  if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
   const PointTable table = readTableOrError(path);
   if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
   Catalog catalog;
@@ -461,12 +491,13 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
   std::vector<const RawProperty*> columns;
   for (const std::string& name : plan.properties)
     columns.push_back(&table.properties.at(name));
-  PointArrays a = plan.allocate(table.positions.size());
+  PointArrays a;
+  plan.allocate(table.positions.size(), a);
   std::vector<double> raw(columns.size());
   for (std::size_t i = 0; i < table.positions.size(); ++i) {
     for (std::size_t k = 0; k < columns.size(); ++k)
       raw[k] = columns[k]->values[i];
-    plan.apply(i, table.positions[i], raw.data(), a);
+    plan.apply(i, i, table.positions[i], raw.data(), a);
   }
   return PointSet(std::move(a), path);
 }

@@ -10,11 +10,15 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <iterator>
 #include <limits>
+#include <type_traits>
 #include <span>
 #include <utility>
 
 #include "core/huge_pages.hpp"
+#include "points/point_source.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
 
@@ -28,53 +32,56 @@ constexpr std::size_t kGrain = std::size_t{1} << 14;
   throw Error(FileLoc{source}, "point " + std::to_string(i) + ": " + what);
 }
 
-/// The smallest i in [0, n) with bad(i), or n: validation runs in parallel, the message names the
-/// same point a sequential scan would.
-template <class Bad>
-std::size_t firstBad(std::size_t n, const Bad& bad) {
-  std::atomic<std::size_t> first{n};
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      if (r.begin() >= first.load()) return;
-                      for (std::size_t i = r.begin(); i != r.end(); ++i)
-                        if (bad(i)) {
-                          std::size_t seen = first.load();
-                          while (i < seen && !first.compare_exchange_weak(seen, i)) {
-                          }
-                          return;
-                        }
-                    });
-  return first.load();
-}
-
 std::string describe(const Vec3d& p) {
   return "(" + formatDouble(p.x) + ", " + formatDouble(p.y) + ", " + formatDouble(p.z) + ")";
 }
 
-void validate(const PointArrays& a, const std::string& source) {
+void checkSizes(const PointArrays& a, const std::string& source) {
   const FileLoc where{source};
   const std::size_t n = a.positions.size();
-  if (n == 0) throw Error(where, "the point set is empty");
-  if (n >= std::numeric_limits<std::uint32_t>::max())
-    throw Error(where, std::to_string(n) + " points exceed the limit of 2^32 - 2");
   if (a.radii.size() != n || a.values.size() != n || (!a.colors.empty() && a.colors.size() != n))
     throw Error(where, "attribute arrays differ in length");
-  const auto goodColor = [](const Rgb& c) {
-    return c.r >= 0.0f && c.r <= 1.0f && c.g >= 0.0f && c.g <= 1.0f && c.b >= 0.0f && c.b <= 1.0f;
-  };
-  const std::size_t i = firstBad(n, [&](std::size_t k) {
-    return !isFinite(a.positions[k]) || !(std::isfinite(a.radii[k]) && a.radii[k] > 0) ||
-           !std::isfinite(a.values[k]) || (!a.colors.empty() && !goodColor(a.colors[k]));
-  });
-  if (i == n) return;
-  if (!isFinite(a.positions[i])) fail(source, i, "non-finite coordinate " + describe(a.positions[i]));
-  if (!(std::isfinite(a.radii[i]) && a.radii[i] > 0))
-    fail(source, i, "radius of influence must be finite and > 0, got " + formatDouble(a.radii[i]));
-  if (!std::isfinite(a.values[i])) fail(source, i, "non-finite value " + formatDouble(a.values[i]));
-  for (const float ch : {a.colors[i].r, a.colors[i].g, a.colors[i].b})
-    if (!(ch >= 0.0f && ch <= 1.0f))
-      fail(source, i, "colour component " + formatDouble(ch) + " outside [0, 1]");
 }
+
+/// Throws for the chunk's first invalid point.
+void checkChunk(const detail::PointChunk& c, const std::string& source) {
+  const auto goodColor = [](const Rgb& k) {
+    return k.r >= 0.0f && k.r <= 1.0f && k.g >= 0.0f && k.g <= 1.0f && k.b >= 0.0f && k.b <= 1.0f;
+  };
+  for (std::size_t j = 0; j < c.count; ++j) {
+    const std::size_t i = c.first + j;
+    if (!isFinite(c.positions[j]))
+      fail(source, i, "non-finite coordinate " + describe(c.positions[j]));
+    if (!(std::isfinite(c.radii[j]) && c.radii[j] > 0))
+      fail(source, i, "radius of influence must be finite and > 0, got " + formatDouble(c.radii[j]));
+    if (!std::isfinite(c.values[j])) fail(source, i, "non-finite value " + formatDouble(c.values[j]));
+    if (c.colors && !goodColor(c.colors[j]))
+      for (const float ch : {c.colors[j].r, c.colors[j].g, c.colors[j].b})
+        if (!(ch >= 0.0f && ch <= 1.0f))
+          fail(source, i, "colour component " + formatDouble(ch) + " outside [0, 1]");
+  }
+}
+
+/// The arrays of a PointArrays in slices.
+class ArraySource final : public detail::PointSource {
+ public:
+  explicit ArraySource(const PointArrays& a) : a_(a) {}
+  std::size_t size() const override { return a_.positions.size(); }
+  bool hasColors() const override { return !a_.colors.empty(); }
+  void forEachChunk(const std::function<void(const detail::PointChunk&)>& consume) const override {
+    const std::size_t n = size(), chunks = (n + kChunk - 1) / kChunk;
+    detail::forEachChunkInOrder(chunks, [&](std::size_t c) {
+      const std::size_t first = c * kChunk;
+      consume(detail::PointChunk{first, std::min(kChunk, n - first), a_.positions.data() + first,
+                                 a_.radii.data() + first, a_.values.data() + first,
+                                 hasColors() ? a_.colors.data() + first : nullptr});
+    });
+  }
+
+ private:
+  static constexpr std::size_t kChunk = std::size_t{1} << 16;
+  const PointArrays& a_;
+};
 
 /// Spreads the low 21 bits of x to every third bit.
 std::uint64_t spread21(std::uint64_t x) {
@@ -87,85 +94,84 @@ std::uint64_t spread21(std::uint64_t x) {
   return x;
 }
 
-Box3d bounds(const std::vector<Vec3d>& p) {
-  tbb::combinable<Box3d> local;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size(), kGrain),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      Box3d& b = local.local();
-                      for (std::size_t i = r.begin(); i != r.end(); ++i)
-                        b.expand(p[i]);
-                    });
-  Box3d box;
-  local.combine_each([&](const Box3d& b) {
-    if (!b.empty()) {
-      box.expand(b.lo);
-      box.expand(b.hi);
+/// The Morton key of 2^21 cells per axis over the cloud's bounding cube. A coincident cloud
+/// (extent 0) or one whose extent overflows gets key 0 everywhere: the order stays the input order,
+/// which positionError() then judges like any other.
+class MortonKey {
+ public:
+  explicit MortonKey(const Box3d& box) : lo_(box.lo) {
+    const Vec3d e = box.extent();
+    const double extent = std::max({e.x, e.y, e.z});
+    scale_ = extent > 0 && std::isfinite(kCells / extent) ? kCells / extent : 0.0;
+  }
+  std::uint64_t operator()(const Vec3d& p) const {
+    std::uint64_t key = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double t = (p[a] - lo_[a]) * scale_;
+      const auto c = static_cast<std::uint64_t>(t >= 0 ? std::min(t, kCells - 1) : 0.0);
+      key |= spread21(c) << a;
     }
-  });
-  return box;
+    return key;
+  }
+
+ private:
+  static constexpr double kCells = 0x1p21;
+  Vec3d lo_;
+  double scale_ = 0;
+};
+
+/// The number of coarse cells per axis level, 3k bits of the key: 2^3k up to n / 8 buckets and
+/// at most 2^15, so that the scatter writes to few enough places to stay in cache and TLB and a
+/// bucket (n / 2^15 points, a few hundred KB at 10^8) sorts in cache.
+unsigned coarseLevels(std::size_t n) {
+  unsigned k = 0;
+  while (k < 5 && (std::size_t{1} << (3 * (k + 1))) * 8 <= n)
+    ++k;
+  return k;
 }
 
-/// The permutation that sorts the points along a Morton curve of 2^21 cells per axis over their
-/// bounding cube; ties keep the input order, so the result depends on the input alone. A stable
-/// counting sort on the top 3k bits (2^3k up to n / 8 buckets, at most 2^21: a surface fills few
-/// of them, so they must be many) followed by a sort inside each bucket: O(n) passes plus small,
-/// cache-resident sorts.
-std::vector<std::uint32_t> mortonOrder(const std::vector<Vec3d>& p) {
-  const std::size_t n = p.size();
-  const Box3d box = bounds(p);
-  const Vec3d e = box.extent();
-  const double extent = std::max({e.x, e.y, e.z});
-  constexpr double kCells = 0x1p21;
-  // A coincident cloud (extent 0) or one whose extent overflows gets key 0 everywhere: the order
-  // stays the input order, which positionError() then judges like any other.
-  const double scale = extent > 0 && std::isfinite(kCells / extent) ? kCells / extent : 0.0;
-  std::vector<std::uint64_t> keys;
-  detail::resizeHuge(keys, n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                        std::uint64_t key = 0;
-                        for (int a = 0; a < 3; ++a) {
-                          const double t = (p[i][a] - box.lo[a]) * scale;
-                          const auto c = static_cast<std::uint64_t>(
-                              t >= 0 ? std::min(t, kCells - 1) : 0.0);
-                          key |= spread21(c) << a;
-                        }
-                        keys[i] = key;
-                      }
-                    });
-  int k = 0;
-  while (k < 7 && (std::size_t{1} << (3 * (k + 1))) * 8 <= n)
-    ++k;
-  const unsigned drop = 63 - 3 * static_cast<unsigned>(k);
-  std::vector<std::uint32_t> start((std::size_t{1} << (3 * k)) + 1, 0);
-  for (std::size_t i = 0; i < n; ++i)
-    ++start[(keys[i] >> drop) + 1];
-  for (std::size_t b = 1; b < start.size(); ++b)
-    start[b] += start[b - 1];
-  std::vector<std::uint32_t> order;
-  detail::resizeHuge(order, n);
-  {
-    std::vector<std::uint32_t> cursor(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i)
-      order[cursor[keys[i] >> drop]++] = static_cast<std::uint32_t>(i);
+/// A point of a bucket being sorted: its Morton key, input index and place in the bucket.
+struct SortEntry {
+  std::uint64_t key;
+  std::uint32_t index, at;
+};
+
+/// Sorts by (key, index), the keys differing in their low `keyBits` bits only: an LSD radix sort
+/// of 8-bit digits (skipping digits all entries share), stable, then runs of equal keys by index.
+/// In cache, several times faster than std::sort's comparisons on a bucket of 10^4 entries.
+void sortByKeyThenIndex(std::vector<SortEntry>& e, std::vector<SortEntry>& spare,
+                        unsigned keyBits) {
+  const std::size_t n = e.size();
+  const auto byKeyThenIndex = [](const SortEntry& a, const SortEntry& b) {
+    return a.key != b.key ? a.key < b.key : a.index < b.index;
+  };
+  if (n <= 64) {
+    std::sort(e.begin(), e.end(), byKeyThenIndex);
+    return;
   }
-  using Entry = std::pair<std::uint64_t, std::uint32_t>;
-  tbb::enumerable_thread_specific<std::vector<Entry>> scratch;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, start.size() - 1, 64),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      std::vector<Entry>& entries = scratch.local();
-                      for (std::size_t b = r.begin(); b != r.end(); ++b) {
-                        if (start[b + 1] - start[b] < 2) continue;
-                        entries.clear();
-                        for (std::uint32_t j = start[b]; j < start[b + 1]; ++j)
-                          entries.emplace_back(keys[order[j]], order[j]);
-                        std::sort(entries.begin(), entries.end());
-                        for (std::uint32_t j = start[b]; j < start[b + 1]; ++j)
-                          order[j] = entries[j - start[b]].second;
-                      }
-                    });
-  return order;
+  const unsigned digits = (keyBits + 7) / 8;
+  std::array<std::array<std::uint32_t, 256>, 8> count{};
+  for (const SortEntry& x : e)
+    for (unsigned d = 0; d < digits; ++d)
+      ++count[d][(x.key >> (8 * d)) & 0xff];
+  spare.resize(n);
+  for (unsigned d = 0; d < digits; ++d) {
+    std::array<std::uint32_t, 256>& c = count[d];
+    if (c[(e[0].key >> (8 * d)) & 0xff] == n) continue;  // one digit value: nothing moves
+    std::uint32_t sum = 0;
+    for (std::uint32_t& k : c)
+      sum += std::exchange(k, sum);
+    for (const SortEntry& x : e)
+      spare[c[(x.key >> (8 * d)) & 0xff]++] = x;
+    e.swap(spare);
+  }
+  for (std::size_t lo = 0; lo < n;) {
+    std::size_t hi = lo + 1;
+    while (hi < n && e[hi].key == e[lo].key)
+      ++hi;
+    if (hi - lo > 1) std::sort(e.begin() + lo, e.begin() + hi, byKeyThenIndex);
+    lo = hi;
+  }
 }
 
 /// The frame of a block with bounding box `box`: the quantum 2^(E-30), 2^E the smallest power of
@@ -214,24 +220,16 @@ double frameBlock(std::span<const Vec3d> positions, std::span<const float> radii
   return worst;
 }
 
-template <class T>
-std::vector<T> gather(std::vector<T>& from, const std::vector<std::uint32_t>& order) {
-  std::vector<T> to;
-  detail::resizeHuge(to, order.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), kGrain),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t j = r.begin(); j != r.end(); ++j)
-                        to[j] = from[order[j]];
-                    });
-  std::vector<T>().swap(from);
-  return to;
-}
-
 }  // namespace
 
 PointSet::PointSet(PointArrays arrays, std::string source) : source_(std::move(source)) {
-  validate(arrays, source_);
-  store(arrays);
+  checkSizes(arrays, source_);
+  store(ArraySource(arrays));
+}
+
+PointSet::PointSet(const detail::PointSource& points, std::string source)
+    : source_(std::move(source)) {
+  store(points);
 }
 
 PointSet::PointSet(std::vector<Vec3d> positions, std::vector<double> radii,
@@ -258,58 +256,51 @@ PointSet::PointSet(std::vector<Vec3d> positions, std::vector<double> radii,
   a.values.assign(values.begin(), values.end());
   std::vector<double>().swap(values);
   a.colors = std::move(colors);
-  validate(a, source_);
-  store(a);
+  checkSizes(a, source_);
+  store(ArraySource(a));
 }
 
-void PointSet::store(PointArrays& a) {
-  const std::size_t n = a.positions.size();
-  inputIndex_ = mortonOrder(a.positions);
-  const std::vector<std::uint32_t>& order = inputIndex_;
-  detail::resizeHuge(offsets_, n);
-  const std::size_t blocks = (n + kBlockPoints - 1) / kBlockPoints;
-  blocks_.assign(blocks, Block{});
-  // Each block's frame and offsets; a block whose worst error exceeds the tolerance is marked
-  // (quantum 0) and filled with exact positions below.
-  tbb::combinable<double> worst([] { return 0.0; });
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 256),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      double& w = worst.local();
-                      for (std::size_t b = r.begin(); b != r.end(); ++b) {
-                        const std::size_t lo = b * kBlockPoints;
-                        const std::size_t hi = std::min(n, lo + kBlockPoints);
-                        // One random read per point (the input is in file order), then all
-                        // work on the block's copy.
-                        std::array<Vec3d, kBlockPoints> p;
-                        std::array<float, kBlockPoints> radius;
-                        Box3d box;
-                        for (std::size_t j = lo; j < hi; ++j) {
-                          p[j - lo] = a.positions[order[j]];
-                          radius[j - lo] = a.radii[order[j]];
-                          box.expand(p[j - lo]);
-                        }
-                        const double e = frameBlock(std::span(p.data(), hi - lo),
-                                                    std::span(radius.data(), hi - lo), box,
-                                                    blocks_[b], offsets_.data() + lo);
-                        if (e <= kPositionTolerance)
-                          w = std::max(w, e);
-                        else
-                          blocks_[b].quantum = 0;
-                      }
-                    });
-  positionError_ = worst.combine([](double x, double y) { return std::max(x, y); });
-  for (std::size_t b = 0; b < blocks; ++b) {
-    if (blocks_[b].quantum != 0) continue;
-    blocks_[b].exact = static_cast<std::uint32_t>(exact_.size());
-    for (std::size_t j = b * kBlockPoints; j < std::min(n, (b + 1) * kBlockPoints); ++j) {
-      exact_.push_back(a.positions[order[j]]);
-      offsets_[j] = Offset{};
+// Construction reads the source three times, each pass in parallel chunks: (1) validation, the
+// bounding box and whether every coordinate is a float; (2) how many points fall in each coarse
+// Morton bucket; (3) each point into its bucket's range of one array of sort records. Each bucket
+// is then sorted in cache by (Morton key, input index), so the order is the one a stable sort of
+// the whole cloud would give, and the blocks are framed from the sorted records in one
+// sequential pass. Only the records (24 bytes per point for float input, 36 for double, plus 12
+// for colours) exist besides the source and the store: no key or permutation array of the whole
+// cloud and no random reads of it, which at 10^8 points cost more than the rest together.
+void PointSet::store(const detail::PointSource& points) {
+  const FileLoc where{source_};
+  const std::size_t n = points.size();
+  if (n == 0) throw Error(where, "the point set is empty");
+  if (n >= std::numeric_limits<std::uint32_t>::max())
+    throw Error(where, std::to_string(n) + " points exceed the limit of 2^32 - 2");
+  struct Scan {
+    Box3d box;
+    bool floats = true;
+  };
+  tbb::combinable<Scan> scans;
+  points.forEachChunk([&](const detail::PointChunk& c) {
+    checkChunk(c, source_);
+    Scan& s = scans.local();
+    for (std::size_t j = 0; j < c.count; ++j) {
+      const Vec3d& p = c.positions[j];
+      s.box.expand(p);
+      s.floats = s.floats && static_cast<float>(p.x) == p.x && static_cast<float>(p.y) == p.y &&
+                 static_cast<float>(p.z) == p.z;
     }
-  }
-  std::vector<Vec3d>().swap(a.positions);
-  radii_ = gather(a.radii, order);
-  values_ = gather(a.values, order);
-  if (!a.colors.empty()) colors_ = gather(a.colors, order);
+  });
+  Box3d box;
+  bool floats = true;
+  scans.combine_each([&](const Scan& s) {
+    floats = floats && s.floats;
+    if (s.box.empty()) return;
+    box.expand(s.box.lo);
+    box.expand(s.box.hi);
+  });
+  if (floats)
+    storeSorted<float>(points, box);
+  else
+    storeSorted<double>(points, box);
 
   struct Range {
     Box3d domain;
@@ -339,6 +330,163 @@ void PointSet::store(PointArrays& a) {
   });
   if (!isFinite(domain_.lo) || !isFinite(domain_.hi))
     throw Error(FileLoc{source_}, "the data domain [min(p - r), max(p + r)] overflows");
+}
+
+template <class Coordinate>
+void PointSet::storeSorted(const detail::PointSource& points, const Box3d& box) {
+  const std::size_t n = points.size();
+  const MortonKey key(box);
+  const unsigned levels = coarseLevels(n), drop = 63 - 3 * levels;  // keys have 63 bits
+  const std::size_t buckets = std::size_t{1} << (3 * levels);
+  using Counts = std::vector<std::uint32_t>;
+  tbb::enumerable_thread_specific<Counts> counts([&] { return Counts(buckets, 0); });
+  points.forEachChunk([&](const detail::PointChunk& c) {
+    Counts& h = counts.local();
+    for (std::size_t j = 0; j < c.count; ++j)
+      ++h[key(c.positions[j]) >> drop];
+  });
+  std::vector<std::uint32_t> start(buckets + 1, 0);
+  for (const Counts& h : counts)
+    for (std::size_t b = 0; b < buckets; ++b)
+      start[b + 1] += h[b];
+  for (std::size_t b = 1; b <= buckets; ++b)
+    start[b] += start[b - 1];
+
+  // The points are sorted in the store's own arrays: a float position in the 12 bytes of its
+  // offset until the block is framed (a double one in a transient array), so that construction
+  // needs no memory beyond the store's.
+  detail::resizeHuge(offsets_, n);
+  detail::resizeHuge(radii_, n);
+  detail::resizeHuge(values_, n);
+  detail::resizeHuge(inputIndex_, n);
+  if (points.hasColors()) detail::resizeHuge(colors_, n);
+  using Position = std::array<Coordinate, 3>;
+  static_assert(sizeof(Position) == sizeof(Offset) || std::is_same_v<Coordinate, double>);
+  std::vector<Position> wide;
+  if constexpr (std::is_same_v<Coordinate, double>) detail::resizeHuge(wide, n);
+  Position* const positions =
+      std::is_same_v<Coordinate, double> ? wide.data() : reinterpret_cast<Position*>(offsets_.data());
+  const auto setPosition = [&](std::size_t at, const Position& p) {
+    std::memcpy(positions + at, &p, sizeof(Position));
+  };
+  const auto getPosition = [&](std::size_t at) {
+    Position p;
+    std::memcpy(&p, positions + at, sizeof(Position));
+    return Vec3d{p[0], p[1], p[2]};
+  };
+
+  // Each chunk reserves its share of every bucket it touches at once; the order inside a bucket
+  // does not matter, the sort below restores the input order among equal keys.
+  std::vector<std::atomic<std::uint32_t>> cursor(buckets);
+  for (std::size_t b = 0; b < buckets; ++b)
+    cursor[b].store(start[b], std::memory_order_relaxed);
+  struct Scratch {
+    std::vector<std::uint32_t> bucket, slot, touched;
+  };
+  tbb::enumerable_thread_specific<Scratch> scratch([&] {
+    Scratch s;
+    s.slot.assign(buckets, 0);
+    return s;
+  });
+  points.forEachChunk([&](const detail::PointChunk& c) {
+    Scratch& s = scratch.local();
+    s.bucket.resize(c.count);
+    s.touched.clear();
+    for (std::size_t j = 0; j < c.count; ++j) {
+      const auto b = static_cast<std::uint32_t>(key(c.positions[j]) >> drop);
+      s.bucket[j] = b;
+      if (s.slot[b]++ == 0) s.touched.push_back(b);
+    }
+    for (const std::uint32_t b : s.touched)
+      s.slot[b] = cursor[b].fetch_add(s.slot[b], std::memory_order_relaxed);
+    for (std::size_t j = 0; j < c.count; ++j) {
+      const std::uint32_t at = s.slot[s.bucket[j]]++;
+      const Vec3d& p = c.positions[j];
+      setPosition(at, Position{static_cast<Coordinate>(p.x), static_cast<Coordinate>(p.y),
+                               static_cast<Coordinate>(p.z)});
+      radii_[at] = c.radii[j];
+      values_[at] = c.values[j];
+      inputIndex_[at] = static_cast<std::uint32_t>(c.first + j);
+      if (c.colors) colors_[at] = c.colors[j];
+    }
+    for (const std::uint32_t b : s.touched)
+      s.slot[b] = 0;
+  });
+
+  struct Bucket {
+    std::vector<SortEntry> entries, spare;
+    std::vector<Position> positions;
+    std::vector<float> radii, values;
+    std::vector<Rgb> colors;
+  };
+  // Applies the sorted entries' permutation to [lo, lo + count) of `data` through `copy`.
+  const auto permute = [](auto* data, auto& copy, const std::vector<SortEntry>& entries) {
+    copy.assign(data, data + entries.size());
+    for (std::size_t j = 0; j < entries.size(); ++j)
+      data[j] = copy[entries[j].at];
+  };
+  tbb::enumerable_thread_specific<Bucket> sorting;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, buckets, 16),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      Bucket& s = sorting.local();
+                      for (std::size_t b = r.begin(); b != r.end(); ++b) {
+                        const std::uint32_t lo = start[b], count = start[b + 1] - lo;
+                        if (count < 2) continue;
+                        s.entries.clear();
+                        for (std::uint32_t j = 0; j < count; ++j)
+                          s.entries.push_back({key(getPosition(lo + j)), inputIndex_[lo + j], j});
+                        sortByKeyThenIndex(s.entries, s.spare, drop);
+                        permute(positions + lo, s.positions, s.entries);
+                        permute(radii_.data() + lo, s.radii, s.entries);
+                        permute(values_.data() + lo, s.values, s.entries);
+                        for (std::uint32_t j = 0; j < count; ++j)
+                          inputIndex_[lo + j] = s.entries[j].index;
+                        if (!colors_.empty()) permute(colors_.data() + lo, s.colors, s.entries);
+                      }
+                    });
+
+  // Each block's frame and offsets; a block whose worst error exceeds the tolerance keeps its
+  // positions exactly (quantum 0), collected per thread and appended in block order.
+  const std::size_t blocks = (n + kBlockPoints - 1) / kBlockPoints;
+  blocks_.assign(blocks, Block{});
+  using ExactBlock = std::pair<std::size_t, std::vector<Vec3d>>;
+  tbb::enumerable_thread_specific<std::vector<ExactBlock>> exactBlocks;
+  tbb::combinable<double> worst([] { return 0.0; });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 256),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      double& w = worst.local();
+                      for (std::size_t b = r.begin(); b != r.end(); ++b) {
+                        const std::size_t lo = b * kBlockPoints;
+                        const std::size_t count = std::min(n, lo + kBlockPoints) - lo;
+                        std::array<Vec3d, kBlockPoints> p;
+                        Box3d blockBox;
+                        for (std::size_t j = 0; j < count; ++j) {
+                          p[j] = getPosition(lo + j);
+                          blockBox.expand(p[j]);
+                        }
+                        const double e = frameBlock(std::span(p.data(), count),
+                                                    std::span(radii_.data() + lo, count),
+                                                    blockBox, blocks_[b], offsets_.data() + lo);
+                        if (e <= kPositionTolerance) {
+                          w = std::max(w, e);
+                          continue;
+                        }
+                        blocks_[b].quantum = 0;
+                        std::fill_n(offsets_.data() + lo, count, Offset{});
+                        exactBlocks.local().emplace_back(b, std::vector<Vec3d>(p.data(), p.data() + count));
+                      }
+                    });
+  std::vector<Position>().swap(wide);
+  positionError_ = worst.combine([](double x, double y) { return std::max(x, y); });
+  std::vector<ExactBlock> exact;
+  for (std::vector<ExactBlock>& e : exactBlocks)
+    std::move(e.begin(), e.end(), std::back_inserter(exact));
+  std::sort(exact.begin(), exact.end(),
+            [](const ExactBlock& a, const ExactBlock& b) { return a.first < b.first; });
+  for (const ExactBlock& e : exact) {
+    blocks_[e.first].exact = static_cast<std::uint32_t>(exact_.size());
+    exact_.insert(exact_.end(), e.second.begin(), e.second.end());
+  }
 }
 
 std::vector<Vec3d> PointSet::copyPositions() const {
