@@ -72,14 +72,24 @@ target_compile_features(pbvo PUBLIC cxx_std_20)
 # No FMA contraction: every influence structure must round distance tests identically (math.hpp).
 target_compile_options(pbvo PRIVATE -ffp-contract=off)
 # Public headers use only the standard library; the heavy dependencies stay private.
-target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL OpenVDB::openvdb embree OpenImageIO::OpenImageIO nanoflann::nanoflann
-  yaml-cpp pbvo_nifti2 ZLIB::ZLIB)
+target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL OpenVDB::openvdb embree nanoflann::nanoflann
+  yaml-cpp pbvo_nifti2 ZLIB::ZLIB ${CMAKE_DL_LIBS})
+# OpenImageIO only in the image codec module, which libpbvo loads from its own folder when it
+# writes the first image (src/core/image_codec.hpp says why).
+add_library(pbvo_image_oiio MODULE src/core/image_oiio.cpp)
+target_include_directories(pbvo_image_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_features(pbvo_image_oiio PRIVATE cxx_std_20)
+target_link_libraries(pbvo_image_oiio PRIVATE pbvo_warnings OpenImageIO::OpenImageIO)
+set_target_properties(pbvo_image_oiio PROPERTIES
+  PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "$<TARGET_FILE_DIR:pbvo>")
+add_dependencies(pbvo pbvo_image_oiio)
 set_target_properties(pbvo PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME pbvo
   INSTALL_RPATH "$ORIGIN")
 
 include(CMakePackageConfigHelpers)
+install(TARGETS pbvo_image_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS pbvo EXPORT PBVOTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -3,11 +3,13 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <future>
 #include <iostream>
 #include <optional>
 #include <string>
 
 #include "pbvo/format.hpp"
+#include "pbvo/image.hpp"
 #include "pbvo/render.hpp"
 #include "pbvo/scene.hpp"
 #include "stats_json.hpp"
@@ -29,6 +31,9 @@ int run(const Options& o) {
   using pbvo::tools::Clock;
   using pbvo::tools::secondsSince;
   const pbvo::tools::ThreadLimit threads(o.threads);
+  // The codec's libraries load while the scene does, on the core it leaves idle at times; a
+  // codec that cannot load stops the run before rendering.
+  std::future<void> codec = std::async(std::launch::async, pbvo::loadImageCodec);
   pbvo::SceneOptions load = o.load;
   load.job = {o.width, o.height, o.spp, o.step, std::nullopt};
   const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene, load);
@@ -62,6 +67,7 @@ int run(const Options& o) {
                    "=========================", 25 - filled, "", percent);
       std::fflush(stderr);
     };
+  codec.get();
   pbvo::RenderStats rs;
   const pbvo::Image image = pbvo::render(*scene, s, &rs);
   if (bar) std::fprintf(stderr, "\n");

@@ -1,5 +1,6 @@
 /// @file image.hpp
-/// @brief Rendered images and their output through OpenImageIO.
+/// @brief Rendered images and their output through OpenImageIO (loaded when the first image is
+/// written).
 ///
 /// Pixels hold premultiplied RGBA as floats (colour already multiplied by alpha, as composited
 /// front to back), and optionally a depth value (ray distance from the eye; +inf where nothing was
@@ -33,6 +34,11 @@ struct Image {
     return rgba.data() + 4 * (static_cast<std::size_t>(y) * width + x);
   }
 };
+
+/// @brief Loads the image codec (OpenImageIO, about 0.4 s of library loading) unless it is
+/// loaded: writeImage does so when first called, a tool may do it earlier on a thread of its
+/// own, while it loads a scene. @throws Error naming the codec module when it cannot be loaded.
+void loadImageCodec();
 
 /// @brief Writes `image` to `path` (format by extension, see the file comment).
 /// @throws Error naming the file for an unknown extension or a failed write.

@@ -1,12 +1,14 @@
 #include "pbvo/image.hpp"
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <utility>
 
+#include "core/image_codec.hpp"
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/error.hpp"
 
@@ -43,45 +45,74 @@ std::vector<T> composite(const Image& im, const Rgbd& bg, double scale) {
   return out;
 }
 
+/// An object of this library, for dladdr to name the file it was loaded from.
+const int kThisLibrary = 0;
+
+/// The codec module beside this library, loaded on first use (image_codec.hpp says why): the
+/// writer, or nothing and why.
+const std::pair<detail::WriteEncodedImage, std::string>& loadedCodec() {
+  static const std::pair<detail::WriteEncodedImage, std::string> loaded =
+      []() -> std::pair<detail::WriteEncodedImage, std::string> {
+    Dl_info self{};
+    if (dladdr(&kThisLibrary, &self) == 0 || self.dli_fname == nullptr)
+      return {nullptr, "cannot find the folder of libpbvo to load the image codec from"};
+    const std::string module =
+        (std::filesystem::path(self.dli_fname).parent_path() / detail::kImageCodecModule).string();
+    void* handle = ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (handle == nullptr) return {nullptr, std::string("cannot load the image codec: ") + ::dlerror()};
+    using Entry = detail::WriteEncodedImage (*)();
+    const auto entry = reinterpret_cast<Entry>(::dlsym(handle, detail::kImageCodecSymbol));
+    if (entry == nullptr)
+      return {nullptr, "the image codec " + module + " lacks " + detail::kImageCodecSymbol};
+    return {entry(), std::string()};
+  }();
+  return loaded;
+}
+
 }  // namespace
+
+void loadImageCodec() {
+  if (loadedCodec().first == nullptr) throw Error(loadedCodec().second);
+}
 
 void writeImage(const std::string& path, const Image& image, const Rgbd& background) {
   const std::string ext = extensionOf(path);
   if (ext != ".exr" && ext != ".png" && ext != ".tif" && ext != ".tiff")
     throw Error(FileLoc{path}, "unknown image format '" + ext + "' (expected .png, .exr or .tif)");
-  writeFileViaTemporary(path, [&](const std::string& tmp) {
-    auto out = OIIO::ImageOutput::create(tmp);
-    if (!out)
-      throw Error(FileLoc{path},
-                  "OpenImageIO cannot write '" + ext + "' files: " + OIIO::geterror());
-    bool ok;
-    if (ext == ".exr") {
-      const int channels = image.depth.empty() ? 4 : 5;
-      OIIO::ImageSpec spec(image.width, image.height, channels, OIIO::TypeDesc::FLOAT);
-      spec.channelnames = {"R", "G", "B", "A"};
-      spec.alpha_channel = 3;
-      if (channels == 5) {
-        spec.channelnames.push_back("Z");
-        spec.z_channel = 4;
-      }
-      std::vector<float> data(static_cast<std::size_t>(image.width) * image.height * channels);
-      for (std::size_t i = 0; i < data.size() / channels; ++i) {
-        std::copy_n(image.rgba.data() + 4 * i, 4, data.data() + channels * i);
-        if (channels == 5) data[channels * i + 4] = image.depth[i];
-      }
-      ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::FLOAT, data.data());
-    } else if (ext == ".png") {
-      OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
-      const std::vector<unsigned char> data = composite<unsigned char>(image, background, 255.0);
-      ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::UINT8, data.data());
-    } else {
-      OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT16);
-      const std::vector<unsigned short> data =
-          composite<unsigned short>(image, background, 65535.0);
-      ok = out->open(tmp, spec) && out->write_image(OIIO::TypeDesc::UINT16, data.data());
+  const auto& [write, whyNot] = loadedCodec();
+  if (write == nullptr) throw Error(FileLoc{path}, whyNot);
+  using Type = detail::EncodedImage::Type;
+  detail::EncodedImage encoded{image.width, image.height, 4, Type::Float, nullptr, {}, -1, -1};
+  std::vector<float> floats;
+  std::vector<unsigned char> bytes;
+  std::vector<unsigned short> words;
+  if (ext == ".exr") {
+    encoded.channels = image.depth.empty() ? 4 : 5;
+    encoded.channelNames = {"R", "G", "B", "A"};
+    encoded.alphaChannel = 3;
+    if (encoded.channels == 5) {
+      encoded.channelNames.push_back("Z");
+      encoded.zChannel = 4;
     }
-    ok = out->close() && ok;
-    if (!ok) throw Error(FileLoc{path}, "writing the image failed: " + out->geterror());
+    const std::size_t channels = static_cast<std::size_t>(encoded.channels);
+    floats.resize(static_cast<std::size_t>(image.width) * image.height * channels);
+    for (std::size_t i = 0; i < floats.size() / channels; ++i) {
+      std::copy_n(image.rgba.data() + 4 * i, 4, floats.data() + channels * i);
+      if (channels == 5) floats[channels * i + 4] = image.depth[i];
+    }
+    encoded.pixels = floats.data();
+  } else if (ext == ".png") {
+    bytes = composite<unsigned char>(image, background, 255.0);
+    encoded.type = Type::UInt8;
+    encoded.pixels = bytes.data();
+  } else {
+    words = composite<unsigned short>(image, background, 65535.0);
+    encoded.type = Type::UInt16;
+    encoded.pixels = words.data();
+  }
+  writeFileViaTemporary(path, [&](const std::string& tmp) {
+    if (const std::string error = write(tmp, encoded); !error.empty())
+      throw Error(FileLoc{path}, error);
   });
 }
 

@@ -18,8 +18,11 @@ OccupancyGrid::OccupancyGrid(const PointSet& points, int resolution)
     box_.hi[a] = std::nextafter(d.hi[a], INFINITY);
     cell_[a] = (box_.hi[a] - box_.lo[a]) / n_;
   }
+  // A product, not a quotient (a tenth of a 10^7-point scene's load): the cell of margin below
+  // absorbs its rounding.
+  const Vec3d perCell{1 / cell_[0], 1 / cell_[1], 1 / cell_[2]};
   auto cellOf = [&](double x, int a) {
-    return std::clamp(static_cast<int>(std::floor((x - box_.lo[a]) / cell_[a])), 0, n_ - 1);
+    return std::clamp(static_cast<int>(std::floor((x - box_.lo[a]) * perCell[a])), 0, n_ - 1);
   };
   // In parallel (10^8 points took 7 s alone); threads only ever store 1, through atomic_ref so
   // that concurrent stores to one cell are defined. Consecutive points (Morton order) usually

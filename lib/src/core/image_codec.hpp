@@ -1,0 +1,29 @@
+// The interface between libpbvo and the image codec module (libpbvo_image_oiio.so), which alone
+// links OpenImageIO. OpenImageIO brings about 260 shared libraries (FFmpeg, GDAL, OpenCV, ...)
+// whose loading costs every process 0.4 s on this project's machines, more than a 10^7-point
+// load's sorting; the module is loaded when the first image is written. Private to core/.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace pbvo::detail {
+
+/// One image for the codec: interleaved channels of one sample type.
+struct EncodedImage {
+  enum class Type { Float, UInt8, UInt16 };
+  int width = 0, height = 0, channels = 0;
+  Type type = Type::Float;
+  const void* pixels = nullptr;
+  std::vector<std::string> channelNames;  ///< empty: the codec's defaults
+  int alphaChannel = -1, zChannel = -1;
+};
+
+/// Writes `image` to `file` in the format its extension names; returns "" or the codec's error.
+using WriteEncodedImage = std::string (*)(const std::string& file, const EncodedImage& image);
+
+/// The module's one export: the writer.
+inline constexpr const char* kImageCodecSymbol = "pbvo_image_codec_writer";
+inline constexpr const char* kImageCodecModule = "libpbvo_image_oiio.so";
+
+}  // namespace pbvo::detail
