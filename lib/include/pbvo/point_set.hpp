@@ -95,8 +95,9 @@ class PointSet {
             b.origin.z + k.z * b.quantum};
   }
   /// The stored positions of block b's points, [b kBlockPoints, min(n, (b + 1) kBlockPoints)),
-  /// into `out` (the values of position(), for loops over whole blocks); returns their count.
-  std::size_t blockPositions(std::size_t b, Vec3d* out) const;
+  /// into x, y and z, kBlockPoints entries each (the values of position(), by coordinate so that
+  /// loops over whole blocks vectorise); returns their count.
+  std::size_t blockPositions(std::size_t b, double* x, double* y, double* z) const;
   double radius(std::size_t i) const { return radii_[i]; }
   double value(std::size_t i) const { return values_[i]; }
   /// The index of point i in the arrays the set was constructed from.

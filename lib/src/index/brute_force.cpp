@@ -12,13 +12,17 @@ void BruteForceIndex::gather(const Vec3d& q, QueryContext& ctx) const {
   const PointSet& ps = *points_;
   ctx.candidates += ps.size();
   // Block by block: one block frame per 64 points instead of one lookup per point, and the
-  // distances in a loop of their own (distance2's operations, vectorised).
-  std::array<Vec3d, kBlockPoints> p;
-  std::array<double, kBlockPoints> d2;
+  // distances (distance2's operations) in a loop of their own over coordinate arrays, which
+  // vectorises.
+  alignas(16) std::array<double, kBlockPoints> x{}, y{}, z{}, d2;
   for (std::size_t b = 0, lo = 0; lo < ps.size(); ++b, lo += kBlockPoints) {
-    const std::size_t count = ps.blockPositions(b, p.data());
-    for (std::size_t j = 0; j < count; ++j)
-      d2[j] = distance2(q, p[j]);
+    const std::size_t count = ps.blockPositions(b, x.data(), y.data(), z.data());
+    // All kBlockPoints entries (a constant trip count vectorises at -O2); the last block's extra
+    // entries are not tested.
+    for (std::size_t j = 0; j < kBlockPoints; ++j) {
+      const double dx = q.x - x[j], dy = q.y - y[j], dz = q.z - z[j];
+      d2[j] = dx * dx + dy * dy + dz * dz;
+    }
     for (std::size_t j = 0; j < count; ++j)
       testDistance2(static_cast<std::uint32_t>(lo + j), d2[j], ctx);
   }

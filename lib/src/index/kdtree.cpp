@@ -27,8 +27,24 @@ struct ClassPoints {
   }
 };
 
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, ClassPoints>,
-                                                 ClassPoints, 3, std::uint32_t>;
+/// nanoflann's L2_Simple_Adaptor with the point decoded once, not once per coordinate: its
+/// evalMetric is distance2(q, position(i)) exactly (the same differences, summed in the same
+/// order), so the exact filter reuses the value.
+struct ExactL2 {
+  using ElementType = double;
+  using DistanceType = double;
+  const ClassPoints& data;
+  explicit ExactL2(const ClassPoints& points) : data(points) {}
+  double evalMetric(const double* a, std::uint32_t i, std::size_t) const {
+    return distance2(Vec3d{a[0], a[1], a[2]}, data.set->position(data.members.id(i)));
+  }
+  template <class U, class V>
+  double accum_dist(const U a, const V b, std::size_t) const {
+    return (a - b) * (a - b);
+  }
+};
+
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<ExactL2, ClassPoints, 3, std::uint32_t>;
 
 class KdTreeIndex final : public InfluenceIndex {
  public:
@@ -59,7 +75,7 @@ class KdTreeIndex final : public InfluenceIndex {
     for (const auto& c : classes_) {
       // Inflated so that nanoflann's own distance arithmetic never drops a ball the predicate
       // keeps.
-      Collect collect{this, &q, &ctx, &c->points, c->maxRadius * c->maxRadius * (1 + 1e-9)};
+      Collect collect{this, &ctx, &c->points, c->maxRadius * c->maxRadius * (1 + 1e-9)};
       c->tree->findNeighbors(collect, qp, nanoflann::SearchParams(32, 0, false));
     }
   }
@@ -72,15 +88,14 @@ class KdTreeIndex final : public InfluenceIndex {
   // A nanoflann result set that applies the exact filter as candidates arrive.
   struct Collect {
     const KdTreeIndex* self;
-    const Vec3d* q;
     QueryContext* ctx;
     const ClassPoints* points;
     double radius2;
     std::size_t size() const { return ctx->result.size(); }
     bool full() const { return true; }
-    bool addPoint(double, std::uint32_t i) {
+    bool addPoint(double d2, std::uint32_t i) {
       ++ctx->candidates;
-      self->test(*q, points->members.id(i), *ctx);
+      self->testDistance2(points->members.id(i), d2, *ctx);
       return true;
     }
     double worstDist() const { return radius2; }

@@ -500,17 +500,33 @@ std::vector<Vec3d> PointSet::copyPositions() const {
   return out;
 }
 
-std::size_t PointSet::blockPositions(std::size_t b, Vec3d* out) const {
+std::size_t PointSet::blockPositions(std::size_t b, double* x, double* y, double* z) const {
   const std::size_t lo = b * kBlockPoints, count = std::min(kBlockPoints, size() - lo);
   const Block& k = blocks_[b];
   if (k.quantum == 0) {
-    std::copy_n(exact_.data() + k.exact, count, out);
+    for (std::size_t j = 0; j < count; ++j) {
+      const Vec3d& p = exact_[k.exact + j];
+      x[j] = p.x;
+      y[j] = p.y;
+      z[j] = p.z;
+    }
     return count;
   }
+  // position()'s arithmetic, block by block; locals, so that the stores cannot alias the frame,
+  // and a constant trip count for full blocks, so that GCC's -O2 vectorises the loop.
   const Offset* o = offsets_.data() + lo;
-  for (std::size_t j = 0; j < count; ++j)  // position()'s arithmetic, block by block
-    out[j] = {k.origin.x + o[j].x * k.quantum, k.origin.y + o[j].y * k.quantum,
-              k.origin.z + o[j].z * k.quantum};
+  const double ox = k.origin.x, oy = k.origin.y, oz = k.origin.z, quantum = k.quantum;
+  const auto decode = [&](std::size_t n) {
+    for (std::size_t j = 0; j < n; ++j) {
+      x[j] = ox + o[j].x * quantum;
+      y[j] = oy + o[j].y * quantum;
+      z[j] = oz + o[j].z * quantum;
+    }
+  };
+  if (count == kBlockPoints)
+    decode(kBlockPoints);
+  else
+    decode(count);
   return count;
 }
 
