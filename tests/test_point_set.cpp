@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -78,6 +79,19 @@ pbvo::PointSet store(const Cloud& c, const std::string& source = {}) {
   return pbvo::PointSet(c.positions, c.radii, c.values, c.colors, source);
 }
 
+// Whole blocks decode (by SSE2 where full, exact blocks copied) to exactly position()'s values.
+void expectBlocksDecodeToPositions(const pbvo::PointSet& s) {
+  std::size_t mismatches = 0;
+  std::array<double, pbvo::kBlockPoints> x, y, z;
+  for (std::size_t b = 0; b * pbvo::kBlockPoints < s.size(); ++b) {
+    const std::size_t count = s.blockPositions(b, x.data(), y.data(), z.data());
+    EXPECT_EQ(count, std::min(pbvo::kBlockPoints, s.size() - b * pbvo::kBlockPoints));
+    for (std::size_t j = 0; j < count; ++j)
+      mismatches += s.position(b * pbvo::kBlockPoints + j) != Vec3d{x[j], y[j], z[j]};
+  }
+  EXPECT_EQ(mismatches, 0u);
+}
+
 // Sizes from one bucket to 2^15 coarse buckets and 31 chunks of 2^16 points, which construction
 // places concurrently: 64 distinct positions in 2 * 10^6 points make their ties visible.
 TEST(PointSet, TheOrderIsAStableSortByMortonKey) {
@@ -99,7 +113,7 @@ TEST(PointSet, TheOrderIsAStableSortByMortonKey) {
 }
 
 TEST(PointSet, EveryStoredAttributeIsItsInputPoints) {
-  const Cloud c = randomCloud(200000, -1e3, 1e3, 0, false, 3);
+  const Cloud c = randomCloud(200003, -1e3, 1e3, 0, false, 3);  // a partial last block
   const pbvo::PointSet s = store(c);
   ASSERT_EQ(s.size(), c.positions.size());
   std::vector<bool> seen(s.size(), false);
@@ -124,6 +138,7 @@ TEST(PointSet, EveryStoredAttributeIsItsInputPoints) {
   }
   EXPECT_LE(worst, pbvo::kPositionTolerance);
   EXPECT_LE(worst, s.positionError());
+  expectBlocksDecodeToPositions(s);
   EXPECT_EQ(s.domain(), domain);
   EXPECT_EQ(s.minRadius(), minR);
   EXPECT_EQ(s.maxRadius(), maxR);
@@ -144,6 +159,7 @@ TEST(PointSet, BlocksTooCoarseForTheirRadiiKeepExactPositions) {
   const pbvo::PointSet s = store(c);
   EXPECT_GE(s.exactPoints(), 10u);
   EXPECT_LE(s.exactPoints(), 10 * pbvo::kBlockPoints);
+  expectBlocksDecodeToPositions(s);
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (s.inputIndex(i) >= 10000) {
       EXPECT_EQ(s.position(i), c.positions[s.inputIndex(i)]);

@@ -31,12 +31,12 @@ int run(const Options& o) {
   using pbvo::tools::Clock;
   using pbvo::tools::secondsSince;
   const pbvo::tools::ThreadLimit threads(o.threads);
-  // The codec's libraries load while the scene does, on the core it leaves idle at times; a
-  // codec that cannot load stops the run before rendering.
-  std::future<void> codec = std::async(std::launch::async, pbvo::loadImageCodec);
   pbvo::SceneOptions load = o.load;
   load.job = {o.width, o.height, o.spp, o.step, std::nullopt};
   const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene, load);
+  // The image codec's libraries load while the image renders. Not earlier: loading holds the
+  // dynamic loader's lock, which the scene's first worker threads wait for.
+  std::future<void> codec = std::async(std::launch::async, pbvo::loadImageCodec);
   pbvo::tools::printWarnings("cvg-render", scene->stats().warnings, o.quiet);
 
   pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
@@ -67,11 +67,11 @@ int run(const Options& o) {
                    "=========================", 25 - filled, "", percent);
       std::fflush(stderr);
     };
-  codec.get();
   pbvo::RenderStats rs;
   const pbvo::Image image = pbvo::render(*scene, s, &rs);
   if (bar) std::fprintf(stderr, "\n");
   const auto writeStart = Clock::now();
+  codec.get();
   pbvo::writeImage(o.out, image, s.render.background);
   const double writeSeconds = secondsSince(writeStart);
   if (!o.quiet)

@@ -157,7 +157,9 @@ class InfluenceIndex {
   Gathered gathered_;
 };
 
-/// @brief Tests every point: O(n) per query, no memory, the reference for all other structures.
+/// @brief Tests every point: O(n) per query, the reference for all other structures. It keeps the
+/// stored positions once more in double, by coordinate (24 bytes per point), so that the n tests
+/// of a query decode nothing and vectorise.
 class BruteForceIndex final : public InfluenceIndex {
  public:
   explicit BruteForceIndex(std::shared_ptr<const PointSet> points);
@@ -165,6 +167,7 @@ class BruteForceIndex final : public InfluenceIndex {
 
  private:
   void gather(const Vec3d& q, QueryContext& ctx) const override;
+  std::vector<double> x_, y_, z_;
 };
 
 /// @brief One measurement behind `auto`: a structure's index build (wall time per point) and its

@@ -95,8 +95,8 @@ class PointSet {
             b.origin.z + k.z * b.quantum};
   }
   /// The stored positions of block b's points, [b kBlockPoints, min(n, (b + 1) kBlockPoints)),
-  /// into x, y and z, kBlockPoints entries each (the values of position(), by coordinate so that
-  /// loops over whole blocks vectorise); returns their count.
+  /// into x, y and z, room for the block's count each (the values of position(), by coordinate
+  /// so that loops over whole blocks vectorise); returns their count.
   std::size_t blockPositions(std::size_t b, double* x, double* y, double* z) const;
   double radius(std::size_t i) const { return radii_[i]; }
   double value(std::size_t i) const { return values_[i]; }

@@ -1,5 +1,9 @@
 #include "pbvo/point_set.hpp"
 
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
 #include <tbb/blocked_range.h>
 #include <tbb/combinable.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -512,21 +516,41 @@ std::size_t PointSet::blockPositions(std::size_t b, double* x, double* y, double
     }
     return count;
   }
-  // position()'s arithmetic, block by block; locals, so that the stores cannot alias the frame,
-  // and a constant trip count for full blocks, so that GCC's -O2 vectorises the loop.
+  // position()'s arithmetic, block by block. GCC does not vectorise it (stride-3 int32 loads), so
+  // full blocks take SSE2 by hand: four points' twelve offsets in three loads, shuffled into
+  // pairs per axis; exact int32 -> double conversion, then the same multiply and add per lane,
+  // bit for bit the scalar result.
   const Offset* o = offsets_.data() + lo;
   const double ox = k.origin.x, oy = k.origin.y, oz = k.origin.z, quantum = k.quantum;
-  const auto decode = [&](std::size_t n) {
-    for (std::size_t j = 0; j < n; ++j) {
-      x[j] = ox + o[j].x * quantum;
-      y[j] = oy + o[j].y * quantum;
-      z[j] = oz + o[j].z * quantum;
+  std::size_t j = 0;
+#ifdef __SSE2__
+  if (count == kBlockPoints) {
+    static_assert(sizeof(Offset) == 12 && kBlockPoints % 4 == 0);
+    const __m128d q = _mm_set1_pd(quantum), origin[3] = {_mm_set1_pd(ox), _mm_set1_pd(oy),
+                                                         _mm_set1_pd(oz)};
+    double* out[3] = {x, y, z};
+    const auto store = [&](int axis, std::size_t at, __m128i pair) {
+      _mm_storeu_pd(out[axis] + at, _mm_add_pd(origin[axis], _mm_mul_pd(_mm_cvtepi32_pd(pair), q)));
+    };
+    for (; j < kBlockPoints; j += 4) {
+      const auto* v = reinterpret_cast<const __m128i*>(o + j);
+      const __m128i a = _mm_loadu_si128(v);      // x0 y0 z0 x1
+      const __m128i b = _mm_loadu_si128(v + 1);  // y1 z1 x2 y2
+      const __m128i c = _mm_loadu_si128(v + 2);  // z2 x3 y3 z3
+      store(0, j, _mm_shuffle_epi32(a, _MM_SHUFFLE(0, 0, 3, 0)));
+      store(0, j + 2, _mm_unpacklo_epi32(_mm_shuffle_epi32(b, 2), _mm_shuffle_epi32(c, 1)));
+      store(1, j, _mm_unpacklo_epi32(_mm_shuffle_epi32(a, 1), b));
+      store(1, j + 2, _mm_unpacklo_epi32(_mm_shuffle_epi32(b, 3), _mm_shuffle_epi32(c, 2)));
+      store(2, j, _mm_unpacklo_epi32(_mm_shuffle_epi32(a, 2), _mm_shuffle_epi32(b, 1)));
+      store(2, j + 2, _mm_shuffle_epi32(c, _MM_SHUFFLE(0, 0, 3, 0)));
     }
-  };
-  if (count == kBlockPoints)
-    decode(kBlockPoints);
-  else
-    decode(count);
+  }
+#endif
+  for (; j < count; ++j) {
+    x[j] = ox + o[j].x * quantum;
+    y[j] = oy + o[j].y * quantum;
+    z[j] = oz + o[j].z * quantum;
+  }
   return count;
 }
 
