@@ -124,9 +124,9 @@ class MortonKey {
   double scale_ = 0;
 };
 
-/// The number of coarse cells per axis level, 3k bits of the key: 2^3k up to n / 8 buckets and
-/// at most 2^15, so that the scatter writes to few enough places to stay in cache and TLB and a
-/// bucket (n / 2^15 points, a few hundred KB at 10^8) sorts in cache.
+/// The number k of coarse Morton levels, the top 3k bits of the key: 2^3k buckets, at most n / 8
+/// and 2^15, so that the scatter writes to few enough places to stay in cache and TLB and a
+/// bucket (n / 2^15 points on average, a few hundred KB at 10^8) sorts in cache.
 unsigned coarseLevels(std::size_t n) {
   unsigned k = 0;
   while (k < 5 && (std::size_t{1} << (3 * (k + 1))) * 8 <= n)
