@@ -54,8 +54,7 @@ struct Cloud {
 
 // Uniform in [lo, hi]^3; with `distinct` > 0 every coordinate is one of that many values, so that
 // many points share a cell (ties, which keep the input order).
-Cloud randomCloud(std::size_t n, double lo, double hi, int distinct, bool floats,
-                  unsigned seed) {
+Cloud randomCloud(std::size_t n, double lo, double hi, int distinct, bool floats, unsigned seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(lo, hi), unit(0, 1);
   std::uniform_int_distribution<int> pick(0, std::max(distinct - 1, 0));
@@ -197,10 +196,12 @@ TEST(PointSet, AFloatPlyFileStoresTheSamePointsAsItsArrays) {
     a.positions.push_back({v[i][0], v[i][1], v[i][2]});
     a.radii.push_back(v[i][3]);
     a.values.push_back(v[i][4]);
-    a.colors.push_back({static_cast<float>(rgb[i][0] / 255.0), static_cast<float>(rgb[i][1] / 255.0),
+    a.colors.push_back({static_cast<float>(rgb[i][0] / 255.0),
+                        static_cast<float>(rgb[i][1] / 255.0),
                         static_cast<float>(rgb[i][2] / 255.0)});
   }
-  const std::filesystem::path path = pbvo::test::scratchDir("PointSet.FloatPly") / "float_cloud.ply";
+  const std::filesystem::path path =
+      pbvo::test::scratchDir("PointSet.FloatPly") / "float_cloud.ply";
   writeFloatPly(path, v, rgb);
   const pbvo::PointSet file = pbvo::loadPointSet(path.string(), {});
   const pbvo::PointSet arrays(std::move(a));
@@ -234,7 +235,8 @@ TEST(PointSet, TheFirstInvalidPointIsNamedWhicheverChunkFindsItFirst) {
   v[190000][3] = -2;
   v[90000][3] = 0;
   const std::vector<std::array<unsigned char, 3>> rgb(v.size(), {1, 2, 3});
-  const std::filesystem::path path = pbvo::test::scratchDir("PointSet.FirstInvalid") / "bad_radius.ply";
+  const std::filesystem::path path =
+      pbvo::test::scratchDir("PointSet.FirstInvalid") / "bad_radius.ply";
   writeFloatPly(path, v, rgb);
   try {
     pbvo::loadPointSet(path.string(), {});

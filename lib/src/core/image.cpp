@@ -59,7 +59,8 @@ const std::pair<detail::WriteEncodedImage, std::string>& loadedCodec() {
     const std::string module =
         (std::filesystem::path(self.dli_fname).parent_path() / detail::kImageCodecModule).string();
     void* handle = ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
-    if (handle == nullptr) return {nullptr, std::string("cannot load the image codec: ") + ::dlerror()};
+    if (handle == nullptr)
+      return {nullptr, std::string("cannot load the image codec: ") + ::dlerror()};
     using Entry = detail::WriteEncodedImage (*)();
     const auto entry = reinterpret_cast<Entry>(::dlsym(handle, detail::kImageCodecSymbol));
     if (entry == nullptr)

@@ -297,7 +297,6 @@ void readBinaryVertices(
   const bool swap = h.bigEndian != (std::endian::native == std::endian::big);
   const Fd file{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
   if (file.fd < 0) throw Error(FileLoc{path}, "cannot open the file for reading");
-  constexpr std::size_t kChunk = std::size_t{1} << 16;  // vertices per read
   const std::size_t n = static_cast<std::size_t>(v.count);
   // Buffers per thread, not per chunk: fresh memory costs a page fault per 4 KiB page.
   struct Buffers {
@@ -305,8 +304,8 @@ void readBinaryVertices(
     std::vector<double> rows;
   };
   tbb::enumerable_thread_specific<Buffers> buffers;
-  forEachChunkInOrder((n + kChunk - 1) / kChunk, [&](std::size_t c) {
-    const std::size_t first = c * kChunk, count = std::min(kChunk, n - first);
+  forEachChunkInOrder((n + kChunkPoints - 1) / kChunkPoints, [&](std::size_t c) {
+    const std::size_t first = c * kChunkPoints, count = std::min(kChunkPoints, n - first);
     Buffers& b = buffers.local();
     b.bytes.resize(count * record);
     std::size_t done = 0;

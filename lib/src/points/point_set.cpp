@@ -17,14 +17,14 @@
 #include <cstring>
 #include <iterator>
 #include <limits>
-#include <type_traits>
 #include <span>
+#include <type_traits>
 #include <utility>
 
 #include "core/huge_pages.hpp"
-#include "points/point_source.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
+#include "points/point_source.hpp"
 
 namespace pbvo {
 
@@ -57,8 +57,10 @@ void checkChunk(const detail::PointChunk& c, const std::string& source) {
     if (!isFinite(c.positions[j]))
       fail(source, i, "non-finite coordinate " + describe(c.positions[j]));
     if (!(std::isfinite(c.radii[j]) && c.radii[j] > 0))
-      fail(source, i, "radius of influence must be finite and > 0, got " + formatDouble(c.radii[j]));
-    if (!std::isfinite(c.values[j])) fail(source, i, "non-finite value " + formatDouble(c.values[j]));
+      fail(source, i,
+           "radius of influence must be finite and > 0, got " + formatDouble(c.radii[j]));
+    if (!std::isfinite(c.values[j]))
+      fail(source, i, "non-finite value " + formatDouble(c.values[j]));
     if (c.colors && !goodColor(c.colors[j]))
       for (const float ch : {c.colors[j].r, c.colors[j].g, c.colors[j].b})
         if (!(ch >= 0.0f && ch <= 1.0f))
@@ -73,17 +75,17 @@ class ArraySource final : public detail::PointSource {
   std::size_t size() const override { return a_.positions.size(); }
   bool hasColors() const override { return !a_.colors.empty(); }
   void forEachChunk(const std::function<void(const detail::PointChunk&)>& consume) const override {
-    const std::size_t n = size(), chunks = (n + kChunk - 1) / kChunk;
+    const std::size_t n = size(), chunks = (n + detail::kChunkPoints - 1) / detail::kChunkPoints;
     detail::forEachChunkInOrder(chunks, [&](std::size_t c) {
-      const std::size_t first = c * kChunk;
-      consume(detail::PointChunk{first, std::min(kChunk, n - first), a_.positions.data() + first,
-                                 a_.radii.data() + first, a_.values.data() + first,
+      const std::size_t first = c * detail::kChunkPoints;
+      consume(detail::PointChunk{first, std::min(detail::kChunkPoints, n - first),
+                                 a_.positions.data() + first, a_.radii.data() + first,
+                                 a_.values.data() + first,
                                  hasColors() ? a_.colors.data() + first : nullptr});
     });
   }
 
  private:
-  static constexpr std::size_t kChunk = std::size_t{1} << 16;
   const PointArrays& a_;
 };
 
@@ -198,8 +200,8 @@ std::pair<Vec3d, double> blockFrame(const Box3d& box) {
 
 /// Sets `block`'s frame (from the block's bounding box) and the offsets of its points; returns
 /// their largest error relative to the radius (infinite when a value does not fit).
-double frameBlock(std::span<const Vec3d> positions, std::span<const float> radii,
-                  const Box3d& box, detail::PointBlock& block, detail::PointOffset* offsets) {
+double frameBlock(std::span<const Vec3d> positions, std::span<const float> radii, const Box3d& box,
+                  detail::PointBlock& block, detail::PointOffset* offsets) {
   const std::pair<Vec3d, double> frame = blockFrame(box);
   const Vec3d& o = frame.first;
   const double quantum = frame.second;
@@ -242,7 +244,8 @@ PointSet::PointSet(std::vector<Vec3d> positions, std::vector<double> radii,
   const std::size_t n = std::min(radii.size(), values.size());
   // Radii and values must survive the float storage: a radius below float's normal range would
   // lose its relative precision (or become 0), a value beyond it would become infinite.
-  constexpr double kMin = std::numeric_limits<float>::min(), kMax = std::numeric_limits<float>::max();
+  constexpr double kMin = std::numeric_limits<float>::min(),
+                   kMax = std::numeric_limits<float>::max();
   for (std::size_t i = 0; i < n; ++i) {
     if (std::isfinite(radii[i]) && radii[i] > 0 && !(radii[i] >= kMin && radii[i] <= kMax))
       fail(source_, i,
@@ -368,8 +371,9 @@ void PointSet::storeSorted(const detail::PointSource& points, const Box3d& box) 
   static_assert(sizeof(Position) == sizeof(Offset) || std::is_same_v<Coordinate, double>);
   std::vector<Position> wide;
   if constexpr (std::is_same_v<Coordinate, double>) detail::resizeHuge(wide, n);
-  Position* const positions =
-      std::is_same_v<Coordinate, double> ? wide.data() : reinterpret_cast<Position*>(offsets_.data());
+  Position* const positions = std::is_same_v<Coordinate, double>
+                                  ? wide.data()
+                                  : reinterpret_cast<Position*>(offsets_.data());
   const auto setPosition = [&](std::size_t at, const Position& p) {
     std::memcpy(positions + at, &p, sizeof(Position));
   };
@@ -456,30 +460,31 @@ void PointSet::storeSorted(const detail::PointSource& points, const Box3d& box) 
   using ExactBlock = std::pair<std::size_t, std::vector<Vec3d>>;
   tbb::enumerable_thread_specific<std::vector<ExactBlock>> exactBlocks;
   tbb::combinable<double> worst([] { return 0.0; });
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 256),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      double& w = worst.local();
-                      for (std::size_t b = r.begin(); b != r.end(); ++b) {
-                        const std::size_t lo = b * kBlockPoints;
-                        const std::size_t count = std::min(n, lo + kBlockPoints) - lo;
-                        std::array<Vec3d, kBlockPoints> p;
-                        Box3d blockBox;
-                        for (std::size_t j = 0; j < count; ++j) {
-                          p[j] = getPosition(lo + j);
-                          blockBox.expand(p[j]);
-                        }
-                        const double e = frameBlock(std::span(p.data(), count),
-                                                    std::span(radii_.data() + lo, count),
-                                                    blockBox, blocks_[b], offsets_.data() + lo);
-                        if (e <= kPositionTolerance) {
-                          w = std::max(w, e);
-                          continue;
-                        }
-                        blocks_[b].quantum = 0;
-                        std::fill_n(offsets_.data() + lo, count, Offset{});
-                        exactBlocks.local().emplace_back(b, std::vector<Vec3d>(p.data(), p.data() + count));
-                      }
-                    });
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, blocks, 256),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        double& w = worst.local();
+        for (std::size_t b = r.begin(); b != r.end(); ++b) {
+          const std::size_t lo = b * kBlockPoints;
+          const std::size_t count = std::min(n, lo + kBlockPoints) - lo;
+          std::array<Vec3d, kBlockPoints> p;
+          Box3d blockBox;
+          for (std::size_t j = 0; j < count; ++j) {
+            p[j] = getPosition(lo + j);
+            blockBox.expand(p[j]);
+          }
+          const double e =
+              frameBlock(std::span(p.data(), count), std::span(radii_.data() + lo, count), blockBox,
+                         blocks_[b], offsets_.data() + lo);
+          if (e <= kPositionTolerance) {
+            w = std::max(w, e);
+            continue;
+          }
+          blocks_[b].quantum = 0;
+          std::fill_n(offsets_.data() + lo, count, Offset{});
+          exactBlocks.local().emplace_back(b, std::vector<Vec3d>(p.data(), p.data() + count));
+        }
+      });
   std::vector<Position>().swap(wide);
   positionError_ = worst.combine([](double x, double y) { return std::max(x, y); });
   std::vector<ExactBlock> exact;
@@ -526,8 +531,8 @@ std::size_t PointSet::blockPositions(std::size_t b, double* x, double* y, double
 #ifdef __SSE2__
   if (count == kBlockPoints) {
     static_assert(sizeof(Offset) == 12 && kBlockPoints % 4 == 0);
-    const __m128d q = _mm_set1_pd(quantum), origin[3] = {_mm_set1_pd(ox), _mm_set1_pd(oy),
-                                                         _mm_set1_pd(oz)};
+    const __m128d q = _mm_set1_pd(quantum),
+                  origin[3] = {_mm_set1_pd(ox), _mm_set1_pd(oy), _mm_set1_pd(oz)};
     double* out[3] = {x, y, z};
     const auto store = [&](int axis, std::size_t at, __m128i pair) {
       _mm_storeu_pd(out[axis] + at, _mm_add_pd(origin[axis], _mm_mul_pd(_mm_cvtepi32_pd(pair), q)));
@@ -556,9 +561,9 @@ std::size_t PointSet::blockPositions(std::size_t b, double* x, double* y, double
 
 std::size_t PointSet::memoryBytes() const {
   return blocks_.capacity() * sizeof(Block) + offsets_.capacity() * sizeof(Offset) +
-         exact_.capacity() * sizeof(Vec3d) +
-         radii_.capacity() * sizeof(float) + values_.capacity() * sizeof(float) +
-         colors_.capacity() * sizeof(Rgb) + inputIndex_.capacity() * sizeof(std::uint32_t);
+         exact_.capacity() * sizeof(Vec3d) + radii_.capacity() * sizeof(float) +
+         values_.capacity() * sizeof(float) + colors_.capacity() * sizeof(Rgb) +
+         inputIndex_.capacity() * sizeof(std::uint32_t);
 }
 
 }  // namespace pbvo

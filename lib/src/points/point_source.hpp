@@ -37,6 +37,9 @@ class PointSource {
   virtual void forEachChunk(const std::function<void(const PointChunk&)>& consume) const = 0;
 };
 
+/// Points per chunk of the library's sources: 2^16 points' buffers (a few MB) stay per thread.
+inline constexpr std::size_t kChunkPoints = std::size_t{1} << 16;
+
 /// Runs work(c) for c in [0, chunks) in parallel and rethrows the earliest chunk's error.
 template <class Work>
 void forEachChunkInOrder(std::size_t chunks, const Work& work) {
