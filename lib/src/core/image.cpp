@@ -80,8 +80,10 @@ void writeImage(const std::string& path, const Image& image, const Rgbd& backgro
   const std::string ext = extensionOf(path);
   if (ext != ".exr" && ext != ".png" && ext != ".tif" && ext != ".tiff")
     throw Error(FileLoc{path}, "unknown image format '" + ext + "' (expected .png, .exr or .tif)");
-  const auto& [write, whyNot] = loadedCodec();
-  if (write == nullptr) throw Error(FileLoc{path}, whyNot);
+  // A named pair, not a structured binding: C++17 lambdas cannot capture bindings (clang).
+  const auto& codec = loadedCodec();
+  if (codec.first == nullptr) throw Error(FileLoc{path}, codec.second);
+  const auto write = codec.first;
   using Type = detail::EncodedImage::Type;
   detail::EncodedImage encoded{image.width, image.height, 4, Type::Float, nullptr, {}, -1, -1};
   std::vector<float> floats;
