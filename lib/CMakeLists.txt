@@ -22,6 +22,7 @@ add_library(pbvo SHARED
   src/index/octree.cpp
   src/index/particle_atlas.cpp
   src/index/point_index_grid.cpp
+  src/index/ray_grid.cpp
   src/index/vdb_grid.cpp
   src/points/blend.cpp
   src/points/kernel.cpp

@@ -214,6 +214,38 @@ TEST(Render, BitIdenticalAcrossThreadsTilesAndSkipping) {
   }
 }
 
+// Ray sweeps against one index query per sample, on every scene of scenes/ in every mode: the
+// same image bit for bit (the sweeps find exactly the influences an index finds, Scene::
+// evaluateOnRay), with the sweeps answering at least 90% of the point queries (all but the
+// central differences of iso shading) and testing fewer candidates.
+TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
+  int swept = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(PBVO_SOURCE_DIR) / "scenes")) {
+    if (entry.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(entry.path().filename().string());
+    const auto scene = pbvo::Scene::load(entry.path().string());
+    for (const std::string& name : pbvo::renderModeNames()) {
+      SCOPED_TRACE(name);
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+      pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+      s.camera.width = s.camera.height = 40;
+      s.render.mode = *pbvo::parseRenderMode(name);
+      pbvo::RenderStats on, off;
+      const pbvo::Image a = pbvo::render(*scene, s, &on);
+      s.sweep = false;
+      const pbvo::Image b = pbvo::render(*scene, s, &off);
+      EXPECT_TRUE(identical(a, b)) << "the ray sweeps changed the image";
+      EXPECT_EQ(off.counters.sweptQueries, 0u);
+      EXPECT_EQ(on.counters.pointQueries, off.counters.pointQueries);
+      EXPECT_EQ(on.counters.influences, off.counters.influences);
+      EXPECT_LE(on.counters.candidates, off.counters.candidates);
+      EXPECT_GT(on.counters.sweptQueries, on.counters.pointQueries * 9 / 10);
+      swept += on.counters.sweptQueries > 0;
+    }
+  }
+  EXPECT_GE(swept, 20) << "renders with point objects";
+}
+
 // Only the cells of the occupancy grid that balls reach are sampled: a point-only scene skips most.
 TEST(Render, EmptySegmentsOfPointObjectsAreSkippedExactly) {
   const auto dir = pbvo::test::scratchDir("render-points");

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <regex>
 #include <string>
 
@@ -474,6 +475,87 @@ TEST(Scene, NestingLimitIsExactAndConfigurable) {
   EXPECT_THROW(load(above, 12), pbvo::Error);
   EXPECT_THROW(load(chain, 0), pbvo::Error);
   EXPECT_THROW(load(chain, pbvo::kMaxNestingLimit + 1), pbvo::Error);
+}
+
+// Ray sweeps (Scene::beginRay, evaluateOnRay) against Scene::evaluate at the same positions,
+// field for field and bit for bit: random balls with radii spread by 4, one object as it is and
+// again shifted by about a radius (two instances of one terminal, overlapping), one through a
+// rotation, a scaling and a bbox (so the sweep runs in a different frame), samples
+// advancing by random steps from 1e-12 to several cells of the ray grid, repeated, and stepping
+// back within the last step. A sample further back, and rays far from the origin (beyond the sweeps' bound on
+// coordinates / r_min, ray_grid.hpp), fall back to index queries with the same values.
+TEST(Scene, RaySweepsGiveExactlyTheValuesOfIndexQueries) {
+  const auto dir = pbvo::test::scratchDir("scene-ray-sweeps");
+  const auto writeCloud = [&](const std::string& name, double offset, double scale) {
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> unit(0, 1);
+    std::vector<Vec3d> p;
+    std::vector<double> r, v;
+    for (int i = 0; i < 4000; ++i) {
+      p.push_back(Vec3d{offset, offset, offset} + Vec3d{unit(rng), unit(rng), unit(rng)} * scale);
+      r.push_back(scale * (0.02 + 0.06 * unit(rng)));
+      v.push_back(unit(rng));
+    }
+    std::vector<pbvo::Rgb> c(p.size(), pbvo::Rgb{0.8f, 0.4f, 0.2f});
+    pbvo::writePointSetPly((dir / name).string(), pbvo::PointSet(p, r, v, c));
+  };
+  writeCloud("near.ply", 0, 1);
+  writeCloud("far.ply", 1e9, 1);
+  const auto scene = pbvo::Scene::load(writeScene(dir, "sweeps.yaml", R"(
+objects:
+  a: {type: points, file: near.ply, kernel: wyvill, color: per-point, index: kdtree}
+  b0: {type: points, file: near.ply, kernel: {name: chen, alpha1: 1.2, alpha2: 3},
+       bbox: [[0, 0, 0], [0.5, 2, 1]], opacity: [[0, 0], [0.5, 0.4], [1, 0.9]]}
+  b: {type: cvg, term: b0, transform: {rotate: {axis: [1, 2, 3], degrees: 40}, translate: [0.2, 0, 0.1]}}
+  a2: {type: cvg, term: a, transform: {translate: [0.05, 0, 0]}}
+  far: {type: points, file: far.ply}
+scene: union(a, a2, b, far)
+)"));
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(0, 1);
+  auto swept = scene->makeContext(), queried = scene->makeContext();
+  const unsigned flags = pbvo::kEvalColor | pbvo::kEvalGradient;
+  int compared = 0, nonZero = 0, mismatches = 0;
+  const auto compare = [&](double t, const Vec3d& o, const Vec3d& d) {
+    const pbvo::VolumeSample s = scene->evaluateOnRay(t, flags, *swept);
+    const pbvo::VolumeSample e = scene->evaluate(o + d * t, flags, *queried);
+    ++compared;
+    nonZero += e.opacity > 0;
+    mismatches += !(s.opacity == e.opacity && s.color == e.color && s.gradient == e.gradient);
+  };
+  for (int ray = 0; ray < 300; ++ray) {
+    const bool far = ray % 10 == 9;
+    const Vec3d base = far ? Vec3d{1e9, 1e9, 1e9} : Vec3d{0, 0, 0};
+    const Vec3d from = base + Vec3d{unit(rng), unit(rng), unit(rng)} * 3 - Vec3d{1, 1, 1};
+    const Vec3d to = base + Vec3d{unit(rng), unit(rng), unit(rng)};
+    const Vec3d d = (to - from) * (0.5 + unit(rng));  // not unit length
+    scene->beginRay(from, d, 0, 4, *swept);
+    double previous = 0, t = 0;
+    while (t < 4) {
+      // Every third ray takes long steps (several cells of the ray grid at a time).
+      const double step =
+          ray % 3 == 0 ? 0.05 + 0.45 * unit(rng) : std::pow(10.0, -12 + 11.5 * unit(rng));
+      const double back = previous + (t - previous) * unit(rng);  // within the last step
+      previous = t;
+      t += step;
+      compare(t, from, d);
+      if (unit(rng) < 0.2) compare(t, from, d);
+      if (ray % 3 == 0 || unit(rng) < 0.2) compare(std::max(previous, back), from, d);
+    }
+    compare(previous * 0.5, from, d);  // further back: answered by the indexes
+    compare(5, from, d);               // beyond the ray's range: the same
+  }
+  EXPECT_EQ(mismatches, 0) << "of " << compared << " samples";
+  EXPECT_GT(nonZero, compared / 20);
+  const pbvo::SceneCounters c = swept->counters();
+  EXPECT_GT(c.sweptQueries, c.pointQueries / 2) << "the sweeps answered too few samples";
+  EXPECT_LT(c.sweptQueries, c.pointQueries) << "the fallbacks never ran";
+  EXPECT_GT(c.chords, 0u);
+  // Without a begun ray evaluateOnRay is evaluate at the last ray's point, by index queries.
+  auto fresh = scene->makeContext();
+  EXPECT_EQ(scene->evaluateOnRay(0.5, flags, *fresh).opacity,
+            scene->evaluate({0, 0, 0}, flags, *queried).opacity);
+  EXPECT_EQ(fresh->counters().sweptQueries, 0u);
 }
 
 }  // namespace

@@ -80,7 +80,9 @@ nlohmann::json sceneWork(const SceneCounters& c) {
           {"color_evaluations", c.colorEvaluations},
           {"point_queries", c.pointQueries},
           {"candidates_tested", c.candidates},
-          {"kernel_evaluations", c.influences}};
+          {"kernel_evaluations", c.influences},
+          {"swept_point_queries", c.sweptQueries},
+          {"ray_chords", c.chords}};
 }
 
 void writeStats(const std::string& path, const char* tool, nlohmann::json sections) {

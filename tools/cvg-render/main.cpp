@@ -23,7 +23,7 @@ struct Options {
   std::optional<double> step, referenceStep, iso, earlyTermination, refineThreshold;
   std::optional<int> refineFactor;
   int threads = 0;
-  bool noSkip = false, quiet = false;
+  bool noSkip = false, noSweep = false, quiet = false;
   pbvo::SceneOptions load;
 };
 
@@ -55,6 +55,7 @@ int run(const Options& o) {
   if (!s.camera.given && !o.quiet)
     std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
   s.skip = !o.noSkip;
+  s.sweep = !o.noSweep;
   const bool bar = !o.quiet && ::isatty(STDERR_FILENO);
   int lastPercent = -1;
   if (bar)
@@ -85,6 +86,7 @@ int run(const Options& o) {
     const pbvo::SceneStats& ss = scene->stats();
     nlohmann::json timings = pbvo::tools::sceneTimings(ss);
     timings["render_seconds"] = rs.seconds;
+    timings["ray_setup_seconds"] = rs.raySetupSeconds;
     timings["write_seconds"] = writeSeconds;
     nlohmann::json work = pbvo::tools::sceneWork(rs.counters);
     work.update({{"rays", rs.rays},
@@ -109,6 +111,7 @@ int run(const Options& o) {
                                                       : nlohmann::json(nullptr)},
         {"refine_factor", s.render.refineFactor},
         {"skip", s.skip},
+        {"sweep", s.sweep},
         {"tiles", rs.tiles},
         {"tile_size", s.render.tileSize}};
     pbvo::tools::writeStats(o.stats, "cvg-render",
@@ -172,6 +175,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-skip", o.noSkip,
                "Evaluate every sample (no Embree box or empty-segment skipping)");
+  app.add_flag("--no-sweep", o.noSweep,
+               "Answer every sample of a point object by an index query (the reference path; "
+               "the image is the same bit for bit)");
   app.add_flag("--quiet", o.quiet, "No progress bar, warnings or summary");
   return pbvo::tools::toolMain("cvg-render", app, argc, argv, [&] { return run(o); });
 }

@@ -87,6 +87,10 @@ struct RenderSettings {
   CameraSpec camera;
   RenderSpec render;
   bool skip = true;  ///< Embree box intervals and empty octree segments (see the file comment)
+  /// Point objects answer the lattice samples of a ray from the balls gathered along it once
+  /// (Scene::beginRay); false: one index query per sample, the reference path. The image is the
+  /// same bit for bit.
+  bool sweep = true;
   /// Called with the fraction of tiles done, from worker threads (one call at a time).
   std::function<void(double)> progress;
   /// Refuse a render whose rays would take more lattice samples than this (a step far below
@@ -110,6 +114,7 @@ struct RenderStats {
   std::uint64_t refinedSegments = 0;    ///< DVR segments integrated as sub-segments
   std::uint64_t refinementSamples = 0;  ///< evaluations at sub-segment midpoints
   std::uint64_t intervals = 0;          ///< active intervals after merging
+  double raySetupSeconds = 0;           ///< building the ray grids of the sweeps (first render)
   SceneCounters counters;
 };
 

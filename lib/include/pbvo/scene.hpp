@@ -135,6 +135,8 @@ struct SceneCounters {
   std::uint64_t terminalEvaluations = 0;  ///< field evaluations of terminal objects
   std::uint64_t colorEvaluations = 0;     ///< of which also evaluated colour
   std::uint64_t pointQueries = 0, candidates = 0, influences = 0;
+  std::uint64_t sweptQueries = 0;  ///< of the point queries, those a ray sweep answered
+  std::uint64_t chords = 0;        ///< balls whose chord along a ray a sweep computed
   SceneCounters& operator+=(const SceneCounters& o);
 };
 
@@ -181,6 +183,21 @@ class Scene {
 
   VolumeSample evaluate(const Vec3d& world, unsigned flags, SceneContext& ctx) const;
   std::unique_ptr<SceneContext> makeContext() const;
+
+  /// @brief Starts the ray o + t d, t in [tmin, tmax], for evaluateOnRay: each point object that
+  /// one path from the root reaches gathers the balls the ray passes as its samples advance, once
+  /// per ray, instead of one index query per sample (the renderer's ray-coherent path). Builds
+  /// the point objects' ray grids on first use (see prepareRays).
+  void beginRay(const Vec3d& origin, const Vec3d& direction, double tmin, double tmax,
+                SceneContext& ctx) const;
+  /// @brief evaluate(o + t d) for the ray of ctx's last beginRay, bit for bit: the sweeps find
+  /// exactly the influences an index query finds. They serve samples that advance along the ray,
+  /// each at least as far as the one before the last (a bisection within the last step
+  /// qualifies); the others (and everything when no ray was begun) query the indexes.
+  VolumeSample evaluateOnRay(double t, unsigned flags, SceneContext& ctx) const;
+  /// @brief Builds the ray grids of the point objects that rays sweep (once, in parallel);
+  /// returns the seconds it took (0 once built).
+  double prepareRays() const;
 
   /// World bounding box of the root (empty if nothing can be visible).
   Box3d bounds() const;

@@ -27,13 +27,19 @@ PointField::PointField(std::shared_ptr<const InfluenceIndex> index, Kernel kerne
 PointField::Sample PointField::sample(const Vec3d& q, QueryContext& ctx, bool gradient,
                                       bool color) const {
   index_->query(q, ctx);
+  return sampleInfluences(q, ctx.result, gradient, color);
+}
+
+PointField::Sample PointField::sampleInfluences(const Vec3d& q,
+                                                std::span<const Influence> influences,
+                                                bool gradient, bool color) const {
   const PointSet& ps = index_->points();
   const bool c = color && ps.hasColors();
   BlendSums sums;
   BlendGradients grads;
   Rgbd colorSum;
   kernel_.visit([&](const auto& k) {
-    for (const Influence& inf : ctx.result) {
+    for (const Influence& inf : influences) {
       const std::uint32_t i = inf.index;
       const double v = ps.value(i);
       if (!gradient) {

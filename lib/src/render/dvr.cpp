@@ -15,7 +15,7 @@ namespace {
 class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
  public:
   explicit DvrIntegrator(const IntegratorSetup& setup)
-      : scene_(setup.scene),
+      : LatticeIntegrator(setup),
         render_(setup.render),
         refStep_(setup.referenceStep),
         refine_(setup.render.refineThreshold.has_value()),
@@ -41,7 +41,7 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
     using RayIntegralBase::RayIntegralBase;
 
     bool take(std::uint64_t k, double t) {
-      const VolumeSample v = evaluate(t);
+      const VolumeSample v = integrator_.sampleOnRay(ray_, t, integrator_.flags_, thread_);
       if (!integrator_.refine_) return compositeSample(v, lattice_.segmentLength(k));
       // With refinement a sample's segment waits for its successor's O.
       PendingSample next{k, v, std::nullopt};
@@ -67,6 +67,7 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
       std::optional<double> previous;  ///< O of sample k - 1 (none for k = 0)
     };
 
+    // Off the lattice walk's order (refinement): by evaluate().
     VolumeSample evaluate(double t) const {
       return integrator_.scene_.evaluate(ray_.origin + ray_.direction * t, integrator_.flags_,
                                          *thread_.ctx);
@@ -124,7 +125,6 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
   };
 
  private:
-  const Scene& scene_;
   const RenderSpec& render_;
   double refStep_;
   bool refine_;

@@ -39,6 +39,7 @@ struct IntegratorSetup {
   const Scene& scene;
   const RenderSpec& render;
   double referenceStep;  ///< Δ_ref of the opacity correction
+  bool sweep;            ///< RenderSettings::sweep
 };
 
 /// @brief A render mode's integrator, shared by the worker threads.
@@ -96,6 +97,9 @@ class RayIntegralBase {
 template <class Derived>
 class LatticeIntegrator : public Integrator {
  public:
+  explicit LatticeIntegrator(const IntegratorSetup& setup)
+      : scene_(setup.scene), sweep_(setup.sweep) {}
+
   RayResult trace(const Ray& ray, const SampleLattice& lattice, ThreadState& thread) const final {
     using Integral = typename Derived::RayIntegral;
     static_assert(RayIntegration<Integral>);
@@ -103,6 +107,7 @@ class LatticeIntegrator : public Integrator {
     const std::optional<RayLattice> l = lattice.start(ray, thread.intervals);
     if (!l) return {};
     thread.counters.intervals += thread.intervals.size();
+    if (sweep_) scene_.beginRay(ray.origin, ray.direction, l->tin, l->tout, *thread.ctx);
     Integral integral(static_cast<const Derived&>(*this), ray, *l, thread);
     LatticeWalk walk = walkActiveSamples(
         *l, thread.intervals, [&](std::uint64_t k, double t) { return integral.take(k, t); });
@@ -111,6 +116,18 @@ class LatticeIntegrator : public Integrator {
     thread.counters.skipped += walk.skipped(l->total);
     return integral.result();
   }
+
+  /// The scene at ray(t), a sample of the lattice walk or a point within its last step (see
+  /// Scene::evaluateOnRay): through the ray's sweeps when the render sweeps, otherwise by
+  /// evaluate(); the same value either way.
+  VolumeSample sampleOnRay(const Ray& ray, double t, unsigned flags, ThreadState& thread) const {
+    return sweep_ ? scene_.evaluateOnRay(t, flags, *thread.ctx)
+                  : scene_.evaluate(ray.origin + ray.direction * t, flags, *thread.ctx);
+  }
+
+ protected:
+  const Scene& scene_;
+  bool sweep_;
 };
 
 }  // namespace pbvo

@@ -12,7 +12,7 @@ namespace {
 class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
  public:
   explicit IsoIntegrator(const IntegratorSetup& setup)
-      : scene_(setup.scene), render_(setup.render) {}
+      : LatticeIntegrator(setup), render_(setup.render) {}
 
   bool producesDepth() const override { return true; }
   // Bisection and shading cost a number of evaluations per ray, not per segment.
@@ -23,7 +23,9 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
     using RayIntegralBase::RayIntegralBase;
 
     bool take(std::uint64_t k, double t) {
-      if (!(opacityAt(ray_.origin + ray_.direction * t) >= integrator_.render_.iso)) return false;
+      if (!(integrator_.sampleOnRay(ray_, t, kEvalOpacity, thread_).opacity >=
+            integrator_.render_.iso))
+        return false;
       shadeHit(k == 0 ? lattice_.tin : t - lattice_.step, t, k == 0);
       return true;
     }
@@ -34,10 +36,10 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
     double opacityAt(const Vec3d& p) {
       return integrator_.scene_.evaluate(p, kEvalOpacity, *thread_.ctx).opacity;
     }
-    // O at ray parameter t, counted as a refinement evaluation.
+    // O at ray parameter t within the last lattice step, counted as a refinement evaluation.
     double opacityAlongRay(double t) {
       ++thread_.counters.refinements;
-      return opacityAt(ray_.origin + ray_.direction * t);
+      return integrator_.sampleOnRay(ray_, t, kEvalOpacity, thread_).opacity;
     }
 
     // lo: O < τ (unless firstSample, where lo is the box entry and is tested), hi: O >= τ.
@@ -54,8 +56,7 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
       }
       const Vec3d p = ray_.origin + ray_.direction * hi;
       ++thread_.counters.refinements;
-      const VolumeSample s =
-          integrator_.scene_.evaluate(p, kEvalColor | kEvalGradient, *thread_.ctx);
+      const VolumeSample s = integrator_.sampleOnRay(ray_, hi, kEvalColor | kEvalGradient, thread_);
       Vec3d n = s.gradient * -1.0;
       if (!(length(n) > 0)) {  // a kink or plateau: central differences
         const double h = 0.5 * step;
@@ -78,7 +79,6 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
   };
 
  private:
-  const Scene& scene_;
   const RenderSpec& render_;
 };
 

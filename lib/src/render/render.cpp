@@ -65,13 +65,15 @@ Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
   const double refStep = s.render.referenceStep.value_or(step);
   if (!(std::isfinite(refStep) && refStep > 0))
     throw Error("render: reference_step must be finite and > 0");
-  const std::unique_ptr<Integrator> integrator = makeIntegrator({scene, s.render, refStep});
+  const std::unique_ptr<Integrator> integrator =
+      makeIntegrator({scene, s.render, refStep, s.sweep});
   checkSampleLimit(scene.bounds(), step, integrator->segmentCost(), s.maxSamplesPerRay);
 
   const std::vector<TerminalInstance> instances = scene.terminalInstances();
   std::unique_ptr<BoxTraversal> boxes;
   if (s.skip && !instances.empty()) boxes = std::make_unique<BoxTraversal>(instances);
   const SampleLattice lattice(scene.bounds(), step, boxes.get());
+  const double raySetupSeconds = s.sweep ? scene.prepareRays() : 0.0;
 
   const bool withDepth = integrator->producesDepth();
   Image image(cam.width, cam.height, withDepth);
@@ -132,6 +134,7 @@ Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
     stats->stepFromScene = s.render.step.has_value();
     stats->tiles = tiles;
     stats->threads = tbb::this_task_arena::max_concurrency();
+    stats->raySetupSeconds = raySetupSeconds;
     for (const ThreadState& ts : states) {
       addCounters(ts.counters, *stats);
       stats->counters += ts.ctx->counters();

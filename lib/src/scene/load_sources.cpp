@@ -155,7 +155,11 @@ class SourceLoader {
       st_.indexes.push_back({o.resolvedFile, {}, index.item->stats(), autoQueries});
     }
     st_.indexes[index.stat].objects.push_back(o.id);
-    if (!p.raster) return makePointSource(index.item, p.kernel, p.blend, occupancy);
+    if (!p.raster) {
+      auto& rayGrid = rayGrids_[key];
+      if (!rayGrid) rayGrid = std::make_shared<const detail::LazyRayGrid>(ps.item);
+      return makePointSource(index.item, p.kernel, p.blend, occupancy, rayGrid);
+    }
     const auto t = Clock::now();
     const PointField field(index.item, p.kernel, p.blend);
     const auto raster = rasterize(field, *p.raster, options_.maxVoxels);
@@ -192,6 +196,7 @@ class SourceLoader {
   SceneStats& st_;
   std::map<PointSetKey, Cached<PointSet>> pointSets_;
   std::map<PointSetKey, std::shared_ptr<const OccupancyGrid>> occupancy_;
+  std::map<PointSetKey, std::shared_ptr<const detail::LazyRayGrid>> rayGrids_;
   std::map<IndexKey, Cached<InfluenceIndex>> indexes_;
   std::map<VolumeKey, Cached<VolumeData>> volumes_;
   double indexSeconds_ = 0;

@@ -1,6 +1,8 @@
 // Scene evaluation: the CVG operators over the node DAG, terminal objects and their sources.
 #include <algorithm>
+#include <chrono>
 #include <functional>
+#include <map>
 
 #include "scene/occupancy.hpp"
 #include "pbvo/error.hpp"
@@ -17,6 +19,8 @@ SceneCounters& SceneCounters::operator+=(const SceneCounters& o) {
   pointQueries += o.pointQueries;
   candidates += o.candidates;
   influences += o.influences;
+  sweptQueries += o.sweptQueries;
+  chords += o.chords;
   return *this;
 }
 
@@ -24,31 +28,46 @@ namespace {
 
 struct PointScratch final : SourceScratch {
   QueryContext query;
-  std::uint64_t influences = 0;
+  std::vector<Influence> swept;  ///< a sweep's influences
+  std::uint64_t influences = 0, sweptQueries = 0;
 };
 
 class PointSource final : public Source {
  public:
   PointSource(std::shared_ptr<const InfluenceIndex> index, const Kernel& kernel, const Blend& blend,
-              std::shared_ptr<const OccupancyGrid> occupancy)
-      : field_(std::move(index), kernel, blend), occupancy_(std::move(occupancy)) {}
+              std::shared_ptr<const OccupancyGrid> occupancy,
+              std::shared_ptr<const detail::LazyRayGrid> rayGrid)
+      : field_(std::move(index), kernel, blend),
+        occupancy_(std::move(occupancy)),
+        rayGrid_(std::move(rayGrid)) {}
   const Box3d& dataBox() const override { return field_.index().points().domain(); }
   Box3d defaultWorldBox() const override { return dataBox(); }
   double smallestFeature() const override { return field_.index().points().minRadius(); }
   std::unique_ptr<SourceScratch> makeScratch() const override {
     return std::make_unique<PointScratch>();
   }
-  Value evaluate(const Vec3d& d, bool gradient, bool color, SourceScratch* scratch) const override {
+  Value evaluate(const Vec3d& d, bool gradient, bool color, SourceScratch* scratch,
+                 const RaySample* ray) const override {
     auto& ps = *static_cast<PointScratch*>(scratch);
+    if (ray && ray->sweep->gather(ray->t, d, ps.swept, ps.query.candidates)) {
+      ++ps.query.queries;
+      ++ps.sweptQueries;
+      ps.influences += ps.swept.size();
+      const PointField::Sample s = field_.sampleInfluences(d, ps.swept, gradient, color);
+      return {s.value, s.gradient, s.color};
+    }
     const PointField::Sample s = field_.sample(d, ps.query, gradient, color);
     ps.influences += ps.query.result.size();
     return {s.value, s.gradient, s.color};
   }
   const OccupancyGrid* occupancy() const override { return occupancy_.get(); }
+  const detail::LazyRayGrid* rayGrid() const override { return rayGrid_.get(); }
+  const PointSet& points() const { return field_.index().points(); }
 
  private:
   PointField field_;
   std::shared_ptr<const OccupancyGrid> occupancy_;
+  std::shared_ptr<const detail::LazyRayGrid> rayGrid_;
 };
 
 struct VolumeScratch final : SourceScratch {
@@ -70,7 +89,8 @@ class VolumeSource final : public Source {
   std::unique_ptr<SourceScratch> makeScratch() const override {
     return std::make_unique<VolumeScratch>(*volume_);
   }
-  Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch* scratch) const override {
+  Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch* scratch,
+                 const RaySample*) const override {
     VolumeSampler& s = static_cast<VolumeScratch*>(scratch)->sampler;
     if (!gradient) return {s.sample(d), {}, {}};
     const ValueGradient vg = s.sampleGradient(d);
@@ -94,7 +114,8 @@ class RasterSource final : public Source {
   std::unique_ptr<SourceScratch> makeScratch() const override {
     return std::make_unique<VolumeScratch>(*volume_);
   }
-  Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch* scratch) const override {
+  Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch* scratch,
+                 const RaySample*) const override {
     VolumeSampler& s = static_cast<VolumeScratch*>(scratch)->sampler;
     const Vec3d index = (d - origin_) * (1.0 / voxel_);
     if (!gradient) return {s.sample(index), {}, {}};
@@ -115,7 +136,8 @@ class ProceduralSource final : public Source {
   const Box3d& dataBox() const override { return unit_; }
   Box3d defaultWorldBox() const override { return unit_; }
   double smallestFeature() const override { return 1.0 / 256.0; }
-  Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch*) const override {
+  Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch*,
+                 const RaySample*) const override {
     if (!gradient) return {field_.value(d), {}, {}};
     const ValueGradient vg = field_.valueGradient(d);
     return {vg.value, vg.gradient, {}};
@@ -133,8 +155,14 @@ VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags
   ++ctx.counters.terminalEvaluations;
   if (wantColor) ++ctx.counters.colorEvaluations;
   const Vec3d d = n.worldToData.apply(p);
-  const Source::Value f =
-      n.source->evaluate(d, wantGradient, perPoint, ctx.scratch[n.source->slot].get());
+  // The sweep of the instance this evaluation is in: the one whose ray passes through d at t.
+  RaySample ray{nullptr, ctx.rayT};
+  if (!std::isnan(ctx.rayT))
+    for (std::size_t i = n.sweepBegin; i < n.sweepBegin + n.sweepCount && !ray.sweep; ++i)
+      if (ctx.sweeps[i].passes(ctx.rayT, d)) ray.sweep = &ctx.sweeps[i];
+  const Source::Value f = n.source->evaluate(d, wantGradient, perPoint,
+                                             ctx.scratch[n.source->slot].get(),
+                                             ray.sweep ? &ray : nullptr);
   VolumeSample s;
   double dOdF;
   if (n.opacity) {
@@ -215,8 +243,10 @@ VolumeSample evaluateNode(const SceneNode& n, const Vec3d& parentP, unsigned fla
 
 std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> index,
                                         const Kernel& kernel, const Blend& blend,
-                                        std::shared_ptr<const OccupancyGrid> occupancy) {
-  return std::make_unique<PointSource>(std::move(index), kernel, blend, std::move(occupancy));
+                                        std::shared_ptr<const OccupancyGrid> occupancy,
+                                        std::shared_ptr<const detail::LazyRayGrid> rayGrid) {
+  return std::make_unique<PointSource>(std::move(index), kernel, blend, std::move(occupancy),
+                                       std::move(rayGrid));
 }
 std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume) {
   return std::make_unique<VolumeSource>(std::move(volume));
@@ -239,11 +269,39 @@ SceneCounters SceneContext::counters() const {
     c.pointQueries += p.query.queries;
     c.candidates += p.query.candidates;
     c.influences += p.influences;
+    c.sweptQueries += p.sweptQueries;
   }
+  for (const detail::RaySweep& s : impl_->sweeps)
+    c.chords += s.chords();
   return c;
 }
 
-Scene::Scene(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Scene::Scene(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {
+  // Every instance of a point terminal gets a sweep (it follows the ray in that instance's
+  // frame), up to kMaxSweptInstances per scene; the instances beyond query their indexes.
+  constexpr std::size_t kMaxSweptInstances = 64;
+  std::map<SceneNode*, std::vector<Affine3>> instances;
+  std::size_t count = 0;
+  std::function<void(SceneNode&, const Affine3&)> walk = [&](SceneNode& n, const Affine3& toLocal) {
+    const Affine3 worldToLocal = n.transformed ? n.fromParent * toLocal : toLocal;
+    if (n.kind == SceneNode::Kind::Terminal) {
+      if (n.source->rayGrid() && count < kMaxSweptInstances) {
+        instances[&n].push_back(worldToLocal);
+        ++count;
+      }
+      return;
+    }
+    for (const SceneNode* c : n.children)
+      walk(const_cast<SceneNode&>(*c), worldToLocal);
+  };
+  if (impl_->root) walk(const_cast<SceneNode&>(*impl_->root), Affine3{});
+  for (const auto& [node, maps] : instances) {
+    node->sweepBegin = impl_->sweeps.size();
+    node->sweepCount = maps.size();
+    for (const Affine3& m : maps)
+      impl_->sweeps.push_back({node, m});
+  }
+}
 Scene::~Scene() = default;
 
 VolumeSample Scene::evaluate(const Vec3d& world, unsigned flags, SceneContext& ctx) const {
@@ -253,9 +311,41 @@ VolumeSample Scene::evaluate(const Vec3d& world, unsigned flags, SceneContext& c
   return evaluateNode(*impl_->root, world, flags, *ctx.impl_, present);
 }
 
+double Scene::prepareRays() const {
+  const auto start = std::chrono::steady_clock::now();
+  for (const SweptTerminal& s : impl_->sweeps)
+    s.node->source->rayGrid()->get();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void Scene::beginRay(const Vec3d& origin, const Vec3d& direction, double tmin, double tmax,
+                     SceneContext& ctx) const {
+  SceneContext::Impl& c = *ctx.impl_;
+  c.rayOrigin = origin;
+  c.rayDirection = direction;
+  for (std::size_t i = 0; i < impl_->sweeps.size(); ++i) {
+    const SweptTerminal& s = impl_->sweeps[i];
+    const BoxMap& toData = s.node->worldToData;
+    const Vec3d o = toData.apply(s.worldToLocal.apply(origin));
+    const Vec3d d = s.worldToLocal.applyLinear(direction), k = toData.scale();
+    const auto& source = static_cast<const PointSource&>(*s.node->source);
+    c.sweeps[i].begin(source.rayGrid()->get(), source.points(), o, {d.x * k.x, d.y * k.y, d.z * k.z},
+                      tmin, tmax);
+  }
+}
+
+VolumeSample Scene::evaluateOnRay(double t, unsigned flags, SceneContext& ctx) const {
+  SceneContext::Impl& c = *ctx.impl_;
+  c.rayT = t;
+  const VolumeSample s = evaluate(c.rayOrigin + c.rayDirection * t, flags, ctx);
+  c.rayT = NAN;
+  return s;
+}
+
 std::unique_ptr<SceneContext> Scene::makeContext() const {
   auto impl = std::make_unique<SceneContext::Impl>();
   impl->scratch.resize(impl_->sources.size());
+  impl->sweeps.resize(impl_->sweeps.size());
   for (const auto& s : impl_->sources) {
     impl->scratch[s->slot] = s->makeScratch();
     if (dynamic_cast<PointScratch*>(impl->scratch[s->slot].get()))

@@ -1,11 +1,13 @@
 // The internals of Scene: data sources, graph nodes and per-thread scratch. Private.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "index/ray_grid.hpp"
 #include "pbvo/coordinates.hpp"
 #include "pbvo/cvg.hpp"
 #include "pbvo/point_field.hpp"
@@ -23,6 +25,13 @@ struct SourceScratch {
   virtual ~SourceScratch() = default;
 };
 
+/// A sample on the ray a RaySweep follows: the terminal's sweep (this thread's) and the ray
+/// parameter t of the sample.
+struct RaySample {
+  detail::RaySweep* sweep;
+  double t;
+};
+
 /// The scalar field of a terminal object, in its data coordinates.
 class Source {
  public:
@@ -38,10 +47,14 @@ class Source {
   /// The smallest feature in data units (point radius, one voxel, a lattice cell).
   virtual double smallestFeature() const = 0;
   virtual std::unique_ptr<SourceScratch> makeScratch() const { return nullptr; }
-  virtual Value evaluate(const Vec3d& d, bool gradient, bool color,
-                         SourceScratch* scratch) const = 0;
+  /// `ray`: set when d is a sample on a swept ray (only point sources use it); the value is the
+  /// same either way.
+  virtual Value evaluate(const Vec3d& d, bool gradient, bool color, SourceScratch* scratch,
+                         const RaySample* ray) const = 0;
   /// Where a point source's balls lie (for skipping empty ray segments), else null.
   virtual const OccupancyGrid* occupancy() const { return nullptr; }
+  /// A point source's balls for ray sweeps, else null.
+  virtual const detail::LazyRayGrid* rayGrid() const { return nullptr; }
   std::size_t slot = 0;  ///< index of this source's scratch in a SceneContext
 };
 
@@ -70,12 +83,25 @@ struct SceneNode {
   BoxMap worldToData;  ///< own frame (world box) -> data coordinates
   std::optional<TransferFunction> opacity;
   ColorSpec color;
+  /// Point terminals: their instances' RaySweeps in a SceneContext are sweeps[sweepBegin, +
+  /// sweepCount) (Scene::Impl::sweeps has the instances in that order); none for other nodes.
+  std::size_t sweepBegin = 0, sweepCount = 0;
+};
+
+/// A point terminal instance that rays sweep: the node and the map from world to its own frame
+/// along one path from the root.
+struct SweptTerminal {
+  const SceneNode* node;
+  Affine3 worldToLocal;
 };
 
 struct SceneContext::Impl {
   std::vector<std::unique_ptr<SourceScratch>> scratch;
   std::vector<const SourceScratch*> pointScratch;  ///< of the point sources, for counters
   SceneCounters counters;
+  std::vector<detail::RaySweep> sweeps;  ///< per Scene::Impl::sweeps entry
+  Vec3d rayOrigin, rayDirection;         ///< of the last beginRay
+  double rayT = NAN;                     ///< t of the sample evaluateOnRay takes, else NaN
 };
 
 struct Scene::Impl {
@@ -87,13 +113,16 @@ struct Scene::Impl {
   RenderSpec render;
   SceneStats stats;
   double smallestFeature = 0;
+  std::vector<SweptTerminal> sweeps;  ///< set by the Scene constructor
 };
 
 // Sources (scene.cpp).
 /// `occupancy`: the grid of the index's point set (built once per point set by the loader).
+/// `rayGrid`: the point set's balls for ray sweeps (shared like the occupancy grid).
 std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> index,
                                         const Kernel& kernel, const Blend& blend,
-                                        std::shared_ptr<const OccupancyGrid> occupancy);
+                                        std::shared_ptr<const OccupancyGrid> occupancy,
+                                        std::shared_ptr<const detail::LazyRayGrid> rayGrid);
 std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume);
 std::unique_ptr<Source> makeProceduralSource(const ProceduralField& field);
 /// A point field pre-sampled on a grid (rasterize()): vertex (i, j, k) at origin + (i, j, k)·voxel.

@@ -1,0 +1,137 @@
+// "Which balls does this ray pass": the renderer's ray-coherent path to a point field (the design
+// of Knoll et al. 2014 and Open VKL's particle volume: gather the particles along a ray once,
+// then sweep its samples). A RayGrid buckets each ball into the cells of a uniform grid that its
+// bounding box overlaps; a RaySweep walks one ray's cells with a 3D DDA as its samples advance,
+// computes each ball's chord [t_e, t_x] once, and keeps the balls whose chord holds the current
+// sample. Every sample's influences are then decided by the shared predicate
+// distance2(q, p_i) < r_i² (math.hpp) and put in index order, so the field value is bit for bit
+// the one an index query gives. Private.
+//
+// The bound this rests on: a chord is computed for the radius r (1 + 2^-20), so it contains every
+// ray parameter t whose point o + t d lies within r (1 + 2^-21) of the centre, as long as the
+// chord's rounding, a few units of 2^-52 times the coordinates' magnitude |o| + |t d|, stays
+// below r 2^-22. RaySweep::begin checks that magnitude against 2^26 r_min (leaving a factor 16
+// for the constant) and otherwise declines the ray. A sample q is answered by a sweep only when
+// it lies within 2^-24 r_min of o + t d on every axis (RaySweep::passes; sqrt(3) 2^-24 < 2^-22),
+// so a ball holding q holds o + t d in its inflated radius. Declined rays and samples are
+// answered by index queries.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "pbvo/influence.hpp"
+#include "pbvo/point_set.hpp"
+
+namespace pbvo::detail {
+
+/// @brief Balls bucketed by the grid cells their padded bounding boxes overlap. Cells are about
+/// two mean radii wide and stored in bricks of 8³ cells, allocated only where balls are.
+class RayGrid {
+ public:
+  /// Builds in parallel (TBB). @throws Error if the lists would exceed 2^32 entries.
+  explicit RayGrid(const PointSet& points);
+
+  std::size_t bytes() const;
+  double buildSeconds() const { return buildSeconds_; }
+  /// Ball entries over all cells (each ball is in every cell its box overlaps).
+  std::size_t entries() const { return ids_.size(); }
+
+ private:
+  friend class RaySweep;
+  static constexpr int kBrickLog2 = 3, kBrick = 1 << kBrickLog2, kBrickCells = kBrick * kBrick * kBrick;
+
+  /// The balls listed in cell (i, j, k), as [begin, end) of ids_.
+  std::pair<const std::uint32_t*, const std::uint32_t*> cell(int i, int j, int k) const {
+    const std::size_t b =
+        (static_cast<std::size_t>(k >> kBrickLog2) * bricks_[1] + (j >> kBrickLog2)) * bricks_[0] +
+        (i >> kBrickLog2);
+    const std::uint32_t slot = brickSlot_[b];
+    if (slot == 0) return {nullptr, nullptr};
+    const std::uint32_t* starts = cellStart_.data() + (slot - 1) * (kBrickCells + 1);
+    const int c = (((k & (kBrick - 1)) << kBrickLog2) + (j & (kBrick - 1))) * kBrick + (i & (kBrick - 1));
+    const std::uint32_t* base = ids_.data() + brickStart_[slot - 1];
+    return {base + starts[c], base + starts[c + 1]};
+  }
+
+  Box3d box_;
+  double cell_ = 0, invCell_ = 0;
+  int cells_[3] = {1, 1, 1}, bricks_[3] = {1, 1, 1};
+  std::vector<std::uint32_t> brickSlot_;   ///< per brick: its slot + 1, 0 when empty
+  std::vector<std::uint64_t> brickStart_;  ///< per slot: its first entry in ids_
+  std::vector<std::uint32_t> cellStart_;   ///< per slot: kBrickCells + 1 offsets from brickStart_
+  std::vector<std::uint32_t> ids_;
+  double minRadius_ = 0;
+  double buildSeconds_ = 0;
+};
+
+/// @brief A RayGrid built on first use, shared by the objects of one point set.
+class LazyRayGrid {
+ public:
+  explicit LazyRayGrid(std::shared_ptr<const PointSet> points) : points_(std::move(points)) {}
+  /// Builds the grid the first time (thread-safe).
+  const RayGrid& get() const;
+
+ private:
+  std::shared_ptr<const PointSet> points_;
+  mutable std::once_flag once_;
+  mutable std::unique_ptr<RayGrid> grid_;
+};
+
+/// @brief One ray's sweep through a RayGrid (per thread, per point terminal; reused from ray to
+/// ray). See the file comment.
+class RaySweep {
+ public:
+  /// Starts the ray o + t d (data coordinates) over [tmin, tmax]; it stays inactive (gather
+  /// returns false) when the ray misses the grid or the coordinates are too large for the bound.
+  void begin(const RayGrid& grid, const PointSet& points, const Vec3d& o, const Vec3d& d,
+             double tmin, double tmax);
+  /// Whether q lies on the ray at t: within 2^-24 r_min of o + t d on every axis (that keeps
+  /// it inside the margin of the chords, see the file comment). false when inactive.
+  bool passes(double t, const Vec3d& q) const {
+    if (!active_) return false;
+    const Vec3d p = o_ + d_ * t;
+    return std::fabs(p.x - q.x) <= tolerance_ && std::fabs(p.y - q.y) <= tolerance_ &&
+           std::fabs(p.z - q.z) <= tolerance_;
+  }
+
+  /// Replaces `out` with the influences of q, the ray's sample at t, in ascending index order,
+  /// and adds the balls tested to `candidates`. The samples advance: t at least the t of the
+  /// last call but one (so a sample may go back within the last step, as a bisection or the
+  /// shading of its result does). false (out untouched) when the sweep cannot answer: inactive,
+  /// t further back, or outside the ray's range within the grid.
+  bool gather(double t, const Vec3d& q, std::vector<Influence>& out, std::uint64_t& candidates);
+
+  /// Balls whose chords this sweep computed, over all rays.
+  std::uint64_t chords() const { return chords_; }
+
+ private:
+  struct Ball {
+    double te, tx;  ///< chord of the inflated ball
+    Vec3d p;        ///< stored position (PointSet::position)
+    double r;
+    std::uint32_t id;
+  };
+  void visitCell(double needed);
+
+  const RayGrid* grid_ = nullptr;
+  const PointSet* points_ = nullptr;
+  bool active_ = false, cellsLeft_ = false;
+  Vec3d o_, d_, invD_;
+  double dd_ = 0;               ///< |d|²
+  double tolerance_ = 0;        ///< of passes()
+  double t0_ = 0, t1_ = 0;      ///< the ray's range inside the grid
+  double frontier_ = 0;         ///< where the next cell's range starts
+  double lastT_ = 0;             ///< t of the last forward gather
+  double windowLo_ = 0;          ///< t of the one before: samples back to it are served
+  int ijk_[3] = {0, 0, 0}, step_[3] = {0, 0, 0};
+  std::vector<Ball> pending_;  ///< min-heap on te: chords not yet reached
+  std::vector<Ball> live_;     ///< chords reached and not yet left, in index order
+  std::vector<Ball> retired_;  ///< chords left in the last step (ending at windowLo_ or later)
+  std::uint64_t chords_ = 0;
+};
+
+}  // namespace pbvo::detail
