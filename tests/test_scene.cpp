@@ -482,8 +482,9 @@ TEST(Scene, NestingLimitIsExactAndConfigurable) {
 // again shifted by about a radius (two instances of one terminal, overlapping), one through a
 // rotation, a scaling and a bbox (so the sweep runs in a different frame), samples
 // advancing by random steps from 1e-12 to several cells of the ray grid, repeated, and stepping
-// back within the last step. A sample further back, and rays far from the origin (beyond the sweeps' bound on
-// coordinates / r_min, ray_grid.hpp), fall back to index queries with the same values.
+// back within the last step. A sample further back, and rays far from the origin (beyond the
+// sweeps' bound on coordinates / r_min, ray_grid.hpp), fall back to index queries with the same
+// values.
 TEST(Scene, RaySweepsGiveExactlyTheValuesOfIndexQueries) {
   const auto dir = pbvo::test::scratchDir("scene-ray-sweeps");
   const auto writeCloud = [&](const std::string& name, double offset, double scale) {

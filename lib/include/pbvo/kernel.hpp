@@ -141,30 +141,25 @@ class ChenKernel {
   /// The base b(u) = 1 - 2u^(2α1)/(1 + u²), in [0, 1] for u in [0, 1].
   double base(double u) const {
     if (!(u > 0.0)) return 1.0;
-    const double v = 1.0 - u;
-    double numerator;  // 1 + u² - 2u^(2α1) as a sum of two non-negative terms
-    if (twoAlpha1_ != 0) {
-      double sum = 0.0;  // Σ_{j=0}^{k-2} u^j, so that 1 - u^(k-1) = (1 - u)·sum
-      for (int j = 0; j + 1 < twoAlpha1_; ++j)
-        sum = sum * u + 1.0;
-      numerator = v * (v + 2.0 * u * sum);
-    } else {
-      numerator = v * v - 2.0 * u * std::expm1((2.0 * alpha1_ - 1.0) * std::log(u));
-    }
-    return clamp01(numerator / (1.0 + u * u));
+    return baseFrom(u, twoAlpha1_ != 0 ? 0.0 : powerMinusOne(u));
   }
   double value(double u) const { return u < 1.0 ? powAlpha2(base(u)) : 0.0; }
   KernelSample sample(double u) const {
     if (!(u < 1.0)) return {};
-    const double b = base(u);
     if (alpha2_ == 0.0) return {1.0, 0.0};
+    // u^(2α1 - 1) - 1 once for both the base and, as 1 + it, the derivative's u^(2α1 - 1)
+    // instead of a std::pow besides (absolute error ~2^-53 where u^(2α1 - 1) is tiny, and there
+    // it is multiplied by 4(α1 + (α1 - 1)u²)/(1 + u²)² <= 4α1: negligible next to the
+    // derivative's own rounding).
+    const double em1 = twoAlpha1_ == 0 && u > 0.0 ? powerMinusOne(u) : 0.0;
+    const double b = u > 0.0 ? baseFrom(u, em1) : 1.0;
     double ue;  // u^(2α1 - 1), 1 when the exponent is 0 (also at u = 0)
     if (twoAlpha1_ == 1)
       ue = 1.0;
     else if (twoAlpha1_ != 0)
       ue = ipow(u, static_cast<std::uint64_t>(twoAlpha1_ - 1));
     else
-      ue = std::pow(u, 2.0 * alpha1_ - 1.0);
+      ue = u > 0.0 ? 1.0 + em1 : 0.0;
     const double s = u * u, d = 1.0 + s;
     const double dbdu = -4.0 * ue * (alpha1_ + (alpha1_ - 1.0) * s) / (d * d);
     const double bPowM1 = integerAlpha2_ ? ipow(b, alpha2Int_ - 1) : std::pow(b, alpha2_ - 1.0);
@@ -174,6 +169,22 @@ class ChenKernel {
  private:
   double powAlpha2(double b) const {
     return integerAlpha2_ ? ipow(b, alpha2Int_) : std::pow(b, alpha2_);
+  }
+  /// u^(2α1 - 1) - 1 = expm1((2α1 - 1) ln u), accurate near u = 1; u > 0.
+  double powerMinusOne(double u) const { return std::expm1((2.0 * alpha1_ - 1.0) * std::log(u)); }
+  /// b(u) for u > 0 from em1 = powerMinusOne(u) (unused when 2α1 is an integer).
+  double baseFrom(double u, double em1) const {
+    const double v = 1.0 - u;
+    double numerator;  // 1 + u² - 2u^(2α1) as a sum of two non-negative terms
+    if (twoAlpha1_ != 0) {
+      double sum = 0.0;  // Σ_{j=0}^{k-2} u^j, so that 1 - u^(k-1) = (1 - u)·sum
+      for (int j = 0; j + 1 < twoAlpha1_; ++j)
+        sum = sum * u + 1.0;
+      numerator = v * (v + 2.0 * u * sum);
+    } else {
+      numerator = v * v - 2.0 * u * em1;
+    }
+    return clamp01(numerator / (1.0 + u * u));
   }
 
   double alpha1_, alpha2_;

@@ -40,8 +40,10 @@ class PointField {
   Sample sample(const Vec3d& q, QueryContext& ctx, bool gradient, bool color) const;
   /// The same from q's influences found otherwise (in ascending index order, as a query reports
   /// them): sample() is index().query() followed by this, so equal influences give equal samples.
+  /// `positions`, when given, holds the influences' stored positions (PointSet::position), which
+  /// the gradient then need not decode again.
   Sample sampleInfluences(const Vec3d& q, std::span<const Influence> influences, bool gradient,
-                          bool color) const;
+                          bool color, std::span<const Vec3d> positions = {}) const;
 
   double value(const Vec3d& q, QueryContext& ctx) const {
     return sample(q, ctx, false, false).value;

@@ -21,9 +21,9 @@ namespace {
 constexpr double kChordInflation = 1 + 0x1p-20;
 /// Sweeps decline rays whose coordinates exceed this many minimum radii.
 constexpr double kMaxMagnitudeInRadii = 0x1p26;
-/// Cells are about this many mean radii wide: a ball overlaps about 8 cells, and a ray tests
-/// about (1 + 1/kCellRadii)² times the balls it meets per cell crossed.
-constexpr double kCellRadii = 2;
+/// Cells are 1/kReach of the largest ball wide, so a ball reaches kReach cells from its centre's:
+/// a ray meets the balls centred within (2 kReach + 1) cells of it, a tube about 2.5 r_max wide.
+constexpr int kReach = 1;
 /// At most 2^33 cells (2^24 bricks, a 64 MB brick table).
 constexpr double kMaxCells = 0x1p33;
 
@@ -47,25 +47,19 @@ RayGrid::RayGrid(const PointSet& ps) {
   const BuildTimer timer;
   const std::size_t n = ps.size();
   if (n == 0) return;
-  if (n > std::numeric_limits<std::uint32_t>::max())
-    throw Error("ray grid: more than 2^32 points");
+  if (n > std::numeric_limits<std::uint32_t>::max()) throw Error("ray grid: more than 2^32 points");
   minRadius_ = ps.minRadius();
-  const double rSum = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, n, 1 << 16), 0.0,
-      [&](const tbb::blocked_range<std::size_t>& r, double s) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i)
-          s += ps.radius(i);
-        return s;
-      },
-      std::plus<>());
   const Box3d& dom = ps.domain();
   const Vec3d e = dom.extent();
   const double maxExtent = std::max({e.x, e.y, e.z});
-  // The box is padded so that rounding never puts a ball's box outside it.
+  // The box is padded so that rounding never puts a centre outside it.
   const double pad = maxExtent * 0x1p-20 + ps.maxRadius() * 0x1p-20;
   box_ = Box3d{dom.lo - Vec3d{pad, pad, pad}, dom.hi + Vec3d{pad, pad, pad}};
   const Vec3d be = box_.extent();
-  cell_ = std::max({kCellRadii * rSum / static_cast<double>(n), maxExtent * 0x1p-20,
+  // Cells at least as wide as the largest inflated ball, with a margin far above the rounding
+  // of cell coordinates (2^-24 cell under the sweeps' magnitude bound): every point of a ball
+  // lies in its centre's cell or a neighbour.
+  cell_ = std::max({ps.maxRadius() * kChordInflation * (1 + 0x1p-16) / kReach, maxExtent * 0x1p-20,
                     std::cbrt(be.x * be.y * be.z / kMaxCells)});
   invCell_ = 1.0 / cell_;
   std::size_t totalBricks = 1;
@@ -74,52 +68,42 @@ RayGrid::RayGrid(const PointSet& ps) {
     bricks_[a] = (cells_[a] + kBrick - 1) / kBrick;
     totalBricks *= static_cast<std::size_t>(bricks_[a]);
   }
-  // A ball is listed in every cell its box, grown by a margin far above the rounding of the
-  // sweep's cell boundaries (2^-24 cell under the magnitude bound), overlaps.
-  const double margin = cell_ * 0x1p-16;
-  const auto cellRange = [&](std::size_t i, int lo[3], int hi[3]) {
+  // Each ball once, in its centre's cell: (brick, cell within the brick).
+  const auto cellOf = [&](std::size_t i) {
     const Vec3d p = ps.position(i);
-    const double r = ps.radius(i) * kChordInflation + margin;
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::clamp(static_cast<int>(std::floor((p[a] - r - box_.lo[a]) * invCell_)), 0,
-                         cells_[a] - 1);
-      hi[a] = std::clamp(static_cast<int>(std::floor((p[a] + r - box_.lo[a]) * invCell_)), 0,
-                         cells_[a] - 1);
-    }
+    int c[3];
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::clamp(static_cast<int>(std::floor((p[a] - box_.lo[a]) * invCell_)), 0,
+                        cells_[a] - 1);
+    const std::size_t brick =
+        (static_cast<std::size_t>(c[2] >> kBrickLog2) * bricks_[1] + (c[1] >> kBrickLog2)) *
+            bricks_[0] +
+        (c[0] >> kBrickLog2);
+    const int local = (((c[2] & (kBrick - 1)) << kBrickLog2) + (c[1] & (kBrick - 1))) * kBrick +
+                      (c[0] & (kBrick - 1));
+    return std::pair{brick, local};
   };
-  const auto brickOf = [&](int i, int j, int k) {
-    return (static_cast<std::size_t>(k >> kBrickLog2) * bricks_[1] + (j >> kBrickLog2)) *
-               bricks_[0] +
-           (i >> kBrickLog2);
-  };
-  const auto localCell = [](int i, int j, int k) {
-    return (((k & (kBrick - 1)) << kBrickLog2) + (j & (kBrick - 1))) * kBrick + (i & (kBrick - 1));
-  };
-  const auto forEachCell = [&](auto&& f) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 12),
+  const auto forEachBall = [&](auto&& f) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 14),
                       [&](const tbb::blocked_range<std::size_t>& r) {
-                        int lo[3], hi[3];
                         for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                          cellRange(i, lo, hi);
-                          for (int k = lo[2]; k <= hi[2]; ++k)
-                            for (int j = lo[1]; j <= hi[1]; ++j)
-                              for (int c = lo[0]; c <= hi[0]; ++c)
-                                f(i, c, j, k);
+                          const auto [brick, local] = cellOf(i);
+                          f(i, brick, local);
                         }
                       });
   };
 
   brickSlot_.assign(totalBricks, 0);
-  forEachCell([&](std::size_t, int i, int j, int k) {
-    std::atomic_ref<std::uint32_t>(brickSlot_[brickOf(i, j, k)]).store(1, std::memory_order_relaxed);
+  forEachBall([&](std::size_t, std::size_t brick, int) {
+    std::atomic_ref<std::uint32_t>(brickSlot_[brick]).store(1, std::memory_order_relaxed);
   });
   std::uint32_t slots = 0;
   for (std::uint32_t& s : brickSlot_)
     if (s != 0) s = ++slots;
   cellStart_.assign(static_cast<std::size_t>(slots) * (kBrickCells + 1), 0);
-  forEachCell([&](std::size_t, int i, int j, int k) {
-    const std::size_t slot = brickSlot_[brickOf(i, j, k)] - 1;
-    std::atomic_ref<std::uint32_t>(cellStart_[slot * (kBrickCells + 1) + localCell(i, j, k) + 1])
+  forEachBall([&](std::size_t, std::size_t brick, int local) {
+    const std::size_t slot = brickSlot_[brick] - 1;
+    std::atomic_ref<std::uint32_t>(cellStart_[slot * (kBrickCells + 1) + local + 1])
         .fetch_add(1, std::memory_order_relaxed);
   });
   brickStart_.resize(slots);
@@ -131,16 +115,20 @@ RayGrid::RayGrid(const PointSet& ps) {
       c[k + 1] += c[k];
     total += c[kBrickCells];
   }
-  if (total > std::numeric_limits<std::uint32_t>::max())
-    throw Error("ray grid: more than 2^32 cell entries (" + std::to_string(total) + ")");
   ids_.resize(total);
-  std::vector<std::uint32_t> cursor(cellStart_);
-  forEachCell([&](std::size_t id, int i, int j, int k) {
-    const std::size_t slot = brickSlot_[brickOf(i, j, k)] - 1;
-    const std::uint32_t at = std::atomic_ref<std::uint32_t>(
-                                 cursor[slot * (kBrickCells + 1) + localCell(i, j, k)])
-                                 .fetch_add(1, std::memory_order_relaxed);
+  // The starts serve as cursors; afterwards entry c holds the start of cell c + 1, so shifting
+  // each slot's offsets by one restores them (no copy of the offsets).
+  forEachBall([&](std::size_t id, std::size_t brick, int local) {
+    const std::size_t slot = brickSlot_[brick] - 1;
+    const std::uint32_t at =
+        std::atomic_ref<std::uint32_t>(cellStart_[slot * (kBrickCells + 1) + local])
+            .fetch_add(1, std::memory_order_relaxed);
     ids_[brickStart_[slot] + at] = static_cast<std::uint32_t>(id);
+  });
+  tbb::parallel_for(std::size_t{0}, static_cast<std::size_t>(slots), [&](std::size_t s) {
+    std::uint32_t* c = cellStart_.data() + s * (kBrickCells + 1);
+    std::copy_backward(c, c + kBrickCells - 1, c + kBrickCells);
+    c[0] = 0;
   });
   // Sorted cells make the layout independent of the threads' interleaving.
   tbb::parallel_for(std::size_t{0}, static_cast<std::size_t>(slots), [&](std::size_t s) {
@@ -189,21 +177,24 @@ void RaySweep::begin(const RayGrid& grid, const PointSet& points, const Vec3d& o
   tolerance_ = grid.minRadius_ * 0x1p-24;
   const Vec3d p = o + d * t0;
   for (int a = 0; a < 3; ++a) {
-    ijk_[a] = std::clamp(static_cast<int>(std::floor((p[a] - grid.box_.lo[a]) * grid.invCell_)),
-                         0, grid.cells_[a] - 1);
+    ijk_[a] = std::clamp(static_cast<int>(std::floor((p[a] - grid.box_.lo[a]) * grid.invCell_)), 0,
+                         grid.cells_[a] - 1);
     step_[a] = d[a] > 0 ? 1 : d[a] < 0 ? -1 : 0;
     invD_[a] = step_[a] != 0 ? 1.0 / d[a] : 0.0;
   }
   frontier_ = t0;
+  enteredAlong_ = -1;
   lastT_ = windowLo_ = -INFINITY;
   cellsLeft_ = true;
   active_ = true;
 }
 
-// Visits the current cell: its range of t runs from the frontier to the nearest cell boundary
-// (the ray's end for the last cell), and it emits each listed ball whose chord starts there, or
-// at the ray's start for the first cell: max(te, t0) in the range, so that each ball is emitted
-// by exactly one cell. Chords ending before `needed` are never asked for again.
+// Visits the current cell c, whose range of t runs from the frontier to the nearest cell boundary
+// (the ray's end for the last cell): the balls centred in the cells next to c (3x3x3) that no
+// earlier cell of the ray had next to it, which are all of them for the first cell and, since
+// the walk moves monotonically along each axis, the 3x3 face ahead for every later one. So each
+// ball near the ray is met once, and every ball holding a point of c is met by the time the
+// sweep reaches c. Chords ending before `needed` are never asked for again.
 void RaySweep::visitCell(double needed) {
   const RayGrid& g = *grid_;
   double tb = INFINITY;
@@ -219,47 +210,61 @@ void RaySweep::visitCell(double needed) {
   }
   const bool last = axis < 0 || !(tb < t1_) || ijk_[axis] + step_[axis] < 0 ||
                     ijk_[axis] + step_[axis] >= g.cells_[axis];
-  const double tc0 = frontier_, tc1 = last ? t1_ : std::max(tb, tc0);
-  const auto [begin, end] = g.cell(ijk_[0], ijk_[1], ijk_[2]);
-  for (const std::uint32_t* it = begin; it != end; ++it) {
-    const Vec3d p = points_->position(*it);
-    const double r = points_->radius(*it);
-    double te, tx;
-    if (!chord(o_, d_, dd_, p, r, te, tx) || tx < needed || te > t1_) continue;
-    const double s = std::max(te, t0_);
-    if (s < tc0 || (s >= tc1 && !last)) continue;
-    ++chords_;
-    pending_.push_back({te, tx, p, r, *it});
-    std::push_heap(pending_.begin(), pending_.end(),
-                   [](const Ball& a, const Ball& b) { return a.te > b.te; });
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::max(ijk_[a] - kReach, 0);
+    hi[a] = std::min(ijk_[a] + kReach, g.cells_[a] - 1);
   }
-  frontier_ = tc1;
-  if (last)
+  if (enteredAlong_ >= 0) {  // only the face ahead is new
+    const int a = enteredAlong_, face = ijk_[a] + kReach * step_[a];
+    if (face < 0 || face >= g.cells_[a])
+      lo[a] = 1, hi[a] = 0;  // none
+    else
+      lo[a] = hi[a] = face;
+  }
+  for (int k = lo[2]; k <= hi[2]; ++k)
+    for (int j = lo[1]; j <= hi[1]; ++j)
+      for (int i = lo[0]; i <= hi[0]; ++i) {
+        const auto [begin, end] = g.cell(i, j, k);
+        for (const std::uint32_t* it = begin; it != end; ++it) {
+          const Vec3d p = points_->position(*it);
+          const double r = points_->radius(*it);
+          double te, tx;
+          if (!chord(o_, d_, dd_, p, r, te, tx) || tx < needed || tx < t0_ || te > t1_) continue;
+          ++chords_;
+          pending_.push_back({te, tx, p, r, *it});
+          std::push_heap(pending_.begin(), pending_.end(),
+                         [](const Ball& x, const Ball& y) { return x.te > y.te; });
+        }
+      }
+  frontier_ = last ? t1_ : std::max(tb, frontier_);
+  if (last) {
     cellsLeft_ = false;
-  else
+  } else {
     ijk_[axis] += step_[axis];
+    enteredAlong_ = axis;
+  }
 }
 
 bool RaySweep::gather(double t, const Vec3d& q, std::vector<Influence>& out,
-                      std::uint64_t& candidates) {
+                      std::vector<Vec3d>& positions, std::uint64_t& candidates) {
   // Outside [t0_, t1_] (the ray's range within the grid) the sweep has not gathered.
   if (!active_ || !(t >= windowLo_ && t >= t0_ && t <= t1_)) return false;
   out.clear();
-  const auto test = [&](const Ball& b) {
-    // The shared predicate (InfluenceIndex::testDistance2), bit for bit.
-    const double d2 = distance2(q, b.p);
-    if (d2 < b.r * b.r) out.push_back(Influence{b.id, std::sqrt(d2) / b.r});
-  };
+  positions.clear();
   if (t < lastT_) {
     // Back inside the last step: a ball holding ray(t) has te <= t < lastT_, so it is live or
-    // was retired by the last forward gather.
+    // was retired by the last forward gather. Index order by an insertion sort of both arrays.
     for (const Ball& b : live_)
-      test(b);
+      test(b, q, out, positions);
     for (const Ball& b : retired_)
-      test(b);
+      test(b, q, out, positions);
     candidates += live_.size() + retired_.size();
-    std::sort(out.begin(), out.end(),
-              [](const Influence& a, const Influence& b) { return a.index < b.index; });
+    for (std::size_t i = 1; i < out.size(); ++i)
+      for (std::size_t j = i; j > 0 && out[j].index < out[j - 1].index; --j) {
+        std::swap(out[j], out[j - 1]);
+        std::swap(positions[j], positions[j - 1]);
+      }
     return true;
   }
   windowLo_ = lastT_;
@@ -286,7 +291,7 @@ bool RaySweep::gather(double t, const Vec3d& q, std::vector<Influence>& out,
       if (b.tx >= windowLo_) retired_.push_back(b);
       continue;
     }
-    test(b);
+    test(b, q, out, positions);
     live_[kept++] = b;
   }
   candidates += kept;

@@ -1,11 +1,11 @@
 // "Which balls does this ray pass": the renderer's ray-coherent path to a point field (the design
 // of Knoll et al. 2014 and Open VKL's particle volume: gather the particles along a ray once,
-// then sweep its samples). A RayGrid buckets each ball into the cells of a uniform grid that its
-// bounding box overlaps; a RaySweep walks one ray's cells with a 3D DDA as its samples advance,
-// computes each ball's chord [t_e, t_x] once, and keeps the balls whose chord holds the current
-// sample. Every sample's influences are then decided by the shared predicate
-// distance2(q, p_i) < r_i² (math.hpp) and put in index order, so the field value is bit for bit
-// the one an index query gives. Private.
+// then sweep its samples). A RayGrid buckets each ball by its centre into a uniform grid of cells
+// as wide as the largest ball; a RaySweep walks one ray's cells with a 3D DDA as its samples
+// advance, meets the balls centred next to each cell once, computes each one's chord
+// [t_e, t_x], and keeps the balls whose chord holds the current sample. Every sample's influences
+// are then decided by the shared predicate distance2(q, p_i) < r_i² (math.hpp) and put in index
+// order, so the field value is bit for bit the one an index query gives. Private.
 //
 // The bound this rests on: a chord is computed for the radius r (1 + 2^-20), so it contains every
 // ray parameter t whose point o + t d lies within r (1 + 2^-21) of the centre, as long as the
@@ -28,21 +28,21 @@
 
 namespace pbvo::detail {
 
-/// @brief Balls bucketed by the grid cells their padded bounding boxes overlap. Cells are about
-/// two mean radii wide and stored in bricks of 8³ cells, allocated only where balls are.
+/// @brief Balls bucketed by the grid cell of their centre (4 bytes per ball). Cells are as wide
+/// as the largest ball (so radii spread widely make many balls near each ray) and stored in
+/// bricks of 8³ cells, allocated only where balls are.
 class RayGrid {
  public:
-  /// Builds in parallel (TBB). @throws Error if the lists would exceed 2^32 entries.
+  /// Builds in parallel (TBB). @throws Error for more than 2^32 points.
   explicit RayGrid(const PointSet& points);
 
   std::size_t bytes() const;
   double buildSeconds() const { return buildSeconds_; }
-  /// Ball entries over all cells (each ball is in every cell its box overlaps).
-  std::size_t entries() const { return ids_.size(); }
 
  private:
   friend class RaySweep;
-  static constexpr int kBrickLog2 = 3, kBrick = 1 << kBrickLog2, kBrickCells = kBrick * kBrick * kBrick;
+  static constexpr int kBrickLog2 = 3, kBrick = 1 << kBrickLog2,
+                       kBrickCells = kBrick * kBrick * kBrick;
 
   /// The balls listed in cell (i, j, k), as [begin, end) of ids_.
   std::pair<const std::uint32_t*, const std::uint32_t*> cell(int i, int j, int k) const {
@@ -52,7 +52,8 @@ class RayGrid {
     const std::uint32_t slot = brickSlot_[b];
     if (slot == 0) return {nullptr, nullptr};
     const std::uint32_t* starts = cellStart_.data() + (slot - 1) * (kBrickCells + 1);
-    const int c = (((k & (kBrick - 1)) << kBrickLog2) + (j & (kBrick - 1))) * kBrick + (i & (kBrick - 1));
+    const int c =
+        (((k & (kBrick - 1)) << kBrickLog2) + (j & (kBrick - 1))) * kBrick + (i & (kBrick - 1));
     const std::uint32_t* base = ids_.data() + brickStart_[slot - 1];
     return {base + starts[c], base + starts[c + 1]};
   }
@@ -99,11 +100,12 @@ class RaySweep {
   }
 
   /// Replaces `out` with the influences of q, the ray's sample at t, in ascending index order,
-  /// and adds the balls tested to `candidates`. The samples advance: t at least the t of the
-  /// last call but one (so a sample may go back within the last step, as a bisection or the
-  /// shading of its result does). false (out untouched) when the sweep cannot answer: inactive,
-  /// t further back, or outside the ray's range within the grid.
-  bool gather(double t, const Vec3d& q, std::vector<Influence>& out, std::uint64_t& candidates);
+  /// and `positions` with their stored positions, and adds the balls tested to `candidates`. The
+  /// samples advance: t at least the t of the last call but one (so a sample may go back within the
+  /// last step, as a bisection or the shading of its result does). false (out untouched) when the
+  /// sweep cannot answer: inactive, t further back, or outside the ray's range within the grid.
+  bool gather(double t, const Vec3d& q, std::vector<Influence>& out, std::vector<Vec3d>& positions,
+              std::uint64_t& candidates);
 
   /// Balls whose chords this sweep computed, over all rays.
   std::uint64_t chords() const { return chords_; }
@@ -116,18 +118,28 @@ class RaySweep {
     std::uint32_t id;
   };
   void visitCell(double needed);
+  /// The shared predicate (InfluenceIndex::testDistance2), bit for bit.
+  static void test(const Ball& b, const Vec3d& q, std::vector<Influence>& out,
+                   std::vector<Vec3d>& positions) {
+    const double d2 = distance2(q, b.p);
+    if (d2 < b.r * b.r) {
+      out.push_back(Influence{b.id, std::sqrt(d2) / b.r});
+      positions.push_back(b.p);
+    }
+  }
 
   const RayGrid* grid_ = nullptr;
   const PointSet* points_ = nullptr;
   bool active_ = false, cellsLeft_ = false;
   Vec3d o_, d_, invD_;
-  double dd_ = 0;               ///< |d|²
-  double tolerance_ = 0;        ///< of passes()
-  double t0_ = 0, t1_ = 0;      ///< the ray's range inside the grid
-  double frontier_ = 0;         ///< where the next cell's range starts
-  double lastT_ = 0;             ///< t of the last forward gather
-  double windowLo_ = 0;          ///< t of the one before: samples back to it are served
+  double dd_ = 0;           ///< |d|²
+  double tolerance_ = 0;    ///< of passes()
+  double t0_ = 0, t1_ = 0;  ///< the ray's range inside the grid
+  double frontier_ = 0;     ///< where the next cell's range starts
+  double lastT_ = 0;        ///< t of the last forward gather
+  double windowLo_ = 0;     ///< t of the one before: samples back to it are served
   int ijk_[3] = {0, 0, 0}, step_[3] = {0, 0, 0};
+  int enteredAlong_ = -1;      ///< the axis the walk entered the current cell along; -1: first cell
   std::vector<Ball> pending_;  ///< min-heap on te: chords not yet reached
   std::vector<Ball> live_;     ///< chords reached and not yet left, in index order
   std::vector<Ball> retired_;  ///< chords left in the last step (ending at windowLo_ or later)

@@ -32,14 +32,16 @@ PointField::Sample PointField::sample(const Vec3d& q, QueryContext& ctx, bool gr
 
 PointField::Sample PointField::sampleInfluences(const Vec3d& q,
                                                 std::span<const Influence> influences,
-                                                bool gradient, bool color) const {
+                                                bool gradient, bool color,
+                                                std::span<const Vec3d> positions) const {
   const PointSet& ps = index_->points();
   const bool c = color && ps.hasColors();
   BlendSums sums;
   BlendGradients grads;
   Rgbd colorSum;
   kernel_.visit([&](const auto& k) {
-    for (const Influence& inf : influences) {
+    for (std::size_t n = 0; n < influences.size(); ++n) {
+      const Influence& inf = influences[n];
       const std::uint32_t i = inf.index;
       const double v = ps.value(i);
       if (!gradient) {
@@ -54,7 +56,7 @@ PointField::Sample PointField::sampleInfluences(const Vec3d& q,
       if (inf.u > 0.0 && s.derivative != 0.0) {
         // ∇u = (q - p) / (r |q - p|) = e / (u r) with e = (q - p) / r, |e| = u
         const double r = ps.radius(i);
-        const Vec3d e = (q - ps.position(i)) * (1.0 / r);
+        const Vec3d e = (q - (positions.empty() ? ps.position(i) : positions[n])) * (1.0 / r);
         const Vec3d gw = e * (s.derivative / (inf.u * r));
         grads.w += gw;
         grads.wv += gw * v;

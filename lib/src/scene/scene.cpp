@@ -4,8 +4,8 @@
 #include <functional>
 #include <map>
 
-#include "scene/occupancy.hpp"
 #include "pbvo/error.hpp"
+#include "scene/occupancy.hpp"
 #include "scene/scene_impl.hpp"
 
 namespace pbvo {
@@ -29,6 +29,7 @@ namespace {
 struct PointScratch final : SourceScratch {
   QueryContext query;
   std::vector<Influence> swept;  ///< a sweep's influences
+  std::vector<Vec3d> sweptPositions;
   std::uint64_t influences = 0, sweptQueries = 0;
 };
 
@@ -49,11 +50,12 @@ class PointSource final : public Source {
   Value evaluate(const Vec3d& d, bool gradient, bool color, SourceScratch* scratch,
                  const RaySample* ray) const override {
     auto& ps = *static_cast<PointScratch*>(scratch);
-    if (ray && ray->sweep->gather(ray->t, d, ps.swept, ps.query.candidates)) {
+    if (ray && ray->sweep->gather(ray->t, d, ps.swept, ps.sweptPositions, ps.query.candidates)) {
       ++ps.query.queries;
       ++ps.sweptQueries;
       ps.influences += ps.swept.size();
-      const PointField::Sample s = field_.sampleInfluences(d, ps.swept, gradient, color);
+      const PointField::Sample s =
+          field_.sampleInfluences(d, ps.swept, gradient, color, ps.sweptPositions);
       return {s.value, s.gradient, s.color};
     }
     const PointField::Sample s = field_.sample(d, ps.query, gradient, color);
@@ -160,9 +162,8 @@ VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags
   if (!std::isnan(ctx.rayT))
     for (std::size_t i = n.sweepBegin; i < n.sweepBegin + n.sweepCount && !ray.sweep; ++i)
       if (ctx.sweeps[i].passes(ctx.rayT, d)) ray.sweep = &ctx.sweeps[i];
-  const Source::Value f = n.source->evaluate(d, wantGradient, perPoint,
-                                             ctx.scratch[n.source->slot].get(),
-                                             ray.sweep ? &ray : nullptr);
+  const Source::Value f = n.source->evaluate(
+      d, wantGradient, perPoint, ctx.scratch[n.source->slot].get(), ray.sweep ? &ray : nullptr);
   VolumeSample s;
   double dOdF;
   if (n.opacity) {
@@ -329,8 +330,8 @@ void Scene::beginRay(const Vec3d& origin, const Vec3d& direction, double tmin, d
     const Vec3d o = toData.apply(s.worldToLocal.apply(origin));
     const Vec3d d = s.worldToLocal.applyLinear(direction), k = toData.scale();
     const auto& source = static_cast<const PointSource&>(*s.node->source);
-    c.sweeps[i].begin(source.rayGrid()->get(), source.points(), o, {d.x * k.x, d.y * k.y, d.z * k.z},
-                      tmin, tmax);
+    c.sweeps[i].begin(source.rayGrid()->get(), source.points(), o,
+                      {d.x * k.x, d.y * k.y, d.z * k.z}, tmin, tmax);
   }
 }
 
