@@ -231,6 +231,7 @@ TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
       s.camera.width = s.camera.height = 40;
       s.render.mode = *pbvo::parseRenderMode(name);
       pbvo::RenderStats on, off;
+      s.sweep = true;
       const pbvo::Image a = pbvo::render(*scene, s, &on);
       s.sweep = false;
       const pbvo::Image b = pbvo::render(*scene, s, &off);

@@ -23,7 +23,7 @@ struct Options {
   std::optional<double> step, referenceStep, iso, earlyTermination, refineThreshold;
   std::optional<int> refineFactor;
   int threads = 0;
-  bool noSkip = false, noSweep = false, quiet = false;
+  bool noSkip = false, sweep = false, quiet = false;
   pbvo::SceneOptions load;
 };
 
@@ -55,7 +55,7 @@ int run(const Options& o) {
   if (!s.camera.given && !o.quiet)
     std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
   s.skip = !o.noSkip;
-  s.sweep = !o.noSweep;
+  s.sweep = o.sweep;
   const bool bar = !o.quiet && ::isatty(STDERR_FILENO);
   int lastPercent = -1;
   if (bar)
@@ -175,9 +175,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-skip", o.noSkip,
                "Evaluate every sample (no Embree box or empty-segment skipping)");
-  app.add_flag("--no-sweep", o.noSweep,
-               "Answer every sample of a point object by an index query (the reference path; "
-               "the image is the same bit for bit)");
+  app.add_flag("--sweep", o.sweep,
+               "Answer a ray's samples of a point object from the balls gathered along the ray "
+               "once instead of an index query per sample (the same image bit for bit)");
   app.add_flag("--quiet", o.quiet, "No progress bar, warnings or summary");
   return pbvo::tools::toolMain("cvg-render", app, argc, argv, [&] { return run(o); });
 }

@@ -88,9 +88,10 @@ struct RenderSettings {
   RenderSpec render;
   bool skip = true;  ///< Embree box intervals and empty octree segments (see the file comment)
   /// Point objects answer the lattice samples of a ray from the balls gathered along it once
-  /// (Scene::beginRay); false: one index query per sample, the reference path. The image is the
-  /// same bit for bit.
-  bool sweep = true;
+  /// (Scene::beginRay) instead of one index query per sample (the reference path). The image is
+  /// the same bit for bit. Off by default: on this project's machine it renders the paper's
+  /// scenes 0–20% slower than the index queries (benchmarks/per_sample.py, README "Ray sweeps").
+  bool sweep = false;
   /// Called with the fraction of tiles done, from worker threads (one call at a time).
   std::function<void(double)> progress;
   /// Refuse a render whose rays would take more lattice samples than this (a step far below
