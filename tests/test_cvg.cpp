@@ -238,6 +238,33 @@ TEST(Procedural, AnalyticGradients) {
   }
 }
 
+// maxOver, the bound behind value-range skipping, against a dense scan of the function (10^4
+// values per interval, endpoints included, and both sides of the step at 60): never below, and
+// no more than the scan's maximum, which by linearity is the supremum.
+TEST(Transfer, MaxOverAnIntervalBoundsEveryValueInIt) {
+  const pbvo::TransferFunction tf({{0, 0}, {35, 0}, {60, 1}, {60, 0.2}, {90, 0.2}, {100, 0}});
+  for (const auto& [a, b] : std::vector<std::pair<double, double>>{{-10, 0},
+                                                                   {0, 35},
+                                                                   {0, 34.999},
+                                                                   {35, 35},
+                                                                   {30, 36},
+                                                                   {59, 61},
+                                                                   {61, 95},
+                                                                   {95, 200},
+                                                                   {100, 1e9},
+                                                                   {-1e9, 1e9}}) {
+    double scanned = 0;
+    for (int i = 0; i <= 10000; ++i)
+      scanned = std::max(scanned, tf(a + (b - a) * i / 10000.0));
+    for (const auto& [s, o] : tf.points())  // both sides of the step at 60: its supremum is 1
+      if (s >= a && s <= b) scanned = std::max(scanned, o);
+    EXPECT_GE(tf.maxOver(a, b), scanned) << a << " " << b;
+    EXPECT_LE(tf.maxOver(a, b), scanned + 1e-12) << a << " " << b;
+  }
+  EXPECT_EQ(tf.maxOver(0, 35), 0.0);  // exactly 0 where the function is: a cell that is skipped
+  EXPECT_GT(tf.maxOver(0, 35.0001), 0.0);
+}
+
 TEST(Transfer, PiecewiseLinearAndClamped) {
   const pbvo::TransferFunction tf({{0, 0}, {60, 0}, {120, 1}});
   EXPECT_EQ(tf(-10), 0.0);  // below the first point

@@ -214,10 +214,10 @@ TEST(Render, BitIdenticalAcrossThreadsTilesAndSkipping) {
   }
 }
 
-// Ray sweeps against one index query per sample, on every scene of scenes/ in every mode: the
-// same image bit for bit (the sweeps find exactly the influences an index finds, Scene::
-// evaluateOnRay), with the sweeps answering at least 90% of the point queries (all but the
-// central differences of iso shading) and testing fewer candidates.
+// Ray sweeps against one index query per sample, and skipping against none, on every scene of
+// scenes/ in every mode: the same image bit for bit (the sweeps find exactly the influences an
+// index finds, Scene:: evaluateOnRay), with the sweeps answering at least 90% of the point queries
+// (all but the central differences of iso shading) and testing fewer candidates.
 TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
   int swept = 0;
   for (const auto& entry : fs::directory_iterator(fs::path(PBVO_SOURCE_DIR) / "scenes")) {
@@ -236,6 +236,11 @@ TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
       s.sweep = false;
       const pbvo::Image b = pbvo::render(*scene, s, &off);
       EXPECT_TRUE(identical(a, b)) << "the ray sweeps changed the image";
+      // Skipping (boxes, point occupancy, volume value ranges) leaves the image as it is.
+      pbvo::RenderStats full;
+      s.skip = false;
+      EXPECT_TRUE(identical(a, pbvo::render(*scene, s, &full))) << "skipping changed the image";
+      EXPECT_EQ(full.samplesSkipped, 0u);
       EXPECT_EQ(off.counters.sweptQueries, 0u);
       EXPECT_EQ(on.counters.pointQueries, off.counters.pointQueries);
       EXPECT_EQ(on.counters.influences, off.counters.influences);

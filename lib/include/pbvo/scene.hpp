@@ -165,10 +165,11 @@ struct TerminalInstance {
   std::string object;
   Box3d localBox;
   Affine3 toWorld;
-  /// Set for point objects whose opacity is 0 wherever no point influences (opacity(0) = 0):
-  /// emit(t0, t1) for the stretches of the ray
-  /// o + t d (in the instance's own frame) within [tmin, tmax] where points may influence. Outside
-  /// them the object contributes O = 0.
+  /// Set for point objects whose opacity is 0 wherever no point influences (opacity(0) = 0),
+  /// and for volumes (the cells of a 64³ grid where the opacity transfer function is 0 over the
+  /// bounds of the trilinear interpolant, value_ranges.hpp):
+  /// emit(t0, t1) for the stretches of the ray o + t d (in the instance's own frame) within
+  /// [tmin, tmax] where the object may have O > 0. Outside them it contributes O = 0.
   std::function<void(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
                      const std::function<void(double, double)>& emit)>
       occupied;

@@ -26,6 +26,9 @@ class TransferFunction {
   /// dO/ds: the slope of the segment containing s (0 outside the control points and on steps).
   double slope(double s) const;
   const std::vector<std::pair<double, double>>& points() const { return points_; }
+  /// @brief The largest opacity over [a, b] (a <= b): at a, at b or at a control point between,
+  /// since the function is linear between control points.
+  double maxOver(double a, double b) const;
 
  private:
   std::vector<std::pair<double, double>> points_;

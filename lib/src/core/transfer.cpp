@@ -56,6 +56,13 @@ double TransferFunction::operator()(double s) const {
   return std::clamp(v0 + t * (v1 - v0), 0.0, 1.0);
 }
 
+double TransferFunction::maxOver(double a, double b) const {
+  double m = std::max((*this)(a), (*this)(b));
+  for (const auto& [s, o] : points_)
+    if (s > a && s < b) m = std::max(m, o);
+  return m;
+}
+
 double TransferFunction::slope(double s) const {
   const std::size_t k = upper(points_, s);
   if (k == 0 || k == points_.size()) return 0.0;

@@ -50,6 +50,12 @@ OccupancyGrid::OccupancyGrid(const PointSet& points, int resolution)
       });
 }
 
+OccupancyGrid::OccupancyGrid(const Box3d& box, int resolution, std::vector<std::uint8_t> marks)
+    : box_(box), n_(resolution), cells_(std::move(marks)) {
+  for (int a = 0; a < 3; ++a)
+    cell_[a] = (box_.hi[a] - box_.lo[a]) / n_;
+}
+
 void OccupancyGrid::forEachOccupiedSegment(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
                                            const std::function<void(double, double)>& f) const {
   double t0 = tmin, t1 = tmax;

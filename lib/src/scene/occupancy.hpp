@@ -20,6 +20,8 @@ class OccupancyGrid {
   /// Marks every cell overlapped by some ball's bounding box (conservative: a position in an
   /// unmarked cell has no influencing point).
   OccupancyGrid(const PointSet& points, int resolution);
+  /// A grid of resolution³ cells over `box` with the given marks (x fastest).
+  OccupancyGrid(const Box3d& box, int resolution, std::vector<std::uint8_t> marks);
 
   /// Calls f(t0, t1) for each run of marked cells the ray o + t d crosses within [tmin, tmax].
   void forEachOccupiedSegment(const Vec3d& o, const Vec3d& d, double tmin, double tmax,

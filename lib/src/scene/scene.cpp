@@ -3,10 +3,12 @@
 #include <chrono>
 #include <functional>
 #include <map>
+#include <mutex>
 
 #include "pbvo/error.hpp"
 #include "scene/occupancy.hpp"
 #include "scene/scene_impl.hpp"
+#include "volume/value_ranges.hpp"
 
 namespace pbvo {
 
@@ -80,6 +82,19 @@ struct VolumeScratch final : SourceScratch {
 class VolumeSource final : public Source {
  public:
   explicit VolumeSource(std::shared_ptr<const VolumeData> v) : volume_(std::move(v)) {}
+  const ValueRanges* valueRanges() const override {
+    std::call_once(rangesOnce_, [&] {
+      // The occupancy grid's resolution, over the index domain rounded outwards.
+      const Box3d& d = volume_->indexDomain();
+      ranges_.resolution = OccupancyGrid::kResolution;
+      for (int a = 0; a < 3; ++a) {
+        ranges_.box.lo[a] = std::nextafter(d.lo[a], -INFINITY);
+        ranges_.box.hi[a] = std::nextafter(d.hi[a], INFINITY);
+      }
+      ranges_.cells = interpolantRanges(*volume_, ranges_.box, ranges_.resolution);
+    });
+    return &ranges_;
+  }
   const Box3d& dataBox() const override { return volume_->indexDomain(); }
   Box3d defaultWorldBox() const override {
     const Box3d& d = volume_->indexDomain();
@@ -101,6 +116,8 @@ class VolumeSource final : public Source {
 
  private:
   std::shared_ptr<const VolumeData> volume_;
+  mutable std::once_flag rangesOnce_;
+  mutable ValueRanges ranges_;
 };
 
 class RasterSource final : public Source {
@@ -390,13 +407,32 @@ std::vector<TerminalInstance> Scene::terminalInstances() const {
         throw Error("scene: more than " + std::to_string(kMaxInstances) + " terminal instances");
       TerminalInstance inst{n.name, n.localBox, toWorld, {}};
       const double emptyOpacity = n.opacity ? (*n.opacity)(0.0) : 0.0;
+      const BoxMap map = n.worldToData;
+      const auto walkGrid = [map](const OccupancyGrid& grid, const Vec3d& o, const Vec3d& d,
+                                  double tmin, double tmax,
+                                  const std::function<void(double, double)>& emit) {
+        const Vec3d& k = map.scale();
+        grid.forEachOccupiedSegment(map.apply(o), {d.x * k.x, d.y * k.y, d.z * k.z}, tmin, tmax,
+                                    emit);
+      };
       if (const OccupancyGrid* grid = n.source->occupancy(); grid && emptyOpacity == 0.0) {
-        const BoxMap map = n.worldToData;
-        inst.occupied = [grid, map](const Vec3d& o, const Vec3d& d, double tmin, double tmax,
-                                    const std::function<void(double, double)>& emit) {
-          const Vec3d& k = map.scale();
-          grid->forEachOccupiedSegment(map.apply(o), {d.x * k.x, d.y * k.y, d.z * k.z}, tmin, tmax,
-                                       emit);
+        inst.occupied = [grid, walkGrid](const Vec3d& o, const Vec3d& d, double tmin, double tmax,
+                                         const std::function<void(double, double)>& emit) {
+          walkGrid(*grid, o, d, tmin, tmax, emit);
+        };
+      } else if (const ValueRanges* ranges = n.source->valueRanges()) {
+        // Exact value-range skipping: the cells where the opacity is 0 for every value the
+        // bounds allow (O = clamp(V) without a transfer function).
+        std::vector<std::uint8_t> marks(ranges->cells.size());
+        for (std::size_t c = 0; c < marks.size(); ++c) {
+          const auto [lo, hi] = ranges->cells[c];
+          marks[c] = (n.opacity ? n.opacity->maxOver(lo, hi) : hi) > 0.0;
+        }
+        auto grid = std::make_shared<const OccupancyGrid>(ranges->box, ranges->resolution,
+                                                          std::move(marks));
+        inst.occupied = [grid, walkGrid](const Vec3d& o, const Vec3d& d, double tmin, double tmax,
+                                         const std::function<void(double, double)>& emit) {
+          walkGrid(*grid, o, d, tmin, tmax, emit);
         };
       }
       out.push_back(std::move(inst));

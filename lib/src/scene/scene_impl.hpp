@@ -32,6 +32,14 @@ struct RaySample {
   double t;
 };
 
+/// Bounds on a source's field per cell of a grid over `box` (data coordinates; resolution³
+/// cells, x fastest): every value the field takes in a cell lies in its [first, second].
+struct ValueRanges {
+  Box3d box;
+  int resolution = 0;
+  std::vector<std::pair<double, double>> cells;
+};
+
 /// The scalar field of a terminal object, in its data coordinates.
 class Source {
  public:
@@ -53,6 +61,8 @@ class Source {
                          const RaySample* ray) const = 0;
   /// Where a point source's balls lie (for skipping empty ray segments), else null.
   virtual const OccupancyGrid* occupancy() const { return nullptr; }
+  /// A volume source's value bounds (computed on first use, thread-safe), else null.
+  virtual const ValueRanges* valueRanges() const { return nullptr; }
   /// A point source's balls for ray sweeps, else null.
   virtual const detail::LazyRayGrid* rayGrid() const { return nullptr; }
   std::size_t slot = 0;  ///< index of this source's scratch in a SceneContext

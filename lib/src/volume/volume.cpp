@@ -169,3 +169,65 @@ ValueGradient VolumeSampler::sampleGradient(const Vec3d& index) {
 }
 
 }  // namespace pbvo
+
+namespace pbvo {
+
+std::vector<std::pair<double, double>> interpolantRanges(const VolumeData& v, const Box3d& box,
+                                                         int n) {
+  const auto& grid = *v.impl().grid;
+  const std::size_t cells = static_cast<std::size_t>(n) * n * n;
+  std::vector<std::pair<double, double>> r(cells, {0.0, 0.0});  // the background is in every cell
+  Vec3d per;
+  int reach[3];
+  for (int a = 0; a < 3; ++a) {
+    const double c = (box.hi[a] - box.lo[a]) / n;  // cell edge in voxels
+    per[a] = 1.0 / c;
+    // A sample reads the voxels within one voxel of it: they lie within ceil(1 / c) cells, plus
+    // the rounding margin of one cell.
+    reach[a] = 1 + static_cast<int>(std::ceil(1.0 / c));
+  }
+  const auto cellOf = [&](double x, int a) {
+    return std::clamp(static_cast<int>(std::floor((x - box.lo[a]) * per[a])), 0, n - 1);
+  };
+  const auto include = [&](int i, int j, int k, double value) {
+    auto& [lo, hi] = r[(static_cast<std::size_t>(k) * n + j) * n + i];
+    lo = std::min(lo, value);
+    hi = std::max(hi, value);
+  };
+  for (auto it = grid.cbeginValueOn(); it; ++it) {
+    const double value = *it;
+    const openvdb::CoordBBox b = it.getBoundingBox();
+    const int i0 = cellOf(b.min().x(), 0), i1 = cellOf(b.max().x(), 0);
+    const int j0 = cellOf(b.min().y(), 1), j1 = cellOf(b.max().y(), 1);
+    const int k0 = cellOf(b.min().z(), 2), k1 = cellOf(b.max().z(), 2);
+    for (int k = k0; k <= k1; ++k)
+      for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i)
+          include(i, j, k, value);
+  }
+  // Widen each cell's range to the cells within reach, one axis at a time (a separable min/max).
+  for (int a = 0; a < 3; ++a) {
+    std::vector<std::pair<double, double>> out(r);
+    const std::size_t stride = a == 0   ? 1
+                               : a == 1 ? static_cast<std::size_t>(n)
+                                        : static_cast<std::size_t>(n) * n;
+    for (std::size_t c = 0; c < cells; ++c) {
+      const int coord = static_cast<int>((c / stride) % static_cast<std::size_t>(n));
+      for (int d = -reach[a]; d <= reach[a]; ++d) {
+        const int m = coord + d;
+        if (m < 0 || m >= n || d == 0) continue;
+        const auto& [lo, hi] = r[c + static_cast<std::size_t>(m - coord) * stride];
+        out[c].first = std::min(out[c].first, lo);
+        out[c].second = std::max(out[c].second, hi);
+      }
+    }
+    r.swap(out);
+  }
+  for (auto& [lo, hi] : r) {
+    lo -= std::fabs(lo) * 0x1p-40;
+    hi += std::fabs(hi) * 0x1p-40;
+  }
+  return r;
+}
+
+}  // namespace pbvo
