@@ -41,6 +41,11 @@ bool chord(const Vec3d& o, const Vec3d& d, double dd, const Vec3d& p, double r, 
   return true;
 }
 
+/// The order of the pending min-heap: the chord entered first on top.
+bool entersLater(const RaySweep::Ball& a, const RaySweep::Ball& b) {
+  return a.te > b.te;
+}
+
 }  // namespace
 
 RayGrid::RayGrid(const PointSet& ps) {
@@ -233,8 +238,7 @@ void RaySweep::visitCell(double needed) {
           if (!chord(o_, d_, dd_, p, r, te, tx) || tx < needed || tx < t0_ || te > t1_) continue;
           ++chords_;
           pending_.push_back({te, tx, p, r, *it});
-          std::push_heap(pending_.begin(), pending_.end(),
-                         [](const Ball& x, const Ball& y) { return x.te > y.te; });
+          std::push_heap(pending_.begin(), pending_.end(), entersLater);
         }
       }
   frontier_ = last ? t1_ : std::max(tb, frontier_);
@@ -271,9 +275,8 @@ bool RaySweep::gather(double t, const Vec3d& q, std::vector<Influence>& out,
   lastT_ = t;
   while (cellsLeft_ && frontier_ <= t)
     visitCell(windowLo_);
-  const auto later = [](const Ball& a, const Ball& b) { return a.te > b.te; };
   while (!pending_.empty() && pending_.front().te <= t) {
-    std::pop_heap(pending_.begin(), pending_.end(), later);
+    std::pop_heap(pending_.begin(), pending_.end(), entersLater);
     // live_ stays in index order, so that the influences come out in it.
     const Ball b = pending_.back();
     pending_.pop_back();

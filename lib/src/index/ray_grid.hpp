@@ -110,13 +110,15 @@ class RaySweep {
   /// Balls whose chords this sweep computed, over all rays.
   std::uint64_t chords() const { return chords_; }
 
- private:
+  /// A ball met along the current ray (public for the heap's order in ray_grid.cpp).
   struct Ball {
     double te, tx;  ///< chord of the inflated ball
     Vec3d p;        ///< stored position (PointSet::position)
     double r;
     std::uint32_t id;
   };
+
+ private:
   void visitCell(double needed);
   /// The shared predicate (InfluenceIndex::testDistance2), bit for bit.
   static void test(const Ball& b, const Vec3d& q, std::vector<Influence>& out,
