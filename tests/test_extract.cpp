@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pbvo/pbvo.hpp"
+#include "project_scenes.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -241,23 +242,8 @@ namespace {
 
 // scenes/skull-and-pbvo.yaml renders the volume and its PBVO side by side.
 TEST(Extract, SkullAndItsPbvoInOneScene) {
-  const auto dir = pbvo::test::scratchDir("extract-scene");
-  const auto skull = pbvo::VolumeData::load(pbvo::test::dataFile("cgal/images/skull_2.9.inr"));
-  pbvo::ExtractOptions o;
-  o.iso = 40;
-  o.isoPercent = true;
-  o.epsilonPercent = 20;
-  o.radius = 2;
-  fs::create_directories(dir / "extracted");
-  pbvo::writePointSetVdb((dir / "extracted" / "skull.vdb").string(),
-                         pbvo::extractPoints(*skull, o).points);
-  std::ifstream is(fs::path(PBVO_SOURCE_DIR) / "scenes" / "skull-and-pbvo.yaml");
-  std::string text((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
-  text.replace(
-      text.find("data_path: [../data]"), 20,
-      "data_path: [" + dir.string() + ", " + (fs::path(PBVO_SOURCE_DIR) / "data").string() + "]");
-  std::ofstream(dir / "s.yaml") << text;
-  const auto scene = pbvo::Scene::load((dir / "s.yaml").string());
+  const auto scene =
+      pbvo::test::loadProjectScene(fs::path(PBVO_SOURCE_DIR) / "scenes" / "skull-and-pbvo.yaml");
   EXPECT_EQ(scene->stats().files.size(), 2u);
   pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
   s.camera.width = 128;

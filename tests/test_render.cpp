@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pbvo/pbvo.hpp"
+#include "project_scenes.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -223,7 +224,7 @@ TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
   for (const auto& entry : fs::directory_iterator(fs::path(PBVO_SOURCE_DIR) / "scenes")) {
     if (entry.path().extension() != ".yaml") continue;
     SCOPED_TRACE(entry.path().filename().string());
-    const auto scene = pbvo::Scene::load(entry.path().string());
+    const auto scene = pbvo::test::loadProjectScene(entry.path());
     for (const std::string& name : pbvo::renderModeNames()) {
       SCOPED_TRACE(name);
       tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
