@@ -27,9 +27,8 @@ inline ExtractOptions skullExtractOptions() {
 /// Writes <scratch>/extracted/skull.vdb and returns <scratch>, a folder of the running test's
 /// own (ctest runs tests in parallel).
 inline std::filesystem::path extractedSkullDir() {
-  const auto dir =
-      scratchDir(std::string("skull-") +
-                 ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  const auto dir = scratchDir(std::string("skull-") +
+                              ::testing::UnitTest::GetInstance()->current_test_info()->name());
   const auto skull = VolumeData::load(dataFile("cgal/images/skull_2.9.inr"));
   std::filesystem::create_directories(dir / "extracted");
   writePointSetVdb((dir / "extracted" / "skull.vdb").string(),
@@ -42,8 +41,8 @@ inline std::unique_ptr<Scene> loadProjectScene(const std::filesystem::path& scen
   std::ifstream is(scene);
   std::string text((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
   const std::string key = "data_path: [../data]";
-  const auto at = text.find("extracted/skull.vdb") == std::string::npos ? std::string::npos
-                                                                           : text.find(key);
+  const auto at =
+      text.find("extracted/skull.vdb") == std::string::npos ? std::string::npos : text.find(key);
   if (at == std::string::npos) return Scene::load(scene.string());
   static const std::filesystem::path extracted = extractedSkullDir();
   text.replace(at, key.size(),
