@@ -72,6 +72,9 @@ target_include_directories(pbvo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(pbvo PUBLIC cxx_std_20)
 # No FMA contraction: every influence structure must round distance tests identically (math.hpp).
 target_compile_options(pbvo PRIVATE -ffp-contract=off)
+# src/points/lanes.hpp's vector types only pass between always-inlined functions: GCC's note that
+# their ABI would differ without AVX does not apply.
+set_source_files_properties(src/points/kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 # Public headers use only the standard library; the heavy dependencies stay private.
 target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL OpenVDB::openvdb embree nanoflann::nanoflann
   yaml-cpp pbvo_nifti2 ZLIB::ZLIB ${CMAKE_DL_LIBS})

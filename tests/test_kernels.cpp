@@ -3,7 +3,9 @@
 // central differences, parameter validation, and the [0, 1] / no-NaN guarantees.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <vector>
@@ -341,3 +343,65 @@ TEST(TabulatedKernel, SpecRoundTripsAndSizeIsValidated) {
 }
 
 }  // namespace
+
+// ωC with non-integer 2α1 evaluates ln and expm1 of its own (src/points/lanes.hpp) four lanes at a
+// time. The batch must give the bits of one-at-a-time calls (pbvo-probe prints the renderer's
+// values), and both must hold the accuracy of the factored form against long double:
+// base <= 8 ulp, value <= (6 α2 + 4) ulp where it is a normal number, derivative <= (3 α2 + 8) ulp
+// of max(|ω'|, 4 α1 α2) (the derivative's u^(2α1 - 1) = 1 + (u^(2α1 - 1) - 1) is only absolutely
+// accurate where it is tiny, as the kernel's comment states).
+TEST(Kernels, ChenBatchGivesTheScalarBitsWithLongDoubleAccuracy) {
+  std::vector<double> us;
+  for (int i = 0; i <= 100000; ++i)
+    us.push_back(i / 100000.0);
+  for (int e = 1; e <= 53; ++e) {
+    us.push_back(1 - std::ldexp(1.0, -e));
+    us.push_back(std::ldexp(1.0, -19 * e));
+  }
+  const double edge[] = {0.0,
+                         -0.0,
+                         1.0,
+                         1.5,
+                         4.9e-324,
+                         0x1p-1022,
+                         std::nextafter(1.0, 0.0),
+                         std::numeric_limits<double>::quiet_NaN(),
+                         std::numeric_limits<double>::infinity(),
+                         -1.0};
+  us.insert(us.end(), std::begin(edge), std::end(edge));
+  const double ulp = std::ldexp(1.0, -53);
+  for (const double a1 : {0.5000001, 0.6, 1.2, 3.3, 50.0})
+    for (const double a2 : {0.0, 2.5, 3.0, 20.0}) {
+      const pbvo::ChenKernel k(a1, a2);
+      // Odd offsets and lengths exercise partly filled lanes.
+      std::vector<pbvo::KernelSample> out(us.size());
+      for (std::size_t start = 0; start < us.size(); start += 61)
+        k.sample(us.data() + start, std::min<std::size_t>(61, us.size() - start),
+                 out.data() + start);
+      double worstBase = 0, worstValue = 0, worstDerivative = 0;
+      for (std::size_t i = 0; i < us.size(); ++i) {
+        const double u = us[i];
+        const pbvo::KernelSample one = k.sample(u);
+        ASSERT_EQ(std::memcmp(&one, &out[i], sizeof one), 0) << a1 << " " << a2 << " u=" << u;
+        if (!(u > 0 && u < 1)) continue;
+        const LD lu = u, em1 = std::expm1((2 * static_cast<LD>(a1) - 1) * std::log(lu));
+        const LD b = ((1 - lu) * (1 - lu) - 2 * lu * em1) / (1 + lu * lu);
+        const LD value = a2 == 0 ? 1 : std::pow(b, static_cast<LD>(a2));
+        const LD d = 1 + lu * lu;
+        const LD derivative = a2 == 0 ? 0
+                                      : a2 * std::pow(b, static_cast<LD>(a2) - 1) * -4 * (1 + em1) *
+                                            (a1 + (a1 - 1) * lu * lu) / (d * d);
+        worstBase = std::max(worstBase, static_cast<double>(std::fabs(k.base(u) - b) / b));
+        if (value > 1e-300)
+          worstValue =
+              std::max(worstValue, static_cast<double>(std::fabs(one.value - value) / value));
+        worstDerivative = std::max(
+            worstDerivative,
+            static_cast<double>(std::fabs(one.derivative - derivative) /
+                                std::max(std::fabs(derivative), 4 * a1 * a2 + LD(1e-300))));
+      }
+      EXPECT_LE(worstBase, 8 * ulp) << a1 << " " << a2;
+      EXPECT_LE(worstValue, (6 * a2 + 4) * ulp) << a1 << " " << a2;
+      EXPECT_LE(worstDerivative, (3 * a2 + 8) * ulp) << a1 << " " << a2;
+    }
+}

@@ -30,6 +30,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -140,51 +141,51 @@ class ChenKernel {
 
   /// The base b(u) = 1 - 2u^(2α1)/(1 + u²), in [0, 1] for u in [0, 1].
   double base(double u) const {
-    if (!(u > 0.0)) return 1.0;
-    return baseFrom(u, twoAlpha1_ != 0 ? 0.0 : powerMinusOne(u));
+    if (twoAlpha1_ == 0) return general(u).base;
+    return u > 0.0 ? polynomialBase(u) : 1.0;
   }
-  double value(double u) const { return u < 1.0 ? powAlpha2(base(u)) : 0.0; }
+  double value(double u) const {
+    if (!(u < 1.0)) return 0.0;
+    if (twoAlpha1_ == 0) return general(u).value;
+    return powAlpha2(u > 0.0 ? polynomialBase(u) : 1.0);
+  }
   KernelSample sample(double u) const {
     if (!(u < 1.0)) return {};
+    if (twoAlpha1_ == 0) return general(u).sample;
     if (alpha2_ == 0.0) return {1.0, 0.0};
-    // u^(2α1 - 1) - 1 once for both the base and, as 1 + it, the derivative's u^(2α1 - 1)
-    // instead of a std::pow besides (absolute error ~2^-53 where u^(2α1 - 1) is tiny, and there
-    // it is multiplied by 4(α1 + (α1 - 1)u²)/(1 + u²)² <= 4α1: negligible next to the
-    // derivative's own rounding).
-    const double em1 = twoAlpha1_ == 0 && u > 0.0 ? powerMinusOne(u) : 0.0;
-    const double b = u > 0.0 ? baseFrom(u, em1) : 1.0;
-    double ue;  // u^(2α1 - 1), 1 when the exponent is 0 (also at u = 0)
-    if (twoAlpha1_ == 1)
-      ue = 1.0;
-    else if (twoAlpha1_ != 0)
-      ue = ipow(u, static_cast<std::uint64_t>(twoAlpha1_ - 1));
-    else
-      ue = u > 0.0 ? 1.0 + em1 : 0.0;
+    const double b = u > 0.0 ? polynomialBase(u) : 1.0;
+    // u^(2α1 - 1), 1 when the exponent is 0 (also at u = 0)
+    const double ue = twoAlpha1_ == 1 ? 1.0 : ipow(u, static_cast<std::uint64_t>(twoAlpha1_ - 1));
     const double s = u * u, d = 1.0 + s;
     const double dbdu = -4.0 * ue * (alpha1_ + (alpha1_ - 1.0) * s) / (d * d);
     const double bPowM1 = integerAlpha2_ ? ipow(b, alpha2Int_ - 1) : std::pow(b, alpha2_ - 1.0);
     return {powAlpha2(b), alpha2_ * bPowM1 * dbdu};
   }
+  /// sample(u[i]) for i < n, bit for bit; when 2α1 is not an integer (the log/expm1 path) four at
+  /// a time.
+  void sample(const double* u, std::size_t n, KernelSample* out) const;
 
  private:
+  struct General {
+    double base;
+    KernelSample sample;
+    double value;
+  };
+  /// Non-integer 2α1: u^(2α1 - 1) - 1 = expm1((2α1 - 1) ln u), accurate near u = 1, computed once
+  /// for the base, b = ((1 - u)² - 2u (u^(2α1 - 1) - 1)) / (1 + u²), and (as 1 + it) for the
+  /// derivative. ln and expm1 are pbvo's own (within 1 and 1.5 ulp, src/points/lanes.hpp) so that
+  /// the four-lane batch gives the same bits.
+  General general(double u) const;
   double powAlpha2(double b) const {
     return integerAlpha2_ ? ipow(b, alpha2Int_) : std::pow(b, alpha2_);
   }
-  /// u^(2α1 - 1) - 1 = expm1((2α1 - 1) ln u), accurate near u = 1; u > 0.
-  double powerMinusOne(double u) const { return std::expm1((2.0 * alpha1_ - 1.0) * std::log(u)); }
-  /// b(u) for u > 0 from em1 = powerMinusOne(u) (unused when 2α1 is an integer).
-  double baseFrom(double u, double em1) const {
+  /// b(u) for u > 0 and integer k = 2α1: 1 + u² - 2u^k = (1 - u)(1 - u + 2u Σ_{j<k-1} u^j).
+  double polynomialBase(double u) const {
     const double v = 1.0 - u;
-    double numerator;  // 1 + u² - 2u^(2α1) as a sum of two non-negative terms
-    if (twoAlpha1_ != 0) {
-      double sum = 0.0;  // Σ_{j=0}^{k-2} u^j, so that 1 - u^(k-1) = (1 - u)·sum
-      for (int j = 0; j + 1 < twoAlpha1_; ++j)
-        sum = sum * u + 1.0;
-      numerator = v * (v + 2.0 * u * sum);
-    } else {
-      numerator = v * v - 2.0 * u * em1;
-    }
-    return clamp01(numerator / (1.0 + u * u));
+    double sum = 0.0;  // Σ_{j=0}^{k-2} u^j, so that 1 - u^(k-1) = (1 - u)·sum
+    for (int j = 0; j + 1 < twoAlpha1_; ++j)
+      sum = sum * u + 1.0;
+    return clamp01(v * (v + 2.0 * u * sum) / (1.0 + u * u));
   }
 
   double alpha1_, alpha2_;

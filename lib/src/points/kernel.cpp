@@ -3,9 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/spec.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/format.hpp"
-#include "core/spec.hpp"
+#include "points/lanes.hpp"
 
 namespace pbvo {
 
@@ -24,6 +25,76 @@ ChenKernel::ChenKernel(double alpha1, double alpha2) : alpha1_(alpha1), alpha2_(
   if (alpha2 == std::floor(alpha2) && alpha2 <= 9007199254740992.0) {
     integerAlpha2_ = true;
     alpha2Int_ = static_cast<std::uint64_t>(alpha2);
+  }
+}
+
+namespace {
+
+/// ωC with non-integer 2α1 at u (lanes with u >= 1 or NaN give 0, lanes with u <= 0 give u = 0).
+template <class T>
+struct ChenLanes {
+  T base, value, derivative;
+};
+
+template <class T>
+PBVO_LANES_INLINE ChenLanes<T> chenGeneral(double alpha1, double alpha2, bool integerAlpha2,
+                                           std::uint64_t n2, T u) {
+  using lanes::select;
+  using lanes::splat;
+  const T zero = splat<T>(0.0), one = splat<T>(1.0);
+  const auto positive = u > 0.0;
+  u = select(positive, u, zero);
+  // expm1 needs an argument >= -700; below it u^(2α1 - 1) - 1 rounds to -1 either way.
+  T x = (2.0 * alpha1 - 1.0) * lanes::log(select(positive, u, one));
+  x = select(x < -700.0, splat<T>(-700.0), x);
+  const T em1 = select(positive, lanes::expm1(x), zero);
+  const T v = 1.0 - u;
+  const T q = (v * v - 2.0 * u * em1) / (1.0 + u * u);
+  const T b = select(q > 0.0, select(q < 1.0, q, one), zero);  // clamp01, NaN to 0
+  const T ue = select(positive, 1.0 + em1, zero);              // u^(2α1 - 1)
+  const T s = u * u, d = 1.0 + s;
+  const T dbdu = -4.0 * ue * (alpha1 + (alpha1 - 1.0) * s) / (d * d);
+  T value, bPowM1;
+  if (integerAlpha2) {
+    value = lanes::ipow(b, n2);
+    bPowM1 = lanes::ipow(b, n2 - 1);
+  } else {
+    value = lanes::lanewise(b, [&](double y) { return std::pow(y, alpha2); });
+    bPowM1 = lanes::lanewise(b, [&](double y) { return std::pow(y, alpha2 - 1.0); });
+  }
+  T derivative = alpha2 * bPowM1 * dbdu;
+  if (alpha2 == 0.0) {
+    value = one;
+    derivative = zero;
+  }
+  return {b, value, derivative};
+}
+
+}  // namespace
+
+ChenKernel::General ChenKernel::general(double u) const {
+  const ChenLanes<double> c = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, u);
+  if (!(u < 1.0)) return {c.base, {}, 0.0};
+  return {c.base, {c.value, c.derivative}, c.value};
+}
+
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void ChenKernel::sample(const double* u, std::size_t n, KernelSample* out) const {
+  if (twoAlpha1_ != 0) {
+    for (std::size_t i = 0; i < n; ++i)
+      out[i] = sample(u[i]);
+    return;
+  }
+  for (std::size_t i = 0; i < n; i += 4) {
+    const std::size_t m = std::min<std::size_t>(4, n - i);
+    lanes::V4 x = lanes::splat<lanes::V4>(2.0);
+    for (std::size_t j = 0; j < m; ++j)
+      x[j] = u[i + j];
+    const ChenLanes<lanes::V4> c = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, x);
+    for (std::size_t j = 0; j < m; ++j)
+      out[i + j] = x[j] < 1.0 ? KernelSample{c.value[j], c.derivative[j]} : KernelSample{};
   }
 }
 

@@ -4,9 +4,11 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <type_traits>
 
 #include "pbvo/error.hpp"
 
@@ -39,28 +41,39 @@ PointField::Sample PointField::sampleInfluences(const Vec3d& q,
   BlendSums sums;
   BlendGradients grads;
   Rgbd colorSum;
+  const auto accumulate = [&](std::size_t n, const KernelSample& s) {
+    const Influence& inf = influences[n];
+    const std::uint32_t i = inf.index;
+    const double v = ps.value(i);
+    sums.add(s.value, v);
+    if (c) colorSum += Rgbd::from(ps.color(i)) * s.value;
+    if (gradient && inf.u > 0.0 && s.derivative != 0.0) {
+      // ∇u = (q - p) / (r |q - p|) = e / (u r) with e = (q - p) / r, |e| = u
+      const double r = ps.radius(i);
+      const Vec3d e = (q - (positions.empty() ? ps.position(i) : positions[n])) * (1.0 / r);
+      const Vec3d gw = e * (s.derivative / (inf.u * r));
+      grads.w += gw;
+      grads.wv += gw * v;
+    }
+  };
   kernel_.visit([&](const auto& k) {
-    for (std::size_t n = 0; n < influences.size(); ++n) {
-      const Influence& inf = influences[n];
-      const std::uint32_t i = inf.index;
-      const double v = ps.value(i);
-      if (!gradient) {
-        const double w = k.value(inf.u);
-        sums.add(w, v);
-        if (c) colorSum += Rgbd::from(ps.color(i)) * w;
-        continue;
+    if constexpr (std::is_same_v<std::decay_t<decltype(k)>, ChenKernel>) {
+      // ωC's batch evaluates four influences at a time (the same bits as one at a time).
+      constexpr std::size_t kChunk = 64;
+      double u[kChunk];
+      KernelSample samples[kChunk];
+      for (std::size_t start = 0; start < influences.size(); start += kChunk) {
+        const std::size_t m = std::min(kChunk, influences.size() - start);
+        for (std::size_t j = 0; j < m; ++j)
+          u[j] = influences[start + j].u;
+        k.sample(u, m, samples);
+        for (std::size_t j = 0; j < m; ++j)
+          accumulate(start + j, samples[j]);
       }
-      const KernelSample s = k.sample(inf.u);
-      sums.add(s.value, v);
-      if (c) colorSum += Rgbd::from(ps.color(i)) * s.value;
-      if (inf.u > 0.0 && s.derivative != 0.0) {
-        // ∇u = (q - p) / (r |q - p|) = e / (u r) with e = (q - p) / r, |e| = u
-        const double r = ps.radius(i);
-        const Vec3d e = (q - (positions.empty() ? ps.position(i) : positions[n])) * (1.0 / r);
-        const Vec3d gw = e * (s.derivative / (inf.u * r));
-        grads.w += gw;
-        grads.wv += gw * v;
-      }
+    } else {
+      for (std::size_t n = 0; n < influences.size(); ++n)
+        accumulate(n, gradient ? k.sample(influences[n].u)
+                               : KernelSample{k.value(influences[n].u), 0.0});
     }
   });
   Sample out;
