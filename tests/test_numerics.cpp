@@ -434,7 +434,7 @@ TEST(Numerics, AdaptiveRefinementIgnoresSkippingAndSmoothChanges) {
   const auto steep =
       scene("refine-skip.yaml", withOpacity("[[0, 0], [0.5, 0], [0.5000001, 0.6], [1, 0.6]]"));
   pbvo::RenderSettings on = pbvo::RenderSettings::from(*steep), off = on;
-  off.skip = false;
+  off.skipping = pbvo::Skipping::None;
   pbvo::RenderStats son, soff;
   const pbvo::Image a = pbvo::render(*steep, on, &son), b = pbvo::render(*steep, off, &soff);
   EXPECT_EQ(a.rgba, b.rgba);

@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "pbvo/pbvo.hpp"
@@ -163,7 +165,7 @@ pbvo::Image renderWith(const pbvo::Scene& scene, int threads, bool skip,
   pbvo::RenderSettings s = pbvo::RenderSettings::from(scene);
   s.camera.width = 64;
   s.camera.height = 64;
-  s.skip = skip;
+  s.skipping = skip ? pbvo::Skipping::ValueRanges : pbvo::Skipping::None;
   s.render.mode = mode;
   s.render.tileSize = tile;
   return pbvo::render(scene, s, st);
@@ -221,6 +223,7 @@ TEST(Render, BitIdenticalAcrossThreadsTilesAndSkipping) {
 // (all but the central differences of iso shading) and testing fewer candidates.
 TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
   int swept = 0;
+  std::map<std::string, int> gains;  // renders where a level evaluated fewer samples
   for (const auto& entry : fs::directory_iterator(fs::path(PBVO_SOURCE_DIR) / "scenes")) {
     if (entry.path().extension() != ".yaml") continue;
     SCOPED_TRACE(entry.path().filename().string());
@@ -237,11 +240,22 @@ TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
       s.sweep = false;
       const pbvo::Image b = pbvo::render(*scene, s, &off);
       EXPECT_TRUE(identical(a, b)) << "the ray sweeps changed the image";
-      // Skipping (boxes, point occupancy, volume value ranges) leaves the image as it is.
-      pbvo::RenderStats full;
-      s.skip = false;
-      EXPECT_TRUE(identical(a, pbvo::render(*scene, s, &full))) << "skipping changed the image";
-      EXPECT_EQ(full.samplesSkipped, 0u);
+      // Every level of skipping (boxes, point occupancy, volume value ranges) leaves the image
+      // as it is, and each level evaluates at most the samples of the one below it.
+      std::uint64_t evaluated = std::numeric_limits<std::uint64_t>::max();
+      for (const std::string& level : pbvo::skippingNames()) {
+        SCOPED_TRACE(level);
+        pbvo::RenderStats st;
+        s.skipping = *pbvo::parseSkipping(level);
+        EXPECT_TRUE(identical(a, pbvo::render(*scene, s, &st))) << "skipping changed the image";
+        if (s.skipping == pbvo::Skipping::None) {
+          EXPECT_EQ(st.samplesSkipped, 0u);
+        }
+        EXPECT_LE(st.samples, evaluated);
+        gains[level] += st.samples < evaluated;
+        evaluated = st.samples;
+      }
+      EXPECT_EQ(evaluated, off.samples);  // the default is the last level
       EXPECT_EQ(off.counters.sweptQueries, 0u);
       EXPECT_EQ(on.counters.pointQueries, off.counters.pointQueries);
       EXPECT_EQ(on.counters.influences, off.counters.influences);
@@ -251,6 +265,8 @@ TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
     }
   }
   EXPECT_GE(swept, 20) << "renders with point objects";
+  for (const char* level : {"boxes", "occupancy", "value-ranges"})
+    EXPECT_GT(gains[level], 0) << level << " skipped nothing in any render";
 }
 
 // Only the cells of the occupancy grid that balls reach are sampled: a point-only scene skips most.

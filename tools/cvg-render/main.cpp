@@ -23,6 +23,7 @@ struct Options {
   std::optional<double> step, referenceStep, iso, earlyTermination, refineThreshold;
   std::optional<int> refineFactor;
   int threads = 0;
+  std::string skip;
   bool noSkip = false, sweep = false, quiet = false;
   pbvo::SceneOptions load;
 };
@@ -54,7 +55,8 @@ int run(const Options& o) {
     s.render.mode = *pbvo::parseRenderMode(o.mode);  // CLI11 checked the name
   if (!s.camera.given && !o.quiet)
     std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
-  s.skip = !o.noSkip;
+  if (o.noSkip) s.skipping = pbvo::Skipping::None;
+  if (!o.skip.empty()) s.skipping = *pbvo::parseSkipping(o.skip);  // CLI11 checked the name
   s.sweep = o.sweep;
   const bool bar = !o.quiet && ::isatty(STDERR_FILENO);
   int lastPercent = -1;
@@ -110,7 +112,8 @@ int run(const Options& o) {
         {"refine_threshold", s.render.refineThreshold ? nlohmann::json(*s.render.refineThreshold)
                                                       : nlohmann::json(nullptr)},
         {"refine_factor", s.render.refineFactor},
-        {"skip", s.skip},
+        {"skip", s.skipping != pbvo::Skipping::None},
+        {"skipping", pbvo::skippingName(s.skipping)},
         {"sweep", s.sweep},
         {"tiles", rs.tiles},
         {"tile_size", s.render.tileSize}};
@@ -173,8 +176,14 @@ int main(int argc, char** argv) {
                  "Refuse volumes and rasters with more voxels than this")
       ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40))
       ->capture_default_str();
-  app.add_flag("--no-skip", o.noSkip,
-               "Evaluate every sample (no Embree box or empty-segment skipping)");
+  auto* noSkip = app.add_flag("--no-skip", o.noSkip,
+                              "Evaluate every sample (no Embree box or empty-segment skipping)");
+  app.add_option("--skip", o.skip,
+                 "Skip up to this level: none, boxes (outside every object's box), occupancy "
+                 "(and a point object's cells no ball reaches), value-ranges (and a volume's "
+                 "cells of opacity 0; the default); the same image at every level")
+      ->check(CLI::IsMember(pbvo::skippingNames()))
+      ->excludes(noSkip);
   app.add_flag("--sweep", o.sweep,
                "Answer a ray's samples of a point object from the balls gathered along the ray "
                "once instead of an index query per sample (the same image bit for bit)");

@@ -26,7 +26,9 @@
 /// 0, hence so has the scene (every CVG operator keeps O = 0 outside all its operands' terminals,
 /// CvgOperatorRule::preservesZeroOutside in cvg.hpp, which scene.cpp static_asserts for every
 /// row), and a sample with O = 0 changes nothing. Skipping therefore never moves a sample and the
-/// image is bit-identical with it switched off (RenderSettings::skip = false).
+/// image is bit-identical with it switched off (RenderSettings::skipping = Skipping::None). A
+/// volume object drops, besides, the 64³ cells of its box where its opacity transfer function is 0
+/// over the whole range its trilinear interpolant takes there (value_ranges.hpp).
 ///
 /// DVR: α = 1 - (1 - O)^(ℓ/Δ_ref) for a segment of length ℓ (α = 1 where O = 1), composited front
 /// to back with premultiplied colour, C += (1 - A) α c, A += (1 - A) α; the ray stops once
@@ -54,8 +56,13 @@
 /// thread count and tile size.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "pbvo/image.hpp"
 #include "pbvo/scene.hpp"
@@ -82,11 +89,27 @@ class Camera {
   double halfHeight_ = 1, halfWidth_ = 1;
 };
 
+/// @brief What the renderer leaves out; each level includes the ones before it, and every level
+/// gives the same image bit for bit (they differ in the samples they evaluate).
+enum class Skipping {
+  None,         ///< every lattice sample in the scene's bounds
+  Boxes,        ///< samples outside every terminal's box (Embree)
+  Occupancy,    ///< and, in a point object's box, cells no ball reaches
+  ValueRanges,  ///< and, in a volume's box, cells where its opacity is 0 for every value there
+};
+
+/// "none", "boxes", "occupancy", "value-ranges" (cvg-render --skip, the stats JSON).
+std::string_view skippingName(Skipping s);
+/// Every level's name, in order.
+std::vector<std::string> skippingNames();
+/// The level named `name`, or nothing.
+std::optional<Skipping> parseSkipping(std::string_view name);
+
 /// @brief How to render; the scene's camera and render sections are the defaults.
 struct RenderSettings {
   CameraSpec camera;
   RenderSpec render;
-  bool skip = true;  ///< Embree box intervals and empty octree segments (see the file comment)
+  Skipping skipping = Skipping::ValueRanges;  ///< see the file comment
   /// Point objects answer the lattice samples of a ray from the balls gathered along it once
   /// (Scene::beginRay) instead of one index query per sample (the reference path). The image is
   /// the same bit for bit. Off by default: on this project's machine it renders the paper's

@@ -205,8 +205,11 @@ class Scene {
   /// The smallest feature in world units: the smallest point radius or voxel size (or, for a
   /// procedural field, its box over 256) over reachable terminals.
   double smallestFeature() const;
-  /// Every terminal instance, once per path from the root.
-  std::vector<TerminalInstance> terminalInstances() const;
+  /// Every terminal instance, once per path from the root; with `occupancy` a point object's
+  /// instance keeps only the segments through its occupied cells, with `valueRanges` a volume's
+  /// only those through cells where its opacity can be > 0.
+  std::vector<TerminalInstance> terminalInstances(bool occupancy = true,
+                                                  bool valueRanges = true) const;
 
   const CameraSpec& camera() const;
   const RenderSpec& render() const;

@@ -28,6 +28,9 @@ RenderSettings RenderSettings::from(const Scene& scene) {
 
 namespace {
 
+constexpr std::array<std::string_view, 4> kSkippingNames = {"none", "boxes", "occupancy",
+                                                             "value-ranges"};
+
 // The settings every mode shares; returns the strata per axis (spp = strata²).
 int checkImageSettings(const RenderSettings& s) {
   const CameraSpec& cam = s.camera;
@@ -55,6 +58,20 @@ void addCounters(const TraceCounters& c, RenderStats& stats) {
 
 }  // namespace
 
+std::string_view skippingName(Skipping s) {
+  return kSkippingNames.at(static_cast<std::size_t>(s));
+}
+
+std::vector<std::string> skippingNames() {
+  return {kSkippingNames.begin(), kSkippingNames.end()};
+}
+
+std::optional<Skipping> parseSkipping(std::string_view name) {
+  for (std::size_t i = 0; i < kSkippingNames.size(); ++i)
+    if (kSkippingNames[i] == name) return static_cast<Skipping>(i);
+  return std::nullopt;
+}
+
 Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
   const auto start = std::chrono::steady_clock::now();
   const CameraSpec& cam = s.camera;
@@ -69,9 +86,10 @@ Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
       makeIntegrator({scene, s.render, refStep, s.sweep});
   checkSampleLimit(scene.bounds(), step, integrator->segmentCost(), s.maxSamplesPerRay);
 
-  const std::vector<TerminalInstance> instances = scene.terminalInstances();
+  const std::vector<TerminalInstance> instances = scene.terminalInstances(
+      s.skipping >= Skipping::Occupancy, s.skipping >= Skipping::ValueRanges);
   std::unique_ptr<BoxTraversal> boxes;
-  if (s.skip && !instances.empty()) boxes = std::make_unique<BoxTraversal>(instances);
+  if (s.skipping != Skipping::None && !instances.empty()) boxes = std::make_unique<BoxTraversal>(instances);
   const SampleLattice lattice(scene.bounds(), step, boxes.get());
   const double raySetupSeconds = s.sweep ? scene.prepareRays() : 0.0;
 

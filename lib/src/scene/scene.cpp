@@ -396,7 +396,7 @@ const std::string& Scene::path() const {
 static_assert(std::ranges::all_of(kCvgOperators, &CvgOperatorRule::preservesZeroOutside),
               "an operator without preservesZeroOutside needs the renderer to stop skipping");
 
-std::vector<TerminalInstance> Scene::terminalInstances() const {
+std::vector<TerminalInstance> Scene::terminalInstances(bool occupancy, bool valueRanges) const {
   std::vector<TerminalInstance> out;
   constexpr std::size_t kMaxInstances = 1000000;
   std::function<void(const SceneNode&, const Affine3&)> walk = [&](const SceneNode& n,
@@ -415,12 +415,14 @@ std::vector<TerminalInstance> Scene::terminalInstances() const {
         grid.forEachOccupiedSegment(map.apply(o), {d.x * k.x, d.y * k.y, d.z * k.z}, tmin, tmax,
                                     emit);
       };
-      if (const OccupancyGrid* grid = n.source->occupancy(); grid && emptyOpacity == 0.0) {
+      const OccupancyGrid* grid = occupancy ? n.source->occupancy() : nullptr;
+      const ValueRanges* ranges = valueRanges ? n.source->valueRanges() : nullptr;
+      if (grid && emptyOpacity == 0.0) {
         inst.occupied = [grid, walkGrid](const Vec3d& o, const Vec3d& d, double tmin, double tmax,
                                          const std::function<void(double, double)>& emit) {
           walkGrid(*grid, o, d, tmin, tmax, emit);
         };
-      } else if (const ValueRanges* ranges = n.source->valueRanges()) {
+      } else if (ranges) {
         // Exact value-range skipping: the cells where the opacity is 0 for every value the
         // bounds allow (O = clamp(V) without a transfer function).
         std::vector<std::uint8_t> marks(ranges->cells.size());
