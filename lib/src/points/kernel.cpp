@@ -44,9 +44,10 @@ PBVO_LANES_INLINE ChenLanes<T> chenGeneral(double alpha1, double alpha2, bool in
   const T zero = splat<T>(0.0), one = splat<T>(1.0);
   const auto positive = u > 0.0;
   u = select(positive, u, zero);
-  // expm1 needs an argument >= -700; below it u^(2α1 - 1) - 1 rounds to -1 either way.
+  // expm1 takes [-700, 709]: below, u^(2α1 - 1) - 1 rounds to -1 either way; above (u far
+  // beyond the support, whose lanes give 0) 2^k would overflow.
   T x = (2.0 * alpha1 - 1.0) * lanes::log(select(positive, u, one));
-  x = select(x < -700.0, splat<T>(-700.0), x);
+  x = select(x < -700.0, splat<T>(-700.0), select(x > 709.0, splat<T>(709.0), x));
   const T em1 = select(positive, lanes::expm1(x), zero);
   const T v = 1.0 - u;
   const T q = (v * v - 2.0 * u * em1) / (1.0 + u * u);
