@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -36,6 +37,24 @@ void kernelSample(benchmark::State& state, const char* spec) {
     benchmark::DoNotOptimize(sum);
   }
   state.SetItemsProcessed(state.iterations());
+}
+
+// ωC's batch as PointField sums it: n influences of one sample (the renderer's typical n is 7-9,
+// kernel evaluations per point query in benchmarks/per_sample.py), items = kernel evaluations.
+void chenBatch(benchmark::State& state) {
+  const pbvo::ChenKernel k(1.2, 3.0);
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  std::vector<double> u(4096 + n);
+  for (std::size_t i = 0; i < u.size(); ++i)
+    u[i] = std::fmod(0.137 * static_cast<double>(i), 1.0);
+  std::vector<pbvo::KernelSample> out(n);
+  std::size_t offset = 0;
+  for (auto _ : state) {
+    k.sample(u.data() + offset, n, out.data());
+    benchmark::DoNotOptimize(out.data());
+    offset = (offset + 1) & 4095;
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
 }
 
 std::shared_ptr<const pbvo::PointSet> bunny() {
@@ -80,6 +99,7 @@ BENCHMARK_CAPTURE(kernelValue, wendland, "wendland");
 BENCHMARK_CAPTURE(kernelValue, chen_table_4096, "chen:alpha1=1.2,alpha2=3,table=4096");
 BENCHMARK_CAPTURE(kernelSample, chen_1_2_3, "chen:alpha1=1.2,alpha2=3");
 BENCHMARK_CAPTURE(kernelSample, wyvill, "wyvill");
+BENCHMARK(chenBatch)->Arg(8)->Arg(64);
 
 // One indexQuery per registered structure (not `auto`, which stands for one of them), named as
 // the structure with '_' for '-', and the octree without its last-octant cache.

@@ -99,8 +99,23 @@ def scaling_rows(inp):
     return load_json(f"{inp.out}/scaling.json", [])
 
 
+def kernel_ns(inp, name):
+    """CPU ns of one micro-benchmark call (kernelSample/wyvill: one ω and dω/du), or None."""
+    for b in micro_rows(inp):
+        if b["name"] == name:
+            return b["cpu_time"] * (1 if b.get("time_unit") == "ns" else 1000)
+    return None
+
+
 def scaling(inp, rows):
     ok = [r for r in rows if "error" not in r]
+    # The evaluation floor of a sample: its kernel evaluations at the micro-benchmark's cost each
+    # (the dragon scene's kernel is ωW with shading: kernelSample/wyvill).
+    floor = kernel_ns(inp, "kernelSample/wyvill")
+    for r in ok:
+        if floor and r.get("influences_per_sample"):
+            r["floor_ns"] = r["influences_per_sample"] * floor
+            r["floor_ratio"] = r["ns_per_sample"] / r["floor_ns"]
     md = [f"Clouds sampled from the CGAL dragon mesh at about 13 points per ball (pbvo-make-cloud --kind mesh), "
           f"benchmarks/scenes/dragon.yaml (DVR, shading) at {rows[0]['size']}², one cvg-render process per row "
           "(benchmarks/scaling.py). Bytes per point: the point set as stored, the index, and the process's peak "
@@ -108,12 +123,16 @@ def scaling(inp, rows):
           "along the camera rays, every cost of a sample included); fewer of them meet a ball as n grows (the "
           "occupancy grid is 64³ whatever the radii). Probe: pbvo-probe on 10⁵ queries within one radius of "
           "random points, in random order (a constant number of influencers, no ray coherence), core ns per "
-          "query.\n",
+          "query. Floor: kernels per sample × one ωW evaluation with its derivative (kernelSample/wyvill of "
+          "the micro-benchmarks), the cost of a sample if finding its influencers and everything else were "
+          "free; × floor: ns per sample over it.\n",
           table(ok, [("points", "points"), ("structure", "structure"), ("load (s)", "load_seconds"),
                      ("build (s)", "build_seconds"), ("B/pt points", "point_bytes_per_point"),
                      ("B/pt index", "index_bytes_per_point"), ("B/pt peak RSS", "peak_rss_bytes_per_point"),
                      ("ns / sample", "ns_per_sample"), ("candidates / sample", "candidates_per_sample"),
-                     ("kernels / sample", "influences_per_sample"), ("render (s)", "render_seconds"),
+                     ("kernels / sample", "influences_per_sample"),
+                     ("floor ns / sample", lambda r: r.get("floor_ns", "")),
+                     ("× floor", lambda r: r.get("floor_ratio", "")), ("render (s)", "render_seconds"),
                      ("probe ns / query", lambda r: r.get("probe_ns_per_query", "")),
                      ("probe influencers", lambda r: r.get("probe_influences_per_query", ""))])]
     for r in rows:

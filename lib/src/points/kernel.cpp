@@ -88,14 +88,20 @@ void ChenKernel::sample(const double* u, std::size_t n, KernelSample* out) const
       out[i] = sample(u[i]);
     return;
   }
-  for (std::size_t i = 0; i < n; i += 4) {
-    const std::size_t m = std::min<std::size_t>(4, n - i);
-    lanes::V4 x = lanes::splat<lanes::V4>(2.0);
+  // Two vectors per iteration: their chains (ln, expm1, three divisions) are independent, so
+  // the core overlaps them (one alone leaves it waiting on latencies).
+  for (std::size_t i = 0; i < n; i += 8) {
+    const std::size_t m = std::min<std::size_t>(8, n - i);
+    lanes::V4 x = lanes::splat<lanes::V4>(2.0), y = x;
     for (std::size_t j = 0; j < m; ++j)
-      x[j] = u[i + j];
+      (j < 4 ? x[j] : y[j - 4]) = u[i + j];
     const ChenLanes<lanes::V4> c = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, x);
+    const ChenLanes<lanes::V4> e = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, y);
     for (std::size_t j = 0; j < m; ++j)
-      out[i + j] = x[j] < 1.0 ? KernelSample{c.value[j], c.derivative[j]} : KernelSample{};
+      out[i + j] = (j < 4 ? x[j] : y[j - 4]) < 1.0
+                       ? KernelSample{j < 4 ? c.value[j] : e.value[j - 4],
+                                      j < 4 ? c.derivative[j] : e.derivative[j - 4]}
+                       : KernelSample{};
   }
 }
 
