@@ -121,7 +121,7 @@ def scaling(inp, rows):
           "(benchmarks/scaling.py). Bytes per point: the point set as stored, the index, and the process's peak "
           "RSS over n. ns per sample: render time × threads over the samples evaluated (core time per sample "
           "along the camera rays, every cost of a sample included); fewer of them meet a ball as n grows (the "
-          "occupancy grid is 64³ whatever the radii). Probe: pbvo-probe on 10⁵ queries within one radius of "
+          "occupancy grid's cells are about 2 r_max wide, 64³ to 256³). Probe: pbvo-probe on 10⁵ queries within one radius of "
           "random points, in random order (a constant number of influencers, no ray coherence), core ns per "
           "query. Floor: kernels per sample × one ωW evaluation with its derivative (kernelSample/wyvill of "
           "the micro-benchmarks), the cost of a sample if finding its influencers and everything else were "

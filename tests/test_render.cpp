@@ -269,6 +269,45 @@ TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
     EXPECT_GT(gains[level], 0) << level << " skipped nothing in any render";
 }
 
+// Small balls get a finer occupancy grid (cells about 2 r_max wide, up to 256³): along the
+// central ray of a sphere of balls of radius 0.001 (a shell crossed twice at normal incidence)
+// the marked cells span at most 2r + 4 cells per shell, 0.0114 at 256 cells over the 0.6 wide
+// domain; 64³ cells (0.0094 wide) mark at least 2r + 2 cells = 0.0208 per shell (40 samples of
+// step 0.001 for both, measured with the rule forced to 64). The image is the one without
+// skipping.
+TEST(Render, SmallBallsGetAFinerOccupancyGridAndTheSameImage) {
+  const auto dir = pbvo::test::scratchDir("render-fine-occupancy");
+  std::vector<pbvo::Vec3d> pts = pbvo::randomPointsOnSphere(4000, 7, 0.3, {0.5, 0.5, 0.5});
+  pts.push_back({0.5, 0.5, 0.8});  // the poles the central ray crosses
+  pts.push_back({0.5, 0.5, 0.2});
+  {
+    std::ofstream os(dir / "sphere.xyz");
+    os.precision(17);
+    for (const pbvo::Vec3d& p : pts)
+      os << p.x << " " << p.y << " " << p.z << "\n";
+  }
+  std::ofstream(dir / "s.yaml") << R"(
+objects:
+  s: {type: points, file: sphere.xyz, radius: 0.001, opacity: [[0, 0], [1, 0.5]]}
+scene: s
+camera: {type: orthographic, eye: [0.5, 0.5, 3], at: [0.5, 0.5, 0.5], up: [0, 1, 0], view_height: 0.001,
+         width: 1, height: 1}
+render: {mode: dvr, step: 0.001}
+)";
+  const auto scene = pbvo::Scene::load((dir / "s.yaml").string());
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+  pbvo::RenderStats fine, none;
+  const pbvo::Image a = pbvo::render(*scene, s, &fine);
+  s.skipping = pbvo::Skipping::None;
+  const pbvo::Image b = pbvo::render(*scene, s, &none);
+  EXPECT_TRUE(identical(a, b));
+  EXPECT_GT(a.pixel(0, 0)[3], 0.0f);  // the ray meets the pole balls
+  EXPECT_GT(fine.samples, 0u);
+  // Two shells of at most 11.4 samples each, plus one step of padding at both ends of each.
+  EXPECT_LE(fine.samples, 27u);
+  EXPECT_GT(none.samples, 500u);
+}
+
 // Only the cells of the occupancy grid that balls reach are sampled: a point-only scene skips most.
 TEST(Render, EmptySegmentsOfPointObjectsAreSkippedExactly) {
   const auto dir = pbvo::test::scratchDir("render-points");

@@ -20,8 +20,8 @@
 ///
 /// Skipping. An Embree scene holds one user-geometry box per terminal instance (oriented boxes,
 /// tested exactly in the instance's frame); per ray every box interval is collected, and inside a
-/// point object only the stretches through cells of its occupancy grid (64³ cells over its
-/// domain, marked where a ball's box reaches) are kept. Only lattice samples inside the union of
+/// point object only the stretches through cells of its occupancy grid (cells about 2 r_max wide,
+/// 64³ to 256³ over its domain, marked where a ball's box reaches) are kept. Only lattice samples inside the union of
 /// these intervals (each padded by Δ) are evaluated: elsewhere every terminal is absent or has O =
 /// 0, hence so has the scene (every CVG operator keeps O = 0 outside all its operands' terminals,
 /// CvgOperatorRule::preservesZeroOutside in cvg.hpp, which scene.cpp static_asserts for every

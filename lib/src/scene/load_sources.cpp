@@ -110,7 +110,7 @@ class SourceLoader {
     st_.files[ps.stat].objects.push_back(o.id);
     auto& occupancy = occupancy_[key];
     if (!occupancy && !p.raster)
-      occupancy = std::make_shared<const OccupancyGrid>(*ps.item, OccupancyGrid::kResolution);
+      occupancy = std::make_shared<const OccupancyGrid>(*ps.item, OccupancyGrid::resolutionFor(*ps.item));
     std::string spec = p.index;
     double autoQueries = 0;
     if (spec == "auto") {

@@ -9,6 +9,14 @@
 
 namespace pbvo {
 
+int OccupancyGrid::resolutionFor(const PointSet& points) {
+  const Box3d& d = points.domain();
+  const double extent = std::max({d.hi.x - d.lo.x, d.hi.y - d.lo.y, d.hi.z - d.lo.z});
+  const double cells = extent / (2 * points.maxRadius());
+  if (!(cells > kResolution)) return kResolution;  // also an empty set or a NaN
+  return cells < kMaxResolution ? static_cast<int>(std::ceil(cells)) : kMaxResolution;
+}
+
 OccupancyGrid::OccupancyGrid(const PointSet& points, int resolution)
     : n_(resolution), cells_(static_cast<std::size_t>(resolution) * resolution * resolution, 0) {
   // The domain rounded outwards, so that every ball lies strictly inside.

@@ -14,8 +14,16 @@ namespace pbvo {
 class OccupancyGrid {
  public:
   /// 64³ cells: a ray crosses at most ~200 of them, cheap to walk, fine enough to skip most of the
-  /// empty space around a surface-like point cloud.
+  /// empty space around a surface-like point cloud (and the grid of a volume's value ranges).
   static constexpr int kResolution = 64;
+  /// The finest grid for point sets: 256³ bytes (16 MiB), at most ~770 cells per ray.
+  static constexpr int kMaxResolution = 256;
+
+  /// Cells about two of the largest radii wide, between kResolution and kMaxResolution per axis:
+  /// a ball then marks a few cells per axis, and a sample in a marked cell is rarely far from a
+  /// ball. Coarser cells evaluate samples no ball reaches (at 10⁷ points of the dragon, 64³ cells
+  /// let through 3.3× the samples of 256³); finer ones cost the ray walk more than they save.
+  static int resolutionFor(const PointSet& points);
 
   /// Marks every cell overlapped by some ball's bounding box (conservative: a position in an
   /// unmarked cell has no influencing point).
