@@ -161,7 +161,7 @@ class ChenKernel {
     const double bPowM1 = integerAlpha2_ ? ipow(b, alpha2Int_ - 1) : std::pow(b, alpha2_ - 1.0);
     return {powAlpha2(b), alpha2_ * bPowM1 * dbdu};
   }
-  /// sample(u[i]) for i < n, bit for bit; when 2α1 is not an integer (the log/expm1 path) four at
+  /// sample(u[i]) for i < n, bit for bit; when 2α1 is not an integer (the log/expm1 path) eight at
   /// a time.
   void sample(const double* u, std::size_t n, KernelSample* out) const;
 
@@ -174,7 +174,7 @@ class ChenKernel {
   /// Non-integer 2α1: u^(2α1 - 1) - 1 = expm1((2α1 - 1) ln u), accurate near u = 1, computed once
   /// for the base, b = ((1 - u)² - 2u (u^(2α1 - 1) - 1)) / (1 + u²), and (as 1 + it) for the
   /// derivative. ln and expm1 are pbvo's own (within 1 and 1.5 ulp, src/points/lanes.hpp) so that
-  /// the four-lane batch gives the same bits.
+  /// the vector batch gives the same bits.
   General general(double u) const;
   double powAlpha2(double b) const {
     return integerAlpha2_ ? ipow(b, alpha2Int_) : std::pow(b, alpha2_);

@@ -1,8 +1,9 @@
 // Four doubles at a time through GCC's vector extensions, with the same code instantiated for one
 // double: every operation is an IEEE operation of the same order in both (pbvo is compiled with
 // -ffp-contract=off, so neither fuses a multiply-add), so a lane of the vector gives the bits of
-// the scalar call. That is what lets the renderer evaluate ωC four influences at a time while
-// pbvo-probe, one position at a time, prints exactly the renderer's values.
+// the scalar call. That is what lets the renderer evaluate ωC eight influences at a time (two
+// vectors per step, ChenKernel::sample(u, n, out)) while pbvo-probe, one position at a time, prints
+// exactly the renderer's values.
 #pragma once
 
 #include <cstddef>

@@ -58,7 +58,7 @@ PointField::Sample PointField::sampleInfluences(const Vec3d& q,
   };
   kernel_.visit([&](const auto& k) {
     if constexpr (std::is_same_v<std::decay_t<decltype(k)>, ChenKernel>) {
-      // ωC's batch evaluates four influences at a time (the same bits as one at a time).
+      // ωC's batch evaluates eight influences at a time (the same bits as one at a time).
       constexpr std::size_t kChunk = 64;
       double u[kChunk];
       KernelSample samples[kChunk];
