@@ -93,8 +93,12 @@ void ChenKernel::sample(const double* u, std::size_t n, KernelSample* out) const
   for (std::size_t i = 0; i < n; i += 8) {
     const std::size_t m = std::min<std::size_t>(8, n - i);
     lanes::V4 x = lanes::splat<lanes::V4>(2.0), y = x;
-    for (std::size_t j = 0; j < m; ++j)
-      (j < 4 ? x[j] : y[j - 4]) = u[i + j];
+    for (std::size_t j = 0; j < m; ++j) {
+      if (j < 4)
+        x[j] = u[i + j];
+      else
+        y[j - 4] = u[i + j];
+    }
     const ChenLanes<lanes::V4> c = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, x);
     const ChenLanes<lanes::V4> e = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, y);
     for (std::size_t j = 0; j < m; ++j)
