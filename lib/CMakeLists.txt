@@ -31,6 +31,7 @@ add_library(pbvo SHARED
   src/points/point_io.cpp
   src/points/point_set.cpp
   src/points/point_vdb.cpp
+  src/render/bricks.cpp
   src/render/box_traversal.cpp
   src/render/camera.cpp
   src/render/dvr.cpp

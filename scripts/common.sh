@@ -17,6 +17,7 @@ PBVO_PACKAGES=(
   libnifti2-dev libgtest-dev libbenchmark-dev
   libcgal-demo mricron-data libopenvdb-tools python3-matplotlib
   python3-vtk9  # benchmarks/run: the VTK peer
+  libopenmpi-dev openmpi-bin  # cvg-render over MPI (issue 15)
   dpkg-dev xz-utils  # scripts/test --tsan: apt-get source and dpkg-source of oneTBB
 )
 

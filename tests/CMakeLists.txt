@@ -2,6 +2,7 @@ include(GoogleTest)
 
 add_executable(pbvo_tests
   test_blend.cpp
+  test_bricks.cpp
   test_cvg.cpp
   test_extract.cpp
   test_hostile.cpp

@@ -4,6 +4,7 @@
 
 #include "pbvo/atomic_file.hpp"
 #include "pbvo/blend.hpp"
+#include "pbvo/bricks.hpp"
 #include "pbvo/color.hpp"
 #include "pbvo/coordinates.hpp"
 #include "pbvo/cvg.hpp"

@@ -15,6 +15,7 @@
 /// hold before any allocation.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -99,6 +100,21 @@ struct PointLoadOptions {
 /// captures into the Error: those reads are serialised process-wide, and while one runs, other
 /// threads' output to std::cerr is captured (and dropped) with it.
 PointSet loadPointSet(const std::string& path, const PointLoadOptions& options);
+
+/// @brief One of `parts` consecutive, nearly equal parts of a point file's vertices (distributed
+/// loading: each process reads its own and sends the points on to where they are needed).
+struct PointSlice {
+  PointArrays points;
+  std::uint64_t first = 0;  ///< the file's index of points[0]
+  std::uint64_t total = 0;  ///< vertices in the whole file
+};
+
+/// @brief Vertices [total·part/parts, total·(part+1)/parts) of a point file, with the attributes
+/// loadPointSet gives them and its checks (errors name the file's vertex index). A binary PLY
+/// file is read only there; the other formats are read whole and cut.
+/// @throws Error as loadPointSet does, or for part >= parts.
+PointSlice readPointSlice(const std::string& path, const PointLoadOptions& options,
+                          std::uint64_t part, std::uint64_t parts);
 
 /// @brief Writes x, y, z (double), radius, value (double) and, when present, red, green, blue
 /// (uchar) as a PLY file, binary little-endian unless `ascii`; atomically (temporary + rename).

@@ -68,6 +68,17 @@ struct PointArrays {
   std::vector<Rgb> colors;
 };
 
+/// @brief What a part of a larger cloud keeps of the whole (distributed rendering: a process's
+/// brick of a cloud, with its ghosts): the bounds of the whole's positions, which order the Morton
+/// curve, so that the part's points are stored in the whole's order (its arrays given in the
+/// whole's input order), its domain and smallest radius, which the part reports as its own, so
+/// that the scene's bounds, lattice step and object boxes are the whole's.
+struct PointSetFrame {
+  Box3d positions;
+  Box3d domain;
+  double minRadius = 0;
+};
+
 /// @brief Validated, immutable point cloud in compact Morton-ordered storage (see the file
 /// comment).
 class PointSet {
@@ -78,6 +89,9 @@ class PointSet {
   ///         more than 2^32 - 2 points, a non-finite coordinate/radius/value, r_i <= 0, a radius
   ///         or value outside float's normal range, or a colour component outside [0, 1].
   explicit PointSet(PointArrays arrays, std::string source = {});
+  /// A part of a larger cloud (see PointSetFrame).
+  /// @throws Error as above, or for positions outside frame.positions.
+  PointSet(PointArrays arrays, std::string source, const PointSetFrame& frame);
   /// The same from double attributes (rounded to float after validation).
   PointSet(std::vector<Vec3d> positions, std::vector<double> radii, std::vector<double> values,
            std::vector<Rgb> colors = {}, std::string source = {});
@@ -126,7 +140,7 @@ class PointSet {
   std::size_t memoryBytes() const;
 
  private:
-  void store(const detail::PointSource& points);
+  void store(const detail::PointSource& points, const PointSetFrame* frame = nullptr);
   template <class Coordinate>
   void storeSorted(const detail::PointSource& points, const Box3d& box);
   using Block = detail::PointBlock;

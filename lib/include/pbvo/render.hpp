@@ -54,16 +54,35 @@
 ///
 /// Determinism: every pixel depends only on its own rays, so images are bit-identical for any
 /// thread count and tile size.
+///
+/// Partial renders (distributed rendering, cvg-render over MPI). With RenderSettings::part a
+/// render takes only the lattice samples inside one brick of a k-d partition of the scene's
+/// bounds (bricks.hpp), still on the whole ray's lattice, so no sample moves; renderRays keeps
+/// each ray's result, and compositeRays joins the bricks' results front to back. A ray meets a
+/// brick in one stretch, so its brick's samples are consecutive and
+/// - DVR: the whole ray is its bricks' premultiplied results composited with "over" (associative;
+///   the same up to rounding). Refinement looks at one sample beyond the brick on either side
+///   (evaluated, not composited), so it refines exactly the segments the whole ray refines.
+///   With early_termination τ_e < 1 a brick stops where its own alpha reaches τ_e, never before
+///   the whole ray would have: the composite D is the whole ray's S followed by samples the
+///   whole ray left out, D = S + (1 - A_S) X with X in [0, 1] per channel (colours are in
+///   [0, 1]), so 0 <= D - S <= 1 - τ_e per channel and D = S where the whole ray did not stop.
+/// - Iso: each brick reports its first crossing; the nearest over the bricks is the whole ray's.
+/// The process holding a brick needs the scene's data within two steps of it (the margin of
+/// refinement's neighbours, the bisection below a crossing and the central differences).
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "pbvo/bricks.hpp"
 #include "pbvo/image.hpp"
 #include "pbvo/scene.hpp"
 
@@ -105,6 +124,13 @@ std::vector<std::string> skippingNames();
 /// The level named `name`, or nothing.
 std::optional<Skipping> parseSkipping(std::string_view name);
 
+/// @brief The brick of a k-d partition whose samples a partial render takes (see the file
+/// comment).
+struct BrickPart {
+  std::shared_ptr<const KdBricks> bricks;
+  int brick = 0;
+};
+
 /// @brief How to render; the scene's camera and render sections are the defaults.
 struct RenderSettings {
   CameraSpec camera;
@@ -120,6 +146,8 @@ struct RenderSettings {
   /// Refuse a render whose rays would take more lattice samples than this (a step far below
   /// the scene's size).
   std::uint64_t maxSamplesPerRay = std::uint64_t{1} << 24;
+  /// Take only this brick's samples (a partial render, see the file comment).
+  std::optional<BrickPart> part;
 
   /// The scene's own camera and render settings.
   static RenderSettings from(const Scene& scene);
@@ -144,5 +172,31 @@ struct RenderStats {
 
 /// @brief Renders `scene`. @throws Error for invalid settings.
 Image render(const Scene& scene, const RenderSettings& settings, RenderStats* stats = nullptr);
+
+/// @brief Every ray's own result of rows [y0, y0 + height) of an image `width` wide: premultiplied
+/// RGBA and, from an iso render, the hit's distance (∞: none), float; rays in pixel order, each
+/// pixel's strata in order (the partial images that distributed rendering composites).
+struct RayImage {
+  int width = 0, height = 0, spp = 1, y0 = 0;
+  bool hasDepth = false;
+  std::vector<float> rgba;   ///< 4 per ray
+  std::vector<float> depth;  ///< 1 per ray when hasDepth
+  std::size_t rays() const { return static_cast<std::size_t>(width) * height * spp; }
+  /// Rows [y, y + n) of the image (within this one's) as their own RayImage.
+  RayImage rows(int y, int n) const;
+};
+
+/// @brief Renders `scene` as render() does, keeping each ray's result (usually with
+/// settings.part). @throws Error for invalid settings.
+RayImage renderRays(const Scene& scene, const RenderSettings& settings,
+                    RenderStats* stats = nullptr);
+
+/// @brief Joins the partial ray images of the bricks of one k-d partition, listed front to back
+/// (KdBricks::frontToBack), all of the same rows: "over" without depth (DVR), the nearest hit
+/// with depth (iso). @throws Error for images of different shapes.
+RayImage compositeRays(std::span<const RayImage> frontToBack);
+
+/// @brief The image of the rays: each pixel the mean of its strata, its depth the nearest.
+Image resolvePixels(const RayImage& rays);
 
 }  // namespace pbvo

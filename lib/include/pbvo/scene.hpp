@@ -32,6 +32,7 @@
 #include "pbvo/cvg.hpp"
 #include "pbvo/influence.hpp"
 #include "pbvo/math.hpp"
+#include "pbvo/point_io.hpp"
 #include "pbvo/transform.hpp"
 
 namespace pbvo {
@@ -97,6 +98,12 @@ struct SceneOptions {
   /// are refused at load (evaluation recurses once per level). At most kMaxNestingLimit.
   std::size_t maxNesting = 256;
   RenderJob job;
+  /// Loads the point files in place of loadPointSet (distributed rendering: each process keeps
+  /// the points of its brick, see PointSetFrame). Called once per distinct (file, attributes),
+  /// in the scene's order of objects, the same on every process that loads the same scene.
+  std::function<std::shared_ptr<const PointSet>(const std::string& file,
+                                                const PointLoadOptions& options)>
+      pointLoader;
 };
 
 /// @brief The largest accepted SceneOptions::maxNesting (bounds the recursion's stack use).

@@ -275,6 +275,14 @@ struct Fd {
 void readBinaryVertices(
     const std::string& path, const PlyHeader& h, const std::vector<std::size_t>& columns,
     const std::function<void(std::size_t first, std::size_t count, const double* rows)>& consume) {
+  readBinaryVertices(path, h, columns, 0, static_cast<std::size_t>(h.elements.front().count),
+                     consume);
+}
+
+void readBinaryVertices(
+    const std::string& path, const PlyHeader& h, const std::vector<std::size_t>& columns,
+    std::size_t begin, std::size_t end,
+    const std::function<void(std::size_t first, std::size_t count, const double* rows)>& consume) {
   const PlyElement& v = h.elements.front();
   std::vector<std::size_t> offsets;
   std::size_t record = 0;
@@ -298,14 +306,17 @@ void readBinaryVertices(
   const Fd file{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
   if (file.fd < 0) throw Error(FileLoc{path}, "cannot open the file for reading");
   const std::size_t n = static_cast<std::size_t>(v.count);
+  if (begin > end || end > n)
+    throw Error(FileLoc{path}, "vertices " + std::to_string(begin) + " to " + std::to_string(end) +
+                                   " are not within the file's " + std::to_string(n));
   // Buffers per thread, not per chunk: fresh memory costs a page fault per 4 KiB page.
   struct Buffers {
     std::vector<unsigned char> bytes;
     std::vector<double> rows;
   };
   tbb::enumerable_thread_specific<Buffers> buffers;
-  forEachChunkInOrder((n + kChunkPoints - 1) / kChunkPoints, [&](std::size_t c) {
-    const std::size_t first = c * kChunkPoints, count = std::min(kChunkPoints, n - first);
+  forEachChunkInOrder((end - begin + kChunkPoints - 1) / kChunkPoints, [&](std::size_t c) {
+    const std::size_t first = begin + c * kChunkPoints, count = std::min(kChunkPoints, end - first);
     Buffers& b = buffers.local();
     b.bytes.resize(count * record);
     std::size_t done = 0;

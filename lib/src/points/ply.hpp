@@ -54,5 +54,10 @@ std::string vertexElementOnly(const std::string& path, const PlyHeader& h);
 void readBinaryVertices(
     const std::string& path, const PlyHeader& h, const std::vector<std::size_t>& columns,
     const std::function<void(std::size_t first, std::size_t count, const double* rows)>& consume);
+/// The same for the vertices [begin, end) only.
+void readBinaryVertices(
+    const std::string& path, const PlyHeader& h, const std::vector<std::size_t>& columns,
+    std::size_t begin, std::size_t end,
+    const std::function<void(std::size_t first, std::size_t count, const double* rows)>& consume);
 
 }  // namespace pbvo::detail

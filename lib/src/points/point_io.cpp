@@ -436,10 +436,15 @@ class PlySource final : public detail::PointSource {
   AttributePlan plan_;
 };
 
-// A binary PLY file straight into a PointSet, in parallel and without a copy of the cloud in
-// input order (no CGAL point set, no table of doubles, no PointArrays): at 10^7-10^8 points the
-// CGAL path needs several times the cloud's size. Other formats, and ASCII PLY, return nothing.
-std::optional<PointSet> readBinaryPly(const std::string& path, const PointLoadOptions& options) {
+// What reading a binary PLY file's vertices needs: its header, the vertex properties read (x, y,
+// z, then the plan's) and the attribute plan. Other formats, and ASCII PLY, give nothing.
+struct BinaryPly {
+  PlyHeader header;
+  std::vector<std::size_t> columns;
+  AttributePlan plan;
+};
+
+std::optional<BinaryPly> planBinaryPly(const std::string& path, const PointLoadOptions& options) {
   if (lowerExtension(path) != ".ply") return std::nullopt;
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return std::nullopt;  // readTable says why
@@ -463,7 +468,18 @@ std::optional<PointSet> readBinaryPly(const std::string& path, const PointLoadOp
   std::vector<std::size_t> columns = {column.at("x"), column.at("y"), column.at("z")};
   for (const std::string& name : plan.properties)
     columns.push_back(column.at(name));
-  return PointSet(PlySource(path, std::move(header), std::move(columns), std::move(plan)), path);
+  return BinaryPly{std::move(header), std::move(columns), std::move(plan)};
+}
+
+// A binary PLY file straight into a PointSet, in parallel and without a copy of the cloud in
+// input order (no CGAL point set, no table of doubles, no PointArrays): at 10^7-10^8 points the
+// CGAL path needs several times the cloud's size. Other formats, and ASCII PLY, return nothing.
+std::optional<PointSet> readBinaryPly(const std::string& path, const PointLoadOptions& options) {
+  std::optional<BinaryPly> ply = planBinaryPly(path, options);
+  if (!ply) return std::nullopt;
+  return PointSet(
+      PlySource(path, std::move(ply->header), std::move(ply->columns), std::move(ply->plan)),
+      path);
 }
 
 // CGAL's readers can throw standard exceptions on hostile data (a list property claiming 2^32
@@ -480,8 +496,10 @@ PointTable readTableOrError(const std::string& path) {
 
 }  // namespace
 
-PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
-  if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
+namespace {
+
+// The attributes of every vertex of a file that CGAL reads (every format but binary PLY).
+PointArrays readArrays(const std::string& path, const PointLoadOptions& options) {
   const PointTable table = readTableOrError(path);
   if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
   Catalog catalog;
@@ -499,7 +517,62 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
       raw[k] = columns[k]->values[i];
     plan.apply(i, i, table.positions[i], raw.data(), a);
   }
-  return PointSet(std::move(a), path);
+  return a;
+}
+
+}  // namespace
+
+PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
+  if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
+  return PointSet(readArrays(path, options), path);
+}
+
+PointSlice readPointSlice(const std::string& path, const PointLoadOptions& options,
+                          std::uint64_t part, std::uint64_t parts) {
+  if (parts < 1 || part >= parts)
+    throw Error(FileLoc{path}, "slice " + std::to_string(part) + " of " + std::to_string(parts) +
+                                   " does not exist");
+  PointSlice slice;
+  const auto bounds = [&](std::uint64_t n) {
+    slice.total = n;
+    // n * part / parts without overflow: n < 2^32, parts < 2^31.
+    slice.first = n * part / parts;
+    return std::pair{slice.first, n * (part + 1) / parts};
+  };
+  if (std::optional<BinaryPly> ply = planBinaryPly(path, options)) {
+    const auto [first, end] = bounds(ply->header.elements.front().count);
+    PointArrays& a = slice.points;
+    ply->plan.allocate(end - first, a);
+    const std::size_t width = ply->columns.size();
+    detail::readBinaryVertices(path, ply->header, ply->columns, first, end,
+                               [&](std::size_t at, std::size_t count, const double* rows) {
+                                 for (std::size_t j = 0; j < count; ++j) {
+                                   const double* row = rows + j * width;
+                                   ply->plan.apply(at + j, at + j - first,
+                                                   Vec3d{row[0], row[1], row[2]}, row + 3, a);
+                                 }
+                               });
+  } else {
+    PointArrays all = readArrays(path, options);
+    const auto [first, end] = bounds(all.positions.size());
+    const auto cut = [&](auto& v) {
+      if (v.empty()) return;
+      v.erase(v.begin() + static_cast<std::ptrdiff_t>(end), v.end());
+      v.erase(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(first));
+      v.shrink_to_fit();
+    };
+    cut(all.positions);
+    cut(all.radii);
+    cut(all.values);
+    cut(all.colors);
+    slice.points = std::move(all);
+  }
+  const PointArrays& a = slice.points;
+  detail::checkChunk({static_cast<std::size_t>(slice.first), a.positions.size(),
+                      a.positions.data(), a.radii.data(), a.values.data(),
+                      a.colors.empty() ? nullptr : a.colors.data()},
+                     path);
+  return slice;
 }
 
 void writePointSetPly(const std::string& path, const PointSet& points, bool ascii) {

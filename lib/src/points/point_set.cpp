@@ -47,27 +47,6 @@ void checkSizes(const PointArrays& a, const std::string& source) {
     throw Error(where, "attribute arrays differ in length");
 }
 
-/// Throws for the chunk's first invalid point.
-void checkChunk(const detail::PointChunk& c, const std::string& source) {
-  const auto goodColor = [](const Rgb& k) {
-    return k.r >= 0.0f && k.r <= 1.0f && k.g >= 0.0f && k.g <= 1.0f && k.b >= 0.0f && k.b <= 1.0f;
-  };
-  for (std::size_t j = 0; j < c.count; ++j) {
-    const std::size_t i = c.first + j;
-    if (!isFinite(c.positions[j]))
-      fail(source, i, "non-finite coordinate " + describe(c.positions[j]));
-    if (!(std::isfinite(c.radii[j]) && c.radii[j] > 0))
-      fail(source, i,
-           "radius of influence must be finite and > 0, got " + formatDouble(c.radii[j]));
-    if (!std::isfinite(c.values[j]))
-      fail(source, i, "non-finite value " + formatDouble(c.values[j]));
-    if (c.colors && !goodColor(c.colors[j]))
-      for (const float ch : {c.colors[j].r, c.colors[j].g, c.colors[j].b})
-        if (!(ch >= 0.0f && ch <= 1.0f))
-          fail(source, i, "colour component " + formatDouble(ch) + " outside [0, 1]");
-  }
-}
-
 /// The arrays of a PointArrays in slices.
 class ArraySource final : public detail::PointSource {
  public:
@@ -228,9 +207,35 @@ double frameBlock(std::span<const Vec3d> positions, std::span<const float> radii
 
 }  // namespace
 
+void detail::checkChunk(const detail::PointChunk& c, const std::string& source) {
+  const auto goodColor = [](const Rgb& k) {
+    return k.r >= 0.0f && k.r <= 1.0f && k.g >= 0.0f && k.g <= 1.0f && k.b >= 0.0f && k.b <= 1.0f;
+  };
+  for (std::size_t j = 0; j < c.count; ++j) {
+    const std::size_t i = c.first + j;
+    if (!isFinite(c.positions[j]))
+      fail(source, i, "non-finite coordinate " + describe(c.positions[j]));
+    if (!(std::isfinite(c.radii[j]) && c.radii[j] > 0))
+      fail(source, i,
+           "radius of influence must be finite and > 0, got " + formatDouble(c.radii[j]));
+    if (!std::isfinite(c.values[j]))
+      fail(source, i, "non-finite value " + formatDouble(c.values[j]));
+    if (c.colors && !goodColor(c.colors[j]))
+      for (const float ch : {c.colors[j].r, c.colors[j].g, c.colors[j].b})
+        if (!(ch >= 0.0f && ch <= 1.0f))
+          fail(source, i, "colour component " + formatDouble(ch) + " outside [0, 1]");
+  }
+}
+
 PointSet::PointSet(PointArrays arrays, std::string source) : source_(std::move(source)) {
   checkSizes(arrays, source_);
   store(ArraySource(arrays));
+}
+
+PointSet::PointSet(PointArrays arrays, std::string source, const PointSetFrame& frame)
+    : source_(std::move(source)) {
+  checkSizes(arrays, source_);
+  store(ArraySource(arrays), &frame);
 }
 
 PointSet::PointSet(const detail::PointSource& points, std::string source)
@@ -275,7 +280,7 @@ PointSet::PointSet(std::vector<Vec3d> positions, std::vector<double> radii,
 // sequential pass. Only the records (24 bytes per point for float input, 36 for double, plus 12
 // for colours) exist besides the source and the store: no key or permutation array of the whole
 // cloud and no random reads of it, which at 10^8 points cost more than the rest together.
-void PointSet::store(const detail::PointSource& points) {
+void PointSet::store(const detail::PointSource& points, const PointSetFrame* frame) {
   const FileLoc where{source_};
   const std::size_t n = points.size();
   if (n == 0) throw Error(where, "the point set is empty");
@@ -304,6 +309,11 @@ void PointSet::store(const detail::PointSource& points) {
     box.expand(s.box.lo);
     box.expand(s.box.hi);
   });
+  if (frame) {
+    if (!(frame->positions.contains(box.lo) && frame->positions.contains(box.hi)))
+      throw Error(where, "the points lie outside the positions of the frame they belong to");
+    box = frame->positions;
+  }
   if (floats)
     storeSorted<float>(points, box);
   else
@@ -337,6 +347,10 @@ void PointSet::store(const detail::PointSource& points) {
   });
   if (!isFinite(domain_.lo) || !isFinite(domain_.hi))
     throw Error(FileLoc{source_}, "the data domain [min(p - r), max(p + r)] overflows");
+  if (frame) {
+    domain_ = frame->domain;
+    minRadius_ = frame->minRadius;
+  }
 }
 
 template <class Coordinate>

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <exception>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "pbvo/color.hpp"
@@ -36,6 +37,10 @@ class PointSource {
   /// so that a message names the same point a sequential scan would.
   virtual void forEachChunk(const std::function<void(const PointChunk&)>& consume) const = 0;
 };
+
+/// Throws an Error naming `source` and the chunk's first invalid point (by its input index):
+/// a non-finite coordinate, radius or value, a radius <= 0, a colour component outside [0, 1].
+void checkChunk(const PointChunk& c, const std::string& source);
 
 /// Points per chunk of the library's sources: 2^16 points' buffers (a few MB) stay per thread.
 inline constexpr std::size_t kChunkPoints = std::size_t{1} << 16;

@@ -29,6 +29,8 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
   }
 
   bool producesDepth() const override { return false; }
+  // Refinement decides about a segment from the samples on either side of it.
+  std::uint64_t neighbourSamples() const { return refine_ ? 1 : 0; }
 
   // Refinement can at worst sample every segment refine_factor times.
   SegmentCost segmentCost() const override {
@@ -47,14 +49,17 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
       PendingSample next{k, v, std::nullopt};
       // A lattice sample that was skipped lies outside every active interval: O = 0 there.
       if (k > 0) next.previous = pending_ && pending_->k + 1 == k ? pending_->v.opacity : 0.0;
-      if (pending_ && finishSegment(*pending_, pending_->k + 1 == k ? next.v.opacity : 0.0))
+      // A neighbour outside the brick of a partial render (RenderSettings::part) is only
+      // looked at.
+      if (pending_ && owned_.contains(pending_->k) &&
+          finishSegment(*pending_, pending_->k + 1 == k ? next.v.opacity : 0.0))
         return true;
       pending_ = next;
       return false;
     }
 
     bool finish() {
-      return pending_ &&
+      return pending_ && owned_.contains(pending_->k) &&
              finishSegment(*pending_, pending_->k + 1 < lattice_.total ? std::optional<double>(0.0)
                                                                        : std::nullopt);
     }

@@ -31,6 +31,7 @@ struct TraceCounters {
 struct ThreadState {
   std::unique_ptr<SceneContext> ctx;
   std::vector<Interval> intervals;
+  std::vector<RayResult> strata;  ///< the current pixel's rays
   TraceCounters counters;
 };
 
@@ -40,6 +41,7 @@ struct IntegratorSetup {
   const RenderSpec& render;
   double referenceStep;  ///< Δ_ref of the opacity correction
   bool sweep;            ///< RenderSettings::sweep
+  const BrickPart* part;  ///< RenderSettings::part, or null: every sample
 };
 
 /// @brief A render mode's integrator, shared by the worker threads.
@@ -76,8 +78,8 @@ template <class I>
 class RayIntegralBase {
  public:
   RayIntegralBase(const I& integrator, const Ray& ray, const RayLattice& lattice,
-                  ThreadState& thread)
-      : integrator_(integrator), ray_(ray), lattice_(lattice), thread_(thread) {}
+                  ThreadState& thread, SampleRange owned)
+      : integrator_(integrator), ray_(ray), lattice_(lattice), thread_(thread), owned_(owned) {}
 
   /// @brief The ray's contribution to its pixel.
   RayResult result() const { return px_; }
@@ -87,18 +89,23 @@ class RayIntegralBase {
   const Ray& ray_;
   const RayLattice& lattice_;
   ThreadState& thread_;
+  /// The samples this render composites: all of them, or a brick's (RenderSettings::part). The
+  /// walk also brings Derived::neighbourSamples() on either side, for decisions only.
+  SampleRange owned_;
   RayResult px_;
 };
 
 /// @brief Base of the integrators that march the sample lattice: trace() walks a ray's active
 /// samples through Derived::RayIntegral (a RayIntegralBase<Derived> and a RayIntegration),
 /// whose calls inline into the walk (no virtual call per sample), and counts rays, samples,
-/// skipped samples and intervals.
+/// skipped samples and intervals. With RenderSettings::part the walk covers the brick's samples
+/// and Derived::neighbourSamples() more on either side (what the integral needs to decide about
+/// its own samples exactly as the whole ray would).
 template <class Derived>
 class LatticeIntegrator : public Integrator {
  public:
   explicit LatticeIntegrator(const IntegratorSetup& setup)
-      : scene_(setup.scene), sweep_(setup.sweep) {}
+      : scene_(setup.scene), sweep_(setup.sweep), part_(setup.part) {}
 
   RayResult trace(const Ray& ray, const SampleLattice& lattice, ThreadState& thread) const final {
     using Integral = typename Derived::RayIntegral;
@@ -106,14 +113,20 @@ class LatticeIntegrator : public Integrator {
     ++thread.counters.rays;
     const std::optional<RayLattice> l = lattice.start(ray, thread.intervals);
     if (!l) return {};
+    const SampleRange owned = part_ ? ownedSamples(*part_, ray, *l) : SampleRange{0, l->total};
+    if (owned.first >= owned.end) return {};
+    const std::uint64_t n = static_cast<const Derived&>(*this).neighbourSamples();
+    const SampleRange walked{owned.first - std::min(owned.first, n),
+                             std::min(owned.end + n, l->total)};
     thread.counters.intervals += thread.intervals.size();
     if (sweep_) scene_.beginRay(ray.origin, ray.direction, l->tin, l->tout, *thread.ctx);
-    Integral integral(static_cast<const Derived&>(*this), ray, *l, thread);
-    LatticeWalk walk = walkActiveSamples(
-        *l, thread.intervals, [&](std::uint64_t k, double t) { return integral.take(k, t); });
+    Integral integral(static_cast<const Derived&>(*this), ray, *l, thread, owned);
+    LatticeWalk walk =
+        walkActiveSamples(*l, thread.intervals, walked,
+                          [&](std::uint64_t k, double t) { return integral.take(k, t); });
     if (!walk.stopped) walk.stopped = integral.finish();
     thread.counters.samples += walk.evaluated;
-    thread.counters.skipped += walk.skipped(l->total);
+    thread.counters.skipped += walk.skipped(walked);
     return integral.result();
   }
 
@@ -128,6 +141,7 @@ class LatticeIntegrator : public Integrator {
  protected:
   const Scene& scene_;
   bool sweep_;
+  const BrickPart* part_;
 };
 
 }  // namespace pbvo

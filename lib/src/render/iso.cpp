@@ -17,6 +17,9 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
   bool producesDepth() const override { return true; }
   // Bisection and shading cost a number of evaluations per ray, not per segment.
   SegmentCost segmentCost() const override { return {}; }
+  // A crossing is bracketed by its own sample and the lattice position before it, which need
+  // not be evaluated: it has O < τ or it would be the hit.
+  std::uint64_t neighbourSamples() const { return 0; }
 
   class RayIntegral : public RayIntegralBase<IsoIntegrator> {
    public:

@@ -72,18 +72,27 @@ std::optional<Skipping> parseSkipping(std::string_view name) {
   return std::nullopt;
 }
 
-Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
+namespace {
+
+// The tile loop of render and renderRays: calls begin(withDepth) once the mode is known, then
+// traces every stratum's ray of every pixel, concurrently, handing each pixel's strata results
+// (in stratum order) to pixel(x, y, results).
+template <class Begin, class Pixel>
+void renderTiles(const Scene& scene, const RenderSettings& s, RenderStats* stats,
+                 const Begin& begin, const Pixel& pixel) {
   const auto start = std::chrono::steady_clock::now();
   const CameraSpec& cam = s.camera;
   const int strata = checkImageSettings(s);
   const Camera camera(cam);
+  if (s.part && !(s.part->bricks && s.part->brick >= 0 && s.part->brick < s.part->bricks->size()))
+    throw Error("render: the part names no brick of its partition");
 
   const double step = latticeStep(scene, s.render);
   const double refStep = s.render.referenceStep.value_or(step);
   if (!(std::isfinite(refStep) && refStep > 0))
     throw Error("render: reference_step must be finite and > 0");
   const std::unique_ptr<Integrator> integrator =
-      makeIntegrator({scene, s.render, refStep, s.sweep});
+      makeIntegrator({scene, s.render, refStep, s.sweep, s.part ? &*s.part : nullptr});
   checkSampleLimit(scene.bounds(), step, integrator->segmentCost(), s.maxSamplesPerRay);
 
   const std::vector<TerminalInstance> instances = scene.terminalInstances(
@@ -93,33 +102,21 @@ Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
   const SampleLattice lattice(scene.bounds(), step, boxes.get());
   const double raySetupSeconds = s.sweep ? scene.prepareRays() : 0.0;
 
-  const bool withDepth = integrator->producesDepth();
-  Image image(cam.width, cam.height, withDepth);
+  begin(integrator->producesDepth());
   tbb::enumerable_thread_specific<ThreadState> states([&] {
     ThreadState t;
     t.ctx = scene.makeContext();
     return t;
   });
-  // A pixel is the mean of its strata's rays (one at each stratum's centre); its depth the
-  // nearest hit.
-  const double inv = 1.0 / (strata * strata);
+  const int n = strata * strata;
   const auto renderPixel = [&](int x, int y, ThreadState& ts) {
-    double acc[4] = {0, 0, 0, 0}, depth = INFINITY;
+    ts.strata.resize(static_cast<std::size_t>(n));
     for (int j = 0; j < strata; ++j)
       for (int i = 0; i < strata; ++i) {
         const Ray ray = camera.ray(x + (i + 0.5) / strata, y + (j + 0.5) / strata);
-        const RayResult p = integrator->trace(ray, lattice, ts);
-        acc[0] += p.r;
-        acc[1] += p.g;
-        acc[2] += p.b;
-        acc[3] += p.a;
-        depth = std::min(depth, p.depth);
+        ts.strata[static_cast<std::size_t>(j * strata + i)] = integrator->trace(ray, lattice, ts);
       }
-    float* out = image.pixel(x, y);
-    for (int c = 0; c < 4; ++c)
-      out[c] = static_cast<float>(acc[c] * inv);
-    if (withDepth)
-      image.depth[static_cast<std::size_t>(y) * cam.width + x] = static_cast<float>(depth);
+    pixel(x, y, std::span<const RayResult>(ts.strata));
   };
 
   const int tile = s.render.tileSize;
@@ -159,6 +156,129 @@ Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
     }
     stats->seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+}
+
+}  // namespace
+
+Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
+  Image image;
+  // A pixel is the mean of its strata's rays (one at each stratum's centre); its depth the
+  // nearest hit.
+  renderTiles(
+      scene, s, stats,
+      [&](bool withDepth) { image = Image(s.camera.width, s.camera.height, withDepth); },
+      [&](int x, int y, std::span<const RayResult> rays) {
+        double acc[4] = {0, 0, 0, 0}, depth = INFINITY;
+        for (const RayResult& p : rays) {
+          acc[0] += p.r;
+          acc[1] += p.g;
+          acc[2] += p.b;
+          acc[3] += p.a;
+          depth = std::min(depth, p.depth);
+        }
+        const double inv = 1.0 / static_cast<double>(rays.size());
+        float* out = image.pixel(x, y);
+        for (int c = 0; c < 4; ++c)
+          out[c] = static_cast<float>(acc[c] * inv);
+        if (!image.depth.empty())
+          image.depth[static_cast<std::size_t>(y) * image.width + x] = static_cast<float>(depth);
+      });
+  return image;
+}
+
+RayImage renderRays(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
+  RayImage out;
+  renderTiles(
+      scene, s, stats,
+      [&](bool withDepth) {
+        out.width = s.camera.width;
+        out.height = s.camera.height;
+        out.spp = s.camera.spp;
+        out.hasDepth = withDepth;
+        out.rgba.assign(4 * out.rays(), 0.0f);
+        if (withDepth) out.depth.assign(out.rays(), INFINITY);
+      },
+      [&](int x, int y, std::span<const RayResult> rays) {
+        const std::size_t first = (static_cast<std::size_t>(y) * out.width + x) * out.spp;
+        for (std::size_t k = 0; k < rays.size(); ++k) {
+          float* c = out.rgba.data() + 4 * (first + k);
+          c[0] = static_cast<float>(rays[k].r);
+          c[1] = static_cast<float>(rays[k].g);
+          c[2] = static_cast<float>(rays[k].b);
+          c[3] = static_cast<float>(rays[k].a);
+          if (out.hasDepth) out.depth[first + k] = static_cast<float>(rays[k].depth);
+        }
+      });
+  return out;
+}
+
+RayImage RayImage::rows(int y, int n) const {
+  if (y < y0 || n < 0 || y + n > y0 + height)
+    throw Error("ray image: rows " + std::to_string(y) + " to " + std::to_string(y + n) +
+                " are not within rows " + std::to_string(y0) + " to " +
+                std::to_string(y0 + height));
+  RayImage r;
+  r.width = width;
+  r.height = n;
+  r.spp = spp;
+  r.y0 = y;
+  r.hasDepth = hasDepth;
+  const std::size_t perRow = static_cast<std::size_t>(width) * spp,
+                    from = static_cast<std::size_t>(y - y0) * perRow, count = r.rays();
+  r.rgba.assign(rgba.begin() + 4 * from, rgba.begin() + 4 * (from + count));
+  if (hasDepth) r.depth.assign(depth.begin() + from, depth.begin() + from + count);
+  return r;
+}
+
+RayImage compositeRays(std::span<const RayImage> frontToBack) {
+  if (frontToBack.empty()) throw Error("composite: no partial images");
+  const RayImage& first = frontToBack.front();
+  for (const RayImage& p : frontToBack)
+    if (p.width != first.width || p.height != first.height || p.spp != first.spp ||
+        p.y0 != first.y0 || p.hasDepth != first.hasDepth || p.rgba.size() != 4 * p.rays() ||
+        p.depth.size() != (p.hasDepth ? p.rays() : 0))
+      throw Error("composite: the partial images differ in shape");
+  RayImage out = first;
+  const std::size_t n = out.rays();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      float* o = out.rgba.data() + 4 * i;
+      if (out.hasDepth) {
+        // The bricks' stretches of a ray are in front-to-back order: the first hit is nearest.
+        for (const RayImage& p : frontToBack)
+          if (!std::isinf(p.depth[i])) {
+            std::copy_n(p.rgba.data() + 4 * i, 4, o);
+            out.depth[i] = p.depth[i];
+            break;
+          }
+        continue;
+      }
+      double c[4] = {0, 0, 0, 0};
+      for (const RayImage& p : frontToBack) {
+        const float* q = p.rgba.data() + 4 * i;
+        const double t = 1.0 - c[3];
+        for (int k = 0; k < 4; ++k) c[k] += t * q[k];
+      }
+      for (int k = 0; k < 4; ++k) o[k] = static_cast<float>(c[k]);
+    }
+  });
+  return out;
+}
+
+Image resolvePixels(const RayImage& rays) {
+  Image image(rays.width, rays.height, rays.hasDepth);
+  const std::size_t pixels = static_cast<std::size_t>(rays.width) * rays.height;
+  const double inv = 1.0 / rays.spp;
+  for (std::size_t p = 0; p < pixels; ++p) {
+    double acc[4] = {0, 0, 0, 0}, depth = INFINITY;
+    for (int k = 0; k < rays.spp; ++k) {
+      const std::size_t ray = p * rays.spp + k;
+      for (int c = 0; c < 4; ++c) acc[c] += rays.rgba[4 * ray + c];
+      if (rays.hasDepth) depth = std::min(depth, static_cast<double>(rays.depth[ray]));
+    }
+    for (int c = 0; c < 4; ++c) image.rgba[4 * p + c] = static_cast<float>(acc[c] * inv);
+    if (rays.hasDepth) image.depth[p] = static_cast<float>(depth);
   }
   return image;
 }

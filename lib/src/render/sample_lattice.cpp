@@ -27,6 +27,29 @@ std::optional<RayLattice> SampleLattice::start(const Ray& ray,
   return l;
 }
 
+SampleRange ownedSamples(const BrickPart& part, const Ray& ray, const RayLattice& l) {
+  const KdBricks& bricks = *part.bricks;
+  // The brick grown by a step (and rounding) holds every owned sample; the exact test, the
+  // position evaluate() sees, then trims the range from both ends.
+  Box3d grown = bricks.box(part.brick);
+  const Vec3d pad = grown.extent() * 1e-9 + Vec3d{l.step, l.step, l.step};
+  grown.lo = grown.lo - pad;
+  grown.hi = grown.hi + pad;
+  double t0 = l.tin, t1 = l.tout;
+  if (!clipRayToBox(grown, ray.origin, ray.direction, t0, t1)) return {};
+  const auto owns = [&](std::uint64_t k) {
+    return bricks.brickOf(ray.origin + ray.direction * l.sample(k)) == part.brick;
+  };
+  const double k0 = std::ceil((t0 - l.tin) / l.step - 0.5), k1 = std::floor((t1 - l.tin) / l.step - 0.5);
+  if (k1 < 0 || l.total == 0) return {};
+  std::uint64_t first = static_cast<std::uint64_t>(std::max(0.0, k0));
+  std::uint64_t last = std::min<std::uint64_t>(l.total - 1, static_cast<std::uint64_t>(k1));
+  while (first <= last && !owns(first)) ++first;
+  while (last > first && !owns(last)) --last;
+  if (first > last) return {};
+  return {first, last + 1};
+}
+
 double latticeStep(const Scene& scene, const RenderSpec& render) {
   const double step = render.step ? *render.step : 0.5 * scene.smallestFeature();
   if (!(std::isfinite(step) && step > 0))

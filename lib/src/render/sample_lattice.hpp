@@ -28,15 +28,21 @@ struct RayLattice {
   double segmentLength(std::uint64_t k) const { return std::min(step, tout - segmentStart(k)); }
 };
 
+/// @brief The lattice samples k in [first, end) of a ray.
+struct SampleRange {
+  std::uint64_t first = 0, end = 0;
+  bool contains(std::uint64_t k) const { return k >= first && k < end; }
+};
+
 /// @brief What one walk along a ray's lattice did.
 struct LatticeWalk {
   std::uint64_t evaluated = 0;      ///< samples taken
   std::uint64_t lastEvaluated = 0;  ///< the index k of the last of them
   bool stopped = false;             ///< the integrator ended the ray (early exit)
 
-  /// @brief The lattice samples that skipping spared, up to where the ray ended.
-  std::uint64_t skipped(std::uint64_t total) const {
-    return (stopped ? lastEvaluated + 1 : total) - evaluated;
+  /// @brief The lattice samples of `walked` that skipping spared, up to where the ray ended.
+  std::uint64_t skipped(SampleRange walked) const {
+    return (stopped ? lastEvaluated + 1 : walked.end) - walked.first - evaluated;
   }
 };
 
@@ -57,20 +63,26 @@ class SampleLattice {
   const BoxTraversal* boxes_;
 };
 
-/// @brief Calls take(k, t_k) for each lattice sample inside one of `intervals` (disjoint, in ray
-/// order), in ray order, until take returns true (the integrator's early exit). The samples
-/// outside every interval are skipped: there the scene has O = 0, so they would change nothing.
+/// @brief The samples of the ray's lattice whose positions o + t_k d lie in brick `part.brick`
+/// (KdBricks::brickOf): consecutive, because a brick is convex and o + t d rounds monotonically
+/// in t.
+SampleRange ownedSamples(const BrickPart& part, const Ray& ray, const RayLattice& lattice);
+
+/// @brief Calls take(k, t_k) for each lattice sample with k in `range` inside one of `intervals`
+/// (disjoint, in ray order), in ray order, until take returns true (the integrator's early exit).
+/// The samples outside every interval are skipped: there the scene has O = 0, so they would
+/// change nothing.
 template <class Take>
 LatticeWalk walkActiveSamples(const RayLattice& lattice, const std::vector<Interval>& intervals,
-                              Take&& take) {
+                              SampleRange range, Take&& take) {
   LatticeWalk walk;
+  if (range.first >= range.end) return walk;
   for (const Interval& in : intervals) {
     const double k0 = std::ceil((in.t0 - lattice.tin) / lattice.step - 0.5),
                  k1 = std::floor((in.t1 - lattice.tin) / lattice.step - 0.5);
-    if (k1 < 0) continue;
-    const std::uint64_t ka = static_cast<std::uint64_t>(std::max(0.0, k0));
-    const std::uint64_t kb =
-        std::min<std::uint64_t>(lattice.total - 1, static_cast<std::uint64_t>(k1));
+    if (k1 < static_cast<double>(range.first)) continue;
+    const std::uint64_t ka = std::max(range.first, static_cast<std::uint64_t>(std::max(0.0, k0)));
+    const std::uint64_t kb = std::min<std::uint64_t>(range.end - 1, static_cast<std::uint64_t>(k1));
     for (std::uint64_t k = ka; k <= kb; ++k) {
       ++walk.evaluated;
       walk.lastEvaluated = k;

@@ -102,7 +102,9 @@ class SourceLoader {
     auto& ps = pointSets_[key];
     if (!ps.item) {
       const auto t = Clock::now();
-      ps.item = std::make_shared<const PointSet>(loadPointSet(o.resolvedFile, lo));
+      ps.item = options_.pointLoader
+                    ? options_.pointLoader(o.resolvedFile, lo)
+                    : std::make_shared<const PointSet>(loadPointSet(o.resolvedFile, lo));
       ps.stat = st_.files.size();
       st_.files.push_back(
           {o.resolvedFile, "points", {}, secondsSince(t), ps.item->memoryBytes(), ps.item->size()});
