@@ -21,6 +21,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(PBVO_BUILD_TOOLS "Build cvg-render, pbvo-probe, pbvo-extract" ON)
 option(PBVO_BUILD_TESTS "Build the test suite" ON)
 option(PBVO_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(PBVO_WITH_MPI "Build cvg-render with distributed rendering over MPI when MPI is found" ON)
 option(PBVO_FUZZ "Build the libFuzzer harnesses (clang; instruments every target)" OFF)
 
 if(PBVO_SANITIZE)

@@ -46,3 +46,7 @@ endif()
 if(PBVO_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
+# MPI is optional: with it cvg-render also renders distributed (mpirun -np N cvg-render ...).
+if(PBVO_WITH_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif()

@@ -36,6 +36,11 @@ if(PBVO_BUILD_BENCHMARKS)
     PBVO_MAKE_CLOUD_EXE="$<TARGET_FILE:pbvo-make-cloud>")
   add_dependencies(pbvo_tests pbvo-make-cloud)
 endif()
+# cvg-render over MPI, when it is built with MPI: mpirun starts the ranks.
+if(MPI_CXX_FOUND)
+  target_sources(pbvo_tests PRIVATE test_mpi_render.cpp)
+  target_compile_definitions(pbvo_tests PRIVATE PBVO_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
 # Sanitized builds run the brute-force comparisons 5-20 times slower.
 if(PBVO_SANITIZE)
   set(PBVO_TEST_TIMEOUT 3600)

@@ -233,7 +233,9 @@ TEST_F(PartialRenders, EarlyTerminationAddsAtMostOneMinusItsThreshold) {
     const auto [lo, hi] = differenceRange(renderSplit(*scene_, s, 4));
     EXPECT_GE(lo, -1e-6) << et;
     EXPECT_LE(hi, 1 - et + 1e-6) << et;
-    if (et == 0.5) EXPECT_GT(hi, 1e-3) << "the bound is approached, not vacuous";
+    if (et == 0.5) {
+      EXPECT_GT(hi, 1e-3) << "the bound is approached, not vacuous";
+    }
   }
 }
 

@@ -1,34 +1,24 @@
 // cvg-render: renders a CVG scene file to an image (DVR or direct iso-surface rendering).
-#include <unistd.h>
-
 #include <CLI/CLI.hpp>
-#include <cstdio>
 #include <future>
-#include <iostream>
 #include <optional>
 #include <string>
 
-#include "pbvo/format.hpp"
+#include "cvg_render.hpp"
 #include "pbvo/image.hpp"
 #include "pbvo/render.hpp"
 #include "pbvo/scene.hpp"
 #include "stats_json.hpp"
 #include "tool_main.hpp"
+#ifdef PBVO_WITH_MPI
+#include "distributed.hpp"
+#endif
 
 namespace {
 
-struct Options {
-  std::string scene, out, stats, mode;
-  std::optional<int> width, height, spp, tile;
-  std::optional<double> step, referenceStep, iso, earlyTermination, refineThreshold;
-  std::optional<int> refineFactor;
-  int threads = 0;
-  std::string skip;
-  bool noSkip = false, sweep = false, quiet = false;
-  pbvo::SceneOptions load;
-};
+using pbvo::tools::RenderOptions;
 
-int run(const Options& o) {
+int run(const RenderOptions& o) {
   using pbvo::tools::Clock;
   using pbvo::tools::secondsSince;
   const pbvo::tools::ThreadLimit threads(o.threads);
@@ -40,99 +30,24 @@ int run(const Options& o) {
   std::future<void> codec = std::async(std::launch::async, pbvo::loadImageCodec);
   pbvo::tools::printWarnings("cvg-render", scene->stats().warnings, o.quiet);
 
-  pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
-  if (o.width) s.camera.width = *o.width;
-  if (o.height) s.camera.height = *o.height;
-  if (o.spp) s.camera.spp = *o.spp;
-  if (o.step) s.render.step = *o.step;
-  if (o.referenceStep) s.render.referenceStep = *o.referenceStep;
-  if (o.iso) s.render.iso = *o.iso;
-  if (o.earlyTermination) s.render.earlyTermination = *o.earlyTermination;
-  if (o.tile) s.render.tileSize = *o.tile;
-  if (o.refineThreshold) s.render.refineThreshold = *o.refineThreshold;
-  if (o.refineFactor) s.render.refineFactor = *o.refineFactor;
-  if (!o.mode.empty())
-    s.render.mode = *pbvo::parseRenderMode(o.mode);  // CLI11 checked the name
-  if (!s.camera.given && !o.quiet)
-    std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
-  if (o.noSkip) s.skipping = pbvo::Skipping::None;
-  if (!o.skip.empty()) s.skipping = *pbvo::parseSkipping(o.skip);  // CLI11 checked the name
-  s.sweep = o.sweep;
-  const bool bar = !o.quiet && ::isatty(STDERR_FILENO);
-  int lastPercent = -1;
-  if (bar)
-    s.progress = [&](double f) {
-      const int percent = static_cast<int>(100 * f);
-      if (percent == lastPercent) return;
-      lastPercent = percent;
-      const int filled = percent / 4;
-      std::fprintf(stderr, "\rrendering [%.*s%*s] %3d%%", filled,
-                   "=========================", 25 - filled, "", percent);
-      std::fflush(stderr);
-    };
+  const pbvo::RenderSettings s = pbvo::tools::renderSettings(o, *scene, true);
   pbvo::RenderStats rs;
   const pbvo::Image image = pbvo::render(*scene, s, &rs);
-  if (bar) std::fprintf(stderr, "\n");
   const auto writeStart = Clock::now();
   codec.get();
   pbvo::writeImage(o.out, image, s.render.background);
   const double writeSeconds = secondsSince(writeStart);
-  if (!o.quiet)
-    std::cerr << "cvg-render: " << o.out << ": " << s.camera.width << "x" << s.camera.height << ", "
-              << pbvo::toString(s.render.mode) << ", step "
-              << pbvo::formatDouble(rs.step)
-              << (rs.stepFromScene ? "" : " (from the smallest feature)") << ", " << rs.seconds
-              << " s\n";
-
-  if (!o.stats.empty()) {
-    const pbvo::SceneStats& ss = scene->stats();
-    nlohmann::json timings = pbvo::tools::sceneTimings(ss);
-    timings["render_seconds"] = rs.seconds;
-    timings["ray_setup_seconds"] = rs.raySetupSeconds;
-    timings["write_seconds"] = writeSeconds;
-    nlohmann::json work = pbvo::tools::sceneWork(rs.counters);
-    work.update({{"rays", rs.rays},
-                 {"samples_evaluated", rs.samples},
-                 {"samples_skipped", rs.samplesSkipped},
-                 {"iso_refinement_evaluations", rs.refinements},
-                 {"refined_segments", rs.refinedSegments},
-                 {"refinement_samples", rs.refinementSamples},
-                 {"active_intervals", rs.intervals}});
-    const nlohmann::json render = {
-        {"width", s.camera.width},
-        {"height", s.camera.height},
-        {"spp", s.camera.spp},
-        {"mode", pbvo::toString(s.render.mode)},
-        {"step", rs.step},
-        {"step_source", rs.stepFromScene ? "scene or command line" : "0.5 x smallest feature"},
-        {"smallest_feature", scene->smallestFeature()},
-        {"reference_step", rs.referenceStep},
-        {"early_termination", s.render.earlyTermination},
-        {"iso", s.render.iso},
-        {"refine_threshold", s.render.refineThreshold ? nlohmann::json(*s.render.refineThreshold)
-                                                      : nlohmann::json(nullptr)},
-        {"refine_factor", s.render.refineFactor},
-        {"skip", s.skipping != pbvo::Skipping::None},
-        {"skipping", pbvo::skippingName(s.skipping)},
-        {"sweep", s.sweep},
-        {"tiles", rs.tiles},
-        {"tile_size", s.render.tileSize}};
+  pbvo::tools::printSummary(o, s, rs);
+  if (!o.stats.empty())
     pbvo::tools::writeStats(o.stats, "cvg-render",
-                            {{"inputs", {{"scene", o.scene}}},
-                             {"outputs", {{"image", o.out}}},
-                             {"timings", timings},
-                             {"work", work},
-                             {"index", pbvo::tools::indexSection(ss.indexes)},
-                             {"scene", pbvo::tools::sceneSection(*scene)},
-                             {"render", render}});
-  }
+                            pbvo::tools::renderStatsSections(o, *scene, s, rs, writeSeconds));
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  Options o;
+  RenderOptions o;
   CLI::App app{
       "cvg-render: render a CVG volume scene graph (point clouds, volumes, procedural "
       "fields) by ray casting: direct volume rendering or direct iso-surface rendering."};
@@ -188,5 +103,10 @@ int main(int argc, char** argv) {
                "Answer a ray's samples of a point object from the balls gathered along the ray "
                "once instead of an index query per sample (the same image bit for bit)");
   app.add_flag("--quiet", o.quiet, "No progress bar, warnings or summary");
+#ifdef PBVO_WITH_MPI
+  // Started by mpirun: the distributed render (distributed.cpp), one brick per rank.
+  if (pbvo::tools::launchedByMpirun())
+    return pbvo::tools::distributedMain(app, argc, argv, o);
+#endif
   return pbvo::tools::toolMain("cvg-render", app, argc, argv, [&] { return run(o); });
 }

@@ -160,6 +160,23 @@ int KdBricks::brickOf(const Vec3d& p) const {
   return nodes_[node].left;
 }
 
+void KdBricks::overlapping(const Box3d& b, std::vector<int>& out) const {
+  if (b.empty()) return;
+  int stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& n = nodes_[stack[--top]];
+    if (n.axis < 0) {
+      out.push_back(n.left);
+      continue;
+    }
+    // The tree is balanced (depth at most 32 for any int count): the stack holds depth + 1.
+    if (b.hi[n.axis] >= n.split) stack[top++] = n.right;
+    if (b.lo[n.axis] <= n.split) stack[top++] = n.left;
+  }
+}
+
 template <class NearLeft>
 void KdBricks::order(int node, const NearLeft& nearLeft, std::vector<int>& out) const {
   const Node& n = nodes_[node];

@@ -1,0 +1,174 @@
+// cvg-render over MPI (built when CMake finds MPI): for 1-4 ranks, the distributed image of
+// scenes/distributed.yaml (a point cloud cut by the brick faces, a volume, a procedural field,
+// transforms and the four CVG operators) against the single-process image of the same build, in
+// DVR with and without refinement, in iso (depths identical) and with early termination below 1
+// (within its bound); and errors on one rank ending every rank with one message and no file.
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "test_data.hpp"
+#include "tool_run.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kScene = (fs::path(PBVO_SOURCE_DIR) / "scenes" / "distributed.yaml").string();
+
+// mpirun as the tests need it here: as root, more ranks than cores, no binding (ctest runs
+// several at once).
+std::string mpirun(int ranks) {
+  return std::string(PBVO_MPIEXEC) + " --allow-run-as-root --oversubscribe --bind-to none -np " +
+         std::to_string(ranks) + " " + PBVO_RENDER_EXE;
+}
+
+struct Exr {
+  int width = 0, height = 0, channels = 0;
+  std::vector<float> data;
+};
+
+Exr readExr(const fs::path& p) {
+  Exr e;
+  auto in = OIIO::ImageInput::open(p.string());
+  if (!in) return e;
+  e.width = in->spec().width;
+  e.height = in->spec().height;
+  e.channels = in->spec().nchannels;
+  e.data.resize(static_cast<std::size_t>(e.width) * e.height * e.channels);
+  in->read_image(0, 0, 0, e.channels, OIIO::TypeDesc::FLOAT, e.data.data());
+  return e;
+}
+
+struct Case {
+  const char* name;
+  const char* args;
+  double earlyTermination;
+  bool iso;
+};
+
+// Refinement and iso bisection look up to a step beyond a brick: with a step of 0.005, around
+// the radii (0.002 to 0.006), those samples need the ghosts of the margin (2 steps): without it
+// these two cases differ by up to 5e-5 and 1e-2.
+const Case kCases[] = {
+    {"dvr", "", 1.0, false},
+    {"dvr-refined", "--step 0.005 --refine-threshold 0.02", 1.0, false},
+    {"iso", "--step 0.005 --mode iso", 1.0, true},
+    {"iso-fine", "--mode iso", 1.0, true},
+    {"dvr-early-termination-0.9", "--early-termination 0.9", 0.9, false},
+};
+
+class MpiRender : public ::testing::TestWithParam<int> {};
+
+TEST_P(MpiRender, TheDistributedImageIsTheSingleProcessImage) {
+  const int ranks = GetParam();
+  const fs::path dir = pbvo::test::scratchDir("mpi-render-" + std::to_string(ranks));
+  for (const Case& c : kCases) {
+    const fs::path one = dir / (std::string(c.name) + "-single.exr"),
+                   many = dir / (std::string(c.name) + "-mpi.exr");
+    const std::string args = "'" + kScene + "' " + c.args + " --quiet --threads 1 -o ";
+    ASSERT_EQ(pbvo::test::runTool(PBVO_RENDER_EXE, args + "'" + one.string() + "'", dir).status, 0);
+    const pbvo::test::ToolRun run = pbvo::test::runTool(mpirun(ranks), args + "'" + many.string() + "'", dir);
+    ASSERT_EQ(run.status, 0) << run.err;
+    const Exr a = readExr(one), b = readExr(many);
+    ASSERT_EQ(a.channels, c.iso ? 5 : 4);
+    ASSERT_EQ(b.channels, a.channels);
+    ASSERT_EQ(b.data.size(), a.data.size());
+    double lo = 0, hi = 0, alpha = 0;
+    std::size_t depthsDiffer = 0, hits = 0;
+    for (std::size_t i = 0; i < a.data.size(); ++i) {
+      const int ch = static_cast<int>(i % static_cast<std::size_t>(a.channels));
+      if (ch == 4) {
+        depthsDiffer += !(a.data[i] == b.data[i] || (std::isinf(a.data[i]) && std::isinf(b.data[i])));
+        hits += std::isfinite(a.data[i]);
+        continue;
+      }
+      if (ch == 3) alpha += a.data[i];
+      const double d = static_cast<double>(b.data[i]) - a.data[i];
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
+    }
+    EXPECT_GT(alpha, 300) << c.name << ": the view shows the scene";
+    // Early termination at τ_e < 1: 0 <= D - S <= 1 - τ_e (render.hpp); otherwise rounding.
+    const double bound = 1e-6 + (1.0 - c.earlyTermination);
+    EXPECT_GE(lo, -1e-6) << c.name;
+    EXPECT_LE(hi, bound) << c.name;
+    if (c.iso) {
+      EXPECT_EQ(depthsDiffer, 0u) << c.name;
+      EXPECT_GT(hits, 1000u);
+    }
+    std::printf("[ mpi ] %d rank%s, %-26s max |D - S| = %.3g (bound %.3g)%s\n", ranks,
+                ranks == 1 ? " " : "s", c.name, std::max(std::fabs(lo), std::fabs(hi)), bound,
+                c.iso ? (", depths differing: " + std::to_string(depthsDiffer) + " of " +
+                         std::to_string(hits) + " hits")
+                            .c_str()
+                      : "");
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Ranks, MpiRender, ::testing::Values(1, 2, 3, 4));
+
+// Occurrences of `what` in `text`.
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+// The distributed scene with its point file replaced.
+fs::path sceneWithPoints(const fs::path& dir, const std::string& points) {
+  std::ifstream is(kScene);
+  std::string text((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+  text.replace(text.find("stanford-bunny/bun_zipper.ply"), 29, points);
+  text.replace(text.find("data_path: [../data]"), 20,
+               "data_path: [" + (fs::path(PBVO_SOURCE_DIR) / "data").string() + "]");
+  const fs::path out = dir / "scene.yaml";
+  std::ofstream(out) << text;
+  return out;
+}
+
+TEST(MpiRenderErrors, ACorruptSliceEndsEveryRankWithOneMessageAndNoFile) {
+  const fs::path dir = pbvo::test::scratchDir("mpi-render-corrupt");
+  // The bunny with a NaN x at vertex 30000 (of 35947), in the slice of rank 2 of 3.
+  std::string ply = pbvo::test::slurp(pbvo::test::bunnyPath());
+  const std::size_t data = ply.find("end_header\n") + 11;
+  const float nan = NAN;
+  std::memcpy(ply.data() + data + 30000 * 20, &nan, sizeof nan);
+  std::ofstream(dir / "bad.ply", std::ios::binary) << ply;
+  const fs::path out = dir / "out.exr";
+  const auto start = std::chrono::steady_clock::now();
+  const pbvo::test::ToolRun run = pbvo::test::runTool(
+      mpirun(3), "'" + sceneWithPoints(dir, (dir / "bad.ply").string()).string() + "' -o '" + out.string() + "'", dir);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(run.status, 2) << run.err;
+  EXPECT_EQ(count(run.err, "cvg-render: error:"), 2u) << run.err;  // the message and its rank
+  EXPECT_EQ(count(run.err, "vertex 30000: non-finite coordinate"), 1u) << run.err;
+  EXPECT_EQ(count(run.err, "(on rank 2 of 3)"), 1u) << run.err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_LT(seconds, 30);
+  std::printf("[ mpi ] corrupt slice: exit %d after %.2f s, no file; %s", run.status, seconds,
+              run.err.substr(0, run.err.find("-----")).c_str());
+}
+
+TEST(MpiRenderErrors, AMissingFileEndsEveryRankWithOneMessageAndNoFile) {
+  const fs::path dir = pbvo::test::scratchDir("mpi-render-missing");
+  const fs::path out = dir / "out.exr";
+  const pbvo::test::ToolRun run = pbvo::test::runTool(
+      mpirun(4), "'" + sceneWithPoints(dir, "no-such-cloud.ply").string() + "' -o '" + out.string() + "'", dir);
+  EXPECT_EQ(run.status, 2) << run.err;
+  EXPECT_EQ(count(run.err, "cvg-render: error:"), 1u) << run.err;  // every rank failed alike
+  EXPECT_EQ(count(run.err, "no-such-cloud.ply"), 1u) << run.err;
+  EXPECT_FALSE(fs::exists(out));
+  std::printf("[ mpi ] missing file: exit %d, no file; %s", run.status,
+              run.err.substr(0, run.err.find("-----")).c_str());
+}
+
+}  // namespace

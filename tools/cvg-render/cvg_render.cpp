@@ -1,0 +1,96 @@
+#include "cvg_render.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "pbvo/format.hpp"
+#include "stats_json.hpp"
+
+namespace pbvo::tools {
+
+RenderSettings renderSettings(const RenderOptions& o, const Scene& scene, bool report) {
+  RenderSettings s = RenderSettings::from(scene);
+  if (o.width) s.camera.width = *o.width;
+  if (o.height) s.camera.height = *o.height;
+  if (o.spp) s.camera.spp = *o.spp;
+  if (o.step) s.render.step = *o.step;
+  if (o.referenceStep) s.render.referenceStep = *o.referenceStep;
+  if (o.iso) s.render.iso = *o.iso;
+  if (o.earlyTermination) s.render.earlyTermination = *o.earlyTermination;
+  if (o.tile) s.render.tileSize = *o.tile;
+  if (o.refineThreshold) s.render.refineThreshold = *o.refineThreshold;
+  if (o.refineFactor) s.render.refineFactor = *o.refineFactor;
+  if (!o.mode.empty()) s.render.mode = *parseRenderMode(o.mode);  // CLI11 checked the name
+  if (!s.camera.given && report && !o.quiet)
+    std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
+  if (o.noSkip) s.skipping = Skipping::None;
+  if (!o.skip.empty()) s.skipping = *parseSkipping(o.skip);  // CLI11 checked the name
+  s.sweep = o.sweep;
+  if (report && !o.quiet && ::isatty(STDERR_FILENO))
+    s.progress = [last = -1](double f) mutable {
+      const int percent = static_cast<int>(100 * f);
+      if (percent == last) return;
+      last = percent;
+      const int filled = percent / 4;
+      std::fprintf(stderr, "\rrendering [%.*s%*s] %3d%%%s", filled, "=========================",
+                   25 - filled, "", percent, percent == 100 ? "\n" : "");
+      std::fflush(stderr);
+    };
+  return s;
+}
+
+void printSummary(const RenderOptions& o, const RenderSettings& s, const RenderStats& rs) {
+  if (o.quiet) return;
+  std::cerr << "cvg-render: " << o.out << ": " << s.camera.width << "x" << s.camera.height << ", "
+            << toString(s.render.mode) << ", step " << formatDouble(rs.step)
+            << (rs.stepFromScene ? "" : " (from the smallest feature)") << ", " << rs.seconds
+            << " s\n";
+}
+
+nlohmann::json renderStatsSections(const RenderOptions& o, const Scene& scene,
+                                   const RenderSettings& s, const RenderStats& rs,
+                                   double writeSeconds) {
+  const SceneStats& ss = scene.stats();
+  nlohmann::json timings = sceneTimings(ss);
+  timings["render_seconds"] = rs.seconds;
+  timings["ray_setup_seconds"] = rs.raySetupSeconds;
+  timings["write_seconds"] = writeSeconds;
+  nlohmann::json work = sceneWork(rs.counters);
+  work.update({{"rays", rs.rays},
+               {"samples_evaluated", rs.samples},
+               {"samples_skipped", rs.samplesSkipped},
+               {"iso_refinement_evaluations", rs.refinements},
+               {"refined_segments", rs.refinedSegments},
+               {"refinement_samples", rs.refinementSamples},
+               {"active_intervals", rs.intervals}});
+  const nlohmann::json render = {
+      {"width", s.camera.width},
+      {"height", s.camera.height},
+      {"spp", s.camera.spp},
+      {"mode", toString(s.render.mode)},
+      {"step", rs.step},
+      {"step_source", rs.stepFromScene ? "scene or command line" : "0.5 x smallest feature"},
+      {"smallest_feature", scene.smallestFeature()},
+      {"reference_step", rs.referenceStep},
+      {"early_termination", s.render.earlyTermination},
+      {"iso", s.render.iso},
+      {"refine_threshold", s.render.refineThreshold ? nlohmann::json(*s.render.refineThreshold)
+                                                    : nlohmann::json(nullptr)},
+      {"refine_factor", s.render.refineFactor},
+      {"skip", s.skipping != Skipping::None},
+      {"skipping", skippingName(s.skipping)},
+      {"sweep", s.sweep},
+      {"tiles", rs.tiles},
+      {"tile_size", s.render.tileSize}};
+  return {{"inputs", {{"scene", o.scene}}},
+          {"outputs", {{"image", o.out}}},
+          {"timings", timings},
+          {"work", work},
+          {"index", indexSection(ss.indexes)},
+          {"scene", sceneSection(scene)},
+          {"render", render}};
+}
+
+}  // namespace pbvo::tools

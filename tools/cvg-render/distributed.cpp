@@ -1,0 +1,685 @@
+// cvg-render over MPI: sort-last, data-parallel rendering of one scene by N ranks.
+//
+// 1. Plan. Every rank reads its slice of each point file (readPointSlice: a binary PLY only
+//    there) and loads the scene with each point file standing as one point that carries the
+//    whole cloud's frame (PointSetFrame, from every slice by MPI_Allreduce), so that the scene's
+//    bounds, lattice step and terminal instances are those of the whole scene.
+// 2. Bricks. The scene's bounds are split into N k-d bricks (KdBricks) balanced by a 64³ work
+//    grid: each slice point at every instance's world position, and each volume's voxels spread
+//    over its instances' boxes, summed over the ranks.
+// 3. Exchange. Every slice point goes to each rank whose brick, grown by the ghost margin 2Δ, the
+//    world box of its ball reaches under some instance (MPI_Alltoallv, in rounds). Points arrive
+//    in rank order, which is the file's order, so each rank stores its points in the whole
+//    cloud's Morton order and sums a sample's influences in the single process's order.
+// 4. The scene again, each point file now the rank's points (volumes and procedural fields whole).
+// 5. The rank renders its brick's lattice samples of every ray (RenderSettings::part).
+// 6. Direct-send compositing: rank j receives rows [jH/N, (j+1)H/N) of every rank's rays
+//    (MPI_Alltoallv), composites them front to back (compositeRays), resolves its pixels and
+//    sends them to rank 0 (MPI_Gatherv), which writes the image and the stats.
+//
+// Errors. Each step ends in an agreement (MPI_Allreduce of the lowest failing rank, whose message
+// it then broadcasts), and every other collective follows one, so a rank that fails makes every
+// rank stop at the same step: rank 0 prints the message once, every rank exits with 2, and no
+// file is written. MPI errors themselves abort the job (MPI's default handler).
+#include "distributed.hpp"
+
+#include <mpi.h>
+#include <sys/resource.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <future>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <new>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "pbvo/error.hpp"
+#include "pbvo/point_io.hpp"
+#include "stats_json.hpp"
+#include "tool_main.hpp"
+
+namespace pbvo::tools {
+
+bool launchedByMpirun() {
+  return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMI_SIZE") != nullptr;
+}
+
+namespace {
+
+// An error of some rank that every rank has been told of, at the same step.
+class AgreedFailure : public Error {
+ public:
+  explicit AgreedFailure(const std::string& message) : Error(message) {}
+};
+
+std::string describe(const std::exception_ptr& e) {
+  try {
+    std::rethrow_exception(e);
+  } catch (const std::bad_alloc&) {
+    return "out of memory";
+  } catch (const std::exception& x) {
+    return x.what();
+  } catch (...) {
+    return "unknown error";
+  }
+}
+
+// The ranks, their agreements and the bytes this rank sent.
+class Ranks {
+ public:
+  Ranks() {
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+  }
+  int rank = 0, size = 1;
+  std::uint64_t exchangeBytes = 0, compositeBytes = 0;
+
+  // Every rank calls agree at the same points, with the error of its step or none. If any rank
+  // failed, the lowest failing rank's message reaches every rank, which throws it; the message
+  // names that rank unless every rank failed (an error of the scene, or one agreed before).
+  void agree(const std::exception_ptr& error) const {
+    const int mine = error ? rank : size, failed = error ? 1 : 0;
+    int first = size, failures = 0;
+    MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (first == size) return;
+    MPI_Allreduce(&failed, &failures, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
+    std::string message;
+    if (rank == first) {
+      message = describe(error);
+      if (failures < size)
+        message += "\n(on rank " + std::to_string(first) + " of " + std::to_string(size) + ")";
+    }
+    int length = static_cast<int>(message.size());
+    MPI_Bcast(&length, 1, MPI_INT, first, MPI_COMM_WORLD);
+    message.resize(static_cast<std::size_t>(length));
+    MPI_Bcast(message.data(), length, MPI_CHAR, first, MPI_COMM_WORLD);
+    throw AgreedFailure(message);
+  }
+
+  // Runs one step of every rank, then agrees on it.
+  template <class F>
+  void step(F&& f) const {
+    std::exception_ptr error;
+    try {
+      f();
+    } catch (const AgreedFailure&) {
+      throw;
+    } catch (...) {
+      error = std::current_exception();
+    }
+    agree(error);
+  }
+
+  // min over the ranks, element by element (max as min of the negated values).
+  void allMin(std::vector<double>& v) const {
+    MPI_Allreduce(MPI_IN_PLACE, v.data(), static_cast<int>(v.size()), MPI_DOUBLE, MPI_MIN,
+                  MPI_COMM_WORLD);
+  }
+};
+
+int toInt(std::size_t n, const char* what) {
+  if (n > static_cast<std::size_t>(INT_MAX))
+    throw Error(std::string("distributed render: ") + what + " of " + std::to_string(n) +
+                " exceeds MPI's int count");
+  return static_cast<int>(n);
+}
+
+// One point as it travels between ranks: x, y, z (double), radius, value (float) and, for a
+// cloud with colours, r, g, b (float).
+struct RecordLayout {
+  bool colors = false;
+  std::size_t bytes() const { return 3 * sizeof(double) + 2 * sizeof(float) + (colors ? 3 * sizeof(float) : 0); }
+  void pack(const PointArrays& a, std::size_t i, unsigned char* out) const {
+    std::memcpy(out, &a.positions[i], 3 * sizeof(double));
+    std::memcpy(out + 24, &a.radii[i], sizeof(float));
+    std::memcpy(out + 28, &a.values[i], sizeof(float));
+    if (colors) std::memcpy(out + 32, &a.colors[i], 3 * sizeof(float));
+  }
+  void unpack(const unsigned char* in, std::size_t i, PointArrays& a) const {
+    std::memcpy(&a.positions[i], in, 3 * sizeof(double));
+    std::memcpy(&a.radii[i], in + 24, sizeof(float));
+    std::memcpy(&a.values[i], in + 28, sizeof(float));
+    if (colors) std::memcpy(&a.colors[i], in + 32, 3 * sizeof(float));
+  }
+  void resize(PointArrays& a, std::size_t n) const {
+    a.positions.resize(n);
+    a.radii.resize(n);
+    a.values.resize(n);
+    if (colors) a.colors.resize(n);
+  }
+};
+static_assert(sizeof(Vec3d) == 3 * sizeof(double) && sizeof(Rgb) == 3 * sizeof(float));
+
+// The world box of the ball (p, r) under `m`: |A| r around A p + t.
+Box3d worldBallBox(const Affine3& m, const Vec3d& p, double r) {
+  const Vec3d c = m.apply(p);
+  Vec3d h;
+  for (int a = 0; a < 3; ++a)
+    h[a] = r * (std::fabs(m.linear(a, 0)) + std::fabs(m.linear(a, 1)) + std::fabs(m.linear(a, 2)));
+  return {c - h, c + h};
+}
+
+// The point files of the scene, read in slices and shared out by brick.
+class DistributedPoints {
+ public:
+  explicit DistributedPoints(Ranks& ranks) : ranks_(ranks) {}
+
+  // SceneOptions::pointLoader of the plan: reads this rank's slice and stands for the whole
+  // cloud with one point in the whole's frame.
+  std::shared_ptr<const PointSet> plan(const std::string& path, const PointLoadOptions& options) {
+    File& f = files_.emplace_back();
+    f.path = path;
+    ranks_.step([&] {
+      PointSlice s = readPointSlice(path, options, static_cast<std::uint64_t>(ranks_.rank),
+                                    static_cast<std::uint64_t>(ranks_.size));
+      f.first = s.first;
+      f.total = s.total;
+      f.slice = std::move(s.points);
+    });
+    const PointArrays& a = f.slice;
+    // Mins of: the positions' lo, -hi; the domain's lo, -hi; the radius; -(colours present);
+    // (colours present).
+    std::vector<double> v(15, INFINITY);
+    for (std::size_t i = 0; i < a.positions.size(); ++i) {
+      const Vec3d& p = a.positions[i];
+      const double r = a.radii[i];
+      for (int k = 0; k < 3; ++k) {
+        v[k] = std::min(v[k], p[k]);
+        v[3 + k] = std::min(v[3 + k], -p[k]);
+        v[6 + k] = std::min(v[6 + k], p[k] - r);
+        v[9 + k] = std::min(v[9 + k], -(p[k] + r));
+      }
+      v[12] = std::min(v[12], r);
+    }
+    const bool colors = !a.colors.empty();
+    if (!a.positions.empty()) {
+      v[13] = colors ? -1.0 : 0.0;
+      v[14] = colors ? 1.0 : 0.0;
+    }
+    ranks_.allMin(v);
+    for (int k = 0; k < 3; ++k) {
+      f.frame.positions.lo[k] = v[k];
+      f.frame.positions.hi[k] = -v[3 + k];
+      f.frame.domain.lo[k] = v[6 + k];
+      f.frame.domain.hi[k] = -v[9 + k];
+    }
+    f.frame.minRadius = v[12];
+    f.layout.colors = -v[13] > 0;  // every slice has colours, or none (one file, one plan)
+    // The file's vertex 0, from the rank whose slice starts with it: the stand-in of a rank whose
+    // brick no point reaches (it reaches no such brick either).
+    const int mine = f.first == 0 && !a.positions.empty() ? ranks_.rank : ranks_.size;
+    int holder = ranks_.size;
+    MPI_Allreduce(&mine, &holder, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    f.vertex0.resize(f.layout.bytes());
+    if (ranks_.rank == holder) f.layout.pack(a, 0, f.vertex0.data());
+    MPI_Bcast(f.vertex0.data(), toInt(f.vertex0.size(), "a record"), MPI_BYTE, holder,
+              MPI_COMM_WORLD);
+    PointArrays one;
+    f.layout.resize(one, 1);
+    f.layout.unpack(f.vertex0.data(), 0, one);
+    return std::make_shared<const PointSet>(std::move(one), path, f.frame);
+  }
+
+  // SceneOptions::pointLoader of the render: this rank's points of the file, in the whole's
+  // frame (the files come in the plan's order: the same scene, the same loads).
+  std::shared_ptr<const PointSet> final(const std::string& path, const PointLoadOptions&) {
+    File& f = files_.at(next_++);
+    if (f.path != path)
+      throw Error("distributed render: point file " + path + " was not loaded by the plan");
+    PointArrays mine = std::move(f.mine);
+    if (mine.positions.empty()) {
+      f.layout.resize(mine, 1);
+      f.layout.unpack(f.vertex0.data(), 0, mine);
+      f.standIn = true;
+    }
+    return std::make_shared<const PointSet>(std::move(mine), path, f.frame);
+  }
+
+  // Adds every slice point at each of its instances' world positions to `work`.
+  void addWork(const std::vector<std::vector<Affine3>>& instances, WorkGrid& work) const {
+    for (std::size_t k = 0; k < files_.size(); ++k)
+      for (const Affine3& m : instances[k])
+        for (const Vec3d& p : files_[k].slice.positions) work.add(m.apply(p));
+  }
+
+  // Sends every slice point to the ranks whose grown brick its ball reaches under an instance.
+  void exchange(const std::vector<std::vector<Affine3>>& instances, const KdBricks& bricks,
+                double margin) {
+    const int n = ranks_.size;
+    for (std::size_t k = 0; k < files_.size(); ++k) {
+      File& f = files_[k];
+      const std::size_t record = f.layout.bytes();
+      MPI_Datatype type;
+      MPI_Type_contiguous(toInt(record, "a record"), MPI_BYTE, &type);
+      MPI_Type_commit(&type);
+      const std::size_t count = f.slice.positions.size();
+      // Every rank takes part in every round (MPI_Alltoallv is collective).
+      std::vector<double> rounds{-static_cast<double>((count + kRound - 1) / kRound)};
+      ranks_.allMin(rounds);
+      const std::size_t total = static_cast<std::size_t>(-rounds[0]);
+      for (std::size_t round = 0; round < total; ++round) {
+        const std::size_t begin = std::min(count, round * kRound),
+                          end = std::min(count, begin + kRound);
+        // Sub-chunks in parallel, each with a buffer per destination, joined in order.
+        constexpr std::size_t kChunk = std::size_t{1} << 14;
+        const std::size_t chunks = (end - begin + kChunk - 1) / kChunk;
+        std::vector<std::vector<std::vector<unsigned char>>> out(
+            chunks, std::vector<std::vector<unsigned char>>(static_cast<std::size_t>(n)));
+        tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+          std::vector<int> dest;
+          for (std::size_t i = begin + c * kChunk; i < std::min(end, begin + (c + 1) * kChunk); ++i) {
+            dest.clear();
+            for (const Affine3& m : instances[k]) {
+              Box3d b = worldBallBox(m, f.slice.positions[i], f.slice.radii[i]);
+              b.lo = b.lo - Vec3d{margin, margin, margin};
+              b.hi = b.hi + Vec3d{margin, margin, margin};
+              bricks.overlapping(b, dest);
+            }
+            std::sort(dest.begin(), dest.end());
+            dest.erase(std::unique(dest.begin(), dest.end()), dest.end());
+            for (const int d : dest) {
+              std::vector<unsigned char>& buf = out[c][static_cast<std::size_t>(d)];
+              buf.resize(buf.size() + record);
+              f.layout.pack(f.slice, i, buf.data() + buf.size() - record);
+            }
+          }
+        });
+        std::vector<int> sendCounts(static_cast<std::size_t>(n), 0), sendOffsets(static_cast<std::size_t>(n), 0);
+        std::size_t sendTotal = 0;
+        for (int d = 0; d < n; ++d) {
+          std::size_t bytes = 0;
+          for (const auto& c : out) bytes += c[static_cast<std::size_t>(d)].size();
+          sendCounts[static_cast<std::size_t>(d)] = toInt(bytes / record, "a send count");
+          sendOffsets[static_cast<std::size_t>(d)] = toInt(sendTotal / record, "a send offset");
+          sendTotal += bytes;
+          if (d != ranks_.rank) ranks_.exchangeBytes += bytes;
+        }
+        std::vector<unsigned char> send(sendTotal);
+        std::size_t at = 0;
+        for (int d = 0; d < n; ++d)
+          for (auto& c : out) {
+            auto& buf = c[static_cast<std::size_t>(d)];
+            std::memcpy(send.data() + at, buf.data(), buf.size());
+            at += buf.size();
+            std::vector<unsigned char>().swap(buf);
+          }
+        std::vector<int> recvCounts(static_cast<std::size_t>(n)), recvOffsets(static_cast<std::size_t>(n));
+        MPI_Alltoall(sendCounts.data(), 1, MPI_INT, recvCounts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+        std::size_t recvTotal = 0;
+        for (int s = 0; s < n; ++s) {
+          recvOffsets[static_cast<std::size_t>(s)] = toInt(recvTotal, "a receive offset");
+          recvTotal += static_cast<std::size_t>(recvCounts[static_cast<std::size_t>(s)]);
+        }
+        std::vector<unsigned char> recv(recvTotal * record);
+        MPI_Alltoallv(send.data(), sendCounts.data(), sendOffsets.data(), type, recv.data(),
+                      recvCounts.data(), recvOffsets.data(), type, MPI_COMM_WORLD);
+        // Sources in rank order, each in its slice's order: the file's order, round by round
+        // per source (so within a round only; the rounds interleave sources, see below).
+        f.received.push_back(Round{std::move(recv), std::move(recvCounts)});
+      }
+      MPI_Type_free(&type);
+      f.slice = PointArrays{};
+      assemble(f, instances[k], bricks);
+    }
+  }
+
+  // What one rank holds of each file: points whose centre (under the first instance) lies in
+  // its brick, and ghosts; 1 stand-in point when none.
+  struct Held {
+    std::uint64_t own = 0, ghost = 0, standIns = 0;
+  };
+  Held held() const {
+    Held h;
+    for (const File& f : files_) {
+      h.own += f.own;
+      h.ghost += f.ghost;
+      h.standIns += f.standIn;
+    }
+    return h;
+  }
+
+ private:
+  static constexpr std::size_t kRound = std::size_t{1} << 22;  // slice points per exchange round
+  struct Round {
+    std::vector<unsigned char> records;
+    std::vector<int> counts;  ///< records from each source rank
+  };
+  struct File {
+    std::string path;
+    PointArrays slice;
+    std::uint64_t first = 0, total = 0;
+    PointSetFrame frame;
+    RecordLayout layout;
+    std::vector<unsigned char> vertex0;
+    std::vector<Round> received;
+    PointArrays mine;
+    std::uint64_t own = 0, ghost = 0;
+    bool standIn = false;
+  };
+
+  // The received points in the file's order: by source rank, then round (a source's slice is
+  // consecutive in the file and its rounds follow each other).
+  void assemble(File& f, const std::vector<Affine3>& instances, const KdBricks& bricks) {
+    const std::size_t record = f.layout.bytes();
+    std::size_t count = 0;
+    for (const Round& r : f.received) count += r.records.size() / record;
+    f.layout.resize(f.mine, count);
+    std::size_t at = 0;
+    for (int s = 0; s < ranks_.size; ++s)
+      for (const Round& r : f.received) {
+        std::size_t offset = 0;
+        for (int t = 0; t < s; ++t) offset += static_cast<std::size_t>(r.counts[static_cast<std::size_t>(t)]);
+        for (int j = 0; j < r.counts[static_cast<std::size_t>(s)]; ++j)
+          f.layout.unpack(r.records.data() + (offset + static_cast<std::size_t>(j)) * record, at++, f.mine);
+      }
+    std::vector<Round>().swap(f.received);
+    for (const Vec3d& p : f.mine.positions) {
+      const bool own = !instances.empty() && bricks.brickOf(instances.front().apply(p)) == ranks_.rank;
+      (own ? f.own : f.ghost) += 1;
+    }
+  }
+
+  Ranks& ranks_;
+  std::vector<File> files_;
+  std::size_t next_ = 0;
+};
+
+// The instances of each point file (in the plan's order of files), from the plan's scene.
+std::vector<std::vector<Affine3>> pointFileInstances(const Scene& plan) {
+  std::map<std::string, std::size_t> fileOf;
+  std::size_t k = 0;
+  for (const SceneStats::File& f : plan.stats().files) {
+    if (f.kind != "points") continue;
+    for (const std::string& id : f.objects) fileOf[id] = k;
+    ++k;
+  }
+  std::vector<std::vector<Affine3>> out(k);
+  for (const TerminalInstance& t : plan.terminalInstances(false, false))
+    if (const auto it = fileOf.find(t.object); it != fileOf.end())
+      out[it->second].push_back(t.toWorld);
+  return out;
+}
+
+// Work is weighed by the bytes a rank holds: a stored point (about 37 bytes with its index) as
+// much as kVoxelsPerPoint float voxels.
+constexpr double kVoxelsPerPoint = 8;
+
+// Volumes' voxels over their instances' world boxes.
+void addVolumeWork(const Scene& plan, WorkGrid& work) {
+  std::map<std::string, double> voxels;
+  for (const SceneStats::File& f : plan.stats().files)
+    if (f.kind == "volume")
+      for (const std::string& id : f.objects) voxels[id] = static_cast<double>(f.elements);
+  for (const TerminalInstance& t : plan.terminalInstances(false, false))
+    if (const auto it = voxels.find(t.object); it != voxels.end())
+      work.addBox(t.toWorld.applyToBox(t.localBox), it->second / kVoxelsPerPoint);
+}
+
+std::uint64_t volumeVoxels(const Scene& scene) {
+  std::uint64_t n = 0;
+  for (const SceneStats::File& f : scene.stats().files)
+    if (f.kind == "volume") n += f.elements;
+  return n;
+}
+
+double peakRssBytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) * 1024.0;  // Linux: KiB
+}
+
+// Direct send: the rows of rank j's band from every rank, composited front to back, resolved,
+// then every band to rank 0. Returns the image on rank 0 (empty elsewhere).
+Image compositeOnRanks(Ranks& ranks, const RayImage& mine, const std::vector<int>& order) {
+  const int n = ranks.size, h = mine.height;
+  const auto bandStart = [&](int j) { return static_cast<int>(static_cast<long long>(h) * j / n); };
+  const std::size_t perRow = static_cast<std::size_t>(mine.width) * mine.spp;
+  const int channels = mine.hasDepth ? 5 : 4;  // RGBA, and depth in iso
+  // Rays of each band, interleaved as RGBA(+depth) per ray for one message per rank pair.
+  std::vector<int> sendCounts(static_cast<std::size_t>(n)), sendOffsets(static_cast<std::size_t>(n)),
+      recvCounts(static_cast<std::size_t>(n)), recvOffsets(static_cast<std::size_t>(n));
+  std::vector<float> send(mine.rays() * static_cast<std::size_t>(channels));
+  for (std::size_t i = 0; i < mine.rays(); ++i) {
+    std::memcpy(&send[i * channels], &mine.rgba[4 * i], 4 * sizeof(float));
+    if (mine.hasDepth) send[i * channels + 4] = mine.depth[i];
+  }
+  const int myStart = bandStart(ranks.rank), myRows = bandStart(ranks.rank + 1) - myStart;
+  for (int j = 0; j < n; ++j) {
+    const std::size_t rows = static_cast<std::size_t>(bandStart(j + 1) - bandStart(j));
+    sendCounts[static_cast<std::size_t>(j)] = toInt(rows * perRow * channels, "a band");
+    sendOffsets[static_cast<std::size_t>(j)] =
+        toInt(static_cast<std::size_t>(bandStart(j)) * perRow * channels, "a band offset");
+    recvCounts[static_cast<std::size_t>(j)] =
+        toInt(static_cast<std::size_t>(myRows) * perRow * channels, "a band");
+    recvOffsets[static_cast<std::size_t>(j)] =
+        toInt(static_cast<std::size_t>(j) * myRows * perRow * channels, "a band offset");
+    if (j != ranks.rank)
+      ranks.compositeBytes += static_cast<std::uint64_t>(sendCounts[static_cast<std::size_t>(j)]) * sizeof(float);
+  }
+  std::vector<float> recv(static_cast<std::size_t>(n) * myRows * perRow * channels);
+  MPI_Alltoallv(send.data(), sendCounts.data(), sendOffsets.data(), MPI_FLOAT, recv.data(),
+                recvCounts.data(), recvOffsets.data(), MPI_FLOAT, MPI_COMM_WORLD);
+  std::vector<float>().swap(send);
+  std::vector<RayImage> bands;
+  for (const int b : order) {
+    RayImage r;
+    r.width = mine.width;
+    r.height = myRows;
+    r.spp = mine.spp;
+    r.y0 = myStart;
+    r.hasDepth = mine.hasDepth;
+    r.rgba.resize(4 * r.rays());
+    if (r.hasDepth) r.depth.resize(r.rays());
+    const float* from = recv.data() + static_cast<std::size_t>(b) * myRows * perRow * channels;
+    for (std::size_t i = 0; i < r.rays(); ++i) {
+      std::memcpy(&r.rgba[4 * i], from + i * channels, 4 * sizeof(float));
+      if (r.hasDepth) r.depth[i] = from[i * channels + 4];
+    }
+    bands.push_back(std::move(r));
+  }
+  const Image band = resolvePixels(compositeRays(bands));
+  // The resolved bands to rank 0.
+  std::vector<float> pixels(static_cast<std::size_t>(mine.width) * myRows * channels);
+  for (std::size_t i = 0; i < pixels.size() / channels; ++i) {
+    std::memcpy(&pixels[i * channels], &band.rgba[4 * i], 4 * sizeof(float));
+    if (mine.hasDepth) pixels[i * channels + 4] = band.depth[i];
+  }
+  std::vector<int> counts(static_cast<std::size_t>(n)), offsets(static_cast<std::size_t>(n));
+  for (int j = 0; j < n; ++j) {
+    counts[static_cast<std::size_t>(j)] =
+        toInt(static_cast<std::size_t>(bandStart(j + 1) - bandStart(j)) * mine.width * channels, "a band");
+    offsets[static_cast<std::size_t>(j)] =
+        toInt(static_cast<std::size_t>(bandStart(j)) * mine.width * channels, "a band offset");
+  }
+  if (ranks.rank != 0) ranks.compositeBytes += pixels.size() * sizeof(float);
+  std::vector<float> all(ranks.rank == 0 ? static_cast<std::size_t>(mine.width) * h * channels : 0);
+  MPI_Gatherv(pixels.data(), toInt(pixels.size(), "a band"), MPI_FLOAT, all.data(), counts.data(),
+              offsets.data(), MPI_FLOAT, 0, MPI_COMM_WORLD);
+  if (ranks.rank != 0) return {};
+  Image image(mine.width, h, mine.hasDepth);
+  for (std::size_t i = 0; i < all.size() / channels; ++i) {
+    std::memcpy(&image.rgba[4 * i], &all[i * channels], 4 * sizeof(float));
+    if (mine.hasDepth) image.depth[i] = all[i * channels + 4];
+  }
+  return image;
+}
+
+// What each rank reports for the stats, gathered on rank 0.
+enum RankField {
+  kPointsOwn, kPointsGhost, kStandIns, kVoxels, kPeakRss, kPlanSeconds, kExchangeSeconds,
+  kLoadSeconds, kRenderSeconds, kCompositeSeconds, kExchangeBytes, kCompositeBytes, kSamples,
+  kRankFields
+};
+constexpr const char* kRankFieldNames[kRankFields] = {
+    "points_own", "points_ghost", "stand_in_points", "voxels", "peak_memory_bytes",
+    "plan_seconds", "exchange_seconds", "load_seconds", "render_seconds", "composite_seconds",
+    "exchange_bytes_sent", "composite_bytes_sent", "samples_evaluated"};
+
+int runDistributed(const RenderOptions& o, Ranks& ranks) {
+  const ThreadLimit threads(o.threads);
+  const auto start = Clock::now();
+  DistributedPoints points(ranks);
+  std::vector<double> me(kRankFields, 0.0);
+
+  // 1. The plan.
+  SceneOptions load = o.load;
+  load.job = {o.width, o.height, o.spp, o.step, std::nullopt};
+  load.pointLoader = [&](const std::string& f, const PointLoadOptions& p) { return points.plan(f, p); };
+  std::unique_ptr<Scene> plan;
+  ranks.step([&] { plan = Scene::load(o.scene, load); });
+  RenderSettings s = renderSettings(o, *plan, ranks.rank == 0);
+  double step = 0;
+  ranks.step([&] {
+    step = s.render.step.value_or(0.5 * plan->smallestFeature());
+    if (!(std::isfinite(step) && step > 0) || plan->bounds().empty())
+      throw Error("distributed render: the scene has no finite bounds and step to split");
+  });
+  me[kPlanSeconds] = secondsSince(start);
+
+  // 2. Bricks, 3. exchange.
+  const auto exchangeStart = Clock::now();
+  const std::vector<std::vector<Affine3>> instances = pointFileInstances(*plan);
+  WorkGrid work(plan->bounds(), 64);
+  points.addWork(instances, work);
+  if (ranks.rank == 0) addVolumeWork(*plan, work);  // the same on every rank: counted once
+  MPI_Allreduce(MPI_IN_PLACE, work.cells().data(), toInt(work.cells().size(), "the work grid"),
+                MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  const auto bricks = std::make_shared<const KdBricks>(plan->bounds(), ranks.size, work);
+  // Samples of a brick's rays, their refinement neighbours, bisections and central differences
+  // lie within 1.5 Δ of the brick (render.hpp); 2 Δ leaves room for rounding.
+  const double margin = 2 * step;
+  const Box3d sceneBounds = plan->bounds();
+  plan.reset();
+  ranks.step([&] { points.exchange(instances, *bricks, margin); });
+  me[kExchangeSeconds] = secondsSince(exchangeStart);
+
+  // 4. The rank's scene.
+  const auto loadStart = Clock::now();
+  load.pointLoader = [&](const std::string& f, const PointLoadOptions& p) { return points.final(f, p); };
+  std::unique_ptr<Scene> scene;
+  ranks.step([&] {
+    scene = Scene::load(o.scene, load);
+    if (!(scene->bounds() == sceneBounds))
+      throw Error("distributed render: the rank's scene bounds differ from the plan's");
+  });
+  me[kLoadSeconds] = secondsSince(loadStart);
+  std::future<void> codec;
+  if (ranks.rank == 0) {
+    codec = std::async(std::launch::async, loadImageCodec);
+    printWarnings("cvg-render", scene->stats().warnings, o.quiet);
+  }
+
+  // 5. The brick's rays.
+  s = renderSettings(o, *scene, ranks.rank == 0);
+  s.part = BrickPart{bricks, ranks.rank};
+  RenderStats rs;
+  RayImage rays;
+  ranks.step([&] { rays = renderRays(*scene, s, &rs); });
+  me[kRenderSeconds] = rs.seconds;
+
+  // 6. Compositing.
+  const auto compositeStart = Clock::now();
+  const std::vector<int> order = s.camera.type == CameraSpec::Type::Perspective
+                                     ? bricks->frontToBack(s.camera.eye)
+                                     : bricks->frontToBackAlong(s.camera.at - s.camera.eye);
+  Image image;
+  ranks.step([&] { image = compositeOnRanks(ranks, rays, order); });
+  me[kCompositeSeconds] = secondsSince(compositeStart);
+  RayImage().rgba.swap(rays.rgba);
+
+  const DistributedPoints::Held held = points.held();
+  me[kPointsOwn] = static_cast<double>(held.own);
+  me[kPointsGhost] = static_cast<double>(held.ghost);
+  me[kStandIns] = static_cast<double>(held.standIns);
+  me[kVoxels] = static_cast<double>(volumeVoxels(*scene));
+  me[kExchangeBytes] = static_cast<double>(ranks.exchangeBytes);
+  me[kCompositeBytes] = static_cast<double>(ranks.compositeBytes);
+  me[kSamples] = static_cast<double>(rs.samples);
+  me[kPeakRss] = peakRssBytes();
+  std::vector<double> all(ranks.rank == 0 ? me.size() * static_cast<std::size_t>(ranks.size) : 0);
+  MPI_Gather(me.data(), kRankFields, MPI_DOUBLE, all.data(), kRankFields, MPI_DOUBLE, 0,
+             MPI_COMM_WORLD);
+
+  // Rank 0 writes; every rank learns whether it could.
+  ranks.step([&] {
+    if (ranks.rank != 0) return;
+    const auto writeStart = Clock::now();
+    codec.get();
+    writeImage(o.out, image, s.render.background);
+    const double writeSeconds = secondsSince(writeStart);
+    printSummary(o, s, rs);
+    if (o.stats.empty()) return;
+    nlohmann::json sections = renderStatsSections(o, *scene, s, rs, writeSeconds);
+    nlohmann::json perRank = nlohmann::json::array();
+    double maxRender = 0, sumRender = 0;
+    for (int r = 0; r < ranks.size; ++r) {
+      nlohmann::json j;
+      j["rank"] = r;
+      const Box3d& b = bricks->box(r);
+      j["brick"] = {{b.lo.x, b.lo.y, b.lo.z}, {b.hi.x, b.hi.y, b.hi.z}};
+      for (int k = 0; k < kRankFields; ++k)
+        j[kRankFieldNames[k]] = all[static_cast<std::size_t>(r) * kRankFields + k];
+      const double render = all[static_cast<std::size_t>(r) * kRankFields + kRenderSeconds];
+      maxRender = std::max(maxRender, render);
+      sumRender += render;
+      perRank.push_back(j);
+    }
+    sections["distributed"] = {
+        {"ranks", ranks.size},
+        {"compositing", "direct-send"},
+        {"ghost_margin", margin},
+        {"render_imbalance", sumRender > 0 ? maxRender / (sumRender / ranks.size) : 1.0},
+        {"per_rank", perRank}};
+    writeStats(o.stats, "cvg-render", sections);
+  });
+  return 0;
+}
+
+}  // namespace
+
+int distributedMain(CLI::App& app, int argc, char** argv, RenderOptions& o) {
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  Ranks ranks;
+  int status = 0;
+  {
+    // Every rank parses the command line; only rank 0 reports.
+    std::ostringstream quiet;
+    std::streambuf* cerr = ranks.rank == 0 ? nullptr : std::cerr.rdbuf(quiet.rdbuf());
+    try {
+      app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+      status = ranks.rank == 0 ? app.exit(e) : 0;
+      status = status == 0 ? -1 : status;
+    } catch (const CLI::ParseError& e) {
+      std::cerr << "cvg-render: error: " << e.what() << " (see --help)\n";
+      status = 2;
+    }
+    if (cerr) std::cerr.rdbuf(cerr);
+  }
+  if (status == 0) {
+    try {
+      status = runDistributed(o, ranks);
+    } catch (const AgreedFailure& e) {
+      if (ranks.rank == 0) {
+        std::istringstream lines(e.what());
+        std::string line;
+        while (std::getline(lines, line)) std::cerr << "cvg-render: error: " << line << "\n";
+      }
+      status = 2;
+    }
+  }
+  MPI_Finalize();
+  return status < 0 ? 0 : status;
+}
+
+}  // namespace pbvo::tools
