@@ -77,6 +77,29 @@ TEST(Bricks, AWorkGridSharesItsWorkOutEvenly) {
   EXPECT_NEAR(spread.total(), 5.0, 1e-12);
 }
 
+TEST(Bricks, OverlappingFindsExactlyTheBricksABoxTouches) {
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> size(0, 1.5);
+  for (const int n : {1, 2, 5, 8}) {
+    const KdBricks bricks(kBounds, n);
+    for (int i = 0; i < 500; ++i) {
+      const Vec3d c = randomIn(kBounds, rng), h{size(rng), size(rng), 0.3 * size(rng)};
+      const Box3d b{c - h, c + h};
+      std::vector<int> found;
+      bricks.overlapping(b, found);
+      std::sort(found.begin(), found.end());
+      std::vector<int> expected;
+      for (int k = 0; k < n; ++k) {
+        const Box3d& o = bricks.box(k);
+        if (o.lo.x <= b.hi.x && b.lo.x <= o.hi.x && o.lo.y <= b.hi.y && b.lo.y <= o.hi.y &&
+            o.lo.z <= b.hi.z && b.lo.z <= o.hi.z)
+          expected.push_back(k);
+      }
+      EXPECT_EQ(found, expected) << n << " bricks, box " << i;
+    }
+  }
+}
+
 // The bricks a ray passes, in order along it, from points 1e-4 apart.
 std::vector<int> bricksAlong(const KdBricks& bricks, const Vec3d& o, const Vec3d& d) {
   std::vector<int> seen;

@@ -10,13 +10,13 @@
 
 namespace pbvo::tools {
 
-namespace {
-
 std::size_t peakMemoryBytes() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return static_cast<std::size_t>(u.ru_maxrss) * 1024;  // ru_maxrss is in KiB on Linux
 }
+
+namespace {
 
 nlohmann::json toJson(const IndexStats& s) {
   return {{"name", s.name},

@@ -25,6 +25,9 @@ nlohmann::json sceneTimings(const SceneStats& stats);
 /// @brief The scene's evaluation counters as `work` entries (the same names in every tool).
 nlohmann::json sceneWork(const SceneCounters& counters);
 
+/// @brief The process's peak resident memory so far (getrusage).
+std::size_t peakMemoryBytes();
+
 /// @brief Writes `sections` to `path` (atomically) with what every tool reports added: tool,
 /// version, threads, peak_memory_bytes and timings.total_seconds.
 void writeStats(const std::string& path, const char* tool, nlohmann::json sections);

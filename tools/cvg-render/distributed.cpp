@@ -24,7 +24,6 @@
 #include "distributed.hpp"
 
 #include <mpi.h>
-#include <sys/resource.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -33,7 +32,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
-#include <future>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -133,32 +131,6 @@ int toInt(std::size_t n, const char* what) {
   return static_cast<int>(n);
 }
 
-// One point as it travels between ranks: x, y, z (double), radius, value (float) and, for a
-// cloud with colours, r, g, b (float).
-struct RecordLayout {
-  bool colors = false;
-  std::size_t bytes() const { return 3 * sizeof(double) + 2 * sizeof(float) + (colors ? 3 * sizeof(float) : 0); }
-  void pack(const PointArrays& a, std::size_t i, unsigned char* out) const {
-    std::memcpy(out, &a.positions[i], 3 * sizeof(double));
-    std::memcpy(out + 24, &a.radii[i], sizeof(float));
-    std::memcpy(out + 28, &a.values[i], sizeof(float));
-    if (colors) std::memcpy(out + 32, &a.colors[i], 3 * sizeof(float));
-  }
-  void unpack(const unsigned char* in, std::size_t i, PointArrays& a) const {
-    std::memcpy(&a.positions[i], in, 3 * sizeof(double));
-    std::memcpy(&a.radii[i], in + 24, sizeof(float));
-    std::memcpy(&a.values[i], in + 28, sizeof(float));
-    if (colors) std::memcpy(&a.colors[i], in + 32, 3 * sizeof(float));
-  }
-  void resize(PointArrays& a, std::size_t n) const {
-    a.positions.resize(n);
-    a.radii.resize(n);
-    a.values.resize(n);
-    if (colors) a.colors.resize(n);
-  }
-};
-static_assert(sizeof(Vec3d) == 3 * sizeof(double) && sizeof(Rgb) == 3 * sizeof(float));
-
 // The world box of the ball (p, r) under `m`: |A| r around A p + t.
 Box3d worldBallBox(const Affine3& m, const Vec3d& p, double r) {
   const Vec3d c = m.apply(p);
@@ -168,7 +140,9 @@ Box3d worldBallBox(const Affine3& m, const Vec3d& p, double r) {
   return {c - h, c + h};
 }
 
-// The point files of the scene, read in slices and shared out by brick.
+// The point files of the scene, read in slices and shared out by brick. A rank's slice is read
+// in rounds of at most kRound points, each time it is needed (the file stays in the page cache),
+// so that no rank holds more than a round of it: its points arrive straight in their places.
 class DistributedPoints {
  public:
   explicit DistributedPoints(Ranks& ranks) : ranks_(ranks) {}
@@ -178,33 +152,41 @@ class DistributedPoints {
   std::shared_ptr<const PointSet> plan(const std::string& path, const PointLoadOptions& options) {
     File& f = files_.emplace_back();
     f.path = path;
-    ranks_.step([&] {
-      PointSlice s = readPointSlice(path, options, static_cast<std::uint64_t>(ranks_.rank),
-                                    static_cast<std::uint64_t>(ranks_.size));
-      f.first = s.first;
-      f.total = s.total;
-      f.slice = std::move(s.points);
-    });
-    const PointArrays& a = f.slice;
+    f.options = options;
     // Mins of: the positions' lo, -hi; the domain's lo, -hi; the radius; -(colours present);
-    // (colours present).
-    std::vector<double> v(15, INFINITY);
-    for (std::size_t i = 0; i < a.positions.size(); ++i) {
-      const Vec3d& p = a.positions[i];
-      const double r = a.radii[i];
-      for (int k = 0; k < 3; ++k) {
-        v[k] = std::min(v[k], p[k]);
-        v[3 + k] = std::min(v[3 + k], -p[k]);
-        v[6 + k] = std::min(v[6 + k], p[k] - r);
-        v[9 + k] = std::min(v[9 + k], -(p[k] + r));
-      }
-      v[12] = std::min(v[12], r);
-    }
-    const bool colors = !a.colors.empty();
-    if (!a.positions.empty()) {
-      v[13] = colors ? -1.0 : 0.0;
-      v[14] = colors ? 1.0 : 0.0;
-    }
+    // (colours present); -(a coordinate is not a float).
+    std::vector<double> v(16, INFINITY);
+    v[15] = 0;
+    PointArrays vertex0;
+    ranks_.step([&] {
+      const std::uint64_t total = countPoints(path, options);
+      f.rounds = std::max<std::uint64_t>(1, (total / ranks_.size + kRound) / kRound);
+      forEachRound(f, [&](const PointSlice& s) {
+        const PointArrays& a = s.points;
+        for (std::size_t i = 0; i < a.positions.size(); ++i) {
+          const Vec3d& p = a.positions[i];
+          const double r = a.radii[i];
+          for (int k = 0; k < 3; ++k) {
+            v[k] = std::min(v[k], p[k]);
+            v[3 + k] = std::min(v[3 + k], -p[k]);
+            v[6 + k] = std::min(v[6 + k], p[k] - r);
+            v[9 + k] = std::min(v[9 + k], -(p[k] + r));
+            if (static_cast<double>(static_cast<float>(p[k])) != p[k]) v[15] = -1;
+          }
+          v[12] = std::min(v[12], r);
+        }
+        if (!a.positions.empty()) {
+          v[13] = a.colors.empty() ? 0.0 : -1.0;
+          v[14] = a.colors.empty() ? 0.0 : 1.0;
+          if (s.first == 0) {
+            vertex0.positions = {a.positions[0]};
+            vertex0.radii = {a.radii[0]};
+            vertex0.values = {a.values[0]};
+            if (!a.colors.empty()) vertex0.colors = {a.colors[0]};
+          }
+        }
+      });
+    });
     ranks_.allMin(v);
     for (int k = 0; k < 3; ++k) {
       f.frame.positions.lo[k] = v[k];
@@ -214,19 +196,18 @@ class DistributedPoints {
     }
     f.frame.minRadius = v[12];
     f.layout.colors = -v[13] > 0;  // every slice has colours, or none (one file, one plan)
+    f.layout.floatPositions = v[15] == 0;
     // The file's vertex 0, from the rank whose slice starts with it: the stand-in of a rank whose
     // brick no point reaches (it reaches no such brick either).
-    const int mine = f.first == 0 && !a.positions.empty() ? ranks_.rank : ranks_.size;
+    const int mine = !vertex0.positions.empty() ? ranks_.rank : ranks_.size;
     int holder = ranks_.size;
     MPI_Allreduce(&mine, &holder, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
-    f.vertex0.resize(f.layout.bytes());
-    if (ranks_.rank == holder) f.layout.pack(a, 0, f.vertex0.data());
-    MPI_Bcast(f.vertex0.data(), toInt(f.vertex0.size(), "a record"), MPI_BYTE, holder,
+    f.vertex0.layout = f.layout;
+    f.vertex0.bytes.resize(f.layout.bytes());
+    if (ranks_.rank == holder) pack(vertex0, 0, f.layout, f.vertex0.bytes.data());
+    MPI_Bcast(f.vertex0.bytes.data(), toInt(f.vertex0.bytes.size(), "a record"), MPI_BYTE, holder,
               MPI_COMM_WORLD);
-    PointArrays one;
-    f.layout.resize(one, 1);
-    f.layout.unpack(f.vertex0.data(), 0, one);
-    return std::make_shared<const PointSet>(std::move(one), path, f.frame);
+    return std::make_shared<const PointSet>(f.vertex0, path, f.frame);
   }
 
   // SceneOptions::pointLoader of the render: this rank's points of the file, in the whole's
@@ -235,100 +216,89 @@ class DistributedPoints {
     File& f = files_.at(next_++);
     if (f.path != path)
       throw Error("distributed render: point file " + path + " was not loaded by the plan");
-    PointArrays mine = std::move(f.mine);
-    if (mine.positions.empty()) {
-      f.layout.resize(mine, 1);
-      f.layout.unpack(f.vertex0.data(), 0, mine);
+    PointRecords mine = std::move(f.mine);
+    if (mine.size() == 0) {
+      mine = f.vertex0;
       f.standIn = true;
     }
-    return std::make_shared<const PointSet>(std::move(mine), path, f.frame);
+    return std::make_shared<const PointSet>(mine, path, f.frame);
   }
 
   // Adds every slice point at each of its instances' world positions to `work`.
   void addWork(const std::vector<std::vector<Affine3>>& instances, WorkGrid& work) const {
     for (std::size_t k = 0; k < files_.size(); ++k)
-      for (const Affine3& m : instances[k])
-        for (const Vec3d& p : files_[k].slice.positions) work.add(m.apply(p));
+      forEachRound(files_[k], [&](const PointSlice& s) {
+        for (const Affine3& m : instances[k])
+          for (const Vec3d& p : s.points.positions) work.add(m.apply(p));
+      });
   }
 
-  // Sends every slice point to the ranks whose grown brick its ball reaches under an instance.
+  // Sends every slice point to the ranks whose grown brick its ball reaches under an instance:
+  // a pass that counts (one MPI_Alltoall of every round's counts), then one MPI_Alltoallv per
+  // round straight into each source's place in the rank's records, which are so in the file's
+  // order (by source rank, then round, then slice order).
   void exchange(const std::vector<std::vector<Affine3>>& instances, const KdBricks& bricks,
                 double margin) {
-    const int n = ranks_.size;
+    const std::size_t n = static_cast<std::size_t>(ranks_.size);
     for (std::size_t k = 0; k < files_.size(); ++k) {
       File& f = files_[k];
-      const std::size_t record = f.layout.bytes();
+      const std::size_t record = f.layout.bytes(), rounds = f.rounds;
+      const Router route{instances[k], bricks, margin};
+      // counts[d * rounds + r]: records of round r for rank d; received[s * rounds + r] likewise.
+      std::vector<int> counts(n * rounds, 0), received(n * rounds, 0);
+      std::size_t round = 0;
+      forEachRound(f, [&](const PointSlice& s) {
+        route.count(s.points, [&](int d) { ++counts[static_cast<std::size_t>(d) * rounds + round]; });
+        ++round;
+      });
+      MPI_Alltoall(counts.data(), toInt(rounds, "rounds"), MPI_INT, received.data(),
+                   toInt(rounds, "rounds"), MPI_INT, MPI_COMM_WORLD);
+      std::vector<std::size_t> place(n * rounds);  // first record of (source, round)
+      std::size_t total = 0;
+      for (std::size_t i = 0; i < n * rounds; ++i) {
+        place[i] = total;
+        total += static_cast<std::size_t>(received[i]);
+      }
+      f.mine.layout = f.layout;
+      f.mine.bytes.resize(total * record);
       MPI_Datatype type;
       MPI_Type_contiguous(toInt(record, "a record"), MPI_BYTE, &type);
       MPI_Type_commit(&type);
-      const std::size_t count = f.slice.positions.size();
-      // Every rank takes part in every round (MPI_Alltoallv is collective).
-      std::vector<double> rounds{-static_cast<double>((count + kRound - 1) / kRound)};
-      ranks_.allMin(rounds);
-      const std::size_t total = static_cast<std::size_t>(-rounds[0]);
-      for (std::size_t round = 0; round < total; ++round) {
-        const std::size_t begin = std::min(count, round * kRound),
-                          end = std::min(count, begin + kRound);
-        // Sub-chunks in parallel, each with a buffer per destination, joined in order.
-        constexpr std::size_t kChunk = std::size_t{1} << 14;
-        const std::size_t chunks = (end - begin + kChunk - 1) / kChunk;
-        std::vector<std::vector<std::vector<unsigned char>>> out(
-            chunks, std::vector<std::vector<unsigned char>>(static_cast<std::size_t>(n)));
-        tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
-          std::vector<int> dest;
-          for (std::size_t i = begin + c * kChunk; i < std::min(end, begin + (c + 1) * kChunk); ++i) {
-            dest.clear();
-            for (const Affine3& m : instances[k]) {
-              Box3d b = worldBallBox(m, f.slice.positions[i], f.slice.radii[i]);
-              b.lo = b.lo - Vec3d{margin, margin, margin};
-              b.hi = b.hi + Vec3d{margin, margin, margin};
-              bricks.overlapping(b, dest);
-            }
-            std::sort(dest.begin(), dest.end());
-            dest.erase(std::unique(dest.begin(), dest.end()), dest.end());
-            for (const int d : dest) {
-              std::vector<unsigned char>& buf = out[c][static_cast<std::size_t>(d)];
-              buf.resize(buf.size() + record);
-              f.layout.pack(f.slice, i, buf.data() + buf.size() - record);
-            }
-          }
-        });
-        std::vector<int> sendCounts(static_cast<std::size_t>(n), 0), sendOffsets(static_cast<std::size_t>(n), 0);
-        std::size_t sendTotal = 0;
-        for (int d = 0; d < n; ++d) {
-          std::size_t bytes = 0;
-          for (const auto& c : out) bytes += c[static_cast<std::size_t>(d)].size();
-          sendCounts[static_cast<std::size_t>(d)] = toInt(bytes / record, "a send count");
-          sendOffsets[static_cast<std::size_t>(d)] = toInt(sendTotal / record, "a send offset");
-          sendTotal += bytes;
-          if (d != ranks_.rank) ranks_.exchangeBytes += bytes;
-        }
-        std::vector<unsigned char> send(sendTotal);
+      round = 0;
+      std::vector<unsigned char> send;
+      forEachRound(f, [&](const PointSlice& s) {
+        std::vector<int> sendCounts(n), sendOffsets(n), recvCounts(n), recvOffsets(n);
         std::size_t at = 0;
-        for (int d = 0; d < n; ++d)
-          for (auto& c : out) {
-            auto& buf = c[static_cast<std::size_t>(d)];
-            std::memcpy(send.data() + at, buf.data(), buf.size());
-            at += buf.size();
-            std::vector<unsigned char>().swap(buf);
-          }
-        std::vector<int> recvCounts(static_cast<std::size_t>(n)), recvOffsets(static_cast<std::size_t>(n));
-        MPI_Alltoall(sendCounts.data(), 1, MPI_INT, recvCounts.data(), 1, MPI_INT, MPI_COMM_WORLD);
-        std::size_t recvTotal = 0;
-        for (int s = 0; s < n; ++s) {
-          recvOffsets[static_cast<std::size_t>(s)] = toInt(recvTotal, "a receive offset");
-          recvTotal += static_cast<std::size_t>(recvCounts[static_cast<std::size_t>(s)]);
+        for (std::size_t d = 0; d < n; ++d) {
+          sendCounts[d] = counts[d * rounds + round];
+          sendOffsets[d] = toInt(at, "a send offset");
+          at += static_cast<std::size_t>(sendCounts[d]);
+          if (static_cast<int>(d) != ranks_.rank)
+            ranks_.exchangeBytes += static_cast<std::uint64_t>(sendCounts[d]) * record;
+          recvCounts[d] = received[d * rounds + round];
+          recvOffsets[d] = toInt(place[d * rounds + round], "a receive offset");
         }
-        std::vector<unsigned char> recv(recvTotal * record);
-        MPI_Alltoallv(send.data(), sendCounts.data(), sendOffsets.data(), type, recv.data(),
-                      recvCounts.data(), recvOffsets.data(), type, MPI_COMM_WORLD);
-        // Sources in rank order, each in its slice's order: the file's order, round by round
-        // per source (so within a round only; the rounds interleave sources, see below).
-        f.received.push_back(Round{std::move(recv), std::move(recvCounts)});
-      }
+        send.resize(at * record);
+        std::vector<std::size_t> next(sendOffsets.begin(), sendOffsets.end());
+        route.pack(s.points, f.layout, [&](int d) {
+          return send.data() + record * next[static_cast<std::size_t>(d)]++;
+        });
+        MPI_Alltoallv(send.data(), sendCounts.data(), sendOffsets.data(), type,
+                      f.mine.bytes.data(), recvCounts.data(), recvOffsets.data(), type,
+                      MPI_COMM_WORLD);
+        ++round;
+      });
       MPI_Type_free(&type);
-      f.slice = PointArrays{};
-      assemble(f, instances[k], bricks);
+      // Own points: centre (under the first instance) in the rank's brick; the others are ghosts.
+      Vec3d p;
+      float r, v;
+      Rgb c;
+      for (std::size_t i = 0; i < f.mine.size(); ++i) {
+        f.layout.unpack(f.mine.bytes.data() + i * record, p, r, v, c);
+        const bool own = !instances[k].empty() &&
+                         bricks.brickOf(instances[k].front().apply(p)) == ranks_.rank;
+        (own ? f.own : f.ghost) += 1;
+      }
     }
   }
 
@@ -348,44 +318,69 @@ class DistributedPoints {
   }
 
  private:
-  static constexpr std::size_t kRound = std::size_t{1} << 22;  // slice points per exchange round
-  struct Round {
-    std::vector<unsigned char> records;
-    std::vector<int> counts;  ///< records from each source rank
-  };
+  // Points per round at most: a few MB of buffers; the bunny (35947 points) takes two rounds on
+  // each of two ranks, so the tests cover the order of several sources and rounds.
+  static constexpr std::uint64_t kRound = std::uint64_t{1} << 14;
+
   struct File {
     std::string path;
-    PointArrays slice;
-    std::uint64_t first = 0, total = 0;
+    PointLoadOptions options;
+    std::uint64_t rounds = 1;  ///< per rank, the same on every rank
     PointSetFrame frame;
-    RecordLayout layout;
-    std::vector<unsigned char> vertex0;
-    std::vector<Round> received;
-    PointArrays mine;
+    PointRecordLayout layout;
+    PointRecords vertex0, mine;
     std::uint64_t own = 0, ghost = 0;
     bool standIn = false;
   };
 
-  // The received points in the file's order: by source rank, then round (a source's slice is
-  // consecutive in the file and its rounds follow each other).
-  void assemble(File& f, const std::vector<Affine3>& instances, const KdBricks& bricks) {
-    const std::size_t record = f.layout.bytes();
-    std::size_t count = 0;
-    for (const Round& r : f.received) count += r.records.size() / record;
-    f.layout.resize(f.mine, count);
-    std::size_t at = 0;
-    for (int s = 0; s < ranks_.size; ++s)
-      for (const Round& r : f.received) {
-        std::size_t offset = 0;
-        for (int t = 0; t < s; ++t) offset += static_cast<std::size_t>(r.counts[static_cast<std::size_t>(t)]);
-        for (int j = 0; j < r.counts[static_cast<std::size_t>(s)]; ++j)
-          f.layout.unpack(r.records.data() + (offset + static_cast<std::size_t>(j)) * record, at++, f.mine);
+  // Which ranks a point goes to: every brick its ball's world box, grown by the margin, reaches
+  // under some instance, each once.
+  struct Router {
+    const std::vector<Affine3>& instances;
+    const KdBricks& bricks;
+    double margin;
+
+    template <class Each>
+    void destinations(const Vec3d& p, double r, std::vector<int>& dest, const Each& each) const {
+      dest.clear();
+      for (const Affine3& m : instances) {
+        Box3d b = worldBallBox(m, p, r);
+        b.lo = b.lo - Vec3d{margin, margin, margin};
+        b.hi = b.hi + Vec3d{margin, margin, margin};
+        bricks.overlapping(b, dest);
       }
-    std::vector<Round>().swap(f.received);
-    for (const Vec3d& p : f.mine.positions) {
-      const bool own = !instances.empty() && bricks.brickOf(instances.front().apply(p)) == ranks_.rank;
-      (own ? f.own : f.ghost) += 1;
+      std::sort(dest.begin(), dest.end());
+      dest.erase(std::unique(dest.begin(), dest.end()), dest.end());
+      for (const int d : dest) each(d);
     }
+    template <class Each>
+    void count(const PointArrays& a, const Each& each) const {
+      std::vector<int> dest;
+      for (std::size_t i = 0; i < a.positions.size(); ++i)
+        destinations(a.positions[i], a.radii[i], dest, each);
+    }
+    template <class Place>
+    void pack(const PointArrays& a, const PointRecordLayout& layout, const Place& place) const {
+      std::vector<int> dest;
+      for (std::size_t i = 0; i < a.positions.size(); ++i)
+        destinations(a.positions[i], a.radii[i], dest,
+                     [&](int d) { DistributedPoints::pack(a, i, layout, place(d)); });
+    }
+  };
+
+  static void pack(const PointArrays& a, std::size_t i, const PointRecordLayout& layout,
+                   unsigned char* out) {
+    layout.pack(a.positions[i], a.radii[i], a.values[i], a.colors.empty() ? Rgb{} : a.colors[i],
+                out);
+  }
+
+  // Reads the rank's slice of f round by round: piece rank·rounds + r of size·rounds, which
+  // together are the rank's slice of size parts, in order.
+  template <class Each>
+  void forEachRound(const File& f, const Each& each) const {
+    for (std::uint64_t r = 0; r < f.rounds; ++r)
+      each(readPointSlice(f.path, f.options, static_cast<std::uint64_t>(ranks_.rank) * f.rounds + r,
+                          static_cast<std::uint64_t>(ranks_.size) * f.rounds));
   }
 
   Ranks& ranks_;
@@ -429,12 +424,6 @@ std::uint64_t volumeVoxels(const Scene& scene) {
   for (const SceneStats::File& f : scene.stats().files)
     if (f.kind == "volume") n += f.elements;
   return n;
-}
-
-double peakRssBytes() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) * 1024.0;  // Linux: KiB
 }
 
 // Direct send: the rows of rank j's band from every rank, composited front to back, resolved,
@@ -549,7 +538,7 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
   const auto exchangeStart = Clock::now();
   const std::vector<std::vector<Affine3>> instances = pointFileInstances(*plan);
   WorkGrid work(plan->bounds(), 64);
-  points.addWork(instances, work);
+  ranks.step([&] { points.addWork(instances, work); });
   if (ranks.rank == 0) addVolumeWork(*plan, work);  // the same on every rank: counted once
   MPI_Allreduce(MPI_IN_PLACE, work.cells().data(), toInt(work.cells().size(), "the work grid"),
                 MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
@@ -572,11 +561,7 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
       throw Error("distributed render: the rank's scene bounds differ from the plan's");
   });
   me[kLoadSeconds] = secondsSince(loadStart);
-  std::future<void> codec;
-  if (ranks.rank == 0) {
-    codec = std::async(std::launch::async, loadImageCodec);
-    printWarnings("cvg-render", scene->stats().warnings, o.quiet);
-  }
+  if (ranks.rank == 0) printWarnings("cvg-render", scene->stats().warnings, o.quiet);
 
   // 5. The brick's rays.
   s = renderSettings(o, *scene, ranks.rank == 0);
@@ -604,21 +589,24 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
   me[kExchangeBytes] = static_cast<double>(ranks.exchangeBytes);
   me[kCompositeBytes] = static_cast<double>(ranks.compositeBytes);
   me[kSamples] = static_cast<double>(rs.samples);
-  me[kPeakRss] = peakRssBytes();
+  me[kPeakRss] = static_cast<double>(peakMemoryBytes());
   std::vector<double> all(ranks.rank == 0 ? me.size() * static_cast<std::size_t>(ranks.size) : 0);
   MPI_Gather(me.data(), kRankFields, MPI_DOUBLE, all.data(), kRankFields, MPI_DOUBLE, 0,
              MPI_COMM_WORLD);
 
-  // Rank 0 writes; every rank learns whether it could.
+  // Rank 0 writes; every rank learns whether it could. The scene goes first: the image codec's
+  // libraries (about 0.4 s and 50 MB) would otherwise add to the rank's peak.
   ranks.step([&] {
     if (ranks.rank != 0) return;
+    nlohmann::json sections;
+    if (!o.stats.empty()) sections = renderStatsSections(o, *scene, s, rs, 0.0);
+    scene.reset();
     const auto writeStart = Clock::now();
-    codec.get();
     writeImage(o.out, image, s.render.background);
     const double writeSeconds = secondsSince(writeStart);
     printSummary(o, s, rs);
     if (o.stats.empty()) return;
-    nlohmann::json sections = renderStatsSections(o, *scene, s, rs, writeSeconds);
+    sections["timings"]["write_seconds"] = writeSeconds;
     nlohmann::json perRank = nlohmann::json::array();
     double maxRender = 0, sumRender = 0;
     for (int r = 0; r < ranks.size; ++r) {

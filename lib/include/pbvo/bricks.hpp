@@ -58,8 +58,8 @@ class KdBricks {
   const Box3d& box(int b) const { return boxes_.at(static_cast<std::size_t>(b)); }
   /// The brick holding p.
   int brickOf(const Vec3d& p) const;
-  /// Appends to `out` every brick whose box overlaps `b` (faces touching count), in brick order
-  /// of the tree's leaves.
+  /// Appends to `out` every brick whose box overlaps `b` (touching faces count; beyond the
+  /// bounds the outer bricks reach on, as in brickOf), in the tree's order.
   void overlapping(const Box3d& b, std::vector<int>& out) const;
   /// Every brick, front to back as seen from `eye` (a perspective camera).
   std::vector<int> frontToBack(const Vec3d& eye) const;

@@ -109,6 +109,10 @@ struct PointSlice {
   std::uint64_t total = 0;  ///< vertices in the whole file
 };
 
+/// @brief The number of points in a point file (a binary PLY file's header; the other formats
+/// are read). @throws Error as loadPointSet does for the header and the attribute options.
+std::uint64_t countPoints(const std::string& path, const PointLoadOptions& options);
+
 /// @brief Vertices [total·part/parts, total·(part+1)/parts) of a point file, with the attributes
 /// loadPointSet gives them and its checks (errors name the file's vertex index). A binary PLY
 /// file is read only there; the other formats are read whole and cut.

@@ -79,6 +79,30 @@ struct PointSetFrame {
   double minRadius = 0;
 };
 
+/// @brief How a PointRecords record holds one point: x, y, z (float when every coordinate of the
+/// cloud is one, else double), radius and value (float), and an RGB colour (float) when the
+/// cloud has colours.
+struct PointRecordLayout {
+  bool floatPositions = false;
+  bool colors = false;
+  std::size_t bytes() const {
+    return (floatPositions ? 12 : 24) + 8 + (colors ? 12 : 0);
+  }
+  /// Writes a record at `out`; `color` is read only with colours. Positions must be floats when
+  /// floatPositions (they are stored as such).
+  void pack(const Vec3d& p, float radius, float value, const Rgb& color, unsigned char* out) const;
+  /// Reads the record at `in`; `color` is written only with colours.
+  void unpack(const unsigned char* in, Vec3d& p, float& radius, float& value, Rgb& color) const;
+};
+
+/// @brief Points packed one record each (the form in which distributed rendering sends points
+/// between processes, and builds a PointSet from them without an array per attribute).
+struct PointRecords {
+  PointRecordLayout layout;
+  std::vector<unsigned char> bytes;
+  std::size_t size() const { return bytes.size() / layout.bytes(); }
+};
+
 /// @brief Validated, immutable point cloud in compact Morton-ordered storage (see the file
 /// comment).
 class PointSet {
@@ -92,6 +116,8 @@ class PointSet {
   /// A part of a larger cloud (see PointSetFrame).
   /// @throws Error as above, or for positions outside frame.positions.
   PointSet(PointArrays arrays, std::string source, const PointSetFrame& frame);
+  /// The same from records, in input order.
+  PointSet(const PointRecords& records, std::string source, const PointSetFrame& frame);
   /// The same from double attributes (rounded to float after validation).
   PointSet(std::vector<Vec3d> positions, std::vector<double> radii, std::vector<double> values,
            std::vector<Rgb> colors = {}, std::string source = {});

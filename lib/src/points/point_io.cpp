@@ -527,6 +527,12 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
   return PointSet(readArrays(path, options), path);
 }
 
+std::uint64_t countPoints(const std::string& path, const PointLoadOptions& options) {
+  if (std::optional<BinaryPly> ply = planBinaryPly(path, options))
+    return ply->header.elements.front().count;
+  return readArrays(path, options).positions.size();
+}
+
 PointSlice readPointSlice(const std::string& path, const PointLoadOptions& options,
                           std::uint64_t part, std::uint64_t parts) {
   if (parts < 1 || part >= parts)

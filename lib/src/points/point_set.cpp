@@ -232,6 +232,77 @@ PointSet::PointSet(PointArrays arrays, std::string source) : source_(std::move(s
   store(ArraySource(arrays));
 }
 
+void PointRecordLayout::pack(const Vec3d& p, float radius, float value, const Rgb& color,
+                             unsigned char* out) const {
+  if (floatPositions) {
+    const float f[3] = {static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z)};
+    std::memcpy(out, f, sizeof f);
+    out += sizeof f;
+  } else {
+    std::memcpy(out, &p, sizeof p);
+    out += sizeof p;
+  }
+  std::memcpy(out, &radius, 4);
+  std::memcpy(out + 4, &value, 4);
+  if (colors) std::memcpy(out + 8, &color, sizeof color);
+}
+
+void PointRecordLayout::unpack(const unsigned char* in, Vec3d& p, float& radius, float& value,
+                               Rgb& color) const {
+  if (floatPositions) {
+    float f[3];
+    std::memcpy(f, in, sizeof f);
+    p = {f[0], f[1], f[2]};
+    in += sizeof f;
+  } else {
+    std::memcpy(&p, in, sizeof p);
+    in += sizeof p;
+  }
+  std::memcpy(&radius, in, 4);
+  std::memcpy(&value, in + 4, 4);
+  if (colors) std::memcpy(&color, in + 8, sizeof color);
+}
+
+namespace {
+
+/// Records decoded chunk by chunk into per-thread arrays.
+class RecordSource final : public detail::PointSource {
+ public:
+  explicit RecordSource(const PointRecords& r) : r_(r) {}
+  std::size_t size() const override { return r_.size(); }
+  bool hasColors() const override { return r_.layout.colors; }
+  void forEachChunk(const std::function<void(const detail::PointChunk&)>& consume) const override {
+    tbb::enumerable_thread_specific<PointArrays> buffers;
+    const std::size_t n = size(), chunks = (n + detail::kChunkPoints - 1) / detail::kChunkPoints,
+                      bytes = r_.layout.bytes();
+    detail::forEachChunkInOrder(chunks, [&](std::size_t c) {
+      const std::size_t first = c * detail::kChunkPoints,
+                        count = std::min(detail::kChunkPoints, n - first);
+      PointArrays& a = buffers.local();
+      a.positions.resize(count);
+      a.radii.resize(count);
+      a.values.resize(count);
+      if (hasColors()) a.colors.resize(count);
+      Rgb unused;
+      for (std::size_t j = 0; j < count; ++j)
+        r_.layout.unpack(r_.bytes.data() + (first + j) * bytes, a.positions[j], a.radii[j],
+                         a.values[j], hasColors() ? a.colors[j] : unused);
+      consume(detail::PointChunk{first, count, a.positions.data(), a.radii.data(),
+                                 a.values.data(), hasColors() ? a.colors.data() : nullptr});
+    });
+  }
+
+ private:
+  const PointRecords& r_;
+};
+
+}  // namespace
+
+PointSet::PointSet(const PointRecords& records, std::string source, const PointSetFrame& frame)
+    : source_(std::move(source)) {
+  store(RecordSource(records), &frame);
+}
+
 PointSet::PointSet(PointArrays arrays, std::string source, const PointSetFrame& frame)
     : source_(std::move(source)) {
   checkSizes(arrays, source_);
