@@ -388,20 +388,54 @@ class DistributedPoints {
   std::size_t next_ = 0;
 };
 
-// The instances of each point file (in the plan's order of files), from the plan's scene.
-std::vector<std::vector<Affine3>> pointFileInstances(const Scene& plan) {
+// An instance's map from its object's data coordinates (point positions, voxel indices) to the
+// world: dataBox onto localBox per axis, then toWorld.
+Affine3 dataToWorld(const TerminalInstance& t) {
+  Vec3d scale, offset;
+  for (int a = 0; a < 3; ++a) {
+    const double de = t.dataBox.hi[a] - t.dataBox.lo[a], le = t.localBox.hi[a] - t.localBox.lo[a];
+    scale[a] = de > 0 && le > 0 ? le / de : 1.0;
+    offset[a] = t.localBox.lo[a] - t.dataBox.lo[a] * scale[a];
+  }
+  return t.toWorld * Affine3::translation(offset) * Affine3::scaling(scale);
+}
+
+// The data-to-world maps of every instance of each file of `kind`, by file (in load order).
+std::vector<std::vector<Affine3>> fileInstances(const Scene& plan, const std::string& kind,
+                                                std::vector<std::string>* paths = nullptr) {
   std::map<std::string, std::size_t> fileOf;
   std::size_t k = 0;
   for (const SceneStats::File& f : plan.stats().files) {
-    if (f.kind != "points") continue;
+    if (f.kind != kind) continue;
     for (const std::string& id : f.objects) fileOf[id] = k;
+    if (paths) paths->push_back(f.path);
     ++k;
   }
   std::vector<std::vector<Affine3>> out(k);
   for (const TerminalInstance& t : plan.terminalInstances(false, false))
     if (const auto it = fileOf.find(t.object); it != fileOf.end())
-      out[it->second].push_back(t.toWorld);
+      out[it->second].push_back(dataToWorld(t));
   return out;
+}
+
+// Each volume file's voxels a rank needs: the brick grown by the margin, in the data coordinates
+// of every instance, and one voxel more for the trilinear interpolant's neighbours.
+std::map<std::string, Box3d> volumeClips(const Scene& plan, const Box3d& brick, double margin) {
+  std::vector<std::string> paths;
+  const std::vector<std::vector<Affine3>> instances = fileInstances(plan, "volume", &paths);
+  std::map<std::string, Box3d> clips;
+  Box3d grown = brick;
+  grown.lo = grown.lo - Vec3d{margin, margin, margin};
+  grown.hi = grown.hi + Vec3d{margin, margin, margin};
+  for (std::size_t k = 0; k < paths.size(); ++k) {
+    Box3d& c = clips[paths[k]];
+    for (const Affine3& m : instances[k]) {
+      const Box3d d = m.inverse().applyToBox(grown);
+      c.expand(d.lo - Vec3d{1, 1, 1});
+      c.expand(d.hi + Vec3d{1, 1, 1});
+    }
+  }
+  return clips;
 }
 
 // Work is weighed by the bytes a rank holds: a stored point (about 37 bytes with its index) as
@@ -536,7 +570,7 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
 
   // 2. Bricks, 3. exchange.
   const auto exchangeStart = Clock::now();
-  const std::vector<std::vector<Affine3>> instances = pointFileInstances(*plan);
+  const std::vector<std::vector<Affine3>> instances = fileInstances(*plan, "points");
   WorkGrid work(plan->bounds(), 64);
   ranks.step([&] { points.addWork(instances, work); });
   if (ranks.rank == 0) addVolumeWork(*plan, work);  // the same on every rank: counted once
@@ -547,6 +581,7 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
   // lie within 1.5 Δ of the brick (render.hpp); 2 Δ leaves room for rounding.
   const double margin = 2 * step;
   const Box3d sceneBounds = plan->bounds();
+  const std::map<std::string, Box3d> clips = volumeClips(*plan, bricks->box(ranks.rank), margin);
   plan.reset();
   ranks.step([&] { points.exchange(instances, *bricks, margin); });
   me[kExchangeSeconds] = secondsSince(exchangeStart);
@@ -554,6 +589,10 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
   // 4. The rank's scene.
   const auto loadStart = Clock::now();
   load.pointLoader = [&](const std::string& f, const PointLoadOptions& p) { return points.final(f, p); };
+  load.volumeClip = [&](const std::string& f) -> std::optional<Box3d> {
+    const auto it = clips.find(f);
+    return it == clips.end() ? std::nullopt : std::optional<Box3d>(it->second);
+  };
   std::unique_ptr<Scene> scene;
   ranks.step([&] {
     scene = Scene::load(o.scene, load);

@@ -104,6 +104,9 @@ struct SceneOptions {
   std::function<std::shared_ptr<const PointSet>(const std::string& file,
                                                 const PointLoadOptions& options)>
       pointLoader;
+  /// The part of each volume file to keep, in its index coordinates (VolumeLoadOptions::clip;
+  /// distributed rendering), or none for all of it.
+  std::function<std::optional<Box3d>(const std::string& file)> volumeClip;
 };
 
 /// @brief The largest accepted SceneOptions::maxNesting (bounds the recursion's stack use).
@@ -172,6 +175,9 @@ struct TerminalInstance {
   std::string object;
   Box3d localBox;
   Affine3 toWorld;
+  /// The object's data coordinates (point positions, voxel indices) that localBox maps onto,
+  /// per axis linearly.
+  Box3d dataBox;
   /// Set for point objects whose opacity is 0 wherever no point influences (opacity(0) = 0),
   /// and for volumes (the cells of a 64³ grid where the opacity transfer function is 0 over the
   /// bounds of the trilinear interpolant, value_ranges.hpp):

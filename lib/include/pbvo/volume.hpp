@@ -65,6 +65,9 @@ struct VolumeLoadOptions {
   std::optional<RawLayout> raw;    ///< set for raw files (any extension)
   std::optional<Vec3d> voxelSize;  ///< overrides the file's voxel size (raw default: 1)
   std::uint64_t maxVoxels = std::uint64_t{1} << 31;  ///< refuse larger volumes before allocating
+  /// Keep only the voxels in this box of index coordinates (a rank's brick of a distributed
+  /// render, with its margin); the index domain, dims and value range stay the whole file's.
+  std::optional<Box3d> clip;
 };
 
 class VolumeSampler;

@@ -173,7 +173,9 @@ class SourceLoader {
     auto& vol = volumes_[VolumeKey{o.resolvedFile, v.load}];
     if (!vol.item) {
       const auto t = Clock::now();
-      vol.item = VolumeData::load(o.resolvedFile, v.load);
+      VolumeLoadOptions load = v.load;
+      if (options_.volumeClip) load.clip = options_.volumeClip(o.resolvedFile);
+      vol.item = VolumeData::load(o.resolvedFile, load);
       vol.stat = st_.files.size();
       st_.files.push_back({o.resolvedFile,
                            "volume",

@@ -405,7 +405,7 @@ std::vector<TerminalInstance> Scene::terminalInstances(bool occupancy, bool valu
     if (n.kind == SceneNode::Kind::Terminal) {
       if (out.size() >= kMaxInstances)
         throw Error("scene: more than " + std::to_string(kMaxInstances) + " terminal instances");
-      TerminalInstance inst{n.name, n.localBox, toWorld, {}};
+      TerminalInstance inst{n.name, n.localBox, toWorld, n.source->dataBox(), {}};
       const double emptyOpacity = n.opacity ? (*n.opacity)(0.0) : 0.0;
       const BoxMap map = n.worldToData;
       const auto walkGrid = [map](const OccupancyGrid& grid, const Vec3d& o, const Vec3d& d,

@@ -4,6 +4,7 @@
 #include <openvdb/tools/Dense.h>
 #include <openvdb/tools/Interpolation.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <mutex>
@@ -76,6 +77,18 @@ std::shared_ptr<const VolumeData> VolumeData::load(const std::string& path,
   const VolumeFormatReader& reader = volumeFormatFor(path, options);
   auto impl = std::make_unique<Impl>();
   reader.read(path, options, *impl);
+  if (options.clip && !options.clip->empty()) {
+    const Box3d& c = *options.clip;
+    const auto at = [](double v) {
+      return static_cast<openvdb::Int32>(std::clamp(v, -1e9, 1e9));
+    };
+    impl->grid->clip(openvdb::CoordBBox(
+        openvdb::Coord(at(std::floor(c.lo.x)), at(std::floor(c.lo.y)), at(std::floor(c.lo.z))),
+        openvdb::Coord(at(std::ceil(c.hi.x)), at(std::ceil(c.hi.y)), at(std::ceil(c.hi.z)))));
+    impl->grid->pruneGrid();
+  } else if (options.clip) {
+    impl->grid->clear();
+  }
   impl->source = path;
   impl->format = reader.format.name;
   return std::shared_ptr<const VolumeData>(new VolumeData(std::move(impl)));
