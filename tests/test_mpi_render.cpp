@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -24,10 +26,17 @@ namespace fs = std::filesystem;
 const std::string kScene = (fs::path(PBVO_SOURCE_DIR) / "scenes" / "distributed.yaml").string();
 
 // mpirun as the tests need it here: as root, more ranks than cores, no binding (ctest runs
-// several at once).
+// several at once). Under LeakSanitizer (scripts/test --sanitize) OpenMPI's own allocations kept
+// until exit are suppressed (tests/sanitizers/openmpi-leaks.supp), which needs its plugins kept
+// loaded and the slow unwinder to name their frames; other builds ignore these variables.
 std::string mpirun(int ranks) {
-  return std::string(PBVO_MPIEXEC) + " --allow-run-as-root --oversubscribe --bind-to none -np " +
-         std::to_string(ranks) + " " + PBVO_RENDER_EXE;
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  return "env OMPI_MCA_mca_base_component_disable_dlclose=1 ASAN_OPTIONS='" +
+         std::string(asan ? asan : "") + ":fast_unwind_on_malloc=0' LSAN_OPTIONS='suppressions=" +
+         (fs::path(PBVO_SOURCE_DIR) / "tests" / "sanitizers" / "openmpi-leaks.supp").string() +
+         ":print_suppressions=0' " + PBVO_MPIEXEC +
+         " --allow-run-as-root --oversubscribe --bind-to none -np " + std::to_string(ranks) + " " +
+         PBVO_RENDER_EXE;
 }
 
 struct Exr {
