@@ -36,7 +36,8 @@ TEST(Bricks, EveryPointLiesInTheBoxOfItsBrickAndTheBoxesTileTheBounds) {
     const KdBricks bricks(kBounds, n);
     ASSERT_EQ(bricks.size(), n);
     double sum = 0;
-    for (int b = 0; b < n; ++b) sum += volume(bricks.box(b));
+    for (int b = 0; b < n; ++b)
+      sum += volume(bricks.box(b));
     EXPECT_NEAR(sum, volume(kBounds), 1e-12) << n;
     std::vector<int> hits(static_cast<std::size_t>(n), 0);
     for (int i = 0; i < 20000; ++i) {
@@ -58,15 +59,19 @@ TEST(Bricks, AWorkGridSharesItsWorkOutEvenly) {
   std::mt19937_64 rng(2);
   const Box3d corner{{-1, -2, 0}, {0, -1.5, 0.25}};
   std::vector<Vec3d> points;
-  for (int i = 0; i < 90000; ++i) points.push_back(randomIn(corner, rng));
-  for (int i = 0; i < 10000; ++i) points.push_back(randomIn(kBounds, rng));
+  for (int i = 0; i < 90000; ++i)
+    points.push_back(randomIn(corner, rng));
+  for (int i = 0; i < 10000; ++i)
+    points.push_back(randomIn(kBounds, rng));
   pbvo::WorkGrid work(kBounds, 64);
-  for (const Vec3d& p : points) work.add(p);
+  for (const Vec3d& p : points)
+    work.add(p);
   EXPECT_DOUBLE_EQ(work.total(), 100000);
   for (const int n : {2, 3, 4, 7, 8}) {
     const KdBricks bricks(kBounds, n, work);
     std::vector<double> count(static_cast<std::size_t>(n), 0);
-    for (const Vec3d& p : points) ++count[static_cast<std::size_t>(bricks.brickOf(p))];
+    for (const Vec3d& p : points)
+      ++count[static_cast<std::size_t>(bricks.brickOf(p))];
     for (int b = 0; b < n; ++b)
       EXPECT_NEAR(count[static_cast<std::size_t>(b)] / 100000.0, 1.0 / n, 0.02)
           << n << " bricks, brick " << b;
@@ -207,7 +212,8 @@ TEST_F(PartialRenders, DvrBricksCompositeToTheWholeImage) {
       const auto [lo, hi] = differenceRange(split);
       EXPECT_LE(std::max(-lo, hi), 1e-6) << n << " bricks, refine " << refine;
       double alpha = 0;
-      for (std::size_t i = 3; i < split.whole.rgba.size(); i += 4) alpha += split.whole.rgba[i];
+      for (std::size_t i = 3; i < split.whole.rgba.size(); i += 4)
+        alpha += split.whole.rgba[i];
       EXPECT_GT(alpha, 100) << "the view shows the scene";
     }
 }

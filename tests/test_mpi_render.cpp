@@ -84,7 +84,8 @@ TEST_P(MpiRender, TheDistributedImageIsTheSingleProcessImage) {
                    many = dir / (std::string(c.name) + "-mpi.exr");
     const std::string args = "'" + kScene + "' " + c.args + " --quiet --threads 1 -o ";
     ASSERT_EQ(pbvo::test::runTool(PBVO_RENDER_EXE, args + "'" + one.string() + "'", dir).status, 0);
-    const pbvo::test::ToolRun run = pbvo::test::runTool(mpirun(ranks), args + "'" + many.string() + "'", dir);
+    const pbvo::test::ToolRun run =
+        pbvo::test::runTool(mpirun(ranks), args + "'" + many.string() + "'", dir);
     ASSERT_EQ(run.status, 0) << run.err;
     const Exr a = readExr(one), b = readExr(many);
     ASSERT_EQ(a.channels, c.iso ? 5 : 4);
@@ -95,7 +96,8 @@ TEST_P(MpiRender, TheDistributedImageIsTheSingleProcessImage) {
     for (std::size_t i = 0; i < a.data.size(); ++i) {
       const int ch = static_cast<int>(i % static_cast<std::size_t>(a.channels));
       if (ch == 4) {
-        depthsDiffer += !(a.data[i] == b.data[i] || (std::isinf(a.data[i]) && std::isinf(b.data[i])));
+        depthsDiffer +=
+            !(a.data[i] == b.data[i] || (std::isinf(a.data[i]) && std::isinf(b.data[i])));
         hits += std::isfinite(a.data[i]);
         continue;
       }
@@ -127,7 +129,8 @@ INSTANTIATE_TEST_SUITE_P(Ranks, MpiRender, ::testing::Values(1, 2, 3, 4));
 // Occurrences of `what` in `text`.
 std::size_t count(const std::string& text, const std::string& what) {
   std::size_t n = 0;
-  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1))
+    ++n;
   return n;
 }
 
@@ -153,8 +156,11 @@ TEST(MpiRenderErrors, ACorruptSliceEndsEveryRankWithOneMessageAndNoFile) {
   std::ofstream(dir / "bad.ply", std::ios::binary) << ply;
   const fs::path out = dir / "out.exr";
   const auto start = std::chrono::steady_clock::now();
-  const pbvo::test::ToolRun run = pbvo::test::runTool(
-      mpirun(3), "'" + sceneWithPoints(dir, (dir / "bad.ply").string()).string() + "' -o '" + out.string() + "'", dir);
+  const pbvo::test::ToolRun run =
+      pbvo::test::runTool(mpirun(3),
+                          "'" + sceneWithPoints(dir, (dir / "bad.ply").string()).string() +
+                              "' -o '" + out.string() + "'",
+                          dir);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(run.status, 2) << run.err;
@@ -171,7 +177,9 @@ TEST(MpiRenderErrors, AMissingFileEndsEveryRankWithOneMessageAndNoFile) {
   const fs::path dir = pbvo::test::scratchDir("mpi-render-missing");
   const fs::path out = dir / "out.exr";
   const pbvo::test::ToolRun run = pbvo::test::runTool(
-      mpirun(4), "'" + sceneWithPoints(dir, "no-such-cloud.ply").string() + "' -o '" + out.string() + "'", dir);
+      mpirun(4),
+      "'" + sceneWithPoints(dir, "no-such-cloud.ply").string() + "' -o '" + out.string() + "'",
+      dir);
   EXPECT_EQ(run.status, 2) << run.err;
   EXPECT_EQ(count(run.err, "cvg-render: error:"), 1u) << run.err;  // every rank failed alike
   EXPECT_EQ(count(run.err, "no-such-cloud.ply"), 1u) << run.err;

@@ -34,8 +34,9 @@ RenderSettings renderSettings(const RenderOptions& o, const Scene& scene, bool r
       if (percent == last) return;
       last = percent;
       const int filled = percent / 4;
-      std::fprintf(stderr, "\rrendering [%.*s%*s] %3d%%%s", filled, "=========================",
-                   25 - filled, "", percent, percent == 100 ? "\n" : "");
+      std::fprintf(stderr, "\rrendering [%.*s%*s] %3d%%%s", filled,
+                   "=========================", 25 - filled, "", percent,
+                   percent == 100 ? "\n" : "");
       std::fflush(stderr);
     };
   return s;

@@ -229,7 +229,8 @@ class DistributedPoints {
     for (std::size_t k = 0; k < files_.size(); ++k)
       forEachRound(files_[k], [&](const PointSlice& s) {
         for (const Affine3& m : instances[k])
-          for (const Vec3d& p : s.points.positions) work.add(m.apply(p));
+          for (const Vec3d& p : s.points.positions)
+            work.add(m.apply(p));
       });
   }
 
@@ -248,7 +249,8 @@ class DistributedPoints {
       std::vector<int> counts(n * rounds, 0), received(n * rounds, 0);
       std::size_t round = 0;
       forEachRound(f, [&](const PointSlice& s) {
-        route.count(s.points, [&](int d) { ++counts[static_cast<std::size_t>(d) * rounds + round]; });
+        route.count(s.points,
+                    [&](int d) { ++counts[static_cast<std::size_t>(d) * rounds + round]; });
         ++round;
       });
       MPI_Alltoall(counts.data(), toInt(rounds, "rounds"), MPI_INT, received.data(),
@@ -283,9 +285,8 @@ class DistributedPoints {
         route.pack(s.points, f.layout, [&](int d) {
           return send.data() + record * next[static_cast<std::size_t>(d)]++;
         });
-        MPI_Alltoallv(send.data(), sendCounts.data(), sendOffsets.data(), type,
-                      f.mine.bytes.data(), recvCounts.data(), recvOffsets.data(), type,
-                      MPI_COMM_WORLD);
+        MPI_Alltoallv(send.data(), sendCounts.data(), sendOffsets.data(), type, f.mine.bytes.data(),
+                      recvCounts.data(), recvOffsets.data(), type, MPI_COMM_WORLD);
         ++round;
       });
       MPI_Type_free(&type);
@@ -295,8 +296,8 @@ class DistributedPoints {
       Rgb c;
       for (std::size_t i = 0; i < f.mine.size(); ++i) {
         f.layout.unpack(f.mine.bytes.data() + i * record, p, r, v, c);
-        const bool own = !instances[k].empty() &&
-                         bricks.brickOf(instances[k].front().apply(p)) == ranks_.rank;
+        const bool own =
+            !instances[k].empty() && bricks.brickOf(instances[k].front().apply(p)) == ranks_.rank;
         (own ? f.own : f.ghost) += 1;
       }
     }
@@ -351,7 +352,8 @@ class DistributedPoints {
       }
       std::sort(dest.begin(), dest.end());
       dest.erase(std::unique(dest.begin(), dest.end()), dest.end());
-      for (const int d : dest) each(d);
+      for (const int d : dest)
+        each(d);
     }
     template <class Each>
     void count(const PointArrays& a, const Each& each) const {
@@ -407,7 +409,8 @@ std::vector<std::vector<Affine3>> fileInstances(const Scene& plan, const std::st
   std::size_t k = 0;
   for (const SceneStats::File& f : plan.stats().files) {
     if (f.kind != kind) continue;
-    for (const std::string& id : f.objects) fileOf[id] = k;
+    for (const std::string& id : f.objects)
+      fileOf[id] = k;
     if (paths) paths->push_back(f.path);
     ++k;
   }
@@ -447,7 +450,8 @@ void addVolumeWork(const Scene& plan, WorkGrid& work) {
   std::map<std::string, double> voxels;
   for (const SceneStats::File& f : plan.stats().files)
     if (f.kind == "volume")
-      for (const std::string& id : f.objects) voxels[id] = static_cast<double>(f.elements);
+      for (const std::string& id : f.objects)
+        voxels[id] = static_cast<double>(f.elements);
   for (const TerminalInstance& t : plan.terminalInstances(false, false))
     if (const auto it = voxels.find(t.object); it != voxels.end())
       work.addBox(t.toWorld.applyToBox(t.localBox), it->second / kVoxelsPerPoint);
@@ -468,8 +472,9 @@ Image compositeOnRanks(Ranks& ranks, const RayImage& mine, const std::vector<int
   const std::size_t perRow = static_cast<std::size_t>(mine.width) * mine.spp;
   const int channels = mine.hasDepth ? 5 : 4;  // RGBA, and depth in iso
   // Rays of each band, interleaved as RGBA(+depth) per ray for one message per rank pair.
-  std::vector<int> sendCounts(static_cast<std::size_t>(n)), sendOffsets(static_cast<std::size_t>(n)),
-      recvCounts(static_cast<std::size_t>(n)), recvOffsets(static_cast<std::size_t>(n));
+  std::vector<int> sendCounts(static_cast<std::size_t>(n)),
+      sendOffsets(static_cast<std::size_t>(n)), recvCounts(static_cast<std::size_t>(n)),
+      recvOffsets(static_cast<std::size_t>(n));
   std::vector<float> send(mine.rays() * static_cast<std::size_t>(channels));
   for (std::size_t i = 0; i < mine.rays(); ++i) {
     std::memcpy(&send[i * channels], &mine.rgba[4 * i], 4 * sizeof(float));
@@ -486,7 +491,8 @@ Image compositeOnRanks(Ranks& ranks, const RayImage& mine, const std::vector<int
     recvOffsets[static_cast<std::size_t>(j)] =
         toInt(static_cast<std::size_t>(j) * myRows * perRow * channels, "a band offset");
     if (j != ranks.rank)
-      ranks.compositeBytes += static_cast<std::uint64_t>(sendCounts[static_cast<std::size_t>(j)]) * sizeof(float);
+      ranks.compositeBytes +=
+          static_cast<std::uint64_t>(sendCounts[static_cast<std::size_t>(j)]) * sizeof(float);
   }
   std::vector<float> recv(static_cast<std::size_t>(n) * myRows * perRow * channels);
   MPI_Alltoallv(send.data(), sendCounts.data(), sendOffsets.data(), MPI_FLOAT, recv.data(),
@@ -519,7 +525,8 @@ Image compositeOnRanks(Ranks& ranks, const RayImage& mine, const std::vector<int
   std::vector<int> counts(static_cast<std::size_t>(n)), offsets(static_cast<std::size_t>(n));
   for (int j = 0; j < n; ++j) {
     counts[static_cast<std::size_t>(j)] =
-        toInt(static_cast<std::size_t>(bandStart(j + 1) - bandStart(j)) * mine.width * channels, "a band");
+        toInt(static_cast<std::size_t>(bandStart(j + 1) - bandStart(j)) * mine.width * channels,
+              "a band");
     offsets[static_cast<std::size_t>(j)] =
         toInt(static_cast<std::size_t>(bandStart(j)) * mine.width * channels, "a band offset");
   }
@@ -538,14 +545,26 @@ Image compositeOnRanks(Ranks& ranks, const RayImage& mine, const std::vector<int
 
 // What each rank reports for the stats, gathered on rank 0.
 enum RankField {
-  kPointsOwn, kPointsGhost, kStandIns, kVoxels, kPeakRss, kPlanSeconds, kExchangeSeconds,
-  kLoadSeconds, kRenderSeconds, kCompositeSeconds, kExchangeBytes, kCompositeBytes, kSamples,
+  kPointsOwn,
+  kPointsGhost,
+  kStandIns,
+  kVoxels,
+  kPeakRss,
+  kPlanSeconds,
+  kExchangeSeconds,
+  kLoadSeconds,
+  kRenderSeconds,
+  kCompositeSeconds,
+  kExchangeBytes,
+  kCompositeBytes,
+  kSamples,
   kRankFields
 };
 constexpr const char* kRankFieldNames[kRankFields] = {
-    "points_own", "points_ghost", "stand_in_points", "voxels", "peak_memory_bytes",
-    "plan_seconds", "exchange_seconds", "load_seconds", "render_seconds", "composite_seconds",
-    "exchange_bytes_sent", "composite_bytes_sent", "samples_evaluated"};
+    "points_own",        "points_ghost",      "stand_in_points",     "voxels",
+    "peak_memory_bytes", "plan_seconds",      "exchange_seconds",    "load_seconds",
+    "render_seconds",    "composite_seconds", "exchange_bytes_sent", "composite_bytes_sent",
+    "samples_evaluated"};
 
 int runDistributed(const RenderOptions& o, Ranks& ranks) {
   const ThreadLimit threads(o.threads);
@@ -556,7 +575,9 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
   // 1. The plan.
   SceneOptions load = o.load;
   load.job = {o.width, o.height, o.spp, o.step, std::nullopt};
-  load.pointLoader = [&](const std::string& f, const PointLoadOptions& p) { return points.plan(f, p); };
+  load.pointLoader = [&](const std::string& f, const PointLoadOptions& p) {
+    return points.plan(f, p);
+  };
   std::unique_ptr<Scene> plan;
   ranks.step([&] { plan = Scene::load(o.scene, load); });
   RenderSettings s = renderSettings(o, *plan, ranks.rank == 0);
@@ -588,7 +609,9 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
 
   // 4. The rank's scene.
   const auto loadStart = Clock::now();
-  load.pointLoader = [&](const std::string& f, const PointLoadOptions& p) { return points.final(f, p); };
+  load.pointLoader = [&](const std::string& f, const PointLoadOptions& p) {
+    return points.final(f, p);
+  };
   load.volumeClip = [&](const std::string& f) -> std::optional<Box3d> {
     const auto it = clips.find(f);
     return it == clips.end() ? std::nullopt : std::optional<Box3d>(it->second);
@@ -700,7 +723,8 @@ int distributedMain(CLI::App& app, int argc, char** argv, RenderOptions& o) {
       if (ranks.rank == 0) {
         std::istringstream lines(e.what());
         std::string line;
-        while (std::getline(lines, line)) std::cerr << "cvg-render: error: " << line << "\n";
+        while (std::getline(lines, line))
+          std::cerr << "cvg-render: error: " << line << "\n";
       }
       status = 2;
     }

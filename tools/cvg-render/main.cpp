@@ -105,8 +105,7 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", o.quiet, "No progress bar, warnings or summary");
 #ifdef PBVO_WITH_MPI
   // Started by mpirun: the distributed render (distributed.cpp), one brick per rank.
-  if (pbvo::tools::launchedByMpirun())
-    return pbvo::tools::distributedMain(app, argc, argv, o);
+  if (pbvo::tools::launchedByMpirun()) return pbvo::tools::distributedMain(app, argc, argv, o);
 #endif
   return pbvo::tools::toolMain("cvg-render", app, argc, argv, [&] { return run(o); });
 }

@@ -68,8 +68,8 @@ class KdBricks {
 
  private:
   struct Node {
-    int axis = -1;     ///< -1: a leaf
-    double split = 0;  ///< left: p[axis] < split
+    int axis = -1;            ///< -1: a leaf
+    double split = 0;         ///< left: p[axis] < split
     int left = 0, right = 0;  ///< children, or for a leaf left = its brick
   };
   int build(const Box3d& box, int first, int n, const WorkGrid* work);

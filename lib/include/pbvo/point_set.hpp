@@ -85,9 +85,7 @@ struct PointSetFrame {
 struct PointRecordLayout {
   bool floatPositions = false;
   bool colors = false;
-  std::size_t bytes() const {
-    return (floatPositions ? 12 : 24) + 8 + (colors ? 12 : 0);
-  }
+  std::size_t bytes() const { return (floatPositions ? 12 : 24) + 8 + (colors ? 12 : 0); }
   /// Writes a record at `out`; `color` is read only with colours. Positions must be floats when
   /// floatPositions (they are stored as such).
   void pack(const Vec3d& p, float radius, float value, const Rgb& color, unsigned char* out) const;

@@ -21,14 +21,15 @@
 /// Skipping. An Embree scene holds one user-geometry box per terminal instance (oriented boxes,
 /// tested exactly in the instance's frame); per ray every box interval is collected, and inside a
 /// point object only the stretches through cells of its occupancy grid (cells about 2 r_max wide,
-/// 64³ to 256³ over its domain, marked where a ball's box reaches) are kept. Only lattice samples inside the union of
-/// these intervals (each padded by Δ) are evaluated: elsewhere every terminal is absent or has O =
-/// 0, hence so has the scene (every CVG operator keeps O = 0 outside all its operands' terminals,
-/// CvgOperatorRule::preservesZeroOutside in cvg.hpp, which scene.cpp static_asserts for every
-/// row), and a sample with O = 0 changes nothing. Skipping therefore never moves a sample and the
-/// image is bit-identical with it switched off (RenderSettings::skipping = Skipping::None). A
-/// volume object drops, besides, the 64³ cells of its box where its opacity transfer function is 0
-/// over the whole range its trilinear interpolant takes there (value_ranges.hpp).
+/// 64³ to 256³ over its domain, marked where a ball's box reaches) are kept. Only lattice samples
+/// inside the union of these intervals (each padded by Δ) are evaluated: elsewhere every terminal
+/// is absent or has O = 0, hence so has the scene (every CVG operator keeps O = 0 outside all its
+/// operands' terminals, CvgOperatorRule::preservesZeroOutside in cvg.hpp, which scene.cpp
+/// static_asserts for every row), and a sample with O = 0 changes nothing. Skipping therefore never
+/// moves a sample and the image is bit-identical with it switched off (RenderSettings::skipping =
+/// Skipping::None). A volume object drops, besides, the 64³ cells of its box where its opacity
+/// transfer function is 0 over the whole range its trilinear interpolant takes there
+/// (value_ranges.hpp).
 ///
 /// DVR: α = 1 - (1 - O)^(ℓ/Δ_ref) for a segment of length ℓ (α = 1 where O = 1), composited front
 /// to back with premultiplied colour, C += (1 - A) α c, A += (1 - A) α; the ray stops once

@@ -478,8 +478,7 @@ std::optional<PointSet> readBinaryPly(const std::string& path, const PointLoadOp
   std::optional<BinaryPly> ply = planBinaryPly(path, options);
   if (!ply) return std::nullopt;
   return PointSet(
-      PlySource(path, std::move(ply->header), std::move(ply->columns), std::move(ply->plan)),
-      path);
+      PlySource(path, std::move(ply->header), std::move(ply->columns), std::move(ply->plan)), path);
 }
 
 // CGAL's readers can throw standard exceptions on hostile data (a list property claiming 2^32
@@ -546,21 +545,23 @@ PointSlice readPointSlice(const std::string& path, const PointLoadOptions& optio
     return std::pair{slice.first, n * (part + 1) / parts};
   };
   if (std::optional<BinaryPly> ply = planBinaryPly(path, options)) {
-    const auto [first, end] = bounds(ply->header.elements.front().count);
+    const auto range = bounds(ply->header.elements.front().count);
+    const std::uint64_t first = range.first, end = range.second;
     PointArrays& a = slice.points;
     ply->plan.allocate(end - first, a);
     const std::size_t width = ply->columns.size();
-    detail::readBinaryVertices(path, ply->header, ply->columns, first, end,
-                               [&](std::size_t at, std::size_t count, const double* rows) {
-                                 for (std::size_t j = 0; j < count; ++j) {
-                                   const double* row = rows + j * width;
-                                   ply->plan.apply(at + j, at + j - first,
-                                                   Vec3d{row[0], row[1], row[2]}, row + 3, a);
-                                 }
-                               });
+    detail::readBinaryVertices(
+        path, ply->header, ply->columns, first, end,
+        [&](std::size_t at, std::size_t count, const double* rows) {
+          for (std::size_t j = 0; j < count; ++j) {
+            const double* row = rows + j * width;
+            ply->plan.apply(at + j, at + j - first, Vec3d{row[0], row[1], row[2]}, row + 3, a);
+          }
+        });
   } else {
     PointArrays all = readArrays(path, options);
-    const auto [first, end] = bounds(all.positions.size());
+    const auto range = bounds(all.positions.size());
+    const std::uint64_t first = range.first, end = range.second;
     const auto cut = [&](auto& v) {
       if (v.empty()) return;
       v.erase(v.begin() + static_cast<std::ptrdiff_t>(end), v.end());
@@ -574,10 +575,10 @@ PointSlice readPointSlice(const std::string& path, const PointLoadOptions& optio
     slice.points = std::move(all);
   }
   const PointArrays& a = slice.points;
-  detail::checkChunk({static_cast<std::size_t>(slice.first), a.positions.size(),
-                      a.positions.data(), a.radii.data(), a.values.data(),
-                      a.colors.empty() ? nullptr : a.colors.data()},
-                     path);
+  detail::checkChunk(
+      {static_cast<std::size_t>(slice.first), a.positions.size(), a.positions.data(),
+       a.radii.data(), a.values.data(), a.colors.empty() ? nullptr : a.colors.data()},
+      path);
   return slice;
 }
 

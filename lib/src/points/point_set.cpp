@@ -287,8 +287,8 @@ class RecordSource final : public detail::PointSource {
       for (std::size_t j = 0; j < count; ++j)
         r_.layout.unpack(r_.bytes.data() + (first + j) * bytes, a.positions[j], a.radii[j],
                          a.values[j], hasColors() ? a.colors[j] : unused);
-      consume(detail::PointChunk{first, count, a.positions.data(), a.radii.data(),
-                                 a.values.data(), hasColors() ? a.colors.data() : nullptr});
+      consume(detail::PointChunk{first, count, a.positions.data(), a.radii.data(), a.values.data(),
+                                 hasColors() ? a.colors.data() : nullptr});
     });
   }
 

@@ -54,13 +54,14 @@ void WorkGrid::addBox(const Box3d& b, double w) {
   for (int a = 0; a < 3; ++a)
     for (int i = c0[a]; i <= c1[a]; ++i) {
       const double h = e[a] / res_;
-      f[a].push_back(b.hi[a] > b.lo[a] ? overlap(box_.lo[a] + i * h, box_.lo[a] + (i + 1) * h,
-                                                 b.lo[a], b.hi[a])
-                                       : 1.0 / (c1[a] - c0[a] + 1));
+      f[a].push_back(b.hi[a] > b.lo[a]
+                         ? overlap(box_.lo[a] + i * h, box_.lo[a] + (i + 1) * h, b.lo[a], b.hi[a])
+                         : 1.0 / (c1[a] - c0[a] + 1));
     }
   for (const double x : f[0])
     for (const double y : f[1])
-      for (const double z : f[2]) sum += x * y * z;
+      for (const double z : f[2])
+        sum += x * y * z;
   if (!(sum > 0)) return add(b.lo, w);
   for (int k = c0[2]; k <= c1[2]; ++k)
     for (int j = c0[1]; j <= c1[1]; ++j)
@@ -69,7 +70,9 @@ void WorkGrid::addBox(const Box3d& b, double w) {
             w * f[0][i - c0[0]] * f[1][j - c0[1]] * f[2][k - c0[2]] / sum;
 }
 
-double WorkGrid::total() const { return std::accumulate(cells_.begin(), cells_.end(), 0.0); }
+double WorkGrid::total() const {
+  return std::accumulate(cells_.begin(), cells_.end(), 0.0);
+}
 
 KdBricks::KdBricks(const Box3d& bounds, int n, const WorkGrid& work) {
   if (!(work.box() == bounds)) throw Error("k-d bricks: the work grid covers other bounds");
@@ -191,13 +194,15 @@ void KdBricks::order(int node, const NearLeft& nearLeft, std::vector<int>& out) 
 
 std::vector<int> KdBricks::frontToBack(const Vec3d& eye) const {
   std::vector<int> out;
-  order(0, [&](const Node& n) { return eye[n.axis] < n.split; }, out);
+  order(
+      0, [&](const Node& n) { return eye[n.axis] < n.split; }, out);
   return out;
 }
 
 std::vector<int> KdBricks::frontToBackAlong(const Vec3d& direction) const {
   std::vector<int> out;
-  order(0, [&](const Node& n) { return direction[n.axis] >= 0; }, out);
+  order(
+      0, [&](const Node& n) { return direction[n.axis] >= 0; }, out);
   return out;
 }
 

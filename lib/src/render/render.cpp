@@ -241,28 +241,32 @@ RayImage compositeRays(std::span<const RayImage> frontToBack) {
       throw Error("composite: the partial images differ in shape");
   RayImage out = first;
   const std::size_t n = out.rays();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      float* o = out.rgba.data() + 4 * i;
-      if (out.hasDepth) {
-        // The bricks' stretches of a ray are in front-to-back order: the first hit is nearest.
-        for (const RayImage& p : frontToBack)
-          if (!std::isinf(p.depth[i])) {
-            std::copy_n(p.rgba.data() + 4 * i, 4, o);
-            out.depth[i] = p.depth[i];
-            break;
-          }
-        continue;
-      }
-      double c[4] = {0, 0, 0, 0};
-      for (const RayImage& p : frontToBack) {
-        const float* q = p.rgba.data() + 4 * i;
-        const double t = 1.0 - c[3];
-        for (int k = 0; k < 4; ++k) c[k] += t * q[k];
-      }
-      for (int k = 0; k < 4; ++k) o[k] = static_cast<float>(c[k]);
-    }
-  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                        float* o = out.rgba.data() + 4 * i;
+                        if (out.hasDepth) {
+                          // The bricks' stretches of a ray are in front-to-back order: the first
+                          // hit is nearest.
+                          for (const RayImage& p : frontToBack)
+                            if (!std::isinf(p.depth[i])) {
+                              std::copy_n(p.rgba.data() + 4 * i, 4, o);
+                              out.depth[i] = p.depth[i];
+                              break;
+                            }
+                          continue;
+                        }
+                        double c[4] = {0, 0, 0, 0};
+                        for (const RayImage& p : frontToBack) {
+                          const float* q = p.rgba.data() + 4 * i;
+                          const double t = 1.0 - c[3];
+                          for (int k = 0; k < 4; ++k)
+                            c[k] += t * q[k];
+                        }
+                        for (int k = 0; k < 4; ++k)
+                          o[k] = static_cast<float>(c[k]);
+                      }
+                    });
   return out;
 }
 
@@ -274,10 +278,12 @@ Image resolvePixels(const RayImage& rays) {
     double acc[4] = {0, 0, 0, 0}, depth = INFINITY;
     for (int k = 0; k < rays.spp; ++k) {
       const std::size_t ray = p * rays.spp + k;
-      for (int c = 0; c < 4; ++c) acc[c] += rays.rgba[4 * ray + c];
+      for (int c = 0; c < 4; ++c)
+        acc[c] += rays.rgba[4 * ray + c];
       if (rays.hasDepth) depth = std::min(depth, static_cast<double>(rays.depth[ray]));
     }
-    for (int c = 0; c < 4; ++c) image.rgba[4 * p + c] = static_cast<float>(acc[c] * inv);
+    for (int c = 0; c < 4; ++c)
+      image.rgba[4 * p + c] = static_cast<float>(acc[c] * inv);
     if (rays.hasDepth) image.depth[p] = static_cast<float>(depth);
   }
   return image;

@@ -40,12 +40,15 @@ SampleRange ownedSamples(const BrickPart& part, const Ray& ray, const RayLattice
   const auto owns = [&](std::uint64_t k) {
     return bricks.brickOf(ray.origin + ray.direction * l.sample(k)) == part.brick;
   };
-  const double k0 = std::ceil((t0 - l.tin) / l.step - 0.5), k1 = std::floor((t1 - l.tin) / l.step - 0.5);
+  const double k0 = std::ceil((t0 - l.tin) / l.step - 0.5),
+               k1 = std::floor((t1 - l.tin) / l.step - 0.5);
   if (k1 < 0 || l.total == 0) return {};
   std::uint64_t first = static_cast<std::uint64_t>(std::max(0.0, k0));
   std::uint64_t last = std::min<std::uint64_t>(l.total - 1, static_cast<std::uint64_t>(k1));
-  while (first <= last && !owns(first)) ++first;
-  while (last > first && !owns(last)) --last;
+  while (first <= last && !owns(first))
+    ++first;
+  while (last > first && !owns(last))
+    --last;
   if (first > last) return {};
   return {first, last + 1};
 }

@@ -79,9 +79,7 @@ std::shared_ptr<const VolumeData> VolumeData::load(const std::string& path,
   reader.read(path, options, *impl);
   if (options.clip && !options.clip->empty()) {
     const Box3d& c = *options.clip;
-    const auto at = [](double v) {
-      return static_cast<openvdb::Int32>(std::clamp(v, -1e9, 1e9));
-    };
+    const auto at = [](double v) { return static_cast<openvdb::Int32>(std::clamp(v, -1e9, 1e9)); };
     impl->grid->clip(openvdb::CoordBBox(
         openvdb::Coord(at(std::floor(c.lo.x)), at(std::floor(c.lo.y)), at(std::floor(c.lo.z))),
         openvdb::Coord(at(std::ceil(c.hi.x)), at(std::ceil(c.hi.y)), at(std::ceil(c.hi.z)))));
