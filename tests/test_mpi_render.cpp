@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "sanitized.hpp"
 #include "test_data.hpp"
 #include "tool_run.hpp"
 
@@ -67,11 +68,14 @@ struct Case {
 // the radii (0.002 to 0.006), those samples need the ghosts of the margin (2 steps): without it
 // these two cases differ by up to 5e-5 and 1e-2.
 const Case kCases[] = {
+#ifndef PBVO_TEST_SANITIZED
     {"dvr", "", 1.0, false},
-    {"dvr-refined", "--step 0.005 --refine-threshold 0.02", 1.0, false},
-    {"iso", "--step 0.005 --mode iso", 1.0, true},
     {"iso-fine", "--mode iso", 1.0, true},
     {"dvr-early-termination-0.9", "--early-termination 0.9", 0.9, false},
+#endif
+    // Under the sanitizers (every rank 5-20 times slower), only the cases that need the ghosts.
+    {"dvr-refined", "--step 0.005 --refine-threshold 0.02", 1.0, false},
+    {"iso", "--step 0.005 --mode iso", 1.0, true},
 };
 
 class MpiRender : public ::testing::TestWithParam<int> {};
