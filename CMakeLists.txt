@@ -22,6 +22,7 @@ option(PBVO_BUILD_TOOLS "Build cvg-render, pbvo-probe, pbvo-extract" ON)
 option(PBVO_BUILD_TESTS "Build the test suite" ON)
 option(PBVO_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(PBVO_WITH_MPI "Build cvg-render with distributed rendering over MPI when MPI is found" ON)
+option(PBVO_WITH_PYTHON "Build the Python module pbvo (pybind11, NumPy)" ON)
 option(PBVO_FUZZ "Build the libFuzzer harnesses (clang; instruments every target)" OFF)
 
 if(PBVO_SANITIZE)
@@ -74,6 +75,16 @@ if(PBVO_BUILD_TESTS)
 endif()
 if(PBVO_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+# Not in sanitized or fuzzing builds: an instrumented extension needs the sanitizer runtime
+# preloaded into an uninstrumented interpreter.
+if(PBVO_WITH_PYTHON AND NOT PBVO_SANITIZE AND NOT PBVO_FUZZ)
+  # Debian's interpreter with Debian's NumPy and pybind11 (scripts/common.sh passes
+  # Python_EXECUTABLE: the first python3 on PATH may be another one without them).
+  find_package(Python 3 COMPONENTS Interpreter Development.Module REQUIRED)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG REQUIRED)
+  add_subdirectory(python)
 endif()
 if(PBVO_FUZZ)
   add_subdirectory(tests/fuzz)

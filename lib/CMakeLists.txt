@@ -49,7 +49,8 @@ add_library(pbvo SHARED
   src/scene/parse_transform.cpp
   src/scene/resolve_files.cpp
   src/scene/scene.cpp
-  src/scene/scene_load.cpp
+  src/scene/scene_builder.cpp
+  src/scene/spec_checks.cpp
   src/scene/term.cpp
   src/scene/validate.cpp
   src/scene/yaml_reader.cpp

@@ -18,6 +18,7 @@ PBVO_PACKAGES=(
   libcgal-demo mricron-data libopenvdb-tools python3-matplotlib
   python3-vtk9  # benchmarks/run: the VTK peer
   libopenmpi-dev openmpi-bin  # cvg-render over MPI (issue 15)
+  pybind11-dev python3-pybind11 python3-numpy python3-pytest  # the Python module (issue 16)
   dpkg-dev xz-utils  # scripts/test --tsan: apt-get source and dpkg-source of oneTBB
 )
 
@@ -61,12 +62,18 @@ ensure_data() {
 }
 
 # Configures once (Release, -O2), then builds incrementally.
+# Debian's interpreter, which has Debian's NumPy, pybind11 and pytest (the first python3 on PATH
+# may be another).
+PBVO_PYTHON=/usr/bin/python3
+
 ensure_build() {
   if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
     say "configuring $BUILD_DIR (Release)"
-    cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
-  elif [ $# -gt 0 ]; then
-    cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" "$@" >/dev/null  # options may have changed
+    cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release \
+      -DPython_EXECUTABLE="$PBVO_PYTHON" "$@" >/dev/null
+  elif [ $# -gt 0 ] || ! grep -q "^Python_EXECUTABLE:.*=$PBVO_PYTHON\$" "$BUILD_DIR/CMakeCache.txt"; then
+    # options may have changed
+    cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" -DPython_EXECUTABLE="$PBVO_PYTHON" "$@" >/dev/null
   fi
   say "building with $JOBS jobs"
   cmake --build "$BUILD_DIR" -j "$JOBS"

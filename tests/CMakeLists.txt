@@ -17,6 +17,7 @@ add_executable(pbvo_tests
   test_probe_cli.cpp
   test_render.cpp
   test_scene.cpp
+  test_scene_builder.cpp
   test_volume.cpp
 )
 target_link_libraries(pbvo_tests PRIVATE pbvo::pbvo GTest::gtest GTest::gtest_main

@@ -101,6 +101,25 @@ struct PointRecords {
   std::size_t size() const { return bytes.size() / layout.bytes(); }
 };
 
+/// @brief One attribute of n points in someone else's memory (a NumPy array, a file mapping):
+/// component c of point i is the float or double at data + i * stride + c * componentStride
+/// bytes. A null data stands for `constant` at every point.
+struct StridedAttribute {
+  enum class Type { Float32, Float64 };
+  const void* data = nullptr;
+  Type type = Type::Float64;
+  std::ptrdiff_t stride = 0, componentStride = 0;
+  double constant = 0;
+};
+
+/// @brief Points read in place from strided arrays (PointSet copies each point once, into its own
+/// store, and keeps no reference): positions (3 components), radii and values (1; null data: the
+/// constant), colours (3 in [0, 1]; null data: none).
+struct PointViews {
+  std::size_t size = 0;
+  StridedAttribute positions, radii, values, colors;
+};
+
 /// @brief Validated, immutable point cloud in compact Morton-ordered storage (see the file
 /// comment).
 class PointSet {
@@ -119,6 +138,9 @@ class PointSet {
   /// The same from double attributes (rounded to float after validation).
   PointSet(std::vector<Vec3d> positions, std::vector<double> radii, std::vector<double> values,
            std::vector<Rgb> colors = {}, std::string source = {});
+  /// The same read in place from strided arrays; double radii and values are checked against the
+  /// float range like the double constructor's.
+  PointSet(const PointViews& views, std::string source);
   /// The same from a source read in chunks (the library's loaders stream files through it).
   PointSet(const detail::PointSource& points, std::string source);
 

@@ -19,7 +19,9 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "pbvo/blend.hpp"
@@ -49,6 +51,15 @@ class ProceduralField {
   static ProceduralField random(const RandomFieldParams& params = {});
   /// @throws Error unless value is finite.
   static ProceduralField constant(double value);
+  /// @brief The names a scene's `field` takes: sphere, cylinder, parabolic, hyperbolic, random,
+  /// constant.
+  static const std::vector<std::string>& names();
+  /// @brief The field called `name`: `random` with `random`'s parameters, `constant` with `value`
+  /// (required), the others without parameters.
+  /// @throws Error for an unknown name (listing names()), a constant without a value, or a
+  ///         parameter out of range.
+  static ProceduralField named(std::string_view name, const RandomFieldParams& random = {},
+                               std::optional<double> value = {});
 
   Kind kind() const { return kind_; }
   /// "sphere", "cylinder", ..., the names scene files use.

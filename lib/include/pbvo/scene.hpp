@@ -2,7 +2,8 @@
 /// @brief CVG volume scene graphs (Chen 2005 section 4): terminal volume objects built from point
 /// clouds, volume datasets and procedural fields, combined by CVG operators in a DAG.
 ///
-/// A scene is loaded from a YAML (or JSON) file, see docs/scene-format.md:
+/// A scene is loaded from a YAML (or JSON) file, see docs/scene-format.md, or built in code
+/// (SceneBuilder, scene_builder.hpp, which the file loader uses too):
 /// - `objects`: named objects of `type` points, volume, procedural or cvg (a CVG term over ids);
 /// - `scene`: the CVG term of the root; `camera`, `render`: how to view it;
 /// - `data_path`: folders searched for data files after the scene's own folder (then the
@@ -193,6 +194,12 @@ class Scene {
  public:
   /// @throws ErrorList (file:line:col lines) or Error.
   static std::unique_ptr<Scene> load(const std::string& path, const SceneOptions& options = {});
+  /// A scene file's text; `name` stands for the file in messages, and relative data files are
+  /// found from the current folder (and options.dataPaths, PBVO_DATA_PATH).
+  /// @throws ErrorList or Error, as load.
+  static std::unique_ptr<Scene> fromYaml(const std::string& text,
+                                         const std::string& name = "<string>",
+                                         const SceneOptions& options = {});
   ~Scene();
 
   VolumeSample evaluate(const Vec3d& world, unsigned flags, SceneContext& ctx) const;
@@ -232,6 +239,7 @@ class Scene {
   struct Impl;
 
  private:
+  friend class SceneBuilder;  // builds every Scene (scene_builder.hpp)
   explicit Scene(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };

@@ -265,6 +265,28 @@ void PointRecordLayout::unpack(const unsigned char* in, Vec3d& p, float& radius,
 
 namespace {
 
+/// The chunks of n points decoded into per-thread arrays: decode(first, arrays) fills arrays sized
+/// for the chunk starting at point `first`, then consume sees them.
+template <class Decode>
+void forEachDecodedChunk(std::size_t n, bool colors,
+                         const std::function<void(const detail::PointChunk&)>& consume,
+                         const Decode& decode) {
+  tbb::enumerable_thread_specific<PointArrays> buffers;
+  const std::size_t chunks = (n + detail::kChunkPoints - 1) / detail::kChunkPoints;
+  detail::forEachChunkInOrder(chunks, [&](std::size_t c) {
+    const std::size_t first = c * detail::kChunkPoints,
+                      count = std::min(detail::kChunkPoints, n - first);
+    PointArrays& a = buffers.local();
+    a.positions.resize(count);
+    a.radii.resize(count);
+    a.values.resize(count);
+    if (colors) a.colors.resize(count);
+    decode(first, a);
+    consume(detail::PointChunk{first, count, a.positions.data(), a.radii.data(), a.values.data(),
+                               colors ? a.colors.data() : nullptr});
+  });
+}
+
 /// Records decoded chunk by chunk into per-thread arrays.
 class RecordSource final : public detail::PointSource {
  public:
@@ -272,23 +294,12 @@ class RecordSource final : public detail::PointSource {
   std::size_t size() const override { return r_.size(); }
   bool hasColors() const override { return r_.layout.colors; }
   void forEachChunk(const std::function<void(const detail::PointChunk&)>& consume) const override {
-    tbb::enumerable_thread_specific<PointArrays> buffers;
-    const std::size_t n = size(), chunks = (n + detail::kChunkPoints - 1) / detail::kChunkPoints,
-                      bytes = r_.layout.bytes();
-    detail::forEachChunkInOrder(chunks, [&](std::size_t c) {
-      const std::size_t first = c * detail::kChunkPoints,
-                        count = std::min(detail::kChunkPoints, n - first);
-      PointArrays& a = buffers.local();
-      a.positions.resize(count);
-      a.radii.resize(count);
-      a.values.resize(count);
-      if (hasColors()) a.colors.resize(count);
+    const std::size_t bytes = r_.layout.bytes();
+    forEachDecodedChunk(size(), hasColors(), consume, [&](std::size_t first, PointArrays& a) {
       Rgb unused;
-      for (std::size_t j = 0; j < count; ++j)
+      for (std::size_t j = 0; j < a.positions.size(); ++j)
         r_.layout.unpack(r_.bytes.data() + (first + j) * bytes, a.positions[j], a.radii[j],
                          a.values[j], hasColors() ? a.colors[j] : unused);
-      consume(detail::PointChunk{first, count, a.positions.data(), a.radii.data(), a.values.data(),
-                                 hasColors() ? a.colors.data() : nullptr});
     });
   }
 
@@ -296,7 +307,62 @@ class RecordSource final : public detail::PointSource {
   const PointRecords& r_;
 };
 
+/// Strided attributes converted chunk by chunk into per-thread arrays.
+class ViewSource final : public detail::PointSource {
+ public:
+  ViewSource(const PointViews& v, const std::string& source) : v_(v), source_(source) {}
+  std::size_t size() const override { return v_.size; }
+  bool hasColors() const override { return v_.colors.data != nullptr; }
+  void forEachChunk(const std::function<void(const detail::PointChunk&)>& consume) const override {
+    forEachDecodedChunk(size(), hasColors(), consume, [&](std::size_t first, PointArrays& a) {
+      for (std::size_t j = 0; j < a.positions.size(); ++j) {
+        const std::size_t i = first + j;
+        a.positions[j] = {at(v_.positions, i, 0), at(v_.positions, i, 1), at(v_.positions, i, 2)};
+        a.radii[j] = toFloat(at(v_.radii, i, 0), i, "radius of influence");
+        a.values[j] = toFloat(at(v_.values, i, 0), i, "value");
+        if (hasColors())
+          a.colors[j] = {static_cast<float>(at(v_.colors, i, 0)),
+                         static_cast<float>(at(v_.colors, i, 1)),
+                         static_cast<float>(at(v_.colors, i, 2))};
+      }
+    });
+  }
+
+ private:
+  static double at(const StridedAttribute& a, std::size_t i, int component) {
+    if (!a.data) return a.constant;
+    const auto* p = static_cast<const unsigned char*>(a.data) +
+                    static_cast<std::ptrdiff_t>(i) * a.stride + component * a.componentStride;
+    if (a.type == StridedAttribute::Type::Float32) {
+      float f;
+      std::memcpy(&f, p, sizeof f);
+      return f;
+    }
+    double d;
+    std::memcpy(&d, p, sizeof d);
+    return d;
+  }
+  // A finite double outside float's normal range would become 0 or infinite in the store (the
+  // non-finite and non-positive ones are left to the store's own checks, with their messages).
+  float toFloat(double v, std::size_t i, const char* what) const {
+    constexpr double kMin = std::numeric_limits<float>::min(),
+                     kMax = std::numeric_limits<float>::max();
+    if (std::isfinite(v) && v != 0 && !(std::abs(v) >= kMin && std::abs(v) <= kMax))
+      fail(source_, i,
+           std::string(what) + " " + formatDouble(v) + " outside the stored float range [" +
+               formatDouble(kMin) + ", " + formatDouble(kMax) + "]");
+    return static_cast<float>(v);
+  }
+
+  const PointViews& v_;
+  const std::string& source_;
+};
+
 }  // namespace
+
+PointSet::PointSet(const PointViews& views, std::string source) : source_(std::move(source)) {
+  store(ViewSource(views, source_));
+}
 
 PointSet::PointSet(const PointRecords& records, std::string source, const PointSetFrame& frame)
     : source_(std::move(source)) {

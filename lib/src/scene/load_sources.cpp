@@ -22,18 +22,26 @@ auto attributeFields(const AttributeSource& a) {
                     m.outLo, m.outHi);
 }
 
-// What loadPointSet makes of a file: objects with equal keys share one PointSet.
+// What loadPointSet makes of a file, or a PointSet in memory: objects with equal keys share one
+// PointSet.
 struct PointSetKey {
   std::string file;
+  const PointSet* memory;
   AttributeSource radius, value;
   ColorSource::Kind color;
 
   bool operator<(const PointSetKey& o) const {
-    return std::make_tuple(std::cref(file), attributeFields(radius), attributeFields(value),
-                           color) < std::make_tuple(std::cref(o.file), attributeFields(o.radius),
+    return std::make_tuple(std::cref(file), memory, attributeFields(radius), attributeFields(value),
+                           color) < std::make_tuple(std::cref(o.file), o.memory,
+                                                    attributeFields(o.radius),
                                                     attributeFields(o.value), o.color);
   }
 };
+
+// How the scene's stats name data given in memory.
+std::string memoryName(const std::string& source) {
+  return source.empty() ? std::string("(in memory)") : source;
+}
 
 // Objects with equal keys share one index: the same point set and the same index spec.
 struct IndexKey {
@@ -54,16 +62,18 @@ auto voxelSizeFields(const std::optional<Vec3d>& s) {
   return s ? std::tuple(true, s->x, s->y, s->z) : std::tuple(false, 0.0, 0.0, 0.0);
 }
 
-// What VolumeData::load makes of a file (maxVoxels is one limit for the whole scene).
+// What VolumeData::load makes of a file (maxVoxels is one limit for the whole scene), or a
+// volume in memory.
 struct VolumeKey {
   std::string file;
+  const VolumeData* memory;
   VolumeLoadOptions load;
 
   bool operator<(const VolumeKey& o) const {
-    return std::make_tuple(std::cref(file), std::cref(load.grid), rawLayoutFields(load.raw),
+    return std::make_tuple(std::cref(file), memory, std::cref(load.grid), rawLayoutFields(load.raw),
                            voxelSizeFields(load.voxelSize)) <
-           std::make_tuple(std::cref(o.file), std::cref(o.load.grid), rawLayoutFields(o.load.raw),
-                           voxelSizeFields(o.load.voxelSize));
+           std::make_tuple(std::cref(o.file), o.memory, std::cref(o.load.grid),
+                           rawLayoutFields(o.load.raw), voxelSizeFields(o.load.voxelSize));
   }
 };
 
@@ -98,16 +108,21 @@ class SourceLoader {
     lo.value = p.value;
     lo.color.kind = o.common.color.kind == ColorSpec::Kind::PerPoint ? ColorSource::Kind::Properties
                                                                      : ColorSource::Kind::None;
-    const PointSetKey key{o.resolvedFile, lo.radius, lo.value, lo.color.kind};
+    const PointSetKey key{o.resolvedFile, p.points.get(), lo.radius, lo.value, lo.color.kind};
     auto& ps = pointSets_[key];
     if (!ps.item) {
       const auto t = Clock::now();
-      ps.item = options_.pointLoader
+      ps.item = p.points ? p.points
+                : options_.pointLoader
                     ? options_.pointLoader(o.resolvedFile, lo)
                     : std::make_shared<const PointSet>(loadPointSet(o.resolvedFile, lo));
       ps.stat = st_.files.size();
-      st_.files.push_back(
-          {o.resolvedFile, "points", {}, secondsSince(t), ps.item->memoryBytes(), ps.item->size()});
+      st_.files.push_back({p.points ? memoryName(p.points->source()) : o.resolvedFile,
+                           "points",
+                           {},
+                           secondsSince(t),
+                           ps.item->memoryBytes(),
+                           ps.item->size()});
     }
     st_.files[ps.stat].objects.push_back(o.id);
     auto& occupancy = occupancy_[key];
@@ -154,7 +169,7 @@ class SourceLoader {
       }
       indexSeconds_ += secondsSince(t);
       index.stat = st_.indexes.size();
-      st_.indexes.push_back({o.resolvedFile, {}, index.item->stats(), autoQueries});
+      st_.indexes.push_back({st_.files[ps.stat].path, {}, index.item->stats(), autoQueries});
     }
     st_.indexes[index.stat].objects.push_back(o.id);
     if (!p.raster) {
@@ -170,14 +185,14 @@ class SourceLoader {
   }
 
   std::unique_ptr<Source> volume(const ObjectSpec& o, const VolumeSpec& v) {
-    auto& vol = volumes_[VolumeKey{o.resolvedFile, v.load}];
+    auto& vol = volumes_[VolumeKey{o.resolvedFile, v.data.get(), v.load}];
     if (!vol.item) {
       const auto t = Clock::now();
       VolumeLoadOptions load = v.load;
       if (options_.volumeClip) load.clip = options_.volumeClip(o.resolvedFile);
-      vol.item = VolumeData::load(o.resolvedFile, load);
+      vol.item = v.data ? v.data : VolumeData::load(o.resolvedFile, load);
       vol.stat = st_.files.size();
-      st_.files.push_back({o.resolvedFile,
+      st_.files.push_back({v.data ? memoryName(v.data->source()) : o.resolvedFile,
                            "volume",
                            {},
                            secondsSince(t),
@@ -187,7 +202,8 @@ class SourceLoader {
     st_.files[vol.stat].objects.push_back(o.id);
     for (int a = 0; a < 3; ++a)
       if (vol.item->dims()[a] < 2)
-        throw Error(v.fileLoc, "object '" + o.id + "': a volume needs at least 2 voxels per axis");
+        throw Error(v.fileLoc.file.empty() ? o.loc : v.fileLoc,
+                    "object '" + o.id + "': a volume needs at least 2 voxels per axis");
     return makeVolumeSource(vol.item);
   }
 

@@ -1,7 +1,6 @@
 // The parse phase's sections: data_path, objects (dispatching on their type), the scene term,
 // camera and render.
 #include <cmath>
-#include <set>
 #include <tuple>
 
 #include "pbvo/format.hpp"
@@ -32,8 +31,7 @@ void parseDataPath(YamlReader& r, const YAML::Node& n, std::vector<std::string>&
     if (const auto s = r.string(d, "data_path entry")) dataPath.push_back(*s);
 }
 
-void parseObject(YamlReader& r, ObjectSpec& o, const YAML::Node& node,
-                 const SceneOptions& options) {
+void parseObject(YamlReader& r, ObjectSpec& o, const YAML::Node& node, SceneBuilder::Impl& b) {
   MapReader m(r, node, "object '" + o.id + "'");
   if (!m.valid()) return;
   const YAML::Node typeNode = m.require("type");
@@ -45,7 +43,7 @@ void parseObject(YamlReader& r, ObjectSpec& o, const YAML::Node& node,
     o.spec = parsePoints(r, m, what);
     parseCommon(r, m, o.common, what, true);
   } else if (o.type == "volume") {
-    o.spec = parseVolume(r, m, what, options.maxVoxels);
+    o.spec = parseVolume(r, m, what, b.options.maxVoxels);
     parseCommon(r, m, o.common, what, false);
   } else if (o.type == "procedural") {
     o.spec = parseProcedural(r, m, what);
@@ -54,13 +52,8 @@ void parseObject(YamlReader& r, ObjectSpec& o, const YAML::Node& node,
     CvgSpec c;
     const YAML::Node t = m.require("term");
     if (t.IsDefined())
-      if (const auto text = r.string(t, what + ": term")) {
-        try {
-          c.term = parseTerm(*text, termStart(r, t), options.maxNesting);
-        } catch (const Error& e) {
-          r.error(e.where(), what + ": term: " + e.message());
-        }
-      }
+      if (const auto text = r.string(t, what + ": term"))
+        c.term = b.term(*text, termStart(r, t), what + ": term");
     o.common.transform = parseTransform(r, m.get("transform"), what);
     o.spec = std::move(c);
   } else {
@@ -71,32 +64,19 @@ void parseObject(YamlReader& r, ObjectSpec& o, const YAML::Node& node,
   m.finish();
 }
 
-void parseObjects(YamlReader& r, const YAML::Node& objects, const SceneOptions& options,
-                  SceneSpec& spec) {
+void parseObjects(YamlReader& r, const YAML::Node& objects, SceneBuilder::Impl& b) {
   if (!objects.IsMap()) {
     r.error(objects, "objects must be a map of id: object");
     return;
   }
-  std::set<std::string> seen;
   for (auto it = objects.begin(); it != objects.end(); ++it) {
     const std::string id = it->first.Scalar();
-    if (!isObjectId(id)) {
-      r.error(it->first,
-              "object id '" + id +
-                  "' must start with a letter or '_', contain only letters, digits, '_', '-', '.', "
-                  "and not be an operator name");
-      continue;
-    }
-    if (!seen.insert(id).second) {
-      r.error(it->first, "object id '" + id + "' defined twice");
-      continue;
-    }
+    if (!b.acceptId(id, r.loc(it->first))) continue;
     ObjectSpec o;
     o.id = id;
     o.loc = r.loc(it->first);
-    parseObject(r, o, it->second, options);
-    spec.order.push_back(id);
-    spec.objects.emplace(id, std::move(o));
+    parseObject(r, o, it->second, b);
+    b.add(std::move(o));
   }
 }
 
@@ -122,15 +102,17 @@ CameraSpec parseCamera(YamlReader& r, const YAML::Node& n) {
   vec("at", c.at);
   vec("up", c.up);
   if (const YAML::Node f = m.get("fov"); f.IsDefined())
-    if (const auto v = r.numberIn(f, "camera: fov", 0, 180, true, true)) c.fov = *v;
+    if (const auto v = r.numberIn(f, "camera: fov", ranges::kFov)) c.fov = *v;
   if (const YAML::Node h = m.get("view_height"); h.IsDefined())
-    if (const auto v = r.numberIn(h, "camera: view_height", 0, INFINITY, true)) c.viewHeight = *v;
+    if (const auto v = r.numberIn(h, "camera: view_height", ranges::kViewHeight)) c.viewHeight = *v;
   if (const YAML::Node w = m.get("width"); w.IsDefined())
-    if (const auto v = r.integerIn(w, "camera: width", 1, 32768)) c.width = static_cast<int>(*v);
+    if (const auto v = r.numberIn(w, "camera: width", ranges::kImageSize))
+      c.width = static_cast<int>(*v);
   if (const YAML::Node h = m.get("height"); h.IsDefined())
-    if (const auto v = r.integerIn(h, "camera: height", 1, 32768)) c.height = static_cast<int>(*v);
+    if (const auto v = r.numberIn(h, "camera: height", ranges::kImageSize))
+      c.height = static_cast<int>(*v);
   if (const YAML::Node s = m.get("spp"); s.IsDefined())
-    if (const auto v = r.integerIn(s, "camera: spp", 1, 1024)) c.spp = static_cast<int>(*v);
+    if (const auto v = r.numberIn(s, "camera: spp", ranges::kSpp)) c.spp = static_cast<int>(*v);
   m.finish();
   if (length(c.at - c.eye) == 0) r.error(n, "camera: eye and at must differ");
   return c;
@@ -148,32 +130,33 @@ RenderSpec parseRender(YamlReader& r, const YAML::Node& n) {
         r.error(x, "render: mode must be " + oneOf(renderModeNames()) + ", got '" + *v + "'");
     }
   if (const YAML::Node x = m.get("step"); x.IsDefined())
-    if (const auto v = r.numberIn(x, "render: step", 0, INFINITY, true)) s.step = *v;
+    if (const auto v = r.numberIn(x, "render: step", ranges::kPositive)) s.step = *v;
   if (const YAML::Node x = m.get("reference_step"); x.IsDefined())
-    if (const auto v = r.numberIn(x, "render: reference_step", 0, INFINITY, true))
+    if (const auto v = r.numberIn(x, "render: reference_step", ranges::kPositive))
       s.referenceStep = *v;
   if (const YAML::Node x = m.get("early_termination"); x.IsDefined())
-    if (const auto v = r.numberIn(x, "render: early_termination", 0, 1, true))
+    if (const auto v = r.numberIn(x, "render: early_termination", ranges::kUnitOpenLo))
       s.earlyTermination = *v;
   if (const YAML::Node x = m.get("background"); x.IsDefined())
     if (const auto v = r.vec3(x, "render: background")) s.background = {v->x, v->y, v->z};
   if (const YAML::Node x = m.get("iso"); x.IsDefined())
-    if (const auto v = r.numberIn(x, "render: iso", 0, 1, true, false)) s.iso = *v;
+    if (const auto v = r.numberIn(x, "render: iso", ranges::kUnitOpenLo)) s.iso = *v;
   if (const YAML::Node x = m.get("shading"); x.IsDefined())
     if (const auto v = r.boolean(x, "render: shading")) s.shading = *v;
-  for (auto [key, out, hi] : {std::tuple{"ambient", &s.ambient, 1.0},
-                              {"diffuse", &s.diffuse, 1.0},
-                              {"specular", &s.specular, 1.0},
-                              {"shininess", &s.shininess, 1e4}})
+  for (auto [key, out, range] : {std::tuple{"ambient", &s.ambient, ranges::kUnit},
+                                 {"diffuse", &s.diffuse, ranges::kUnit},
+                                 {"specular", &s.specular, ranges::kUnit},
+                                 {"shininess", &s.shininess, ranges::kShininess}})
     if (const YAML::Node x = m.get(key); x.IsDefined())
-      if (const auto v = r.numberIn(x, std::string("render: ") + key, 0, hi)) *out = *v;
+      if (const auto v = r.numberIn(x, std::string("render: ") + key, range)) *out = *v;
   if (const YAML::Node x = m.get("tile"); x.IsDefined())
-    if (const auto v = r.integerIn(x, "render: tile", 1, 4096)) s.tileSize = static_cast<int>(*v);
+    if (const auto v = r.numberIn(x, "render: tile", ranges::kTile))
+      s.tileSize = static_cast<int>(*v);
   if (const YAML::Node x = m.get("refine_threshold"); x.IsDefined())
-    if (const auto v = r.numberIn(x, "render: refine_threshold", 0, 1, true, false))
+    if (const auto v = r.numberIn(x, "render: refine_threshold", ranges::kUnitOpenLo))
       s.refineThreshold = *v;
   if (const YAML::Node x = m.get("refine_factor"); x.IsDefined())
-    if (const auto v = r.integerIn(x, "render: refine_factor", 2, kMaxRefineFactor))
+    if (const auto v = r.numberIn(x, "render: refine_factor", ranges::kRefineFactor))
       s.refineFactor = static_cast<int>(*v);
   m.finish();
   return s;
@@ -181,29 +164,23 @@ RenderSpec parseRender(YamlReader& r, const YAML::Node& n) {
 
 }  // namespace
 
-SceneSpec parseSceneFile(YamlReader& r, const YAML::Node& root, const SceneOptions& options) {
-  SceneSpec spec;
+void parseSceneFile(YamlReader& r, const YAML::Node& root, SceneBuilder::Impl& b) {
   MapReader top(r, root, "the scene file");
-  if (!top.valid()) return spec;
-  parseDataPath(r, top.get("data_path"), spec.dataPath);
+  if (!top.valid()) return;
+  parseDataPath(r, top.get("data_path"), b.spec.dataPath);
   const YAML::Node objects = top.require("objects");
   const YAML::Node scene = top.require("scene");
   const YAML::Node camera = top.get("camera");
   const YAML::Node render = top.get("render");
   top.finish();
-  if (objects.IsDefined()) parseObjects(r, objects, options, spec);
+  if (objects.IsDefined()) parseObjects(r, objects, b);
   if (scene.IsDefined()) {
-    if (const auto text = r.string(scene, "scene")) {
-      try {
-        spec.root = parseTerm(*text, termStart(r, scene), options.maxNesting);
-      } catch (const Error& e) {
-        r.error(e.where(), "scene: " + e.message());
-      }
-    }
+    b.rootGiven = true;
+    if (const auto text = r.string(scene, "scene"))
+      b.spec.root = b.term(*text, termStart(r, scene), "scene");
   }
-  if (camera.IsDefined()) spec.camera = parseCamera(r, camera);
-  if (render.IsDefined()) spec.render = parseRender(r, render);
-  return spec;
+  if (camera.IsDefined()) b.spec.camera = parseCamera(r, camera);
+  if (render.IsDefined()) b.spec.render = parseRender(r, render);
 }
 
 }  // namespace pbvo::detail

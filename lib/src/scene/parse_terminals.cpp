@@ -37,7 +37,7 @@ std::optional<std::string> specString(YamlReader& r, const YAML::Node& n, const 
 AttributeSource attribute(YamlReader& r, const YAML::Node& n, const std::string& what,
                           bool positive) {
   if (n.IsScalar()) {
-    const auto v = positive ? r.numberIn(n, what, 0, INFINITY, true) : r.number(n, what);
+    const auto v = positive ? r.numberIn(n, what, ranges::kPositive) : r.number(n, what);
     return v ? AttributeSource::constant(*v) : AttributeSource{};
   }
   MapReader m(r, n, what);
@@ -119,7 +119,7 @@ PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
   }
   double eta = 1.0;
   if (const YAML::Node e = m.get("eta"); e.IsDefined())
-    if (const auto v = r.numberIn(e, what + ": eta", 0, 1)) eta = *v;
+    if (const auto v = r.numberIn(e, what + ": eta", ranges::kUnit)) eta = *v;
   p.blend = Blend::normalized(eta);
   if (const YAML::Node b = m.get("blend"); b.IsDefined())
     if (const auto s = r.string(b, what + ": blend")) {
@@ -134,7 +134,7 @@ PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
   if (const YAML::Node v = m.get("value"); v.IsDefined())
     p.value = attribute(r, v, what + ": value", false);
   if (const YAML::Node raster = m.get("raster"); raster.IsDefined())
-    if (const auto v = r.numberIn(raster, what + ": raster", 0, INFINITY, true)) p.raster = *v;
+    if (const auto v = r.numberIn(raster, what + ": raster", ranges::kPositive)) p.raster = *v;
   if (const YAML::Node i = m.get("index"); i.IsDefined()) {
     p.indexLoc = r.loc(i);
     if (const auto spec = specString(r, i, what + ": index")) p.index = *spec;
@@ -153,7 +153,7 @@ VolumeSpec parseVolume(YamlReader& r, MapReader& m, const std::string& what,
     if (const auto s = r.string(g, what + ": grid")) v.load.grid = *s;
   if (const YAML::Node vs = m.get("voxel_size"); vs.IsDefined()) {
     if (vs.IsScalar()) {
-      if (const auto s = r.numberIn(vs, what + ": voxel_size", 0, INFINITY, true))
+      if (const auto s = r.numberIn(vs, what + ": voxel_size", ranges::kPositive))
         v.load.voxelSize = Vec3d{*s, *s, *s};
     } else if (const auto s3 = r.vec3(vs, what + ": voxel_size")) {
       if (s3->x > 0 && s3->y > 0 && s3->z > 0)
@@ -221,38 +221,29 @@ ProceduralSpec parseProcedural(YamlReader& r, MapReader& m, const std::string& w
                           {lac, "lacunarity"},
                           {gain, "gain"}})
       unused(n, key);
-  if (*name == "sphere")
-    p.field = ProceduralField::sphere();
-  else if (*name == "cylinder")
-    p.field = ProceduralField::cylinder();
-  else if (*name == "parabolic")
-    p.field = ProceduralField::parabolic();
-  else if (*name == "hyperbolic")
-    p.field = ProceduralField::hyperbolic();
-  else if (*name == "constant") {
-    if (!value.IsDefined())
-      r.error(field, what + ": the constant field needs 'value'");
-    else if (const auto v = r.number(value, what + ": value"))
-      p.field = ProceduralField::constant(*v);
-  } else if (*name == "random") {
-    RandomFieldParams rp;
-    if (res.IsDefined())
-      if (const auto v = r.integerIn(res, what + ": resolution", 2, 512))
-        rp.resolution = static_cast<int>(*v);
-    if (seed.IsDefined())
-      if (const auto v = r.integerIn(seed, what + ": seed", 0, 1ll << 53))
-        rp.seed = static_cast<std::uint64_t>(*v);
-    if (oct.IsDefined())
-      if (const auto v = r.integerIn(oct, what + ": octaves", 1, 16))
-        rp.octaves = static_cast<int>(*v);
-    if (lac.IsDefined())
-      if (const auto v = r.numberIn(lac, what + ": lacunarity", 0, 64, true)) rp.lacunarity = *v;
-    if (gain.IsDefined())
-      if (const auto v = r.numberIn(gain, what + ": gain", 0, 1, true)) rp.gain = *v;
-    p.field = ProceduralField::random(rp);
-  } else {
-    r.error(field, what + ": unknown field '" + *name +
-                       "' (expected sphere, cylinder, parabolic, hyperbolic, random or constant)");
+  RandomFieldParams rp;
+  if (res.IsDefined())
+    if (const auto v = r.integerIn(res, what + ": resolution", 2, 512))
+      rp.resolution = static_cast<int>(*v);
+  if (seed.IsDefined())
+    if (const auto v = r.integerIn(seed, what + ": seed", 0, 1ll << 53))
+      rp.seed = static_cast<std::uint64_t>(*v);
+  if (oct.IsDefined())
+    if (const auto v = r.integerIn(oct, what + ": octaves", 1, 16))
+      rp.octaves = static_cast<int>(*v);
+  if (lac.IsDefined())
+    if (const auto v = r.numberIn(lac, what + ": lacunarity", 0, 64, true)) rp.lacunarity = *v;
+  if (gain.IsDefined())
+    if (const auto v = r.numberIn(gain, what + ": gain", 0, 1, true)) rp.gain = *v;
+  std::optional<double> constant;
+  if (value.IsDefined()) {
+    constant = r.number(value, what + ": value");
+    if (!constant) return p;  // recorded; not also "needs 'value'"
+  }
+  try {
+    p.field = ProceduralField::named(*name, rp, constant);
+  } catch (const Error& e) {
+    r.error(field, what + ": " + e.message());
   }
   return p;
 }

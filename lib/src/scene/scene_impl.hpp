@@ -13,6 +13,7 @@
 #include "pbvo/point_field.hpp"
 #include "pbvo/procedural.hpp"
 #include "pbvo/scene.hpp"
+#include "pbvo/scene_builder.hpp"
 #include "pbvo/transfer.hpp"
 #include "pbvo/volume.hpp"
 
@@ -66,14 +67,6 @@ class Source {
   /// A point source's balls for ray sweeps, else null.
   virtual const detail::LazyRayGrid* rayGrid() const { return nullptr; }
   std::size_t slot = 0;  ///< index of this source's scratch in a SceneContext
-};
-
-/// How a terminal object is coloured.
-struct ColorSpec {
-  enum class Kind { Constant, Transfer, PerPoint };
-  Kind kind = Kind::Constant;
-  Rgbd constant{1, 1, 1};
-  std::optional<ColorTransferFunction> transfer;
 };
 
 struct SceneNode {

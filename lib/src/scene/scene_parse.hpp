@@ -8,13 +8,14 @@
 
 #include "pbvo/scene.hpp"
 #include "pbvo/transform.hpp"
+#include "scene/builder_impl.hpp"
 #include "scene/scene_spec.hpp"
 #include "scene/yaml_reader.hpp"
 
 namespace pbvo::detail {
 
-/// data_path, objects, scene, camera and render (parse_sections.cpp).
-SceneSpec parseSceneFile(YamlReader& r, const YAML::Node& root, const SceneOptions& options);
+/// data_path, objects, scene, camera and render (parse_sections.cpp), into the builder `b`.
+void parseSceneFile(YamlReader& r, const YAML::Node& root, SceneBuilder::Impl& b);
 
 // Terminal objects (parse_terminals.cpp): each reads its type's keys from `m` (whose finish() the
 // caller calls); `what` names the object in messages.

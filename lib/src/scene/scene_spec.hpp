@@ -14,6 +14,7 @@
 #include "pbvo/point_io.hpp"
 #include "pbvo/procedural.hpp"
 #include "pbvo/scene.hpp"
+#include "pbvo/scene_builder.hpp"
 #include "pbvo/transfer.hpp"
 #include "pbvo/transform.hpp"
 #include "pbvo/volume.hpp"
@@ -23,28 +24,15 @@
 namespace pbvo::detail {
 
 /// The keys every terminal object takes (cvg objects take only the transform).
-struct CommonSpec {
-  std::optional<Box3d> bbox;
-  std::optional<Affine3> transform;
-  std::optional<TransferFunction> opacity;
-  ColorSpec color;
+using CommonSpec = ObjectCommon;
+
+/// A points object as the builder takes it, with where its keys are written (scene files).
+struct PointsSpec : PointObject {
+  FileLoc fileLoc, indexLoc;
 };
 
-struct PointsSpec {
-  std::string file;
+struct VolumeSpec : VolumeObject {
   FileLoc fileLoc;
-  Kernel kernel;
-  Blend blend;
-  AttributeSource radius, value;
-  std::string index = "auto";
-  FileLoc indexLoc;
-  std::optional<double> raster;  ///< pre-sample V on a grid of this edge (data units)
-};
-
-struct VolumeSpec {
-  std::string file;
-  FileLoc fileLoc;
-  VolumeLoadOptions load;
 };
 
 struct ProceduralSpec {
@@ -62,11 +50,12 @@ struct ObjectSpec {
   std::variant<std::monostate, PointsSpec, VolumeSpec, ProceduralSpec, CvgSpec> spec;
   std::string resolvedFile;  ///< set by file resolution for points and volumes
 
-  /// The `file:` of a points or volume object, or null.
+  /// The `file:` of a points or volume object, or null (also for data in memory).
   const std::string* dataFile() const {
-    if (const auto* p = std::get_if<PointsSpec>(&spec)) return &p->file;
-    if (const auto* v = std::get_if<VolumeSpec>(&spec)) return &v->file;
-    return nullptr;
+    const std::string* f = nullptr;
+    if (const auto* p = std::get_if<PointsSpec>(&spec)) f = &p->file;
+    if (const auto* v = std::get_if<VolumeSpec>(&spec)) f = &v->file;
+    return f && !f->empty() ? f : nullptr;
   }
   /// Where that `file:` is written, or null.
   const FileLoc* dataFileLoc() const {

@@ -40,29 +40,27 @@ std::optional<double> YamlReader::number(const YAML::Node& n, const std::string&
   return v;
 }
 
-std::optional<double> YamlReader::numberIn(const YAML::Node& n, const std::string& what, double lo,
-                                           double hi, bool loOpen, bool hiOpen) {
+std::optional<double> YamlReader::numberIn(const YAML::Node& n, const std::string& what,
+                                           const Range& range) {
   const auto v = number(n, what);
   if (!v) return v;
-  const bool ok = (loOpen ? *v > lo : *v >= lo) && (hiOpen ? *v < hi : *v <= hi);
-  if (!ok) {
-    std::string range = std::string(loOpen ? "(" : "[") + formatDouble(lo) + ", " +
-                        (std::isinf(hi) ? "inf" : formatDouble(hi)) + (hiOpen ? ")" : "]");
-    error(n, what + " must be in " + range + ", got " + formatDouble(*v));
+  if (const std::string e = rangeError(what, range, *v); !e.empty()) {
+    error(n, e);
     return std::nullopt;
   }
   return v;
 }
 
+std::optional<double> YamlReader::numberIn(const YAML::Node& n, const std::string& what, double lo,
+                                           double hi, bool loOpen, bool hiOpen) {
+  return numberIn(n, what, Range{lo, hi, loOpen, hiOpen});
+}
+
 std::optional<long long> YamlReader::integerIn(const YAML::Node& n, const std::string& what,
                                                long long lo, long long hi) {
-  const auto v = number(n, what);
+  const auto v = numberIn(
+      n, what, Range{static_cast<double>(lo), static_cast<double>(hi), false, false, true});
   if (!v) return std::nullopt;
-  if (*v != std::floor(*v) || *v < static_cast<double>(lo) || *v > static_cast<double>(hi)) {
-    error(n, what + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                 "], got " + formatDouble(*v));
-    return std::nullopt;
-  }
   return static_cast<long long>(*v);
 }
 

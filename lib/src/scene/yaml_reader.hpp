@@ -12,6 +12,7 @@
 #include "pbvo/error.hpp"
 #include "pbvo/math.hpp"
 #include "scene/diagnostics.hpp"
+#include "scene/spec_checks.hpp"
 
 namespace pbvo::detail {
 
@@ -27,6 +28,7 @@ class YamlReader : public Diagnostics {
   // Each reader returns nullopt (after recording an error naming `what`) on a wrong type or a
   // value outside the range.
   std::optional<double> number(const YAML::Node& n, const std::string& what);
+  std::optional<double> numberIn(const YAML::Node& n, const std::string& what, const Range& range);
   std::optional<double> numberIn(const YAML::Node& n, const std::string& what, double lo, double hi,
                                  bool loOpen = false, bool hiOpen = false);
   std::optional<long long> integerIn(const YAML::Node& n, const std::string& what, long long lo,

@@ -29,6 +29,26 @@ ProceduralField ProceduralField::random(const RandomFieldParams& p) {
   return f;
 }
 
+const std::vector<std::string>& ProceduralField::names() {
+  static const std::vector<std::string> n{"sphere",     "cylinder", "parabolic",
+                                          "hyperbolic", "random",   "constant"};
+  return n;
+}
+
+ProceduralField ProceduralField::named(std::string_view name, const RandomFieldParams& random,
+                                       std::optional<double> value) {
+  if (name == "sphere") return sphere();
+  if (name == "cylinder") return cylinder();
+  if (name == "parabolic") return parabolic();
+  if (name == "hyperbolic") return hyperbolic();
+  if (name == "random") return ProceduralField::random(random);
+  if (name == "constant") {
+    if (!value) throw Error("the constant field needs 'value'");
+    return constant(*value);
+  }
+  throw Error("unknown field '" + std::string(name) + "' (expected " + oneOf(names()) + ")");
+}
+
 ProceduralField ProceduralField::constant(double value) {
   if (!std::isfinite(value)) throw Error("constant field: value must be finite");
   ProceduralField f(Kind::Constant);

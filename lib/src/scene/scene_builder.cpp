@@ -1,0 +1,235 @@
+// SceneBuilder and Scene::load, which is its client: YAML -> the builder's objects and terms
+// (parse_*.cpp, located) or the public calls (checked by spec_checks.cpp) -> validated
+// (validate.cpp) -> data files found (resolve_files.cpp) -> reachable data loaded once
+// (load_sources.cpp) -> the node DAG (build_graph.cpp). Every phase collects all its errors
+// before the load stops.
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include "pbvo/format.hpp"
+#include "scene/builder_impl.hpp"
+#include "scene/load_phases.hpp"
+#include "scene/scene_parse.hpp"
+#include "scene/spec_checks.hpp"
+
+namespace pbvo {
+
+namespace {
+
+void checkOptions(const SceneOptions& options) {
+  if (options.maxNesting < 1 || options.maxNesting > kMaxNestingLimit)
+    throw Error("SceneOptions::maxNesting must be in [1, " + std::to_string(kMaxNestingLimit) +
+                "], got " + std::to_string(options.maxNesting));
+  const RenderJob& job = options.job;
+  for (const auto& [name, v] :
+       {std::pair{"width", job.width}, std::pair{"height", job.height}, std::pair{"spp", job.spp}})
+    if (v && *v < 1)
+      throw Error("SceneOptions::job." + std::string(name) + " must be >= 1, got " +
+                  std::to_string(*v));
+  if (job.step && !(std::isfinite(*job.step) && *job.step > 0))
+    throw Error("SceneOptions::job.step must be finite and > 0, got " + formatDouble(*job.step));
+  if (job.queries && !(std::isfinite(*job.queries) && *job.queries >= 0))
+    throw Error("SceneOptions::job.queries must be finite and >= 0, got " +
+                formatDouble(*job.queries));
+}
+
+std::string objectWhat(const std::string& id) {
+  return "object '" + id + "'";
+}
+
+// A scene file (`read` parses its YAML) read into a builder through the parse phase.
+std::unique_ptr<Scene> loadYaml(const std::function<YAML::Node()>& read, const std::string& name,
+                                const SceneOptions& options) {
+  YAML::Node root;
+  try {
+    root = read();
+  } catch (const YAML::ParserException& e) {
+    throw Error(FileLoc{name, e.mark.line + 1, e.mark.column + 1}, e.msg);
+  } catch (const YAML::Exception& e) {
+    throw Error(FileLoc{name}, e.what());
+  }
+  SceneBuilder builder(options);
+  SceneBuilder::Impl& b = builder.impl();
+  b.path = name;
+  detail::YamlReader r(name);
+  b.d = &r;
+  detail::parseSceneFile(r, root, b);
+  return b.build();
+}
+
+}  // namespace
+
+bool SceneBuilder::Impl::acceptId(const std::string& id, const FileLoc& at) {
+  if (!detail::isObjectId(id)) {
+    d->error(at, "object id '" + id +
+                     "' must start with a letter or '_', contain only letters, digits, '_', '-', "
+                     "'.', and not be an operator name");
+    return false;
+  }
+  if (spec.objects.count(id)) {
+    d->error(at, "object id '" + id + "' defined twice");
+    return false;
+  }
+  return true;
+}
+
+void SceneBuilder::Impl::add(detail::ObjectSpec o) {
+  spec.order.push_back(o.id);
+  const std::string id = o.id;
+  spec.objects.emplace(id, std::move(o));
+}
+
+detail::Term SceneBuilder::Impl::term(const std::string& text, const FileLoc& start,
+                                      const std::string& what) {
+  try {
+    return detail::parseTerm(text, start, options.maxNesting);
+  } catch (const Error& e) {
+    d->error(e.where(), what + ": " + e.message());
+    return {};
+  }
+}
+
+std::unique_ptr<Scene> SceneBuilder::Impl::build() const {
+  using namespace detail;
+  checkOptions(options);
+  const auto start = Clock::now();
+  Diagnostics diag = *d;
+  SceneSpec s = spec;  // file resolution fills in resolvedFile
+  if (!rootGiven && !diag.failed())
+    diag.error({}, "the scene has no root term (SceneBuilder::scene, the file's 'scene')");
+  std::vector<std::string> reachable;
+  if (!diag.failed()) reachable = validateScene(s, options.maxNesting, diag);
+  diag.throwIfFailed();
+  resolveFiles(s, reachable, path, options, diag);
+  diag.throwIfFailed();
+  const double parseSeconds = secondsSince(start);
+
+  auto impl = std::make_unique<Scene::Impl>();
+  impl->path = path;
+  impl->camera = s.camera;
+  impl->render = s.render;
+  SceneStats& st = impl->stats;
+  st.parseSeconds = parseSeconds;
+  st.reachable = reachable;
+  const std::set<std::string> loaded(reachable.begin(), reachable.end());
+  for (const std::string& id : s.order)
+    if (!loaded.count(id)) {
+      st.unreachable.push_back(id);
+      st.warnings.push_back((path.empty() ? std::string() : path + ": ") + "object '" + id +
+                            "' is not reachable from 'scene' and was not loaded");
+    }
+  const std::map<std::string, const Source*> sources =
+      loadSources(s, reachable, path, options, *impl, diag);
+  diag.throwIfFailed();
+  buildGraph(s, sources, *impl);
+  return std::unique_ptr<Scene>(new Scene(std::move(impl)));
+}
+
+SceneBuilder::SceneBuilder(SceneOptions options) : impl_(std::make_unique<Impl>()) {
+  impl_->options = std::move(options);
+}
+SceneBuilder::~SceneBuilder() = default;
+SceneBuilder::SceneBuilder(SceneBuilder&&) noexcept = default;
+SceneBuilder& SceneBuilder::operator=(SceneBuilder&&) noexcept = default;
+
+SceneBuilder& SceneBuilder::dataPath(std::vector<std::string> folders) {
+  impl_->spec.dataPath = std::move(folders);
+  return *this;
+}
+
+SceneBuilder& SceneBuilder::points(const std::string& id, PointObject object, ObjectCommon common) {
+  if (!impl_->acceptId(id, {})) return *this;
+  const std::string what = objectWhat(id);
+  detail::checkPoints(object, common, what, {}, *impl_->d);
+  detail::checkCommon(common, what, true, {}, *impl_->d);
+  detail::ObjectSpec o;
+  o.id = id;
+  o.type = "points";
+  o.common = std::move(common);
+  o.spec = detail::PointsSpec{std::move(object), {}, {}};
+  impl_->add(std::move(o));
+  return *this;
+}
+
+SceneBuilder& SceneBuilder::volume(const std::string& id, VolumeObject object,
+                                   ObjectCommon common) {
+  if (!impl_->acceptId(id, {})) return *this;
+  const std::string what = objectWhat(id);
+  detail::checkVolume(object, what, {}, *impl_->d);
+  detail::checkCommon(common, what, false, {}, *impl_->d);
+  object.load.maxVoxels = impl_->options.maxVoxels;
+  detail::ObjectSpec o;
+  o.id = id;
+  o.type = "volume";
+  o.common = std::move(common);
+  o.spec = detail::VolumeSpec{std::move(object), {}};
+  impl_->add(std::move(o));
+  return *this;
+}
+
+SceneBuilder& SceneBuilder::procedural(const std::string& id, ProceduralField field,
+                                       ObjectCommon common) {
+  if (!impl_->acceptId(id, {})) return *this;
+  detail::checkCommon(common, objectWhat(id), false, {}, *impl_->d);
+  detail::ObjectSpec o;
+  o.id = id;
+  o.type = "procedural";
+  o.common = std::move(common);
+  o.spec = detail::ProceduralSpec{std::move(field)};
+  impl_->add(std::move(o));
+  return *this;
+}
+
+SceneBuilder& SceneBuilder::cvg(const std::string& id, const std::string& term,
+                                std::optional<Affine3> transform) {
+  if (!impl_->acceptId(id, {})) return *this;
+  const std::string what = objectWhat(id);
+  detail::ObjectSpec o;
+  o.id = id;
+  o.type = "cvg";
+  o.common.transform = std::move(transform);
+  o.spec = detail::CvgSpec{impl_->term(term, FileLoc{what + " term", 1, 1}, what + ": term")};
+  impl_->add(std::move(o));
+  return *this;
+}
+
+SceneBuilder& SceneBuilder::scene(const std::string& term) {
+  impl_->spec.root = impl_->term(term, FileLoc{"scene term", 1, 1}, "scene");
+  impl_->rootGiven = true;
+  return *this;
+}
+
+SceneBuilder& SceneBuilder::camera(const CameraSpec& camera) {
+  detail::checkCamera(camera, {}, *impl_->d);
+  impl_->spec.camera = camera;
+  impl_->spec.camera.given = true;
+  return *this;
+}
+
+SceneBuilder& SceneBuilder::render(const RenderSpec& render) {
+  detail::checkRender(render, {}, *impl_->d);
+  impl_->spec.render = render;
+  return *this;
+}
+
+std::unique_ptr<Scene> SceneBuilder::build() const {
+  return impl_->build();
+}
+
+std::unique_ptr<Scene> Scene::load(const std::string& path, const SceneOptions& options) {
+  namespace fs = std::filesystem;
+  checkOptions(options);
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw Error(FileLoc{path}, fs::exists(path, ec) ? "not a regular file" : "no such file");
+  return loadYaml([&] { return YAML::LoadFile(path); }, path, options);
+}
+
+std::unique_ptr<Scene> Scene::fromYaml(const std::string& text, const std::string& name,
+                                       const SceneOptions& options) {
+  checkOptions(options);
+  return loadYaml([&] { return YAML::Load(text); }, name, options);
+}
+
+}  // namespace pbvo

@@ -1,0 +1,120 @@
+// The rules of a scene's values (spec_checks.hpp), shared by the parse phase and SceneBuilder.
+#include "scene/spec_checks.hpp"
+
+#include <tuple>
+
+#include "pbvo/format.hpp"
+
+namespace pbvo::detail {
+
+std::string rangeError(const std::string& what, const Range& range, double v) {
+  const bool ok = (range.loOpen ? v > range.lo : v >= range.lo) &&
+                  (range.hiOpen ? v < range.hi : v <= range.hi) &&
+                  (!range.integer || v == std::floor(v));
+  if (ok) return {};
+  const std::string hi = std::isinf(range.hi) ? "inf" : formatDouble(range.hi);
+  return what + " must be " + (range.integer ? "an integer in " : "in ") +
+         (range.loOpen ? "(" : "[") + formatDouble(range.lo) + ", " + hi +
+         (range.hiOpen ? ")" : "]") + ", got " + formatDouble(v);
+}
+
+namespace {
+
+void check(Diagnostics& d, const FileLoc& at, const std::string& what, const Range& r, double v) {
+  if (const std::string e = rangeError(what, r, v); !e.empty()) d.error(at, e);
+}
+
+bool finite(const Vec3d& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+}  // namespace
+
+void checkCamera(const CameraSpec& c, const FileLoc& at, Diagnostics& d) {
+  for (const auto& [key, v] : {std::pair{"eye", c.eye}, {"at", c.at}, {"up", c.up}})
+    if (!finite(v)) d.error(at, std::string("camera: ") + key + " must be finite");
+  check(d, at, "camera: fov", ranges::kFov, c.fov);
+  check(d, at, "camera: view_height", ranges::kViewHeight, c.viewHeight);
+  check(d, at, "camera: width", ranges::kImageSize, c.width);
+  check(d, at, "camera: height", ranges::kImageSize, c.height);
+  check(d, at, "camera: spp", ranges::kSpp, c.spp);
+  if (length(c.at - c.eye) == 0) d.error(at, "camera: eye and at must differ");
+}
+
+void checkRender(const RenderSpec& s, const FileLoc& at, Diagnostics& d) {
+  if (s.step) check(d, at, "render: step", ranges::kPositive, *s.step);
+  if (s.referenceStep) check(d, at, "render: reference_step", ranges::kPositive, *s.referenceStep);
+  check(d, at, "render: early_termination", ranges::kUnitOpenLo, s.earlyTermination);
+  if (!(std::isfinite(s.background.r) && std::isfinite(s.background.g) &&
+        std::isfinite(s.background.b)))
+    d.error(at, "render: background must be finite");
+  check(d, at, "render: iso", ranges::kUnitOpenLo, s.iso);
+  for (const auto& [key, v, r] : {std::tuple{"ambient", s.ambient, ranges::kUnit},
+                                  {"diffuse", s.diffuse, ranges::kUnit},
+                                  {"specular", s.specular, ranges::kUnit},
+                                  {"shininess", s.shininess, ranges::kShininess}})
+    check(d, at, std::string("render: ") + key, r, v);
+  check(d, at, "render: tile", ranges::kTile, s.tileSize);
+  if (s.refineThreshold)
+    check(d, at, "render: refine_threshold", ranges::kUnitOpenLo, *s.refineThreshold);
+  check(d, at, "render: refine_factor", ranges::kRefineFactor, s.refineFactor);
+}
+
+void checkCommon(const ObjectCommon& c, const std::string& what, bool points, const FileLoc& at,
+                 Diagnostics& d) {
+  if (c.bbox) {
+    const Box3d& b = *c.bbox;
+    if (!(finite(b.lo) && finite(b.hi) && b.lo.x < b.hi.x && b.lo.y < b.hi.y && b.lo.z < b.hi.z))
+      d.error(at, what + ": bbox needs x0 < x1, y0 < y1 and z0 < z1");
+  }
+  const ColorSpec& col = c.color;
+  switch (col.kind) {
+    case ColorSpec::Kind::Constant: {
+      const Rgbd& k = col.constant;
+      if (!(k.r >= 0 && k.r <= 1 && k.g >= 0 && k.g <= 1 && k.b >= 0 && k.b <= 1))
+        d.error(at, what + ": color components must be in [0, 1]");
+      break;
+    }
+    case ColorSpec::Kind::Transfer:
+      if (!col.transfer) d.error(at, what + ": color: a transfer colour needs its function");
+      break;
+    case ColorSpec::Kind::PerPoint:
+      if (!points) d.error(at, what + ": color 'per-point' applies to point objects only");
+      break;
+  }
+}
+
+void checkPoints(const PointObject& p, const ObjectCommon& c, const std::string& what,
+                 const FileLoc& at, Diagnostics& d) {
+  if (p.file.empty() == !p.points) {
+    d.error(at, what + ": give either a point file or points in memory");
+    return;
+  }
+  if (p.points) {
+    if (p.radius.kind() != AttributeSource::Kind::Unset ||
+        p.value.kind() != AttributeSource::Kind::Unset)
+      d.error(at,
+              what + ": radius and value apply to point files (points in memory carry their own)");
+    if (c.color.kind == ColorSpec::Kind::PerPoint && !p.points->hasColors())
+      d.error(at, what + ": color 'per-point' needs points with colours");
+  }
+  if (p.radius.kind() == AttributeSource::Kind::Constant)
+    check(d, at, what + ": radius", ranges::kPositive, p.radius.constantValue());
+  if (p.raster) check(d, at, what + ": raster", ranges::kPositive, *p.raster);
+  if (p.index.empty()) d.error(at, what + ": index must not be empty (auto or a structure)");
+}
+
+void checkVolume(const VolumeObject& v, const std::string& what, const FileLoc& at,
+                 Diagnostics& d) {
+  if (v.file.empty() == !v.data) {
+    d.error(at, what + ": give either a volume file or a volume in memory");
+    return;
+  }
+  if (v.load.voxelSize) {
+    const Vec3d& s = *v.load.voxelSize;
+    if (!(finite(s) && s.x > 0 && s.y > 0 && s.z > 0))
+      d.error(at, what + ": voxel_size must be > 0");
+  }
+}
+
+}  // namespace pbvo::detail

@@ -1,0 +1,48 @@
+// NumPy arrays in and out of the pbvo module: dtype and shape checks whose messages name the
+// argument (TypeError for a wrong dtype, ValueError for a wrong shape), views of float arrays in
+// place, and the keyword conversions the classes share.
+#pragma once
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pbvo/math.hpp"
+#include "pbvo/point_io.hpp"
+#include "pbvo/point_set.hpp"
+
+namespace pbvo::python {
+
+namespace py = pybind11;
+
+/// "(5, 2)": an array's shape as NumPy prints it.
+std::string shapeOf(const py::array& a);
+
+/// `a` as a float32 or float64 array of `ndim` dimensions whose last has `columns` entries (0: any
+/// number); else TypeError or ValueError naming `name` and what it got.
+py::array floatArray(const py::handle& a, const char* name, int ndim, py::ssize_t columns = 0);
+
+/// A strided view of a float array (see floatArray) of `n` rows, or of a scalar (then constant).
+StridedAttribute strided(const py::array& a);
+
+/// An (N, 3) query array as N positions: in place when it is C-contiguous float64, else one copy.
+/// Fills `storage` when it copies; the span stays valid while both `array` and `storage` live.
+std::span<const Vec3d> positions(const py::array& array, std::vector<Vec3d>& storage);
+
+/// Runs `work` with the GIL released on at most `threads` worker threads (0 or none: all).
+void parallel(std::optional<int> threads, const std::function<void()>& work);
+
+/// A 3-vector from any sequence of 3 numbers; else ValueError naming `name`.
+Vec3d vec3(const py::handle& v, const char* name);
+
+/// A radius or value as the scene file takes it: a number, a property name, or a dict
+/// {"from": NAME, "map": [IN_LO, IN_HI, OUT_LO, OUT_HI]}; None: unset.
+AttributeSource attribute(const py::handle& v, const char* name);
+
+}  // namespace pbvo::python

@@ -1,0 +1,39 @@
+// The parts of the pbvo module (one file each) and what they share. Private to python/.
+#pragma once
+
+#include <pybind11/pybind11.h>
+
+#include <memory>
+#include <string>
+#include <utility>
+
+#include "pbvo/error.hpp"
+#include "pbvo/point_set.hpp"
+#include "pbvo/volume.hpp"
+
+namespace pbvo::python {
+
+namespace py = pybind11;
+
+void bindErrors(py::module_& m);   // module.cpp: pbvo.Error
+void bindPoints(py::module_& m);   // points.cpp: PointSet, PointField, extract, index_types
+void bindVolumes(py::module_& m);  // volumes.cpp: Volume
+void bindScenes(py::module_& m);   // scenes.cpp: Scene, SceneBuilder, render
+
+/// The PointSet of a pbvo.PointSet (TypeError for anything else).
+std::shared_ptr<const PointSet> pointSetOf(const py::handle& h);
+/// The volume of a pbvo.Volume (TypeError for anything else).
+std::shared_ptr<const VolumeData> volumeOf(const py::handle& h);
+
+/// f() with a pbvo::Error about the argument `name` raised as ValueError naming it (the library
+/// validates kernels, blends and index specs; to a Python caller these are bad arguments).
+template <class F>
+auto argument(const char* name, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const Error& e) {
+    throw py::value_error(std::string(name) + ": " + e.message());
+  }
+}
+
+}  // namespace pbvo::python

@@ -1,0 +1,118 @@
+// pbvo.Volume: a scalar volume from a NumPy array (indexed [x, y, z]) or a file, and where it
+// stands in the world when it carries an origin.
+#include <pybind11/stl.h>
+
+#include <array>
+#include <vector>
+
+#include "arrays.hpp"
+#include "bindings.hpp"
+#include "volume_object.hpp"
+
+namespace pbvo::python {
+
+std::shared_ptr<const VolumeData> volumeOf(const py::handle& h) {
+  if (!py::isinstance<Volume>(h))
+    throw py::type_error("volume must be a pbvo.Volume, got " +
+                         py::str(py::type::of(h).attr("__name__")).cast<std::string>());
+  return h.cast<const Volume&>().data;
+}
+
+std::optional<Box3d> Volume::worldBox() const {
+  if (!origin) return std::nullopt;
+  const auto n = data->dims();
+  const Vec3d s = data->voxelSize();
+  return Box3d{*origin, *origin + Vec3d{(n[0] - 1) * s.x, (n[1] - 1) * s.y, (n[2] - 1) * s.z}};
+}
+
+void bindVolumes(py::module_& m) {
+  py::class_<Volume>(m, "Volume", R"doc(
+A scalar volume (an OpenVDB FloatGrid), trilinearly interpolated between voxel centres.
+
+Volume(array, voxel_size=1, origin=None)
+  array: 3-D float32/float64, indexed array[x, y, z] (any memory order; copied once);
+  voxel_size: a number or 3; origin: where voxel (0, 0, 0) stands in the world. With an origin,
+  the volume's world box is origin + [0, N - 1] x voxel_size, which a scene uses when no bbox is
+  given; without one, a scene places it like a volume file (the normalised cube, or its bbox).)doc")
+      .def(py::init(
+               [](const py::object& array, const py::object& voxelSize, const py::object& origin) {
+                 const py::array a = floatArray(array, "array", 3);
+                 const std::array<std::int64_t, 3> dims{a.shape(0), a.shape(1), a.shape(2)};
+                 const Vec3d vs =
+                     py::isinstance<py::float_>(voxelSize) || py::isinstance<py::int_>(voxelSize)
+                         ? Vec3d{1, 1, 1} * voxelSize.cast<double>()
+                         : vec3(voxelSize, "voxel_size");
+                 // x fastest, as VolumeData::fromDense takes it: array[i, j, k] at i + Nx (j + Ny
+                 // k).
+                 std::vector<float> values(static_cast<std::size_t>(dims[0] * dims[1] * dims[2]));
+                 const auto* base = static_cast<const unsigned char*>(a.data());
+                 const bool f32 = a.itemsize() == 4;
+                 std::size_t o = 0;
+                 for (py::ssize_t k = 0; k < dims[2]; ++k)
+                   for (py::ssize_t j = 0; j < dims[1]; ++j)
+                     for (py::ssize_t i = 0; i < dims[0]; ++i) {
+                       const unsigned char* p =
+                           base + i * a.strides(0) + j * a.strides(1) + k * a.strides(2);
+                       if (f32) {
+                         float f;
+                         std::memcpy(&f, p, 4);
+                         values[o++] = f;
+                       } else {
+                         double d;
+                         std::memcpy(&d, p, 8);
+                         values[o++] = static_cast<float>(d);
+                       }
+                     }
+                 Volume v;
+                 v.data = argument(
+                     "Volume", [&] { return VolumeData::fromDense(dims, values, vs, "array"); });
+                 if (!origin.is_none()) v.origin = vec3(origin, "origin");
+                 return v;
+               }),
+           py::arg("array"), py::arg("voxel_size") = 1.0, py::arg("origin") = py::none())
+      .def_static(
+          "load",
+          [](const std::string& path, const std::string& grid, const py::object& voxelSize) {
+            VolumeLoadOptions o;
+            o.grid = grid;
+            if (!voxelSize.is_none())
+              o.voxelSize =
+                  py::isinstance<py::float_>(voxelSize) || py::isinstance<py::int_>(voxelSize)
+                      ? Vec3d{1, 1, 1} * voxelSize.cast<double>()
+                      : vec3(voxelSize, "voxel_size");
+            Volume v;
+            py::gil_scoped_release release;
+            v.data = VolumeData::load(path, o);
+            return v;
+          },
+          py::arg("path"), py::kw_only(), py::arg("grid") = "", py::arg("voxel_size") = py::none(),
+          "A volume file (.vdb, .nii/.nii.gz, .inr; volume.hpp), the file's own voxel size unless "
+          "voxel_size is given.")
+      .def_property_readonly("shape",
+                             [](const Volume& v) {
+                               const auto n = v.data->dims();
+                               return py::make_tuple(n[0], n[1], n[2]);
+                             })
+      .def_property_readonly("voxel_size",
+                             [](const Volume& v) {
+                               const Vec3d s = v.data->voxelSize();
+                               return py::make_tuple(s.x, s.y, s.z);
+                             })
+      .def_property_readonly("origin",
+                             [](const Volume& v) -> py::object {
+                               if (!v.origin) return py::none();
+                               return py::make_tuple(v.origin->x, v.origin->y, v.origin->z);
+                             })
+      .def_property_readonly("min", [](const Volume& v) { return v.data->minValue(); })
+      .def_property_readonly("max", [](const Volume& v) { return v.data->maxValue(); })
+      .def_property_readonly("active_voxels",
+                             [](const Volume& v) { return v.data->activeVoxels(); })
+      .def_property_readonly("source", [](const Volume& v) { return v.data->source(); })
+      .def("__repr__", [](const Volume& v) {
+        const auto n = v.data->dims();
+        return "<pbvo.Volume " + std::to_string(n[0]) + "x" + std::to_string(n[1]) + "x" +
+               std::to_string(n[2]) + " from '" + v.data->source() + "'>";
+      });
+}
+
+}  // namespace pbvo::python

@@ -1,0 +1,176 @@
+"""Scenes from files, text, dicts and the builder: the same image bytes, evaluation bit for bit
+against pbvo-probe, errors with their positions, renders and extraction."""
+
+import json
+
+import numpy as np
+import pytest
+
+import pbvo
+from conftest import SOURCE, probe
+
+EXAMPLE = SOURCE / "scenes" / "example.yaml"
+DATA = SOURCE / "data"
+
+
+def example_built_in_python(points=None, head=None):
+    """scenes/example.yaml, call by call (data from files, or the given objects in memory)."""
+    b = pbvo.SceneBuilder()
+    bunny = points or str(DATA / "stanford-bunny" / "bun_zipper.ply")
+    radius = None if points else {"from": "confidence", "map": [0, 1, 0.002, 0.006]}
+    b.points("bunny", bunny, kernel="chen:alpha1=1.2,alpha2=3", eta=1, radius=radius,
+             value=None if points else 1, index="octree", color=(0.9, 0.75, 0.6))
+    b.procedural("cyl", "cylinder", bbox=((-0.03, 0.05, -0.08), (0.03, 0.11, 0.08)),
+                 opacity=[(0, 0), (0.01, 0.3), (0.5, 0.3), (0.51, 1), (1, 1)],
+                 color=(0.8, 0.1, 0.1))
+    b.volume("head", head or str(DATA / "mri" / "ch2.nii.gz"),
+             bbox=((-0.09, 0.03, -0.06), (0.06, 0.19, 0.06)),
+             opacity=[(0, 0), (60, 0), (120, 1)], color=(0.9, 0.9, 0.9))
+    b.cvg("hollow", "difference(bunny, cyl)")
+    t = np.eye(4)
+    t[0, 3] = 0.2
+    b.cvg("hollow2", "hollow", transform=t)
+    b.scene("union(hollow, hollow2, head)")
+    b.camera(type="perspective", eye=(0, 0.11, 0.4), at=(-0.017, 0.11, 0), up=(0, 1, 0),
+             fov=30, width=512, height=512)
+    b.render(mode="dvr", step=0.0005)
+    return b.build()
+
+
+def same_bytes(a, b):
+    return a.rgba.tobytes() == b.rgba.tobytes() and (
+        (a.depth is None and b.depth is None) or a.depth.tobytes() == b.depth.tobytes())
+
+
+@pytest.mark.parametrize("mode", ["dvr", "iso"])
+def test_the_example_built_in_python_renders_the_bytes_of_its_yaml(mode):
+    from_file = pbvo.Scene.load(str(EXAMPLE))
+    text = EXAMPLE.read_text().replace("data_path: [../data]", f"data_path: [{DATA}]")
+    from_text = pbvo.Scene.from_yaml(text)
+    built = example_built_in_python()
+    in_memory = example_built_in_python(
+        points=pbvo.PointSet.load(str(DATA / "stanford-bunny" / "bun_zipper.ply"),
+                                  radius={"from": "confidence", "map": [0, 1, 0.002, 0.006]}),
+        head=pbvo.Volume.load(str(DATA / "mri" / "ch2.nii.gz")))
+    kw = dict(width=64, height=64, step=0.002, mode=mode)
+    ref = pbvo.render(from_file, **kw)
+    assert ref.rgba.shape == (64, 64, 4) and ref.rgba.dtype == np.float32
+    assert (ref.depth is not None) == (mode == "iso")
+    assert ref.rgba[..., 3].sum() > 200  # the view shows the scene
+    assert ref.stats["rays"] == 64 * 64 and ref.stats["step"] == 0.002
+    for scene in (from_text, built, in_memory):
+        assert same_bytes(pbvo.render(scene, **kw), ref)
+
+
+def test_a_dict_is_a_scene_file_loaded():
+    d = {"objects": {"a": {"type": "procedural", "field": "sphere",
+                           "bbox": [[-1, -1, -1], [1, 1, 1]]}},
+         "scene": "a", "camera": {"eye": [0, 0, 4], "at": [0, 0, 0], "width": 16, "height": 16}}
+    b = pbvo.SceneBuilder()
+    b.procedural("a", "sphere", bbox=((-1, -1, -1), (1, 1, 1)))
+    b.scene("a")
+    b.camera(eye=(0, 0, 4), at=(0, 0, 0), width=16, height=16)
+    assert same_bytes(pbvo.render(pbvo.Scene.from_dict(d)), pbvo.render(b.build()))
+    with pytest.raises(pbvo.Error) as e:
+        pbvo.Scene.from_dict({"objects": {"a": {"type": "procedural", "field": "spher"}},
+                              "scene": "a"})
+    assert e.value.file == "<dict>" and e.value.line == 5 and "unknown field 'spher'" in str(e.value)
+    with pytest.raises(TypeError, match="d must be a dict, got list"):
+        pbvo.Scene.from_dict([])
+
+
+def test_evaluate_equals_pbvo_probe_bit_for_bit(tmp_path):
+    scene = pbvo.Scene.load(str(EXAMPLE))
+    rng = np.random.default_rng(5)
+    q = np.array([-0.1, 0.03, -0.07]) + np.array([0.36, 0.16, 0.14]) * rng.random((2000, 3))
+    got = scene.evaluate(q, gradient=True)
+    ref = probe(tmp_path, q, "--scene", str(EXAMPLE), "--gradient")
+    assert np.count_nonzero(got["opacity"]) > 200
+    assert np.array_equal(got["opacity"], ref[:, 0])
+    assert np.array_equal(got["color"], ref[:, 1:4])
+    assert np.array_equal(got["gradient"], ref[:, 4:7])
+
+
+def test_errors_carry_file_line_and_column(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("objects:\n  a: {type: procedural, field: sphere}\n"
+                   "  b: {type: points, file: nowhere.ply, eta: 3}\n"
+                   "camera: {fov: 200}\nscene: union(a, c)\n")
+    with pytest.raises(pbvo.Error) as e:
+        pbvo.Scene.load(str(bad))
+    err = e.value
+    assert [(x.file, x.line, x.column) for x in err.errors] == [
+        (str(bad), 3, 45), (str(bad), 4, 15)]
+    assert err.errors[0].message == "object 'b': eta must be in [0, 1], got 3"
+    assert err.errors[1].message == "camera: fov must be in (0, 180), got 200"
+    assert (err.file, err.line, err.column) == (str(bad), 3, 45)
+    assert str(err).splitlines() == [str(x) for x in err.errors]
+    # The builder's: the same message without a file, and a term's position in it.
+    b = pbvo.SceneBuilder()
+    b.procedural("ball", "sphere")
+    b.camera(fov=200)
+    b.scene("a")
+    with pytest.raises(pbvo.Error) as e:
+        b.build()
+    assert [(x.file, x.message) for x in e.value.errors] == [
+        (None, "camera: fov must be in (0, 180), got 200")]
+    b = pbvo.SceneBuilder()
+    b.procedural("ball", "sphere")
+    b.scene("union(ball, bal)")
+    with pytest.raises(pbvo.Error) as e:
+        b.build()
+    assert [(x.file, x.line, x.column, x.message) for x in e.value.errors] == [
+        ("scene term", 1, 13, "unknown object id 'bal' (did you mean 'ball'?)")]
+    with pytest.raises(TypeError, match="camera\\(\\) got an unexpected keyword 'fvo'"):
+        pbvo.SceneBuilder().camera(fvo=30)
+    with pytest.raises(ValueError, match="field: unknown field 'spher'"):
+        pbvo.SceneBuilder().procedural("a", "spher")
+    with pytest.raises(ValueError, match="transform must have shape"):
+        pbvo.SceneBuilder().cvg("c", "a", transform=np.eye(3))
+    with pytest.raises(ValueError, match="mode must be dvr or iso, got 'mip'"):
+        pbvo.render(pbvo.Scene.from_dict({"objects": {"a": {"type": "procedural",
+                                                            "field": "sphere"}},
+                                          "scene": "a"}), mode="mip")
+
+
+def test_a_volume_from_an_array_is_indexed_x_y_z_and_placed_by_its_origin():
+    rng = np.random.default_rng(2)
+    a = rng.random((6, 5, 4)).astype(np.float32)
+    v = pbvo.Volume(a, voxel_size=(0.5, 0.25, 2), origin=(10, -3, 1))
+    assert v.shape == (6, 5, 4) and v.voxel_size == (0.5, 0.25, 2)
+    b = pbvo.SceneBuilder()
+    b.volume("v", v)
+    b.scene("v")
+    scene = b.build()
+    i, j, k = np.meshgrid(np.arange(6), np.arange(5), np.arange(4), indexing="ij")
+    world = np.stack([10 + 0.5 * i, -3 + 0.25 * j, 1 + 2.0 * k], axis=-1).reshape(-1, 3)
+    got = scene.evaluate(world, color=False)["opacity"]
+    assert np.array_equal(got, a.reshape(-1).astype(np.float64))  # at voxels: their values
+    # Midway between voxels along x: the linear interpolant.
+    mid = world[(i < 5).reshape(-1)] + [0.25, 0, 0]
+    lo = a[:5].reshape(-1).astype(np.float64)
+    hi = a[1:].reshape(-1).astype(np.float64)
+    assert np.allclose(scene.evaluate(mid, color=False)["opacity"], 0.5 * (lo + hi), atol=1e-7)
+    with pytest.raises(ValueError, match=r"array must have shape"):
+        pbvo.Volume(np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="Volume: .*finite"):
+        pbvo.Volume(np.full((2, 2, 2), np.nan))
+
+
+def test_extract_keeps_the_voxels_within_epsilon_of_iso():
+    rng = np.random.default_rng(4)
+    a = rng.random((12, 10, 8))
+    a32 = a.astype(np.float32).astype(np.float64)  # the volume's float voxels
+    lo, hi = a32.min(), a32.max()
+    points = pbvo.extract(pbvo.Volume(a), iso="40%", epsilon="5%", direction="above", radius=1.5)
+    tau = lo + 0.4 * (hi - lo)
+    eps = 0.05 * (hi - lo)
+    keep = (a32 >= tau) & (a32 <= tau + eps)
+    assert len(points) == np.count_nonzero(keep) > 20
+    got = {tuple(p) for p in np.round(points.positions).astype(int)}
+    assert got == {tuple(x) for x in np.argwhere(keep)}
+    assert np.all(points.radii == 1.5)
+    with pytest.raises(ValueError, match="iso must be a number or a percentage"):
+        pbvo.extract(pbvo.Volume(a), iso="forty")
+    with pytest.raises(ValueError, match="direction must be"):
+        pbvo.extract(pbvo.Volume(a), direction="up")
