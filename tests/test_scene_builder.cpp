@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "pbvo/pbvo.hpp"
 #include "pbvo/render.hpp"
@@ -121,11 +122,15 @@ std::unique_ptr<pbvo::Scene> builtScene(const std::string& blobFile) {
   return b.build();
 }
 
+// Equal bytes of two float arrays (memcmp, which must not see the null data of empty ones).
+bool sameBytes(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
+}
+
 bool sameBytes(const pbvo::Image& a, const pbvo::Image& b) {
-  return a.width == b.width && a.height == b.height && a.rgba.size() == b.rgba.size() &&
-         std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0 &&
-         a.depth.size() == b.depth.size() &&
-         std::memcmp(a.depth.data(), b.depth.data(), a.depth.size() * sizeof(float)) == 0;
+  return a.width == b.width && a.height == b.height && sameBytes(a.rgba, b.rgba) &&
+         sameBytes(a.depth, b.depth);
 }
 
 TEST(SceneBuilder, TheSceneBuiltInCodeRendersTheBytesOfTheSceneFile) {

@@ -238,24 +238,23 @@ or SceneBuilder(...).build().)doc")
                                     out[i] = s.evaluate(qs[i], flags, ctx);
                                 });
             });
-            py::array_t<double> o(n), rgb(std::vector<py::ssize_t>{n, 3}),
-                g(std::vector<py::ssize_t>{n, 3});
+            py::array_t<double> o(n), r(n), g(n), b(n), grad(std::vector<py::ssize_t>{n, 3});
             for (std::size_t i = 0; i < out.size(); ++i) {
               o.mutable_data()[i] = out[i].opacity;
-              double* c = rgb.mutable_data() + 3 * i;
-              c[0] = out[i].color.r, c[1] = out[i].color.g, c[2] = out[i].color.b;
-              double* d = g.mutable_data() + 3 * i;
+              r.mutable_data()[i] = out[i].color.r;
+              g.mutable_data()[i] = out[i].color.g;
+              b.mutable_data()[i] = out[i].color.b;
+              double* d = grad.mutable_data() + 3 * i;
               d[0] = out[i].gradient.x, d[1] = out[i].gradient.y, d[2] = out[i].gradient.z;
             }
-            py::dict r(py::arg("opacity") = o);
-            if (color) r["color"] = rgb;
-            if (gradient) r["gradient"] = g;
-            return r;
+            const py::object none = py::none();
+            py::tuple t = color ? py::make_tuple(o, r, g, b) : py::make_tuple(o, none, none, none);
+            return gradient ? py::tuple(t + py::make_tuple(grad)) : t;
           },
           py::arg("q"), py::kw_only(), py::arg("color") = true, py::arg("gradient") = false,
           py::arg("threads") = py::none(),
-          "(O, R, G, B) at the (N, 3) world positions q, as a dict of 'opacity' (N,), 'color' "
-          "(N, 3) and, with gradient=True, 'gradient' (N, 3) of O; without the GIL.")
+          "(O, R, G, B) at the (N, 3) world positions q: four (N,) float64 arrays (R, G, B None "
+          "with color=False), and with gradient=True a fifth, dO/dq (N, 3); without the GIL.")
       .def_property_readonly("bounds",
                              [](const Scene& s) {
                                const Box3d b = s.bounds();

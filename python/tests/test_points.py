@@ -141,18 +141,5 @@ def test_the_gil_is_released_while_evaluating(bunny_path):
     t.join()
     assert ticks_while_inside > 100
 
-    # Two threads at once against one, each on one worker thread (reported; asserted loosely,
-    # the machine is shared: with the GIL held the two would take twice as long).
-    def timed(n):
-        ts = [threading.Thread(target=field.values, args=(q,), kwargs=dict(threads=1))
-              for _ in range(n)]
-        t0 = time.perf_counter()
-        for x in ts:
-            x.start()
-        for x in ts:
-            x.join()
-        return time.perf_counter() - t0
-
-    one, two = timed(1), timed(2)
-    print(f"[ gil ] one thread {one:.3f} s, two threads at once {two:.3f} s ({two / one:.2f}x)")
-    assert two < 1.8 * one
+    # How long two such calls take at once against one: benchmarks/python-overhead (timings are
+    # measured there, not asserted here).

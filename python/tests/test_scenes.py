@@ -83,12 +83,14 @@ def test_evaluate_equals_pbvo_probe_bit_for_bit(tmp_path):
     scene = pbvo.Scene.load(str(EXAMPLE))
     rng = np.random.default_rng(5)
     q = np.array([-0.1, 0.03, -0.07]) + np.array([0.36, 0.16, 0.14]) * rng.random((2000, 3))
-    got = scene.evaluate(q, gradient=True)
+    o, r, g, b, grad = scene.evaluate(q, gradient=True)
     ref = probe(tmp_path, q, "--scene", str(EXAMPLE), "--gradient")
-    assert np.count_nonzero(got["opacity"]) > 200
-    assert np.array_equal(got["opacity"], ref[:, 0])
-    assert np.array_equal(got["color"], ref[:, 1:4])
-    assert np.array_equal(got["gradient"], ref[:, 4:7])
+    assert np.count_nonzero(o) > 200 and o.shape == (2000,) and grad.shape == (2000, 3)
+    assert np.array_equal(o, ref[:, 0])
+    assert np.array_equal(np.stack([r, g, b], axis=1), ref[:, 1:4])
+    assert np.array_equal(grad, ref[:, 4:7])
+    o2, r2, g2, b2 = scene.evaluate(q, color=False)
+    assert np.array_equal(o2, o) and r2 is None and g2 is None and b2 is None
 
 
 def test_errors_carry_file_line_and_column(tmp_path):
@@ -144,13 +146,13 @@ def test_a_volume_from_an_array_is_indexed_x_y_z_and_placed_by_its_origin():
     scene = b.build()
     i, j, k = np.meshgrid(np.arange(6), np.arange(5), np.arange(4), indexing="ij")
     world = np.stack([10 + 0.5 * i, -3 + 0.25 * j, 1 + 2.0 * k], axis=-1).reshape(-1, 3)
-    got = scene.evaluate(world, color=False)["opacity"]
+    got = scene.evaluate(world, color=False)[0]
     assert np.array_equal(got, a.reshape(-1).astype(np.float64))  # at voxels: their values
     # Midway between voxels along x: the linear interpolant.
     mid = world[(i < 5).reshape(-1)] + [0.25, 0, 0]
     lo = a[:5].reshape(-1).astype(np.float64)
     hi = a[1:].reshape(-1).astype(np.float64)
-    assert np.allclose(scene.evaluate(mid, color=False)["opacity"], 0.5 * (lo + hi), atol=1e-7)
+    assert np.allclose(scene.evaluate(mid, color=False)[0], 0.5 * (lo + hi), atol=1e-7)
     with pytest.raises(ValueError, match=r"array must have shape"):
         pbvo.Volume(np.zeros((3, 3)))
     with pytest.raises(ValueError, match="Volume: .*finite"):
