@@ -219,7 +219,7 @@ PointField(points, kernel="chen:alpha1=1.2,alpha2=3", index="auto", eta=1, blend
             if (!gradient) {
               const std::span<double> out(v.mutable_data(), qs.size());
               parallel(threads, [&] { f.values(qs, out); });
-              return std::move(v);
+              return v;
             }
             std::vector<ValueGradient> vg(qs.size());
             parallel(threads, [&] { f.valueGradients(qs, vg); });
