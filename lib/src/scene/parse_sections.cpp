@@ -114,7 +114,9 @@ CameraSpec parseCamera(YamlReader& r, const YAML::Node& n) {
   if (const YAML::Node s = m.get("spp"); s.IsDefined())
     if (const auto v = r.numberIn(s, "camera: spp", ranges::kSpp)) c.spp = static_cast<int>(*v);
   m.finish();
-  if (length(c.at - c.eye) == 0) r.error(n, "camera: eye and at must differ");
+  // The rules across keys (eye and at differ), the builder's: the values out of range were
+  // reported at their keys above and left at their (valid) defaults.
+  checkCamera(c, r.loc(n), r);
   return c;
 }
 
