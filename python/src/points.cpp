@@ -76,20 +76,11 @@ Blend blendOf(const std::string& blend, double eta) {
 
 // "40%" or 40.0 as (value, is a percentage).
 std::pair<double, bool> level(const py::handle& v, const char* name) {
-  if (py::isinstance<py::str>(v)) {
-    std::string s = v.cast<std::string>();
-    const bool percent = !s.empty() && s.back() == '%';
-    if (percent) s.pop_back();
-    try {
-      std::size_t used = 0;
-      const double x = std::stod(s, &used);
-      if (used == s.size()) return {x, percent};
-    } catch (const std::exception&) {
+  if (py::isinstance<py::str>(v)) try {
+      return parseNumberOrPercent(v.cast<std::string>(), name);
+    } catch (const Error& e) {
+      throw py::value_error(e.message());  // it names the argument
     }
-    throw py::value_error(std::string(name) +
-                          " must be a number or a percentage such as '40%', got '" +
-                          v.cast<std::string>() + "'");
-  }
   if (py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v))
     return {v.cast<double>(), false};
   throw py::type_error(std::string(name) + " must be a number or a string such as '40%'");
@@ -260,13 +251,11 @@ PointField(points, kernel="chen:alpha1=1.2,alpha2=3", index="auto", eta=1, blend
         o.iso = isoValue;
         o.isoPercent = isoPercent;
         o.epsilonPercent = level(epsilon, "epsilon").first;
-        if (direction == "above")
-          o.direction = ExtractOptions::Direction::Above;
-        else if (direction == "below")
-          o.direction = ExtractOptions::Direction::Below;
-        else if (direction != "auto")
-          throw py::value_error("direction must be 'above', 'below' or 'auto', got '" + direction +
-                                "'");
+        try {
+          o.direction = parseExtractDirection(direction, "direction");
+        } catch (const Error& e) {
+          throw py::value_error(e.message());  // it names the argument
+        }
         if (!(py::isinstance<py::str>(radius) && radius.cast<std::string>() == "auto")) {
           if (!(py::isinstance<py::float_>(radius) || py::isinstance<py::int_>(radius)))
             throw py::type_error("radius must be 'auto' or a number of voxels");

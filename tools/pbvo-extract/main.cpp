@@ -25,18 +25,6 @@ struct Options {
   int threads = 0;
 };
 
-// "40%" -> (40, true); "0.5" -> (0.5, false).
-std::pair<double, bool> numberOrPercent(const std::string& text, const char* what) {
-  std::string s = text;
-  const bool percent = !s.empty() && s.back() == '%';
-  if (percent) s.pop_back();
-  double v = 0;
-  if (!pbvo::parseDouble(s, v))
-    throw pbvo::Error(std::string(what) + " must be a number or a percentage such as 40%, got '" +
-                      text + "'");
-  return {v, percent};
-}
-
 int run(const Options& o) {
   const pbvo::tools::ThreadLimit threads(o.threads);
   const std::string ext = std::filesystem::path(o.out).extension().string();
@@ -44,16 +32,11 @@ int run(const Options& o) {
     throw pbvo::Error(pbvo::FileLoc{o.out}, "the output must be .vdb (OpenVDB points) or .ply");
 
   pbvo::ExtractOptions e;
-  std::tie(e.iso, e.isoPercent) = numberOrPercent(o.iso, "--iso");
-  const auto [eps, epsPercent] = numberOrPercent(o.epsilon, "--epsilon");
+  std::tie(e.iso, e.isoPercent) = pbvo::parseNumberOrPercent(o.iso, "--iso");
+  const auto [eps, epsPercent] = pbvo::parseNumberOrPercent(o.epsilon, "--epsilon");
   (void)epsPercent;  // ε is always a percentage of the value range; the % sign is optional
   e.epsilonPercent = eps;
-  if (o.direction == "above")
-    e.direction = pbvo::ExtractOptions::Direction::Above;
-  else if (o.direction == "below")
-    e.direction = pbvo::ExtractOptions::Direction::Below;
-  else if (o.direction != "auto")
-    throw pbvo::Error("--direction must be above, below or auto");
+  e.direction = pbvo::parseExtractDirection(o.direction, "--direction");
   if (o.radius != "auto") {
     double r = 0;
     if (!pbvo::parseDouble(o.radius, r) || !(r > 0))

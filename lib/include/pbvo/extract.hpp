@@ -54,6 +54,14 @@ struct ExtractResult {
   double seconds = 0;
 };
 
+/// @brief An iso or epsilon as pbvo-extract and the Python module take it: "40%" is (40, true),
+/// "0.5" is (0.5, false). @throws Error "WHAT must be a number or a percentage such as 40%, got
+/// 'TEXT'".
+std::pair<double, bool> parseNumberOrPercent(const std::string& text, const std::string& what);
+/// @brief "above", "below" or "auto". @throws Error "WHAT must be above, below or auto, got
+/// 'TEXT'".
+ExtractOptions::Direction parseExtractDirection(const std::string& text, const std::string& what);
+
 /// @brief Extracts the voxels near the iso-surface (see the file comment).
 /// @throws Error for parameters out of range or an empty selection.
 ExtractResult extractPoints(const VolumeData& volume, const ExtractOptions& options);

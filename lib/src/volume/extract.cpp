@@ -45,6 +45,23 @@ double boundaryMedian(const openvdb::FloatGrid& grid, const openvdb::CoordBBox& 
 
 }  // namespace
 
+std::pair<double, bool> parseNumberOrPercent(const std::string& text, const std::string& what) {
+  std::string s = text;
+  const bool percent = !s.empty() && s.back() == '%';
+  if (percent) s.pop_back();
+  double v = 0;
+  if (!parseDouble(s, v))
+    throw Error(what + " must be a number or a percentage such as 40%, got '" + text + "'");
+  return {v, percent};
+}
+
+ExtractOptions::Direction parseExtractDirection(const std::string& text, const std::string& what) {
+  if (text == "above") return ExtractOptions::Direction::Above;
+  if (text == "below") return ExtractOptions::Direction::Below;
+  if (text == "auto") return ExtractOptions::Direction::Auto;
+  throw Error(what + " must be above, below or auto, got '" + text + "'");
+}
+
 ExtractResult extractPoints(const VolumeData& volume, const ExtractOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   const FileLoc where{volume.source()};
