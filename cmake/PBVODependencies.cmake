@@ -23,6 +23,9 @@ endforeach()
 
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE ON)
 find_package(CGAL REQUIRED)
+# CGAL::TBB_support: CGAL's parallel algorithms (the Delaunay triangulation of field: delaunay)
+# with TBB and tbbmalloc; for every CGAL translation unit alike, so the headers agree.
+include(CGAL_TBB_support)
 
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)

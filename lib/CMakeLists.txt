@@ -25,6 +25,7 @@ add_library(pbvo SHARED
   src/index/ray_grid.cpp
   src/index/vdb_grid.cpp
   src/points/blend.cpp
+  src/points/delaunay_field.cpp
   src/points/kernel.cpp
   src/points/point_field.cpp
   src/points/ply.cpp
@@ -78,7 +79,7 @@ target_compile_options(pbvo PRIVATE -ffp-contract=off)
 # their ABI would differ without AVX does not apply.
 set_source_files_properties(src/points/kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 # Public headers use only the standard library; the heavy dependencies stay private.
-target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL OpenVDB::openvdb embree nanoflann::nanoflann
+target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL CGAL::TBB_support OpenVDB::openvdb embree nanoflann::nanoflann
   yaml-cpp pbvo_nifti2 ZLIB::ZLIB ${CMAKE_DL_LIBS})
 # OpenImageIO only in the image codec module, which libpbvo loads from its own folder when it
 # writes the first image (src/core/image_codec.hpp says why).

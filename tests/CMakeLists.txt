@@ -4,6 +4,7 @@ add_executable(pbvo_tests
   test_blend.cpp
   test_bricks.cpp
   test_cvg.cpp
+  test_delaunay.cpp
   test_extract.cpp
   test_hostile.cpp
   test_index_auto.cpp

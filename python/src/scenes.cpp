@@ -278,8 +278,9 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
           [](SceneBuilder& b, const std::string& id, const py::object& points,
              const std::string& kernel, double eta, const std::string& blend,
              const std::string& index, const py::object& radius, const py::object& value,
-             const py::object& raster, const py::object& bbox, const py::object& transform,
-             const py::object& opacity, const py::object& color) -> SceneBuilder& {
+             const py::object& raster, const std::string& field, const py::object& maxEdge,
+             const py::object& bbox, const py::object& transform, const py::object& opacity,
+             const py::object& color) -> SceneBuilder& {
             PointObject p;
             if (py::isinstance<py::str>(points))
               p.file = points.cast<std::string>();
@@ -295,16 +296,22 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
             p.radius = attribute(radius, "radius");
             p.value = attribute(value, "value");
             if (!raster.is_none()) p.raster = raster.cast<double>();
+            if (field != "rbf" && field != "delaunay")
+              throw py::value_error("field must be 'rbf' or 'delaunay', got '" + field + "'");
+            if (field == "delaunay") p.field = PointObject::Field::Delaunay;
+            if (!maxEdge.is_none()) p.maxEdge = maxEdge.cast<double>();
             return b.points(id, std::move(p), commonOf(bbox, transform, opacity, color));
           },
           py::arg("id"), py::arg("points"), py::kw_only(),
           py::arg("kernel") = "chen:alpha1=1.2,alpha2=3", py::arg("eta") = 1.0,
           py::arg("blend") = "eq2", py::arg("index") = "auto", py::arg("radius") = py::none(),
           py::arg("value") = py::none(), py::arg("raster") = py::none(),
+          py::arg("field") = "rbf", py::arg("max_edge") = py::none(),
           py::arg("bbox") = py::none(), py::arg("transform") = py::none(),
           py::arg("opacity") = py::none(), py::arg("color") = py::none(),
           py::return_value_policy::reference_internal,
-          "A points object from a pbvo.PointSet or a point file's path.")
+          "A points object from a pbvo.PointSet or a point file's path; field='delaunay' (with "
+          "max_edge) interpolates barycentrically on the Delaunay tetrahedralisation instead.")
       .def(
           "volume",
           [](SceneBuilder& b, const std::string& id, const py::object& volume,

@@ -159,6 +159,24 @@ def test_a_volume_from_an_array_is_indexed_x_y_z_and_placed_by_its_origin():
         pbvo.Volume(np.full((2, 2, 2), np.nan))
 
 
+def test_a_delaunay_points_object_interpolates_barycentrically():
+    # One tetrahedron: V is the barycentric mix of its four values, 0 outside it (x + y + z > 1).
+    corners = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=np.float64)
+    values = np.array([0.125, 0.25, 0.5, 0.75])
+    b = pbvo.SceneBuilder()
+    b.points("t", pbvo.PointSet(corners, np.full(4, 0.01), values=values), field="delaunay",
+             max_edge=2, opacity=[(0, 0), (1, 1)])
+    b.scene("t")
+    scene = b.build()
+    rng = np.random.default_rng(4)
+    w = rng.dirichlet(np.ones(4), size=200)  # barycentric weights, each row summing to 1
+    O = scene.evaluate(w @ corners, color=False)[0]
+    assert np.allclose(O, w @ values, rtol=0, atol=1e-14)
+    assert scene.evaluate(np.array([[0.9, 0.9, 0.9]]), color=False)[0][0] == 0
+    with pytest.raises(ValueError, match="field must be 'rbf' or 'delaunay'"):
+        pbvo.SceneBuilder().points("t", pbvo.PointSet(corners, np.full(4, 0.01)), field="voronoi")
+
+
 def test_extract_keeps_the_voxels_within_epsilon_of_iso():
     rng = np.random.default_rng(4)
     a = rng.random((12, 10, 8))

@@ -82,7 +82,9 @@ nlohmann::json sceneWork(const SceneCounters& c) {
           {"candidates_tested", c.candidates},
           {"kernel_evaluations", c.influences},
           {"swept_point_queries", c.sweptQueries},
-          {"ray_chords", c.chords}};
+          {"ray_chords", c.chords},
+          {"delaunay_samples", c.delaunaySamples},
+          {"delaunay_cells_visited", c.delaunayCells}};
 }
 
 void writeStats(const std::string& path, const char* tool, nlohmann::json sections) {

@@ -70,6 +70,11 @@ struct PointObject {
   Blend blend;
   std::string index = "auto";    ///< an index spec (influence.hpp), or auto
   std::optional<double> raster;  ///< pre-sample V on a grid of this edge (data units), > 0
+  /// The field: `rbf` (kernels blended by Eq. (1)/(2), the default) or `delaunay` (barycentric on
+  /// the Delaunay tetrahedralisation, delaunay.hpp; kernel, blend, index and raster do not apply).
+  enum class Field { Rbf, Delaunay };
+  Field field = Field::Rbf;
+  std::optional<double> maxEdge;  ///< delaunay: DelaunayOptions::maxEdge, > 0; unset: auto
 };
 
 /// @brief A `volume` object: a volume file or a VolumeData in memory.

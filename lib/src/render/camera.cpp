@@ -9,9 +9,6 @@ namespace pbvo {
 
 namespace {
 
-Vec3d cross(const Vec3d& a, const Vec3d& b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
 Vec3d normalized(const Vec3d& v) {
   return v * (1.0 / length(v));
 }

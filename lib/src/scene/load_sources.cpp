@@ -7,6 +7,8 @@
 #include <memory>
 #include <tuple>
 
+#include "pbvo/delaunay.hpp"
+#include "pbvo/format.hpp"
 #include "pbvo/point_io.hpp"
 #include "scene/load_phases.hpp"
 #include "scene/occupancy.hpp"
@@ -125,6 +127,7 @@ class SourceLoader {
                            ps.item->size()});
     }
     st_.files[ps.stat].objects.push_back(o.id);
+    if (p.field == PointObject::Field::Delaunay) return delaunay(o, p, key, ps);
     auto& occupancy = occupancy_[key];
     if (!occupancy && !p.raster)
       occupancy = std::make_shared<const OccupancyGrid>(*ps.item, OccupancyGrid::resolutionFor(*ps.item));
@@ -207,6 +210,35 @@ class SourceLoader {
     return makeVolumeSource(vol.item);
   }
 
+  // A Delaunay field, one per (point set, max_edge), listed with the indexes.
+  std::unique_ptr<Source> delaunay(const ObjectSpec& o, const PointsSpec& p,
+                                   const PointSetKey& key, const Cached<PointSet>& ps) {
+    auto& field = delaunays_[{key, p.maxEdge.value_or(0)}];
+    if (!field.item) {
+      DelaunayOptions d;
+      d.maxEdge = p.maxEdge;
+      d.memoryLimit = options_.indexMemoryLimit;
+      try {
+        field.item = std::make_shared<const DelaunayField>(ps.item, d);
+      } catch (const Error& e) {
+        throw Error(o.loc, "object '" + o.id + "': " + e.message());
+      }
+      const DelaunayStats& s = field.item->stats();
+      indexSeconds_ += s.buildSeconds;
+      IndexStats is;
+      is.name = "delaunay";
+      is.parameters = "delaunay:max_edge=" + (p.maxEdge ? formatDouble(*p.maxEdge) : "auto");
+      is.buildSeconds = s.buildSeconds;
+      is.bytes = s.bytes;
+      is.nodes = s.tetrahedra;
+      is.terminalNodes = s.supportTetrahedra;
+      field.stat = st_.indexes.size();
+      st_.indexes.push_back({st_.files[ps.stat].path, {}, is, 0});
+    }
+    st_.indexes[field.stat].objects.push_back(o.id);
+    return makeDelaunaySource(field.item);
+  }
+
   /// Seconds spent building indexes and rasters (SceneStats::indexSeconds).
   double indexSeconds() const { return indexSeconds_; }
 
@@ -219,6 +251,7 @@ class SourceLoader {
   std::map<PointSetKey, std::shared_ptr<const detail::LazyRayGrid>> rayGrids_;
   std::map<IndexKey, Cached<InfluenceIndex>> indexes_;
   std::map<VolumeKey, Cached<VolumeData>> volumes_;
+  std::map<std::pair<PointSetKey, double>, Cached<DelaunayField>> delaunays_;
   double indexSeconds_ = 0;
 };
 

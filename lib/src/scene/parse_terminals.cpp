@@ -139,6 +139,24 @@ PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
     p.indexLoc = r.loc(i);
     if (const auto spec = specString(r, i, what + ": index")) p.index = *spec;
   }
+  if (const YAML::Node f = m.get("field"); f.IsDefined())
+    if (const auto s = r.string(f, what + ": field")) {
+      if (*s == "delaunay")
+        p.field = PointObject::Field::Delaunay;
+      else if (*s != "rbf")
+        r.error(f, what + ": field must be rbf or delaunay, got '" + *s + "'");
+    }
+  const YAML::Node maxEdge = m.get("max_edge");
+  if (maxEdge.IsDefined()) {
+    if (p.field != PointObject::Field::Delaunay)
+      r.error(maxEdge, what + ": 'max_edge' applies to field: delaunay");
+    else if (const auto v = r.numberIn(maxEdge, what + ": max_edge", ranges::kPositive))
+      p.maxEdge = *v;
+  }
+  if (p.field == PointObject::Field::Delaunay)
+    for (const char* key : {"kernel", "eta", "blend", "index", "raster"})
+      if (m.has(key))
+        r.error(m.get(key), what + ": '" + key + "' does not apply to field: delaunay");
   return p;
 }
 

@@ -23,6 +23,8 @@ SceneCounters& SceneCounters::operator+=(const SceneCounters& o) {
   influences += o.influences;
   sweptQueries += o.sweptQueries;
   chords += o.chords;
+  delaunaySamples += o.delaunaySamples;
+  delaunayCells += o.delaunayCells;
   return *this;
 }
 
@@ -72,6 +74,31 @@ class PointSource final : public Source {
   PointField field_;
   std::shared_ptr<const OccupancyGrid> occupancy_;
   std::shared_ptr<const detail::LazyRayGrid> rayGrid_;
+};
+
+struct DelaunayScratch final : SourceScratch {
+  DelaunayField::Walk walk;
+};
+
+// A Delaunay field's source: each thread walks on from its previous sample (delaunay.hpp).
+class DelaunaySource final : public Source {
+ public:
+  explicit DelaunaySource(std::shared_ptr<const DelaunayField> f) : field_(std::move(f)) {}
+  const Box3d& dataBox() const override { return field_->points().domain(); }
+  Box3d defaultWorldBox() const override { return dataBox(); }
+  double smallestFeature() const override { return field_->points().minRadius(); }
+  std::unique_ptr<SourceScratch> makeScratch() const override {
+    return std::make_unique<DelaunayScratch>();
+  }
+  Value evaluate(const Vec3d& d, bool, bool color, SourceScratch* scratch,
+                 const RaySample*) const override {
+    const DelaunayField::Sample s =
+        field_->sample(d, static_cast<DelaunayScratch*>(scratch)->walk, color);
+    return {s.value, s.gradient, s.color, !s.inside};
+  }
+
+ private:
+  std::shared_ptr<const DelaunayField> field_;
 };
 
 struct VolumeScratch final : SourceScratch {
@@ -182,6 +209,7 @@ VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags
   const Source::Value f = n.source->evaluate(
       d, wantGradient, perPoint, ctx.scratch[n.source->slot].get(), ray.sweep ? &ray : nullptr);
   VolumeSample s;
+  if (f.outside) return s;
   double dOdF;
   if (n.opacity) {
     s.opacity = (*n.opacity)(f.value);
@@ -269,6 +297,10 @@ std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> in
 std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume) {
   return std::make_unique<VolumeSource>(std::move(volume));
 }
+std::unique_ptr<Source> makeDelaunaySource(std::shared_ptr<const DelaunayField> field) {
+  return std::make_unique<DelaunaySource>(std::move(field));
+}
+
 std::unique_ptr<Source> makeRasterSource(std::shared_ptr<const VolumeData> raster,
                                          const Vec3d& origin, double voxel) {
   return std::make_unique<RasterSource>(std::move(raster), origin, voxel);
@@ -291,6 +323,11 @@ SceneCounters SceneContext::counters() const {
   }
   for (const detail::RaySweep& s : impl_->sweeps)
     c.chords += s.chords();
+  for (const SourceScratch* s : impl_->delaunayScratch) {
+    const DelaunayField::Walk& w = static_cast<const DelaunayScratch*>(s)->walk;
+    c.delaunaySamples += w.samples;
+    c.delaunayCells += w.cellsVisited;
+  }
   return c;
 }
 
@@ -368,6 +405,8 @@ std::unique_ptr<SceneContext> Scene::makeContext() const {
     impl->scratch[s->slot] = s->makeScratch();
     if (dynamic_cast<PointScratch*>(impl->scratch[s->slot].get()))
       impl->pointScratch.push_back(impl->scratch[s->slot].get());
+    if (dynamic_cast<DelaunayScratch*>(impl->scratch[s->slot].get()))
+      impl->delaunayScratch.push_back(impl->scratch[s->slot].get());
   }
   return std::unique_ptr<SceneContext>(new SceneContext(std::move(impl)));
 }

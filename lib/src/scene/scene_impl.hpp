@@ -10,6 +10,7 @@
 #include "index/ray_grid.hpp"
 #include "pbvo/coordinates.hpp"
 #include "pbvo/cvg.hpp"
+#include "pbvo/delaunay.hpp"
 #include "pbvo/point_field.hpp"
 #include "pbvo/procedural.hpp"
 #include "pbvo/scene.hpp"
@@ -48,6 +49,7 @@ class Source {
     double value = 0;
     Vec3d gradient;  ///< with respect to data coordinates
     Rgbd color;      ///< per-point colour, when asked for and available
+    bool outside = false;  ///< no field here (outside a Delaunay support): O = 0 whatever the TF
   };
   virtual ~Source() = default;
   virtual const Box3d& dataBox() const = 0;
@@ -101,6 +103,7 @@ struct SweptTerminal {
 struct SceneContext::Impl {
   std::vector<std::unique_ptr<SourceScratch>> scratch;
   std::vector<const SourceScratch*> pointScratch;  ///< of the point sources, for counters
+  std::vector<const SourceScratch*> delaunayScratch;  ///< of the Delaunay sources, likewise
   SceneCounters counters;
   std::vector<detail::RaySweep> sweeps;  ///< per Scene::Impl::sweeps entry
   Vec3d rayOrigin, rayDirection;         ///< of the last beginRay
@@ -127,6 +130,7 @@ std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> in
                                         std::shared_ptr<const OccupancyGrid> occupancy,
                                         std::shared_ptr<const detail::LazyRayGrid> rayGrid);
 std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume);
+std::unique_ptr<Source> makeDelaunaySource(std::shared_ptr<const DelaunayField> field);
 std::unique_ptr<Source> makeProceduralSource(const ProceduralField& field);
 /// A point field pre-sampled on a grid (rasterize()): vertex (i, j, k) at origin + (i, j, k)·voxel.
 std::unique_ptr<Source> makeRasterSource(std::shared_ptr<const VolumeData> raster,

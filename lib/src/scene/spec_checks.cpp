@@ -101,6 +101,13 @@ void checkPoints(const PointObject& p, const ObjectCommon& c, const std::string&
   if (p.radius.kind() == AttributeSource::Kind::Constant)
     check(d, at, what + ": radius", ranges::kPositive, p.radius.constantValue());
   if (p.raster) check(d, at, what + ": raster", ranges::kPositive, *p.raster);
+  if (p.maxEdge) {
+    if (p.field != PointObject::Field::Delaunay)
+      d.error(at, what + ": 'max_edge' applies to field: delaunay");
+    check(d, at, what + ": max_edge", ranges::kPositive, *p.maxEdge);
+  }
+  if (p.field == PointObject::Field::Delaunay && p.raster)
+    d.error(at, what + ": 'raster' does not apply to field: delaunay");
   if (p.index.empty()) d.error(at, what + ": index must not be empty (auto or a structure)");
 }
 
