@@ -174,6 +174,82 @@ TEST(ProbeCli, ExtremeCloudsFinishWithFiniteOutput) {
   EXPECT_EQ(c1.out.find("inf"), std::string::npos);
 }
 
+// --field delaunay: f = 3x - 2y + 5z + 7 at random points with 10 fractional bits (exact in the
+// file and the store, values exact in float) comes back as f and its gradient (3, -2, 5) at
+// interior queries (--max-edge 10: the whole hull), outside the hull as 0; the RBF options and
+// too few points exit 2.
+TEST(ProbeCli, DelaunayFieldValuesAndGradients) {
+  const auto dir = pbvo::test::scratchDir("probe-delaunay");
+  pbvo::UniformRandom rnd(17);
+  const auto f = [](const Vec3d& x) { return 3 * x.x - 2 * x.y + 5 * x.z + 7; };
+  std::vector<Vec3d> p(2000);
+  std::vector<double> v(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p[i] = Vec3d{std::floor(rnd.next() * 1025), std::floor(rnd.next() * 1025),
+                 std::floor(rnd.next() * 1025)} *
+           (1.0 / 1024);
+    v[i] = f(p[i]);
+  }
+  const std::string ply = (dir / "linear.ply").string();
+  pbvo::writePointSetPly(ply, pbvo::PointSet(p, std::vector<double>(p.size(), 0.01), v));
+  std::vector<Vec3d> q;
+  {
+    std::ofstream qs(dir / "q.csv");
+    for (int i = 0; i < 1000; ++i) {
+      q.push_back({0.2 + 0.6 * rnd.next(), 0.2 + 0.6 * rnd.next(), 0.2 + 0.6 * rnd.next()});
+      qs << pbvo::formatDouble(q.back().x) << "," << pbvo::formatDouble(q.back().y) << ","
+         << pbvo::formatDouble(q.back().z) << "\n";
+    }
+    qs << "2,2,2\n";  // outside the hull
+  }
+  const std::string args =
+      "--points '" + ply + "' --queries '" + (dir / "q.csv").string() +
+      "' --radius-from radius --value-from value --field delaunay --max-edge 10";
+  const ProbeRun r = probe(dir, args + " --gradient --stats '" + (dir / "s.json").string() + "'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line, "x,y,z,V,dV/dx,dV/dy,dV/dz");
+  double worst = 0, worstGradient = 0;
+  for (std::size_t i = 0; i <= q.size(); ++i) {
+    ASSERT_TRUE(std::getline(lines, line));
+    std::vector<double> c;
+    std::istringstream cells(line);
+    for (std::string cell; std::getline(cells, cell, ',');)
+      c.push_back(std::stod(cell));
+    ASSERT_EQ(c.size(), 7u) << line;
+    if (i == q.size()) {
+      EXPECT_EQ(line, "2,2,2,0,0,0,0");
+      break;
+    }
+    worst = std::max(worst, std::abs(c[3] - f(q[i])) / f(q[i]));
+    worstGradient = std::max(worstGradient, length(Vec3d{c[4], c[5], c[6]} - Vec3d{3, -2, 5}));
+  }
+  EXPECT_LE(worst, 1e-12);
+  EXPECT_LE(worstGradient, 1e-8);
+  const auto stats = nlohmann::json::parse(slurp(dir / "s.json"));
+  EXPECT_EQ(stats["field"]["kind"], "delaunay");
+  EXPECT_EQ(stats["field"]["points"], 2000);
+  EXPECT_GT(stats["work"]["delaunay_cells_visited"].get<double>(), 1001);
+  for (const auto& [extra, message] : std::vector<std::pair<std::string, std::string>>{
+           {" --kernel wendland", "--kernel does not apply to --field delaunay"},
+           {" --index brute", "--index does not apply to --field delaunay"}}) {
+    const ProbeRun bad = probe(dir, args + extra);
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.err.find(message), std::string::npos) << bad.err;
+  }
+  const std::string three = (dir / "three.ply").string();
+  pbvo::writePointSetPly(three, pbvo::PointSet({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}},
+                                               std::vector<double>(3, 0.1), {1, 2, 3}));
+  const ProbeRun few = probe(dir, "--points '" + three + "' --queries '" +
+                                      (dir / "q.csv").string() + "' --field delaunay");
+  EXPECT_EQ(few.status, 2);
+  EXPECT_NE(few.err.find("3 distinct point position(s); a tetrahedralisation needs at least 4"),
+            std::string::npos)
+      << few.err;
+}
+
 TEST(ProbeCli, FarTranslatedBunnyGivesTheSameField) {
   const auto dir = pbvo::test::scratchDir("probe-translate");
   pbvo::PointLoadOptions o;

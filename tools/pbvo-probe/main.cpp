@@ -72,6 +72,8 @@ struct Options {
   std::optional<double> eta;
   std::string blend = "eq2";
   std::string index = "octree";
+  std::string field = "rbf";
+  std::optional<double> maxEdge;
   bool gradient = false, quiet = false;
   int threads = 0;
 };
@@ -125,6 +127,60 @@ void append(std::string& line, double v) {
   line += pbvo::formatDouble(v);
 }
 
+// The queries and the points of --points mode, each read with its time.
+struct PointInputs {
+  pbvo::PointLoadOptions load;
+  std::vector<pbvo::Vec3d> queries;
+  std::shared_ptr<const pbvo::PointSet> points;
+  double readSeconds = 0, loadSeconds = 0;
+};
+
+PointInputs readPointInputs(const Options& o) {
+  PointInputs in;
+  in.load.radius = attribute("radius", o.radius, o.radiusFrom, o.radiusMap);
+  in.load.value = attribute("value", o.value, o.valueFrom, o.valueMap);
+  in.load.color.kind = pbvo::ColorSource::Kind::None;
+  auto t = Clock::now();
+  in.queries = readQueries(o.queries);
+  in.readSeconds = secondsSince(t);
+  t = Clock::now();
+  in.points = std::make_shared<const pbvo::PointSet>(pbvo::loadPointSet(o.points, in.load));
+  in.loadSeconds = secondsSince(t);
+  return in;
+}
+
+struct FieldRows {
+  std::string header;
+  double evaluateSeconds = 0, writeSeconds = 0;
+};
+
+// V (and with --gradient dV/dq) of `field` (PointField or DelaunayField) at the queries, written
+// as the output's rows.
+template <class Field>
+FieldRows writeFieldRows(const Options& o, const std::vector<pbvo::Vec3d>& queries,
+                         const Field& field) {
+  FieldRows r;
+  const auto t = Clock::now();
+  std::vector<double> values;
+  std::vector<pbvo::ValueGradient> grads;
+  if (o.gradient) {
+    grads.resize(queries.size());
+    field.valueGradients(queries, grads);
+  } else {
+    values.resize(queries.size());
+    field.values(queries, values);
+  }
+  r.evaluateSeconds = secondsSince(t);
+  r.header = o.gradient ? "x,y,z,V,dV/dx,dV/dy,dV/dz" : "x,y,z,V";
+  r.writeSeconds = writeRows(o, queries, r.header, [&](std::size_t i, std::string& line) {
+    if (!o.gradient) return append(line, values[i]);
+    append(line, grads[i].value);
+    for (int a = 0; a < 3; ++a)
+      append(line, grads[i].gradient[a]);
+  });
+  return r;
+}
+
 int runPoints(const Options& o) {
   const pbvo::Kernel kernel = pbvo::Kernel::parse(o.kernel);
   pbvo::Blend blend;
@@ -136,43 +192,15 @@ int runPoints(const Options& o) {
   } else {
     throw pbvo::Error("--blend must be sum (Eq. 1) or eq2 (Eq. 2), got '" + o.blend + "'");
   }
-  pbvo::PointLoadOptions load;
-  load.radius = attribute("radius", o.radius, o.radiusFrom, o.radiusMap);
-
-  load.value = attribute("value", o.value, o.valueFrom, o.valueMap);
-  load.color.kind = pbvo::ColorSource::Kind::None;
-
-  auto t = Clock::now();
-  const std::vector<pbvo::Vec3d> queries = readQueries(o.queries);
-  const double readSeconds = secondsSince(t);
-  t = Clock::now();
-  auto points = std::make_shared<const pbvo::PointSet>(pbvo::loadPointSet(o.points, load));
-  const double loadSeconds = secondsSince(t);
+  const PointInputs in = readPointInputs(o);
+  const std::vector<pbvo::Vec3d>& queries = in.queries;
+  const auto& points = in.points;
   // `auto` weighs the build against this job's queries.
   const std::string spec =
       o.index == "auto" ? "auto:queries=" + std::to_string(queries.size()) : o.index;
   std::shared_ptr<const pbvo::InfluenceIndex> index = pbvo::makeIndex(points, spec);
   const pbvo::PointField field(index, kernel, blend);
-
-  t = Clock::now();
-  std::vector<double> values;
-  std::vector<pbvo::ValueGradient> grads;
-  if (o.gradient) {
-    grads.resize(queries.size());
-    field.valueGradients(queries, grads);
-  } else {
-    values.resize(queries.size());
-    field.values(queries, values);
-  }
-  const double querySeconds = secondsSince(t);
-
-  const std::string header = o.gradient ? "x,y,z,V,dV/dx,dV/dy,dV/dz" : "x,y,z,V";
-  const double writeSeconds = writeRows(o, queries, header, [&](std::size_t i, std::string& line) {
-    if (!o.gradient) return append(line, values[i]);
-    append(line, grads[i].value);
-    for (int a = 0; a < 3; ++a)
-      append(line, grads[i].gradient[a]);
-  });
+  const FieldRows rows = writeFieldRows(o, queries, field);
 
   if (!o.stats.empty()) {
     const pbvo::PointField::Counters c = field.batchCounters();
@@ -182,32 +210,71 @@ int runPoints(const Options& o) {
     pbvo::tools::writeStats(
         o.stats, "pbvo-probe",
         {{"inputs", {{"points", o.points}, {"queries", o.queries}}},
-         {"outputs", outputs(o, header)},
+         {"outputs", outputs(o, rows.header)},
          {"timings",
-          {{"queries_read_seconds", readSeconds},
-           {"load_seconds", loadSeconds},
+          {{"queries_read_seconds", in.readSeconds},
+           {"load_seconds", in.loadSeconds},
            {"index_build_seconds", is.buildSeconds},
-           {"evaluate_seconds", querySeconds},
-           {"write_seconds", writeSeconds}}},
+           {"evaluate_seconds", rows.evaluateSeconds},
+           {"write_seconds", rows.writeSeconds}}},
          {"work",
           {{"queries", queries.size()},
            {"candidates_tested", c.candidates},
            {"kernel_evaluations", c.influences},
            {"mean_candidates_per_query", static_cast<double>(c.candidates) / n},
            {"mean_kernel_evaluations_per_query", static_cast<double>(c.influences) / n}}},
-         {"index", pbvo::tools::indexSection(
-                       {{o.points, {}, is,
-                         o.index == "auto" ? static_cast<double>(queries.size()) : 0.0}})},
+         {"index",
+          pbvo::tools::indexSection(
+              {{o.points, {}, is, o.index == "auto" ? static_cast<double>(queries.size()) : 0.0}})},
          {"points",
           {{"count", points->size()},
            {"domain", {{d.lo.x, d.lo.y, d.lo.z}, {d.hi.x, d.hi.y, d.hi.z}}},
            {"radius_min", points->minRadius()},
            {"radius_max", points->maxRadius()},
-           {"radius", load.radius.describe()},
-           {"value", load.value.describe()}}},
+           {"radius", in.load.radius.describe()},
+           {"value", in.load.value.describe()}}},
          {"field",
           {{"kernel", kernel.spec()},
            {"blend", o.blend == "sum" ? "eq1" : "eq2:eta=" + pbvo::formatDouble(blend.eta())}}}});
+  }
+  return 0;
+}
+
+// --field delaunay: barycentric interpolation on the Delaunay tetrahedralisation (delaunay.hpp).
+int runDelaunay(const Options& o, const CLI::App& app) {
+  for (const char* opt : {"--kernel", "--eta", "--blend", "--index"})
+    if (app.count(opt)) throw pbvo::Error(std::string(opt) + " does not apply to --field delaunay");
+  const PointInputs in = readPointInputs(o);
+  pbvo::DelaunayOptions d;
+  d.maxEdge = o.maxEdge;
+  const pbvo::DelaunayField field(in.points, d);
+  const FieldRows rows = writeFieldRows(o, in.queries, field);
+  if (!o.stats.empty()) {
+    const pbvo::DelaunayStats& s = field.stats();
+    const double n = static_cast<double>(std::max<std::uint64_t>(field.batchSamples(), 1));
+    pbvo::tools::writeStats(
+        o.stats, "pbvo-probe",
+        {{"inputs", {{"points", o.points}, {"queries", o.queries}}},
+         {"outputs", outputs(o, rows.header)},
+         {"timings",
+          {{"queries_read_seconds", in.readSeconds},
+           {"load_seconds", in.loadSeconds},
+           {"index_build_seconds", s.buildSeconds},
+           {"evaluate_seconds", rows.evaluateSeconds},
+           {"write_seconds", rows.writeSeconds}}},
+         {"work",
+          {{"queries", in.queries.size()},
+           {"delaunay_cells_visited", field.batchCellsVisited()},
+           {"mean_cells_per_query", static_cast<double>(field.batchCellsVisited()) / n}}},
+         {"field",
+          {{"kind", "delaunay"},
+           {"max_edge", o.maxEdge ? nlohmann::json(*o.maxEdge) : nlohmann::json("auto")},
+           {"points", s.points},
+           {"merged_duplicates", s.mergedDuplicates},
+           {"tetrahedra", s.tetrahedra},
+           {"support_tetrahedra", s.supportTetrahedra},
+           {"bytes", s.bytes},
+           {"bytes_per_point", static_cast<double>(s.bytes) / static_cast<double>(s.points)}}}});
   }
   return 0;
 }
@@ -308,6 +375,14 @@ int main(int argc, char** argv) {
   for (const pbvo::IndexType& t : pbvo::indexTypes())
     indexHelp += (indexHelp.empty() ? "" : " | ") + t.usage();
   app.add_option("--index", o.index, indexHelp)->capture_default_str();
+  app.add_option("--field", o.field,
+                 "rbf (Eq. 1/2 over kernels) or delaunay (barycentric on the Delaunay "
+                 "tetrahedralisation; --kernel, --eta, --blend, --index do not apply)")
+      ->check(CLI::IsMember({"rbf", "delaunay"}))
+      ->capture_default_str();
+  app.add_option("--max-edge", o.maxEdge,
+                 "--field delaunay: the support's longest tetrahedron edge (default: 3 local "
+                 "spacings)");
   app.add_flag("--gradient", o.gradient, "Add the analytic gradient columns");
   pbvo::tools::addStatsOption(app, o.stats);
   pbvo::tools::addThreadsOption(app, o.threads);
@@ -316,6 +391,10 @@ int main(int argc, char** argv) {
     if (o.points.empty() == o.scene.empty())
       throw pbvo::Error("give exactly one of --points FILE or --scene FILE");
     const pbvo::tools::ThreadLimit threads(o.threads);
-    return o.scene.empty() ? runPoints(o) : runScene(o, app);
+    if (o.field == "delaunay" && o.points.empty())
+      throw pbvo::Error("--field delaunay applies to --points");
+    if (o.maxEdge && o.field != "delaunay") throw pbvo::Error("--max-edge applies to --field delaunay");
+    if (!o.scene.empty()) return runScene(o, app);
+    return o.field == "delaunay" ? runDelaunay(o, app) : runPoints(o);
   });
 }
