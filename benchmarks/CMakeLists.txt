@@ -8,9 +8,13 @@ add_executable(pbvo-image-diff image_diff.cpp)
 target_link_libraries(pbvo-image-diff PRIVATE OpenImageIO::OpenImageIO)
 target_link_libraries(pbvo-image-diff PRIVATE pbvo_warnings)
 
+# CGAL (and its -frounding-math) only in the peer's own translation unit.
+add_library(pbvo_cgal_peer STATIC cgal_peer.cpp)
+target_link_libraries(pbvo_cgal_peer PRIVATE pbvo::pbvo CGAL::CGAL pbvo_warnings)
+
 add_executable(pbvo-bench bench.cpp)
-target_link_libraries(pbvo-bench PRIVATE pbvo::pbvo CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb
-  OpenVDB::openvdb nanoflann::nanoflann)
+target_link_libraries(pbvo-bench PRIVATE pbvo::pbvo pbvo_cgal_peer CLI11::CLI11
+  nlohmann_json::nlohmann_json TBB::tbb OpenVDB::openvdb nanoflann::nanoflann)
 target_link_libraries(pbvo-bench PRIVATE pbvo_warnings)
 
 add_executable(pbvo-micro micro.cpp)

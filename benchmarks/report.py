@@ -358,6 +358,36 @@ class Section:
     rows: Callable = None
 
 
+def delaunay(inp, rows):
+    build = [r for r in rows if r["part"] == "build"]
+    samples = [r for r in rows if r["part"] == "samples"]
+    md = ["`field: delaunay` (lib/include/pbvo/delaunay.hpp): CGAL's `Delaunay_triangulation_3` built with "
+          "`Parallel_tag` on TBB, the duplicate merge, the local spacing and the walk's start grid included. "
+          "Beside it, CGAL's own sequential triangulation of the same bare points (no vertex data, no support): "
+          "the machine's pace for this work. Bytes: the triangulation's vertices and cells, the spacing and the "
+          "start grid; peak: how far the resident set rose during the build (Linux's VmHWM after a reset).\n",
+          table(build, [("points", "points"), ("build (s), 2 threads", "build_seconds"),
+                        ("build (s), 1 thread", "build_seconds_1_thread"),
+                        ("CGAL sequential (s)", "cgal_sequential_seconds"),
+                        ("CGAL seq. / ours", lambda r: r["cgal_sequential_seconds"] / r["build_seconds"]),
+                        ("tetrahedra", "tetrahedra"), ("in the support", "support_tetrahedra"),
+                        ("bytes / point", "bytes_per_point"),
+                        ("peak / point", lambda r: r["peak_rss_growth_bytes"] / r["points"]
+                         if r["peak_rss_growth_bytes"] is not None else "-")]),
+          "\nSamples: whole rays (256 samples each along −z through the domain, every k-th of 64 × 64 rays), one "
+          "thread, each sample's walk starting from the previous sample's cell; and a DVR render (both threads) "
+          "with its samples inside the object's box, time × threads per sample (the render's own work "
+          "included). The default RBF render (`index: auto`) of the same scene beside it.\n",
+          table(samples, [("workload", "workload"), ("points", "points"), ("tetrahedra", "tetrahedra"),
+                          ("build (s)", "build_seconds"), ("ray samples", "queries"),
+                          ("ns / sample, 1 thread", "ns_per_query_1_thread"), ("cells / sample", "cells_per_query"),
+                          ("render", lambda r: f"{r['size']}²"), ("render (s)", "render_seconds"),
+                          ("render ns / sample / thread", "render_ns_per_sample_and_thread"),
+                          ("render cells / sample", "render_cells_per_sample"),
+                          ("RBF auto render (s)", "rbf_auto_render_seconds")]), ""]
+    return md
+
+
 SECTIONS = [
     Section("indexes", "Acceleration structures (exact, all behind one interface)", indexes),
     Section("renders", "Renders per structure", renders),
@@ -368,6 +398,7 @@ SECTIONS = [
     Section("stiff", "A stiff integrand: uniform steps against adaptive refinement (DVR)", stiff),
     Section("atlas", "OpenVDB ParticleAtlas: what its iterator returns against its search radius", atlas),
     Section("peers", "Peers (same points, values and queries)", peers, peer_rows),
+    Section("delaunay", "The Delaunay field: build, memory, samples along rays", delaunay),
     Section("micro", "Micro-benchmarks (Google Benchmark)", micro, micro_rows),
 ]
 
