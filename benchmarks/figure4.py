@@ -5,8 +5,9 @@ error-against-time plot.
 
   figure4.py header                     the header of table.csv
   figure4.py view STATS VX,VY,VZ SIZE   camera (YAML flow map) and ray step, one per line
-  figure4.py row OUT TAG NAME EPS R ERROR_JSON   one CSV row of table.csv
-  figure4.py montage PNG LABEL TILE [LABEL TILE ...]   the tiles in a grid, each labelled
+  figure4.py row OUT EXTRACT_TAG TAG NAME FIELD EPS R ERROR_JSON   one CSV row of table.csv
+  figure4.py montage PNG COLS LABEL TILE [LABEL TILE ...]   the tiles in rows of COLS, each
+                                        labelled (TILE "-": an empty cell holding only its label)
   figure4.py report OUT                 table.md and error-vs-time.png from table.csv
 """
 import csv
@@ -14,7 +15,7 @@ import json
 import math
 import sys
 
-COLUMNS = ["volume", "epsilon_percent", "radius_voxels", "points", "extract_seconds", "index_seconds",
+COLUMNS = ["volume", "field", "epsilon_percent", "radius_voxels", "points", "extract_seconds", "index_seconds",
            "render_seconds", "rmse", "psnr", "max_abs"]
 
 
@@ -30,11 +31,11 @@ def view(stats, voxel_size, size):
     print(0.5 * min(vx, vy, vz))
 
 
-def row(out, tag, name, eps, r, error):
-    e = json.load(open(f"{out}/{tag}-extract.json"))
+def row(out, extract_tag, tag, name, field, eps, r, error):
+    e = json.load(open(f"{out}/{extract_tag}-extract.json"))
     rr = json.load(open(f"{out}/{tag}-render.json"))
     d = json.loads(error)
-    cells = {"volume": name, "epsilon_percent": eps, "radius_voxels": r, "points": e["work"]["points_extracted"],
+    cells = {"volume": name, "field": field, "epsilon_percent": eps, "radius_voxels": r, "points": e["work"]["points_extracted"],
              "extract_seconds": f"{e['timings']['extract_seconds']:.4f}",
              "index_seconds": f"{rr['timings']['index_build_seconds']:.3f}",
              "render_seconds": f"{rr['timings']['render_seconds']:.3f}", "rmse": f"{d['rmse']:.5f}",
@@ -49,22 +50,23 @@ def pyplot():
     return plt
 
 
-def montage(target, *labelled_tiles):
-    """The tiles at their own pixels in the squarest grid without empty cells, in order, each with
-    its label written at its top left."""
+def montage(target, cols, *labelled_tiles):
+    """The tiles at their own pixels in rows of `cols`, in order, each with its label written at
+    its top left; a tile "-" is a black cell with only its label (a legend)."""
     plt = pyplot()
-    labels, images = labelled_tiles[0::2], [plt.imread(p) for p in labelled_tiles[1::2]]
-    n = len(images)
-    cols = next(c for c in range(math.ceil(math.sqrt(n)), n + 1) if n % c == 0)
-    rows = n // cols
-    h, w = images[0].shape[:2]
+    labels, paths = labelled_tiles[0::2], labelled_tiles[1::2]
+    images = {p: plt.imread(p) for p in paths if p != "-"}
+    cols = int(cols)
+    rows = math.ceil(len(paths) / cols)
+    h, w = next(iter(images.values())).shape[:2]
     dpi = 100
     fig = plt.figure(figsize=(cols * w / dpi, rows * h / dpi), dpi=dpi, facecolor="black")
-    for k, (image, label) in enumerate(zip(images, labels)):
+    for k, (path, label) in enumerate(zip(paths, labels)):
         r, c = divmod(k, cols)
-        fig.figimage(image, xo=c * w, yo=(rows - 1 - r) * h, origin="upper")
+        if path != "-":
+            fig.figimage(images[path], xo=c * w, yo=(rows - 1 - r) * h, origin="upper")
         fig.text((c * w + 0.03 * w) / (cols * w), 1 - (r * h + 0.03 * h) / (rows * h), label, color="white",
-                 fontsize=max(6.0, w / 24), ha="left", va="top")
+                 fontsize=max(6.0, w / 24), ha="left", va="top", wrap=True)
     fig.savefig(target, dpi=dpi, facecolor="black")
 
 
@@ -76,15 +78,22 @@ def report(out):
             ref = json.load(open(f"{out}/{name}-reference.json"))
             md.write(f"\n**{name}** — reference DVR: {ref['timings']['render_seconds']:.2f} s "
                      f"({ref['timings']['load_seconds']:.2f} s load), {ref['render']['width']}², "
-                     f"step {ref['render']['step']:g}\n\n")
-            md.write("| ε (%) | radius (voxels) | points | extraction (s) | index build (s) | render (s) | RMSE | "
-                     "PSNR (dB) | max \\|Δ\\| |\n")
-            md.write("|---|---|---|---|---|---|---|---|---|\n")
+                     f"step {ref['render']['step']:g}. RBF: the paper's PBVO (kernel chen, octree); "
+                     f"Delaunay: `field: delaunay` on the same points (one render per ε: it does not "
+                     f"use the radius). ε all: every voxel the opacity shows (value ≥ its last zero), "
+                     f"beyond the paper's sweep\n\n")
+            md.write("| ε (%) | radius (voxels) | points | extraction (s) | RBF index build (s) | RBF render (s) | "
+                     "RBF RMSE | RBF PSNR (dB) | Delaunay build (s) | Delaunay render (s) | Delaunay RMSE | "
+                     "Delaunay PSNR (dB) |\n")
+            md.write("|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+            delaunay = {r["epsilon_percent"]: r for r in rows if r["volume"] == name and r["field"] == "delaunay"}
             for r in rows:
-                if r["volume"] == name:
+                if r["volume"] == name and r["field"] == "rbf":
+                    d = delaunay[r["epsilon_percent"]]
                     md.write(f"| {r['epsilon_percent']} | {r['radius_voxels']} | {int(r['points']):,} | "
                              f"{r['extract_seconds']} | {r['index_seconds']} | {r['render_seconds']} | {r['rmse']} | "
-                             f"{r['psnr']} | {r['max_abs']} |\n")
+                             f"{r['psnr']} | {d['index_seconds']} | {d['render_seconds']} | {d['rmse']} | "
+                             f"{d['psnr']} |\n")
     try:
         plt = pyplot()
     except ImportError:
@@ -92,18 +101,22 @@ def report(out):
     else:
         fig, axes = plt.subplots(1, len(names), figsize=(6 * len(names), 4.5), squeeze=False)
         for ax, name in zip(axes[0], names):
-            for radius, marker in (("2", "o"), ("4", "s"), ("6", "^")):
-                pts = [r for r in rows if r["volume"] == name and r["radius_voxels"] == radius]
+            series = [(f"RBF, radius {radius} voxels", marker,
+                       [r for r in rows if r["volume"] == name and r["field"] == "rbf" and r["radius_voxels"] == radius])
+                      for radius, marker in (("2", "o"), ("4", "s"), ("6", "^"))]
+            series.append(("Delaunay", "D", [r for r in rows if r["volume"] == name and r["field"] == "delaunay"]))
+            for label, marker, pts in series:
                 t = [float(r["extract_seconds"]) + float(r["index_seconds"]) + float(r["render_seconds"])
                      for r in pts]
-                ax.plot(t, [float(r["rmse"]) for r in pts], marker=marker, label=f"radius {radius} voxels")
+                ax.plot(t, [float(r["rmse"]) for r in pts], marker=marker, label=label)
                 for x, r in zip(t, pts):
-                    ax.annotate(f"{r['epsilon_percent']}%", (x, float(r["rmse"])), fontsize=7, xytext=(3, 3),
+                    eps = r["epsilon_percent"]
+                    ax.annotate(eps if eps == "all" else f"{eps}%", (x, float(r["rmse"])), fontsize=7, xytext=(3, 3),
                                 textcoords="offset points")
             ax.set_xscale("log")
             ax.set_xlabel("extraction + index build + render time (s)")
             ax.set_ylabel("RMSE vs direct volume rendering (RGBA)")
-            ax.set_title(f"{name}: PBVO from extracted voxels (labels: ε)")
+            ax.set_title(f"{name}: fields from extracted voxels (labels: ε)")
             ax.grid(True, alpha=0.3)
             ax.legend()
         fig.tight_layout()
