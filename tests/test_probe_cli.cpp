@@ -245,7 +245,8 @@ TEST(ProbeCli, DelaunayFieldValuesAndGradients) {
   const ProbeRun few = probe(dir, "--points '" + three + "' --queries '" +
                                       (dir / "q.csv").string() + "' --field delaunay");
   EXPECT_EQ(few.status, 2);
-  EXPECT_NE(few.err.find("3 distinct point position(s); a tetrahedralisation needs at least 4"),
+  EXPECT_NE(few.err.find(three + ": delaunay: 3 distinct point position(s); a tetrahedralisation "
+                                 "needs at least 4"),
             std::string::npos)
       << few.err;
 }

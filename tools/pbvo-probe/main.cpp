@@ -247,7 +247,13 @@ int runDelaunay(const Options& o, const CLI::App& app) {
   const PointInputs in = readPointInputs(o);
   pbvo::DelaunayOptions d;
   d.maxEdge = o.maxEdge;
-  const pbvo::DelaunayField field(in.points, d);
+  std::unique_ptr<const pbvo::DelaunayField> built;
+  try {
+    built = std::make_unique<const pbvo::DelaunayField>(in.points, d);
+  } catch (const pbvo::Error& e) {  // too few, coplanar or collinear points: name their file
+    throw pbvo::Error(o.points + ": " + e.message());
+  }
+  const pbvo::DelaunayField& field = *built;
   const FieldRows rows = writeFieldRows(o, in.queries, field);
   if (!o.stats.empty()) {
     const pbvo::DelaunayStats& s = field.stats();
