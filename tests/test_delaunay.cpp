@@ -66,6 +66,37 @@ TEST(Delaunay, ALinearFieldIsReproducedToRounding) {
   EXPECT_LE(worstGradient, 1e-9);  // slivers amplify the gradient's rounding
 }
 
+// Colours linear in x, y, z (r = x, g = y, b = z at the same exact points) come back as q itself:
+// they take the values' barycentric weights.
+TEST(Delaunay, ColoursAreInterpolatedWithTheSameWeights) {
+  std::mt19937_64 rng(7);
+  std::uniform_int_distribution<int> k(0, 1024);
+  std::vector<Vec3d> p;
+  std::vector<pbvo::Rgb> colors;
+  for (int i = 0; i < 2000; ++i) {
+    p.push_back({k(rng) / 1024.0, k(rng) / 1024.0, k(rng) / 1024.0});
+    colors.push_back({static_cast<float>(p.back().x), static_cast<float>(p.back().y),
+                      static_cast<float>(p.back().z)});
+  }
+  pbvo::DelaunayOptions o;
+  o.maxEdge = 10;
+  const pbvo::DelaunayField f(
+      std::make_shared<const pbvo::PointSet>(p, std::vector<double>(p.size(), 0.01),
+                                             std::vector<double>(p.size(), 1.0), colors),
+      o);
+  std::uniform_real_distribution<double> u(0.15, 0.85);
+  pbvo::DelaunayField::Walk w;
+  double worst = 0;
+  for (int i = 0; i < 5000; ++i) {
+    const Vec3d q{u(rng), u(rng), u(rng)};
+    const auto s = f.sample(q, w, true);
+    ASSERT_TRUE(s.inside);
+    worst = std::max(
+        {worst, std::abs(s.color.r - q.x), std::abs(s.color.g - q.y), std::abs(s.color.b - q.z)});
+  }
+  EXPECT_LE(worst, 1e-12);
+}
+
 // Random points with random values: at each vertex its value; elsewhere the tetrahedron found
 // contains q and is Delaunay (its circumsphere holds no point), checked over every point.
 TEST(Delaunay, TheTetrahedronFoundContainsTheQueryAndIsDelaunay) {
@@ -152,6 +183,35 @@ TEST(Delaunay, TheSupportLeavesAConcavityEmpty) {
   EXPECT_FALSE(s.inside);
   EXPECT_EQ(s.value, 0);
   EXPECT_FALSE(f.tetrahedron({-1, 0.5, 0.1}, w));
+}
+
+// Points within 1e-6 of a plane (slivers everywhere) with values in [0, 1]: every sample is
+// finite and within the values' range, as a convex combination of four of them must be.
+TEST(Delaunay, SliversGiveFiniteValuesWithinTheVertexRange) {
+  std::mt19937_64 rng(6);
+  std::uniform_real_distribution<double> u(0, 1), thin(-1e-6, 1e-6);
+  std::vector<Vec3d> p;
+  std::vector<double> v;
+  for (int i = 0; i < 3000; ++i) {
+    p.push_back({u(rng), u(rng), 0.5 + thin(rng)});
+    v.push_back(u(rng));
+  }
+  pbvo::DelaunayOptions o;
+  o.maxEdge = 10;
+  const pbvo::DelaunayField f(cloud(p, v), o);
+  const double lo = *std::min_element(v.begin(), v.end()),
+               hi = *std::max_element(v.begin(), v.end());
+  pbvo::DelaunayField::Walk w;
+  int inside = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const auto s = f.sample({0.1 + 0.8 * u(rng), 0.1 + 0.8 * u(rng), 0.5 + thin(rng) * 0.5}, w);
+    inside += s.inside;
+    ASSERT_TRUE(std::isfinite(s.value) && std::isfinite(s.gradient.x) &&
+                std::isfinite(s.gradient.y) && std::isfinite(s.gradient.z));
+    ASSERT_GE(s.value, s.inside ? lo : 0.0);
+    ASSERT_LE(s.value, hi);
+  }
+  EXPECT_GT(inside, 10000);
 }
 
 std::string error(const std::vector<Vec3d>& p) {

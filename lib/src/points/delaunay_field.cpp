@@ -243,30 +243,65 @@ DelaunayField::Sample DelaunayField::sample(const Vec3d& q, Walk& walk, bool col
   const Cell c = walkTo(m, q, walk);
   Sample s;
   if (c == Cell() || !m.inSupport(c)) return s;
-  // V = v0 + g·(q − p0), g solving (p_i − p0)·g = v_i − v0 (Cramer's rule).
-  const Vec3d p0 = toVec(c->vertex(0)->point());
-  const std::uint32_t i0 = c->vertex(0)->info();
+  // V = v0 + g·(q − p0), g solving (p_i − p0)·g = v_i − v0 (Cramer's rule), with the vertices in
+  // the order of their stored indices: CGAL orders a cell's vertices as its (parallel) build
+  // went, and the rounding of this solve must not depend on that.
+  std::array<std::uint32_t, 4> id{c->vertex(0)->info(), c->vertex(1)->info(), c->vertex(2)->info(),
+                                  c->vertex(3)->info()};
+  std::array<const Point*, 4> at{&c->vertex(0)->point(), &c->vertex(1)->point(),
+                                 &c->vertex(2)->point(), &c->vertex(3)->point()};
+  double orientation = 1;  // CGAL's finite cells are positively oriented; each swap flips it
+  for (int i = 1; i < 4; ++i)
+    for (int j = i; j > 0 && id[j] < id[j - 1]; --j) {
+      std::swap(id[j], id[j - 1]);
+      std::swap(at[j], at[j - 1]);
+      orientation = -orientation;
+    }
+  const Vec3d p0 = toVec(*at[0]);
+  const std::uint32_t i0 = id[0];
   Vec3d e[3];
   double dv[3];
   const PointSet& ps = *m.points;
   for (int k = 0; k < 3; ++k) {
-    e[k] = toVec(c->vertex(k + 1)->point()) - p0;
-    dv[k] = ps.value(c->vertex(k + 1)->info()) - ps.value(i0);
+    e[k] = toVec(*at[k + 1]) - p0;
+    dv[k] = ps.value(id[k + 1]) - ps.value(i0);
   }
   const Vec3d c12 = cross(e[1], e[2]), c20 = cross(e[2], e[0]), c01 = cross(e[0], e[1]);
   const double det = dot(e[0], c12);
-  s.gradient = (c12 * dv[0] + c20 * dv[1] + c01 * dv[2]) * (1 / det);
-  const Vec3d d = q - p0;
-  s.value = ps.value(i0) + dot(s.gradient, d);
   s.inside = true;
-  if (color && ps.hasColors()) {
-    // Barycentric weights λ1..λ3 of q (λ0 = 1 − Σ), the same solve for each colour channel.
+  // Inside the tetrahedron V is a convex combination of the four values: clamping to their range
+  // changes nothing exactly and bounds the rounding of slivers. A sliver flat to rounding (det
+  // without the sign of the exact orientation, or a gradient beyond double's range) has no
+  // usable plane: the mean of its values, no gradient.
+  double lo = ps.value(i0), hi = lo, mean = lo;
+  for (int k = 1; k < 4; ++k) {
+    const double v = ps.value(id[k]);
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+    mean += v;
+  }
+  double w[4] = {0.25, 0.25, 0.25, 0.25};  // the colours' weights
+  const Vec3d d = q - p0;
+  const Vec3d g = (c12 * dv[0] + c20 * dv[1] + c01 * dv[2]) * (1 / det);
+  if (det * orientation > 0 && std::isfinite(g.x) && std::isfinite(g.y) && std::isfinite(g.z)) {
+    s.gradient = g;
+    s.value = std::clamp(ps.value(i0) + dot(g, d), lo, hi);
+    // Barycentric weights λ1..λ3 of q (λ0 = 1 − Σ), the same solve as for the values.
     const double l1 = dot(d, c12) / det, l2 = dot(d, c20) / det, l3 = dot(d, c01) / det;
-    const double w[4] = {1 - l1 - l2 - l3, l1, l2, l3};
+    w[0] = 1 - l1 - l2 - l3;
+    w[1] = l1;
+    w[2] = l2;
+    w[3] = l3;
+  } else {
+    s.value = mean / 4;
+  }
+  if (color && ps.hasColors()) {
     for (int k = 0; k < 4; ++k) {
-      const Rgb& col = ps.color(c->vertex(k)->info());
+      const Rgb& col = ps.color(id[k]);
       s.color = s.color + Rgbd{col.r * w[k], col.g * w[k], col.b * w[k]};
     }
+    s.color = {std::clamp(s.color.r, 0.0, 1.0), std::clamp(s.color.g, 0.0, 1.0),
+               std::clamp(s.color.b, 0.0, 1.0)};
   }
   return s;
 }
