@@ -380,6 +380,7 @@ def delaunay(inp, rows):
           "included). The default RBF render (`index: auto`) of the same scene beside it.\n",
           table(samples, [("workload", "workload"), ("points", "points"), ("tetrahedra", "tetrahedra"),
                           ("build (s)", "build_seconds"), ("ray samples", "queries"),
+                          ("of them in the support", "queries_inside"),
                           ("ns / sample, 1 thread", "ns_per_query_1_thread"), ("cells / sample", "cells_per_query"),
                           ("render", lambda r: f"{r['size']}²"), ("render (s)", "render_seconds"),
                           ("render ns / sample / thread", "render_ns_per_sample_and_thread"),
