@@ -181,6 +181,19 @@ FieldRows writeFieldRows(const Options& o, const std::vector<pbvo::Vec3d>& queri
   return r;
 }
 
+// The stats sections of every --points run: inputs, outputs and timings.
+nlohmann::json pointRunStats(const Options& o, const PointInputs& in, const FieldRows& rows,
+                             double buildSeconds) {
+  return {{"inputs", {{"points", o.points}, {"queries", o.queries}}},
+          {"outputs", outputs(o, rows.header)},
+          {"timings",
+           {{"queries_read_seconds", in.readSeconds},
+            {"load_seconds", in.loadSeconds},
+            {"index_build_seconds", buildSeconds},
+            {"evaluate_seconds", rows.evaluateSeconds},
+            {"write_seconds", rows.writeSeconds}}}};
+}
+
 int runPoints(const Options& o) {
   const pbvo::Kernel kernel = pbvo::Kernel::parse(o.kernel);
   pbvo::Blend blend;
@@ -207,35 +220,28 @@ int runPoints(const Options& o) {
     const pbvo::IndexStats is = index->stats();
     const pbvo::Box3d& d = points->domain();
     const double n = static_cast<double>(std::max<std::uint64_t>(c.queries, 1));
-    pbvo::tools::writeStats(
-        o.stats, "pbvo-probe",
-        {{"inputs", {{"points", o.points}, {"queries", o.queries}}},
-         {"outputs", outputs(o, rows.header)},
-         {"timings",
-          {{"queries_read_seconds", in.readSeconds},
-           {"load_seconds", in.loadSeconds},
-           {"index_build_seconds", is.buildSeconds},
-           {"evaluate_seconds", rows.evaluateSeconds},
-           {"write_seconds", rows.writeSeconds}}},
-         {"work",
-          {{"queries", queries.size()},
-           {"candidates_tested", c.candidates},
-           {"kernel_evaluations", c.influences},
-           {"mean_candidates_per_query", static_cast<double>(c.candidates) / n},
-           {"mean_kernel_evaluations_per_query", static_cast<double>(c.influences) / n}}},
-         {"index",
-          pbvo::tools::indexSection(
-              {{o.points, {}, is, o.index == "auto" ? static_cast<double>(queries.size()) : 0.0}})},
-         {"points",
-          {{"count", points->size()},
-           {"domain", {{d.lo.x, d.lo.y, d.lo.z}, {d.hi.x, d.hi.y, d.hi.z}}},
-           {"radius_min", points->minRadius()},
-           {"radius_max", points->maxRadius()},
-           {"radius", in.load.radius.describe()},
-           {"value", in.load.value.describe()}}},
-         {"field",
-          {{"kernel", kernel.spec()},
-           {"blend", o.blend == "sum" ? "eq1" : "eq2:eta=" + pbvo::formatDouble(blend.eta())}}}});
+    nlohmann::json stats = pointRunStats(o, in, rows, is.buildSeconds);
+    stats.update(nlohmann::json{
+        {"work",
+         {{"queries", queries.size()},
+          {"candidates_tested", c.candidates},
+          {"kernel_evaluations", c.influences},
+          {"mean_candidates_per_query", static_cast<double>(c.candidates) / n},
+          {"mean_kernel_evaluations_per_query", static_cast<double>(c.influences) / n}}},
+        {"index",
+         pbvo::tools::indexSection(
+             {{o.points, {}, is, o.index == "auto" ? static_cast<double>(queries.size()) : 0.0}})},
+        {"points",
+         {{"count", points->size()},
+          {"domain", {{d.lo.x, d.lo.y, d.lo.z}, {d.hi.x, d.hi.y, d.hi.z}}},
+          {"radius_min", points->minRadius()},
+          {"radius_max", points->maxRadius()},
+          {"radius", in.load.radius.describe()},
+          {"value", in.load.value.describe()}}},
+        {"field",
+         {{"kernel", kernel.spec()},
+          {"blend", o.blend == "sum" ? "eq1" : "eq2:eta=" + pbvo::formatDouble(blend.eta())}}}});
+    pbvo::tools::writeStats(o.stats, "pbvo-probe", std::move(stats));
   }
   return 0;
 }
@@ -258,29 +264,22 @@ int runDelaunay(const Options& o, const CLI::App& app) {
   if (!o.stats.empty()) {
     const pbvo::DelaunayStats& s = field.stats();
     const double n = static_cast<double>(std::max<std::uint64_t>(field.batchSamples(), 1));
-    pbvo::tools::writeStats(
-        o.stats, "pbvo-probe",
-        {{"inputs", {{"points", o.points}, {"queries", o.queries}}},
-         {"outputs", outputs(o, rows.header)},
-         {"timings",
-          {{"queries_read_seconds", in.readSeconds},
-           {"load_seconds", in.loadSeconds},
-           {"index_build_seconds", s.buildSeconds},
-           {"evaluate_seconds", rows.evaluateSeconds},
-           {"write_seconds", rows.writeSeconds}}},
-         {"work",
-          {{"queries", in.queries.size()},
-           {"delaunay_cells_visited", field.batchCellsVisited()},
-           {"mean_cells_per_query", static_cast<double>(field.batchCellsVisited()) / n}}},
-         {"field",
-          {{"kind", "delaunay"},
-           {"max_edge", o.maxEdge ? nlohmann::json(*o.maxEdge) : nlohmann::json("auto")},
-           {"points", s.points},
-           {"merged_duplicates", s.mergedDuplicates},
-           {"tetrahedra", s.tetrahedra},
-           {"support_tetrahedra", s.supportTetrahedra},
-           {"bytes", s.bytes},
-           {"bytes_per_point", static_cast<double>(s.bytes) / static_cast<double>(s.points)}}}});
+    nlohmann::json stats = pointRunStats(o, in, rows, s.buildSeconds);
+    stats.update(nlohmann::json{
+        {"work",
+         {{"queries", in.queries.size()},
+          {"delaunay_cells_visited", field.batchCellsVisited()},
+          {"mean_cells_per_query", static_cast<double>(field.batchCellsVisited()) / n}}},
+        {"field",
+         {{"kind", "delaunay"},
+          {"max_edge", o.maxEdge ? nlohmann::json(*o.maxEdge) : nlohmann::json("auto")},
+          {"points", s.points},
+          {"merged_duplicates", s.mergedDuplicates},
+          {"tetrahedra", s.tetrahedra},
+          {"support_tetrahedra", s.supportTetrahedra},
+          {"bytes", s.bytes},
+          {"bytes_per_point", static_cast<double>(s.bytes) / static_cast<double>(s.points)}}}});
+    pbvo::tools::writeStats(o.stats, "pbvo-probe", std::move(stats));
   }
   return 0;
 }
