@@ -32,16 +32,22 @@ double linear(const Vec3d& p) {
   return 3 * p.x - 2 * p.y + 5 * p.z + 7;
 }
 
-TEST(Delaunay, ALinearFieldIsReproducedToRounding) {
-  std::mt19937_64 rng(1);
+// n random points of [0, 1]³ with 10 fractional bits (exact in the store, see above).
+std::vector<Vec3d> dyadicPoints(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
   std::uniform_int_distribution<int> k(0, 1024);
-  std::vector<Vec3d> p;
+  std::vector<Vec3d> p(n);
+  for (Vec3d& x : p)
+    x = {k(rng) / 1024.0, k(rng) / 1024.0, k(rng) / 1024.0};
+  return p;
+}
+
+TEST(Delaunay, ALinearFieldIsReproducedToRounding) {
+  std::mt19937_64 rng(11);  // the queries (the points draw from their own seed)
+  const std::vector<Vec3d> p = dyadicPoints(3000, 1);
   std::vector<double> v;
-  for (int i = 0; i < 3000; ++i) {
-    const Vec3d x{k(rng) / 1024.0, k(rng) / 1024.0, k(rng) / 1024.0};
-    p.push_back(x);
+  for (const Vec3d& x : p)
     v.push_back(linear(x));
-  }
   pbvo::DelaunayOptions o;
   o.maxEdge = 10;  // the whole hull
   const pbvo::DelaunayField f(cloud(p, v), o);
@@ -69,15 +75,11 @@ TEST(Delaunay, ALinearFieldIsReproducedToRounding) {
 // Colours linear in x, y, z (r = x, g = y, b = z at the same exact points) come back as q itself:
 // they take the values' barycentric weights.
 TEST(Delaunay, ColoursAreInterpolatedWithTheSameWeights) {
-  std::mt19937_64 rng(7);
-  std::uniform_int_distribution<int> k(0, 1024);
-  std::vector<Vec3d> p;
+  std::mt19937_64 rng(17);  // the queries
+  const std::vector<Vec3d> p = dyadicPoints(2000, 7);
   std::vector<pbvo::Rgb> colors;
-  for (int i = 0; i < 2000; ++i) {
-    p.push_back({k(rng) / 1024.0, k(rng) / 1024.0, k(rng) / 1024.0});
-    colors.push_back({static_cast<float>(p.back().x), static_cast<float>(p.back().y),
-                      static_cast<float>(p.back().z)});
-  }
+  for (const Vec3d& x : p)
+    colors.push_back({static_cast<float>(x.x), static_cast<float>(x.y), static_cast<float>(x.z)});
   pbvo::DelaunayOptions o;
   o.maxEdge = 10;
   const pbvo::DelaunayField f(
