@@ -1,11 +1,13 @@
 include(GoogleTest)
 
 add_executable(pbvo_tests
+  test_attributes.cpp
   test_blend.cpp
   test_bricks.cpp
   test_cvg.cpp
   test_delaunay.cpp
   test_extract.cpp
+  test_frames.cpp
   test_hostile.cpp
   test_index_auto.cpp
   test_indexes.cpp

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <regex>
 #include <string>
@@ -557,6 +558,62 @@ scene: union(a, a2, b, far)
   EXPECT_EQ(scene->evaluateOnRay(0.5, flags, *fresh).opacity,
             scene->evaluate({0, 0, 0}, flags, *queried).opacity);
   EXPECT_EQ(fresh->counters().sweptQueries, 0u);
+}
+
+}  // namespace
+
+namespace {
+
+// A volume with NaN voxels (a brain mask's outside, as SPM and FSL write it): refused by default
+// with the option named, loaded with non_finite: background (counted in the stats, part of the
+// volume's cache key).
+TEST(Scene, NonFiniteVolumesAreRefusedOrBackground) {
+  const auto dir = pbvo::test::scratchDir("scene-non-finite");
+  std::vector<float> v(4 * 4 * 4, 2.0f);
+  for (std::size_t i = 0; i < 16; ++i)
+    v[i] = std::numeric_limits<float>::quiet_NaN();  // the slice k = 0
+  std::ofstream(dir / "masked.raw", std::ios::binary)
+      .write(reinterpret_cast<const char*>(v.data()), static_cast<long>(v.size() * 4));
+  const std::string raw = "file: masked.raw, raw: {dims: [4, 4, 4], type: float32}";
+  try {
+    pbvo::Scene::load(
+        writeScene(dir, "refused.yaml", "objects:\n  m: {type: volume, " + raw + "}\nscene: m\n"));
+    ADD_FAILURE() << "NaN voxels were accepted";
+  } catch (const pbvo::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "masked.raw: voxel (0, 0, 0) is not finite (non_finite: background"),
+              std::string::npos)
+        << e.what();
+  }
+  const auto scene = pbvo::Scene::load(writeScene(
+      dir, "background.yaml",
+      "objects:\n  m: {type: volume, " + raw + ", non_finite: background}\n  r: {type: volume, " +
+          raw + ", non_finite: refuse, transform: {translate: [9, 0, 0]}}\nscene: m\n"));
+  ASSERT_EQ(scene->stats().files.size(), 1u);  // r is not reachable
+  EXPECT_EQ(scene->stats().files[0].nonFiniteVoxels, 16u);
+  EXPECT_EQ(scene->stats().files[0].elements, 48u);
+  try {
+    pbvo::Scene::load(
+        writeScene(dir, "bad.yaml",
+                   "objects:\n  m: {type: volume, " + raw + ", non_finite: ignore}\nscene: m\n"));
+    ADD_FAILURE();
+  } catch (const pbvo::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "bad.yaml:2:90: object 'm': non_finite must be refuse or background, got "
+                  "'ignore'"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    pbvo::Scene::load(writeScene(
+        dir, "frame.yaml",
+        "objects:\n  m: {type: volume, " + raw + ", frame: file, voxel_size: 2}\nscene: m\n"));
+    ADD_FAILURE();
+  } catch (const pbvo::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("voxel_size does not apply with frame: file"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

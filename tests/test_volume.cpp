@@ -511,3 +511,79 @@ TEST(Volume, SceneFormatDocListsTheRegisteredFormats) {
 }
 
 }  // namespace
+
+namespace {
+
+// NaN and ±inf voxels: refused by default with a message naming the option, or made inactive
+// background (0) and counted, every finite voxel sampling as before. A raw float32 file and a
+// .vdb grid with non-finite voxels and a non-finite tile.
+TEST(Volume, NonFiniteVoxelsAreRefusedOrBackground) {
+  const auto dir = pbvo::test::scratchDir("non-finite");
+  const std::array<std::int64_t, 3> n{6, 5, 4};
+  std::vector<float> v = randomDense(n, 7);
+  const float nan = std::numeric_limits<float>::quiet_NaN(),
+              inf = std::numeric_limits<float>::infinity();
+  const std::size_t bad[] = {1, 2 + 6 * (3 + 5 * 1), 119};  // (1,0,0), (2,3,1), (5,4,3)
+  v[bad[0]] = nan, v[bad[1]] = inf, v[bad[2]] = -inf;
+  {
+    std::ofstream os(dir / "v.raw", std::ios::binary);
+    os.write(reinterpret_cast<const char*>(v.data()), static_cast<long>(v.size() * 4));
+  }
+  pbvo::VolumeLoadOptions o;
+  o.raw = pbvo::RawLayout{n, pbvo::VoxelType::Float32, false, 0};
+  try {
+    pbvo::VolumeData::load((dir / "v.raw").string(), o);
+    ADD_FAILURE() << "non-finite voxels were accepted";
+  } catch (const pbvo::Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (dir / "v.raw").string() +
+                  ": voxel (1, 0, 0) is not finite (non_finite: background, pbvo-extract "
+                  "--non-finite background, loads NaN and inf voxels as background)");
+  }
+  o.nonFinite = pbvo::NonFinite::Background;
+  const auto vol = pbvo::VolumeData::load((dir / "v.raw").string(), o);
+  EXPECT_EQ(vol->nonFiniteVoxels(), 3u);
+  std::vector<float> zeroed = v;
+  for (const std::size_t i : bad)
+    zeroed[i] = 0;
+  expectSamplesMatch(*vol, zeroed, n, 1e-6);
+  EXPECT_EQ(vol->minValue(), std::min(0.0f, *std::min_element(zeroed.begin(), zeroed.end())));
+  EXPECT_EQ(vol->maxValue(), *std::max_element(zeroed.begin(), zeroed.end()));
+
+  // A .vdb grid: two non-finite voxels and a non-finite 8^3 tile beside finite voxels.
+  openvdb::initialize();
+  auto grid = openvdb::FloatGrid::create(0.0f);
+  grid->setName("density");
+  auto acc = grid->getAccessor();
+  for (int i = 0; i < 4; ++i)
+    acc.setValue(openvdb::Coord(i, 0, 0), 1.0f + i);
+  acc.setValue(openvdb::Coord(1, 1, 0), nan);
+  acc.setValue(openvdb::Coord(2, 1, 0), -inf);
+  grid->tree().addTile(1, openvdb::Coord(16, 0, 0), nan, true);
+  {
+    std::ofstream os(dir / "g.vdb", std::ios::binary);
+    openvdb::io::Stream(os).write(openvdb::GridPtrVec{grid});
+  }
+  try {
+    pbvo::VolumeData::load((dir / "g.vdb").string());
+    ADD_FAILURE() << "non-finite voxels were accepted";
+  } catch (const pbvo::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("g.vdb: grid 'density' holds a value that is not finite "
+                                         "(non_finite: background"),
+              std::string::npos)
+        << e.what();
+  }
+  pbvo::VolumeLoadOptions b;
+  b.nonFinite = pbvo::NonFinite::Background;
+  const auto g = pbvo::VolumeData::load((dir / "g.vdb").string(), b);
+  EXPECT_EQ(g->nonFiniteVoxels(), 2u + 512u);
+  EXPECT_EQ(g->activeVoxels(), 4u);
+  EXPECT_EQ(g->indexDomain(), (pbvo::Box3d{{0, 0, 0}, {3, 0, 0}}));
+  EXPECT_EQ(g->minValue(), 1.0);
+  EXPECT_EQ(g->maxValue(), 4.0);
+  pbvo::VolumeSampler s(*g);
+  EXPECT_EQ(s.sample({1.5, 0, 0}), 2.5);
+  EXPECT_EQ(s.sample({1, 1, 0}), 0.0);
+}
+
+}  // namespace

@@ -245,7 +245,8 @@ PointField(points, kernel="chen:alpha1=1.2,alpha2=3", index="auto", eta=1, blend
   m.def(
       "extract",
       [](const py::object& volume, const py::object& iso, const py::object& epsilon,
-         const std::string& direction, const py::object& radius, bool world, bool normalizedValue) {
+         const std::string& direction, const py::object& radius, bool world, bool fileFrame,
+         bool normalizedValue) {
         ExtractOptions o;
         const auto [isoValue, isoPercent] = level(iso, "iso");
         o.iso = isoValue;
@@ -262,6 +263,7 @@ PointField(points, kernel="chen:alpha1=1.2,alpha2=3", index="auto", eta=1, blend
           o.radius = radius.cast<double>();
         }
         o.world = world;
+        o.fileFrame = fileFrame;
         o.normalizedValue = normalizedValue;
         const std::shared_ptr<const VolumeData> v = volumeOf(volume);
         py::gil_scoped_release release;
@@ -270,10 +272,11 @@ PointField(points, kernel="chen:alpha1=1.2,alpha2=3", index="auto", eta=1, blend
       },
       py::arg("volume"), py::kw_only(), py::arg("iso") = "40%", py::arg("epsilon") = "5%",
       py::arg("direction") = "auto", py::arg("radius") = "auto", py::arg("world") = false,
-      py::arg("normalized_value") = false,
+      py::arg("file_frame") = false, py::arg("normalized_value") = false,
       "The voxels within epsilon of iso as points (Chen 2005 section 3.3, pbvo-extract): iso "
       "absolute or a percentage of the value range, epsilon a percentage, radius in voxels or "
-      "auto; positions in voxel indices, or index x voxel size with world=True.");
+      "auto; positions in voxel indices, index x voxel size with world=True, or at the file's "
+      "own placement (Volume.file_frame) with file_frame=True.");
 }
 
 }  // namespace pbvo::python

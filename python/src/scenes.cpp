@@ -44,6 +44,17 @@ std::optional<Box3d> boxOf(const py::handle& b) {
   return Box3d{vec3(rows[0], "bbox"), vec3(rows[1], "bbox")};
 }
 
+// [(s, r, g, b), ...] as a colour transfer function.
+ColorTransferFunction colorTransferOf(const py::handle& rows, const char* what) {
+  std::vector<std::pair<double, Rgbd>> pts;
+  for (const py::handle r : rows) {
+    const auto v = r.cast<std::vector<double>>();
+    if (v.size() != 4) throw py::value_error(std::string(what) + " rows must be (s, r, g, b)");
+    pts.push_back({v[0], Rgbd{v[1], v[2], v[3]}});
+  }
+  return argument(what, [&] { return ColorTransferFunction(pts); });
+}
+
 // The keys every terminal takes, as keyword arguments.
 ObjectCommon commonOf(const py::handle& bbox, const py::handle& transform,
                       const py::handle& opacity, const py::handle& color) {
@@ -56,21 +67,38 @@ ObjectCommon commonOf(const py::handle& bbox, const py::handle& transform,
   }
   if (py::isinstance<py::str>(color)) {
     if (color.cast<std::string>() != "per-point")
-      throw py::value_error("color must be (r, g, b), [(s, r, g, b), ...] or 'per-point'");
+      throw py::value_error(
+          "color must be (r, g, b), [(s, r, g, b), ...], 'per-point' or {'from': property, "
+          "'map': ..., 'colormap': ...}");
     c.color.kind = ColorSpec::Kind::PerPoint;
+  } else if (py::isinstance<py::dict>(color)) {  // {"from": NAME, "map": ..., "colormap": ...}
+    const py::dict d = color.cast<py::dict>();
+    for (const auto& [k, v] : d) {
+      const std::string key = py::str(k);
+      if (key != "from" && key != "map" && key != "colormap")
+        throw py::value_error("color: unknown key '" + key + "' (expected from, map, colormap)");
+    }
+    if (!d.contains("from")) throw py::value_error("color: a property colour needs 'from'");
+    const std::string from = d["from"].cast<std::string>();
+    AttributeSource a = AttributeSource::property(from);
+    if (d.contains("map")) {
+      const auto m = d["map"].cast<std::vector<double>>();
+      if (m.size() != 4) throw py::value_error("color: map must be (in_lo, in_hi, out_lo, out_hi)");
+      a = argument("color", [&] {
+        return AttributeSource::property(from, LinearMap::make(m[0], m[1], m[2], m[3]));
+      });
+    }
+    std::optional<ColorTransferFunction> colormap;
+    if (d.contains("colormap")) colormap = colorTransferOf(d["colormap"], "color: colormap");
+    c.color.kind = ColorSpec::Kind::Property;
+    c.color.property = ColorSource::fromProperty(std::move(a), std::move(colormap));
   } else if (!color.is_none()) {
     const auto rows = color.cast<std::vector<py::object>>();
     if (rows.size() == 3 && !py::isinstance<py::sequence>(rows[0])) {
       const Vec3d k = vec3(color, "color");
       c.color.constant = {k.x, k.y, k.z};
     } else {
-      std::vector<std::pair<double, Rgbd>> pts;
-      for (const py::object& r : rows) {
-        const auto v = r.cast<std::vector<double>>();
-        if (v.size() != 4) throw py::value_error("color transfer rows must be (s, r, g, b)");
-        pts.push_back({v[0], Rgbd{v[1], v[2], v[3]}});
-      }
-      c.color.transfer = argument("color", [&] { return ColorTransferFunction(pts); });
+      c.color.transfer = colorTransferOf(color, "color");
       c.color.kind = ColorSpec::Kind::Transfer;
     }
   }
@@ -160,7 +188,8 @@ py::dict sceneStats(const Scene& s) {
   for (const auto& f : st.files)
     files.append(py::dict(py::arg("path") = f.path, py::arg("kind") = f.kind,
                           py::arg("objects") = f.objects, py::arg("seconds") = f.seconds,
-                          py::arg("bytes") = f.bytes, py::arg("elements") = f.elements));
+                          py::arg("bytes") = f.bytes, py::arg("elements") = f.elements,
+                          py::arg("non_finite_voxels") = f.nonFiniteVoxels));
   for (const auto& i : st.indexes)
     indexes.append(py::dict(py::arg("file") = i.file, py::arg("objects") = i.objects,
                             py::arg("structure") = i.stats.parameters,
@@ -305,24 +334,30 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
           py::arg("id"), py::arg("points"), py::kw_only(),
           py::arg("kernel") = "chen:alpha1=1.2,alpha2=3", py::arg("eta") = 1.0,
           py::arg("blend") = "eq2", py::arg("index") = "auto", py::arg("radius") = py::none(),
-          py::arg("value") = py::none(), py::arg("raster") = py::none(),
-          py::arg("field") = "rbf", py::arg("max_edge") = py::none(),
-          py::arg("bbox") = py::none(), py::arg("transform") = py::none(),
-          py::arg("opacity") = py::none(), py::arg("color") = py::none(),
-          py::return_value_policy::reference_internal,
+          py::arg("value") = py::none(), py::arg("raster") = py::none(), py::arg("field") = "rbf",
+          py::arg("max_edge") = py::none(), py::arg("bbox") = py::none(),
+          py::arg("transform") = py::none(), py::arg("opacity") = py::none(),
+          py::arg("color") = py::none(), py::return_value_policy::reference_internal,
           "A points object from a pbvo.PointSet or a point file's path; field='delaunay' (with "
           "max_edge) interpolates barycentrically on the Delaunay tetrahedralisation instead.")
       .def(
           "volume",
           [](SceneBuilder& b, const std::string& id, const py::object& volume,
-             const std::string& grid, const py::object& voxelSize, const py::object& bbox,
-             const py::object& transform, const py::object& opacity,
-             const py::object& color) -> SceneBuilder& {
+             const std::string& grid, const py::object& voxelSize, const std::string& frame,
+             const std::string& nonFinite, const py::object& bbox, const py::object& transform,
+             const py::object& opacity, const py::object& color) -> SceneBuilder& {
             VolumeObject v;
             ObjectCommon c = commonOf(bbox, transform, opacity, color);
+            if (frame == "file")
+              v.frame = VolumeObject::Frame::File;
+            else if (frame != "voxels")
+              throw py::value_error("frame must be 'voxels' or 'file', got '" + frame + "'");
+            if (v.frame == VolumeObject::Frame::File && !voxelSize.is_none())
+              throw py::value_error("voxel_size does not apply with frame='file'");
             if (py::isinstance<py::str>(volume)) {
               v.file = volume.cast<std::string>();
               v.load.grid = grid;
+              v.load.nonFinite = nonFiniteOf(nonFinite);
               if (!voxelSize.is_none())
                 v.load.voxelSize =
                     py::isinstance<py::float_>(voxelSize) || py::isinstance<py::int_>(voxelSize)
@@ -333,19 +368,21 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
                 throw py::type_error("volume must be a pbvo.Volume or a path, got " +
                                      typeName(volume));
               const Volume& pv = volume.cast<const Volume&>();
-              if (!grid.empty() || !voxelSize.is_none())
-                throw py::value_error("grid and voxel_size apply to volume files");
+              if (!grid.empty() || !voxelSize.is_none() || nonFinite != "refuse")
+                throw py::value_error("grid, voxel_size and non_finite apply to volume files");
               v.data = pv.data;
-              if (!c.bbox) c.bbox = pv.worldBox();
+              if (!c.bbox && v.frame == VolumeObject::Frame::Voxels) c.bbox = pv.worldBox();
             }
             return b.volume(id, std::move(v), std::move(c));
           },
           py::arg("id"), py::arg("volume"), py::kw_only(), py::arg("grid") = "",
-          py::arg("voxel_size") = py::none(), py::arg("bbox") = py::none(),
+          py::arg("voxel_size") = py::none(), py::arg("frame") = "voxels",
+          py::arg("non_finite") = "refuse", py::arg("bbox") = py::none(),
           py::arg("transform") = py::none(), py::arg("opacity") = py::none(),
           py::arg("color") = py::none(), py::return_value_policy::reference_internal,
           "A volume object from a pbvo.Volume (placed by its origin, if it has one) or a volume "
-          "file's path.")
+          "file's path; frame='file' places it by the file's own placement (Volume.file_frame), "
+          "non_finite='background' loads NaN and inf voxels as background.")
       .def(
           "procedural",
           [](SceneBuilder& b, const std::string& id, const std::string& field,

@@ -16,4 +16,7 @@ struct Volume {
   std::optional<Box3d> worldBox() const;
 };
 
+/// "refuse" or "background". @throws py::value_error naming the accepted values.
+NonFinite nonFiniteOf(const std::string& name);
+
 }  // namespace pbvo::python

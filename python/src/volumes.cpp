@@ -25,6 +25,12 @@ std::optional<Box3d> Volume::worldBox() const {
   return Box3d{*origin, *origin + Vec3d{(n[0] - 1) * s.x, (n[1] - 1) * s.y, (n[2] - 1) * s.z}};
 }
 
+NonFinite nonFiniteOf(const std::string& name) {
+  if (name == "refuse") return NonFinite::Refuse;
+  if (name == "background") return NonFinite::Background;
+  throw py::value_error("non_finite must be 'refuse' or 'background', got '" + name + "'");
+}
+
 void bindVolumes(py::module_& m) {
   py::class_<Volume>(m, "Volume", R"doc(
 A scalar volume (an OpenVDB FloatGrid), trilinearly interpolated between voxel centres.
@@ -72,9 +78,11 @@ Volume(array, voxel_size=1, origin=None)
            py::arg("array"), py::arg("voxel_size") = 1.0, py::arg("origin") = py::none())
       .def_static(
           "load",
-          [](const std::string& path, const std::string& grid, const py::object& voxelSize) {
+          [](const std::string& path, const std::string& grid, const py::object& voxelSize,
+             const std::string& nonFinite) {
             VolumeLoadOptions o;
             o.grid = grid;
+            o.nonFinite = nonFiniteOf(nonFinite);
             if (!voxelSize.is_none())
               o.voxelSize =
                   py::isinstance<py::float_>(voxelSize) || py::isinstance<py::int_>(voxelSize)
@@ -86,8 +94,10 @@ Volume(array, voxel_size=1, origin=None)
             return v;
           },
           py::arg("path"), py::kw_only(), py::arg("grid") = "", py::arg("voxel_size") = py::none(),
+          py::arg("non_finite") = "refuse",
           "A volume file (.vdb, .nii/.nii.gz, .inr; volume.hpp), the file's own voxel size unless "
-          "voxel_size is given.")
+          "voxel_size is given; non_finite='background' loads NaN and inf voxels as background "
+          "(counted in non_finite_voxels) instead of refusing the file.")
       .def_property_readonly("shape",
                              [](const Volume& v) {
                                const auto n = v.data->dims();
@@ -107,6 +117,21 @@ Volume(array, voxel_size=1, origin=None)
       .def_property_readonly("max", [](const Volume& v) { return v.data->maxValue(); })
       .def_property_readonly("active_voxels",
                              [](const Volume& v) { return v.data->activeVoxels(); })
+      .def_property_readonly("non_finite_voxels",
+                             [](const Volume& v) { return v.data->nonFiniteVoxels(); })
+      .def_property_readonly(
+          "file_frame",
+          [](const Volume& v) {
+            const Affine3 f = argument("file_frame", [&] { return v.data->fileFrame(); });
+            py::list rows;
+            for (int r = 0; r < 4; ++r)
+              rows.append(r < 3 ? py::make_tuple(f.linear(r, 0), f.linear(r, 1), f.linear(r, 2),
+                                                 f.offset()[r])
+                                : py::make_tuple(0.0, 0.0, 0.0, 1.0));
+            return py::tuple(rows);
+          },
+          "The file's own placement, voxel index -> world, as 4 rows of a 4x4 matrix (NIfTI "
+          "sform or qform, INR origin, the .vdb transform; VolumeData::fileFrame).")
       .def_property_readonly("source", [](const Volume& v) { return v.data->source(); })
       .def("__repr__", [](const Volume& v) {
         const auto n = v.data->dims();

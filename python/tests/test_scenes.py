@@ -194,3 +194,68 @@ def test_extract_keeps_the_voxels_within_epsilon_of_iso():
         pbvo.extract(pbvo.Volume(a), iso="forty")
     with pytest.raises(ValueError, match="direction must be"):
         pbvo.extract(pbvo.Volume(a), direction="up")
+
+
+def nifti_float32(path, values, srow):
+    """A NIfTI-1 file of float32 voxels (values indexed [x, y, z]) whose sform is srow (3 x 4)."""
+    import struct
+    h = bytearray(352)
+    struct.pack_into("<i", h, 0, 348)
+    struct.pack_into("<8h", h, 40, 3, *values.shape, 1, 1, 1, 1)
+    struct.pack_into("<hh", h, 70, 16, 32)
+    struct.pack_into("<8f", h, 76, 1, 1, 1, 1, 1, 1, 1, 1)
+    struct.pack_into("<f", h, 108, 352.0)
+    struct.pack_into("<h", h, 254, 1)
+    struct.pack_into("<12f", h, 280, *np.asarray(srow, dtype=np.float64).reshape(-1))
+    h[344:348] = b"n+1\0"
+    path.write_bytes(bytes(h) + values.astype("<f4").tobytes(order="F"))
+
+
+def test_a_volume_in_its_file_frame_with_nan_voxels_as_background(tmp_path):
+    rng = np.random.default_rng(8)
+    a = rng.random((5, 4, 3)).astype(np.float32) + 1
+    a[0, 0, 0] = np.nan
+    a[4, 3, 2] = np.inf
+    srow = [[0, -2, 0, 10.5], [1.5, 0, 0, -4], [0, 0, 3, 7.25]]  # a turn about z, scaled
+    nifti_float32(tmp_path / "m.nii", a, srow)
+    with pytest.raises(pbvo.Error, match=r"m.nii: voxel \(0, 0, 0\) is not finite \(non_finite: "):
+        pbvo.Volume.load(str(tmp_path / "m.nii"))
+    v = pbvo.Volume.load(str(tmp_path / "m.nii"), non_finite="background")
+    assert v.non_finite_voxels == 2
+    assert np.array_equal(np.array(v.file_frame), np.array(srow + [[0, 0, 0, 1]]))
+    b = pbvo.SceneBuilder()
+    b.volume("v", str(tmp_path / "m.nii"), frame="file", non_finite="background",
+             opacity=[(0, 0), (4, 1)])
+    b.scene("v")
+    scene = b.build()
+    assert scene.stats["files"][0]["non_finite_voxels"] == 2
+    i, j, k = np.meshgrid(np.arange(5), np.arange(4), np.arange(3), indexing="ij")
+    ijk = np.stack([i, j, k], axis=-1).reshape(-1, 3).astype(np.float64)
+    world = ijk @ np.array(srow)[:, :3].T + np.array(srow)[:, 3]
+    want = np.where(np.isfinite(a), a, 0).reshape(-1).astype(np.float64) / 4
+    assert np.allclose(scene.evaluate(world, color=False)[0], want, rtol=0, atol=1e-15)
+    points = pbvo.extract(v, iso=1.5, epsilon="100%", direction="above", radius=1, file_frame=True)
+    assert len(points) > 20
+    frame = np.array(srow)
+    ijk_of = np.linalg.solve(frame[:, :3], (np.array(points.positions) - frame[:, 3]).T).T
+    assert np.allclose(ijk_of, np.round(ijk_of), atol=1e-4)  # each at the frame image of a voxel
+    with pytest.raises(ValueError, match="non_finite must be 'refuse' or 'background'"):
+        pbvo.Volume.load(str(tmp_path / "m.nii"), non_finite="skip")
+    with pytest.raises(ValueError, match="frame must be 'voxels' or 'file'"):
+        pbvo.SceneBuilder().volume("v", str(tmp_path / "m.nii"), frame="scanner")
+
+
+def test_a_points_colour_from_a_property_through_a_colour_map(tmp_path):
+    ply = tmp_path / "c.ply"
+    ply.write_text("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                   "property float z\nproperty float t\nend_header\n0 0 0 0\n1 0 0 1\n")
+    b = pbvo.SceneBuilder()
+    b.points("c", str(ply), radius=0.75, value=1,
+             color={"from": "t", "map": (0, 1, 0, 1), "colormap": [(0, 1, 0, 0), (1, 0, 0, 1)]})
+    b.scene("c")
+    scene = b.build()
+    o, r, g, bl = scene.evaluate(np.array([[0.0, 0, 0], [0.5, 0, 0], [1, 0, 0]]))
+    # At each point only its own colour (the other is 1 away, beyond r); midway the equal mix.
+    assert np.allclose(r, [1, 0.5, 0]) and np.allclose(bl, [0, 0.5, 1]) and np.all(g == 0)
+    with pytest.raises(ValueError, match="unknown key 'colourmap'"):
+        pbvo.SceneBuilder().points("c", str(ply), radius=1, color={"from": "t", "colourmap": []})

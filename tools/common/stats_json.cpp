@@ -50,13 +50,15 @@ nlohmann::json indexSection(const std::vector<SceneStats::Index>& built) {
 nlohmann::json sceneSection(const Scene& scene) {
   const SceneStats& s = scene.stats();
   nlohmann::json files = nlohmann::json::array();
-  for (const auto& f : s.files)
+  for (const auto& f : s.files) {
     files.push_back({{"path", f.path},
                      {"kind", f.kind},
                      {"objects", f.objects},
                      {"seconds", f.seconds},
                      {"bytes", f.bytes},
                      {"elements", f.elements}});
+    if (f.kind == "volume") files.back()["non_finite_voxels"] = f.nonFiniteVoxels;
+  }
   const Box3d b = scene.bounds();
   return {{"files_loaded", files},
           {"reachable_objects", s.reachable},

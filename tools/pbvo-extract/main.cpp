@@ -21,7 +21,8 @@ struct Options {
   std::string grid, dims, type, endian = "little";
   std::uint64_t offset = 0;
   std::optional<double> voxelSize;
-  bool world = false, quiet = false;
+  std::string nonFinite = "refuse";
+  bool world = false, fileFrame = false, quiet = false;
   int threads = 0;
 };
 
@@ -47,9 +48,17 @@ int run(const Options& o) {
     throw pbvo::Error("--value must be raw or normalized");
   e.normalizedValue = o.value == "normalized";
   e.world = o.world;
+  e.fileFrame = o.fileFrame;
+  if (o.world && o.fileFrame) throw pbvo::Error("--world and --file-frame exclude each other");
+  if (o.fileFrame && o.voxelSize)
+    throw pbvo::Error("--voxel-size does not apply with --file-frame (the file places its voxels)");
 
   pbvo::VolumeLoadOptions load;
   load.grid = o.grid;
+  if (o.nonFinite == "background")
+    load.nonFinite = pbvo::NonFinite::Background;
+  else if (o.nonFinite != "refuse")
+    throw pbvo::Error("--non-finite must be refuse or background, got '" + o.nonFinite + "'");
   load.voxelSize =
       o.voxelSize
           ? std::optional<pbvo::Vec3d>(pbvo::Vec3d{*o.voxelSize, *o.voxelSize, *o.voxelSize})
@@ -118,7 +127,8 @@ int run(const Options& o) {
          {"volume",
           {{"dims", volume->dims()},
            {"voxel_size", {volume->voxelSize().x, volume->voxelSize().y, volume->voxelSize().z}},
-           {"value_range", {volume->minValue(), volume->maxValue()}}}},
+           {"value_range", {volume->minValue(), volume->maxValue()}},
+           {"non_finite_voxels", volume->nonFiniteVoxels()}}},
          {"extract",
           {{"iso", r.tau},
            {"epsilon", r.epsilon},
@@ -162,7 +172,8 @@ int main(int argc, char** argv) {
       "of\n"
       "the value range. auto direction: above if the median of the boundary voxels is below iso.\n"
       "auto radius: max(4, 2 (V/N)^(1/3)) voxels for N points whose bounding box holds V voxels.\n"
-      "Positions are voxel coordinates (with --world: times the voxel size).\n" +
+      "Positions are voxel coordinates (with --world: times the voxel size; with --file-frame:\n"
+      "the file's own placement, NIfTI sform/qform, INR origin, .vdb transform).\n" +
       volumeFormatsHelp() + "Exit status: 0 on success, 2 on bad options or input.");
   app.add_option("input", o.input,
                  "Volume: " + pbvo::volumeFileEndings() + ", or raw with --dims/--type")
@@ -186,6 +197,12 @@ int main(int argc, char** argv) {
   app.add_option("--voxel-size", o.voxelSize, "Override the voxel size")
       ->check(CLI::PositiveNumber);
   app.add_flag("--world", o.world, "Write world positions (voxel coordinates x voxel size)");
+  app.add_flag("--file-frame", o.fileFrame,
+               "Write positions at the file's own placement (NIfTI sform/qform, INR VX/VY/VZ and "
+               "TX/TY/TZ, the .vdb grid's transform), as a scene's frame: file places the volume");
+  app.add_option("--non-finite", o.nonFinite,
+                 "refuse (default) | background: NaN and inf voxels become background")
+      ->capture_default_str();
   pbvo::tools::addStatsOption(app, o.stats);
   pbvo::tools::addThreadsOption(app, o.threads);
   app.add_flag("--quiet", o.quiet, "No summary on stderr");

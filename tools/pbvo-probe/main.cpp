@@ -9,6 +9,8 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "pbvo/pbvo.hpp"
@@ -68,7 +70,7 @@ struct Options {
   std::string points, scene, queries, out, stats;
   std::string kernel = "chen:alpha1=1.2,alpha2=3";
   std::optional<double> radius, value;
-  std::string radiusFrom, radiusMap, valueFrom, valueMap;
+  std::string radiusFrom, radiusMap, valueFrom, valueMap, colorFrom, colorMap, colormap;
   std::optional<double> eta;
   std::string blend = "eq2";
   std::string index = "octree";
@@ -89,6 +91,44 @@ pbvo::AttributeSource attribute(const char* what, const std::optional<double>& c
   if (from.empty()) return {};
   if (map.empty()) return pbvo::AttributeSource::property(from);
   return pbvo::AttributeSource::property(from, pbvo::LinearMap::parse(map, "--" + name + "-map"));
+}
+
+// --color-from/--color-map/--colormap as a ColorSource (none without --color-from).
+pbvo::ColorSource colorSource(const Options& o) {
+  pbvo::ColorSource none;
+  none.kind = pbvo::ColorSource::Kind::None;
+  if (o.colorFrom.empty()) {
+    if (!o.colorMap.empty() || !o.colormap.empty())
+      throw pbvo::Error("--color-map and --colormap need --color-from");
+    return none;
+  }
+  std::optional<pbvo::ColorTransferFunction> colormap;
+  if (!o.colormap.empty()) {
+    std::vector<double> v;
+    std::string_view rest = o.colormap;
+    while (true) {
+      const auto comma = rest.find(',');
+      double x = 0;
+      if (!pbvo::parseDouble(rest.substr(0, comma), x))
+        throw pbvo::Error("--colormap '" + o.colormap +
+                          "': expected finite numbers S,R,G,B[,S,R,G,B...]");
+      v.push_back(x);
+      if (comma == std::string_view::npos) break;
+      rest = rest.substr(comma + 1);
+    }
+    if (v.size() % 4 != 0)
+      throw pbvo::Error("--colormap '" + o.colormap + "': expected groups of four S,R,G,B");
+    std::vector<std::pair<double, pbvo::Rgbd>> points;
+    for (std::size_t i = 0; i < v.size(); i += 4)
+      points.push_back({v[i], pbvo::Rgbd{v[i + 1], v[i + 2], v[i + 3]}});
+    try {
+      colormap.emplace(std::move(points));
+    } catch (const pbvo::Error& e) {
+      throw pbvo::Error("--colormap: " + e.message());
+    }
+  }
+  return pbvo::ColorSource::fromProperty(attribute("color", std::nullopt, o.colorFrom, o.colorMap),
+                                         std::move(colormap));
 }
 
 // Writes "x,y,z,<values>" rows to --out (atomically) or stdout; returns the seconds it took.
@@ -139,7 +179,7 @@ PointInputs readPointInputs(const Options& o) {
   PointInputs in;
   in.load.radius = attribute("radius", o.radius, o.radiusFrom, o.radiusMap);
   in.load.value = attribute("value", o.value, o.valueFrom, o.valueMap);
-  in.load.color.kind = pbvo::ColorSource::Kind::None;
+  in.load.color = colorSource(o);
   auto t = Clock::now();
   in.queries = readQueries(o.queries);
   in.readSeconds = secondsSince(t);
@@ -154,29 +194,32 @@ struct FieldRows {
   double evaluateSeconds = 0, writeSeconds = 0;
 };
 
-// V (and with --gradient dV/dq) of `field` (PointField or DelaunayField) at the queries, written
-// as the output's rows.
+// V (with --gradient dV/dq, with --color-from the property's colours R, G, B blended with the
+// same weights, from the same query) of `field` (PointField or DelaunayField) at the queries,
+// written as the output's rows.
 template <class Field>
 FieldRows writeFieldRows(const Options& o, const std::vector<pbvo::Vec3d>& queries,
                          const Field& field) {
   FieldRows r;
+  const bool color = !o.colorFrom.empty();
   const auto t = Clock::now();
-  std::vector<double> values;
-  std::vector<pbvo::ValueGradient> grads;
-  if (o.gradient) {
-    grads.resize(queries.size());
-    field.valueGradients(queries, grads);
-  } else {
-    values.resize(queries.size());
-    field.values(queries, values);
-  }
+  std::vector<typename Field::Sample> samples(queries.size());
+  if constexpr (std::is_same_v<Field, pbvo::PointField>)
+    field.samples(queries, samples, o.gradient, color);
+  else
+    field.samples(queries, samples, color);
   r.evaluateSeconds = secondsSince(t);
-  r.header = o.gradient ? "x,y,z,V,dV/dx,dV/dy,dV/dz" : "x,y,z,V";
+  r.header =
+      std::string("x,y,z,V") + (o.gradient ? ",dV/dx,dV/dy,dV/dz" : "") + (color ? ",R,G,B" : "");
   r.writeSeconds = writeRows(o, queries, r.header, [&](std::size_t i, std::string& line) {
-    if (!o.gradient) return append(line, values[i]);
-    append(line, grads[i].value);
-    for (int a = 0; a < 3; ++a)
-      append(line, grads[i].gradient[a]);
+    const auto& s = samples[i];
+    append(line, s.value);
+    if (o.gradient)
+      for (int a = 0; a < 3; ++a)
+        append(line, s.gradient[a]);
+    if (color)
+      for (const double c : {s.color.r, s.color.g, s.color.b})
+        append(line, c);
   });
   return r;
 }
@@ -237,7 +280,8 @@ int runPoints(const Options& o) {
           {"radius_min", points->minRadius()},
           {"radius_max", points->maxRadius()},
           {"radius", in.load.radius.describe()},
-          {"value", in.load.value.describe()}}},
+          {"value", in.load.value.describe()},
+          {"color", o.colorFrom.empty() ? "none" : in.load.color.mapped.describe()}}},
         {"field",
          {{"kernel", kernel.spec()},
           {"blend", o.blend == "sum" ? "eq1" : "eq2:eta=" + pbvo::formatDouble(blend.eta())}}}});
@@ -285,8 +329,9 @@ int runDelaunay(const Options& o, const CLI::App& app) {
 }
 
 int runScene(const Options& o, const CLI::App& app) {
-  for (const char* opt : {"--kernel", "--radius", "--radius-from", "--radius-map", "--value",
-                          "--value-from", "--value-map", "--eta", "--blend", "--index"})
+  for (const char* opt :
+       {"--kernel", "--radius", "--radius-from", "--radius-map", "--value", "--value-from",
+        "--value-map", "--color-from", "--color-map", "--colormap", "--eta", "--blend", "--index"})
     if (app.count(opt) > 0)
       throw pbvo::Error(std::string(opt) + " applies to --points; a scene sets it per object");
   auto t = Clock::now();
@@ -355,8 +400,8 @@ int main(int argc, char** argv) {
       "             --radius-map 0,1,0.002,0.006 --kernel chen:alpha1=1.2,alpha2=3 --gradient\n"
       "  pbvo-probe --scene scenes/example.yaml --queries q.csv --stats stats.json\n"
       "Q.csv holds one x,y,z per line (a non-numeric first line is a header). Output: x,y,z,V\n"
-      "[,dV/dx,dV/dy,dV/dz] for --points, x,y,z,O,R,G,B[,dO/dx,dO/dy,dO/dz] for --scene, with\n"
-      "shortest round-trip numbers (exact to the last bit).\n"
+      "[,dV/dx,dV/dy,dV/dz][,R,G,B] for --points, x,y,z,O,R,G,B[,dO/dx,dO/dy,dO/dz] for --scene,\n"
+      "in shortest round-trip numbers (exact to the last bit).\n"
       "Exit status: 0 on success, 2 on bad options or bad input.");
   app.add_option("--points", o.points, "Point file (.ply, .xyz, .off, .vdb points)");
   app.add_option("--scene", o.scene,
@@ -374,6 +419,11 @@ int main(int argc, char** argv) {
   app.add_option("--value", o.value, "Constant value v_i (default: a value property, else 1)");
   app.add_option("--value-from", o.valueFrom, "Vertex property giving the value");
   app.add_option("--value-map", o.valueMap, "IN_LO,IN_HI,OUT_LO,OUT_HI linear map of the property");
+  app.add_option("--color-from", o.colorFrom,
+                 "Vertex property whose colours to blend (adds R,G,B columns)");
+  app.add_option("--color-map", o.colorMap, "IN_LO,IN_HI,OUT_LO,OUT_HI linear map of it");
+  app.add_option("--colormap", o.colormap,
+                 "S,R,G,B[,S,R,G,B...] colour map of the mapped property (default: grey 0..1)");
   app.add_option("--eta", o.eta, "eta of Eq. (2), in [0, 1] (default 1)");
   app.add_option("--blend", o.blend, "eq2 (Eq. 2, default) or sum (Eq. 1)")->capture_default_str();
   std::string indexHelp;  // the registry's structures with their defaults

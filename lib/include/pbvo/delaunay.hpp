@@ -89,6 +89,8 @@ class DelaunayField {
   void values(std::span<const Vec3d> q, std::span<double> out) const;
   /// The same with the gradients.
   void valueGradients(std::span<const Vec3d> q, std::span<ValueGradient> out) const;
+  /// The whole samples (value, gradient, inside and, with `color`, the colour) likewise.
+  void samples(std::span<const Vec3d> q, std::span<Sample> out, bool color) const;
   /// The samples and cells visited of the batches so far (values, valueGradients).
   std::uint64_t batchSamples() const;
   std::uint64_t batchCellsVisited() const;

@@ -37,6 +37,9 @@ struct ExtractOptions {
   std::optional<double> radius;  ///< in voxels; unset = the automatic rule
   bool normalizedValue = false;  ///< value (v - min) / (max - min) instead of the raw value
   bool world = false;            ///< positions index × voxel size instead of voxel indices
+  /// Positions at the file's own placement, VolumeData::fileFrame() (scanner millimetres for a
+  /// NIfTI file), the radius times |det A|^(1/3) of its linear part A; excludes `world`.
+  bool fileFrame = false;
 };
 
 /// @brief The extracted points and how they were chosen.
@@ -63,7 +66,8 @@ std::pair<double, bool> parseNumberOrPercent(const std::string& text, const std:
 ExtractOptions::Direction parseExtractDirection(const std::string& text, const std::string& what);
 
 /// @brief Extracts the voxels near the iso-surface (see the file comment).
-/// @throws Error for parameters out of range or an empty selection.
+/// @throws Error for parameters out of range, an empty selection, or (fileFrame) a file whose
+///         placement is not affine.
 ExtractResult extractPoints(const VolumeData& volume, const ExtractOptions& options);
 
 }  // namespace pbvo

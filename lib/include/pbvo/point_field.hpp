@@ -57,6 +57,9 @@ class PointField {
   void values(std::span<const Vec3d> q, std::span<double> out) const;
   /// out[i] = valueGradient(q[i]), in parallel. @pre out.size() == q.size().
   void valueGradients(std::span<const Vec3d> q, std::span<ValueGradient> out) const;
+  /// out[i] = sample(q[i], ..., gradient, color), in parallel: value, gradient and colour from one
+  /// query each. @pre out.size() == q.size().
+  void samples(std::span<const Vec3d> q, std::span<Sample> out, bool gradient, bool color) const;
 
   const InfluenceIndex& index() const { return *index_; }
   const Kernel& kernel() const { return kernel_; }

@@ -6,8 +6,10 @@
 /// property of the file passed through an optional linear map [in_lo, in_hi] -> [out_lo, out_hi]
 /// (the input is clamped to [in_lo, in_hi] first). The paper maps the bunny's `confidence` to the
 /// radius and its `intensity` to opacity this way. Colours come from `red`/`green`/`blue`
-/// properties (integer types are divided by their maximum, e.g. uchar by 255; float as is) or a
-/// constant.
+/// properties (integer types are divided by their maximum, e.g. uchar by 255; float as is), a
+/// constant, or any one property through a linear map and a colour map (ColorSource::Kind::Mapped:
+/// a cloud's opacity and colour from two different properties in one load). PLY properties and
+/// OpenVDB PointDataGrid attributes are named alike.
 ///
 /// PLY files are parsed by CGAL (Point_set_3 + IO::read_PLY) after pbvo has checked the header
 /// itself: CGAL silently skips unknown property types and reserves whatever vertex count a header
@@ -16,10 +18,12 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 
 #include "pbvo/point_set.hpp"
+#include "pbvo/transfer.hpp"
 
 namespace pbvo {
 
@@ -68,14 +72,22 @@ class AttributeSource {
 /// @brief Where per-point colours come from.
 struct ColorSource {
   enum class Kind {
-    Auto,       ///< from red/green/blue properties when the file has them, else no colour
-    None,       ///< no per-point colour
-    Constant,   ///< every point gets `constant`
-    Properties  ///< from the named properties (an error when they are missing)
+    Auto,        ///< from red/green/blue properties when the file has them, else no colour
+    None,        ///< no per-point colour
+    Constant,    ///< every point gets `constant`
+    Properties,  ///< from the named properties (an error when they are missing)
+    Mapped       ///< colormap(property through its map): `mapped` and `colormap`
   };
   Kind kind = Kind::Auto;
   Rgb constant;
   std::string red = "red", green = "green", blue = "blue";
+  AttributeSource mapped;  ///< Mapped: a property, with an optional linear map
+  /// Mapped: the colour of the mapped property's value; unset: grey, black at 0 to white at 1.
+  std::optional<ColorTransferFunction> colormap;
+
+  /// @brief Colours from property `name` through `map` (if any) and `colormap` (if any).
+  static ColorSource fromProperty(AttributeSource property,
+                                  std::optional<ColorTransferFunction> colormap = {});
 };
 
 /// @brief How to turn a file's vertices into a PointSet.

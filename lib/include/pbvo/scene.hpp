@@ -121,6 +121,7 @@ struct SceneStats {
     double seconds = 0;
     std::size_t bytes = 0;
     std::size_t elements = 0;  ///< points or active voxels
+    std::size_t nonFiniteVoxels = 0;  ///< volumes: NaN and inf voxels made background
   };
   struct Index {
     std::string file;

@@ -44,12 +44,15 @@
 namespace pbvo {
 
 /// @brief How a terminal object is coloured (the `color` key): a constant, a colour transfer
-/// function of the object's value, or the points' own colours (point objects only).
+/// function of the object's value, the points' own colours, or the colours of one of the points'
+/// properties (point files only; blended with the same kernel weights as the value, in the same
+/// pass).
 struct ColorSpec {
-  enum class Kind { Constant, Transfer, PerPoint };
+  enum class Kind { Constant, Transfer, PerPoint, Property };
   Kind kind = Kind::Constant;
   Rgbd constant{1, 1, 1};                         ///< Constant: each component in [0, 1]
   std::optional<ColorTransferFunction> transfer;  ///< Transfer
+  ColorSource property;                           ///< Property: ColorSource::fromProperty(...)
 };
 
 /// @brief The keys every terminal object takes: `bbox` (where the object's data box goes in its
@@ -81,7 +84,13 @@ struct PointObject {
 struct VolumeObject {
   std::string file;                        ///< a volume file (volume.hpp), or empty and
   std::shared_ptr<const VolumeData> data;  ///< a volume in memory (then `load` is unused)
-  VolumeLoadOptions load;                  ///< grid, raw layout, voxel size
+  VolumeLoadOptions load;                  ///< grid, raw layout, voxel size, non-finite voxels
+  /// Where the voxels are: Voxels puts voxel (i, j, k) at (i, j, k)·voxel size (the world box
+  /// [0, N-1]·voxel size); File at the file's own placement, VolumeData::fileFrame(), whose image
+  /// of the index domain (its bounding box) is then the world box. bbox and transform compose on
+  /// top of either.
+  enum class Frame { Voxels, File };
+  Frame frame = Frame::Voxels;
 };
 
 /// @brief Builds a Scene from objects given in code (see the file comment).

@@ -5,8 +5,9 @@
 /// inactive, so empty space costs nothing), sampled trilinearly with openvdb::tools::BoxSampler.
 /// Its data coordinates are voxel index coordinates, as in Chen 2005 section 4.1: a dense dataset
 /// of Nx × Ny × Nz voxels spans [0, Nx-1] × [0, Ny-1] × [0, Nz-1] with voxel (i, j, k) at (i, j,
-/// k); a .vdb grid spans its active voxels' bounding box. Orientation matrices of the files (NIfTI
-/// qform/sform) are not applied: place the data with the scene's bbox/transform instead.
+/// k); a .vdb grid spans its active voxels' bounding box. Each volume also keeps the file's own
+/// placement, fileFrame(): voxel index -> world (scanner millimetres for NIfTI), which a scene
+/// applies with `frame: file`; by default a scene places [0, N-1]·voxel size instead.
 ///
 /// Formats: the registry listed by volumeFormats() (one row per format: name, file-name endings,
 /// synopsis); VolumeData::load picks a format by the file's ending, or raw with a RawLayout.
@@ -26,6 +27,7 @@
 
 #include "pbvo/blend.hpp"
 #include "pbvo/math.hpp"
+#include "pbvo/transform.hpp"
 
 namespace pbvo {
 
@@ -59,6 +61,12 @@ const std::vector<VolumeFormat>& volumeFormats();
 /// @brief The registered file-name endings, comma-separated: ".inr, .inr.gz, .nii, ...".
 std::string volumeFileEndings();
 
+/// @brief What VolumeData::load does with NaN and ±inf voxels.
+enum class NonFinite {
+  Refuse,     ///< an Error naming the first such voxel (the default)
+  Background  ///< they become inactive background (0), counted in nonFiniteVoxels()
+};
+
 /// @brief Options for VolumeData::load.
 struct VolumeLoadOptions {
   std::string grid;                ///< .vdb: grid name; empty = the first FloatGrid
@@ -68,7 +76,12 @@ struct VolumeLoadOptions {
   /// Keep only the voxels in this box of index coordinates (a rank's brick of a distributed
   /// render, with its margin); the index domain, dims and value range stay the whole file's.
   std::optional<Box3d> clip;
+  NonFinite nonFinite = NonFinite::Refuse;
 };
+
+/// @brief The Error message for a non-finite voxel at `where` ("voxel (i, j, k)" or "grid 'g'
+/// holds a value") under NonFinite::Refuse: it names the options that accept such volumes.
+std::string nonFiniteMessage(const std::string& where);
 
 class VolumeSampler;
 
@@ -76,7 +89,8 @@ class VolumeSampler;
 class VolumeData {
  public:
   /// @throws Error naming the file: unreadable, unknown format, bad header, too large, truncated,
-  ///         non-finite voxels, a missing or non-float grid.
+  ///         non-finite voxels (unless options.nonFinite is Background), a missing or non-float
+  ///         grid.
   static std::shared_ptr<const VolumeData> load(const std::string& path,
                                                 const VolumeLoadOptions& options = {});
   /// A dense array, x fastest (values[i + Nx (j + Ny k)]).
@@ -94,6 +108,17 @@ class VolumeData {
   double minValue() const;  ///< over all voxels of the domain (background included)
   double maxValue() const;
   std::size_t activeVoxels() const;
+  /// NaN and ±inf voxels made background under NonFinite::Background (0 otherwise).
+  std::size_t nonFiniteVoxels() const;
+  /// The file's own placement, voxel index -> world coordinates:
+  /// - NIfTI-1/2: the sform when sform_code > 0, else the qform when qform_code > 0, else
+  ///   diag(|pixdim|) (the NIfTI rules, matrices computed by the nifti2 library);
+  /// - INR: diag(VX, VY, VZ) and the origin (TX, TY, TZ);
+  /// - .vdb: the grid's affine transform, rotation and shear included;
+  /// - raw and dense: diag(voxel size).
+  /// @throws Error naming the file when that placement is not an affine map (a .vdb frustum
+  ///         transform, an INR rotation RX/RY/RZ) or is singular.
+  const Affine3& fileFrame() const;
   std::size_t memoryBytes() const;
   const std::string& source() const;
   /// The name of the VolumeFormat it was read with (volumeFormats()), or "dense" (fromDense).

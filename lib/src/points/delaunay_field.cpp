@@ -313,14 +313,14 @@ namespace {
 template <class Put>
 void forEachSample(const DelaunayField& f, std::span<const Vec3d> q, std::size_t outSize,
                    std::atomic<std::uint64_t>& samples, std::atomic<std::uint64_t>& cells,
-                   const Put& put) {
+                   const Put& put, bool color = false) {
   if (outSize != q.size()) throw Error("delaunay: output size differs from query count");
   tbb::enumerable_thread_specific<DelaunayField::Walk> walks;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, q.size(), 256),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       DelaunayField::Walk& w = walks.local();
                       for (std::size_t i = r.begin(); i != r.end(); ++i)
-                        put(i, f.sample(q[i], w));
+                        put(i, f.sample(q[i], w, color));
                     });
   for (const DelaunayField::Walk& w : walks) {
     samples += w.samples;
@@ -340,6 +340,12 @@ void DelaunayField::valueGradients(std::span<const Vec3d> q, std::span<ValueGrad
                 [&](std::size_t i, const Sample& s) {
                   out[i] = {s.value, s.gradient};
                 });
+}
+
+void DelaunayField::samples(std::span<const Vec3d> q, std::span<Sample> out, bool color) const {
+  forEachSample(
+      *this, q, out.size(), impl_->batchSamples, impl_->batchCells,
+      [&](std::size_t i, const Sample& s) { out[i] = s; }, color);
 }
 
 std::uint64_t DelaunayField::batchSamples() const {

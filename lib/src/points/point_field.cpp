@@ -129,6 +129,13 @@ void PointField::valueGradients(std::span<const Vec3d> q, std::span<ValueGradien
       totals_->queries, totals_->candidates, totals_->influences);
 }
 
+void PointField::samples(std::span<const Vec3d> q, std::span<Sample> out, bool gradient,
+                         bool color) const {
+  parallelEvaluate(
+      q, out, [&](const Vec3d& x, QueryContext& ctx) { return sample(x, ctx, gradient, color); },
+      totals_->queries, totals_->candidates, totals_->influences);
+}
+
 PointField::Counters PointField::batchCounters() const {
   return {totals_->queries.load(), totals_->candidates.load(), totals_->influences.load()};
 }

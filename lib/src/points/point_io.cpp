@@ -198,8 +198,10 @@ AttributeSource withDefault(const Catalog& c, const AttributeSource& src,
 /// properties the plan reads, in the order apply() takes their raw values.
 struct AttributePlan {
   AttributeSource radius, value;
-  enum class Colors { None, Constant, Properties } colors = Colors::None;
+  enum class Colors { None, Constant, Properties, Mapped } colors = Colors::None;
   Rgb constantColor;
+  AttributeSource mapped;
+  ColorTransferFunction colormap{{{0.0, Rgbd{0, 0, 0}}, {1.0, Rgbd{1, 1, 1}}}};
   double channelMax[3] = {0, 0, 0};
   std::vector<std::string> properties;
   int radiusSlot = -1, valueSlot = -1, colorSlot = -1;  // indices into `properties`
@@ -226,6 +228,15 @@ struct AttributePlan {
     if (cs.kind == K::Constant) {
       colors = Colors::Constant;
       constantColor = cs.constant;
+    } else if (cs.kind == K::Mapped) {
+      if (cs.mapped.kind() != AttributeSource::Kind::Property)
+        throw Error(FileLoc{path}, "a mapped colour needs a vertex property");
+      requireProperty(c, path, cs.mapped.propertyName(), "colour");
+      colors = Colors::Mapped;
+      mapped = cs.mapped;
+      if (cs.colormap) colormap = *cs.colormap;
+      colorSlot = static_cast<int>(properties.size());
+      properties.push_back(cs.mapped.propertyName());
     } else if (cs.kind == K::Properties ||
                (cs.kind == K::Auto && c.count(cs.red) && c.count(cs.green) && c.count(cs.blue))) {
       colors = Colors::Properties;
@@ -262,6 +273,10 @@ struct AttributePlan {
     a.radii[at] = static_cast<float>(r);
     a.values[at] = static_cast<float>(attribute(value, valueSlot, raw, i));
     if (colors == Colors::Constant) a.colors[at] = constantColor;
+    if (colors == Colors::Mapped) {
+      const Rgbd m = colormap(attribute(mapped, colorSlot, raw, i));
+      a.colors[at] = Rgb{static_cast<float>(m.r), static_cast<float>(m.g), static_cast<float>(m.b)};
+    }
     if (colors != Colors::Properties) return;
     float ch[3];
     for (int k = 0; k < 3; ++k) {
@@ -310,6 +325,17 @@ LinearMap LinearMap::parse(std::string_view text, std::string_view what) {
   } catch (const Error& e) {
     throw Error(std::string(what) + " '" + std::string(text) + "': " + e.message());
   }
+}
+
+ColorSource ColorSource::fromProperty(AttributeSource property,
+                                      std::optional<ColorTransferFunction> colormap) {
+  if (property.kind() != AttributeSource::Kind::Property)
+    throw Error("a mapped colour needs a vertex property");
+  ColorSource c;
+  c.kind = Kind::Mapped;
+  c.mapped = std::move(property);
+  c.colormap = std::move(colormap);
+  return c;
 }
 
 AttributeSource AttributeSource::constant(double v) {

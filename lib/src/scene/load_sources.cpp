@@ -30,13 +30,21 @@ struct PointSetKey {
   std::string file;
   const PointSet* memory;
   AttributeSource radius, value;
-  ColorSource::Kind color;
+  ColorSource color;
 
+  // The colour source's fields that make different colours (a mapped property, its colour map).
+  static auto colorFields(const ColorSource& c) {
+    std::vector<std::array<double, 4>> colormap;
+    if (c.colormap)
+      for (const auto& [v, rgb] : c.colormap->points())
+        colormap.push_back({v, rgb.r, rgb.g, rgb.b});
+    return std::make_tuple(c.kind, attributeFields(c.mapped), colormap);
+  }
   bool operator<(const PointSetKey& o) const {
     return std::make_tuple(std::cref(file), memory, attributeFields(radius), attributeFields(value),
-                           color) < std::make_tuple(std::cref(o.file), o.memory,
-                                                    attributeFields(o.radius),
-                                                    attributeFields(o.value), o.color);
+                           colorFields(color)) <
+           std::make_tuple(std::cref(o.file), o.memory, attributeFields(o.radius),
+                           attributeFields(o.value), colorFields(o.color));
   }
 };
 
@@ -73,9 +81,10 @@ struct VolumeKey {
 
   bool operator<(const VolumeKey& o) const {
     return std::make_tuple(std::cref(file), memory, std::cref(load.grid), rawLayoutFields(load.raw),
-                           voxelSizeFields(load.voxelSize)) <
+                           voxelSizeFields(load.voxelSize), load.nonFinite) <
            std::make_tuple(std::cref(o.file), o.memory, std::cref(o.load.grid),
-                           rawLayoutFields(o.load.raw), voxelSizeFields(o.load.voxelSize));
+                           rawLayoutFields(o.load.raw), voxelSizeFields(o.load.voxelSize),
+                           o.load.nonFinite);
   }
 };
 
@@ -108,9 +117,13 @@ class SourceLoader {
     PointLoadOptions lo;
     lo.radius = p.radius;
     lo.value = p.value;
-    lo.color.kind = o.common.color.kind == ColorSpec::Kind::PerPoint ? ColorSource::Kind::Properties
-                                                                     : ColorSource::Kind::None;
-    const PointSetKey key{o.resolvedFile, p.points.get(), lo.radius, lo.value, lo.color.kind};
+    if (o.common.color.kind == ColorSpec::Kind::Property)
+      lo.color = o.common.color.property;
+    else
+      lo.color.kind = o.common.color.kind == ColorSpec::Kind::PerPoint
+                          ? ColorSource::Kind::Properties
+                          : ColorSource::Kind::None;
+    const PointSetKey key{o.resolvedFile, p.points.get(), lo.radius, lo.value, lo.color};
     auto& ps = pointSets_[key];
     if (!ps.item) {
       const auto t = Clock::now();
@@ -200,14 +213,21 @@ class SourceLoader {
                            {},
                            secondsSince(t),
                            vol.item->memoryBytes(),
-                           vol.item->activeVoxels()});
+                           vol.item->activeVoxels(),
+                           vol.item->nonFiniteVoxels()});
     }
     st_.files[vol.stat].objects.push_back(o.id);
     for (int a = 0; a < 3; ++a)
       if (vol.item->dims()[a] < 2)
         throw Error(v.fileLoc.file.empty() ? o.loc : v.fileLoc,
                     "object '" + o.id + "': a volume needs at least 2 voxels per axis");
-    return makeVolumeSource(vol.item);
+    if (v.frame == VolumeObject::Frame::Voxels) return makeVolumeSource(vol.item, std::nullopt);
+    try {
+      return makeVolumeSource(vol.item, vol.item->fileFrame());
+    } catch (const Error& e) {
+      throw Error(v.fileLoc.file.empty() ? o.loc : v.fileLoc,
+                  "object '" + o.id + "': frame: file: " + e.what());
+    }
   }
 
   // A Delaunay field, one per (point set, max_edge), listed with the indexes.

@@ -34,17 +34,10 @@ std::optional<std::string> specString(YamlReader& r, const YAML::Node& n, const 
   return spec;
 }
 
-AttributeSource attribute(YamlReader& r, const YAML::Node& n, const std::string& what,
-                          bool positive) {
-  if (n.IsScalar()) {
-    const auto v = positive ? r.numberIn(n, what, ranges::kPositive) : r.number(n, what);
-    return v ? AttributeSource::constant(*v) : AttributeSource{};
-  }
-  MapReader m(r, n, what);
-  if (!m.valid()) return {};
+// `from: NAME` and an optional `map: [IN_LO, IN_HI, OUT_LO, OUT_HI]` of an open map.
+AttributeSource propertyAttribute(YamlReader& r, MapReader& m, const std::string& what) {
   const YAML::Node from = m.require("from");
   const YAML::Node map = m.get("map");
-  m.finish();
   if (!from.IsDefined()) return {};
   const auto name = r.string(from, what + ": from");
   if (!name) return {};
@@ -67,6 +60,35 @@ AttributeSource attribute(YamlReader& r, const YAML::Node& n, const std::string&
   }
 }
 
+AttributeSource attribute(YamlReader& r, const YAML::Node& n, const std::string& what,
+                          bool positive) {
+  if (n.IsScalar()) {
+    const auto v = positive ? r.numberIn(n, what, ranges::kPositive) : r.number(n, what);
+    return v ? AttributeSource::constant(*v) : AttributeSource{};
+  }
+  MapReader m(r, n, what);
+  if (!m.valid()) return {};
+  AttributeSource a = propertyAttribute(r, m, what);
+  m.finish();
+  return a;
+}
+
+// A colour transfer function [[s, r, g, b], ...].
+std::optional<ColorTransferFunction> colorTransfer(YamlReader& r, const YAML::Node& n,
+                                                   const std::string& what) {
+  const auto rows = r.rows(n, what, 4);
+  if (!rows) return std::nullopt;
+  std::vector<std::pair<double, Rgbd>> pts;
+  for (const auto& row : *rows)
+    pts.push_back({row[0], Rgbd{row[1], row[2], row[3]}});
+  try {
+    return ColorTransferFunction(std::move(pts));
+  } catch (const Error& e) {
+    r.error(n, what + ": " + e.message());
+    return std::nullopt;
+  }
+}
+
 ColorSpec parseColor(YamlReader& r, const YAML::Node& n, const std::string& what, bool points) {
   ColorSpec c;
   if (n.IsScalar() && n.Scalar() == "per-point") {
@@ -83,21 +105,26 @@ ColorSpec parseColor(YamlReader& r, const YAML::Node& n, const std::string& what
     return c;
   }
   if (n.IsSequence() && n.size() > 0 && n[0].IsSequence()) {
-    if (const auto rows = r.rows(n, what + ": color", 4)) {
-      std::vector<std::pair<double, Rgbd>> pts;
-      for (const auto& row : *rows)
-        pts.push_back({row[0], Rgbd{row[1], row[2], row[3]}});
-      try {
-        c.transfer.emplace(std::move(pts));
-        c.kind = ColorSpec::Kind::Transfer;
-      } catch (const Error& e) {
-        r.error(n, what + ": " + e.message());
-      }
+    if ((c.transfer = colorTransfer(r, n, what + ": color"))) c.kind = ColorSpec::Kind::Transfer;
+    return c;
+  }
+  if (n.IsMap()) {  // {from: NAME, map: [...], colormap: [[s, r, g, b], ...]}
+    if (!points) r.error(n, what + ": color from a property applies to point objects only");
+    MapReader m(r, n, what + ": color");
+    if (!m.valid()) return c;
+    AttributeSource from = propertyAttribute(r, m, what + ": color");
+    std::optional<ColorTransferFunction> colormap;
+    if (const YAML::Node cm = m.get("colormap"); cm.IsDefined())
+      colormap = colorTransfer(r, cm, what + ": color: colormap");
+    m.finish();
+    if (from.kind() == AttributeSource::Kind::Property) {
+      c.kind = ColorSpec::Kind::Property;
+      c.property = ColorSource::fromProperty(std::move(from), std::move(colormap));
     }
     return c;
   }
   r.error(n, what + ": color must be [r, g, b], a transfer function [[s, r, g, b], ...]" +
-                 std::string(points ? " or per-point" : ""));
+                 std::string(points ? ", per-point or {from: PROPERTY, map, colormap}" : ""));
   return c;
 }
 
@@ -180,6 +207,23 @@ VolumeSpec parseVolume(YamlReader& r, MapReader& m, const std::string& what,
         r.error(vs, what + ": voxel_size must be > 0");
     }
   }
+  if (const YAML::Node f = m.get("frame"); f.IsDefined())
+    if (const auto s = r.string(f, what + ": frame")) {
+      if (*s == "file")
+        v.frame = VolumeObject::Frame::File;
+      else if (*s != "voxels")
+        r.error(f, what + ": frame must be voxels or file, got '" + *s + "'");
+    }
+  if (v.frame == VolumeObject::Frame::File && v.load.voxelSize)
+    r.error(m.get("voxel_size"),
+            what + ": voxel_size does not apply with frame: file (the file places its voxels)");
+  if (const YAML::Node nf = m.get("non_finite"); nf.IsDefined())
+    if (const auto s = r.string(nf, what + ": non_finite")) {
+      if (*s == "background")
+        v.load.nonFinite = NonFinite::Background;
+      else if (*s != "refuse")
+        r.error(nf, what + ": non_finite must be refuse or background, got '" + *s + "'");
+    }
   if (const YAML::Node raw = m.get("raw"); raw.IsDefined()) {
     MapReader rm(r, raw, what + ": raw");
     if (rm.valid()) {

@@ -106,43 +106,67 @@ struct VolumeScratch final : SourceScratch {
   VolumeSampler sampler;
 };
 
+// A volume's source. Its data coordinates are voxel index coordinates, or, with the file's frame,
+// the file's world coordinates (mapped to index coordinates per sample).
 class VolumeSource final : public Source {
  public:
-  explicit VolumeSource(std::shared_ptr<const VolumeData> v) : volume_(std::move(v)) {}
+  VolumeSource(std::shared_ptr<const VolumeData> v, const std::optional<Affine3>& frame)
+      : volume_(std::move(v)) {
+    const Box3d& d = volume_->indexDomain();
+    if (frame) {
+      toIndex_ = frame->inverse();
+      box_ = frame->applyToBox(d);
+      // The shortest voxel edge in world units: the shortest image of a unit index vector.
+      feature_ = INFINITY;
+      for (int c = 0; c < 3; ++c)
+        feature_ = std::min(
+            feature_, length(Vec3d{frame->linear(0, c), frame->linear(1, c), frame->linear(2, c)}));
+      frame_ = *frame;
+    } else {
+      box_ = d;
+    }
+  }
   const ValueRanges* valueRanges() const override {
     std::call_once(rangesOnce_, [&] {
-      // The occupancy grid's resolution, over the index domain rounded outwards.
-      const Box3d& d = volume_->indexDomain();
+      // The occupancy grid's resolution, over the data box rounded outwards.
       ranges_.resolution = OccupancyGrid::kResolution;
       for (int a = 0; a < 3; ++a) {
-        ranges_.box.lo[a] = std::nextafter(d.lo[a], -INFINITY);
-        ranges_.box.hi[a] = std::nextafter(d.hi[a], INFINITY);
+        ranges_.box.lo[a] = std::nextafter(box_.lo[a], -INFINITY);
+        ranges_.box.hi[a] = std::nextafter(box_.hi[a], INFINITY);
       }
-      ranges_.cells = interpolantRanges(*volume_, ranges_.box, ranges_.resolution);
+      ranges_.cells =
+          interpolantRanges(*volume_, ranges_.box, ranges_.resolution, frame_ ? &*frame_ : nullptr);
     });
     return &ranges_;
   }
-  const Box3d& dataBox() const override { return volume_->indexDomain(); }
+  const Box3d& dataBox() const override { return box_; }
   Box3d defaultWorldBox() const override {
+    if (frame_) return box_;
     const Box3d& d = volume_->indexDomain();
     const Vec3d vs = volume_->voxelSize();
     return Box3d{{d.lo.x * vs.x, d.lo.y * vs.y, d.lo.z * vs.z},
                  {d.hi.x * vs.x, d.hi.y * vs.y, d.hi.z * vs.z}};
   }
-  double smallestFeature() const override { return 1.0; }
+  double smallestFeature() const override { return feature_; }
   std::unique_ptr<SourceScratch> makeScratch() const override {
     return std::make_unique<VolumeScratch>(*volume_);
   }
   Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch* scratch,
                  const RaySample*) const override {
     VolumeSampler& s = static_cast<VolumeScratch*>(scratch)->sampler;
-    if (!gradient) return {s.sample(d), {}, {}};
-    const ValueGradient vg = s.sampleGradient(d);
-    return {vg.value, vg.gradient, {}};
+    const Vec3d index = frame_ ? toIndex_.apply(d) : d;
+    if (!gradient) return {s.sample(index), {}, {}};
+    const ValueGradient vg = s.sampleGradient(index);
+    // ∇_d = (∂index/∂d)ᵀ ∇_index
+    return {vg.value, frame_ ? toIndex_.applyLinearTransposed(vg.gradient) : vg.gradient, {}};
   }
 
  private:
   std::shared_ptr<const VolumeData> volume_;
+  std::optional<Affine3> frame_;  ///< index -> data coordinates, when the file's frame is used
+  Affine3 toIndex_;
+  Box3d box_;
+  double feature_ = 1.0;
   mutable std::once_flag rangesOnce_;
   mutable ValueRanges ranges_;
 };
@@ -197,7 +221,9 @@ class ProceduralSource final : public Source {
 VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags,
                               SceneContext::Impl& ctx) {
   const bool wantColor = flags & kEvalColor, wantGradient = flags & kEvalGradient;
-  const bool perPoint = wantColor && n.color.kind == ColorSpec::Kind::PerPoint;
+  // The points' colours, their own or a property's, blend with the value's kernel weights.
+  const bool perPoint = wantColor && (n.color.kind == ColorSpec::Kind::PerPoint ||
+                                      n.color.kind == ColorSpec::Kind::Property);
   ++ctx.counters.terminalEvaluations;
   if (wantColor) ++ctx.counters.colorEvaluations;
   const Vec3d d = n.worldToData.apply(p);
@@ -231,6 +257,7 @@ VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags
         s.color = (*n.color.transfer)(f.value);
         break;
       case ColorSpec::Kind::PerPoint:
+      case ColorSpec::Kind::Property:
         s.color = f.color;
         break;
     }
@@ -294,8 +321,9 @@ std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> in
   return std::make_unique<PointSource>(std::move(index), kernel, blend, std::move(occupancy),
                                        std::move(rayGrid));
 }
-std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume) {
-  return std::make_unique<VolumeSource>(std::move(volume));
+std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume,
+                                         const std::optional<Affine3>& frame) {
+  return std::make_unique<VolumeSource>(std::move(volume), frame);
 }
 std::unique_ptr<Source> makeDelaunaySource(std::shared_ptr<const DelaunayField> field) {
   return std::make_unique<DelaunaySource>(std::move(field));

@@ -129,7 +129,9 @@ std::unique_ptr<Source> makePointSource(std::shared_ptr<const InfluenceIndex> in
                                         const Kernel& kernel, const Blend& blend,
                                         std::shared_ptr<const OccupancyGrid> occupancy,
                                         std::shared_ptr<const detail::LazyRayGrid> rayGrid);
-std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume);
+/// `frame`: the file's placement (index -> data coordinates), or none: data = index coordinates.
+std::unique_ptr<Source> makeVolumeSource(std::shared_ptr<const VolumeData> volume,
+                                         const std::optional<Affine3>& frame);
 std::unique_ptr<Source> makeDelaunaySource(std::shared_ptr<const DelaunayField> field);
 std::unique_ptr<Source> makeProceduralSource(const ProceduralField& field);
 /// A point field pre-sampled on a grid (rasterize()): vertex (i, j, k) at origin + (i, j, k)·voxel.

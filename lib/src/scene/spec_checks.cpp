@@ -81,6 +81,11 @@ void checkCommon(const ObjectCommon& c, const std::string& what, bool points, co
     case ColorSpec::Kind::PerPoint:
       if (!points) d.error(at, what + ": color 'per-point' applies to point objects only");
       break;
+    case ColorSpec::Kind::Property:
+      if (!points) d.error(at, what + ": color from a property applies to point objects only");
+      if (col.property.kind != ColorSource::Kind::Mapped)
+        d.error(at, what + ": color: a property colour needs ColorSource::fromProperty");
+      break;
   }
 }
 
@@ -97,6 +102,10 @@ void checkPoints(const PointObject& p, const ObjectCommon& c, const std::string&
               what + ": radius and value apply to point files (points in memory carry their own)");
     if (c.color.kind == ColorSpec::Kind::PerPoint && !p.points->hasColors())
       d.error(at, what + ": color 'per-point' needs points with colours");
+    if (c.color.kind == ColorSpec::Kind::Property)
+      d.error(at, what +
+                      ": color from a property applies to point files (points in memory "
+                      "carry their own colours: per-point)");
   }
   if (p.radius.kind() == AttributeSource::Kind::Constant)
     check(d, at, what + ": radius", ranges::kPositive, p.radius.constantValue());

@@ -66,6 +66,7 @@ ExtractResult extractPoints(const VolumeData& volume, const ExtractOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   const FileLoc where{volume.source()};
   if (!std::isfinite(o.iso)) throw Error("extract: iso must be finite");
+  if (o.world && o.fileFrame) throw Error("extract: world and fileFrame exclude each other");
   if (o.isoPercent && !(o.iso >= 0 && o.iso <= 100))
     throw Error("extract: an iso percentage must be in [0%, 100%]");
   if (!(o.epsilonPercent >= 0 && o.epsilonPercent <= 100))
@@ -149,15 +150,21 @@ ExtractResult extractPoints(const VolumeData& volume, const ExtractOptions& o) {
     r.radiusVoxels = std::max(4.0, 2.0 * r.spacingVoxels);
   }
   const Vec3d vs = volume.voxelSize();
-  const Vec3d scale = o.world ? vs : Vec3d{1, 1, 1};
-  const double radius = r.radiusVoxels * (o.world ? std::cbrt(vs.x * vs.y * vs.z) : 1.0);
+  // index -> output positions; a ball of radiusVoxels voxels keeps its volume through it.
+  const Affine3 place = o.fileFrame ? volume.fileFrame()
+                        : o.world   ? Affine3::scaling(vs)
+                                    : Affine3();
+  const double radius = r.radiusVoxels * (o.fileFrame ? std::cbrt(std::fabs(place.determinant()))
+                                          : o.world   ? std::cbrt(vs.x * vs.y * vs.z)
+                                                      : 1.0);
   std::vector<Vec3d> positions;
   std::vector<double> values;
   positions.reserve(n);
   values.reserve(n);
   for (const auto& p : parts)
     for (const Voxel& v : p) {
-      positions.push_back({v.ijk.x() * scale.x, v.ijk.y() * scale.y, v.ijk.z() * scale.z});
+      positions.push_back(
+          place.apply(Vec3d{double(v.ijk.x()), double(v.ijk.y()), double(v.ijk.z())}));
       values.push_back(o.normalizedValue ? (range > 0 ? (v.value - vmin) / range : 0.0) : v.value);
     }
   r.points = PointSet(std::move(positions), std::vector<double>(n, radius), std::move(values), {},

@@ -68,7 +68,7 @@ void readInr(const std::string& path, const VolumeLoadOptions& options, VolumeDa
   std::int64_t vdim = 1;
   std::string type, cpu = "decm";
   int pixsize = 0;
-  Vec3d voxel{1, 1, 1};
+  Vec3d voxel{1, 1, 1}, origin{0, 0, 0}, rotation{0, 0, 0};
   std::istringstream lines(header.substr(0, header.find("##}")));
   std::string line;
   int lineNo = 0;
@@ -107,6 +107,10 @@ void readInr(const std::string& path, const VolumeLoadOptions& options, VolumeDa
       real(voxel.y);
     else if (key == "VZ")
       real(voxel.z);
+    else if (key == "TX" || key == "TY" || key == "TZ")
+      real(origin[key[1] - 'X']);
+    else if (key == "RX" || key == "RY" || key == "RZ")
+      real(rotation[key[1] - 'X']);
     else if (key == "PIXSIZE") {
       std::int64_t bits = 0;
       const std::string number = value.substr(0, value.find(' '));
@@ -157,7 +161,18 @@ void readInr(const std::string& path, const VolumeLoadOptions& options, VolumeDa
   d.dims = dims;
   d.voxelSize = voxelSizeOr(options, voxel);
   convertVoxels(buffer.data(), n, vt, bigEndian, d.values);
-  storeDense(std::move(d), path, volume);
+  storeDense(std::move(d), path, options.nonFinite, volume);
+  if (rotation != Vec3d{0, 0, 0}) {
+    setFrameIssue(volume,
+                  "the rotation RX/RY/RZ of the INR header is not applied: frame: file needs a "
+                  "file without one");
+  } else {
+    const double m[4][4] = {{voxel.x, 0, 0, origin.x},
+                            {0, voxel.y, 0, origin.y},
+                            {0, 0, voxel.z, origin.z},
+                            {0, 0, 0, 1}};
+    setFrame(volume, m, "the INR voxel size and origin");
+  }
 }
 
 }  // namespace pbvo

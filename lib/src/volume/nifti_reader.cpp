@@ -104,24 +104,53 @@ void readNifti(const std::string& path, const VolumeLoadOptions& options,
     throw Error(where,
                 std::string("unsupported NIfTI datatype ") + nifti_datatype_string(nim->datatype));
   const VoxelType vt = type->second;
-  if (nifti_image_load(nim.get()) != 0 || !nim->data) {
-    const std::string reason = nifti.first();
-    throw Error(where, "truncated or unreadable NIfTI voxel data" +
-                           (reason.empty() ? std::string() : " (" + reason + ")"));
+  // The voxel bytes are read here, not with nifti_image_load: that sets NaN and inf float voxels
+  // to 0 without a word (nifti_read_buffer), which would hide them from VolumeLoadOptions::
+  // nonFinite.
+  const std::uint64_t bytes = n * voxelBytes(vt);
+  std::vector<unsigned char> buffer(bytes);
+  std::uint64_t done = 0;
+  if (znzFile fp = znzopen(nim->iname, "rb", nifti_is_gzfile(nim->iname)); !znz_isnull(fp)) {
+    if (znzseek(fp, static_cast<znz_off_t>(nim->iname_offset), SEEK_SET) >= 0)
+      while (done < bytes) {
+        const std::size_t got =
+            znzread(buffer.data() + done, 1, std::min<std::uint64_t>(bytes - done, 1u << 30), fp);
+        if (got == 0) break;
+        done += got;
+      }
+    znzclose(fp);
   }
+  if (done < bytes)
+    throw Error(where, "truncated or unreadable NIfTI voxel data: expected " +
+                           std::to_string(bytes) + " bytes, read " + std::to_string(done));
   DenseVolume d;
   d.dims = dims;
-  // The first 3D volume; nifti2 has already swapped the bytes to the native order.
-  convertVoxels(static_cast<const unsigned char*>(nim->data), n, vt,
-                std::endian::native == std::endian::big, d.values);
+  // The first 3D volume, in the file's byte order (nifti2 found it from the header's sizeof_hdr).
+  const bool nativeOrder = nim->byteorder == nifti_short_order();
+  convertVoxels(buffer.data(), n, vt, nativeOrder == (std::endian::native == std::endian::big),
+                d.values);
   if (nim->scl_slope != 0 && std::isfinite(nim->scl_slope) && std::isfinite(nim->scl_inter) &&
       !(nim->scl_slope == 1 && nim->scl_inter == 0))
     for (float& v : d.values)
       v = static_cast<float>(v * nim->scl_slope + nim->scl_inter);
   auto spacing = [](double v) { return std::isfinite(v) && v > 0 ? v : 1.0; };
-  d.voxelSize = voxelSizeOr(options, {spacing(std::fabs(nim->dx)), spacing(std::fabs(nim->dy)),
-                                      spacing(std::fabs(nim->dz))});
-  storeDense(std::move(d), path, volume);
+  const Vec3d pixdim{spacing(std::fabs(nim->dx)), spacing(std::fabs(nim->dy)),
+                     spacing(std::fabs(nim->dz))};
+  d.voxelSize = voxelSizeOr(options, pixdim);
+  storeDense(std::move(d), path, options.nonFinite, volume);
+  double m[4][4] = {{pixdim.x, 0, 0, 0}, {0, pixdim.y, 0, 0}, {0, 0, pixdim.z, 0}, {0, 0, 0, 1}};
+  // The NIfTI rules: the sform when its code is set, else the qform (which nifti2 has turned into
+  // qto_xyz from the quaternion, pixdim and qfac), else method 1, diag(pixdim).
+  if (nim->sform_code > 0 || nim->qform_code > 0) {
+    const nifti_dmat44& x = nim->sform_code > 0 ? nim->sto_xyz : nim->qto_xyz;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c)
+        m[r][c] = x.m[r][c];
+  }
+  setFrame(volume, m,
+           nim->sform_code > 0   ? "the sform"
+           : nim->qform_code > 0 ? "the qform"
+                                 : "pixdim");
 }
 
 }  // namespace pbvo

@@ -28,7 +28,7 @@ void readRaw(const std::string& path, const VolumeLoadOptions& options, VolumeDa
   d.dims = layout.dims;
   d.voxelSize = voxelSizeOr(options, {1, 1, 1});
   convertVoxels(buffer.data(), n, layout.type, layout.bigEndian, d.values);
-  storeDense(std::move(d), path, volume);
+  storeDense(std::move(d), path, options.nonFinite, volume);
 }
 
 }  // namespace pbvo

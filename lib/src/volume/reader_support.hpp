@@ -36,9 +36,18 @@ void convertVoxels(const unsigned char* bytes, std::size_t n, VoxelType type, bo
 Vec3d voxelSizeOr(const VolumeLoadOptions& options, const Vec3d& fromFile);
 
 /// Makes `dense` the sparse grid of `volume` (zeros stay inactive background) with its domain,
-/// dims, voxel size and value range (volume.cpp, the OpenVDB side).
+/// dims, voxel size, value range and the frame diag(voxel size) (volume.cpp, the OpenVDB side);
+/// readers whose files place their voxels set volume.frame afterwards.
 /// @throws Error naming `source`: non-positive dims or voxel size, a voxel count that does not
-///         match the dims, a non-finite voxel.
-void storeDense(DenseVolume&& dense, const std::string& source, VolumeData::Impl& volume);
+///         match the dims, a non-finite voxel under NonFinite::Refuse.
+void storeDense(DenseVolume&& dense, const std::string& source, NonFinite nonFinite,
+                VolumeData::Impl& volume);
+
+/// Sets the file's placement of `volume` to the row-major affine matrix `m` (index -> world;
+/// last row 0 0 0 1), or, when it is not finite or singular, records why `frame: file` cannot use
+/// it (`what` names the matrix: "the sform", ...).
+void setFrame(VolumeData::Impl& volume, const double m[4][4], const std::string& what);
+/// Records that the file's placement is not an affine map, and why (`frame: file` refuses it).
+void setFrameIssue(VolumeData::Impl& volume, std::string why);
 
 }  // namespace pbvo

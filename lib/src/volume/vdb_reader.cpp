@@ -1,6 +1,7 @@
 // The OpenVDB format: a FloatGrid of a .vdb file, kept sparse (no dense copy).
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "pbvo/error.hpp"
 #include "volume/reader_support.hpp"
@@ -43,6 +44,29 @@ void readVdb(const std::string& path, const VolumeLoadOptions& options, VolumeDa
   if (!grid)
     throw Error(where,
                 "grid '" + base->getName() + "' is not a float grid (grids: " + available + ")");
+  if (!std::isfinite(grid->background()))
+    throw Error(where, "grid '" + grid->getName() + "' has a non-finite background value");
+  // Non-finite active values: refused, or made inactive background before the bounding box.
+  std::vector<openvdb::Coord> nonFinite;
+  for (auto it = grid->cbeginValueOn(); it; ++it)
+    if (!std::isfinite(*it)) {
+      if (options.nonFinite == NonFinite::Refuse)
+        throw Error(where, nonFiniteMessage("grid '" + grid->getName() + "' holds a value that"));
+      if (it.isVoxelValue()) {
+        nonFinite.push_back(it.getCoord());
+      } else {  // a tile: each of its voxels
+        const openvdb::CoordBBox b = it.getBoundingBox();
+        for (auto c = b.begin(); c != b.end(); ++c)
+          nonFinite.push_back(*c);
+      }
+    }
+  {
+    auto acc = grid->getAccessor();
+    for (const openvdb::Coord& c : nonFinite)
+      acc.setValueOff(c, grid->background());
+  }
+  if (!nonFinite.empty()) grid->pruneGrid();
+  volume.nonFiniteVoxels = nonFinite.size();
   const openvdb::CoordBBox box = grid->evalActiveVoxelBoundingBox();
   if (box.empty()) throw Error(where, "grid '" + grid->getName() + "' has no active voxels");
   const openvdb::Index64 voxels = box.volume();
@@ -59,11 +83,25 @@ void readVdb(const std::string& path, const VolumeLoadOptions& options, VolumeDa
   volume.maxValue = -std::numeric_limits<double>::infinity();
   if (grid->activeVoxelCount() < voxels) volume.minValue = volume.maxValue = grid->background();
   for (auto it = grid->cbeginValueOn(); it; ++it) {
-    const float v = *it;
-    if (!std::isfinite(v))
-      throw Error(where, "grid '" + grid->getName() + "' holds a non-finite value");
-    volume.minValue = std::min<double>(volume.minValue, v);
-    volume.maxValue = std::max<double>(volume.maxValue, v);
+    volume.minValue = std::min<double>(volume.minValue, *it);
+    volume.maxValue = std::max<double>(volume.maxValue, *it);
+  }
+  // The grid's own placement: the images of the origin and of the unit index vectors.
+  const openvdb::math::MapBase::ConstPtr map = grid->transform().baseMap();
+  if (map->isLinear()) {
+    const openvdb::Vec3d o = map->applyMap(openvdb::Vec3d(0, 0, 0));
+    double m[4][4] = {{0, 0, 0, o.x()}, {0, 0, 0, o.y()}, {0, 0, 0, o.z()}, {0, 0, 0, 1}};
+    for (int c = 0; c < 3; ++c) {
+      openvdb::Vec3d e(0, 0, 0);
+      e[c] = 1;
+      const openvdb::Vec3d col = map->applyMap(e) - o;
+      for (int r = 0; r < 3; ++r)
+        m[r][c] = col[r];
+    }
+    setFrame(volume, m, "the grid's transform");
+  } else {
+    volume.frameIssue = "grid '" + grid->getName() + "' has a " + map->type() +
+                        " transform, not an affine one: frame: file needs an affine map";
   }
   volume.grid = grid;
 }

@@ -23,7 +23,14 @@ void initializeOpenVdb() {
   std::call_once(once, [] { openvdb::initialize(); });
 }
 
-void storeDense(DenseVolume&& d, const std::string& source, VolumeData::Impl& volume) {
+std::string nonFiniteMessage(const std::string& where) {
+  return where +
+         " is not finite (non_finite: background, pbvo-extract --non-finite background, loads NaN "
+         "and inf voxels as background)";
+}
+
+void storeDense(DenseVolume&& d, const std::string& source, NonFinite nonFinite,
+                VolumeData::Impl& volume) {
   initializeOpenVdb();
   const FileLoc where{source};
   for (int a = 0; a < 3; ++a)
@@ -36,16 +43,27 @@ void storeDense(DenseVolume&& d, const std::string& source, VolumeData::Impl& vo
   if (d.values.size() != n) throw Error(where, "voxel count does not match the dimensions");
   volume.minValue = std::numeric_limits<double>::infinity();
   volume.maxValue = -std::numeric_limits<double>::infinity();
+  volume.nonFiniteVoxels = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const float v = d.values[i];
+    float& v = d.values[i];
     if (!std::isfinite(v)) {
+      if (nonFinite == NonFinite::Background) {
+        v = 0.0f;  // copyFromDense leaves it inactive background
+        ++volume.nonFiniteVoxels;
+        continue;
+      }
       const std::size_t nx = static_cast<std::size_t>(d.dims[0]),
                         ny = static_cast<std::size_t>(d.dims[1]);
-      throw Error(where, "voxel (" + std::to_string(i % nx) + ", " + std::to_string((i / nx) % ny) +
-                             ", " + std::to_string(i / (nx * ny)) + ") is not finite");
+      throw Error(where, nonFiniteMessage("voxel (" + std::to_string(i % nx) + ", " +
+                                          std::to_string((i / nx) % ny) + ", " +
+                                          std::to_string(i / (nx * ny)) + ")"));
     }
     volume.minValue = std::min<double>(volume.minValue, v);
     volume.maxValue = std::max<double>(volume.maxValue, v);
+  }
+  if (volume.nonFiniteVoxels > 0) {  // the background 0 is a value of the domain
+    volume.minValue = std::min(volume.minValue, 0.0);
+    volume.maxValue = std::max(volume.maxValue, 0.0);
   }
   const openvdb::CoordBBox bbox(
       openvdb::Coord(0, 0, 0),
@@ -63,6 +81,25 @@ void storeDense(DenseVolume&& d, const std::string& source, VolumeData::Impl& vo
                         {static_cast<double>(d.dims[0] - 1), static_cast<double>(d.dims[1] - 1),
                          static_cast<double>(d.dims[2] - 1)}};
   volume.voxelSize = d.voxelSize;
+  volume.frame = Affine3::scaling(d.voxelSize);
+}
+
+void setFrame(VolumeData::Impl& volume, const double m[4][4], const std::string& what) {
+  try {
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c)
+        if (!std::isfinite(m[r][c])) throw Error("it is not finite");
+    const Affine3 frame = Affine3::fromMatrix(m);
+    (void)frame.inverse();  // throws for a singular map
+    volume.frame = frame;
+    volume.frameIssue.clear();
+  } catch (const Error& e) {
+    volume.frameIssue = what + " cannot place the voxels: " + e.message();
+  }
+}
+
+void setFrameIssue(VolumeData::Impl& volume, std::string why) {
+  volume.frameIssue = std::move(why);
 }
 
 VolumeData::VolumeData(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -97,7 +134,7 @@ std::shared_ptr<const VolumeData> VolumeData::fromDense(const std::array<std::in
                                                         const Vec3d& voxelSize,
                                                         std::string source) {
   auto impl = std::make_unique<Impl>();
-  storeDense(DenseVolume{dims, values, voxelSize}, source, *impl);
+  storeDense(DenseVolume{dims, values, voxelSize}, source, NonFinite::Refuse, *impl);
   impl->source = std::move(source);
   impl->format = "dense";
   return std::shared_ptr<const VolumeData>(new VolumeData(std::move(impl)));
@@ -120,6 +157,13 @@ double VolumeData::maxValue() const {
 }
 std::size_t VolumeData::activeVoxels() const {
   return impl_->grid->activeVoxelCount();
+}
+std::size_t VolumeData::nonFiniteVoxels() const {
+  return impl_->nonFiniteVoxels;
+}
+const Affine3& VolumeData::fileFrame() const {
+  if (!impl_->frameIssue.empty()) throw Error(FileLoc{impl_->source}, impl_->frameIssue);
+  return impl_->frame;
 }
 std::size_t VolumeData::memoryBytes() const {
   return impl_->grid->memUsage();
@@ -152,21 +196,36 @@ VolumeSampler::VolumeSampler(const VolumeData& volume)
     : impl_(std::make_unique<Impl>(*volume.impl().grid)) {}
 VolumeSampler::~VolumeSampler() = default;
 
+namespace {
+
+// The eight voxels around p in double, so that the interpolation rounds to double, not to float
+// at each of its seven lerps (BoxSampler's arithmetic in the grid's value type).
+openvdb::Vec3R voxelsAround(const Vec3d& p, openvdb::FloatGrid::ConstAccessor& accessor,
+                            double (&d)[2][2][2]) {
+  const openvdb::Vec3i i0(static_cast<int>(std::floor(p.x)), static_cast<int>(std::floor(p.y)),
+                          static_cast<int>(std::floor(p.z)));
+  float f[2][2][2];
+  openvdb::tools::BoxSampler::getValues(f, accessor, openvdb::Coord(i0));
+  for (int x = 0; x < 2; ++x)
+    for (int y = 0; y < 2; ++y)
+      for (int z = 0; z < 2; ++z)
+        d[x][y][z] = f[x][y][z];
+  return openvdb::Vec3R(p.x, p.y, p.z) - openvdb::Vec3R(i0);
+}
+
+}  // namespace
+
 double VolumeSampler::sample(const Vec3d& index) {
-  return openvdb::tools::BoxSampler::sample(impl_->accessor,
-                                            openvdb::Vec3R(index.x, index.y, index.z));
+  double d[2][2][2];
+  const openvdb::Vec3R uvw = voxelsAround(index, impl_->accessor, d);
+  return openvdb::tools::BoxSampler::trilinearInterpolation(d, uvw);
 }
 
 ValueGradient VolumeSampler::sampleGradient(const Vec3d& index) {
-  using openvdb::tools::BoxSampler;
-  const openvdb::Vec3R p(index.x, index.y, index.z);
-  const openvdb::Vec3i i0(static_cast<int>(std::floor(p.x())), static_cast<int>(std::floor(p.y())),
-                          static_cast<int>(std::floor(p.z())));
-  const openvdb::Vec3R uvw = p - openvdb::Vec3R(i0);
-  float d[2][2][2];
-  BoxSampler::getValues(d, impl_->accessor, openvdb::Coord(i0));
+  double d[2][2][2];
+  const openvdb::Vec3R uvw = voxelsAround(index, impl_->accessor, d);
   ValueGradient r;
-  r.value = BoxSampler::trilinearInterpolation(d, uvw);
+  r.value = openvdb::tools::BoxSampler::trilinearInterpolation(d, uvw);
   const double u = uvw.x(), v = uvw.y(), w = uvw.z();
   auto lerp = [](double a, double b, double t) { return a + (b - a) * t; };
   // d[x][y][z]: derivative along each axis of the trilinear interpolant.
@@ -184,18 +243,19 @@ ValueGradient VolumeSampler::sampleGradient(const Vec3d& index) {
 namespace pbvo {
 
 std::vector<std::pair<double, double>> interpolantRanges(const VolumeData& v, const Box3d& box,
-                                                         int n) {
+                                                         int n, const Affine3* indexToBox) {
   const auto& grid = *v.impl().grid;
   const std::size_t cells = static_cast<std::size_t>(n) * n * n;
   std::vector<std::pair<double, double>> r(cells, {0.0, 0.0});  // the background is in every cell
   Vec3d per;
   int reach[3];
   for (int a = 0; a < 3; ++a) {
-    const double c = (box.hi[a] - box.lo[a]) / n;  // cell edge in voxels
+    const double c = (box.hi[a] - box.lo[a]) / n;  // cell edge in voxels (or box units)
     per[a] = 1.0 / c;
     // A sample reads the voxels within one voxel of it: they lie within ceil(1 / c) cells, plus
-    // the rounding margin of one cell.
-    reach[a] = 1 + static_cast<int>(std::ceil(1.0 / c));
+    // the rounding margin of one cell. Through `indexToBox` the one-voxel reach is in each
+    // voxel's own box below, and only the margin is left.
+    reach[a] = indexToBox ? 1 : 1 + static_cast<int>(std::ceil(1.0 / c));
   }
   const auto cellOf = [&](double x, int a) {
     return std::clamp(static_cast<int>(std::floor((x - box.lo[a]) * per[a])), 0, n - 1);
@@ -208,9 +268,13 @@ std::vector<std::pair<double, double>> interpolantRanges(const VolumeData& v, co
   for (auto it = grid.cbeginValueOn(); it; ++it) {
     const double value = *it;
     const openvdb::CoordBBox b = it.getBoundingBox();
-    const int i0 = cellOf(b.min().x(), 0), i1 = cellOf(b.max().x(), 0);
-    const int j0 = cellOf(b.min().y(), 1), j1 = cellOf(b.max().y(), 1);
-    const int k0 = cellOf(b.min().z(), 2), k1 = cellOf(b.max().z(), 2);
+    Box3d cover{{double(b.min().x()), double(b.min().y()), double(b.min().z())},
+                {double(b.max().x()), double(b.max().y()), double(b.max().z())}};
+    if (indexToBox)  // the samples this value reaches: within one voxel, in box coordinates
+      cover = indexToBox->applyToBox(Box3d{cover.lo - Vec3d{1, 1, 1}, cover.hi + Vec3d{1, 1, 1}});
+    const int i0 = cellOf(cover.lo.x, 0), i1 = cellOf(cover.hi.x, 0);
+    const int j0 = cellOf(cover.lo.y, 1), j1 = cellOf(cover.hi.y, 1);
+    const int k0 = cellOf(cover.lo.z, 2), k1 = cellOf(cover.hi.z, 2);
     for (int k = k0; k <= k1; ++k)
       for (int j = j0; j <= j1; ++j)
         for (int i = i0; i <= i1; ++i)

@@ -16,6 +16,9 @@ struct VolumeData::Impl {
   std::array<std::int64_t, 3> dims{};
   Vec3d voxelSize{1, 1, 1};
   double minValue = 0, maxValue = 0;
+  std::size_t nonFiniteVoxels = 0;
+  Affine3 frame;           ///< the file's placement, index -> world (VolumeData::fileFrame)
+  std::string frameIssue;  ///< why the file's placement is not an affine map; empty if it is
   std::string source, format;
 };
 
