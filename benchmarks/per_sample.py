@@ -88,9 +88,10 @@ def main():
                     if f.endswith(".yaml"))
     if dragon:
         scenes.append(dragon)
-    if not os.path.exists(os.path.join(ROOT, "data", "extracted", "skull.vdb")):
-        sys.exit("per_sample.py: scenes/skull-and-pbvo.yaml needs data/extracted/skull.vdb: run "
-                 "scripts/render-figures first (it extracts the skull's PBVO there)")
+    for made in ("skull.vdb", "ch2-skin.vdb", "ch2-masked.nii.gz"):
+        if not os.path.exists(os.path.join(ROOT, "data", "extracted", made)):
+            sys.exit(f"per_sample.py: scenes/ need data/extracted/{made}: run "
+                     "scripts/render-figures first (it makes the files there)")
     rows, iso_rows = [], []
     for scene in scenes:
         label = os.path.splitext(os.path.basename(scene))[0]

@@ -1,20 +1,24 @@
-// Loading the committed scenes/*.yaml from a test on a clean checkout: the point set that
-// scripts/render-figures extracts from the CT skull (data/extracted/skull.vdb) is not committed,
-// so it is extracted here with the same options into a scratch folder searched before data/.
+// Loading the committed scenes/*.yaml from a test on a clean checkout: the files that
+// scripts/render-figures makes in data/extracted/ (the skull's and the MRI head's point sets, the
+// masked MRI volume) are not committed, so they are made here with the same options into a
+// scratch folder searched before data/.
 #pragma once
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "pbvo/pbvo.hpp"
 #include "test_data.hpp"
 
 namespace pbvo::test {
 
-/// The options of scripts/render-figures: iso 40%, epsilon 20%, radius 2 voxels.
+/// The options of scripts/render-figures for data/extracted/skull.vdb: iso 40%, epsilon 20%,
+/// radius 2 voxels.
 inline ExtractOptions skullExtractOptions() {
   ExtractOptions o;
   o.iso = 40;
@@ -24,31 +28,55 @@ inline ExtractOptions skullExtractOptions() {
   return o;
 }
 
-/// Writes <scratch>/extracted/skull.vdb and returns <scratch>, a folder of the running test's
-/// own (ctest runs tests in parallel).
-inline std::filesystem::path extractedSkullDir() {
-  const auto dir = scratchDir(std::string("skull-") +
-                              ::testing::UnitTest::GetInstance()->current_test_info()->name());
-  const auto skull = VolumeData::load(dataFile("cgal/images/skull_2.9.inr"));
-  std::filesystem::create_directories(dir / "extracted");
-  writePointSetVdb((dir / "extracted" / "skull.vdb").string(),
-                   extractPoints(*skull, skullExtractOptions()).points);
-  return dir;
+/// The files scripts/render-figures writes into data/extracted/ for scenes/*.yaml, each made here
+/// the same way (the same options) into `dir`/extracted.
+inline void writeExtracted(const std::string& name, const std::filesystem::path& dir) {
+  const std::filesystem::path out = dir / "extracted" / name;
+  if (name == "skull.vdb") {
+    const auto skull = VolumeData::load(dataFile("cgal/images/skull_2.9.inr"));
+    writePointSetVdb(out.string(), extractPoints(*skull, skullExtractOptions()).points);
+  } else if (name == "ch2-skin.vdb") {  // --file-frame --iso 15% --epsilon 4% --radius 3
+    ExtractOptions o;
+    o.iso = 15;
+    o.isoPercent = true;
+    o.epsilonPercent = 4;
+    o.radius = 3;
+    o.fileFrame = true;
+    writePointSetVdb(out.string(),
+                     extractPoints(*VolumeData::load(dataFile("mri/ch2.nii.gz")), o).points);
+  } else if (name == "ch2-masked.nii.gz") {
+    const std::string cmd = "/usr/bin/python3 '" PBVO_SOURCE_DIR
+                            "/scripts/make_masked_nifti.py' '" +
+                            dataFile("mri/ch2.nii.gz") + "' '" + out.string() + "' > /dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  } else {
+    FAIL() << "a scene names data/extracted/" << name << ", which the tests cannot make";
+  }
 }
 
-/// scenes/<name> with `data_path: [../data]` widened to the extracted skull's folder first.
+/// scenes/<name>, with `data_path: [../data]` widened to a folder of the running test's own (ctest
+/// runs tests in parallel) holding the extracted/ files the scene names, made first.
 inline std::unique_ptr<Scene> loadProjectScene(const std::filesystem::path& scene) {
   std::ifstream is(scene);
   std::string text((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
   const std::string key = "data_path: [../data]";
-  const auto at =
-      text.find("extracted/skull.vdb") == std::string::npos ? std::string::npos : text.find(key);
+  std::vector<std::string> names;
+  for (auto at = text.find("file: extracted/"); at != std::string::npos;
+       at = text.find("file: extracted/", at + 1)) {
+    const auto begin = at + std::string("file: extracted/").size();
+    names.push_back(text.substr(begin, text.find_first_of(" \n", begin) - begin));
+  }
+  const auto at = names.empty() ? std::string::npos : text.find(key);
   if (at == std::string::npos) return Scene::load(scene.string());
-  static const std::filesystem::path extracted = extractedSkullDir();
+  const auto dir = scratchDir(scene.stem().string() + "-" +
+                              ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  std::filesystem::create_directories(dir / "extracted");
+  for (const std::string& name : names)
+    writeExtracted(name, dir);
   text.replace(at, key.size(),
-               "data_path: [" + extracted.string() + ", " +
+               "data_path: [" + dir.string() + ", " +
                    (scene.parent_path() / "../data").lexically_normal().string() + "]");
-  const auto copy = extracted / scene.filename();
+  const auto copy = dir / scene.filename();
   std::ofstream(copy) << text;
   return Scene::load(copy.string());
 }

@@ -14,17 +14,18 @@ const std::vector<VolumeFormatReader>& volumeFormatReaders() {
       {{"inr",
         {".inr", ".inr.gz"},
         "INRIMAGE-4 (as in CGAL's data), plain or gzip-compressed: unsigned/signed fixed 8/16/32 "
-        "bits and float 32/64, little- or big-endian per CPU=; voxel size from VX/VY/VZ"},
+        "bits and float 32/64, little- or big-endian per CPU=; voxel size from VX/VY/VZ, frame: "
+        "file adds the origin TX/TY/TZ"},
        &readInr},
       {{"nifti",
         {".nii", ".nii.gz"},
-        "NIfTI-1/2 via the nifti2 library: the first 3D volume, scl_slope/scl_inter applied; "
-        "voxel size from pixdim"},
+        "NIfTI-1/2, the header via the nifti2 library: the first 3D volume, scl_slope/scl_inter "
+        "applied; voxel size from pixdim, frame: file from the sform, else the qform"},
        &readNifti},
       {{"vdb",
         {".vdb"},
         "OpenVDB: the named FloatGrid (or the first FloatGrid), its domain the active voxels' "
-        "bounding box; voxel size from its transform"},
+        "bounding box; voxel size from its transform, frame: file the whole affine transform"},
        &readVdb},
       {{"raw",
         {},
