@@ -5,6 +5,7 @@
 #include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -87,6 +88,18 @@ struct NiftiHeader {
   float srow[3][4] = {};
 };
 
+// A header whose sform (code `code`) is `frame`.
+NiftiHeader sformHeader(const Frame& frame, std::int16_t code) {
+  NiftiHeader h;
+  h.sformCode = code;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c)
+      h.srow[r][c] = static_cast<float>(frame.a[r][c]);
+    h.srow[r][3] = static_cast<float>(frame.t[r]);
+  }
+  return h;
+}
+
 std::string niftiFile(const NiftiHeader& n, const std::vector<float>& voxels) {
   std::string h(352, '\0');
   put(h, 0, std::int32_t{348});
@@ -127,14 +140,16 @@ std::unique_ptr<pbvo::Scene> frameScene(const fs::path& dir, const fs::path& fil
   return pbvo::Scene::load(path.string());
 }
 
-// Probes the scene at frame(u) for random index positions u inside the volume (relative to voxel
-// `origin`) and expects the trilinear interpolant of `voxels` at u to 1e-9, and f(frame(u)) to
-// the voxels' float rounding; the world box must be the image of the index domain.
-void expectFileFrame(const pbvo::Scene& scene, const Frame& frame, const std::vector<float>& voxels,
-                     const Vec3d& origin = {0, 0, 0}) {
+// Loads `file` in frameScene, probes it at frame(u) for random index positions u inside the volume
+// (relative to voxel `origin`) and expects the trilinear interpolant of `voxels` at u to 1e-9, and
+// f(frame(u)) to the voxels' float rounding; the world box must be the image of the index domain.
+void expectFileFrame(const fs::path& dir, const fs::path& file, const Frame& frame,
+                     const std::vector<float>& voxels, const Vec3d& origin = {0, 0, 0}) {
   double lo = INFINITY, hi = -INFINITY;
   for (const float v : voxels)
     lo = std::min<double>(lo, v), hi = std::max<double>(hi, v);
+  const auto loaded = frameScene(dir, file, lo, hi);
+  const pbvo::Scene& scene = *loaded;
   pbvo::Box3d box{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
   for (int c = 0; c < 8; ++c) {
     const Vec3d corner = frame.apply(origin + Vec3d{(c & 1) ? kDims[0] - 1.0 : 0.0,
@@ -169,22 +184,13 @@ TEST(Frames, NiftiSformPlacesTheVoxels) {
   const auto dir = pbvo::test::scratchDir("frames-sform");
   // Columns (0, 0, 2.5), (-4, 3, 0), (3, 4, 0): a rotation times diag(2.5, 5, 5), dyadic in float.
   const Frame frame{{{0, -4, 3}, {0, 3, 4}, {2.5, 0, 0}}, {-40.25, 12.5, 7.75}};
-  NiftiHeader h;
+  NiftiHeader h = sformHeader(frame, 2);
   h.pixdim = {2.5, 5, 5};
-  h.sformCode = 2;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c)
-      h.srow[r][c] = static_cast<float>(frame.a[r][c]);
-    h.srow[r][3] = static_cast<float>(frame.t[r]);
-  }
   h.qformCode = 1;  // an identity qform placed elsewhere
   h.qoffset[0] = h.qoffset[1] = h.qoffset[2] = 100;
   const std::vector<float> voxels = voxelsOf(frame);
   writeBytes(dir / "sform.nii", niftiFile(h, voxels));
-  double lo = INFINITY, hi = -INFINITY;
-  for (const float v : voxels)
-    lo = std::min<double>(lo, v), hi = std::max<double>(hi, v);
-  expectFileFrame(*frameScene(dir, dir / "sform.nii", lo, hi), frame, voxels);
+  expectFileFrame(dir, dir / "sform.nii", frame, voxels);
 }
 
 // A NIfTI-1 file with only a qform: the quaternion (b, c, d) = (1/2, 1/2, 0), a 90° turn about
@@ -210,10 +216,7 @@ TEST(Frames, NiftiQformPlacesTheVoxels) {
     h.qoffset[i] = static_cast<float>(frame.t[i]);
   const std::vector<float> voxels = voxelsOf(frame);
   writeBytes(dir / "qform.nii", niftiFile(h, voxels));
-  double lo = INFINITY, hi = -INFINITY;
-  for (const float v : voxels)
-    lo = std::min<double>(lo, v), hi = std::max<double>(hi, v);
-  expectFileFrame(*frameScene(dir, dir / "qform.nii", lo, hi), frame, voxels);
+  expectFileFrame(dir, dir / "qform.nii", frame, voxels);
 
   // Without frame: file the same file keeps [0, N-1] x pixdim (every existing scene unchanged).
   const fs::path plain = dir / "plain.yaml";
@@ -259,11 +262,8 @@ TEST(Frames, VdbRotatedTransformPlacesTheVoxels) {
     std::ofstream os(dir / "rotated.vdb", std::ios::binary);
     openvdb::io::Stream(os).write(openvdb::GridPtrVec{grid});
   }
-  double lo = INFINITY, hi = -INFINITY;
-  for (const float v : voxels)
-    lo = std::min<double>(lo, v), hi = std::max<double>(hi, v);
-  ASSERT_LT(lo, 0);  // every voxel active: none is 0
-  expectFileFrame(*frameScene(dir, dir / "rotated.vdb", lo, hi), frame, voxels, origin);
+  ASSERT_EQ(std::count(voxels.begin(), voxels.end(), 0.0f), 0);  // every voxel active
+  expectFileFrame(dir, dir / "rotated.vdb", frame, voxels, origin);
 }
 
 // INR: VX/VY/VZ and the origin TX/TY/TZ; a rotation RX/RY/RZ is refused under frame: file.
@@ -282,14 +282,11 @@ TEST(Frames, InrOriginPlacesTheVoxelsAndRotationIsRefused) {
     return h + "##}\n" + bytes;
   };
   writeBytes(dir / "origin.inr", inr(""));
-  double lo = INFINITY, hi = -INFINITY;
-  for (const float v : voxels)
-    lo = std::min<double>(lo, v), hi = std::max<double>(hi, v);
-  expectFileFrame(*frameScene(dir, dir / "origin.inr", lo, hi), frame, voxels);
+  expectFileFrame(dir, dir / "origin.inr", frame, voxels);
 
   writeBytes(dir / "rotated.inr", inr("RX=0.3\n"));
   try {
-    frameScene(dir, dir / "rotated.inr", lo, hi);
+    frameScene(dir, dir / "rotated.inr", 0, 1);
     ADD_FAILURE() << "a rotated INR file was accepted with frame: file";
   } catch (const pbvo::Error& e) {
     EXPECT_NE(std::string(e.what()).find("frame: file: " + (dir / "rotated.inr").string() +
@@ -303,13 +300,7 @@ TEST(Frames, InrOriginPlacesTheVoxelsAndRotationIsRefused) {
 TEST(Frames, ExtractWritesPointsInTheFileFrame) {
   const auto dir = pbvo::test::scratchDir("frames-extract");
   const Frame frame{{{0, -4, 3}, {0, 3, 4}, {2.5, 0, 0}}, {-40.25, 12.5, 7.75}};
-  NiftiHeader h;
-  h.sformCode = 1;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c)
-      h.srow[r][c] = static_cast<float>(frame.a[r][c]);
-    h.srow[r][3] = static_cast<float>(frame.t[r]);
-  }
+  const NiftiHeader h = sformHeader(frame, 1);
   std::vector<float> voxels(static_cast<std::size_t>(kDims[0] * kDims[1] * kDims[2]), 1.0f);
   voxels[1 + kDims[0] * (2 + kDims[1] * 3)] = 10;  // voxel (1, 2, 3)
   writeBytes(dir / "one.nii", niftiFile(h, voxels));

@@ -34,6 +34,24 @@ std::optional<std::string> specString(YamlReader& r, const YAML::Node& n, const 
   return spec;
 }
 
+// A key naming one of two choices: "KEY must be A or B, got 'X'" otherwise; `out` unchanged when
+// the key is absent.
+template <class E>
+void choice(YamlReader& r, MapReader& m, const char* key, const std::string& what,
+            const std::pair<const char*, E> (&choices)[2], E& out) {
+  const YAML::Node n = m.get(key);
+  if (!n.IsDefined()) return;
+  const auto s = r.string(n, what + ": " + key);
+  if (!s) return;
+  for (const auto& [name, value] : choices)
+    if (*s == name) {
+      out = value;
+      return;
+    }
+  r.error(n, what + ": " + key + " must be " + choices[0].first + " or " + choices[1].first +
+                 ", got '" + *s + "'");
+}
+
 // `from: NAME` and an optional `map: [IN_LO, IN_HI, OUT_LO, OUT_HI]` of an open map.
 AttributeSource propertyAttribute(YamlReader& r, MapReader& m, const std::string& what) {
   const YAML::Node from = m.require("from");
@@ -166,13 +184,8 @@ PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
     p.indexLoc = r.loc(i);
     if (const auto spec = specString(r, i, what + ": index")) p.index = *spec;
   }
-  if (const YAML::Node f = m.get("field"); f.IsDefined())
-    if (const auto s = r.string(f, what + ": field")) {
-      if (*s == "delaunay")
-        p.field = PointObject::Field::Delaunay;
-      else if (*s != "rbf")
-        r.error(f, what + ": field must be rbf or delaunay, got '" + *s + "'");
-    }
+  choice(r, m, "field", what,
+         {{"rbf", PointObject::Field::Rbf}, {"delaunay", PointObject::Field::Delaunay}}, p.field);
   const YAML::Node maxEdge = m.get("max_edge");
   if (maxEdge.IsDefined()) {
     if (p.field != PointObject::Field::Delaunay)
@@ -207,23 +220,13 @@ VolumeSpec parseVolume(YamlReader& r, MapReader& m, const std::string& what,
         r.error(vs, what + ": voxel_size must be > 0");
     }
   }
-  if (const YAML::Node f = m.get("frame"); f.IsDefined())
-    if (const auto s = r.string(f, what + ": frame")) {
-      if (*s == "file")
-        v.frame = VolumeObject::Frame::File;
-      else if (*s != "voxels")
-        r.error(f, what + ": frame must be voxels or file, got '" + *s + "'");
-    }
+  choice(r, m, "frame", what,
+         {{"voxels", VolumeObject::Frame::Voxels}, {"file", VolumeObject::Frame::File}}, v.frame);
   if (v.frame == VolumeObject::Frame::File && v.load.voxelSize)
     r.error(m.get("voxel_size"),
             what + ": voxel_size does not apply with frame: file (the file places its voxels)");
-  if (const YAML::Node nf = m.get("non_finite"); nf.IsDefined())
-    if (const auto s = r.string(nf, what + ": non_finite")) {
-      if (*s == "background")
-        v.load.nonFinite = NonFinite::Background;
-      else if (*s != "refuse")
-        r.error(nf, what + ": non_finite must be refuse or background, got '" + *s + "'");
-    }
+  choice(r, m, "non_finite", what,
+         {{"refuse", NonFinite::Refuse}, {"background", NonFinite::Background}}, v.load.nonFinite);
   if (const YAML::Node raw = m.get("raw"); raw.IsDefined()) {
     MapReader rm(r, raw, what + ": raw");
     if (rm.valid()) {

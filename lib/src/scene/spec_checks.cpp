@@ -130,6 +130,8 @@ void checkVolume(const VolumeObject& v, const std::string& what, const FileLoc& 
     const Vec3d& s = *v.load.voxelSize;
     if (!(finite(s) && s.x > 0 && s.y > 0 && s.z > 0))
       d.error(at, what + ": voxel_size must be > 0");
+    if (v.frame == VolumeObject::Frame::File)
+      d.error(at, what + ": voxel_size does not apply with frame: file (the file places its voxels)");
   }
 }
 
