@@ -3,7 +3,8 @@
 // endings): with the registry's rows inr, nifti, vdb, raw, the selectors 0-5 mean what they meant
 // before the registry (0 .inr, 1 .nii, 2 .vdb, 3 raw, 4 .inr.gz, 5 .nii.gz), as the seeds of
 // scripts/fuzz expect; a new row moves the selectors from 4 up (its seeds' first bytes then need
-// the new values). For raw, the next five bytes give the layout.
+// the new values). For raw, the next five bytes give the layout; for the other formats the
+// second byte's low bit picks non_finite: background, and the file's frame is asked for.
 #include "fuzz_input.hpp"
 #include "pbvo/error.hpp"
 #include "pbvo/volume.hpp"
@@ -24,10 +25,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     options.raw = raw;
   } else {
     ending = format.endings[(data[0] / formats.size()) % format.endings.size()];
+    options.nonFinite = (data[1] & 1) ? pbvo::NonFinite::Background : pbvo::NonFinite::Refuse;
   }
   const std::string path = pbvo::fuzz::writeInput(data + 6, size - 6, ending);
   try {
-    pbvo::VolumeData::load(path, options);
+    (void)pbvo::VolumeData::load(path, options)->fileFrame();  // an Error when not affine
   } catch (const pbvo::Error&) {
   }
   return 0;
