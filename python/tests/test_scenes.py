@@ -259,3 +259,20 @@ def test_a_points_colour_from_a_property_through_a_colour_map(tmp_path):
     assert np.allclose(r, [1, 0.5, 0]) and np.allclose(bl, [0, 0.5, 1]) and np.all(g == 0)
     with pytest.raises(ValueError, match="unknown key 'colourmap'"):
         pbvo.SceneBuilder().points("c", str(ply), radius=1, color={"from": "t", "colourmap": []})
+
+
+def test_points_extracted_in_the_mri_frame_sit_on_their_voxels_under_frame_file():
+    head = str(DATA / "mri" / "ch2.nii.gz")
+    volume = pbvo.Volume.load(head)
+    skin = pbvo.extract(volume, iso="15%", epsilon="4%", direction="above", radius=3,
+                        file_frame=True)
+    p = np.array(skin.positions)
+    lo, hi = 0.15 * 254, 0.19 * 254  # the selected range [iso, iso + eps] of values 0..254
+    for frame, misplaced in (("file", 0), ("voxels", len(p) // 2)):
+        b = pbvo.SceneBuilder()
+        b.volume("head", head, frame=frame, opacity=[(0, 0), (255, 1)])
+        b.scene("head")
+        v = 255 * b.build().evaluate(p, color=False)[0]
+        outside = np.count_nonzero((v < lo - 1e-9) | (v > hi + 1e-9))
+        # In the file's frame each point samples its own voxel; placed by voxel indices most miss.
+        assert (outside == 0) if frame == "file" else (outside > misplaced), (frame, outside)
