@@ -2,6 +2,8 @@
 // another through a map and a colour map, blended with the value's kernel weights in the same
 // pass, in scenes and in pbvo-probe, against brute force over every point.
 #include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/points/PointConversion.h>
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -9,13 +11,16 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "pbvo/format.hpp"
 #include "pbvo/generators.hpp"
 #include "pbvo/kernel.hpp"
+#include "pbvo/point_io.hpp"
 #include "pbvo/scene.hpp"
 #include "test_data.hpp"
 
@@ -172,6 +177,72 @@ TEST(Attributes, ProbePrintsTheMappedColourColumns) {
                       "q, t)"),
             std::string::npos)
       << line;
+}
+
+// OpenVDB PointDataGrid attributes are named like PLY properties: the same cloud with t and q as
+// float attributes of a .vdb (written here with OpenVDB's own API) loads into the same points,
+// values and colours as the PLY file (matched by position: the grid reorders the points), the
+// colours those of the tests' own colour map.
+TEST(Attributes, VdbPointAttributesAreNamedLikePlyProperties) {
+  const auto dir = pbvo::test::scratchDir("attributes-vdb");
+  const Cloud cloud = writeCloud(dir / "cloud.ply");
+  openvdb::initialize();
+  std::vector<openvdb::Vec3R> positions;
+  std::vector<float> t, q;
+  for (std::size_t i = 0; i < cloud.p.size(); ++i) {
+    positions.emplace_back(cloud.p[i].x, cloud.p[i].y, cloud.p[i].z);
+    t.push_back(static_cast<float>(cloud.t[i]));
+    q.push_back(static_cast<float>(cloud.q[i]));
+  }
+  const openvdb::points::PointAttributeVector<openvdb::Vec3R> wrapper(positions);
+  const auto xf = openvdb::math::Transform::createLinearTransform(1.0 / 64);  // dyadic: exact
+  const auto index =
+      openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(wrapper, *xf);
+  auto grid =
+      openvdb::points::createPointDataGrid<openvdb::points::NullCodec,
+                                           openvdb::points::PointDataGrid>(*index, wrapper, *xf);
+  for (const auto& [name, values] : {std::pair{"t", &t}, std::pair{"q", &q}}) {
+    openvdb::points::appendAttribute<float>(grid->tree(), name);
+    openvdb::points::populateAttribute(grid->tree(), index->tree(), name,
+                                       openvdb::points::PointAttributeVector<float>(*values));
+  }
+  grid->setName("points");
+  openvdb::io::File((dir / "cloud.vdb").string()).write({grid});
+
+  pbvo::PointLoadOptions o;
+  o.radius = pbvo::AttributeSource::constant(kRadius);
+  o.value = pbvo::AttributeSource::property("q", pbvo::LinearMap::make(0, 1, 0, 1));
+  o.color = pbvo::ColorSource::fromProperty(
+      pbvo::AttributeSource::property("t", pbvo::LinearMap::make(-1, 3, 0, 1)),
+      pbvo::ColorTransferFunction({{0, {1, 0, 0}}, {0.5, {0, 1, 0}}, {1, {0, 0, 1}}}));
+  const pbvo::PointSet ply = pbvo::loadPointSet((dir / "cloud.ply").string(), o);
+  const pbvo::PointSet vdb = pbvo::loadPointSet((dir / "cloud.vdb").string(), o);
+  ASSERT_EQ(vdb.size(), ply.size());
+  ASSERT_TRUE(vdb.hasColors());
+  // The file's points by position (a PointSet may store them in another order); positions the
+  // lattice repeats hold two points whose properties differ: compared are the rest.
+  std::map<std::tuple<double, double, double>, std::vector<std::size_t>> at;
+  for (std::size_t i = 0; i < cloud.p.size(); ++i)
+    at[{cloud.p[i].x, cloud.p[i].y, cloud.p[i].z}].push_back(i);
+  std::size_t unique = 0, compared = 0;
+  for (const auto& [p, is] : at)
+    unique += is.size() == 1;
+  for (const pbvo::PointSet* set : {&ply, &vdb})
+    for (std::size_t i = 0; i < set->size(); ++i) {
+      const Vec3d p = set->position(i);
+      const auto it = at.find({p.x, p.y, p.z});
+      ASSERT_NE(it, at.end()) << "a point at a position the file does not hold";
+      if (it->second.size() != 1) continue;
+      const std::size_t j = it->second[0];
+      ++compared;
+      EXPECT_EQ(set->value(i), static_cast<float>(cloud.q[j]));
+      const pbvo::Rgbd want = colormap((std::clamp(cloud.t[j], -1.0, 3.0) + 1) / 4);
+      EXPECT_NEAR(set->color(i).r, want.r, 1e-7);
+      EXPECT_NEAR(set->color(i).g, want.g, 1e-7);
+      EXPECT_NEAR(set->color(i).b, want.b, 1e-7);
+    }
+  EXPECT_EQ(compared, 2 * unique);
+  EXPECT_GT(compared, 2 * 390u);
 }
 
 }  // namespace
