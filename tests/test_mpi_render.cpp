@@ -130,6 +130,37 @@ TEST_P(MpiRender, TheDistributedImageIsTheSingleProcessImage) {
 
 INSTANTIATE_TEST_SUITE_P(Ranks, MpiRender, ::testing::Values(1, 2, 3, 4));
 
+// A volume in its file's frame (the MRI head at its sform, in millimetres, turned on top): each
+// rank clips the voxels of its brick in index coordinates, so 3 ranks give the one-process image.
+TEST(MpiRenderFrames, AVolumeInItsFileFrameRendersAsInOneProcess) {
+  const fs::path dir = pbvo::test::scratchDir("mpi-render-frame");
+  const fs::path scene = dir / "frame.yaml";
+  std::ofstream(scene) << "objects:\n  head: {type: volume, file: '"
+                       << pbvo::test::dataFile("mri/ch2.nii.gz")
+                       << "', frame: file, opacity: [[0, 0], [30, 0], [45, 0.3], [255, 1]],\n"
+                          "         transform: {rotate: {axis: [1, 1, 0], degrees: 35}}}\n"
+                          "scene: head\n"
+                          "camera: {type: perspective, eye: [120, 420, 50], at: [0, -15, 5], "
+                          "up: [0, 0, 1], fov: 40, width: 64, height: 64}\n"
+                          "render: {mode: dvr, step: 1, early_termination: 1}\n";
+  const fs::path one = dir / "single.exr", many = dir / "mpi.exr";
+  const std::string args = "'" + scene.string() + "' --quiet --threads 1 -o ";
+  ASSERT_EQ(pbvo::test::runTool(PBVO_RENDER_EXE, args + "'" + one.string() + "'", dir).status, 0);
+  const pbvo::test::ToolRun run =
+      pbvo::test::runTool(mpirun(3), args + "'" + many.string() + "'", dir);
+  ASSERT_EQ(run.status, 0) << run.err;
+  const Exr a = readExr(one), b = readExr(many);
+  ASSERT_EQ(b.data.size(), a.data.size());
+  double worst = 0, alpha = 0;
+  for (std::size_t i = 0; i < a.data.size(); ++i) {
+    worst = std::max(worst, std::fabs(static_cast<double>(b.data[i]) - a.data[i]));
+    if (i % 4 == 3) alpha += a.data[i];
+  }
+  EXPECT_GT(alpha, 300) << "the view shows the head";
+  EXPECT_LE(worst, 1e-6);
+  std::printf("[ mpi ] 3 ranks, a volume in its file frame: max |D - S| = %.3g\n", worst);
+}
+
 // Occurrences of `what` in `text`.
 std::size_t count(const std::string& text, const std::string& what) {
   std::size_t n = 0;

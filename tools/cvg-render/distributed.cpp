@@ -402,7 +402,8 @@ Affine3 dataToWorld(const TerminalInstance& t) {
   return t.toWorld * Affine3::translation(offset) * Affine3::scaling(scale);
 }
 
-// The data-to-world maps of every instance of each file of `kind`, by file (in load order).
+// The data-to-world maps of every instance of each file of `kind`, by file (in load order); for
+// volumes from voxel index coordinates (through a file's frame: the clips are index boxes).
 std::vector<std::vector<Affine3>> fileInstances(const Scene& plan, const std::string& kind,
                                                 std::vector<std::string>* paths = nullptr) {
   std::map<std::string, std::size_t> fileOf;
@@ -417,12 +418,12 @@ std::vector<std::vector<Affine3>> fileInstances(const Scene& plan, const std::st
   std::vector<std::vector<Affine3>> out(k);
   for (const TerminalInstance& t : plan.terminalInstances(false, false))
     if (const auto it = fileOf.find(t.object); it != fileOf.end())
-      out[it->second].push_back(dataToWorld(t));
+      out[it->second].push_back(dataToWorld(t) * t.indexToData);
   return out;
 }
 
-// Each volume file's voxels a rank needs: the brick grown by the margin, in the data coordinates
-// of every instance, and one voxel more for the trilinear interpolant's neighbours.
+// Each volume file's voxels a rank needs: the brick grown by the margin, in the voxel index
+// coordinates of every instance, and one voxel more for the trilinear interpolant's neighbours.
 std::map<std::string, Box3d> volumeClips(const Scene& plan, const Box3d& brick, double margin) {
   std::vector<std::string> paths;
   const std::vector<std::vector<Affine3>> instances = fileInstances(plan, "volume", &paths);

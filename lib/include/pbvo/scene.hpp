@@ -190,6 +190,9 @@ struct TerminalInstance {
   std::function<void(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
                      const std::function<void(double, double)>& emit)>
       occupied;
+  /// Volumes: voxel index -> data coordinates, the file's frame under `frame: file` (whose data
+  /// coordinates are the file's world coordinates), else the identity.
+  Affine3 indexToData;
 };
 
 /// @brief A loaded CVG scene (see the file comment).

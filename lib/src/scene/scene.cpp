@@ -139,6 +139,7 @@ class VolumeSource final : public Source {
     });
     return &ranges_;
   }
+  const Affine3* indexToData() const override { return frame_ ? &*frame_ : nullptr; }
   const Box3d& dataBox() const override { return box_; }
   Box3d defaultWorldBox() const override {
     if (frame_) return box_;
@@ -473,6 +474,7 @@ std::vector<TerminalInstance> Scene::terminalInstances(bool occupancy, bool valu
       if (out.size() >= kMaxInstances)
         throw Error("scene: more than " + std::to_string(kMaxInstances) + " terminal instances");
       TerminalInstance inst{n.name, n.localBox, toWorld, n.source->dataBox(), {}};
+      if (const Affine3* f = n.source->indexToData()) inst.indexToData = *f;
       const double emptyOpacity = n.opacity ? (*n.opacity)(0.0) : 0.0;
       const BoxMap map = n.worldToData;
       const auto walkGrid = [map](const OccupancyGrid& grid, const Vec3d& o, const Vec3d& d,

@@ -66,6 +66,8 @@ class Source {
   virtual const OccupancyGrid* occupancy() const { return nullptr; }
   /// A volume source's value bounds (computed on first use, thread-safe), else null.
   virtual const ValueRanges* valueRanges() const { return nullptr; }
+  /// Volumes: voxel index -> data coordinates when they differ (TerminalInstance::indexToData).
+  virtual const Affine3* indexToData() const { return nullptr; }
   /// A point source's balls for ray sweeps, else null.
   virtual const detail::LazyRayGrid* rayGrid() const { return nullptr; }
   std::size_t slot = 0;  ///< index of this source's scratch in a SceneContext
