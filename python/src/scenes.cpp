@@ -370,6 +370,10 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
               const Volume& pv = volume.cast<const Volume&>();
               if (!grid.empty() || !voxelSize.is_none() || nonFinite != "refuse")
                 throw py::value_error("grid, voxel_size and non_finite apply to volume files");
+              if (v.frame == VolumeObject::Frame::File && pv.data->format() == "dense")
+                throw py::value_error(
+                    "frame='file' applies to volumes loaded from files (an array volume is placed "
+                    "by its origin)");
               v.data = pv.data;
               if (!c.bbox && v.frame == VolumeObject::Frame::Voxels) c.bbox = pv.worldBox();
             }

@@ -241,6 +241,15 @@ def test_a_volume_in_its_file_frame_with_nan_voxels_as_background(tmp_path):
     assert np.allclose(ijk_of, np.round(ijk_of), atol=1e-4)  # each at the frame image of a voxel
     with pytest.raises(ValueError, match="non_finite must be 'refuse' or 'background'"):
         pbvo.Volume.load(str(tmp_path / "m.nii"), non_finite="skip")
+    with pytest.raises(ValueError, match="frame='file' applies to volumes loaded from files"):
+        pbvo.SceneBuilder().volume("a", pbvo.Volume(np.ones((2, 2, 2)), origin=(1, 2, 3)),
+                                   frame="file")
+    assert pbvo.Volume.load(str(tmp_path / "m.nii"), non_finite="background").non_finite_voxels == 2
+    b2 = pbvo.SceneBuilder()  # a loaded Volume in its file's frame, as the path is
+    b2.volume("v", v, frame="file", opacity=[(0, 0), (4, 1)])
+    b2.scene("v")
+    assert np.array_equal(b2.build().evaluate(world, color=False)[0],
+                          scene.evaluate(world, color=False)[0])
     with pytest.raises(ValueError, match="frame must be 'voxels' or 'file'"):
         pbvo.SceneBuilder().volume("v", str(tmp_path / "m.nii"), frame="scanner")
 
