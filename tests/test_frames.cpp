@@ -141,8 +141,9 @@ std::unique_ptr<pbvo::Scene> frameScene(const fs::path& dir, const fs::path& fil
 }
 
 // Loads `file` in frameScene, probes it at frame(u) for random index positions u inside the volume
-// (relative to voxel `origin`) and expects the trilinear interpolant of `voxels` at u to 1e-9, and
-// f(frame(u)) to the voxels' float rounding; the world box must be the image of the index domain.
+// (relative to voxel `origin`) and expects the trilinear interpolant of `voxels` at u to 1e-9,
+// f(frame(u)) to the voxels' float rounding and the gradient ∇f / (hi - lo); the world box must be
+// the image of the index domain.
 void expectFileFrame(const fs::path& dir, const fs::path& file, const Frame& frame,
                      const std::vector<float>& voxels, const Vec3d& origin = {0, 0, 0}) {
   double lo = INFINITY, hi = -INFINITY;
@@ -170,7 +171,14 @@ void expectFileFrame(const fs::path& dir, const fs::path& file, const Frame& fra
     const Vec3d u{rnd.next() * (kDims[0] - 1), rnd.next() * (kDims[1] - 1),
                   rnd.next() * (kDims[2] - 1)};
     const Vec3d p = frame.apply(origin + u);
-    const double got = lo + scene.evaluate(p, 0, *ctx).opacity * (hi - lo);
+    const pbvo::VolumeSample sample = scene.evaluate(p, pbvo::kEvalGradient, *ctx);
+    const double got = lo + sample.opacity * (hi - lo);
+    // The interpolant of a linear f is f up to the voxels' rounding: dO/dp = ∇f / (hi - lo), with
+    // ∇f = (1, 2, -3) in world coordinates, through the inverse frame's transpose.
+    const Vec3d grad = sample.gradient * (hi - lo);
+    ASSERT_NEAR(grad.x, 1, 1e-3);
+    ASSERT_NEAR(grad.y, 2, 1e-3);
+    ASSERT_NEAR(grad.z, -3, 1e-3);
     const double want = trilinear(voxels, u);
     worst = std::max(worst, std::fabs(got - want));
     ASSERT_NEAR(got, want, 1e-9) << "at world " << p.x << ", " << p.y << ", " << p.z;
