@@ -199,6 +199,25 @@ TEST(Frames, NiftiSformPlacesTheVoxels) {
   const std::vector<float> voxels = voxelsOf(frame);
   writeBytes(dir / "sform.nii", niftiFile(h, voxels));
   expectFileFrame(dir, dir / "sform.nii", frame, voxels);
+
+  // A singular sform cannot place the voxels: refused under frame: file, naming the file.
+  NiftiHeader flat = sformHeader(Frame{{{1, 0, 0}, {0, 1, 0}, {0, 0, 0}}, {0, 0, 0}}, 1);
+  writeBytes(dir / "flat.nii", niftiFile(flat, voxels));
+  try {
+    frameScene(dir, dir / "flat.nii", 0, 1);
+    ADD_FAILURE() << "a singular sform was accepted";
+  } catch (const pbvo::Error& e) {
+    EXPECT_NE(std::string(e.what()).find((dir / "flat.nii").string() +
+                                         ": the sform cannot place the voxels"),
+              std::string::npos)
+        << e.what();
+  }
+  // Neither code set: NIfTI's method 1, diag(pixdim) from voxel (0, 0, 0) at the origin.
+  NiftiHeader none;
+  none.pixdim = {2.5, 5, 5};
+  writeBytes(dir / "none.nii", niftiFile(none, voxels));
+  EXPECT_EQ(frameScene(dir, dir / "none.nii", 0, 1)->bounds(),
+            (pbvo::Box3d{{0, 0, 0}, {5 * 2.5, 4 * 5.0, 3 * 5.0}}));
 }
 
 // A NIfTI-1 file with only a qform: the quaternion (b, c, d) = (1/2, 1/2, 0), a 90° turn about
