@@ -252,6 +252,43 @@ TEST(Frames, NiftiQformPlacesTheVoxels) {
   EXPECT_EQ(bounds, (pbvo::Box3d{{0, 0, 0}, {5 * 1.5, 4 * 2.0, 3 * 2.5}}));
 }
 
+// NIfTI-2 (double header fields, offsets of nifti2.h) with an sform that no float holds exactly:
+// 30° about (1, 2, 2)/3 (Rodrigues' formula here), scaled (0.7, 1.1, 1.9), offset (-123.456,
+// 78.9, 0.1).
+TEST(Frames, Nifti2SformInDoublePlacesTheVoxels) {
+  const auto dir = pbvo::test::scratchDir("frames-nifti2");
+  const double th = M_PI / 6, k[3] = {1.0 / 3, 2.0 / 3, 2.0 / 3}, sc[3] = {0.7, 1.1, 1.9};
+  const double cross[3][3] = {{0, -k[2], k[1]}, {k[2], 0, -k[0]}, {-k[1], k[0], 0}};
+  Frame frame{{}, {-123.456, 78.9, 0.1}};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      frame.a[i][j] = ((i == j ? std::cos(th) : 0.0) + std::sin(th) * cross[i][j] +
+                       (1 - std::cos(th)) * k[i] * k[j]) *
+                      sc[j];
+  const std::vector<float> voxels = voxelsOf(frame);
+  std::string h(544, '\0');
+  put(h, 0, std::int32_t{540});
+  std::memcpy(h.data() + 4, "n+2\0\r\n\032\n", 8);
+  put(h, 12, std::int16_t{16});  // DT_FLOAT32
+  put(h, 14, std::int16_t{32});
+  for (std::size_t a = 0; a < 8; ++a) {
+    const bool axis = a >= 1 && a <= 3;
+    put(h, 16 + 8 * a, std::int64_t(a == 0 ? 3 : axis ? kDims[a - 1] : 1));
+    put(h, 104 + 8 * a, axis ? sc[a - 1] : 1.0);
+  }
+  put(h, 168, std::int64_t{544});  // vox_offset
+  put(h, 348, std::int32_t{1});    // sform_code
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c)
+      put(h, 400 + 32 * r + 8 * c, frame.a[r][c]);
+    put(h, 400 + 32 * r + 24, frame.t[r]);
+  }
+  std::string bytes(voxels.size() * 4, '\0');
+  std::memcpy(bytes.data(), voxels.data(), bytes.size());
+  writeBytes(dir / "double.nii", h + bytes);
+  expectFileFrame(dir, dir / "double.nii", frame, voxels);
+}
+
 // A .vdb FloatGrid whose transform rotates (about a skew axis), scales and translates, its voxels
 // starting at index (-3, 2, 5).
 TEST(Frames, VdbRotatedTransformPlacesTheVoxels) {
