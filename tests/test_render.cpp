@@ -260,8 +260,9 @@ TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
       EXPECT_EQ(on.counters.pointQueries, off.counters.pointQueries);
       EXPECT_EQ(on.counters.influences, off.counters.influences);
       EXPECT_LE(on.counters.candidates, off.counters.candidates);
-      if (off.counters.pointQueries > 0)  // a scene of volumes alone has no point queries
+      if (off.counters.pointQueries > 0) {  // a scene of volumes alone has no point queries
         EXPECT_GT(on.counters.sweptQueries, on.counters.pointQueries * 9 / 10);
+      }
       swept += on.counters.sweptQueries > 0;
     }
   }
