@@ -245,4 +245,42 @@ TEST(Attributes, VdbPointAttributesAreNamedLikePlyProperties) {
   EXPECT_GT(compared, 2 * 390u);
 }
 
+// The Delaunay field takes the same property colours with its barycentric weights: in one
+// tetrahedron the colour at λ0 p0 + ... + λ3 p3 is λ0 c0 + ... + λ3 c3, c_i the test's colour map
+// of the mapped t_i.
+TEST(Attributes, DelaunayColoursFromAPropertyAreBarycentric) {
+  const auto dir = pbvo::test::scratchDir("attributes-delaunay");
+  const Vec3d p[4] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  const double t[4] = {-1, 0.5, 2, 3};
+  {
+    std::ofstream os(dir / "tet.ply");
+    os << "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+          "property float z\nproperty float t\nend_header\n";
+    for (int i = 0; i < 4; ++i)
+      os << p[i].x << " " << p[i].y << " " << p[i].z << " " << t[i] << "\n";
+    std::ofstream(dir / "tet.yaml")
+        << "objects:\n  c: {type: points, file: tet.ply, radius: 0.1, value: 1, field: delaunay, "
+           "max_edge: 2, "
+        << kColor << "}\nscene: c\n";
+  }
+  const auto scene = pbvo::Scene::load((dir / "tet.yaml").string());
+  auto ctx = scene->makeContext();
+  pbvo::UniformRandom rnd(9);
+  for (int n = 0; n < 500; ++n) {
+    double l[4], sum = 0;
+    for (double& x : l)
+      sum += (x = rnd.next() + 1e-3);
+    Vec3d q{0, 0, 0};
+    pbvo::Rgbd want{0, 0, 0};
+    for (int i = 0; i < 4; ++i) {
+      q = q + p[i] * (l[i] / sum);
+      want = want + colormap((std::clamp(t[i], -1.0, 3.0) + 1) / 4) * (l[i] / sum);
+    }
+    const pbvo::VolumeSample s = scene->evaluate(q, pbvo::kEvalColor, *ctx);
+    ASSERT_NEAR(s.color.r, want.r, 1e-6);
+    ASSERT_NEAR(s.color.g, want.g, 1e-6);
+    ASSERT_NEAR(s.color.b, want.b, 1e-6);
+  }
+}
+
 }  // namespace
