@@ -2,7 +2,8 @@
 /// @brief Volume datasets in sparse OpenVDB FloatGrids, loaded from the registered file formats.
 ///
 /// A VolumeData is a scalar dataset in an OpenVDB FloatGrid (background 0; voxels equal to 0 are
-/// inactive, so empty space costs nothing), sampled trilinearly with openvdb::tools::BoxSampler.
+/// inactive, so empty space costs nothing), sampled trilinearly: openvdb::tools::BoxSampler fetches
+/// the eight voxels, the interpolation runs in double (BoxSampler's own rounds to float).
 /// Its data coordinates are voxel index coordinates, as in Chen 2005 section 4.1: a dense dataset
 /// of Nx × Ny × Nz voxels spans [0, Nx-1] × [0, Ny-1] × [0, Nz-1] with voxel (i, j, k) at (i, j,
 /// k); a .vdb grid spans its active voxels' bounding box. Each volume also keeps the file's own
