@@ -550,7 +550,8 @@ TEST(Volume, NonFiniteVoxelsAreRefusedOrBackground) {
   EXPECT_EQ(vol->minValue(), std::min(0.0f, *std::min_element(zeroed.begin(), zeroed.end())));
   EXPECT_EQ(vol->maxValue(), *std::max_element(zeroed.begin(), zeroed.end()));
 
-  // A .vdb grid: two non-finite voxels and a non-finite 8^3 tile beside finite voxels.
+  // A .vdb grid: two non-finite voxels, a non-finite 8^3 tile and a 4096^3 root tile beside finite
+  // voxels.
   openvdb::initialize();
   auto grid = openvdb::FloatGrid::create(0.0f);
   grid->setName("density");
@@ -560,6 +561,7 @@ TEST(Volume, NonFiniteVoxelsAreRefusedOrBackground) {
   acc.setValue(openvdb::Coord(1, 1, 0), nan);
   acc.setValue(openvdb::Coord(2, 1, 0), -inf);
   grid->tree().addTile(1, openvdb::Coord(16, 0, 0), nan, true);
+  grid->tree().addTile(3, openvdb::Coord(8192, 0, 0), inf, true);  // 4096³ voxels, filled whole
   {
     std::ofstream os(dir / "g.vdb", std::ios::binary);
     openvdb::io::Stream(os).write(openvdb::GridPtrVec{grid});
@@ -576,7 +578,7 @@ TEST(Volume, NonFiniteVoxelsAreRefusedOrBackground) {
   pbvo::VolumeLoadOptions b;
   b.nonFinite = pbvo::NonFinite::Background;
   const auto g = pbvo::VolumeData::load((dir / "g.vdb").string(), b);
-  EXPECT_EQ(g->nonFiniteVoxels(), 2u + 512u);
+  EXPECT_EQ(g->nonFiniteVoxels(), 2u + 512u + (std::size_t{1} << 36));
   EXPECT_EQ(g->activeVoxels(), 4u);
   EXPECT_EQ(g->indexDomain(), (pbvo::Box3d{{0, 0, 0}, {3, 0, 0}}));
   EXPECT_EQ(g->minValue(), 1.0);

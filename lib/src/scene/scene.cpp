@@ -473,7 +473,7 @@ std::vector<TerminalInstance> Scene::terminalInstances(bool occupancy, bool valu
     if (n.kind == SceneNode::Kind::Terminal) {
       if (out.size() >= kMaxInstances)
         throw Error("scene: more than " + std::to_string(kMaxInstances) + " terminal instances");
-      TerminalInstance inst{n.name, n.localBox, toWorld, n.source->dataBox(), {}};
+      TerminalInstance inst{n.name, n.localBox, toWorld, n.source->dataBox(), {}, {}};
       if (const Affine3* f = n.source->indexToData()) inst.indexToData = *f;
       const double emptyOpacity = n.opacity ? (*n.opacity)(0.0) : 0.0;
       const BoxMap map = n.worldToData;

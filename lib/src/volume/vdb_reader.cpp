@@ -46,27 +46,21 @@ void readVdb(const std::string& path, const VolumeLoadOptions& options, VolumeDa
                 "grid '" + base->getName() + "' is not a float grid (grids: " + available + ")");
   if (!std::isfinite(grid->background()))
     throw Error(where, "grid '" + grid->getName() + "' has a non-finite background value");
-  // Non-finite active values: refused, or made inactive background before the bounding box.
-  std::vector<openvdb::Coord> nonFinite;
+  // Non-finite active values: refused, or made inactive background before the bounding box. Tiles
+  // are filled whole (a root tile holds 4096³ voxels: never listed voxel by voxel).
+  std::vector<openvdb::CoordBBox> nonFinite;
   for (auto it = grid->cbeginValueOn(); it; ++it)
     if (!std::isfinite(*it)) {
       if (options.nonFinite == NonFinite::Refuse)
         throw Error(where, nonFiniteMessage("grid '" + grid->getName() + "' holds a value that"));
-      if (it.isVoxelValue()) {
-        nonFinite.push_back(it.getCoord());
-      } else {  // a tile: each of its voxels
-        const openvdb::CoordBBox b = it.getBoundingBox();
-        for (auto c = b.begin(); c != b.end(); ++c)
-          nonFinite.push_back(*c);
-      }
+      nonFinite.push_back(it.getBoundingBox());
     }
-  {
-    auto acc = grid->getAccessor();
-    for (const openvdb::Coord& c : nonFinite)
-      acc.setValueOff(c, grid->background());
+  volume.nonFiniteVoxels = 0;
+  for (const openvdb::CoordBBox& b : nonFinite) {
+    grid->tree().fill(b, grid->background(), false);
+    volume.nonFiniteVoxels += b.volume();
   }
   if (!nonFinite.empty()) grid->pruneGrid();
-  volume.nonFiniteVoxels = nonFinite.size();
   const openvdb::CoordBBox box = grid->evalActiveVoxelBoundingBox();
   if (box.empty()) throw Error(where, "grid '" + grid->getName() + "' has no active voxels");
   const openvdb::Index64 voxels = box.volume();
@@ -100,8 +94,8 @@ void readVdb(const std::string& path, const VolumeLoadOptions& options, VolumeDa
     }
     setFrame(volume, m, "the grid's transform");
   } else {
-    volume.frameIssue = "grid '" + grid->getName() + "' has a " + map->type() +
-                        " transform, not an affine one: frame: file needs an affine map";
+    setFrameIssue(volume, "grid '" + grid->getName() + "' has a " + map->type() +
+                              " transform, not an affine one: frame: file needs an affine map");
   }
   volume.grid = grid;
 }
