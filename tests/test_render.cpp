@@ -13,6 +13,7 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "pbvo/pbvo.hpp"
 #include "project_scenes.hpp"
@@ -308,6 +309,47 @@ render: {mode: dvr, step: 0.001}
   // Two shells of at most 11.4 samples each, plus one step of padding at both ends of each.
   EXPECT_LE(fine.samples, 27u);
   EXPECT_GT(none.samples, 500u);
+}
+
+// Balls wide against the grid (radius 0.1 over a 1.0 wide domain: 64 cells of 0.0156, a ball's box
+// 13-16 cells per axis) are marked through the grid's difference array, small ones (0.005) cell by
+// cell. Two clusters at x in [0, 0.3] and [0.7, 1] each mark at most 0.3 + 3 cells = 0.347 of a
+// ray along x, so with skipping at most 0.69 of the samples of the unskipped march are taken (plus
+// a step of padding per run); the images are identical, so no covered cell went unmarked.
+TEST(Render, WideBallsAreMarkedInTheOccupancyGridWithoutGaps) {
+  const auto dir = pbvo::test::scratchDir("render-wide-occupancy");
+  {
+    std::ofstream os(dir / "clusters.ply");
+    os.precision(17);
+    const int n = 600;
+    os << "ply\nformat ascii 1.0\nelement vertex " << n << "\n";
+    for (const char* name : {"x", "y", "z", "s"})
+      os << "property double " << name << "\n";
+    os << "end_header\n";
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int i = 0; i < n; ++i) {
+      const double x0 = i % 2 ? 0.8 : 0.1;
+      const double s = i % 3 ? 0.0 : 1.0;  // every third ball is wide
+      os << x0 + 0.1 * u(rng) << " " << 0.3 + 0.4 * u(rng) << " " << 0.3 + 0.4 * u(rng) << " " << s
+         << "\n";
+    }
+  }
+  const auto scene = sceneFrom(dir, "c.yaml", R"(
+objects:
+  c: {type: points, file: clusters.ply, radius: {from: s, map: [0, 1, 0.005, 0.1]},
+      opacity: [[0, 0], [1, 0.05]]}
+scene: c
+camera: {type: orthographic, eye: [3, 0.5, 0.5], at: [0.5, 0.5, 0.5], up: [0, 1, 0], view_height: 0.7,
+         width: 24, height: 24}
+render: {mode: dvr, step: 0.005, early_termination: 1}
+)");
+  pbvo::RenderStats on, off;
+  const pbvo::Image a = renderWith(*scene, 2, true, pbvo::RenderSpec::Mode::Dvr, &on);
+  const pbvo::Image b = renderWith(*scene, 2, false, pbvo::RenderSpec::Mode::Dvr, &off);
+  EXPECT_TRUE(identical(a, b));
+  EXPECT_GT(a.pixel(12, 12)[3], 0.0f);
+  EXPECT_LE(on.samples, 0.75 * off.samples) << on.samples << " of " << off.samples;
 }
 
 // Only the cells of the occupancy grid that balls reach are sampled: a point-only scene skips most.

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 
 namespace pbvo {
@@ -32,9 +33,26 @@ OccupancyGrid::OccupancyGrid(const PointSet& points, int resolution)
   auto cellOf = [&](double x, int a) {
     return std::clamp(static_cast<int>(std::floor((x - box_.lo[a]) * perCell[a])), 0, n_ - 1);
   };
-  // In parallel (10^8 points took 7 s alone); threads only ever store 1, through atomic_ref so
-  // that concurrent stores to one cell are defined. Consecutive points (Morton order) usually
-  // cover the same cells: a range equal to the previous one is skipped.
+  // A ball's box of more than kDirectCells cells (large radii on a coarse grid: the bunny with
+  // radius 0.05 spans 40³ of 64³ cells) is added to a 3D difference array instead, +-1 at its 8
+  // corners, so that marking costs O(points + cells), not the cells of every ball (the bunny at
+  // radius 0.05 took 0.27 s in Release and 122 s in the fuzz build: a CI timeout). The array is
+  // only made when some ball can be that large.
+  constexpr std::size_t kDirectCells = 512;
+  double widest = 1;  // cells of the largest ball's box, bounded by the grid (also on NaN)
+  for (int a = 0; a < 3; ++a) {
+    const double span = std::floor(2 * points.maxRadius() / cell_[a]) + 5;
+    widest *= span < n_ ? span : n_;
+  }
+  const std::size_t m = static_cast<std::size_t>(n_) + 1;
+  // int64: a corner's count is bounded by the number of points, up to 2^32 - 2.
+  std::vector<std::int64_t> diff(widest > kDirectCells ? m * m * m : 0);
+  auto at = [&](int x, int y, int z) -> std::int64_t& {
+    return diff[(static_cast<std::size_t>(z) * m + y) * m + x];
+  };
+  // In parallel (10^8 points took 7 s alone); threads only ever store 1 to a cell, or add to the
+  // difference array, through atomic_ref so that concurrent access is defined. Consecutive points
+  // (Morton order) usually cover the same cells: a range equal to the previous one is skipped.
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, points.size(), 1 << 14),
       [&](const tbb::blocked_range<std::size_t>& range) {
@@ -49,13 +67,44 @@ OccupancyGrid::OccupancyGrid(const PointSet& points, int resolution)
           }
           if (std::equal(c, c + 6, last)) continue;
           std::copy(c, c + 6, last);
+          const std::size_t cells =
+              static_cast<std::size_t>(c[3] - c[0] + 1) * (c[4] - c[1] + 1) * (c[5] - c[2] + 1);
+          if (cells > kDirectCells && !diff.empty()) {
+            for (int corner = 0; corner < 8; ++corner) {
+              const int x = corner & 1 ? c[3] + 1 : c[0];
+              const int y = corner & 2 ? c[4] + 1 : c[1];
+              const int z = corner & 4 ? c[5] + 1 : c[2];
+              const int sign = std::popcount(static_cast<unsigned>(corner)) % 2 ? -1 : 1;
+              std::atomic_ref<std::int64_t>(at(x, y, z)).fetch_add(sign, std::memory_order_relaxed);
+            }
+            continue;
+          }
           for (int k = c[2]; k <= c[5]; ++k)
             for (int j = c[1]; j <= c[4]; ++j)
               for (int x = c[0]; x <= c[3]; ++x)
-                std::atomic_ref<std::uint8_t>(cells_[(static_cast<std::size_t>(k) * n_ + j) * n_ + x])
+                std::atomic_ref<std::uint8_t>(
+                    cells_[(static_cast<std::size_t>(k) * n_ + j) * n_ + x])
                     .store(1, std::memory_order_relaxed);
         }
       });
+  if (diff.empty()) return;
+  // Prefix sums along x, y, z turn the corners into each cell's count of covering boxes.
+  for (int z = 0; z < n_; ++z)
+    for (int y = 0; y < n_; ++y)
+      for (int x = 1; x < n_; ++x)
+        at(x, y, z) += at(x - 1, y, z);
+  for (int z = 0; z < n_; ++z)
+    for (int y = 1; y < n_; ++y)
+      for (int x = 0; x < n_; ++x)
+        at(x, y, z) += at(x, y - 1, z);
+  for (int z = 1; z < n_; ++z)
+    for (int y = 0; y < n_; ++y)
+      for (int x = 0; x < n_; ++x)
+        at(x, y, z) += at(x, y, z - 1);
+  for (int z = 0; z < n_; ++z)
+    for (int y = 0; y < n_; ++y)
+      for (int x = 0; x < n_; ++x)
+        if (at(x, y, z) > 0) cells_[(static_cast<std::size_t>(z) * n_ + y) * n_ + x] = 1;
 }
 
 OccupancyGrid::OccupancyGrid(const Box3d& box, int resolution, std::vector<std::uint8_t> marks)
