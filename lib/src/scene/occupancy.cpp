@@ -33,11 +33,11 @@ OccupancyGrid::OccupancyGrid(const PointSet& points, int resolution)
   auto cellOf = [&](double x, int a) {
     return std::clamp(static_cast<int>(std::floor((x - box_.lo[a]) * perCell[a])), 0, n_ - 1);
   };
-  // A ball's box of more than kDirectCells cells (large radii on a coarse grid: the bunny with
-  // radius 0.05 spans 40³ of 64³ cells) is added to a 3D difference array instead, +-1 at its 8
-  // corners, so that marking costs O(points + cells), not the cells of every ball (the bunny at
-  // radius 0.05 took 0.27 s in Release and 122 s in the fuzz build: a CI timeout). The array is
-  // only made when some ball can be that large.
+  // A ball's box of more than kDirectCells cells (large radii on a coarse grid) is added to a 3D
+  // difference array instead, +-1 at its 8 corners, so that marking costs O(points + cells), not
+  // the cells of every ball (the bunny at radius 0.05, 40³ of 64³ cells per ball, took 0.27 s in
+  // Release and 122 s in the fuzz build: a CI timeout). The array is only made when some ball can
+  // be that large.
   constexpr std::size_t kDirectCells = 512;
   double widest = 1;  // cells of the largest ball's box, bounded by the grid (also on NaN)
   for (int a = 0; a < 3; ++a) {
@@ -82,29 +82,24 @@ OccupancyGrid::OccupancyGrid(const PointSet& points, int resolution)
           for (int k = c[2]; k <= c[5]; ++k)
             for (int j = c[1]; j <= c[4]; ++j)
               for (int x = c[0]; x <= c[3]; ++x)
-                std::atomic_ref<std::uint8_t>(
-                    cells_[(static_cast<std::size_t>(k) * n_ + j) * n_ + x])
+                std::atomic_ref<std::uint8_t>(cells_[cellIndex(x, j, k)])
                     .store(1, std::memory_order_relaxed);
         }
       });
   if (diff.empty()) return;
-  // Prefix sums along x, y, z turn the corners into each cell's count of covering boxes.
-  for (int z = 0; z < n_; ++z)
-    for (int y = 0; y < n_; ++y)
-      for (int x = 1; x < n_; ++x)
-        at(x, y, z) += at(x - 1, y, z);
-  for (int z = 0; z < n_; ++z)
-    for (int y = 1; y < n_; ++y)
-      for (int x = 0; x < n_; ++x)
-        at(x, y, z) += at(x, y - 1, z);
-  for (int z = 1; z < n_; ++z)
-    for (int y = 0; y < n_; ++y)
-      for (int x = 0; x < n_; ++x)
-        at(x, y, z) += at(x, y, z - 1);
+  // Prefix sums along x, then y, then z turn the corners into each cell's count of covering boxes.
+  const std::size_t stride[3] = {1, m, m * m};
+  for (int a = 0; a < 3; ++a)
+    for (int z = a == 2; z < n_; ++z)
+      for (int y = a == 1; y < n_; ++y)
+        for (int x = a == 0; x < n_; ++x) {
+          const std::size_t i = (static_cast<std::size_t>(z) * m + y) * m + x;
+          diff[i] += diff[i - stride[a]];
+        }
   for (int z = 0; z < n_; ++z)
     for (int y = 0; y < n_; ++y)
       for (int x = 0; x < n_; ++x)
-        if (at(x, y, z) > 0) cells_[(static_cast<std::size_t>(z) * n_ + y) * n_ + x] = 1;
+        if (at(x, y, z) > 0) cells_[cellIndex(x, y, z)] = 1;
 }
 
 OccupancyGrid::OccupancyGrid(const Box3d& box, int resolution, std::vector<std::uint8_t> marks)

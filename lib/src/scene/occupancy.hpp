@@ -39,9 +39,10 @@ class OccupancyGrid {
   const Box3d& box() const { return box_; }
 
  private:
-  bool marked(int i, int j, int k) const {
-    return cells_[(static_cast<std::size_t>(k) * n_ + j) * n_ + i] != 0;
+  std::size_t cellIndex(int i, int j, int k) const {
+    return (static_cast<std::size_t>(k) * n_ + j) * n_ + i;
   }
+  bool marked(int i, int j, int k) const { return cells_[cellIndex(i, j, k)] != 0; }
   Box3d box_;
   int n_;
   Vec3d cell_;
