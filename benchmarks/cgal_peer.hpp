@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "pbvo/math.hpp"
+#include "pbvo/core/math.hpp"
 
 namespace pbvo::bench {
 

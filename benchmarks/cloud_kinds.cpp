@@ -13,7 +13,7 @@
 #include <filesystem>
 #include <numbers>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo::cloud {
 

@@ -8,8 +8,8 @@
 #include <ostream>
 #include <sstream>
 
-#include "pbvo/atomic_file.hpp"
-#include "pbvo/error.hpp"
+#include "pbvo/core/atomic_file.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo::cloud {
 

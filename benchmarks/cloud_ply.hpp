@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/generators.hpp"
-#include "pbvo/math.hpp"
+#include "pbvo/core/generators.hpp"
+#include "pbvo/core/math.hpp"
 
 namespace pbvo::cloud {
 

@@ -37,8 +37,8 @@
 #include <thread>
 #include <vector>
 
-#include "pbvo/generators.hpp"
-#include "pbvo/point_set.hpp"
+#include "pbvo/core/generators.hpp"
+#include "pbvo/points/point_set.hpp"
 
 namespace {
 

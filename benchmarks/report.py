@@ -361,7 +361,7 @@ class Section:
 def delaunay(inp, rows):
     build = [r for r in rows if r["part"] == "build"]
     samples = [r for r in rows if r["part"] == "samples"]
-    md = ["`field: delaunay` (lib/include/pbvo/delaunay.hpp): CGAL's `Delaunay_triangulation_3` built with "
+    md = ["`field: delaunay` (lib/include/pbvo/field/delaunay.hpp): CGAL's `Delaunay_triangulation_3` built with "
           "`Parallel_tag` on TBB, the duplicate merge, the local spacing and the walk's start grid included. "
           "Beside it, CGAL's own sequential triangulation of the same bare points (no vertex data, no support): "
           "the machine's pace for this work. Bytes: the triangulation's vertices and cells, the spacing and the "

@@ -8,9 +8,22 @@ add_library(pbvo SHARED
   src/core/format.cpp
   src/core/generators.cpp
   src/core/image.cpp
+  src/core/openvdb.cpp
+  src/core/registry.cpp
   src/core/spec.cpp
   src/core/transfer.cpp
   src/core/transform.cpp
+  src/points/ply.cpp
+  src/points/point_io.cpp
+  src/points/point_set.cpp
+  src/points/point_vdb.cpp
+  src/volume/inr_reader.cpp
+  src/volume/nifti_reader.cpp
+  src/volume/raw_reader.cpp
+  src/volume/reader_support.cpp
+  src/volume/vdb_reader.cpp
+  src/volume/volume.cpp
+  src/volume/volume_formats.cpp
   src/index/auto_rule.cpp
   src/index/brute_force.cpp
   src/index/cell_grid.cpp
@@ -19,32 +32,23 @@ add_library(pbvo SHARED
   src/index/index_spec.cpp
   src/index/influence.cpp
   src/index/kdtree.cpp
+  src/index/occupancy.cpp
   src/index/octree.cpp
   src/index/particle_atlas.cpp
   src/index/point_index_grid.cpp
   src/index/ray_grid.cpp
   src/index/vdb_grid.cpp
-  src/points/blend.cpp
-  src/points/delaunay_field.cpp
-  src/points/kernel.cpp
-  src/points/point_field.cpp
-  src/points/ply.cpp
-  src/points/point_io.cpp
-  src/points/point_set.cpp
-  src/points/point_vdb.cpp
-  src/render/bricks.cpp
-  src/render/box_traversal.cpp
-  src/render/camera.cpp
-  src/render/dvr.cpp
-  src/render/integrator_registry.cpp
-  src/render/iso.cpp
-  src/render/render.cpp
-  src/render/sample_lattice.cpp
+  src/field/blend.cpp
+  src/field/delaunay_field.cpp
+  src/field/extract.cpp
+  src/field/kernel.cpp
+  src/field/point_field.cpp
+  src/field/procedural.cpp
+  src/field/volume_sampler.cpp
   src/scene/build_graph.cpp
   src/scene/cvg.cpp
   src/scene/diagnostics.cpp
   src/scene/load_sources.cpp
-  src/scene/occupancy.cpp
   src/scene/parse_sections.cpp
   src/scene/parse_terminals.cpp
   src/scene/parse_transform.cpp
@@ -55,29 +59,28 @@ add_library(pbvo SHARED
   src/scene/term.cpp
   src/scene/validate.cpp
   src/scene/yaml_reader.cpp
-  src/volume/extract.cpp
-  src/volume/inr_reader.cpp
-  src/volume/nifti_reader.cpp
-  src/volume/procedural.cpp
-  src/volume/raw_reader.cpp
-  src/volume/reader_support.cpp
-  src/volume/vdb_reader.cpp
-  src/volume/volume.cpp
-  src/volume/volume_formats.cpp
+  src/render/box_traversal.cpp
+  src/render/bricks.cpp
+  src/render/camera.cpp
+  src/render/dvr.cpp
+  src/render/integrator_registry.cpp
+  src/render/iso.cpp
+  src/render/render.cpp
+  src/render/sample_lattice.cpp
 )
 add_library(pbvo::pbvo ALIAS pbvo)
 target_include_directories(pbvo PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# Private headers are included by folder ("index/index_factories.hpp"), from src/.
+# Private headers are included by folder ("index/index_types.hpp"), from src/.
 target_include_directories(pbvo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(pbvo PUBLIC cxx_std_20)
 # No FMA contraction: every influence structure must round distance tests identically (math.hpp).
 target_compile_options(pbvo PRIVATE -ffp-contract=off)
-# src/points/lanes.hpp's vector types only pass between always-inlined functions: GCC's note that
+# src/field/lanes.hpp's vector types only pass between always-inlined functions: GCC's note that
 # their ABI would differ without AVX does not apply.
-set_source_files_properties(src/points/kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
+set_source_files_properties(src/field/kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 # Public headers use only the standard library; the heavy dependencies stay private.
 target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL CGAL::TBB_support OpenVDB::openvdb embree nanoflann::nanoflann
   yaml-cpp pbvo_nifti2 ZLIB::ZLIB ${CMAKE_DL_LIBS})

@@ -17,9 +17,10 @@ PBVO_PACKAGES=(
   libnifti2-dev libgtest-dev libbenchmark-dev
   libcgal-demo mricron-data libopenvdb-tools python3-matplotlib
   python3-vtk9  # benchmarks/run: the VTK peer
-  libopenmpi-dev openmpi-bin  # cvg-render over MPI (issue 15)
-  pybind11-dev python3-pybind11 python3-numpy python3-pytest  # the Python module (issue 16)
+  libopenmpi-dev openmpi-bin  # cvg-render over MPI
+  pybind11-dev python3-pybind11 python3-numpy python3-pytest  # the Python module
   dpkg-dev xz-utils  # scripts/test --tsan: apt-get source and dpkg-source of oneTBB
+  universal-ctags  # scripts/function_lengths.py (a test: no function over 120 lines without a reason)
 )
 
 say() { printf '\033[1m[pbvo]\033[0m %s\n' "$*" >&2; }

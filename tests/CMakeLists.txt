@@ -52,3 +52,17 @@ else()
   set(PBVO_TEST_TIMEOUT 600)
 endif()
 gtest_discover_tests(pbvo_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${PBVO_TEST_TIMEOUT})
+
+# The house rules that a refactor must keep: folders include only the floors below them
+# (docs/architecture.md), and no function is longer than 120 lines without a reason beside it.
+find_program(PBVO_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(PBVO_CTAGS NAMES ctags-universal ctags)
+if(PBVO_PYTHON3)
+  add_test(NAME house.layers COMMAND "${PBVO_PYTHON3}" "${PROJECT_SOURCE_DIR}/scripts/check_layers.py"
+           "${PROJECT_SOURCE_DIR}")
+  if(PBVO_CTAGS)
+    add_test(NAME house.function_lengths
+             COMMAND "${PBVO_PYTHON3}" "${PROJECT_SOURCE_DIR}/scripts/function_lengths.py" --limit 120
+                     --ctags "${PBVO_CTAGS}")
+  endif()
+endif()

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "pbvo/point_set.hpp"
+#include "pbvo/points/point_set.hpp"
 
 namespace pbvo::test {
 

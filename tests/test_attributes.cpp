@@ -17,11 +17,11 @@
 #include <tuple>
 #include <vector>
 
-#include "pbvo/format.hpp"
-#include "pbvo/generators.hpp"
-#include "pbvo/kernel.hpp"
-#include "pbvo/point_io.hpp"
-#include "pbvo/scene.hpp"
+#include "pbvo/core/format.hpp"
+#include "pbvo/core/generators.hpp"
+#include "pbvo/field/kernel.hpp"
+#include "pbvo/points/point_io.hpp"
+#include "pbvo/scene/scene.hpp"
 #include "test_data.hpp"
 
 namespace {

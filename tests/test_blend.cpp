@@ -6,8 +6,8 @@
 #include <limits>
 #include <random>
 
-#include "pbvo/blend.hpp"
-#include "pbvo/error.hpp"
+#include "pbvo/field/blend.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace {
 

@@ -9,13 +9,13 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/coordinates.hpp"
-#include "pbvo/cvg.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/generators.hpp"
-#include "pbvo/procedural.hpp"
-#include "pbvo/transfer.hpp"
-#include "pbvo/transform.hpp"
+#include "pbvo/core/coordinates.hpp"
+#include "pbvo/scene/cvg.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/generators.hpp"
+#include "pbvo/field/procedural.hpp"
+#include "pbvo/core/transfer.hpp"
+#include "pbvo/core/transform.hpp"
 
 namespace {
 

@@ -8,11 +8,11 @@
 #include <random>
 #include <string>
 
-#include "pbvo/delaunay.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/point_io.hpp"
-#include "pbvo/point_set.hpp"
-#include "pbvo/scene.hpp"
+#include "pbvo/field/delaunay.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/points/point_io.hpp"
+#include "pbvo/points/point_set.hpp"
+#include "pbvo/scene/scene.hpp"
 #include "test_data.hpp"
 
 namespace {

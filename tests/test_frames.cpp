@@ -15,12 +15,12 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/error.hpp"
-#include "pbvo/extract.hpp"
-#include "pbvo/format.hpp"
-#include "pbvo/generators.hpp"
-#include "pbvo/scene.hpp"
-#include "pbvo/volume.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/field/extract.hpp"
+#include "pbvo/core/format.hpp"
+#include "pbvo/core/generators.hpp"
+#include "pbvo/scene/scene.hpp"
+#include "pbvo/volume/volume.hpp"
 #include "test_data.hpp"
 
 namespace {

@@ -10,9 +10,9 @@
 #include <limits>
 #include <vector>
 
-#include "pbvo/error.hpp"
-#include "pbvo/generators.hpp"
-#include "pbvo/kernel.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/generators.hpp"
+#include "pbvo/field/kernel.hpp"
 
 namespace {
 
@@ -344,7 +344,7 @@ TEST(TabulatedKernel, SpecRoundTripsAndSizeIsValidated) {
 
 }  // namespace
 
-// ωC with non-integer 2α1 evaluates ln and expm1 of its own (src/points/lanes.hpp) four lanes at a
+// ωC with non-integer 2α1 evaluates ln and expm1 of its own (src/field/lanes.hpp) four lanes at a
 // time. The batch must give the bits of one-at-a-time calls (pbvo-probe prints the renderer's
 // values), and both must hold the accuracy of the factored form against long double:
 // base <= 8 ulp, value <= (6 α2 + 4) ulp where it is a normal number, derivative <= (3 α2 + 8) ulp

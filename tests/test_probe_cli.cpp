@@ -342,7 +342,7 @@ TEST(ProbeCli, BadInputExitsTwoWithOneLine) {
       {pts + ok + "--radius 0.1 --kernel gauss", "kernel 'gauss': unknown name"},
       {pts + ok + "--radius 0.1 --kernel chen:alpha1=0.2", "alpha1 must be a finite number >= 0.5"},
       {pts + ok + "--radius 0.1 --eta 2", "eta must be in [0, 1]"},
-      {pts + ok + "--radius 0.1 --blend avg", "--blend must be sum"},
+      {pts + ok + "--radius 0.1 --blend avg", "--blend must be eq2"},
       {pts + ok + "--radius 0.1 --index kd", "unknown structure"},
       {pts + ok + "--radius 0.1 --radius-from r", "exclude each other"},
       {pts + ok + "--radius-from r", "no vertex property 'r' for the radius"},

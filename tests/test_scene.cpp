@@ -11,8 +11,9 @@
 #include <string>
 
 #include "pbvo/pbvo.hpp"
-#include "pbvo/scene.hpp"
-#include "pbvo/volume.hpp"
+#include "pbvo/scene/scene.hpp"
+#include "pbvo/field/volume_sampler.hpp"
+#include "pbvo/volume/volume.hpp"
 #include "test_data.hpp"
 
 namespace {

@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "pbvo/pbvo.hpp"
-#include "pbvo/render.hpp"
-#include "pbvo/scene.hpp"
-#include "pbvo/scene_builder.hpp"
+#include "pbvo/render/render.hpp"
+#include "pbvo/scene/scene.hpp"
+#include "pbvo/scene/scene_builder.hpp"
 #include "test_data.hpp"
 
 namespace {

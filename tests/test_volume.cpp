@@ -15,10 +15,11 @@
 #include <optional>
 #include <sstream>
 
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
-#include "pbvo/generators.hpp"
-#include "pbvo/volume.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
+#include "pbvo/core/generators.hpp"
+#include "pbvo/field/volume_sampler.hpp"
+#include "pbvo/volume/volume.hpp"
 #include "test_data.hpp"
 
 namespace {

@@ -107,4 +107,8 @@ AttributeSource attribute(const py::handle& v, const char* name) {
                        py::str(py::type::of(v).attr("__name__")).cast<std::string>());
 }
 
+Blend blendOf(const std::string& blend, double eta) {
+  return Blend::parse(blend, eta == 1 ? std::nullopt : std::optional<double>(eta));
+}
+
 }  // namespace pbvo::python

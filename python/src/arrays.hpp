@@ -13,9 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/math.hpp"
-#include "pbvo/point_io.hpp"
-#include "pbvo/point_set.hpp"
+#include "pbvo/core/math.hpp"
+#include "pbvo/field/blend.hpp"
+#include "pbvo/points/point_io.hpp"
+#include "pbvo/points/point_set.hpp"
 
 namespace pbvo::python {
 
@@ -44,5 +45,9 @@ Vec3d vec3(const py::handle& v, const char* name);
 /// A radius or value as the scene file takes it: a number, a property name, or a dict
 /// {"from": NAME, "map": [IN_LO, IN_HI, OUT_LO, OUT_HI]}; None: unset.
 AttributeSource attribute(const py::handle& v, const char* name);
+
+/// The blend of the `blend` and `eta` keywords (Blend::parse). eta defaults to 1, Eq. (2)'s
+/// default, so only another value counts as given (and is refused with blend="sum").
+Blend blendOf(const std::string& blend, double eta);
 
 }  // namespace pbvo::python

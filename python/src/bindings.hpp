@@ -7,9 +7,9 @@
 #include <string>
 #include <utility>
 
-#include "pbvo/error.hpp"
-#include "pbvo/point_set.hpp"
-#include "pbvo/volume.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/points/point_set.hpp"
+#include "pbvo/volume/volume.hpp"
 
 namespace pbvo::python {
 

@@ -6,10 +6,10 @@
 
 #include "arrays.hpp"
 #include "bindings.hpp"
-#include "pbvo/extract.hpp"
-#include "pbvo/influence.hpp"
-#include "pbvo/point_field.hpp"
-#include "pbvo/point_io.hpp"
+#include "pbvo/field/extract.hpp"
+#include "pbvo/index/influence.hpp"
+#include "pbvo/field/point_field.hpp"
+#include "pbvo/points/point_io.hpp"
 
 namespace pbvo::python {
 
@@ -62,16 +62,6 @@ std::shared_ptr<const PointSet> fromArrays(const py::handle& positions, const py
     set = argument("PointSet", [&] { return std::make_shared<const PointSet>(v, "arrays"); });
   }
   return set;
-}
-
-Blend blendOf(const std::string& blend, double eta) {
-  if (blend == "sum") {
-    if (eta != 1) throw py::value_error("eta applies to blend='eq2' only");
-    return Blend::sum();
-  }
-  if (blend != "eq2")
-    throw py::value_error("blend must be 'eq2' (Eq. 2) or 'sum' (Eq. 1), got '" + blend + "'");
-  return Blend::normalized(eta);
 }
 
 // "40%" or 40.0 as (value, is a percentage).

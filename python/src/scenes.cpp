@@ -8,10 +8,10 @@
 
 #include "arrays.hpp"
 #include "bindings.hpp"
-#include "pbvo/format.hpp"
-#include "pbvo/render.hpp"
-#include "pbvo/scene.hpp"
-#include "pbvo/scene_builder.hpp"
+#include "pbvo/core/format.hpp"
+#include "pbvo/render/render.hpp"
+#include "pbvo/scene/scene.hpp"
+#include "pbvo/scene/scene_builder.hpp"
 #include "volume_object.hpp"
 
 namespace pbvo::python {
@@ -316,11 +316,7 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
             else
               p.points = pointSetOf(points);
             p.kernel = argument("kernel", [&] { return Kernel::parse(kernel); });
-            p.blend = argument(
-                "eta", [&] { return blend == "sum" ? Blend::sum() : Blend::normalized(eta); });
-            if (blend != "sum" && blend != "eq2")
-              throw py::value_error("blend must be 'eq2' (Eq. 2) or 'sum' (Eq. 1), got '" + blend +
-                                    "'");
+            p.blend = argument("eta", [&] { return blendOf(blend, eta); });
             p.index = index;
             p.radius = attribute(radius, "radius");
             p.value = attribute(value, "value");

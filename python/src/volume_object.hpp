@@ -4,8 +4,8 @@
 #include <memory>
 #include <optional>
 
-#include "pbvo/math.hpp"
-#include "pbvo/volume.hpp"
+#include "pbvo/core/math.hpp"
+#include "pbvo/volume/volume.hpp"
 
 namespace pbvo::python {
 

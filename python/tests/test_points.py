@@ -100,7 +100,7 @@ def test_field_arguments_are_refused_with_messages_naming_them():
                           (dict(kernel="gauss"), "kernel: "),
                           (dict(index="octtree"), "index: "),
                           (dict(eta=2.0), "eta: "),
-                          (dict(blend="max"), "blend must be 'eq2'")]:
+                          (dict(blend="max"), "blend must be eq2")]:
         with pytest.raises(ValueError) as e:
             pbvo.PointField(points, **kwargs)
         assert words in str(e.value), (kwargs, str(e.value))

@@ -1,7 +1,7 @@
 // libFuzzer harness: point-file loaders; the first byte picks PLY, XYZ or OFF.
 #include "fuzz_input.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/point_io.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/points/point_io.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;

@@ -1,7 +1,7 @@
 // libFuzzer harness: scene files (YAML/JSON reader, object specs, references, nesting).
 #include "fuzz_input.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/scene.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/scene/scene.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = pbvo::fuzz::writeInput(data, size, ".yaml");

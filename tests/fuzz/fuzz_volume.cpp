@@ -6,8 +6,8 @@
 // the new values). For raw, the next five bytes give the layout; for the other formats the
 // second byte's low bit picks non_finite: background, and the file's frame is asked for.
 #include "fuzz_input.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/volume.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/volume/volume.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 6) return 0;

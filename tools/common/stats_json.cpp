@@ -4,7 +4,7 @@
 
 #include <ostream>
 
-#include "pbvo/atomic_file.hpp"
+#include "pbvo/core/atomic_file.hpp"
 #include "pbvo/version.hpp"
 #include "tool_main.hpp"
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/scene.hpp"
+#include "pbvo/scene/scene.hpp"
 
 namespace pbvo::tools {
 

@@ -4,7 +4,7 @@
 #include <new>
 #include <sstream>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo::tools {
 

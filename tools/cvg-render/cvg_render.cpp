@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include "pbvo/format.hpp"
+#include "pbvo/core/format.hpp"
 #include "stats_json.hpp"
 
 namespace pbvo::tools {

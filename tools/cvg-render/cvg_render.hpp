@@ -7,8 +7,8 @@
 #include <optional>
 #include <string>
 
-#include "pbvo/render.hpp"
-#include "pbvo/scene.hpp"
+#include "pbvo/render/render.hpp"
+#include "pbvo/scene/scene.hpp"
 
 namespace pbvo::tools {
 

@@ -40,8 +40,8 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/error.hpp"
-#include "pbvo/point_io.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/points/point_io.hpp"
 #include "stats_json.hpp"
 #include "tool_main.hpp"
 

@@ -5,9 +5,9 @@
 #include <string>
 
 #include "cvg_render.hpp"
-#include "pbvo/image.hpp"
-#include "pbvo/render.hpp"
-#include "pbvo/scene.hpp"
+#include "pbvo/core/image.hpp"
+#include "pbvo/render/render.hpp"
+#include "pbvo/scene/scene.hpp"
 #include "stats_json.hpp"
 #include "tool_main.hpp"
 #ifdef PBVO_WITH_MPI

@@ -5,11 +5,11 @@
 #include <optional>
 #include <string>
 
-#include "pbvo/error.hpp"
-#include "pbvo/extract.hpp"
-#include "pbvo/format.hpp"
-#include "pbvo/point_io.hpp"
-#include "pbvo/volume.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/field/extract.hpp"
+#include "pbvo/core/format.hpp"
+#include "pbvo/points/point_io.hpp"
+#include "pbvo/volume/volume.hpp"
 #include "stats_json.hpp"
 #include "tool_main.hpp"
 

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "pbvo/pbvo.hpp"
-#include "pbvo/scene.hpp"
+#include "pbvo/scene/scene.hpp"
 #include "stats_json.hpp"
 #include "tool_main.hpp"
 
@@ -239,15 +239,7 @@ nlohmann::json pointRunStats(const Options& o, const PointInputs& in, const Fiel
 
 int runPoints(const Options& o) {
   const pbvo::Kernel kernel = pbvo::Kernel::parse(o.kernel);
-  pbvo::Blend blend;
-  if (o.blend == "sum") {
-    if (o.eta) throw pbvo::Error("--eta applies to Eq. (2), not to --blend sum");
-    blend = pbvo::Blend::sum();
-  } else if (o.blend == "eq2") {
-    blend = pbvo::Blend::normalized(o.eta.value_or(1.0));
-  } else {
-    throw pbvo::Error("--blend must be sum (Eq. 1) or eq2 (Eq. 2), got '" + o.blend + "'");
-  }
+  const pbvo::Blend blend = pbvo::Blend::parse(o.blend, o.eta, "--blend");
   const PointInputs in = readPointInputs(o);
   const std::vector<pbvo::Vec3d>& queries = in.queries;
   const auto& points = in.points;

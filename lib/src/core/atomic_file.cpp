@@ -1,4 +1,4 @@
-#include "pbvo/atomic_file.hpp"
+#include "pbvo/core/atomic_file.hpp"
 
 #include <unistd.h>
 
@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo {
 

@@ -1,9 +1,9 @@
-#include "pbvo/coordinates.hpp"
+#include "pbvo/core/coordinates.hpp"
 
 #include <cmath>
 
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo {
 

@@ -1,4 +1,4 @@
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo {
 

@@ -1,4 +1,4 @@
-#include "pbvo/format.hpp"
+#include "pbvo/core/format.hpp"
 
 #include <charconv>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "pbvo/generators.hpp"
+#include "pbvo/core/generators.hpp"
 
 #include <cmath>
 #include <numbers>

@@ -1,4 +1,4 @@
-#include "pbvo/image.hpp"
+#include "pbvo/core/image.hpp"
 
 #include <dlfcn.h>
 
@@ -9,8 +9,8 @@
 #include <utility>
 
 #include "core/image_codec.hpp"
-#include "pbvo/atomic_file.hpp"
-#include "pbvo/error.hpp"
+#include "pbvo/core/atomic_file.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo {
 

@@ -1,7 +1,7 @@
 #include "core/spec.hpp"
 
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo::detail {
 

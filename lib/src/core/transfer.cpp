@@ -1,11 +1,11 @@
-#include "pbvo/transfer.hpp"
+#include "pbvo/core/transfer.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo {
 

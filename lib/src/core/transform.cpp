@@ -1,10 +1,10 @@
-#include "pbvo/transform.hpp"
+#include "pbvo/core/transform.hpp"
 
 #include <cmath>
 #include <numbers>
 
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo {
 

@@ -5,10 +5,10 @@
 #include <atomic>
 #include <cmath>
 
-#include "index/build_timer.hpp"
+#include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo::detail {
 

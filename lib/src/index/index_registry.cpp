@@ -5,8 +5,8 @@
 #include "core/row_names.hpp"
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo {
 

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo::detail {
 

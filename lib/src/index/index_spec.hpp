@@ -6,7 +6,7 @@
 #include <string_view>
 
 #include "core/spec.hpp"
-#include "pbvo/influence.hpp"
+#include "pbvo/index/influence.hpp"
 
 namespace pbvo::detail {
 

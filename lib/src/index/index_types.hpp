@@ -2,7 +2,7 @@
 // ones beside their heavy dependencies); index_registry.cpp lists them. Private.
 #pragma once
 
-#include "pbvo/influence.hpp"
+#include "pbvo/index/influence.hpp"
 
 namespace pbvo::detail {
 

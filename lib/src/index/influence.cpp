@@ -1,8 +1,8 @@
-#include "pbvo/influence.hpp"
+#include "pbvo/index/influence.hpp"
 
 #include <algorithm>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo {
 

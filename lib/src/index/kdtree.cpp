@@ -3,12 +3,12 @@
 // candidate passes the exact filter. Classes keep a few huge balls from inflating every search.
 #include <nanoflann.hpp>
 
-#include "index/build_timer.hpp"
+#include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
 #include "index/radius_classes.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo::detail {
 

@@ -1,15 +1,15 @@
-#include "pbvo/octree.hpp"
+#include "pbvo/index/octree.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 
-#include "index/build_timer.hpp"
+#include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo {
 

@@ -2,12 +2,12 @@
 // then the exact filter.
 #include <openvdb/tools/PointIndexGrid.h>
 
-#include "index/build_timer.hpp"
+#include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
 #include "index/vdb_particles.hpp"
-#include "pbvo/format.hpp"
-#include "volume/volume_impl.hpp"
+#include "pbvo/core/format.hpp"
+#include "core/openvdb.hpp"
 
 namespace pbvo::detail {
 

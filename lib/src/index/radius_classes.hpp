@@ -7,7 +7,7 @@
 #include <map>
 #include <vector>
 
-#include "pbvo/point_set.hpp"
+#include "pbvo/points/point_set.hpp"
 
 namespace pbvo::detail {
 

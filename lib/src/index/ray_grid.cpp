@@ -10,8 +10,8 @@
 #include <functional>
 #include <limits>
 
-#include "index/build_timer.hpp"
-#include "pbvo/error.hpp"
+#include "core/build_timer.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo::detail {
 

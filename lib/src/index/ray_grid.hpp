@@ -23,8 +23,8 @@
 #include <mutex>
 #include <vector>
 
-#include "pbvo/influence.hpp"
-#include "pbvo/point_set.hpp"
+#include "pbvo/index/influence.hpp"
+#include "pbvo/points/point_set.hpp"
 
 namespace pbvo::detail {
 

@@ -27,12 +27,12 @@
 #include <memory>
 #include <numeric>
 
-#include "index/build_timer.hpp"
+#include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
 #include "index/index_types.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
-#include "volume/volume_impl.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
+#include "core/openvdb.hpp"
 
 namespace pbvo::detail {
 

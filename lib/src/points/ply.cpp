@@ -13,8 +13,8 @@
 #include <limits>
 #include <sstream>
 
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 #include "points/point_source.hpp"
 
 namespace pbvo::detail {

@@ -1,5 +1,5 @@
 // Point cloud input/output through CGAL's Point_set_3, with the header checks CGAL lacks.
-#include "pbvo/point_io.hpp"
+#include "pbvo/points/point_io.hpp"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Point_set_3.h>
@@ -22,9 +22,9 @@
 #include <tuple>
 #include <utility>
 
-#include "pbvo/atomic_file.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/atomic_file.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 #include "core/huge_pages.hpp"
 #include "points/ply.hpp"
 #include "points/point_source.hpp"

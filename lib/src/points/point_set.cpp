@@ -1,4 +1,4 @@
-#include "pbvo/point_set.hpp"
+#include "pbvo/points/point_set.hpp"
 
 #ifdef __SSE2__
 #include <emmintrin.h>
@@ -22,8 +22,8 @@
 #include <utility>
 
 #include "core/huge_pages.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 #include "points/point_source.hpp"
 
 namespace pbvo {

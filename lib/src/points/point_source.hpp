@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/color.hpp"
-#include "pbvo/math.hpp"
+#include "pbvo/core/color.hpp"
+#include "pbvo/core/math.hpp"
 
 namespace pbvo::detail {
 

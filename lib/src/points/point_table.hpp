@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/point_set.hpp"
+#include "pbvo/points/point_set.hpp"
 
 namespace pbvo::detail {
 

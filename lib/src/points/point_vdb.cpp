@@ -8,10 +8,10 @@
 
 #include <cmath>
 
-#include "pbvo/atomic_file.hpp"
-#include "pbvo/error.hpp"
+#include "pbvo/core/atomic_file.hpp"
+#include "pbvo/core/error.hpp"
 #include "points/point_table.hpp"
-#include "volume/volume_impl.hpp"
+#include "core/openvdb.hpp"
 
 namespace pbvo::detail {
 

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo {
 

@@ -4,7 +4,7 @@
 #include <memory>
 #include <vector>
 
-#include "pbvo/render.hpp"
+#include "pbvo/render/render.hpp"
 
 namespace pbvo {
 

@@ -1,12 +1,12 @@
 // The k-d partition of distributed rendering: splits by work share, point location, and the
 // front-to-back order of the bricks.
-#include "pbvo/bricks.hpp"
+#include "pbvo/render/bricks.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo {
 

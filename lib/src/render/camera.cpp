@@ -2,8 +2,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "pbvo/error.hpp"
-#include "pbvo/render.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/render/render.hpp"
 
 namespace pbvo {
 

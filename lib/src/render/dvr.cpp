@@ -3,8 +3,8 @@
 #include <cmath>
 #include <optional>
 
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 #include "render/integrator.hpp"
 #include "render/shading.hpp"
 

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "core/row_names.hpp"
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 #include "render/integrator.hpp"
 
 namespace pbvo {

@@ -1,6 +1,6 @@
 // The tile loop: image tiles in parallel (TBB) → each pixel's strata → one ray each, traced by
 // the render mode's integrator (the structure of pbrt-v4's ImageTileIntegrator).
-#include "pbvo/render.hpp"
+#include "pbvo/render/render.hpp"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -12,7 +12,7 @@
 #include <cmath>
 #include <mutex>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 #include "render/box_traversal.hpp"
 #include "render/integrator.hpp"
 #include "render/sample_lattice.hpp"

@@ -1,8 +1,8 @@
 // The render's lattice: its step, the per-ray sample limit and each ray's lattice and intervals.
 #include "render/sample_lattice.hpp"
 
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo {
 

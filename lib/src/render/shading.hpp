@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "pbvo/scene.hpp"
+#include "pbvo/scene/scene.hpp"
 
 namespace pbvo {
 

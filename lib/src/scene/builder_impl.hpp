@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "pbvo/scene_builder.hpp"
+#include "pbvo/scene/scene_builder.hpp"
 #include "scene/diagnostics.hpp"
 #include "scene/scene_spec.hpp"
 

@@ -1,4 +1,4 @@
-#include "pbvo/cvg.hpp"
+#include "pbvo/scene/cvg.hpp"
 
 #include "core/row_names.hpp"
 

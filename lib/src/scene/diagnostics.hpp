@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/closest.hpp"
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo::detail {
 

@@ -1,4 +1,4 @@
-// The phases of Scene::load after parsing (scene_load.cpp runs them in order); they work on the
+// The phases of Scene::load after parsing (scene_builder.cpp runs them in order); they work on the
 // parsed SceneSpec, not on YAML, and record their errors in Diagnostics. Private.
 #pragma once
 
@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/scene.hpp"
+#include "pbvo/scene/scene.hpp"
 #include "scene/diagnostics.hpp"
 #include "scene/scene_impl.hpp"
 #include "scene/scene_spec.hpp"

@@ -7,11 +7,11 @@
 #include <memory>
 #include <tuple>
 
-#include "pbvo/delaunay.hpp"
-#include "pbvo/format.hpp"
-#include "pbvo/point_io.hpp"
+#include "pbvo/field/delaunay.hpp"
+#include "pbvo/core/format.hpp"
+#include "pbvo/points/point_io.hpp"
 #include "scene/load_phases.hpp"
-#include "scene/occupancy.hpp"
+#include "index/occupancy.hpp"
 
 namespace pbvo::detail {
 

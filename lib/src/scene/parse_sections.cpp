@@ -3,7 +3,7 @@
 #include <cmath>
 #include <tuple>
 
-#include "pbvo/format.hpp"
+#include "pbvo/core/format.hpp"
 #include "scene/scene_parse.hpp"
 
 namespace pbvo::detail {

@@ -162,17 +162,19 @@ PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
       }
     }
   }
-  double eta = 1.0;
+  std::optional<double> eta;
   if (const YAML::Node e = m.get("eta"); e.IsDefined())
-    if (const auto v = r.numberIn(e, what + ": eta", ranges::kUnit)) eta = *v;
-  p.blend = Blend::normalized(eta);
-  if (const YAML::Node b = m.get("blend"); b.IsDefined())
-    if (const auto s = r.string(b, what + ": blend")) {
-      if (*s == "sum")
-        p.blend = Blend::sum();
-      else if (*s != "eq2")
-        r.error(b, what + ": blend must be eq2 (Eq. 2) or sum (Eq. 1), got '" + *s + "'");
+    eta = r.numberIn(e, what + ": eta", ranges::kUnit);
+  const YAML::Node b = m.get("blend");
+  const std::optional<std::string> name =
+      b.IsDefined() ? r.string(b, what + ": blend") : std::optional<std::string>("eq2");
+  if (name) {
+    try {
+      p.blend = Blend::parse(*name, eta, what + ": blend");
+    } catch (const Error& e) {
+      r.error(b.IsDefined() ? b : m.get("eta"), e.message());
     }
+  }
   // Unset radius and value take the file's pscale/radius and value properties (point_io.hpp).
   if (const YAML::Node radius = m.get("radius"); radius.IsDefined())
     p.radius = attribute(r, radius, what + ": radius", true);

@@ -5,8 +5,8 @@
 #include <map>
 #include <mutex>
 
-#include "pbvo/error.hpp"
-#include "scene/occupancy.hpp"
+#include "pbvo/core/error.hpp"
+#include "index/occupancy.hpp"
 #include "scene/scene_impl.hpp"
 #include "volume/value_ranges.hpp"
 

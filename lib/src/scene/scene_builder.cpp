@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <set>
 
-#include "pbvo/format.hpp"
+#include "pbvo/core/format.hpp"
 #include "scene/builder_impl.hpp"
 #include "scene/load_phases.hpp"
 #include "scene/scene_parse.hpp"

@@ -8,15 +8,15 @@
 #include <vector>
 
 #include "index/ray_grid.hpp"
-#include "pbvo/coordinates.hpp"
-#include "pbvo/cvg.hpp"
-#include "pbvo/delaunay.hpp"
-#include "pbvo/point_field.hpp"
-#include "pbvo/procedural.hpp"
-#include "pbvo/scene.hpp"
-#include "pbvo/scene_builder.hpp"
-#include "pbvo/transfer.hpp"
-#include "pbvo/volume.hpp"
+#include "pbvo/core/coordinates.hpp"
+#include "pbvo/scene/cvg.hpp"
+#include "pbvo/field/delaunay.hpp"
+#include "pbvo/field/point_field.hpp"
+#include "pbvo/field/procedural.hpp"
+#include "pbvo/scene/scene.hpp"
+#include "pbvo/scene/scene_builder.hpp"
+#include "pbvo/core/transfer.hpp"
+#include "pbvo/volume/volume.hpp"
 
 namespace pbvo {
 

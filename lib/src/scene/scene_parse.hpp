@@ -6,8 +6,8 @@
 #include <optional>
 #include <string>
 
-#include "pbvo/scene.hpp"
-#include "pbvo/transform.hpp"
+#include "pbvo/scene/scene.hpp"
+#include "pbvo/core/transform.hpp"
 #include "scene/builder_impl.hpp"
 #include "scene/scene_spec.hpp"
 #include "scene/yaml_reader.hpp"

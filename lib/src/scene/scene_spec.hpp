@@ -1,5 +1,5 @@
 // A scene file as parsed: the object specifications and the sections, before any data is loaded.
-// The phases of Scene::load (scene_load.cpp) pass it on; only the parse phase sees YAML. Private.
+// The phases of Scene::load (scene_builder.cpp) pass it on; only the parse phase sees YAML. Private.
 #pragma once
 
 #include <map>
@@ -8,16 +8,16 @@
 #include <variant>
 #include <vector>
 
-#include "pbvo/blend.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/kernel.hpp"
-#include "pbvo/point_io.hpp"
-#include "pbvo/procedural.hpp"
-#include "pbvo/scene.hpp"
-#include "pbvo/scene_builder.hpp"
-#include "pbvo/transfer.hpp"
-#include "pbvo/transform.hpp"
-#include "pbvo/volume.hpp"
+#include "pbvo/field/blend.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/field/kernel.hpp"
+#include "pbvo/points/point_io.hpp"
+#include "pbvo/field/procedural.hpp"
+#include "pbvo/scene/scene.hpp"
+#include "pbvo/scene/scene_builder.hpp"
+#include "pbvo/core/transfer.hpp"
+#include "pbvo/core/transform.hpp"
+#include "pbvo/volume/volume.hpp"
 #include "scene/scene_impl.hpp"
 #include "scene/term.hpp"
 

@@ -3,7 +3,7 @@
 
 #include <tuple>
 
-#include "pbvo/format.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo::detail {
 

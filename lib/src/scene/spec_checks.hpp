@@ -6,8 +6,8 @@
 #include <cmath>
 #include <string>
 
-#include "pbvo/scene.hpp"
-#include "pbvo/scene_builder.hpp"
+#include "pbvo/scene/scene.hpp"
+#include "pbvo/scene/scene_builder.hpp"
 #include "scene/diagnostics.hpp"
 
 namespace pbvo::detail {

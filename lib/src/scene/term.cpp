@@ -2,7 +2,7 @@
 
 #include <cctype>
 
-#include "pbvo/format.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo::detail {
 

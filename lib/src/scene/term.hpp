@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/cvg.hpp"
-#include "pbvo/error.hpp"
+#include "pbvo/scene/cvg.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo::detail {
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "pbvo/format.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo::detail {
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/error.hpp"
-#include "pbvo/math.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/math.hpp"
 #include "scene/diagnostics.hpp"
 #include "scene/spec_checks.hpp"
 

@@ -12,8 +12,8 @@
 #include <sstream>
 #include <string_view>
 
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 #include "volume/reader_support.hpp"
 #include "volume/volume_formats.hpp"
 

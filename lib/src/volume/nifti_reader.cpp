@@ -12,7 +12,7 @@
 #include <mutex>
 #include <utility>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 #include "volume/reader_support.hpp"
 #include "volume/volume_formats.hpp"
 

@@ -2,7 +2,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 #include "volume/reader_support.hpp"
 #include "volume/volume_formats.hpp"
 

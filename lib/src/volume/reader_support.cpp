@@ -7,8 +7,8 @@
 #include <iterator>
 
 #include "core/row_names.hpp"
-#include "pbvo/error.hpp"
-#include "pbvo/format.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo {
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/volume.hpp"
+#include "pbvo/volume/volume.hpp"
 
 namespace pbvo {
 

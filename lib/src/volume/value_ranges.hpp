@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-#include "pbvo/volume.hpp"
+#include "pbvo/volume/volume.hpp"
 
 namespace pbvo {
 

@@ -3,27 +3,12 @@
 #include <limits>
 #include <vector>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 #include "volume/reader_support.hpp"
 #include "volume/volume_formats.hpp"
 #include "volume/volume_impl.hpp"
 
 namespace pbvo {
-
-void forEachVdbGrid(const std::string& path,
-                    const std::function<void(openvdb::io::File& file, const std::string& name,
-                                             const openvdb::GridBase& metadata)>& visit) {
-  initializeOpenVdb();
-  try {
-    openvdb::io::File file(path);
-    file.open(false);
-    for (auto it = file.beginName(); it != file.endName(); ++it)
-      visit(file, it.gridName(), *file.readGridMetadata(it.gridName()));
-    file.close();
-  } catch (const openvdb::Exception& e) {
-    throw Error(FileLoc{path}, std::string("cannot read the OpenVDB file: ") + e.what());
-  }
-}
 
 void readVdb(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume) {
   const FileLoc where{path};

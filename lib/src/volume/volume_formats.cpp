@@ -5,7 +5,7 @@
 
 #include <cctype>
 
-#include "pbvo/error.hpp"
+#include "pbvo/core/error.hpp"
 
 namespace pbvo {
 

@@ -1,12 +1,11 @@
 // The OpenVDB side of VolumeData, shared by the volume translation units. Private.
 #pragma once
 
-#include <openvdb/openvdb.h>
+#include "core/openvdb.hpp"
 
-#include <functional>
 #include <string>
 
-#include "pbvo/volume.hpp"
+#include "pbvo/volume/volume.hpp"
 
 namespace pbvo {
 
@@ -21,15 +20,5 @@ struct VolumeData::Impl {
   std::string frameIssue;  ///< why the file's placement is not an affine map; empty if it is
   std::string source, format;
 };
-
-/// Calls openvdb::initialize() once.
-void initializeOpenVdb();
-
-/// Opens the .vdb file at `path` and calls `visit` with each grid's name and metadata, in file
-/// order; `visit` may read the grid with file.readGrid(name) (vdb_reader.cpp).
-/// @throws Error naming the file when OpenVDB cannot read it.
-void forEachVdbGrid(const std::string& path,
-                    const std::function<void(openvdb::io::File& file, const std::string& name,
-                                             const openvdb::GridBase& metadata)>& visit);
 
 }  // namespace pbvo

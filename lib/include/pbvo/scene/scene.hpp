@@ -1,0 +1,253 @@
+/// @file scene.hpp
+/// @brief CVG volume scene graphs (Chen 2005 section 4): terminal volume objects built from point
+/// clouds, volume datasets and procedural fields, combined by CVG operators in a DAG.
+///
+/// A scene is loaded from a YAML (or JSON) file, see docs/scene-format.md, or built in code
+/// (SceneBuilder, scene_builder.hpp, which the file loader uses too):
+/// - `objects`: named objects of `type` points, volume, procedural or cvg (a CVG term over ids);
+/// - `scene`: the CVG term of the root; `camera`, `render`: how to view it;
+/// - `data_path`: folders searched for data files after the scene's own folder (then the
+///   PBVO_DATA_PATH environment variable, colon-separated).
+/// Only objects reachable from `scene` are loaded; each distinct file is loaded once and each
+/// distinct (point set, index) built once however many nodes use it. Errors are collected and
+/// thrown together as an ErrorList of "file:line:col: message" lines.
+///
+/// Evaluation: Scene::evaluate returns (O, R, G, B) at a world position. A node whose box does
+/// not contain the position is not evaluated below it and counts as absent; an operator's box and
+/// what it does with an absent operand are its row of kCvgOperators (cvg.hpp). Colour is only
+/// computed when asked for (kEvalColor), the opacity gradient likewise (kEvalGradient).
+///
+/// Thread safety: a Scene is immutable after load; evaluate() may run on many threads at once,
+/// each with its own SceneContext (makeContext()).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pbvo/core/color.hpp"
+#include "pbvo/scene/cvg.hpp"
+#include "pbvo/index/influence.hpp"
+#include "pbvo/core/math.hpp"
+#include "pbvo/points/point_io.hpp"
+#include "pbvo/core/transform.hpp"
+
+namespace pbvo {
+
+/// @brief The scene file's `camera` section.
+struct CameraSpec {
+  enum class Type { Perspective, Orthographic };
+  Type type = Type::Perspective;
+  Vec3d eye{0, 0, 1}, at{0, 0, 0}, up{0, 1, 0};
+  double fov = 30;        ///< vertical field of view in degrees (perspective), in (0, 180)
+  double viewHeight = 1;  ///< image height in world units (orthographic), > 0
+  int width = 512, height = 512;
+  int spp = 1;         ///< samples per pixel (a square number of strata is used)
+  bool given = false;  ///< the scene has a camera section
+};
+
+/// @brief The scene file's `render` section.
+struct RenderSpec {
+  enum class Mode { Dvr, Iso };
+  Mode mode = Mode::Dvr;
+  std::optional<double> step;           ///< world units; default from the smallest feature
+  std::optional<double> referenceStep;  ///< Δ_ref of the opacity correction; default: step
+  double earlyTermination = 0.999;      ///< accumulated alpha that ends a ray; 1 disables
+  Rgbd background;                      ///< default black
+  double iso = 0.95;                    ///< iso-surface threshold τ on O
+  int tileSize = 16;
+  /// DVR: shade each sample with the headlight below (iso-surfaces are always shaded).
+  bool shading = false;
+  double ambient = 0.15, diffuse = 0.75, specular = 0.25, shininess = 32;
+  /// DVR adaptive refinement near steep opacity changes: a segment whose sample's O differs
+  /// from a neighbouring sample's by more than this is integrated as refineFactor sub-segments.
+  /// Unset: off. In (0, 1].
+  std::optional<double> refineThreshold;
+  int refineFactor = 8;  ///< sub-segments per refined segment, in [2, kMaxRefineFactor]
+};
+
+/// @brief Every render mode's name, in declaration order ("dvr", "iso"): the one list that the
+/// scene loader, cvg-render's --mode and their messages use.
+const std::vector<std::string>& renderModeNames();
+/// @brief The mode called `name`, or std::nullopt for an unknown name.
+std::optional<RenderSpec::Mode> parseRenderMode(std::string_view name);
+/// @brief The name of `mode` ("dvr" or "iso").
+std::string_view toString(RenderSpec::Mode mode);
+
+/// @brief The largest accepted RenderSpec::refineFactor.
+inline constexpr int kMaxRefineFactor = 1024;
+
+/// @brief The job a scene is loaded for, where the caller overrides the scene file: a render's
+/// size and step (cvg-render --width, --height, --spp, --step), or a query count (pbvo-probe).
+/// `index: auto` weighs each structure's build time against the queries of the job.
+struct RenderJob {
+  std::optional<int> width, height, spp;
+  std::optional<double> step;
+  std::optional<double> queries;  ///< queries per point object; else estimated from the render
+};
+
+/// @brief Options for Scene::load.
+struct SceneOptions {
+  std::vector<std::string> dataPaths;  ///< searched after the scene file's own data_path
+  std::size_t indexMemoryLimit = std::size_t{4} << 30;
+  std::uint64_t maxVoxels = std::uint64_t{1} << 31;
+  /// Longest chain of CVG operators and cvg objects from any object to a terminal; deeper scenes
+  /// are refused at load (evaluation recurses once per level). At most kMaxNestingLimit.
+  std::size_t maxNesting = 256;
+  RenderJob job;
+  /// Loads the point files in place of loadPointSet (distributed rendering: each process keeps
+  /// the points of its brick, see PointSetFrame). Called once per distinct (file, attributes),
+  /// in the scene's order of objects, the same on every process that loads the same scene.
+  std::function<std::shared_ptr<const PointSet>(const std::string& file,
+                                                const PointLoadOptions& options)>
+      pointLoader;
+  /// The part of each volume file to keep, in its index coordinates (VolumeLoadOptions::clip;
+  /// distributed rendering), or none for all of it.
+  std::function<std::optional<Box3d>(const std::string& file)> volumeClip;
+};
+
+/// @brief The largest accepted SceneOptions::maxNesting (bounds the recursion's stack use).
+inline constexpr std::size_t kMaxNestingLimit = 4096;
+
+/// @brief What loading a scene did, for --stats.
+struct SceneStats {
+  struct File {
+    std::string path, kind;            ///< kind: "points" or "volume"
+    std::vector<std::string> objects;  ///< object ids using it
+    double seconds = 0;
+    std::size_t bytes = 0;
+    std::size_t elements = 0;  ///< points or active voxels
+    std::size_t nonFiniteVoxels = 0;  ///< volumes: NaN and inf voxels made background
+  };
+  struct Index {
+    std::string file;
+    std::vector<std::string> objects;
+    IndexStats stats;
+    /// `index: auto`: the queries the rule expected of the job (else 0).
+    double autoExpectedQueries = 0;
+  };
+  std::vector<File> files;               ///< each distinct loaded file once
+  std::vector<Index> indexes;            ///< each built index once
+  std::vector<std::string> reachable;    ///< object ids reachable from `scene`
+  std::vector<std::string> unreachable;  ///< object ids not reachable (not loaded)
+  std::vector<std::string> warnings;
+  std::size_t terminalInstances = 0;  ///< terminal objects counted once per path from the root
+  double parseSeconds = 0, loadSeconds = 0, indexSeconds = 0;
+};
+
+/// @brief Evaluation counters of one SceneContext.
+struct SceneCounters {
+  std::uint64_t samples = 0;              ///< evaluate() calls
+  std::uint64_t nodeVisits = 0;           ///< nodes whose box contained the position
+  std::uint64_t boxSkips = 0;             ///< nodes skipped because their box did not
+  std::uint64_t terminalEvaluations = 0;  ///< field evaluations of terminal objects
+  std::uint64_t colorEvaluations = 0;     ///< of which also evaluated colour
+  std::uint64_t pointQueries = 0, candidates = 0, influences = 0;
+  std::uint64_t sweptQueries = 0;  ///< of the point queries, those a ray sweep answered
+  std::uint64_t chords = 0;        ///< balls whose chord along a ray a sweep computed
+  std::uint64_t delaunaySamples = 0;  ///< samples of Delaunay fields
+  std::uint64_t delaunayCells = 0;    ///< tetrahedra their walks visited
+  SceneCounters& operator+=(const SceneCounters& o);
+};
+
+/// Flags for Scene::evaluate (combine with |).
+enum EvalFlags : unsigned { kEvalOpacity = 0u, kEvalColor = 1u, kEvalGradient = 2u };
+
+class Scene;
+
+/// @brief Per-thread scratch (index query contexts, volume accessors) and counters.
+class SceneContext {
+ public:
+  ~SceneContext();
+  SceneCounters counters() const;
+
+  struct Impl;
+
+ private:
+  friend class Scene;
+  explicit SceneContext(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// @brief A terminal object as reached along one path from the root: its box in its own frame and
+/// the affine map from that frame to world coordinates.
+struct TerminalInstance {
+  std::string object;
+  Box3d localBox;
+  Affine3 toWorld;
+  /// The object's data coordinates (point positions, voxel indices) that localBox maps onto,
+  /// per axis linearly.
+  Box3d dataBox;
+  /// Set for point objects whose opacity is 0 wherever no point influences (opacity(0) = 0),
+  /// and for volumes (the cells of a 64³ grid where the opacity transfer function is 0 over the
+  /// bounds of the trilinear interpolant, value_ranges.hpp):
+  /// emit(t0, t1) for the stretches of the ray o + t d (in the instance's own frame) within
+  /// [tmin, tmax] where the object may have O > 0. Outside them it contributes O = 0.
+  std::function<void(const Vec3d& o, const Vec3d& d, double tmin, double tmax,
+                     const std::function<void(double, double)>& emit)>
+      occupied;
+  /// Volumes: voxel index -> data coordinates, the file's frame under `frame: file` (whose data
+  /// coordinates are the file's world coordinates), else the identity.
+  Affine3 indexToData;
+};
+
+/// @brief A loaded CVG scene (see the file comment).
+class Scene {
+ public:
+  /// @throws ErrorList (file:line:col lines) or Error.
+  static std::unique_ptr<Scene> load(const std::string& path, const SceneOptions& options = {});
+  /// A scene file's text; `name` stands for the file in messages, and relative data files are
+  /// found from the current folder (and options.dataPaths, PBVO_DATA_PATH).
+  /// @throws ErrorList or Error, as load.
+  static std::unique_ptr<Scene> fromYaml(const std::string& text,
+                                         const std::string& name = "<string>",
+                                         const SceneOptions& options = {});
+  ~Scene();
+
+  VolumeSample evaluate(const Vec3d& world, unsigned flags, SceneContext& ctx) const;
+  std::unique_ptr<SceneContext> makeContext() const;
+
+  /// @brief Starts the ray o + t d, t in [tmin, tmax], for evaluateOnRay: each point object that
+  /// one path from the root reaches gathers the balls the ray passes as its samples advance, once
+  /// per ray, instead of one index query per sample (the renderer's ray-coherent path). Builds
+  /// the point objects' ray grids on first use (see prepareRays).
+  void beginRay(const Vec3d& origin, const Vec3d& direction, double tmin, double tmax,
+                SceneContext& ctx) const;
+  /// @brief evaluate(o + t d) for the ray of ctx's last beginRay, bit for bit: the sweeps find
+  /// exactly the influences an index query finds. They serve samples that advance along the ray,
+  /// each at least as far as the one before the last (a bisection within the last step
+  /// qualifies); the others (and everything when no ray was begun) query the indexes.
+  VolumeSample evaluateOnRay(double t, unsigned flags, SceneContext& ctx) const;
+  /// @brief Builds the ray grids of the point objects that rays sweep (once, in parallel);
+  /// returns the seconds it took (0 once built).
+  double prepareRays() const;
+
+  /// World bounding box of the root (empty if nothing can be visible).
+  Box3d bounds() const;
+  /// The smallest feature in world units: the smallest point radius or voxel size (or, for a
+  /// procedural field, its box over 256) over reachable terminals.
+  double smallestFeature() const;
+  /// Every terminal instance, once per path from the root; with `occupancy` a point object's
+  /// instance keeps only the segments through its occupied cells, with `valueRanges` a volume's
+  /// only those through cells where its opacity can be > 0.
+  std::vector<TerminalInstance> terminalInstances(bool occupancy = true,
+                                                  bool valueRanges = true) const;
+
+  const CameraSpec& camera() const;
+  const RenderSpec& render() const;
+  const SceneStats& stats() const;
+  const std::string& path() const;
+
+  struct Impl;
+
+ private:
+  friend class SceneBuilder;  // builds every Scene (scene_builder.hpp)
+  explicit Scene(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pbvo

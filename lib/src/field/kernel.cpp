@@ -1,0 +1,202 @@
+#include "pbvo/field/kernel.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/spec.hpp"
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
+#include "field/lanes.hpp"
+
+namespace pbvo {
+
+BlinnKernel::BlinnKernel(double beta) : beta_(beta) {
+  if (!(std::isfinite(beta) && beta > 0.0))
+    throw Error("kernel blinn: beta must be a finite number > 0, got " + formatDouble(beta));
+}
+
+ChenKernel::ChenKernel(double alpha1, double alpha2) : alpha1_(alpha1), alpha2_(alpha2) {
+  if (!(std::isfinite(alpha1) && alpha1 >= 0.5))
+    throw Error("kernel chen: alpha1 must be a finite number >= 0.5, got " + formatDouble(alpha1));
+  if (!(std::isfinite(alpha2) && alpha2 >= 0.0))
+    throw Error("kernel chen: alpha2 must be a finite number >= 0, got " + formatDouble(alpha2));
+  const double k = 2.0 * alpha1;
+  if (k == std::floor(k) && k <= 64.0) twoAlpha1_ = static_cast<int>(k);
+  if (alpha2 == std::floor(alpha2) && alpha2 <= 9007199254740992.0) {
+    integerAlpha2_ = true;
+    alpha2Int_ = static_cast<std::uint64_t>(alpha2);
+  }
+}
+
+namespace {
+
+/// ωC with non-integer 2α1 at u (lanes with u >= 1 or NaN give 0, lanes with u <= 0 give u = 0).
+template <class T>
+struct ChenLanes {
+  T base, value, derivative;
+};
+
+template <class T>
+PBVO_LANES_INLINE ChenLanes<T> chenGeneral(double alpha1, double alpha2, bool integerAlpha2,
+                                           std::uint64_t n2, T u) {
+  using lanes::select;
+  using lanes::splat;
+  const T zero = splat<T>(0.0), one = splat<T>(1.0);
+  const auto positive = u > 0.0;
+  u = select(positive, u, zero);
+  // expm1 takes [-700, 709]: below, u^(2α1 - 1) - 1 rounds to -1 either way; above (u far
+  // beyond the support, whose lanes give 0) 2^k would overflow.
+  T x = (2.0 * alpha1 - 1.0) * lanes::log(select(positive, u, one));
+  x = select(x < -700.0, splat<T>(-700.0), select(x > 709.0, splat<T>(709.0), x));
+  const T em1 = select(positive, lanes::expm1(x), zero);
+  const T v = 1.0 - u;
+  const T q = (v * v - 2.0 * u * em1) / (1.0 + u * u);
+  const T b = select(q > 0.0, select(q < 1.0, q, one), zero);  // clamp01, NaN to 0
+  const T ue = select(positive, 1.0 + em1, zero);              // u^(2α1 - 1)
+  const T s = u * u, d = 1.0 + s;
+  const T dbdu = -4.0 * ue * (alpha1 + (alpha1 - 1.0) * s) / (d * d);
+  T value, bPowM1;
+  if (integerAlpha2) {
+    value = lanes::ipow(b, n2);
+    bPowM1 = lanes::ipow(b, n2 - 1);
+  } else {
+    value = lanes::lanewise(b, [&](double y) { return std::pow(y, alpha2); });
+    bPowM1 = lanes::lanewise(b, [&](double y) { return std::pow(y, alpha2 - 1.0); });
+  }
+  T derivative = alpha2 * bPowM1 * dbdu;
+  if (alpha2 == 0.0) {
+    value = one;
+    derivative = zero;
+  }
+  return {b, value, derivative};
+}
+
+}  // namespace
+
+ChenKernel::General ChenKernel::general(double u) const {
+  const ChenLanes<double> c = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, u);
+  if (!(u < 1.0)) return {c.base, {}, 0.0};
+  return {c.base, {c.value, c.derivative}, c.value};
+}
+
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void ChenKernel::sample(const double* u, std::size_t n, KernelSample* out) const {
+  if (twoAlpha1_ != 0) {
+    for (std::size_t i = 0; i < n; ++i)
+      out[i] = sample(u[i]);
+    return;
+  }
+  // Two vectors per iteration: their chains (ln, expm1, three divisions) are independent, so
+  // the core overlaps them (one alone leaves it waiting on latencies).
+  for (std::size_t i = 0; i < n; i += 8) {
+    const std::size_t m = std::min<std::size_t>(8, n - i);
+    lanes::V4 x = lanes::splat<lanes::V4>(2.0), y = x;
+    for (std::size_t j = 0; j < m; ++j) {
+      if (j < 4)
+        x[j] = u[i + j];
+      else
+        y[j - 4] = u[i + j];
+    }
+    const ChenLanes<lanes::V4> c = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, x);
+    const ChenLanes<lanes::V4> e = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, y);
+    for (std::size_t j = 0; j < m; ++j)
+      out[i + j] = (j < 4 ? x[j] : y[j - 4]) < 1.0
+                       ? KernelSample{j < 4 ? c.value[j] : e.value[j - 4],
+                                      j < 4 ? c.derivative[j] : e.derivative[j - 4]}
+                       : KernelSample{};
+  }
+}
+
+TabulatedKernel::TabulatedKernel(const Kernel& base, std::size_t size)
+    : n_(size), baseSpec_(base.spec()) {
+  if (size < 2 || size > (std::size_t{1} << 24))
+    throw Error("kernel table: size must be in [2, 2^24], got " + std::to_string(size));
+  auto v = std::make_shared<std::vector<double>>(n_ + 1),
+       d = std::make_shared<std::vector<double>>(n_ + 1);
+  for (std::size_t k = 0; k < n_; ++k) {
+    // The last entry is the left limit at u = 1 (ωB jumps there).
+    const double u = k + 1 == n_ ? std::nextafter(1.0, 0.0)
+                                 : static_cast<double>(k) / static_cast<double>(n_ - 1);
+    const KernelSample s = base.sample(u);
+    (*v)[k] = s.value;
+    (*d)[k] = s.derivative;
+  }
+  (*v)[n_] = (*v)[n_ - 1];  // padding read by u = nextafter(1) with f ~ 0
+  (*d)[n_] = (*d)[n_ - 1];
+  values_ = std::move(v);
+  derivatives_ = std::move(d);
+  const std::size_t dense = std::size_t{1} << 20;
+  for (std::size_t i = 0; i <= dense; ++i) {
+    const double u = static_cast<double>(i) / static_cast<double>(dense);
+    maxError_ = std::max(maxError_, std::fabs(value(u) - base.value(u)));
+  }
+  for (std::size_t k = 0; k + 1 < n_; ++k) {
+    const double u = (k + 0.5) / static_cast<double>(n_ - 1);
+    maxError_ = std::max(maxError_, std::fabs(value(u) - base.value(u)));
+  }
+}
+
+Kernel Kernel::parse(std::string_view text) {
+  detail::Spec s(text, "kernel");
+  const double table = s.number("table", 0);
+  if (table != 0) {
+    if (table != std::floor(table) || table < 2 || table > 16777216)
+      throw Error("kernel '" + std::string(text) + "': table must be an integer in [2, 2^24]");
+    std::string base(text);
+    const auto at = base.find("table=");
+    base.erase(at, base.find(',', at) == std::string::npos ? std::string::npos
+                                                           : base.find(',', at) - at + 1);
+    while (!base.empty() && (base.back() == ',' || base.back() == ':'))
+      base.pop_back();
+    return Kernel{TabulatedKernel(parse(base), static_cast<std::size_t>(table))};
+  }
+  const std::string& n = s.name();
+  if (n == "blinn") {
+    Kernel k{BlinnKernel(s.number("beta", 2.0))};
+    s.finish("beta");
+    return k;
+  }
+  if (n == "chen") {
+    const double a1 = s.number("alpha1", 1.2), a2 = s.number("alpha2", 3.0);
+    s.finish("alpha1, alpha2");
+    return Kernel{ChenKernel(a1, a2)};
+  }
+  Kernel k;
+  if (n == "nishimura")
+    k = NishimuraKernel{};
+  else if (n == "wyvill")
+    k = WyvillKernel{};
+  else if (n == "sk97")
+    k = SK97Kernel{};
+  else if (n == "wendland")
+    k = WendlandKernel{};
+  else
+    throw Error("kernel '" + std::string(text) +
+                "': unknown name (expected blinn, nishimura, wyvill, sk97, chen or wendland)");
+  s.finish("");
+  return k;
+}
+
+std::string Kernel::spec() const {
+  struct Namer {
+    std::string operator()(const BlinnKernel& k) const {
+      return "blinn:beta=" + formatDouble(k.beta());
+    }
+    std::string operator()(const NishimuraKernel&) const { return "nishimura"; }
+    std::string operator()(const WyvillKernel&) const { return "wyvill"; }
+    std::string operator()(const SK97Kernel&) const { return "sk97"; }
+    std::string operator()(const ChenKernel& k) const {
+      return "chen:alpha1=" + formatDouble(k.alpha1()) + ",alpha2=" + formatDouble(k.alpha2());
+    }
+    std::string operator()(const WendlandKernel&) const { return "wendland"; }
+    std::string operator()(const TabulatedKernel& k) const {
+      return k.baseSpec() + (k.baseSpec().find(':') == std::string::npos ? ":" : ",") +
+             "table=" + std::to_string(k.size());
+    }
+  };
+  return std::visit(Namer{}, k_);
+}
+
+}  // namespace pbvo

@@ -1,0 +1,175 @@
+#include "pbvo/field/point_field.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <type_traits>
+
+#include "pbvo/core/error.hpp"
+
+namespace pbvo {
+
+struct PointField::Totals {
+  std::atomic<std::uint64_t> queries{0}, candidates{0}, influences{0};
+};
+
+PointField::PointField(std::shared_ptr<const InfluenceIndex> index, Kernel kernel, Blend blend)
+    : index_(std::move(index)),
+      kernel_(std::move(kernel)),
+      blend_(blend),
+      totals_(std::make_shared<Totals>()) {
+  if (!index_) throw Error("point field: no index given");
+}
+
+PointField::Sample PointField::sample(const Vec3d& q, QueryContext& ctx, bool gradient,
+                                      bool color) const {
+  index_->query(q, ctx);
+  return sampleInfluences(q, ctx.result, gradient, color);
+}
+
+PointField::Sample PointField::sampleInfluences(const Vec3d& q,
+                                                std::span<const Influence> influences,
+                                                bool gradient, bool color,
+                                                std::span<const Vec3d> positions) const {
+  const PointSet& ps = index_->points();
+  const bool c = color && ps.hasColors();
+  BlendSums sums;
+  BlendGradients grads;
+  Rgbd colorSum;
+  const auto accumulate = [&](std::size_t n, const KernelSample& s) {
+    const Influence& inf = influences[n];
+    const std::uint32_t i = inf.index;
+    const double v = ps.value(i);
+    sums.add(s.value, v);
+    if (c) colorSum += Rgbd::from(ps.color(i)) * s.value;
+    if (gradient && inf.u > 0.0 && s.derivative != 0.0) {
+      // ∇u = (q - p) / (r |q - p|) = e / (u r) with e = (q - p) / r, |e| = u
+      const double r = ps.radius(i);
+      const Vec3d e = (q - (positions.empty() ? ps.position(i) : positions[n])) * (1.0 / r);
+      const Vec3d gw = e * (s.derivative / (inf.u * r));
+      grads.w += gw;
+      grads.wv += gw * v;
+    }
+  };
+  kernel_.visit([&](const auto& k) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(k)>, ChenKernel>) {
+      // ωC's batch evaluates eight influences at a time (the same bits as one at a time).
+      constexpr std::size_t kChunk = 64;
+      double u[kChunk];
+      KernelSample samples[kChunk];
+      for (std::size_t start = 0; start < influences.size(); start += kChunk) {
+        const std::size_t m = std::min(kChunk, influences.size() - start);
+        for (std::size_t j = 0; j < m; ++j)
+          u[j] = influences[start + j].u;
+        k.sample(u, m, samples);
+        for (std::size_t j = 0; j < m; ++j)
+          accumulate(start + j, samples[j]);
+      }
+    } else {
+      for (std::size_t n = 0; n < influences.size(); ++n)
+        accumulate(n, gradient ? k.sample(influences[n].u)
+                               : KernelSample{k.value(influences[n].u), 0.0});
+    }
+  });
+  Sample out;
+  if (gradient) {
+    const ValueGradient vg = blend_.valueGradient(sums, grads);
+    out.value = vg.value;
+    out.gradient = vg.gradient;
+  } else {
+    out.value = blend_.value(sums);
+  }
+  if (c && sums.w > 0) {
+    const Rgbd m = colorSum * (1.0 / sums.w);  // a convex combination, up to rounding
+    out.color = {clamp01(m.r), clamp01(m.g), clamp01(m.b)};
+  }
+  return out;
+}
+
+namespace {
+
+template <class Out, class Eval>
+void parallelEvaluate(std::span<const Vec3d> q, std::span<Out> out, const Eval& eval,
+                      std::atomic<std::uint64_t>& queries, std::atomic<std::uint64_t>& candidates,
+                      std::atomic<std::uint64_t>& influences) {
+  if (out.size() != q.size()) throw Error("point field: output size differs from query count");
+  tbb::enumerable_thread_specific<QueryContext> contexts;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, q.size(), 256),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      QueryContext& ctx = contexts.local();
+                      std::uint64_t found = 0;
+                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                        out[i] = eval(q[i], ctx);
+                        found += ctx.result.size();
+                      }
+                      influences += found;
+                    });
+  for (const QueryContext& ctx : contexts) {
+    queries += ctx.queries;
+    candidates += ctx.candidates;
+  }
+}
+
+}  // namespace
+
+void PointField::values(std::span<const Vec3d> q, std::span<double> out) const {
+  parallelEvaluate(
+      q, out, [this](const Vec3d& x, QueryContext& ctx) { return value(x, ctx); }, totals_->queries,
+      totals_->candidates, totals_->influences);
+}
+
+void PointField::valueGradients(std::span<const Vec3d> q, std::span<ValueGradient> out) const {
+  parallelEvaluate(
+      q, out, [this](const Vec3d& x, QueryContext& ctx) { return valueGradient(x, ctx); },
+      totals_->queries, totals_->candidates, totals_->influences);
+}
+
+void PointField::samples(std::span<const Vec3d> q, std::span<Sample> out, bool gradient,
+                         bool color) const {
+  parallelEvaluate(
+      q, out, [&](const Vec3d& x, QueryContext& ctx) { return sample(x, ctx, gradient, color); },
+      totals_->queries, totals_->candidates, totals_->influences);
+}
+
+PointField::Counters PointField::batchCounters() const {
+  return {totals_->queries.load(), totals_->candidates.load(), totals_->influences.load()};
+}
+
+std::shared_ptr<const VolumeData> rasterize(const PointField& field, double voxel,
+                                            std::uint64_t maxVoxels) {
+  if (!(std::isfinite(voxel) && voxel > 0))
+    throw Error("raster: the voxel size must be finite and > 0");
+  const Box3d& d = field.index().points().domain();
+  std::array<std::int64_t, 3> n{};
+  long double total = 1;
+  for (int a = 0; a < 3; ++a) {
+    n[a] = static_cast<std::int64_t>(std::ceil((d.hi[a] - d.lo[a]) / voxel)) + 1;
+    total *= static_cast<long double>(n[a]);
+  }
+  if (total > static_cast<long double>(maxVoxels))
+    throw Error("raster: voxel " + std::to_string(voxel) + " gives " +
+                std::to_string(static_cast<double>(total)) + " vertices, more than the limit of " +
+                std::to_string(maxVoxels));
+  std::vector<float> values(static_cast<std::size_t>(total));
+  tbb::enumerable_thread_specific<QueryContext> contexts;
+  tbb::parallel_for(std::int64_t{0}, n[2], [&](std::int64_t k) {
+    QueryContext& ctx = contexts.local();
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        const Vec3d p{d.lo.x + static_cast<double>(i) * voxel,
+                      d.lo.y + static_cast<double>(j) * voxel,
+                      d.lo.z + static_cast<double>(k) * voxel};
+        values[static_cast<std::size_t>(i + n[0] * (j + n[1] * k))] =
+            static_cast<float>(field.value(p, ctx));
+      }
+  });
+  return VolumeData::fromDense(n, values, {voxel, voxel, voxel},
+                               field.index().points().source() + " (raster)");
+}
+
+}  // namespace pbvo
