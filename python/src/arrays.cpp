@@ -5,7 +5,17 @@
 
 #include <cstring>
 
+#include "pbvo/core/format.hpp"
+
 namespace pbvo::python {
+
+std::string typeName(const py::handle& h) {
+  return py::str(py::type::of(h).attr("__name__")).cast<std::string>();
+}
+
+bool isNumber(const py::handle& v) {
+  return py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v);
+}
 
 std::string shapeOf(const py::array& a) {
   std::string s = "(";
@@ -16,8 +26,7 @@ std::string shapeOf(const py::array& a) {
 
 py::array floatArray(const py::handle& a, const char* name, int ndim, py::ssize_t columns) {
   if (!py::isinstance<py::array>(a) && !py::isinstance<py::sequence>(a))
-    throw py::type_error(std::string(name) + " must be a NumPy array, got " +
-                         py::str(py::type::of(a).attr("__name__")).cast<std::string>());
+    throw py::type_error(std::string(name) + " must be a NumPy array, got " + typeName(a));
   py::array arr = py::array::ensure(a);
   if (!arr) throw py::type_error(std::string(name) + " must be convertible to a NumPy array");
   const char kind = arr.dtype().kind();
@@ -84,6 +93,18 @@ Vec3d vec3(const py::handle& v, const char* name) {
                         py::repr(v).cast<std::string>());
 }
 
+Vec3d voxelSizeOf(const py::handle& v) {
+  return isNumber(v) ? Vec3d{1, 1, 1} * v.cast<double>() : vec3(v, "voxel_size");
+}
+
+py::tuple tupleOf(const Vec3d& v) {
+  return py::make_tuple(v.x, v.y, v.z);
+}
+
+py::tuple tupleOf(const Box3d& b) {
+  return py::make_tuple(tupleOf(b.lo), tupleOf(b.hi));
+}
+
 AttributeSource attribute(const py::handle& v, const char* name) {
   if (v.is_none()) return {};
   if (py::isinstance<py::str>(v)) return AttributeSource::property(v.cast<std::string>());
@@ -101,14 +122,24 @@ AttributeSource attribute(const py::handle& v, const char* name) {
       throw py::value_error(std::string(name) + ": map must be [IN_LO, IN_HI, OUT_LO, OUT_HI]");
     return AttributeSource::property(from, LinearMap::make(m[0], m[1], m[2], m[3]));
   }
-  if (py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v))
-    return AttributeSource::constant(v.cast<double>());
+  if (isNumber(v)) return AttributeSource::constant(v.cast<double>());
   throw py::type_error(std::string(name) + " must be a number, a property name or a dict, got " +
-                       py::str(py::type::of(v).attr("__name__")).cast<std::string>());
+                       typeName(v));
 }
 
 Blend blendOf(const std::string& blend, double eta) {
   return Blend::parse(blend, eta == 1 ? std::nullopt : std::optional<double>(eta));
+}
+
+RenderSpec::Mode modeOf(const std::string& s) {
+  if (const auto m = parseRenderMode(s)) return *m;
+  throw py::value_error("mode must be " + oneOf(renderModeNames()) + ", got '" + s + "'");
+}
+
+SceneOptions sceneOptionsOf(const std::vector<std::string>& dataPath) {
+  SceneOptions o;
+  o.dataPaths = dataPath;
+  return o;
 }
 
 }  // namespace pbvo::python

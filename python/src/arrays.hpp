@@ -17,10 +17,17 @@
 #include "pbvo/field/blend.hpp"
 #include "pbvo/points/point_io.hpp"
 #include "pbvo/points/point_set.hpp"
+#include "pbvo/scene/scene.hpp"
 
 namespace pbvo::python {
 
 namespace py = pybind11;
+
+/// The Python type name of `h` ("list", "PointSet"), as messages about a wrong type give it.
+std::string typeName(const py::handle& h);
+
+/// Whether `v` is a Python float or int.
+bool isNumber(const py::handle& v);
 
 /// "(5, 2)": an array's shape as NumPy prints it.
 std::string shapeOf(const py::array& a);
@@ -42,6 +49,15 @@ void parallel(std::optional<int> threads, const std::function<void()>& work);
 /// A 3-vector from any sequence of 3 numbers; else ValueError naming `name`.
 Vec3d vec3(const py::handle& v, const char* name);
 
+/// A voxel size: a number (the same on every axis) or 3 numbers; else ValueError naming
+/// voxel_size.
+Vec3d voxelSizeOf(const py::handle& v);
+
+/// (x, y, z) as a tuple.
+py::tuple tupleOf(const Vec3d& v);
+/// ((x0, y0, z0), (x1, y1, z1)) of a box as a tuple of its corners.
+py::tuple tupleOf(const Box3d& b);
+
 /// A radius or value as the scene file takes it: a number, a property name, or a dict
 /// {"from": NAME, "map": [IN_LO, IN_HI, OUT_LO, OUT_HI]}; None: unset.
 AttributeSource attribute(const py::handle& v, const char* name);
@@ -49,5 +65,11 @@ AttributeSource attribute(const py::handle& v, const char* name);
 /// The blend of the `blend` and `eta` keywords (Blend::parse). eta defaults to 1, Eq. (2)'s
 /// default, so only another value counts as given (and is refused with blend="sum").
 Blend blendOf(const std::string& blend, double eta);
+
+/// The render mode called `s`; else ValueError listing the modes.
+RenderSpec::Mode modeOf(const std::string& s);
+
+/// The scene options of the `data_path` keyword: folders searched for data files.
+SceneOptions sceneOptionsOf(const std::vector<std::string>& dataPath);
 
 }  // namespace pbvo::python

@@ -7,8 +7,8 @@
 #include "arrays.hpp"
 #include "bindings.hpp"
 #include "pbvo/field/extract.hpp"
-#include "pbvo/index/influence.hpp"
 #include "pbvo/field/point_field.hpp"
+#include "pbvo/index/influence.hpp"
 #include "pbvo/points/point_io.hpp"
 
 namespace pbvo::python {
@@ -42,7 +42,7 @@ std::shared_ptr<const PointSet> fromArrays(const py::handle& positions, const py
       out.constant = constant;
       return;
     }
-    if (ndim == 1 && (py::isinstance<py::float_>(a) || py::isinstance<py::int_>(a))) {
+    if (ndim == 1 && isNumber(a)) {
       out.constant = a.cast<double>();
       return;
     }
@@ -71,8 +71,7 @@ std::pair<double, bool> level(const py::handle& v, const char* name) {
     } catch (const Error& e) {
       throw py::value_error(e.message());  // it names the argument
     }
-  if (py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v))
-    return {v.cast<double>(), false};
+  if (isNumber(v)) return {v.cast<double>(), false};
   throw py::type_error(std::string(name) + " must be a number or a string such as '40%'");
 }
 
@@ -80,8 +79,7 @@ std::pair<double, bool> level(const py::handle& v, const char* name) {
 
 std::shared_ptr<const PointSet> pointSetOf(const py::handle& h) {
   if (!py::isinstance<PointSet>(h))
-    throw py::type_error("points must be a pbvo.PointSet, got " +
-                         py::str(py::type::of(h).attr("__name__")).cast<std::string>());
+    throw py::type_error("points must be a pbvo.PointSet, got " + typeName(h));
   return h.cast<std::shared_ptr<PointSet>>();
 }
 
@@ -153,12 +151,7 @@ PointSet(positions, radii, values=None, colors=None)
           },
           "(N,) uint32: the input position of each stored point")
       .def_property_readonly(
-          "domain",
-          [](const PointSet& p) {
-            const Box3d& b = p.domain();
-            return py::make_tuple(py::make_tuple(b.lo.x, b.lo.y, b.lo.z),
-                                  py::make_tuple(b.hi.x, b.hi.y, b.hi.z));
-          },
+          "domain", [](const PointSet& p) { return tupleOf(p.domain()); },
           "((x0, y0, z0), (x1, y1, z1)): the balls' bounding box")
       .def_property_readonly("source", &PointSet::source)
       .def_property_readonly("memory_bytes", &PointSet::memoryBytes)
@@ -248,7 +241,7 @@ PointField(points, kernel="chen:alpha1=1.2,alpha2=3", index="auto", eta=1, blend
           throw py::value_error(e.message());  // it names the argument
         }
         if (!(py::isinstance<py::str>(radius) && radius.cast<std::string>() == "auto")) {
-          if (!(py::isinstance<py::float_>(radius) || py::isinstance<py::int_>(radius)))
+          if (!isNumber(radius))
             throw py::type_error("radius must be 'auto' or a number of voxels");
           o.radius = radius.cast<double>();
         }

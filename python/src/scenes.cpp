@@ -18,10 +18,6 @@ namespace pbvo::python {
 
 namespace {
 
-std::string typeName(const py::handle& h) {
-  return py::str(py::type::of(h).attr("__name__")).cast<std::string>();
-}
-
 // A 4x4 (last row 0 0 0 1) or 3x4 matrix as an affine map.
 std::optional<Affine3> transformOf(const py::handle& t) {
   if (t.is_none()) return std::nullopt;
@@ -149,11 +145,6 @@ const Fields<CameraSpec>& cameraFields() {
   return f;
 }
 
-RenderSpec::Mode modeOf(const std::string& s) {
-  if (const auto m = parseRenderMode(s)) return *m;
-  throw py::value_error("mode must be " + oneOf(renderModeNames()) + ", got '" + s + "'");
-}
-
 const Fields<RenderSpec>& renderFields() {
   using R = RenderSpec;
   const auto num = [](double R::*field) {
@@ -216,12 +207,6 @@ py::dict renderStats(const RenderStats& r) {
       py::arg("terminal_evaluations") = c.terminalEvaluations);
 }
 
-SceneOptions optionsOf(const std::vector<std::string>& dataPath) {
-  SceneOptions o;
-  o.dataPaths = dataPath;
-  return o;
-}
-
 }  // namespace
 
 void bindScenes(py::module_& m) {
@@ -233,7 +218,7 @@ or SceneBuilder(...).build().)doc")
           "load",
           [](const std::string& path, const std::vector<std::string>& dataPath) {
             py::gil_scoped_release release;
-            return std::shared_ptr<Scene>(Scene::load(path, optionsOf(dataPath)));
+            return std::shared_ptr<Scene>(Scene::load(path, sceneOptionsOf(dataPath)));
           },
           py::arg("path"), py::kw_only(), py::arg("data_path") = std::vector<std::string>{})
       .def_static(
@@ -241,7 +226,7 @@ or SceneBuilder(...).build().)doc")
           [](const std::string& text, const std::string& name,
              const std::vector<std::string>& dataPath) {
             py::gil_scoped_release release;
-            return std::shared_ptr<Scene>(Scene::fromYaml(text, name, optionsOf(dataPath)));
+            return std::shared_ptr<Scene>(Scene::fromYaml(text, name, sceneOptionsOf(dataPath)));
           },
           py::arg("text"), py::kw_only(), py::arg("name") = "<string>",
           py::arg("data_path") = std::vector<std::string>{},
@@ -284,12 +269,7 @@ or SceneBuilder(...).build().)doc")
           py::arg("threads") = py::none(),
           "(O, R, G, B) at the (N, 3) world positions q: four (N,) float64 arrays (R, G, B None "
           "with color=False), and with gradient=True a fifth, dO/dq (N, 3); without the GIL.")
-      .def_property_readonly("bounds",
-                             [](const Scene& s) {
-                               const Box3d b = s.bounds();
-                               return py::make_tuple(py::make_tuple(b.lo.x, b.lo.y, b.lo.z),
-                                                     py::make_tuple(b.hi.x, b.hi.y, b.hi.z));
-                             })
+      .def_property_readonly("bounds", [](const Scene& s) { return tupleOf(s.bounds()); })
       .def_property_readonly("stats", &sceneStats)
       .def_property_readonly("path", &Scene::path);
 
@@ -298,7 +278,7 @@ Builds a scene in code with the scene file's objects and keys (docs/scene-format
 points, volume, procedural, cvg, scene, camera, render; then build(). Values are checked as a
 file's are; build() raises pbvo.Error with every problem found.)doc")
       .def(py::init([](const std::vector<std::string>& dataPath) {
-             SceneBuilder b(optionsOf(dataPath));
+             SceneBuilder b(sceneOptionsOf(dataPath));
              return b;
            }),
            py::kw_only(), py::arg("data_path") = std::vector<std::string>{})
@@ -354,11 +334,7 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
               v.file = volume.cast<std::string>();
               v.load.grid = grid;
               v.load.nonFinite = nonFiniteOf(nonFinite);
-              if (!voxelSize.is_none())
-                v.load.voxelSize =
-                    py::isinstance<py::float_>(voxelSize) || py::isinstance<py::int_>(voxelSize)
-                        ? Vec3d{1, 1, 1} * voxelSize.cast<double>()
-                        : vec3(voxelSize, "voxel_size");
+              if (!voxelSize.is_none()) v.load.voxelSize = voxelSizeOf(voxelSize);
             } else {
               if (!py::isinstance<Volume>(volume))
                 throw py::type_error("volume must be a pbvo.Volume or a path, got " +

@@ -13,8 +13,7 @@ namespace pbvo::python {
 
 std::shared_ptr<const VolumeData> volumeOf(const py::handle& h) {
   if (!py::isinstance<Volume>(h))
-    throw py::type_error("volume must be a pbvo.Volume, got " +
-                         py::str(py::type::of(h).attr("__name__")).cast<std::string>());
+    throw py::type_error("volume must be a pbvo.Volume, got " + typeName(h));
   return h.cast<const Volume&>().data;
 }
 
@@ -44,10 +43,7 @@ Volume(array, voxel_size=1, origin=None)
                [](const py::object& array, const py::object& voxelSize, const py::object& origin) {
                  const py::array a = floatArray(array, "array", 3);
                  const std::array<std::int64_t, 3> dims{a.shape(0), a.shape(1), a.shape(2)};
-                 const Vec3d vs =
-                     py::isinstance<py::float_>(voxelSize) || py::isinstance<py::int_>(voxelSize)
-                         ? Vec3d{1, 1, 1} * voxelSize.cast<double>()
-                         : vec3(voxelSize, "voxel_size");
+                 const Vec3d vs = voxelSizeOf(voxelSize);
                  // x fastest, as VolumeData::fromDense takes it: array[i, j, k] at i + Nx (j + Ny
                  // k).
                  std::vector<float> values(static_cast<std::size_t>(dims[0] * dims[1] * dims[2]));
@@ -83,11 +79,7 @@ Volume(array, voxel_size=1, origin=None)
             VolumeLoadOptions o;
             o.grid = grid;
             o.nonFinite = nonFiniteOf(nonFinite);
-            if (!voxelSize.is_none())
-              o.voxelSize =
-                  py::isinstance<py::float_>(voxelSize) || py::isinstance<py::int_>(voxelSize)
-                      ? Vec3d{1, 1, 1} * voxelSize.cast<double>()
-                      : vec3(voxelSize, "voxel_size");
+            if (!voxelSize.is_none()) o.voxelSize = voxelSizeOf(voxelSize);
             Volume v;
             py::gil_scoped_release release;
             v.data = VolumeData::load(path, o);
@@ -104,14 +96,11 @@ Volume(array, voxel_size=1, origin=None)
                                return py::make_tuple(n[0], n[1], n[2]);
                              })
       .def_property_readonly("voxel_size",
-                             [](const Volume& v) {
-                               const Vec3d s = v.data->voxelSize();
-                               return py::make_tuple(s.x, s.y, s.z);
-                             })
+                             [](const Volume& v) { return tupleOf(v.data->voxelSize()); })
       .def_property_readonly("origin",
                              [](const Volume& v) -> py::object {
                                if (!v.origin) return py::none();
-                               return py::make_tuple(v.origin->x, v.origin->y, v.origin->z);
+                               return tupleOf(*v.origin);
                              })
       .def_property_readonly("min", [](const Volume& v) { return v.data->minValue(); })
       .def_property_readonly("max", [](const Volume& v) { return v.data->maxValue(); })
