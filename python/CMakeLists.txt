@@ -5,7 +5,9 @@ set(PBVO_PYTHON_PACKAGE_DIR "${CMAKE_CURRENT_BINARY_DIR}/pbvo")
 # NO_EXTRAS: no link-time optimisation (a minute of serial linking; the work runs in libpbvo).
 pybind11_add_module(pbvo_python MODULE NO_EXTRAS
   src/arrays.cpp
+  src/extract.cpp
   src/module.cpp
+  src/point_field.cpp
   src/points.cpp
   src/scenes.cpp
   src/volumes.cpp)

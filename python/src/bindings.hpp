@@ -15,10 +15,14 @@ namespace pbvo::python {
 
 namespace py = pybind11;
 
-void bindErrors(py::module_& m);   // module.cpp: pbvo.Error
-void bindPoints(py::module_& m);   // points.cpp: PointSet, PointField, extract, index_types
-void bindVolumes(py::module_& m);  // volumes.cpp: Volume
-void bindScenes(py::module_& m);   // scenes.cpp: Scene, SceneBuilder, render
+// Called in this order: a signature names a pbvo class only once that class is bound.
+void bindErrors(py::module_& m);      // module.cpp: pbvo.Error
+void bindPointSet(py::module_& m);    // points.cpp: PointSet
+void bindPointField(py::module_& m);  // point_field.cpp: PointField
+void bindIndexTypes(py::module_& m);  // point_field.cpp: index_types
+void bindExtract(py::module_& m);     // extract.cpp: extract
+void bindVolumes(py::module_& m);     // volumes.cpp: Volume
+void bindScenes(py::module_& m);      // scenes.cpp: Scene, SceneBuilder, render
 
 /// The PointSet of a pbvo.PointSet (TypeError for anything else).
 std::shared_ptr<const PointSet> pointSetOf(const py::handle& h);

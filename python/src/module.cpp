@@ -1,5 +1,5 @@
 // The pbvo extension module (_pbvo; the package pbvo/__init__.py re-exports it): pbvo.Error
-// and the parts bound in points.cpp, volumes.cpp and scenes.cpp.
+// and the parts bound in the other files (bindings.hpp).
 #include "bindings.hpp"
 #include "pbvo/version.hpp"
 
@@ -58,7 +58,10 @@ PYBIND11_MODULE(_pbvo, m) {
   m.doc() = "pbvo: point-based volume objects in CVG scene graphs (the C++ library's bindings)";
   m.attr("__version__") = PBVO_VERSION_STRING;
   pbvo::python::bindErrors(m);
-  pbvo::python::bindPoints(m);
+  pbvo::python::bindPointSet(m);
+  pbvo::python::bindPointField(m);
+  pbvo::python::bindIndexTypes(m);
+  pbvo::python::bindExtract(m);
   pbvo::python::bindVolumes(m);
   pbvo::python::bindScenes(m);
 }
