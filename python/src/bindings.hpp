@@ -21,7 +21,7 @@ void bindPointSet(py::module_& m);    // points.cpp: PointSet
 void bindPointField(py::module_& m);  // point_field.cpp: PointField
 void bindIndexTypes(py::module_& m);  // point_field.cpp: index_types
 void bindExtract(py::module_& m);     // extract.cpp: extract
-void bindVolumes(py::module_& m);     // volumes.cpp: Volume
+void bindVolume(py::module_& m);      // volumes.cpp: Volume
 void bindScenes(py::module_& m);      // scenes.cpp: Scene, SceneBuilder, render
 
 /// The PointSet of a pbvo.PointSet (TypeError for anything else).

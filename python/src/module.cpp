@@ -62,6 +62,6 @@ PYBIND11_MODULE(_pbvo, m) {
   pbvo::python::bindPointField(m);
   pbvo::python::bindIndexTypes(m);
   pbvo::python::bindExtract(m);
-  pbvo::python::bindVolumes(m);
+  pbvo::python::bindVolume(m);
   pbvo::python::bindScenes(m);
 }

@@ -3,6 +3,7 @@
 #include <pybind11/stl.h>
 
 #include <array>
+#include <cstring>
 #include <vector>
 
 #include "arrays.hpp"
@@ -10,6 +11,107 @@
 #include "volume_object.hpp"
 
 namespace pbvo::python {
+
+namespace {
+
+// The voxels of a 3-D float array (any strides) as float, x fastest, as VolumeData::fromDense
+// takes them: array[i, j, k] at i + Nx (j + Ny k).
+std::vector<float> denseValues(const py::array& a, const std::array<std::int64_t, 3>& dims) {
+  std::vector<float> values(static_cast<std::size_t>(dims[0] * dims[1] * dims[2]));
+  const auto* base = static_cast<const unsigned char*>(a.data());
+  const bool f32 = a.itemsize() == 4;
+  std::size_t o = 0;
+  for (py::ssize_t k = 0; k < dims[2]; ++k)
+    for (py::ssize_t j = 0; j < dims[1]; ++j)
+      for (py::ssize_t i = 0; i < dims[0]; ++i) {
+        const unsigned char* p = base + i * a.strides(0) + j * a.strides(1) + k * a.strides(2);
+        if (f32) {
+          float f;
+          std::memcpy(&f, p, 4);
+          values[o++] = f;
+        } else {
+          double d;
+          std::memcpy(&d, p, 8);
+          values[o++] = static_cast<float>(d);
+        }
+      }
+  return values;
+}
+
+Volume newVolume(const py::object& array, const py::object& voxelSize, const py::object& origin) {
+  const py::array a = floatArray(array, "array", 3);
+  const std::array<std::int64_t, 3> dims{a.shape(0), a.shape(1), a.shape(2)};
+  const Vec3d vs = voxelSizeOf(voxelSize);
+  const std::vector<float> values = denseValues(a, dims);
+  Volume v;
+  v.data = argument("Volume", [&] { return VolumeData::fromDense(dims, values, vs, "array"); });
+  if (!origin.is_none()) v.origin = vec3(origin, "origin");
+  return v;
+}
+
+Volume loadVolume(const std::string& path, const std::string& grid, const py::object& voxelSize,
+                  const std::string& nonFinite) {
+  VolumeLoadOptions o;
+  o.grid = grid;
+  o.nonFinite = nonFiniteOf(nonFinite);
+  if (!voxelSize.is_none()) o.voxelSize = voxelSizeOf(voxelSize);
+  Volume v;
+  py::gil_scoped_release release;
+  v.data = VolumeData::load(path, o);
+  return v;
+}
+
+py::tuple volumeShape(const Volume& v) {
+  const auto n = v.data->dims();
+  return py::make_tuple(n[0], n[1], n[2]);
+}
+
+py::tuple volumeVoxelSize(const Volume& v) {
+  return tupleOf(v.data->voxelSize());
+}
+
+py::object volumeOrigin(const Volume& v) {
+  if (!v.origin) return py::none();
+  return tupleOf(*v.origin);
+}
+
+double volumeMin(const Volume& v) {
+  return v.data->minValue();
+}
+
+double volumeMax(const Volume& v) {
+  return v.data->maxValue();
+}
+
+std::size_t activeVoxels(const Volume& v) {
+  return v.data->activeVoxels();
+}
+
+std::size_t nonFiniteVoxels(const Volume& v) {
+  return v.data->nonFiniteVoxels();
+}
+
+py::tuple fileFrame(const Volume& v) {
+  const Affine3 f = argument("file_frame", [&] { return v.data->fileFrame(); });
+  py::list rows;
+  for (int r = 0; r < 4; ++r)
+    rows.append(r < 3
+                    ? py::make_tuple(f.linear(r, 0), f.linear(r, 1), f.linear(r, 2), f.offset()[r])
+                    : py::make_tuple(0.0, 0.0, 0.0, 1.0));
+  return py::tuple(rows);
+}
+
+std::string volumeSource(const Volume& v) {
+  return v.data->source();
+}
+
+std::string volumeRepr(const Volume& v) {
+  const auto n = v.data->dims();
+  return "<pbvo.Volume " + std::to_string(n[0]) + "x" + std::to_string(n[1]) + "x" +
+         std::to_string(n[2]) + " from '" + v.data->source() + "'>";
+}
+
+}  // namespace
 
 std::shared_ptr<const VolumeData> volumeOf(const py::handle& h) {
   if (!py::isinstance<Volume>(h))
@@ -30,7 +132,7 @@ NonFinite nonFiniteOf(const std::string& name) {
   throw py::value_error("non_finite must be 'refuse' or 'background', got '" + name + "'");
 }
 
-void bindVolumes(py::module_& m) {
+void bindVolume(py::module_& m) {
   py::class_<Volume>(m, "Volume", R"doc(
 A scalar volume (an OpenVDB FloatGrid), trilinearly interpolated between voxel centres.
 
@@ -39,94 +141,27 @@ Volume(array, voxel_size=1, origin=None)
   voxel_size: a number or 3; origin: where voxel (0, 0, 0) stands in the world. With an origin,
   the volume's world box is origin + [0, N - 1] x voxel_size, which a scene uses when no bbox is
   given; without one, a scene places it like a volume file (the normalised cube, or its bbox).)doc")
-      .def(py::init(
-               [](const py::object& array, const py::object& voxelSize, const py::object& origin) {
-                 const py::array a = floatArray(array, "array", 3);
-                 const std::array<std::int64_t, 3> dims{a.shape(0), a.shape(1), a.shape(2)};
-                 const Vec3d vs = voxelSizeOf(voxelSize);
-                 // x fastest, as VolumeData::fromDense takes it: array[i, j, k] at i + Nx (j + Ny
-                 // k).
-                 std::vector<float> values(static_cast<std::size_t>(dims[0] * dims[1] * dims[2]));
-                 const auto* base = static_cast<const unsigned char*>(a.data());
-                 const bool f32 = a.itemsize() == 4;
-                 std::size_t o = 0;
-                 for (py::ssize_t k = 0; k < dims[2]; ++k)
-                   for (py::ssize_t j = 0; j < dims[1]; ++j)
-                     for (py::ssize_t i = 0; i < dims[0]; ++i) {
-                       const unsigned char* p =
-                           base + i * a.strides(0) + j * a.strides(1) + k * a.strides(2);
-                       if (f32) {
-                         float f;
-                         std::memcpy(&f, p, 4);
-                         values[o++] = f;
-                       } else {
-                         double d;
-                         std::memcpy(&d, p, 8);
-                         values[o++] = static_cast<float>(d);
-                       }
-                     }
-                 Volume v;
-                 v.data = argument(
-                     "Volume", [&] { return VolumeData::fromDense(dims, values, vs, "array"); });
-                 if (!origin.is_none()) v.origin = vec3(origin, "origin");
-                 return v;
-               }),
-           py::arg("array"), py::arg("voxel_size") = 1.0, py::arg("origin") = py::none())
+      .def(py::init(&newVolume), py::arg("array"), py::arg("voxel_size") = 1.0,
+           py::arg("origin") = py::none())
       .def_static(
-          "load",
-          [](const std::string& path, const std::string& grid, const py::object& voxelSize,
-             const std::string& nonFinite) {
-            VolumeLoadOptions o;
-            o.grid = grid;
-            o.nonFinite = nonFiniteOf(nonFinite);
-            if (!voxelSize.is_none()) o.voxelSize = voxelSizeOf(voxelSize);
-            Volume v;
-            py::gil_scoped_release release;
-            v.data = VolumeData::load(path, o);
-            return v;
-          },
-          py::arg("path"), py::kw_only(), py::arg("grid") = "", py::arg("voxel_size") = py::none(),
-          py::arg("non_finite") = "refuse",
+          "load", &loadVolume, py::arg("path"), py::kw_only(), py::arg("grid") = "",
+          py::arg("voxel_size") = py::none(), py::arg("non_finite") = "refuse",
           "A volume file (.vdb, .nii/.nii.gz, .inr; volume.hpp), the file's own voxel size unless "
           "voxel_size is given; non_finite='background' loads NaN and inf voxels as background "
           "(counted in non_finite_voxels) instead of refusing the file.")
-      .def_property_readonly("shape",
-                             [](const Volume& v) {
-                               const auto n = v.data->dims();
-                               return py::make_tuple(n[0], n[1], n[2]);
-                             })
-      .def_property_readonly("voxel_size",
-                             [](const Volume& v) { return tupleOf(v.data->voxelSize()); })
-      .def_property_readonly("origin",
-                             [](const Volume& v) -> py::object {
-                               if (!v.origin) return py::none();
-                               return tupleOf(*v.origin);
-                             })
-      .def_property_readonly("min", [](const Volume& v) { return v.data->minValue(); })
-      .def_property_readonly("max", [](const Volume& v) { return v.data->maxValue(); })
-      .def_property_readonly("active_voxels",
-                             [](const Volume& v) { return v.data->activeVoxels(); })
-      .def_property_readonly("non_finite_voxels",
-                             [](const Volume& v) { return v.data->nonFiniteVoxels(); })
+      .def_property_readonly("shape", &volumeShape)
+      .def_property_readonly("voxel_size", &volumeVoxelSize)
+      .def_property_readonly("origin", &volumeOrigin)
+      .def_property_readonly("min", &volumeMin)
+      .def_property_readonly("max", &volumeMax)
+      .def_property_readonly("active_voxels", &activeVoxels)
+      .def_property_readonly("non_finite_voxels", &nonFiniteVoxels)
       .def_property_readonly(
-          "file_frame",
-          [](const Volume& v) {
-            const Affine3 f = argument("file_frame", [&] { return v.data->fileFrame(); });
-            py::list rows;
-            for (int r = 0; r < 4; ++r)
-              rows.append(r < 3 ? py::make_tuple(f.linear(r, 0), f.linear(r, 1), f.linear(r, 2),
-                                                 f.offset()[r])
-                                : py::make_tuple(0.0, 0.0, 0.0, 1.0));
-            return py::tuple(rows);
-          },
+          "file_frame", &fileFrame,
           "The file's own placement, voxel index -> world, as 4 rows of a 4x4 matrix (NIfTI "
           "sform or qform, INR origin, the .vdb transform; VolumeData::fileFrame).")
-      .def_property_readonly("source", [](const Volume& v) { return v.data->source(); })
-      .def("__repr__", [](const Volume& v) {
-        const auto n = v.data->dims();
-        return "<pbvo.Volume " + std::to_string(n[0]) + "x" + std::to_string(n[1]) + "x" +
-               std::to_string(n[2]) + " from '" + v.data->source() + "'>";
-      });
+      .def_property_readonly("source", &volumeSource)
+      .def("__repr__", &volumeRepr);
 }
 
 }  // namespace pbvo::python
