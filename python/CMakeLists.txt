@@ -9,6 +9,8 @@ pybind11_add_module(pbvo_python MODULE NO_EXTRAS
   src/module.cpp
   src/point_field.cpp
   src/points.cpp
+  src/render.cpp
+  src/scene_builder.cpp
   src/scenes.cpp
   src/volumes.cpp)
 target_link_libraries(pbvo_python PRIVATE pbvo::pbvo pbvo_warnings TBB::tbb)

@@ -16,13 +16,15 @@ namespace pbvo::python {
 namespace py = pybind11;
 
 // Called in this order: a signature names a pbvo class only once that class is bound.
-void bindErrors(py::module_& m);      // module.cpp: pbvo.Error
-void bindPointSet(py::module_& m);    // points.cpp: PointSet
-void bindPointField(py::module_& m);  // point_field.cpp: PointField
-void bindIndexTypes(py::module_& m);  // point_field.cpp: index_types
-void bindExtract(py::module_& m);     // extract.cpp: extract
-void bindVolume(py::module_& m);      // volumes.cpp: Volume
-void bindScenes(py::module_& m);      // scenes.cpp: Scene, SceneBuilder, render
+void bindErrors(py::module_& m);        // module.cpp: pbvo.Error
+void bindPointSet(py::module_& m);      // points.cpp: PointSet
+void bindPointField(py::module_& m);    // point_field.cpp: PointField
+void bindIndexTypes(py::module_& m);    // point_field.cpp: index_types
+void bindExtract(py::module_& m);       // extract.cpp: extract
+void bindVolume(py::module_& m);        // volumes.cpp: Volume
+void bindScene(py::module_& m);         // scenes.cpp: Scene
+void bindSceneBuilder(py::module_& m);  // scene_builder.cpp: SceneBuilder
+void bindRendering(py::module_& m);     // render.cpp: render
 
 /// The PointSet of a pbvo.PointSet (TypeError for anything else).
 std::shared_ptr<const PointSet> pointSetOf(const py::handle& h);

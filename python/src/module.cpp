@@ -1,5 +1,5 @@
 // The pbvo extension module (_pbvo; the package pbvo/__init__.py re-exports it): pbvo.Error
-// and the parts bound in the other files (bindings.hpp).
+// and the parts bound in the other files, one function per class (bindings.hpp).
 #include "bindings.hpp"
 #include "pbvo/version.hpp"
 
@@ -63,5 +63,7 @@ PYBIND11_MODULE(_pbvo, m) {
   pbvo::python::bindIndexTypes(m);
   pbvo::python::bindExtract(m);
   pbvo::python::bindVolume(m);
-  pbvo::python::bindScenes(m);
+  pbvo::python::bindScene(m);
+  pbvo::python::bindSceneBuilder(m);
+  pbvo::python::bindRendering(m);
 }
