@@ -5,8 +5,12 @@ set(PBVO_PYTHON_PACKAGE_DIR "${CMAKE_CURRENT_BINARY_DIR}/pbvo")
 # NO_EXTRAS: no link-time optimisation (a minute of serial linking; the work runs in libpbvo).
 pybind11_add_module(pbvo_python MODULE NO_EXTRAS
   src/arrays.cpp
+  src/extract.cpp
   src/module.cpp
+  src/point_field.cpp
   src/points.cpp
+  src/render.cpp
+  src/scene_builder.cpp
   src/scenes.cpp
   src/volumes.cpp)
 target_link_libraries(pbvo_python PRIVATE pbvo::pbvo pbvo_warnings TBB::tbb)
