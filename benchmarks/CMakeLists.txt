@@ -12,7 +12,10 @@ target_link_libraries(pbvo-image-diff PRIVATE pbvo_warnings)
 add_library(pbvo_cgal_peer STATIC cgal_peer.cpp)
 target_link_libraries(pbvo_cgal_peer PRIVATE pbvo::pbvo CGAL::CGAL pbvo_warnings)
 
-add_executable(pbvo-bench bench.cpp)
+# One file per section (bench_<section>.cpp), what they share in bench.hpp / bench_common.cpp.
+add_executable(pbvo-bench bench.cpp bench_common.cpp bench_workloads.cpp bench_indexes.cpp
+  bench_renders.cpp bench_table1.cpp bench_table2.cpp bench_error.cpp bench_stiff.cpp
+  bench_atlas.cpp bench_peers.cpp bench_delaunay.cpp)
 target_link_libraries(pbvo-bench PRIVATE pbvo::pbvo pbvo_cgal_peer CLI11::CLI11
   nlohmann_json::nlohmann_json TBB::tbb OpenVDB::openvdb nanoflann::nanoflann)
 target_link_libraries(pbvo-bench PRIVATE pbvo_warnings)

@@ -1,5 +1,6 @@
 // The peer of the Delaunay build: CGAL's own sequential Delaunay_triangulation_3 of bare points
-// (no vertex data, no support rule), in its own translation unit to keep CGAL out of bench.cpp.
+// (no vertex data, no support rule), in its own translation unit to keep CGAL out of pbvo-bench's
+// sections.
 #pragma once
 
 #include <vector>
