@@ -85,11 +85,11 @@ std::unique_ptr<Scene> sceneFor(const fs::path& dir, const Workload& w, const st
                                 const std::string& extraObject = "",
                                 const std::string& extraRender = "");
 
-/// @brief A render with its statistics and the scene's load and index build times.
+/// @brief A render with its statistics and the scene's index build time.
 struct Timed {
   Image image;
   RenderStats stats;
-  double loadSeconds = 0, indexSeconds = 0;
+  double indexSeconds = 0;
 };
 
 /// @brief Renders `scene` with its own settings, changed by `adjust` if given.

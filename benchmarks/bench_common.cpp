@@ -105,7 +105,6 @@ Timed renderScene(const pbvo::Scene& scene,
   if (adjust) adjust(s);
   Timed t;
   t.image = pbvo::render(scene, s, &t.stats);
-  t.loadSeconds = scene.stats().loadSeconds;
   t.indexSeconds = scene.stats().indexSeconds;
   return t;
 }
