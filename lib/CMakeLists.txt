@@ -52,6 +52,7 @@ add_library(pbvo SHARED
   src/scene/parse_sections.cpp
   src/scene/parse_terminals.cpp
   src/scene/parse_transform.cpp
+  src/scene/render_spec.cpp
   src/scene/resolve_files.cpp
   src/scene/scene.cpp
   src/scene/scene_builder.cpp

@@ -1,11 +1,13 @@
-// The render modes: one table row per RenderSpec::Mode with its name and its integrator. The
-// scene loader and cvg-render take the names from here (parseRenderMode, renderModeNames).
-// A new mode is its value in RenderSpec::Mode (scene.hpp), its integrator in a file of its own
-// (a LatticeIntegrator, integrator.hpp) listed in lib/CMakeLists.txt, and its row here.
+// The integrator of each render mode. The modes and their names are the scene floor's registry
+// (renderModes(), render_spec.hpp); this table adds what the renderer makes for each, and is
+// checked against that registry on first use: one factory for every mode, none for another.
+// A new mode is its value in RenderSpec::Mode, its row in renderModes() (render_spec.cpp), its
+// integrator in a file of its own (a LatticeIntegrator, integrator.hpp) listed in
+// lib/CMakeLists.txt, and its row here.
+#include <algorithm>
 #include <array>
 #include <string>
 
-#include "core/row_names.hpp"
 #include "pbvo/core/error.hpp"
 #include "render/integrator.hpp"
 
@@ -17,52 +19,42 @@ std::unique_ptr<Integrator> makeIsoIntegrator(const IntegratorSetup& setup);
 
 namespace {
 
-struct RenderMode {
+struct IntegratorRow {
   RenderSpec::Mode mode;
-  std::string_view name;
-  std::unique_ptr<Integrator> (*makeIntegrator)(const IntegratorSetup&);
+  std::unique_ptr<Integrator> (*make)(const IntegratorSetup&);
 };
 
-constexpr std::array kRenderModes{
-    RenderMode{RenderSpec::Mode::Dvr, "dvr", makeDvrIntegrator},
-    RenderMode{RenderSpec::Mode::Iso, "iso", makeIsoIntegrator},
+constexpr std::array kIntegrators{
+    IntegratorRow{RenderSpec::Mode::Dvr, makeDvrIntegrator},
+    IntegratorRow{RenderSpec::Mode::Iso, makeIsoIntegrator},
 };
 
-// The table is indexed by the enum's value.
-constexpr bool rowsInDeclarationOrder() {
-  for (std::size_t i = 0; i < kRenderModes.size(); ++i)
-    if (static_cast<std::size_t>(kRenderModes[i].mode) != i) return false;
-  return true;
+const IntegratorRow* findIntegrator(RenderSpec::Mode mode) {
+  const auto row = std::find_if(kIntegrators.begin(), kIntegrators.end(),
+                                [&](const IntegratorRow& r) { return r.mode == mode; });
+  return row == kIntegrators.end() ? nullptr : &*row;
 }
-static_assert(rowsInDeclarationOrder(),
-              "kRenderModes: one row per RenderSpec::Mode, in declaration order");
 
-const RenderMode& row(RenderSpec::Mode mode) {
-  const auto i = static_cast<std::size_t>(mode);
-  if (i >= kRenderModes.size())
-    throw Error("render: mode " + std::to_string(i) + " has no row in kRenderModes");
-  return kRenderModes[i];
+// Throws unless every mode of the registry has exactly one integrator and the table no other.
+bool checkComplete() {
+  for (const RenderModeRow& m : renderModes())
+    if (!findIntegrator(m.mode))
+      throw Error("render: mode '" + m.name + "' has no integrator (kIntegrators)");
+  if (kIntegrators.size() != renderModes().size())
+    throw Error("render: kIntegrators has " + std::to_string(kIntegrators.size()) + " rows for " +
+                std::to_string(renderModes().size()) + " render modes");
+  return true;
 }
 
 }  // namespace
 
-const std::vector<std::string>& renderModeNames() {
-  static const std::vector<std::string> names = detail::rowNames(kRenderModes);
-  return names;
-}
-
-std::optional<RenderSpec::Mode> parseRenderMode(std::string_view name) {
-  for (const RenderMode& m : kRenderModes)
-    if (m.name == name) return m.mode;
-  return std::nullopt;
-}
-
-std::string_view toString(RenderSpec::Mode mode) {
-  return row(mode).name;
-}
-
 std::unique_ptr<Integrator> makeIntegrator(const IntegratorSetup& setup) {
-  return row(setup.render.mode).makeIntegrator(setup);
+  [[maybe_unused]] static const bool complete = checkComplete();
+  const IntegratorRow* row = findIntegrator(setup.render.mode);
+  if (!row)
+    throw Error("render: mode " + std::to_string(static_cast<int>(setup.render.mode)) +
+                " has no integrator");
+  return row->make(setup);
 }
 
 }  // namespace pbvo

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <tuple>
 
-#include "pbvo/core/format.hpp"
+#include "pbvo/scene/render_spec.hpp"
 #include "scene/scene_parse.hpp"
 
 namespace pbvo::detail {
@@ -126,10 +126,10 @@ RenderSpec parseRender(YamlReader& r, const YAML::Node& n) {
   if (!m.valid()) return s;
   if (const YAML::Node x = m.get("mode"); x.IsDefined())
     if (const auto v = r.string(x, "render: mode")) {
-      if (const auto mode = parseRenderMode(*v))
-        s.mode = *mode;
+      if (const RenderModeRow* mode = renderModes().find(*v))
+        s.mode = mode->mode;
       else
-        r.error(x, "render: mode must be " + oneOf(renderModeNames()) + ", got '" + *v + "'");
+        r.error(x, "render: mode must be " + renderModes().choices() + ", got '" + *v + "'");
     }
   if (const YAML::Node x = m.get("step"); x.IsDefined())
     if (const auto v = r.numberIn(x, "render: step", ranges::kPositive)) s.step = *v;

@@ -9,7 +9,7 @@
 /// lattice (sample_lattice.hpp), taking only the samples inside the ray's active intervals from
 /// the box traversal (box_traversal.cpp), and may end the ray early. DVR (dvr.cpp, with adaptive
 /// refinement) and iso (iso.cpp) are the integrators; one table (integrator_registry.cpp) gives
-/// each RenderSpec::Mode its name (parseRenderMode, toString, renderModeNames) and its
+/// each mode of the render-mode registry (renderModes(), pbvo/scene/render_spec.hpp) its
 /// integrator.
 ///
 /// Rays and samples. One ray per pixel centre (or per stratum centre of an s × s grid with

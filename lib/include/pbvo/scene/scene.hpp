@@ -35,51 +35,9 @@
 #include "pbvo/core/math.hpp"
 #include "pbvo/points/point_io.hpp"
 #include "pbvo/core/transform.hpp"
+#include "pbvo/scene/render_spec.hpp"
 
 namespace pbvo {
-
-/// @brief The scene file's `camera` section.
-struct CameraSpec {
-  enum class Type { Perspective, Orthographic };
-  Type type = Type::Perspective;
-  Vec3d eye{0, 0, 1}, at{0, 0, 0}, up{0, 1, 0};
-  double fov = 30;        ///< vertical field of view in degrees (perspective), in (0, 180)
-  double viewHeight = 1;  ///< image height in world units (orthographic), > 0
-  int width = 512, height = 512;
-  int spp = 1;         ///< samples per pixel (a square number of strata is used)
-  bool given = false;  ///< the scene has a camera section
-};
-
-/// @brief The scene file's `render` section.
-struct RenderSpec {
-  enum class Mode { Dvr, Iso };
-  Mode mode = Mode::Dvr;
-  std::optional<double> step;           ///< world units; default from the smallest feature
-  std::optional<double> referenceStep;  ///< Δ_ref of the opacity correction; default: step
-  double earlyTermination = 0.999;      ///< accumulated alpha that ends a ray; 1 disables
-  Rgbd background;                      ///< default black
-  double iso = 0.95;                    ///< iso-surface threshold τ on O
-  int tileSize = 16;
-  /// DVR: shade each sample with the headlight below (iso-surfaces are always shaded).
-  bool shading = false;
-  double ambient = 0.15, diffuse = 0.75, specular = 0.25, shininess = 32;
-  /// DVR adaptive refinement near steep opacity changes: a segment whose sample's O differs
-  /// from a neighbouring sample's by more than this is integrated as refineFactor sub-segments.
-  /// Unset: off. In (0, 1].
-  std::optional<double> refineThreshold;
-  int refineFactor = 8;  ///< sub-segments per refined segment, in [2, kMaxRefineFactor]
-};
-
-/// @brief Every render mode's name, in declaration order ("dvr", "iso"): the one list that the
-/// scene loader, cvg-render's --mode and their messages use.
-const std::vector<std::string>& renderModeNames();
-/// @brief The mode called `name`, or std::nullopt for an unknown name.
-std::optional<RenderSpec::Mode> parseRenderMode(std::string_view name);
-/// @brief The name of `mode` ("dvr" or "iso").
-std::string_view toString(RenderSpec::Mode mode);
-
-/// @brief The largest accepted RenderSpec::refineFactor.
-inline constexpr int kMaxRefineFactor = 1024;
 
 /// @brief The job a scene is loaded for, where the caller overrides the scene file: a render's
 /// size and step (cvg-render --width, --height, --spp, --step), or a query count (pbvo-probe).
