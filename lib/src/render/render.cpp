@@ -28,9 +28,6 @@ RenderSettings RenderSettings::from(const Scene& scene) {
 
 namespace {
 
-constexpr std::array<std::string_view, 4> kSkippingNames = {"none", "boxes", "occupancy",
-                                                             "value-ranges"};
-
 // The settings every mode shares; returns the strata per axis (spp = strata²).
 int checkImageSettings(const RenderSettings& s) {
   const CameraSpec& cam = s.camera;
@@ -58,17 +55,29 @@ void addCounters(const TraceCounters& c, RenderStats& stats) {
 
 }  // namespace
 
-std::string_view skippingName(Skipping s) {
-  return kSkippingNames.at(static_cast<std::size_t>(s));
+const Registry<SkippingRow>& skippingLevels() {
+  static const Registry<SkippingRow> registry(
+      "skipping level",
+      {{"none", "nothing, every lattice sample is evaluated", Skipping::None},
+       {"boxes", "outside every object's box", Skipping::Boxes},
+       {"occupancy", "and a point object's cells no ball reaches", Skipping::Occupancy},
+       {"value-ranges", "and a volume's cells of opacity 0", Skipping::ValueRanges}});
+  return registry;
 }
 
-std::vector<std::string> skippingNames() {
-  return {kSkippingNames.begin(), kSkippingNames.end()};
+std::string_view skippingName(Skipping s) {
+  for (const SkippingRow& row : skippingLevels())
+    if (row.level == s) return row.name;
+  throw Error("render: skipping level " + std::to_string(static_cast<int>(s)) +
+              " has no registry row");
+}
+
+const std::vector<std::string>& skippingNames() {
+  return skippingLevels().names();
 }
 
 std::optional<Skipping> parseSkipping(std::string_view name) {
-  for (std::size_t i = 0; i < kSkippingNames.size(); ++i)
-    if (kSkippingNames[i] == name) return static_cast<Skipping>(i);
+  if (const SkippingRow* row = skippingLevels().find(name)) return row->level;
   return std::nullopt;
 }
 
@@ -98,7 +107,8 @@ void renderTiles(const Scene& scene, const RenderSettings& s, RenderStats* stats
   const std::vector<TerminalInstance> instances = scene.terminalInstances(
       s.skipping >= Skipping::Occupancy, s.skipping >= Skipping::ValueRanges);
   std::unique_ptr<BoxTraversal> boxes;
-  if (s.skipping != Skipping::None && !instances.empty()) boxes = std::make_unique<BoxTraversal>(instances);
+  if (s.skipping != Skipping::None && !instances.empty())
+    boxes = std::make_unique<BoxTraversal>(instances);
   const SampleLattice lattice(scene.bounds(), step, boxes.get());
   const double raySetupSeconds = s.sweep ? scene.prepareRays() : 0.0;
 

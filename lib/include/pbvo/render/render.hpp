@@ -83,8 +83,9 @@
 #include <string_view>
 #include <vector>
 
-#include "pbvo/render/bricks.hpp"
 #include "pbvo/core/image.hpp"
+#include "pbvo/core/registry.hpp"
+#include "pbvo/render/bricks.hpp"
 #include "pbvo/scene/scene.hpp"
 
 namespace pbvo {
@@ -110,7 +111,9 @@ class Camera {
 };
 
 /// @brief What the renderer leaves out; each level includes the ones before it, and every level
-/// gives the same image bit for bit (they differ in the samples they evaluate).
+/// gives the same image bit for bit (they differ in the samples they evaluate). A new level is
+/// its value here, its row in skippingLevels() (render.cpp) and what the tile loop leaves out
+/// for it there.
 enum class Skipping {
   None,         ///< every lattice sample in the scene's bounds
   Boxes,        ///< samples outside every terminal's box (Embree)
@@ -118,11 +121,22 @@ enum class Skipping {
   ValueRanges,  ///< and, in a volume's box, cells where its opacity is 0 for every value there
 };
 
-/// "none", "boxes", "occupancy", "value-ranges" (cvg-render --skip, the stats JSON).
+/// @brief One row of the skipping registry: a level's name (cvg-render --skip, Python, the stats
+/// JSON) and, as help texts say it, what it leaves out.
+struct SkippingRow {
+  std::string name;
+  std::string synopsis;
+  Skipping level;
+};
+
+/// @brief The skipping levels, one row per Skipping in declaration order: none, boxes,
+/// occupancy, value-ranges.
+const Registry<SkippingRow>& skippingLevels();
+/// @brief The name of level `s`: "none", "boxes", "occupancy" or "value-ranges".
 std::string_view skippingName(Skipping s);
-/// Every level's name, in order.
-std::vector<std::string> skippingNames();
-/// The level named `name`, or nothing.
+/// @brief Every level's name, in order: skippingLevels().names().
+const std::vector<std::string>& skippingNames();
+/// @brief The level named `name`, or nothing.
 std::optional<Skipping> parseSkipping(std::string_view name);
 
 /// @brief The brick of a k-d partition whose samples a partial render takes (see the file
