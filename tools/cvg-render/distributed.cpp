@@ -584,7 +584,7 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
   RenderSettings s = renderSettings(o, *plan, ranks.rank == 0);
   double step = 0;
   ranks.step([&] {
-    step = s.render.step.value_or(0.5 * plan->smallestFeature());
+    step = renderStep(*plan, s.render);
     if (!(std::isfinite(step) && step > 0) || plan->bounds().empty())
       throw Error("distributed render: the scene has no finite bounds and step to split");
   });

@@ -53,8 +53,12 @@ SampleRange ownedSamples(const BrickPart& part, const Ray& ray, const RayLattice
   return {first, last + 1};
 }
 
+double renderStep(const Scene& scene, const RenderSpec& render) {
+  return render.step ? *render.step : 0.5 * scene.smallestFeature();
+}
+
 double latticeStep(const Scene& scene, const RenderSpec& render) {
-  const double step = render.step ? *render.step : 0.5 * scene.smallestFeature();
+  const double step = renderStep(scene, render);
   if (!(std::isfinite(step) && step > 0))
     throw Error(
         "render: the step must be finite and > 0 (the scene has no finite smallest feature; set "

@@ -95,8 +95,7 @@ LatticeWalk walkActiveSamples(const RayLattice& lattice, const std::vector<Inter
   return walk;
 }
 
-/// @brief Δ: render.step, or half the scene's smallest feature.
-/// @throws Error if that is not finite and > 0.
+/// @brief Δ of renderStep (render.hpp), checked. @throws Error if it is not finite and > 0.
 double latticeStep(const Scene& scene, const RenderSpec& render);
 
 /// @brief The most evaluations one lattice segment may cost, and the setting that makes it more

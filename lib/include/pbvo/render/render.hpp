@@ -168,6 +168,11 @@ struct RenderSettings {
   static RenderSettings from(const Scene& scene);
 };
 
+/// @brief The lattice step Δ of a render: render.step when the scene or the command line sets
+/// it, else half the scene's smallest feature. Not checked: a scene without a finite smallest
+/// feature has no finite default, which render() refuses (and cvg-render's distributed plan).
+double renderStep(const Scene& scene, const RenderSpec& render);
+
 /// @brief What a render did.
 struct RenderStats {
   double seconds = 0;
