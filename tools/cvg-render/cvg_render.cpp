@@ -10,24 +10,62 @@
 
 namespace pbvo::tools {
 
+void RenderOverrides::applyTo(RenderSettings& s) const {
+  if (width) s.camera.width = *width;
+  if (height) s.camera.height = *height;
+  if (spp) s.camera.spp = *spp;
+  if (step) s.render.step = *step;
+  if (referenceStep) s.render.referenceStep = *referenceStep;
+  if (iso) s.render.iso = *iso;
+  if (earlyTermination) s.render.earlyTermination = *earlyTermination;
+  if (tile) s.render.tileSize = *tile;
+  if (refineThreshold) s.render.refineThreshold = *refineThreshold;
+  if (refineFactor) s.render.refineFactor = *refineFactor;
+  if (!mode.empty()) s.render.mode = *parseRenderMode(mode);  // CLI11 checked the name
+  if (noSkip) s.skipping = Skipping::None;
+  if (!skip.empty()) s.skipping = *parseSkipping(skip);  // CLI11 checked the name
+  s.sweep = sweep;
+}
+
+RenderJob RenderOverrides::job() const {
+  return {width, height, spp, step, std::nullopt};
+}
+
+namespace {
+
+// "a (its synopsis), b (its synopsis; the default)": a registry's rows for a help text.
+template <class Row>
+std::string rowsHelp(const Registry<Row>& registry, std::string_view byDefault = {}) {
+  std::string rows;
+  for (const Row& row : registry)
+    rows += (rows.empty() ? "" : ", ") + row.name + " (" + row.synopsis +
+            (row.name == byDefault ? "; the default)" : ")");
+  return rows;
+}
+
+}  // namespace
+
+std::string modeHelp() {
+  return "Render mode: " + rowsHelp(renderModes()) + "; the scene's render.mode if not given";
+}
+
+std::string skipHelp() {
+  return "Skip up to this level: " +
+         rowsHelp(skippingLevels(), skippingName(RenderSettings{}.skipping)) +
+         "; the same image at every level";
+}
+
+SceneOptions sceneOptions(const RenderOptions& o) {
+  SceneOptions load = o.load;
+  load.job = o.render.job();
+  return load;
+}
+
 RenderSettings renderSettings(const RenderOptions& o, const Scene& scene, bool report) {
   RenderSettings s = RenderSettings::from(scene);
-  if (o.width) s.camera.width = *o.width;
-  if (o.height) s.camera.height = *o.height;
-  if (o.spp) s.camera.spp = *o.spp;
-  if (o.step) s.render.step = *o.step;
-  if (o.referenceStep) s.render.referenceStep = *o.referenceStep;
-  if (o.iso) s.render.iso = *o.iso;
-  if (o.earlyTermination) s.render.earlyTermination = *o.earlyTermination;
-  if (o.tile) s.render.tileSize = *o.tile;
-  if (o.refineThreshold) s.render.refineThreshold = *o.refineThreshold;
-  if (o.refineFactor) s.render.refineFactor = *o.refineFactor;
-  if (!o.mode.empty()) s.render.mode = *parseRenderMode(o.mode);  // CLI11 checked the name
+  o.render.applyTo(s);
   if (!s.camera.given && report && !o.quiet)
     std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
-  if (o.noSkip) s.skipping = Skipping::None;
-  if (!o.skip.empty()) s.skipping = *parseSkipping(o.skip);  // CLI11 checked the name
-  s.sweep = o.sweep;
   if (report && !o.quiet && ::isatty(STDERR_FILENO))
     s.progress = [last = -1](double f) mutable {
       const int percent = static_cast<int>(100 * f);

@@ -12,17 +12,41 @@
 
 namespace pbvo::tools {
 
-/// @brief cvg-render's command line.
-struct RenderOptions {
-  std::string scene, out, stats, mode;
+/// @brief The command line's render settings. Each one given overrides the scene's camera and
+/// render sections (or RenderSettings' default), and the size, spp and step are also the job
+/// that the scene is loaded for: both come from these values, here and nowhere else.
+struct RenderOverrides {
   std::optional<int> width, height, spp, tile;
   std::optional<double> step, referenceStep, iso, earlyTermination, refineThreshold;
   std::optional<int> refineFactor;
+  std::string mode;  ///< a render mode's name (CLI11 checked it), or empty
+  std::string skip;  ///< a skipping level's name (CLI11 checked it), or empty
+  bool noSkip = false, sweep = false;
+
+  /// The given values in place of the settings' own.
+  void applyTo(RenderSettings& s) const;
+  /// The job `index: auto` weighs at load: the image size, spp and step given here (the rest
+  /// it takes from the scene file).
+  RenderJob job() const;
+};
+
+/// @brief cvg-render's command line.
+struct RenderOptions {
+  std::string scene, out, stats;
+  RenderOverrides render;
   int threads = 0;
-  std::string skip;
-  bool noSkip = false, sweep = false, quiet = false;
+  bool quiet = false;
   SceneOptions load;
 };
+
+/// @brief The --mode help: every render mode of the registry with its synopsis.
+std::string modeHelp();
+/// @brief The --skip help: every skipping level of the registry with what it leaves out.
+std::string skipHelp();
+
+/// @brief How to load the scene: the command line's load options with its job
+/// (RenderOverrides::job).
+SceneOptions sceneOptions(const RenderOptions& o);
 
 /// @brief The scene's camera and render sections with the command line's overrides. With
 /// `report` (the process that talks to the user) and unless quiet, a warning on stderr when the

@@ -574,8 +574,7 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
   std::vector<double> me(kRankFields, 0.0);
 
   // 1. The plan.
-  SceneOptions load = o.load;
-  load.job = {o.width, o.height, o.spp, o.step, std::nullopt};
+  SceneOptions load = sceneOptions(o);
   load.pointLoader = [&](const std::string& f, const PointLoadOptions& p) {
     return points.plan(f, p);
   };

@@ -22,9 +22,8 @@ int run(const RenderOptions& o) {
   using pbvo::tools::Clock;
   using pbvo::tools::secondsSince;
   const pbvo::tools::ThreadLimit threads(o.threads);
-  pbvo::SceneOptions load = o.load;
-  load.job = {o.width, o.height, o.spp, o.step, std::nullopt};
-  const std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene, load);
+  const std::unique_ptr<pbvo::Scene> scene =
+      pbvo::Scene::load(o.scene, pbvo::tools::sceneOptions(o));
   // The image codec's libraries load while the image renders. Not earlier: loading holds the
   // dynamic loader's lock, which the scene's first worker threads wait for.
   std::future<void> codec = std::async(std::launch::async, pbvo::loadImageCodec);
@@ -44,6 +43,53 @@ int run(const RenderOptions& o) {
   return 0;
 }
 
+// The options in the order --help lists them.
+void addOptions(CLI::App& app, RenderOptions& o) {
+  pbvo::tools::RenderOverrides& r = o.render;
+  app.add_option("scene", o.scene, "Scene file (.yaml or .json)")->required();
+  app.add_option("-o,--out", o.out, "Output image (.png, .exr, .tif)")->required();
+  app.add_option("--width", r.width, "Image width in pixels")->check(CLI::Range(1, 32768));
+  app.add_option("--height", r.height, "Image height in pixels")->check(CLI::Range(1, 32768));
+  app.add_option("--spp", r.spp, "Samples per pixel (a square number: stratified)")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--step", r.step, "Sampling step along rays, world units")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--reference-step", r.referenceStep, "Reference step of the opacity correction")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--mode", r.mode, pbvo::tools::modeHelp())
+      ->check(CLI::IsMember(pbvo::renderModeNames()));
+  app.add_option("--iso", r.iso, "Iso-surface threshold on O, in (0, 1]")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--early-termination", r.earlyTermination,
+                 "Accumulated alpha that ends a ray (1 disables)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--refine-threshold", r.refineThreshold,
+                 "DVR: refine segments where O changes by more than this between samples")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--refine-factor", r.refineFactor, "DVR: sub-segments per refined segment")
+      ->check(CLI::Range(2, pbvo::kMaxRefineFactor));
+  app.add_option("--tile", r.tile, "Tile size in pixels")->check(CLI::Range(1, 4096));
+  pbvo::tools::addThreadsOption(app, o.threads);
+  pbvo::tools::addStatsOption(app, o.stats);
+  app.add_option("--max-nesting", o.load.maxNesting,
+                 "Refuse scene graphs nested deeper than this many operator levels")
+      ->check(CLI::Range(std::size_t{1}, pbvo::kMaxNestingLimit))
+      ->capture_default_str();
+  app.add_option("--max-voxels", o.load.maxVoxels,
+                 "Refuse volumes and rasters with more voxels than this")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40))
+      ->capture_default_str();
+  auto* noSkip = app.add_flag("--no-skip", r.noSkip,
+                              "Evaluate every sample (no Embree box or empty-segment skipping)");
+  app.add_option("--skip", r.skip, pbvo::tools::skipHelp())
+      ->check(CLI::IsMember(pbvo::skippingNames()))
+      ->excludes(noSkip);
+  app.add_flag("--sweep", r.sweep,
+               "Answer a ray's samples of a point object from the balls gathered along the ray "
+               "once instead of an index query per sample (the same image bit for bit)");
+  app.add_flag("--quiet", o.quiet, "No progress bar, warnings or summary");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -59,50 +105,7 @@ int main(int argc, char** argv) {
       "Command-line values override the scene's camera and render sections. Output by extension:\n"
       ".png (8-bit, composited over the background), .exr (float RGBA premultiplied, + Z in iso\n"
       "mode), .tif (16-bit). Exit status: 0 on success, 2 on bad options or input.");
-  app.add_option("scene", o.scene, "Scene file (.yaml or .json)")->required();
-  app.add_option("-o,--out", o.out, "Output image (.png, .exr, .tif)")->required();
-  app.add_option("--width", o.width, "Image width in pixels")->check(CLI::Range(1, 32768));
-  app.add_option("--height", o.height, "Image height in pixels")->check(CLI::Range(1, 32768));
-  app.add_option("--spp", o.spp, "Samples per pixel (a square number: stratified)")
-      ->check(CLI::Range(1, 1024));
-  app.add_option("--step", o.step, "Sampling step along rays, world units")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--reference-step", o.referenceStep, "Reference step of the opacity correction")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--mode", o.mode, "Render mode")->check(CLI::IsMember(pbvo::renderModeNames()));
-  app.add_option("--iso", o.iso, "Iso-surface threshold on O, in (0, 1]")
-      ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--early-termination", o.earlyTermination,
-                 "Accumulated alpha that ends a ray (1 disables)")
-      ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--refine-threshold", o.refineThreshold,
-                 "DVR: refine segments where O changes by more than this between samples")
-      ->check(CLI::Range(0.0, 1.0));
-  app.add_option("--refine-factor", o.refineFactor, "DVR: sub-segments per refined segment")
-      ->check(CLI::Range(2, pbvo::kMaxRefineFactor));
-  app.add_option("--tile", o.tile, "Tile size in pixels")->check(CLI::Range(1, 4096));
-  pbvo::tools::addThreadsOption(app, o.threads);
-  pbvo::tools::addStatsOption(app, o.stats);
-  app.add_option("--max-nesting", o.load.maxNesting,
-                 "Refuse scene graphs nested deeper than this many operator levels")
-      ->check(CLI::Range(std::size_t{1}, pbvo::kMaxNestingLimit))
-      ->capture_default_str();
-  app.add_option("--max-voxels", o.load.maxVoxels,
-                 "Refuse volumes and rasters with more voxels than this")
-      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1} << 40))
-      ->capture_default_str();
-  auto* noSkip = app.add_flag("--no-skip", o.noSkip,
-                              "Evaluate every sample (no Embree box or empty-segment skipping)");
-  app.add_option("--skip", o.skip,
-                 "Skip up to this level: none, boxes (outside every object's box), occupancy "
-                 "(and a point object's cells no ball reaches), value-ranges (and a volume's "
-                 "cells of opacity 0; the default); the same image at every level")
-      ->check(CLI::IsMember(pbvo::skippingNames()))
-      ->excludes(noSkip);
-  app.add_flag("--sweep", o.sweep,
-               "Answer a ray's samples of a point object from the balls gathered along the ray "
-               "once instead of an index query per sample (the same image bit for bit)");
-  app.add_flag("--quiet", o.quiet, "No progress bar, warnings or summary");
+  addOptions(app, o);
 #ifdef PBVO_WITH_MPI
   // Started by mpirun: the distributed render (distributed.cpp), one brick per rank.
   if (pbvo::tools::launchedByMpirun()) return pbvo::tools::distributedMain(app, argc, argv, o);
