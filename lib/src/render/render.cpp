@@ -83,6 +83,37 @@ std::optional<Skipping> parseSkipping(std::string_view name) {
 
 namespace {
 
+// Runs pixel(x, y, thread state) for every pixel of the image, tile by tile, the tiles in
+// parallel, and reports the fraction of tiles done to s.progress; returns the number of tiles.
+template <class Pixel>
+int forEachPixel(const RenderSettings& s, tbb::enumerable_thread_specific<ThreadState>& states,
+                 const Pixel& pixel) {
+  const CameraSpec& cam = s.camera;
+  const int tile = s.render.tileSize;
+  const int tilesX = (cam.width + tile - 1) / tile, tilesY = (cam.height + tile - 1) / tile;
+  const int tiles = tilesX * tilesY;
+  std::atomic<int> tilesDone{0};
+  std::mutex progressMutex;
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, tiles, 1),
+      [&](const tbb::blocked_range<int>& r) {
+        ThreadState& ts = states.local();
+        for (int t = r.begin(); t != r.end(); ++t) {
+          const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
+          for (int y = y0; y < std::min(y0 + tile, cam.height); ++y)
+            for (int x = x0; x < std::min(x0 + tile, cam.width); ++x)
+              pixel(x, y, ts);
+          const int done = ++tilesDone;
+          if (s.progress) {
+            std::lock_guard<std::mutex> lock(progressMutex);
+            s.progress(static_cast<double>(done) / tiles);
+          }
+        }
+      },
+      tbb::simple_partitioner());
+  return tiles;
+}
+
 // The tile loop of render and renderRays: calls begin(withDepth) once the mode is known, then
 // traces every stratum's ray of every pixel, concurrently, handing each pixel's strata results
 // (in stratum order) to pixel(x, y, results).
@@ -129,28 +160,7 @@ void renderTiles(const Scene& scene, const RenderSettings& s, RenderStats* stats
     pixel(x, y, std::span<const RayResult>(ts.strata));
   };
 
-  const int tile = s.render.tileSize;
-  const int tilesX = (cam.width + tile - 1) / tile, tilesY = (cam.height + tile - 1) / tile;
-  const int tiles = tilesX * tilesY;
-  std::atomic<int> tilesDone{0};
-  std::mutex progressMutex;
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, tiles, 1),
-      [&](const tbb::blocked_range<int>& r) {
-        ThreadState& ts = states.local();
-        for (int t = r.begin(); t != r.end(); ++t) {
-          const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
-          for (int y = y0; y < std::min(y0 + tile, cam.height); ++y)
-            for (int x = x0; x < std::min(x0 + tile, cam.width); ++x)
-              renderPixel(x, y, ts);
-          const int done = ++tilesDone;
-          if (s.progress) {
-            std::lock_guard<std::mutex> lock(progressMutex);
-            s.progress(static_cast<double>(done) / tiles);
-          }
-        }
-      },
-      tbb::simple_partitioner());
+  const int tiles = forEachPixel(s, states, renderPixel);
 
   if (stats) {
     *stats = RenderStats{};
