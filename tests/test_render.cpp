@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -13,7 +14,9 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
+#include <sstream>
 
 #include "pbvo/pbvo.hpp"
 #include "project_scenes.hpp"
@@ -192,6 +195,59 @@ TEST(Render, ModeNamesMatchTheDocumentedModes) {
   }
   EXPECT_FALSE(pbvo::parseRenderMode("fast"));
   EXPECT_FALSE(pbvo::parseRenderMode("DVR"));
+}
+
+// The mode registry lists the modes in RenderSpec::Mode's order, each with a synopsis, and every
+// row has an integrator: a render in each mode succeeds.
+TEST(Render, EveryRegisteredModeHasAnIntegrator) {
+  EXPECT_EQ(pbvo::renderModes().names(), pbvo::renderModeNames());
+  EXPECT_EQ(pbvo::renderModes().unknownMessage("dvx"),
+            "unknown render mode 'dvx' (expected dvr or iso); did you mean 'dvr'?");
+  const auto dir = pbvo::test::scratchDir("render-modes");
+  const auto scene = sceneFrom(dir, "s.yaml", kSphereScene);
+  int k = 0;
+  for (const pbvo::RenderModeRow& row : pbvo::renderModes()) {
+    SCOPED_TRACE(row.name);
+    EXPECT_EQ(static_cast<int>(row.mode), k++);
+    EXPECT_FALSE(row.synopsis.empty());
+    pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+    s.camera.width = s.camera.height = 8;
+    s.render.mode = row.mode;
+    const pbvo::Image image = pbvo::render(*scene, s);
+    EXPECT_EQ(image.width, 8);
+  }
+}
+
+// The skipping levels as cvg-render --skip and the stats JSON name them, in Skipping's order.
+TEST(Render, SkippingLevelsAreRegistryRows) {
+  EXPECT_EQ(pbvo::skippingNames(),
+            (std::vector<std::string>{"none", "boxes", "occupancy", "value-ranges"}));
+  int k = 0;
+  for (const pbvo::SkippingRow& row : pbvo::skippingLevels()) {
+    SCOPED_TRACE(row.name);
+    EXPECT_EQ(static_cast<int>(row.level), k++);
+    EXPECT_FALSE(row.synopsis.empty());
+    EXPECT_EQ(pbvo::parseSkipping(row.name), row.level);
+    EXPECT_EQ(pbvo::skippingName(row.level), row.name);
+  }
+  EXPECT_FALSE(pbvo::parseSkipping("all"));
+  EXPECT_EQ(pbvo::skippingName(pbvo::RenderSettings{}.skipping), "value-ranges");
+}
+
+// Δ: the scene's (or command line's) render.step, else half the smallest feature; the step a
+// render takes and reports.
+TEST(Render, TheDefaultStepIsHalfTheSmallestFeature) {
+  const auto dir = pbvo::test::scratchDir("render-default-step");
+  const auto scene = sceneFrom(dir, "s.yaml", kSphereScene);
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+  EXPECT_EQ(pbvo::renderStep(*scene, s.render), 0.02);
+  s.render.step.reset();
+  s.camera.width = s.camera.height = 8;
+  EXPECT_EQ(pbvo::renderStep(*scene, s.render), 0.5 * scene->smallestFeature());
+  pbvo::RenderStats st;
+  pbvo::render(*scene, s, &st);
+  EXPECT_EQ(st.step, 0.5 * scene->smallestFeature());
+  EXPECT_FALSE(st.stepFromScene);
 }
 
 // The example scene (points, procedural cylinder, MRI volume, transforms, difference and union):
@@ -527,6 +583,64 @@ TEST(RenderCli, RendersAndReportsErrors) {
   EXPECT_FALSE(fs::exists(dir / "y.png"));
   EXPECT_FALSE(fs::exists(dir / "x.bmp"));
   EXPECT_EQ(run("--help", &err), 0);
+}
+
+// The command line's width, height, spp and step are both the render's settings and the job the
+// scene's `index: auto` is chosen for: the expected queries are those of a load with that job.
+TEST(RenderCli, TheCommandLineIsTheJobOfTheAutoIndex) {
+  const auto dir = pbvo::test::scratchDir("render-cli-job");
+  std::ofstream(dir / "p.yaml") << "objects:\n  b: {type: points, file: '"
+                                << pbvo::test::bunnyPath()
+                                << "', radius: 0.004, index: auto}\nscene: b\n"
+                                   "camera: {eye: [0, 0.1, 0.4], at: [0, 0.1, 0], width: 20, "
+                                   "height: 20}\n";
+  const std::string scene = (dir / "p.yaml").string();
+  const auto stats = [&](const std::string& flags) {
+    std::string err;
+    EXPECT_EQ(run("'" + scene + "' -o '" + (dir / "p.png").string() + "' --stats '" +
+                      (dir / "p.json").string() + "' --quiet " + flags,
+                  &err),
+              0)
+        << err;
+    return nlohmann::json::parse(std::ifstream(dir / "p.json"));
+  };
+  const auto expected = [&](const pbvo::RenderJob& job) {
+    pbvo::SceneOptions o;
+    o.job = job;
+    return pbvo::Scene::load(scene, o)->stats().indexes.at(0).autoExpectedQueries;
+  };
+  const auto given = stats("--width 24 --height 16 --spp 4 --step 0.003");
+  EXPECT_EQ(given["index"]["built"][0]["auto_expected_queries"].get<double>(),
+            expected({24, 16, 4, 0.003, std::nullopt}));
+  EXPECT_EQ(given["render"]["width"], 24);
+  EXPECT_EQ(given["render"]["height"], 16);
+  EXPECT_EQ(given["render"]["spp"], 4);
+  EXPECT_EQ(given["render"]["step"], 0.003);
+  const auto own = stats("");
+  EXPECT_EQ(own["index"]["built"][0]["auto_expected_queries"].get<double>(), expected({}));
+  EXPECT_EQ(own["render"]["width"], 20);
+  EXPECT_EQ(own["render"]["step_source"], "0.5 x smallest feature");
+}
+
+// --help lists every render mode and skipping level of the registries with its synopsis.
+TEST(RenderCli, HelpListsTheRegistries) {
+  const fs::path out = pbvo::test::scratchDir("render-cli-help") / "help.txt";
+  ASSERT_EQ(
+      std::system((std::string(PBVO_RENDER_EXE) + " --help > '" + out.string() + "'").c_str()), 0);
+  std::stringstream help;
+  help << std::ifstream(out).rdbuf();
+  // CLI11 wraps the option texts: compare with the line breaks and indents as spaces.
+  std::string text;
+  for (const char c : help.str())
+    if (!(std::isspace(static_cast<unsigned char>(c)) && !text.empty() && text.back() == ' '))
+      text += std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
+  for (const pbvo::RenderModeRow& row : pbvo::renderModes())
+    EXPECT_NE(text.find(row.name + " (" + row.synopsis), std::string::npos) << row.name << text;
+  for (const pbvo::SkippingRow& row : pbvo::skippingLevels())
+    EXPECT_NE(text.find(row.name + " (" + row.synopsis), std::string::npos) << row.name << text;
+  EXPECT_NE(text.find("value-ranges (and a volume's cells of opacity 0; the default)"),
+            std::string::npos)
+      << text;
 }
 
 }  // namespace
