@@ -28,9 +28,6 @@ RenderSettings RenderSettings::from(const Scene& scene) {
 
 namespace {
 
-constexpr std::array<std::string_view, 4> kSkippingNames = {"none", "boxes", "occupancy",
-                                                             "value-ranges"};
-
 // The settings every mode shares; returns the strata per axis (spp = strata²).
 int checkImageSettings(const RenderSettings& s) {
   const CameraSpec& cam = s.camera;
@@ -58,21 +55,64 @@ void addCounters(const TraceCounters& c, RenderStats& stats) {
 
 }  // namespace
 
-std::string_view skippingName(Skipping s) {
-  return kSkippingNames.at(static_cast<std::size_t>(s));
+const Registry<SkippingRow>& skippingLevels() {
+  static const Registry<SkippingRow> registry(
+      "skipping level",
+      {{"none", "nothing, every lattice sample is evaluated", Skipping::None},
+       {"boxes", "outside every object's box", Skipping::Boxes},
+       {"occupancy", "and a point object's cells no ball reaches", Skipping::Occupancy},
+       {"value-ranges", "and a volume's cells of opacity 0", Skipping::ValueRanges}});
+  return registry;
 }
 
-std::vector<std::string> skippingNames() {
-  return {kSkippingNames.begin(), kSkippingNames.end()};
+std::string_view skippingName(Skipping s) {
+  for (const SkippingRow& row : skippingLevels())
+    if (row.level == s) return row.name;
+  throw Error("render: skipping level " + std::to_string(static_cast<int>(s)) +
+              " has no registry row");
+}
+
+const std::vector<std::string>& skippingNames() {
+  return skippingLevels().names();
 }
 
 std::optional<Skipping> parseSkipping(std::string_view name) {
-  for (std::size_t i = 0; i < kSkippingNames.size(); ++i)
-    if (kSkippingNames[i] == name) return static_cast<Skipping>(i);
+  if (const SkippingRow* row = skippingLevels().find(name)) return row->level;
   return std::nullopt;
 }
 
 namespace {
+
+// Runs pixel(x, y, thread state) for every pixel of the image, tile by tile, the tiles in
+// parallel, and reports the fraction of tiles done to s.progress; returns the number of tiles.
+template <class Pixel>
+int forEachPixel(const RenderSettings& s, tbb::enumerable_thread_specific<ThreadState>& states,
+                 const Pixel& pixel) {
+  const CameraSpec& cam = s.camera;
+  const int tile = s.render.tileSize;
+  const int tilesX = (cam.width + tile - 1) / tile, tilesY = (cam.height + tile - 1) / tile;
+  const int tiles = tilesX * tilesY;
+  std::atomic<int> tilesDone{0};
+  std::mutex progressMutex;
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, tiles, 1),
+      [&](const tbb::blocked_range<int>& r) {
+        ThreadState& ts = states.local();
+        for (int t = r.begin(); t != r.end(); ++t) {
+          const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
+          for (int y = y0; y < std::min(y0 + tile, cam.height); ++y)
+            for (int x = x0; x < std::min(x0 + tile, cam.width); ++x)
+              pixel(x, y, ts);
+          const int done = ++tilesDone;
+          if (s.progress) {
+            std::lock_guard<std::mutex> lock(progressMutex);
+            s.progress(static_cast<double>(done) / tiles);
+          }
+        }
+      },
+      tbb::simple_partitioner());
+  return tiles;
+}
 
 // The tile loop of render and renderRays: calls begin(withDepth) once the mode is known, then
 // traces every stratum's ray of every pixel, concurrently, handing each pixel's strata results
@@ -98,7 +138,8 @@ void renderTiles(const Scene& scene, const RenderSettings& s, RenderStats* stats
   const std::vector<TerminalInstance> instances = scene.terminalInstances(
       s.skipping >= Skipping::Occupancy, s.skipping >= Skipping::ValueRanges);
   std::unique_ptr<BoxTraversal> boxes;
-  if (s.skipping != Skipping::None && !instances.empty()) boxes = std::make_unique<BoxTraversal>(instances);
+  if (s.skipping != Skipping::None && !instances.empty())
+    boxes = std::make_unique<BoxTraversal>(instances);
   const SampleLattice lattice(scene.bounds(), step, boxes.get());
   const double raySetupSeconds = s.sweep ? scene.prepareRays() : 0.0;
 
@@ -119,28 +160,7 @@ void renderTiles(const Scene& scene, const RenderSettings& s, RenderStats* stats
     pixel(x, y, std::span<const RayResult>(ts.strata));
   };
 
-  const int tile = s.render.tileSize;
-  const int tilesX = (cam.width + tile - 1) / tile, tilesY = (cam.height + tile - 1) / tile;
-  const int tiles = tilesX * tilesY;
-  std::atomic<int> tilesDone{0};
-  std::mutex progressMutex;
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, tiles, 1),
-      [&](const tbb::blocked_range<int>& r) {
-        ThreadState& ts = states.local();
-        for (int t = r.begin(); t != r.end(); ++t) {
-          const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
-          for (int y = y0; y < std::min(y0 + tile, cam.height); ++y)
-            for (int x = x0; x < std::min(x0 + tile, cam.width); ++x)
-              renderPixel(x, y, ts);
-          const int done = ++tilesDone;
-          if (s.progress) {
-            std::lock_guard<std::mutex> lock(progressMutex);
-            s.progress(static_cast<double>(done) / tiles);
-          }
-        }
-      },
-      tbb::simple_partitioner());
+  const int tiles = forEachPixel(s, states, renderPixel);
 
   if (stats) {
     *stats = RenderStats{};
