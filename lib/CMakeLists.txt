@@ -17,6 +17,7 @@ add_library(pbvo SHARED
   src/points/point_io.cpp
   src/points/point_set.cpp
   src/points/point_vdb.cpp
+  src/points/sorted_store.cpp
   src/volume/inr_reader.cpp
   src/volume/nifti_reader.cpp
   src/volume/raw_reader.cpp

@@ -100,7 +100,8 @@ TEST(PointSet, TheOrderIsAStableSortByMortonKey) {
                                     {5000, 3},
                                     {300000, 0},
                                     {300000, 40},
-                                    {2000000, 4}}) {
+                                    {2000000, 4},
+                                    {5000, 1}}) {  // coincident: key 0, the input order
     const Cloud c = randomCloud(n, -3, 5, distinct, false, 7 + n + distinct);
     const pbvo::PointSet s = store(c);
     const std::vector<std::uint32_t> order = stableMortonOrder(c.positions);
@@ -243,6 +244,126 @@ TEST(PointSet, TheFirstInvalidPointIsNamedWhicheverChunkFindsItFirst) {
     ADD_FAILURE() << "no error";
   } catch (const pbvo::Error& e) {
     EXPECT_NE(std::string(e.what()).find("vertex 90000: radius 0"), std::string::npos) << e.what();
+  }
+}
+
+// A coincident cloud (extent 0) is one block per 64 points, each its own origin: exact.
+TEST(PointSet, ACoincidentCloudIsStoredExactlyInInputOrder) {
+  const Cloud c = randomCloud(1000, 2.5, 2.5, 1, false, 17);
+  const pbvo::PointSet s = store(c);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    EXPECT_EQ(s.inputIndex(i), i);
+    EXPECT_EQ(s.position(i), c.positions[i]);
+  }
+  EXPECT_EQ(s.positionError(), 0.0);
+  EXPECT_EQ(s.exactPoints(), 0u);
+}
+
+// The store's bytes: 12 per offset, 4 each for radius, value and input index, 12 for a colour,
+// and one block frame per kBlockPoints points (about 20.6 bytes per point, 32.6 with colours,
+// plus 4 for the input index).
+TEST(PointSet, MemoryIsTheCompactStoresArrays) {
+  const std::size_t n = 100001;
+  Cloud c = randomCloud(n, 0, 1, 0, false, 19);
+  const std::size_t blocks = (n + pbvo::kBlockPoints - 1) / pbvo::kBlockPoints;
+  const pbvo::PointSet colored = store(c);
+  ASSERT_EQ(colored.exactPoints(), 0u);
+  EXPECT_EQ(colored.memoryBytes(),
+            n * (12 + 4 + 4 + 4 + 12) + blocks * sizeof(pbvo::detail::PointBlock));
+  c.colors.clear();
+  EXPECT_EQ(store(c).memoryBytes(),
+            n * (12 + 4 + 4 + 4) + blocks * sizeof(pbvo::detail::PointBlock));
+}
+
+pbvo::PointSetFrame frameOf(const Cloud& c, const pbvo::PointSet& whole) {
+  pbvo::PointSetFrame frame;
+  for (const Vec3d& p : c.positions)
+    frame.positions.expand(p);
+  frame.domain = whole.domain();
+  frame.minRadius = whole.minRadius();
+  return frame;
+}
+
+// A part of a cloud (its points in the whole's input order) stored with the whole's frame lists
+// them in the whole's stored order and reports the whole's domain and smallest radius; points
+// outside the frame's positions are refused.
+TEST(PointSet, APartStoredWithItsWholesFrameKeepsTheWholesOrder) {
+  const Cloud c = randomCloud(50000, -2, 2, 0, false, 23);
+  const pbvo::PointSet whole = store(c);
+  const pbvo::PointSetFrame frame = frameOf(c, whole);
+  pbvo::PointArrays part;
+  std::vector<std::uint32_t> partToWhole;
+  for (std::size_t i = 0; i < c.positions.size(); ++i)
+    if (c.positions[i].x < 0.5 && c.positions[i].y > -1) {
+      partToWhole.push_back(static_cast<std::uint32_t>(i));
+      part.positions.push_back(c.positions[i]);
+      part.radii.push_back(static_cast<float>(c.radii[i]));
+      part.values.push_back(static_cast<float>(c.values[i]));
+    }
+  std::vector<bool> inPart(c.positions.size(), false);
+  for (const std::uint32_t i : partToWhole)
+    inPart[i] = true;
+  std::vector<std::uint32_t> expected;
+  for (std::size_t i = 0; i < whole.size(); ++i)
+    if (inPart[whole.inputIndex(i)]) expected.push_back(whole.inputIndex(i));
+  const pbvo::PointSet s(part, "part", frame);
+  ASSERT_EQ(s.size(), expected.size());
+  std::size_t mismatches = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    mismatches += partToWhole[s.inputIndex(i)] != expected[i];
+  EXPECT_EQ(mismatches, 0u);
+  EXPECT_EQ(s.domain(), whole.domain());
+  EXPECT_EQ(s.minRadius(), whole.minRadius());
+
+  pbvo::PointSetFrame narrow = frame;
+  narrow.positions.hi.x = 0;
+  try {
+    pbvo::PointSet(part, "part", narrow);
+    ADD_FAILURE() << "points outside the frame were accepted";
+  } catch (const pbvo::Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "part: the points lie outside the positions of the frame they belong to");
+  }
+}
+
+// Records (double and float positions) and strided views store exactly what the arrays store.
+TEST(PointSet, RecordsAndViewsStoreWhatTheArraysStore) {
+  for (const bool floats : {false, true}) {
+    const Cloud c = randomCloud(70000, -1, 3, 0, floats, 29);
+    const pbvo::PointSet arrays = store(c);
+    const pbvo::PointSetFrame frame = frameOf(c, arrays);
+    pbvo::PointRecords records;
+    records.layout = {floats, true};
+    records.bytes.resize(c.positions.size() * records.layout.bytes());
+    std::vector<double> colors;
+    for (std::size_t i = 0; i < c.positions.size(); ++i) {
+      records.layout.pack(c.positions[i], static_cast<float>(c.radii[i]),
+                          static_cast<float>(c.values[i]), c.colors[i],
+                          records.bytes.data() + i * records.layout.bytes());
+      colors.insert(colors.end(), {c.colors[i].r, c.colors[i].g, c.colors[i].b});
+    }
+    const pbvo::PointSet fromRecords(records, "records", frame);
+    pbvo::PointViews views;
+    views.size = c.positions.size();
+    views.positions = {c.positions.data(), pbvo::StridedAttribute::Type::Float64, sizeof(Vec3d),
+                       sizeof(double)};
+    views.radii = {c.radii.data(), pbvo::StridedAttribute::Type::Float64, sizeof(double), 0};
+    views.values = {c.values.data(), pbvo::StridedAttribute::Type::Float64, sizeof(double), 0};
+    views.colors = {colors.data(), pbvo::StridedAttribute::Type::Float64, 3 * sizeof(double),
+                    sizeof(double)};
+    const pbvo::PointSet fromViews(views, "views");
+    for (const pbvo::PointSet* s : {&fromRecords, &fromViews}) {
+      SCOPED_TRACE(s->source() + (floats ? ", float positions" : ", double positions"));
+      ASSERT_EQ(s->size(), arrays.size());
+      std::size_t differences = 0;
+      for (std::size_t i = 0; i < s->size(); ++i)
+        differences += s->inputIndex(i) != arrays.inputIndex(i) ||
+                       s->position(i) != arrays.position(i) || s->radius(i) != arrays.radius(i) ||
+                       s->value(i) != arrays.value(i) || !(s->color(i) == arrays.color(i));
+      EXPECT_EQ(differences, 0u);
+      EXPECT_EQ(s->positionError(), arrays.positionError());
+      EXPECT_EQ(s->domain(), arrays.domain());
+    }
   }
 }
 

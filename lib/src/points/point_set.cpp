@@ -10,21 +10,17 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <array>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <iterator>
 #include <limits>
-#include <span>
-#include <type_traits>
 #include <utility>
 
 #include "core/huge_pages.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
 #include "points/point_source.hpp"
+#include "points/sorted_store.hpp"
 
 namespace pbvo {
 
@@ -67,143 +63,6 @@ class ArraySource final : public detail::PointSource {
  private:
   const PointArrays& a_;
 };
-
-/// Spreads the low 21 bits of x to every third bit.
-std::uint64_t spread21(std::uint64_t x) {
-  x &= 0x1fffff;
-  x = (x | x << 32) & 0x1f00000000ffffULL;
-  x = (x | x << 16) & 0x1f0000ff0000ffULL;
-  x = (x | x << 8) & 0x100f00f00f00f00fULL;
-  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
-  x = (x | x << 2) & 0x1249249249249249ULL;
-  return x;
-}
-
-/// The Morton key of 2^21 cells per axis over the cloud's bounding cube. A coincident cloud
-/// (extent 0) or one whose extent overflows gets key 0 everywhere: the order stays the input order,
-/// which positionError() then judges like any other.
-class MortonKey {
- public:
-  explicit MortonKey(const Box3d& box) : lo_(box.lo) {
-    const Vec3d e = box.extent();
-    const double extent = std::max({e.x, e.y, e.z});
-    scale_ = extent > 0 && std::isfinite(kCells / extent) ? kCells / extent : 0.0;
-  }
-  std::uint64_t operator()(const Vec3d& p) const {
-    std::uint64_t key = 0;
-    for (int a = 0; a < 3; ++a) {
-      const double t = (p[a] - lo_[a]) * scale_;
-      const auto c = static_cast<std::uint64_t>(t >= 0 ? std::min(t, kCells - 1) : 0.0);
-      key |= spread21(c) << a;
-    }
-    return key;
-  }
-
- private:
-  static constexpr double kCells = 0x1p21;
-  Vec3d lo_;
-  double scale_ = 0;
-};
-
-/// The number k of coarse Morton levels, the top 3k bits of the key: 2^3k buckets, at most n / 8
-/// and 2^15, so that the scatter writes to few enough places to stay in cache and TLB and a
-/// bucket (n / 2^15 points on average, a few hundred KB at 10^8) sorts in cache.
-unsigned coarseLevels(std::size_t n) {
-  unsigned k = 0;
-  while (k < 5 && (std::size_t{1} << (3 * (k + 1))) * 8 <= n)
-    ++k;
-  return k;
-}
-
-/// A point of a bucket being sorted: its Morton key, input index and place in the bucket.
-struct SortEntry {
-  std::uint64_t key;
-  std::uint32_t index, at;
-};
-
-/// Sorts by (key, index), the keys differing in their low `keyBits` bits only: an LSD radix sort
-/// of 8-bit digits (skipping digits all entries share), stable, then runs of equal keys by index.
-/// In cache, several times faster than std::sort's comparisons on a bucket of 10^4 entries.
-void sortByKeyThenIndex(std::vector<SortEntry>& e, std::vector<SortEntry>& spare,
-                        unsigned keyBits) {
-  const std::size_t n = e.size();
-  const auto byKeyThenIndex = [](const SortEntry& a, const SortEntry& b) {
-    return a.key != b.key ? a.key < b.key : a.index < b.index;
-  };
-  if (n <= 64) {
-    std::sort(e.begin(), e.end(), byKeyThenIndex);
-    return;
-  }
-  const unsigned digits = (keyBits + 7) / 8;
-  std::array<std::array<std::uint32_t, 256>, 8> count{};
-  for (const SortEntry& x : e)
-    for (unsigned d = 0; d < digits; ++d)
-      ++count[d][(x.key >> (8 * d)) & 0xff];
-  spare.resize(n);
-  for (unsigned d = 0; d < digits; ++d) {
-    std::array<std::uint32_t, 256>& c = count[d];
-    if (c[(e[0].key >> (8 * d)) & 0xff] == n) continue;  // one digit value: nothing moves
-    std::uint32_t sum = 0;
-    for (std::uint32_t& k : c)
-      sum += std::exchange(k, sum);
-    for (const SortEntry& x : e)
-      spare[c[(x.key >> (8 * d)) & 0xff]++] = x;
-    e.swap(spare);
-  }
-  for (std::size_t lo = 0; lo < n;) {
-    std::size_t hi = lo + 1;
-    while (hi < n && e[hi].key == e[lo].key)
-      ++hi;
-    if (hi - lo > 1) std::sort(e.begin() + lo, e.begin() + hi, byKeyThenIndex);
-    lo = hi;
-  }
-}
-
-/// The frame of a block with bounding box `box`: the quantum 2^(E-30), 2^E the smallest power of
-/// two above the box's largest extent, and the box's centre rounded to a multiple of 2^E, so that
-/// every offset is within 2^E, at most 2^30 quanta. A dyadic origin and quantum make p - o an
-/// exact multiple of the quantum for float input coordinates (see the header). A single point
-/// (extent 0) is its own origin: offset 0, exact.
-std::pair<Vec3d, double> blockFrame(const Box3d& box) {
-  const Vec3d e = box.extent();
-  const double extent = std::max({e.x, e.y, e.z});
-  if (!(extent > 0)) return {box.lo, 1.0};
-  int exponent = 0;
-  std::frexp(extent, &exponent);  // extent < 2^exponent
-  const double unit = std::ldexp(1.0, exponent);
-  const Vec3d centre = box.lo + e * 0.5;
-  return {{std::nearbyint(centre.x / unit) * unit, std::nearbyint(centre.y / unit) * unit,
-           std::nearbyint(centre.z / unit) * unit},
-          std::ldexp(1.0, exponent - 30)};
-}
-
-/// Sets `block`'s frame (from the block's bounding box) and the offsets of its points; returns
-/// their largest error relative to the radius (infinite when a value does not fit).
-double frameBlock(std::span<const Vec3d> positions, std::span<const float> radii, const Box3d& box,
-                  detail::PointBlock& block, detail::PointOffset* offsets) {
-  const std::pair<Vec3d, double> frame = blockFrame(box);
-  const Vec3d& o = frame.first;
-  const double quantum = frame.second;
-  block = detail::PointBlock{o, quantum, 0};
-  double worst = 0;
-  for (std::size_t j = 0; j < positions.size(); ++j) {
-    const Vec3d& p = positions[j];
-    bool ok = true;
-    // Beyond 2^30 quanta only when the frame overflowed: then the block is kept exactly.
-    const auto quantise = [&](double x, double origin) {
-      const double k = std::nearbyint((x - origin) / quantum);
-      ok = ok && std::abs(k) <= 0x1p30;
-      return ok ? static_cast<std::int32_t>(k) : 0;
-    };
-    const detail::PointOffset k{quantise(p.x, o.x), quantise(p.y, o.y), quantise(p.z, o.z)};
-    offsets[j] = k;
-    const Vec3d stored{o.x + k.x * quantum, o.y + k.y * quantum, o.z + k.z * quantum};
-    const double e = std::sqrt(distance2(stored, p)) / radii[j];
-    if (!ok || !(e <= worst || e > worst)) return std::numeric_limits<double>::infinity();
-    worst = std::max(worst, e);
-  }
-  return worst;
-}
 
 }  // namespace
 
@@ -409,27 +268,19 @@ PointSet::PointSet(std::vector<Vec3d> positions, std::vector<double> radii,
   store(ArraySource(a));
 }
 
-// Construction reads the source three times, each pass in parallel chunks: (1) validation, the
-// bounding box and whether every coordinate is a float; (2) how many points fall in each coarse
-// Morton bucket; (3) each point into its bucket's range of one array of sort records. Each bucket
-// is then sorted in cache by (Morton key, input index), so the order is the one a stable sort of
-// the whole cloud would give, and the blocks are framed from the sorted records in one
-// sequential pass. Only the records (24 bytes per point for float input, 36 for double, plus 12
-// for colours) exist besides the source and the store: no key or permutation array of the whole
-// cloud and no random reads of it, which at 10^8 points cost more than the rest together.
-void PointSet::store(const detail::PointSource& points, const PointSetFrame* frame) {
-  const FileLoc where{source_};
-  const std::size_t n = points.size();
-  if (n == 0) throw Error(where, "the point set is empty");
-  if (n >= std::numeric_limits<std::uint32_t>::max())
-    throw Error(where, std::to_string(n) + " points exceed the limit of 2^32 - 2");
-  struct Scan {
-    Box3d box;
-    bool floats = true;
-  };
+namespace {
+
+/// The bounding box of a source's positions and whether every coordinate is a float.
+struct Scan {
+  Box3d box;
+  bool floats = true;
+};
+
+/// Validates every point (checkChunk) and scans the box, in one pass over the source.
+Scan scanPoints(const detail::PointSource& points, const std::string& source) {
   tbb::combinable<Scan> scans;
   points.forEachChunk([&](const detail::PointChunk& c) {
-    checkChunk(c, source_);
+    detail::checkChunk(c, source);
     Scan& s = scans.local();
     for (std::size_t j = 0; j < c.count; ++j) {
       const Vec3d& p = c.positions[j];
@@ -438,214 +289,78 @@ void PointSet::store(const detail::PointSource& points, const PointSetFrame* fra
                  static_cast<float>(p.z) == p.z;
     }
   });
-  Box3d box;
-  bool floats = true;
+  Scan all;
   scans.combine_each([&](const Scan& s) {
-    floats = floats && s.floats;
+    all.floats = all.floats && s.floats;
     if (s.box.empty()) return;
-    box.expand(s.box.lo);
-    box.expand(s.box.hi);
+    all.box.expand(s.box.lo);
+    all.box.expand(s.box.hi);
   });
-  if (frame) {
-    if (!(frame->positions.contains(box.lo) && frame->positions.contains(box.hi)))
-      throw Error(where, "the points lie outside the positions of the frame they belong to");
-    box = frame->positions;
-  }
-  if (floats)
-    storeSorted<float>(points, box);
-  else
-    storeSorted<double>(points, box);
+  return all;
+}
 
-  struct Range {
-    Box3d domain;
-    double minR = std::numeric_limits<double>::infinity(), maxR = 0;
-  };
+/// The domain [min(p - r), max(p + r)] and the range of the radii.
+struct Range {
+  Box3d domain;
+  double minR = std::numeric_limits<double>::infinity(), maxR = 0;
+};
+
+/// The Range of the stored points, in parallel.
+Range storedRange(const PointSet& s) {
   tbb::combinable<Range> local;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain),
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, s.size(), kGrain),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       Range& g = local.local();
                       for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                        const Vec3d p = position(i);
-                        const double rad = radii_[i];
+                        const Vec3d p = s.position(i);
+                        const double rad = s.radius(i);
                         g.minR = std::min(g.minR, rad);
                         g.maxR = std::max(g.maxR, rad);
                         g.domain.expand(p - Vec3d{rad, rad, rad});
                         g.domain.expand(p + Vec3d{rad, rad, rad});
                       }
                     });
-  minRadius_ = std::numeric_limits<double>::infinity();
+  Range all;
   local.combine_each([&](const Range& g) {
-    minRadius_ = std::min(minRadius_, g.minR);
-    maxRadius_ = std::max(maxRadius_, g.maxR);
+    all.minR = std::min(all.minR, g.minR);
+    all.maxR = std::max(all.maxR, g.maxR);
     if (!g.domain.empty()) {
-      domain_.expand(g.domain.lo);
-      domain_.expand(g.domain.hi);
+      all.domain.expand(g.domain.lo);
+      all.domain.expand(g.domain.hi);
     }
   });
+  return all;
+}
+
+}  // namespace
+
+// Construction reads the source three times, each pass in parallel chunks: here validation, the
+// bounding box and whether every coordinate is a float; then the sorted store's two passes
+// (sorted_store.hpp). Besides the source and the store only the double positions of non-float
+// input are held for the whole cloud: no key or permutation array and no random reads of it,
+// which at 10^8 points cost more than the rest together.
+void PointSet::store(const detail::PointSource& points, const PointSetFrame* frame) {
+  const FileLoc where{source_};
+  const std::size_t n = points.size();
+  if (n == 0) throw Error(where, "the point set is empty");
+  if (n >= std::numeric_limits<std::uint32_t>::max())
+    throw Error(where, std::to_string(n) + " points exceed the limit of 2^32 - 2");
+  Scan scan = scanPoints(points, source_);
+  if (frame) {
+    if (!(frame->positions.contains(scan.box.lo) && frame->positions.contains(scan.box.hi)))
+      throw Error(where, "the points lie outside the positions of the frame they belong to");
+    scan.box = frame->positions;
+  }
+  positionError_ = detail::storeSorted(points, scan.box, scan.floats, store_);
+  const Range range = storedRange(*this);
+  domain_ = range.domain;
+  minRadius_ = range.minR;
+  maxRadius_ = range.maxR;
   if (!isFinite(domain_.lo) || !isFinite(domain_.hi))
     throw Error(FileLoc{source_}, "the data domain [min(p - r), max(p + r)] overflows");
   if (frame) {
     domain_ = frame->domain;
     minRadius_ = frame->minRadius;
-  }
-}
-
-template <class Coordinate>
-void PointSet::storeSorted(const detail::PointSource& points, const Box3d& box) {
-  const std::size_t n = points.size();
-  const MortonKey key(box);
-  const unsigned levels = coarseLevels(n), drop = 63 - 3 * levels;  // keys have 63 bits
-  const std::size_t buckets = std::size_t{1} << (3 * levels);
-  using Counts = std::vector<std::uint32_t>;
-  tbb::enumerable_thread_specific<Counts> counts([&] { return Counts(buckets, 0); });
-  points.forEachChunk([&](const detail::PointChunk& c) {
-    Counts& h = counts.local();
-    for (std::size_t j = 0; j < c.count; ++j)
-      ++h[key(c.positions[j]) >> drop];
-  });
-  std::vector<std::uint32_t> start(buckets + 1, 0);
-  for (const Counts& h : counts)
-    for (std::size_t b = 0; b < buckets; ++b)
-      start[b + 1] += h[b];
-  for (std::size_t b = 1; b <= buckets; ++b)
-    start[b] += start[b - 1];
-
-  // The points are sorted in the store's own arrays: a float position in the 12 bytes of its
-  // offset until the block is framed (a double one in a transient array), so that construction
-  // needs no memory beyond the store's.
-  detail::resizeHuge(offsets_, n);
-  detail::resizeHuge(radii_, n);
-  detail::resizeHuge(values_, n);
-  detail::resizeHuge(inputIndex_, n);
-  if (points.hasColors()) detail::resizeHuge(colors_, n);
-  using Position = std::array<Coordinate, 3>;
-  static_assert(sizeof(Position) == sizeof(Offset) || std::is_same_v<Coordinate, double>);
-  std::vector<Position> wide;
-  if constexpr (std::is_same_v<Coordinate, double>) detail::resizeHuge(wide, n);
-  Position* const positions = std::is_same_v<Coordinate, double>
-                                  ? wide.data()
-                                  : reinterpret_cast<Position*>(offsets_.data());
-  const auto setPosition = [&](std::size_t at, const Position& p) {
-    std::memcpy(positions + at, &p, sizeof(Position));
-  };
-  const auto getPosition = [&](std::size_t at) {
-    Position p;
-    std::memcpy(&p, positions + at, sizeof(Position));
-    return Vec3d{p[0], p[1], p[2]};
-  };
-
-  // Each chunk reserves its share of every bucket it touches at once; the order inside a bucket
-  // does not matter, the sort below restores the input order among equal keys.
-  std::vector<std::atomic<std::uint32_t>> cursor(buckets);
-  for (std::size_t b = 0; b < buckets; ++b)
-    cursor[b].store(start[b], std::memory_order_relaxed);
-  struct Scratch {
-    std::vector<std::uint32_t> bucket, slot, touched;
-  };
-  tbb::enumerable_thread_specific<Scratch> scratch([&] {
-    Scratch s;
-    s.slot.assign(buckets, 0);
-    return s;
-  });
-  points.forEachChunk([&](const detail::PointChunk& c) {
-    Scratch& s = scratch.local();
-    s.bucket.resize(c.count);
-    s.touched.clear();
-    for (std::size_t j = 0; j < c.count; ++j) {
-      const auto b = static_cast<std::uint32_t>(key(c.positions[j]) >> drop);
-      s.bucket[j] = b;
-      if (s.slot[b]++ == 0) s.touched.push_back(b);
-    }
-    for (const std::uint32_t b : s.touched)
-      s.slot[b] = cursor[b].fetch_add(s.slot[b], std::memory_order_relaxed);
-    for (std::size_t j = 0; j < c.count; ++j) {
-      const std::uint32_t at = s.slot[s.bucket[j]]++;
-      const Vec3d& p = c.positions[j];
-      setPosition(at, Position{static_cast<Coordinate>(p.x), static_cast<Coordinate>(p.y),
-                               static_cast<Coordinate>(p.z)});
-      radii_[at] = c.radii[j];
-      values_[at] = c.values[j];
-      inputIndex_[at] = static_cast<std::uint32_t>(c.first + j);
-      if (c.colors) colors_[at] = c.colors[j];
-    }
-    for (const std::uint32_t b : s.touched)
-      s.slot[b] = 0;
-  });
-
-  struct Bucket {
-    std::vector<SortEntry> entries, spare;
-    std::vector<Position> positions;
-    std::vector<float> radii, values;
-    std::vector<Rgb> colors;
-  };
-  // Applies the sorted entries' permutation to [lo, lo + count) of `data` through `copy`.
-  const auto permute = [](auto* data, auto& copy, const std::vector<SortEntry>& entries) {
-    copy.assign(data, data + entries.size());
-    for (std::size_t j = 0; j < entries.size(); ++j)
-      data[j] = copy[entries[j].at];
-  };
-  tbb::enumerable_thread_specific<Bucket> sorting;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, buckets, 16),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      Bucket& s = sorting.local();
-                      for (std::size_t b = r.begin(); b != r.end(); ++b) {
-                        const std::uint32_t lo = start[b], count = start[b + 1] - lo;
-                        if (count < 2) continue;
-                        s.entries.clear();
-                        for (std::uint32_t j = 0; j < count; ++j)
-                          s.entries.push_back({key(getPosition(lo + j)), inputIndex_[lo + j], j});
-                        sortByKeyThenIndex(s.entries, s.spare, drop);
-                        permute(positions + lo, s.positions, s.entries);
-                        permute(radii_.data() + lo, s.radii, s.entries);
-                        permute(values_.data() + lo, s.values, s.entries);
-                        for (std::uint32_t j = 0; j < count; ++j)
-                          inputIndex_[lo + j] = s.entries[j].index;
-                        if (!colors_.empty()) permute(colors_.data() + lo, s.colors, s.entries);
-                      }
-                    });
-
-  // Each block's frame and offsets; a block whose worst error exceeds the tolerance keeps its
-  // positions exactly (quantum 0), collected per thread and appended in block order.
-  const std::size_t blocks = (n + kBlockPoints - 1) / kBlockPoints;
-  blocks_.assign(blocks, Block{});
-  using ExactBlock = std::pair<std::size_t, std::vector<Vec3d>>;
-  tbb::enumerable_thread_specific<std::vector<ExactBlock>> exactBlocks;
-  tbb::combinable<double> worst([] { return 0.0; });
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, blocks, 256),
-      [&](const tbb::blocked_range<std::size_t>& r) {
-        double& w = worst.local();
-        for (std::size_t b = r.begin(); b != r.end(); ++b) {
-          const std::size_t lo = b * kBlockPoints;
-          const std::size_t count = std::min(n, lo + kBlockPoints) - lo;
-          std::array<Vec3d, kBlockPoints> p;
-          Box3d blockBox;
-          for (std::size_t j = 0; j < count; ++j) {
-            p[j] = getPosition(lo + j);
-            blockBox.expand(p[j]);
-          }
-          const double e =
-              frameBlock(std::span(p.data(), count), std::span(radii_.data() + lo, count), blockBox,
-                         blocks_[b], offsets_.data() + lo);
-          if (e <= kPositionTolerance) {
-            w = std::max(w, e);
-            continue;
-          }
-          blocks_[b].quantum = 0;
-          std::fill_n(offsets_.data() + lo, count, Offset{});
-          exactBlocks.local().emplace_back(b, std::vector<Vec3d>(p.data(), p.data() + count));
-        }
-      });
-  std::vector<Position>().swap(wide);
-  positionError_ = worst.combine([](double x, double y) { return std::max(x, y); });
-  std::vector<ExactBlock> exact;
-  for (std::vector<ExactBlock>& e : exactBlocks)
-    std::move(e.begin(), e.end(), std::back_inserter(exact));
-  std::sort(exact.begin(), exact.end(),
-            [](const ExactBlock& a, const ExactBlock& b) { return a.first < b.first; });
-  for (const ExactBlock& e : exact) {
-    blocks_[e.first].exact = static_cast<std::uint32_t>(exact_.size());
-    exact_.insert(exact_.end(), e.second.begin(), e.second.end());
   }
 }
 
@@ -662,10 +377,10 @@ std::vector<Vec3d> PointSet::copyPositions() const {
 
 std::size_t PointSet::blockPositions(std::size_t b, double* x, double* y, double* z) const {
   const std::size_t lo = b * kBlockPoints, count = std::min(kBlockPoints, size() - lo);
-  const Block& k = blocks_[b];
+  const Block& k = store_.blocks[b];
   if (k.quantum == 0) {
     for (std::size_t j = 0; j < count; ++j) {
-      const Vec3d& p = exact_[k.exact + j];
+      const Vec3d& p = store_.exact[k.exact + j];
       x[j] = p.x;
       y[j] = p.y;
       z[j] = p.z;
@@ -676,7 +391,7 @@ std::size_t PointSet::blockPositions(std::size_t b, double* x, double* y, double
   // full blocks take SSE2 by hand: four points' twelve offsets in three loads, shuffled into
   // pairs per axis; exact int32 -> double conversion, then the same multiply and add per lane,
   // bit for bit the scalar result.
-  const Offset* o = offsets_.data() + lo;
+  const Offset* o = store_.offsets.data() + lo;
   const double ox = k.origin.x, oy = k.origin.y, oz = k.origin.z, quantum = k.quantum;
   std::size_t j = 0;
 #ifdef __SSE2__
@@ -711,10 +426,11 @@ std::size_t PointSet::blockPositions(std::size_t b, double* x, double* y, double
 }
 
 std::size_t PointSet::memoryBytes() const {
-  return blocks_.capacity() * sizeof(Block) + offsets_.capacity() * sizeof(Offset) +
-         exact_.capacity() * sizeof(Vec3d) + radii_.capacity() * sizeof(float) +
-         values_.capacity() * sizeof(float) + colors_.capacity() * sizeof(Rgb) +
-         inputIndex_.capacity() * sizeof(std::uint32_t);
+  const detail::PointStore& s = store_;
+  return s.blocks.capacity() * sizeof(Block) + s.offsets.capacity() * sizeof(Offset) +
+         s.exact.capacity() * sizeof(Vec3d) + s.radii.capacity() * sizeof(float) +
+         s.values.capacity() * sizeof(float) + s.colors.capacity() * sizeof(Rgb) +
+         s.inputIndex.capacity() * sizeof(std::uint32_t);
 }
 
 }  // namespace pbvo

@@ -56,6 +56,16 @@ struct PointBlock {
 struct PointOffset {
   std::int32_t x = 0, y = 0, z = 0;
 };
+/// The compact store of a PointSet's points, in stored order (see the file comment).
+struct PointStore {
+  std::vector<PointBlock> blocks;
+  std::vector<PointOffset> offsets;
+  std::vector<Vec3d> exact;  ///< the positions of the blocks whose quantum is 0, in block order
+  std::vector<float> radii;
+  std::vector<float> values;
+  std::vector<Rgb> colors;
+  std::vector<std::uint32_t> inputIndex;
+};
 class PointSource;
 }  // namespace detail
 
@@ -144,13 +154,13 @@ class PointSet {
   /// The same from a source read in chunks (the library's loaders stream files through it).
   PointSet(const detail::PointSource& points, std::string source);
 
-  std::size_t size() const { return offsets_.size(); }
+  std::size_t size() const { return store_.offsets.size(); }
   /// The stored position of point i (block origin + float offset).
   Vec3d position(std::size_t i) const {
-    const Block& b = blocks_[i / kBlockPoints];
+    const Block& b = store_.blocks[i / kBlockPoints];
     if (b.quantum == 0) [[unlikely]]
-      return exact_[b.exact + i % kBlockPoints];
-    const Offset& k = offsets_[i];
+      return store_.exact[b.exact + i % kBlockPoints];
+    const Offset& k = store_.offsets[i];
     return {b.origin.x + k.x * b.quantum, b.origin.y + k.y * b.quantum,
             b.origin.z + k.z * b.quantum};
   }
@@ -158,13 +168,13 @@ class PointSet {
   /// into x, y and z, room for the block's count each (the values of position(), by coordinate
   /// so that loops over whole blocks vectorise); returns their count.
   std::size_t blockPositions(std::size_t b, double* x, double* y, double* z) const;
-  double radius(std::size_t i) const { return radii_[i]; }
-  double value(std::size_t i) const { return values_[i]; }
+  double radius(std::size_t i) const { return store_.radii[i]; }
+  double value(std::size_t i) const { return store_.values[i]; }
   /// The index of point i in the arrays the set was constructed from.
-  std::uint32_t inputIndex(std::size_t i) const { return inputIndex_[i]; }
+  std::uint32_t inputIndex(std::size_t i) const { return store_.inputIndex[i]; }
   /// Requires hasColors().
-  const Rgb& color(std::size_t i) const { return colors_[i]; }
-  bool hasColors() const { return !colors_.empty(); }
+  const Rgb& color(std::size_t i) const { return store_.colors[i]; }
+  bool hasColors() const { return !store_.colors.empty(); }
   const std::string& source() const { return source_; }
 
   /// The data coordinate domain [min(p - r), max(p + r)] per axis.
@@ -175,29 +185,21 @@ class PointSet {
   /// again (e.g. after writing and reading a file) moves them by at most this much once more.
   double positionError() const { return positionError_; }
   /// Points kept exactly in double (their block's fixed-point error would exceed the tolerance).
-  std::size_t exactPoints() const { return exact_.size(); }
+  std::size_t exactPoints() const { return store_.exact.size(); }
   /// Copies of the stored attributes in stored order (for writers, bindings and tests; O(n)).
   std::vector<Vec3d> copyPositions() const;
-  std::vector<double> copyRadii() const { return {radii_.begin(), radii_.end()}; }
-  std::vector<double> copyValues() const { return {values_.begin(), values_.end()}; }
-  std::vector<Rgb> copyColors() const { return colors_; }
+  std::vector<double> copyRadii() const { return {store_.radii.begin(), store_.radii.end()}; }
+  std::vector<double> copyValues() const { return {store_.values.begin(), store_.values.end()}; }
+  std::vector<Rgb> copyColors() const { return store_.colors; }
 
   /// Bytes held by the attribute arrays and block origins.
   std::size_t memoryBytes() const;
 
  private:
   void store(const detail::PointSource& points, const PointSetFrame* frame = nullptr);
-  template <class Coordinate>
-  void storeSorted(const detail::PointSource& points, const Box3d& box);
   using Block = detail::PointBlock;
   using Offset = detail::PointOffset;
-  std::vector<Block> blocks_;
-  std::vector<Offset> offsets_;
-  std::vector<Vec3d> exact_;
-  std::vector<float> radii_;
-  std::vector<float> values_;
-  std::vector<Rgb> colors_;
-  std::vector<std::uint32_t> inputIndex_;
+  detail::PointStore store_;
   std::string source_;
   Box3d domain_;
   double minRadius_ = 0, maxRadius_ = 0, positionError_ = 0;
