@@ -590,3 +590,71 @@ TEST(Volume, NonFiniteVoxelsAreRefusedOrBackground) {
 }
 
 }  // namespace
+
+namespace {
+
+// Each INR header error with its message (and the file:line:col of a bad value): one header
+// line replaced in a file that otherwise reads.
+TEST(Volume, InrHeaderErrorsNameTheProblem) {
+  const auto dir = pbvo::test::scratchDir("inr-errors");
+  const std::string good = inrFile("float", 32, "decm", knownVoxels<float>(false));
+  const auto load = [&](const std::string& name, const std::string& bytes) -> std::string {
+    const auto path = dir / name;
+    std::ofstream(path, std::ios::binary) << bytes;
+    try {
+      pbvo::VolumeData::load(path.string());
+    } catch (const pbvo::Error& e) {
+      const std::string what = e.what();
+      return what.rfind(path.string(), 0) == 0 ? what.substr(path.string().size()) : what;
+    }
+    return "no error";
+  };
+  const auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string s = good;
+    s.replace(s.find(from), from.size(), to);
+    const std::size_t end = s.find("##}");  // the header stays 256 bytes: its padding adjusted
+    if (end > 252)
+      s.erase(252, end - 252);
+    else
+      s.insert(end, 252 - end, '\n');
+    return s;
+  };
+  EXPECT_EQ(load("good.inr", good), "no error");
+  EXPECT_EQ(load("xdim.inr", replaced("XDIM=5", "XDIM=4.5")),
+            ":2:6: XDIM must be an integer, got '4.5'");
+  EXPECT_EQ(load("vx.inr", replaced("\nVX=", "\nVX=a")), ":9:4: VX must be a number, got 'a0.5'");
+  EXPECT_EQ(load("pixsize.inr", replaced("PIXSIZE=32", "PIXSIZE=x")), ":7:9: bad PIXSIZE 'x bits'");
+  EXPECT_EQ(load("vdim.inr", replaced("VDIM=1", "VDIM=3")),
+            ": only scalar INR images are supported (VDIM=3)");
+  EXPECT_EQ(load("type.inr", replaced("PIXSIZE=32", "PIXSIZE=16")),
+            ": unsupported INR voxel type 'float' with PIXSIZE 16");
+  EXPECT_EQ(load("cpu.inr", replaced("CPU=decm", "CPU=vax")),
+            ": unknown INR CPU 'vax' (expected decm, alpha, pc, sun or sgi)");
+  EXPECT_EQ(load("magic.inr", "#INRIMAGE-5#{" + good.substr(13)),
+            ":1:1: not an INR file (expected #INRIMAGE-4#{)");
+  EXPECT_EQ(load("short.inr", good.substr(0, 100)), ": truncated INR header");
+  std::string unterminated = good.substr(0, 256);
+  unterminated.replace(252, 3, "\n\n\n");
+  EXPECT_EQ(load("unterminated.inr", unterminated), ": truncated INR header");
+  EXPECT_EQ(load("unterminated64.inr", unterminated + std::string(63 * 256, '\n')),
+            ": INR header has no ##} terminator");
+  const std::size_t bytes = good.size() - 256;
+  EXPECT_EQ(load("data.inr", good.substr(0, good.size() - 1)),
+            ": truncated INR file: " + std::to_string(bytes / 4) + " voxels need " +
+                std::to_string(bytes) + " bytes after the header, the file has " +
+                std::to_string(bytes - 1));
+  const std::string gzPath = (dir / "data.inr.gz").string();
+  gzFile gz = gzopen(gzPath.c_str(), "wb");
+  gzwrite(gz, good.data(), static_cast<unsigned>(good.size() - 1));
+  gzclose(gz);
+  try {
+    pbvo::VolumeData::load(gzPath);
+    ADD_FAILURE() << "a truncated .inr.gz was accepted";
+  } catch (const pbvo::Error& e) {
+    EXPECT_EQ(std::string(e.what()), gzPath + ": truncated INR data: expected " +
+                                         std::to_string(bytes) + " bytes, got " +
+                                         std::to_string(bytes - 1));
+  }
+}
+
+}  // namespace

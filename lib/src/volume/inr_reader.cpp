@@ -5,12 +5,16 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
+#include <string>
 #include <string_view>
+#include <vector>
 
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
@@ -45,18 +49,24 @@ constexpr InrType kInrTypes[] = {
     {"unsigned fixed", 32, VoxelType::UInt32}, {"signed fixed", 8, VoxelType::Int8},
     {"signed fixed", 16, VoxelType::Int16},    {"signed fixed", 32, VoxelType::Int32}};
 
-}  // namespace
+// The fields of an INR header that the reader uses, with their defaults.
+struct InrHeader {
+  std::size_t bytes = 0;  ///< the header's size in the file: whole 256-byte blocks
+  std::array<std::int64_t, 3> dims{0, 0, 0};
+  std::int64_t vdim = 1;
+  std::string type, cpu = "decm";
+  int pixsize = 0;
+  Vec3d voxel{1, 1, 1}, origin{0, 0, 0}, rotation{0, 0, 0};
+};
 
-void readInr(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume) {
+// The header text up to its "##}" terminator, read in blocks of 256 bytes (at most 64).
+std::string readHeaderText(gzFile f, const std::string& path) {
   const FileLoc where{path};
-  GzFile f(gzopen(path.c_str(), "rb"));
-  if (!f) throw Error(where, "cannot open the file");
-  // The header is text in blocks of 256 bytes ending with "##}\n".
   std::string header;
   constexpr int kMaxBlocks = 64;
   for (int block = 0; block < kMaxBlocks && header.find("##}") == std::string::npos; ++block) {
     char buf[256];
-    const int got = gzread(f.get(), buf, sizeof buf);
+    const int got = gzread(f, buf, sizeof buf);
     if (got != static_cast<int>(sizeof buf)) throw Error(where, "truncated INR header");
     header.append(buf, sizeof buf);
     if (block == 0 && header.rfind("#INRIMAGE-4#{", 0) != 0)
@@ -64,115 +74,144 @@ void readInr(const std::string& path, const VolumeLoadOptions& options, VolumeDa
   }
   if (header.find("##}") == std::string::npos)
     throw Error(where, "INR header has no ##} terminator");
-  std::array<std::int64_t, 3> dims{0, 0, 0};
-  std::int64_t vdim = 1;
-  std::string type, cpu = "decm";
-  int pixsize = 0;
-  Vec3d voxel{1, 1, 1}, origin{0, 0, 0}, rotation{0, 0, 0};
-  std::istringstream lines(header.substr(0, header.find("##}")));
+  return header;
+}
+
+// One KEY=value line of the header into `h`; `at` is where the value starts (for messages).
+// Keys the reader does not use are skipped.
+void parseHeaderLine(const std::string& key, const std::string& value, const FileLoc& at,
+                     InrHeader& h) {
+  auto integer = [&](std::int64_t& out) {
+    double v = 0;
+    if (!parseDouble(value, v) || v != std::floor(v) || std::fabs(v) > 9e15)
+      throw Error(at, key + " must be an integer, got '" + value + "'");
+    out = static_cast<std::int64_t>(v);
+  };
+  auto real = [&](double& out) {
+    if (!parseDouble(value, out)) throw Error(at, key + " must be a number, got '" + value + "'");
+  };
+  if (key == "XDIM" || key == "YDIM" || key == "ZDIM")
+    integer(h.dims[key[0] - 'X']);
+  else if (key == "VDIM")
+    integer(h.vdim);
+  else if (key == "TYPE")
+    h.type = value;
+  else if (key == "CPU")
+    h.cpu = value;
+  else if (key == "VX" || key == "VY" || key == "VZ")
+    real(h.voxel[key[1] - 'X']);
+  else if (key == "TX" || key == "TY" || key == "TZ")
+    real(h.origin[key[1] - 'X']);
+  else if (key == "RX" || key == "RY" || key == "RZ")
+    real(h.rotation[key[1] - 'X']);
+  else if (key == "PIXSIZE") {  // "32 bits": the number before the unit
+    double v = 0;
+    if (!parseDouble(value.substr(0, value.find(' ')), v))
+      throw Error(at, "bad PIXSIZE '" + value + "'");
+    h.pixsize = static_cast<int>(static_cast<std::int64_t>(v));
+  }
+}
+
+// The header's KEY=value lines after the first ("#INRIMAGE-4#{"); comments (#) are skipped.
+InrHeader parseHeader(gzFile f, const std::string& path) {
+  const std::string text = readHeaderText(f, path);
+  InrHeader h;
+  h.bytes = text.size();
+  std::istringstream lines(text.substr(0, text.find("##}")));
   std::string line;
   int lineNo = 0;
   while (std::getline(lines, line)) {
     ++lineNo;
     const auto eq = line.find('=');
     if (lineNo == 1 || line.empty() || line[0] == '#' || eq == std::string::npos) continue;
-    const std::string key = line.substr(0, eq), value = line.substr(eq + 1);
-    auto integer = [&](std::int64_t& out) {
-      double v = 0;
-      if (!parseDouble(value, v) || v != std::floor(v) || std::fabs(v) > 9e15)
-        throw Error(FileLoc{path, lineNo, static_cast<int>(eq) + 2},
-                    key + " must be an integer, got '" + value + "'");
-      out = static_cast<std::int64_t>(v);
-    };
-    auto real = [&](double& out) {
-      if (!parseDouble(value, out))
-        throw Error(FileLoc{path, lineNo, static_cast<int>(eq) + 2},
-                    key + " must be a number, got '" + value + "'");
-    };
-    if (key == "XDIM")
-      integer(dims[0]);
-    else if (key == "YDIM")
-      integer(dims[1]);
-    else if (key == "ZDIM")
-      integer(dims[2]);
-    else if (key == "VDIM")
-      integer(vdim);
-    else if (key == "TYPE")
-      type = value;
-    else if (key == "CPU")
-      cpu = value;
-    else if (key == "VX")
-      real(voxel.x);
-    else if (key == "VY")
-      real(voxel.y);
-    else if (key == "VZ")
-      real(voxel.z);
-    else if (key == "TX" || key == "TY" || key == "TZ")
-      real(origin[key[1] - 'X']);
-    else if (key == "RX" || key == "RY" || key == "RZ")
-      real(rotation[key[1] - 'X']);
-    else if (key == "PIXSIZE") {
-      std::int64_t bits = 0;
-      const std::string number = value.substr(0, value.find(' '));
-      double v = 0;
-      if (!parseDouble(number, v))
-        throw Error(FileLoc{path, lineNo, static_cast<int>(eq) + 2}, "bad PIXSIZE '" + value + "'");
-      bits = static_cast<std::int64_t>(v);
-      pixsize = static_cast<int>(bits);
-    }
+    parseHeaderLine(line.substr(0, eq), line.substr(eq + 1),
+                    FileLoc{path, lineNo, static_cast<int>(eq) + 2}, h);
   }
-  if (vdim != 1)
-    throw Error(where, "only scalar INR images are supported (VDIM=" + std::to_string(vdim) + ")");
+  return h;
+}
+
+// How the voxels are stored: their type and byte order.
+struct InrLayout {
+  VoxelType type;
+  bool bigEndian;
+};
+
+// The layout the header declares. @throws Error for vector images and unsupported TYPE, PIXSIZE
+// or CPU values.
+InrLayout checkLayout(const InrHeader& h, const std::string& path) {
+  const FileLoc where{path};
+  if (h.vdim != 1)
+    throw Error(where,
+                "only scalar INR images are supported (VDIM=" + std::to_string(h.vdim) + ")");
   const auto stored = std::find_if(std::begin(kInrTypes), std::end(kInrTypes), [&](const auto& t) {
-    return t.type == type && t.pixsize == pixsize;
+    return t.type == h.type && t.pixsize == h.pixsize;
   });
   if (stored == std::end(kInrTypes))
-    throw Error(
-        where, "unsupported INR voxel type '" + type + "' with PIXSIZE " + std::to_string(pixsize));
-  const VoxelType vt = stored->voxelType;
-  bool bigEndian;
-  if (cpu == "decm" || cpu == "alpha" || cpu == "pc")
-    bigEndian = false;
-  else if (cpu == "sun" || cpu == "sgi")
-    bigEndian = true;
-  else
-    throw Error(where, "unknown INR CPU '" + cpu + "' (expected decm, alpha, pc, sun or sgi)");
-  const std::uint64_t n = checkDims(path, dims, options);
-  const std::uint64_t bytes = n * voxelBytes(vt);
+    throw Error(where, "unsupported INR voxel type '" + h.type + "' with PIXSIZE " +
+                           std::to_string(h.pixsize));
+  if (h.cpu == "decm" || h.cpu == "alpha" || h.cpu == "pc") return {stored->voxelType, false};
+  if (h.cpu == "sun" || h.cpu == "sgi") return {stored->voxelType, true};
+  throw Error(where, "unknown INR CPU '" + h.cpu + "' (expected decm, alpha, pc, sun or sgi)");
+}
+
+// The `bytes` bytes of n voxels after the header. A plain file is checked against its size
+// before allocating; a gzip-compressed one can only be read to its end.
+std::vector<unsigned char> readVoxelBytes(gzFile f, const std::string& path,
+                                          std::size_t headerBytes, std::uint64_t n,
+                                          std::uint64_t bytes) {
+  const FileLoc where{path};
   if (!isGzip(path)) {
     const std::uintmax_t size = std::filesystem::file_size(path);
-    if (size < header.size() + bytes)
+    if (size < headerBytes + bytes)
       throw Error(where, "truncated INR file: " + std::to_string(n) + " voxels need " +
                              std::to_string(bytes) + " bytes after the header, the file has " +
-                             std::to_string(size - header.size()));
+                             std::to_string(size - headerBytes));
   }
   std::vector<unsigned char> buffer(bytes);
   std::uint64_t done = 0;
   while (done < bytes) {
     const unsigned chunk = static_cast<unsigned>(std::min<std::uint64_t>(bytes - done, 1u << 30));
-    const int got = gzread(f.get(), buffer.data() + done, chunk);
+    const int got = gzread(f, buffer.data() + done, chunk);
     if (got <= 0) break;
     done += static_cast<std::uint64_t>(got);
   }
   if (done < bytes)
     throw Error(where, "truncated INR data: expected " + std::to_string(bytes) + " bytes, got " +
                            std::to_string(done));
-  DenseVolume d;
-  d.dims = dims;
-  d.voxelSize = voxelSizeOr(options, voxel);
-  convertVoxels(buffer.data(), n, vt, bigEndian, d.values);
-  storeDense(std::move(d), path, options.nonFinite, volume);
-  if (rotation != Vec3d{0, 0, 0}) {
+  return buffer;
+}
+
+// The file's placement: diag(VX, VY, VZ) and the origin TX/TY/TZ; a rotation is not applied.
+void setInrFrame(const InrHeader& h, VolumeData::Impl& volume) {
+  if (h.rotation != Vec3d{0, 0, 0}) {
     setFrameIssue(volume,
                   "the rotation RX/RY/RZ of the INR header is not applied: frame: file needs a "
                   "file without one");
-  } else {
-    const double m[4][4] = {{voxel.x, 0, 0, origin.x},
-                            {0, voxel.y, 0, origin.y},
-                            {0, 0, voxel.z, origin.z},
-                            {0, 0, 0, 1}};
-    setFrame(volume, m, "the INR voxel size and origin");
+    return;
   }
+  const double m[4][4] = {{h.voxel.x, 0, 0, h.origin.x},
+                          {0, h.voxel.y, 0, h.origin.y},
+                          {0, 0, h.voxel.z, h.origin.z},
+                          {0, 0, 0, 1}};
+  setFrame(volume, m, "the INR voxel size and origin");
+}
+
+}  // namespace
+
+void readInr(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume) {
+  GzFile f(gzopen(path.c_str(), "rb"));
+  if (!f) throw Error(FileLoc{path}, "cannot open the file");
+  const InrHeader header = parseHeader(f.get(), path);
+  const InrLayout layout = checkLayout(header, path);
+  const std::uint64_t n = checkDims(path, header.dims, options);
+  const std::vector<unsigned char> bytes =
+      readVoxelBytes(f.get(), path, header.bytes, n, n * voxelBytes(layout.type));
+  DenseVolume d;
+  d.dims = header.dims;
+  d.voxelSize = voxelSizeOr(options, header.voxel);
+  convertVoxels(bytes.data(), n, layout.type, layout.bigEndian, d.values);
+  storeDense(std::move(d), path, options.nonFinite, volume);
+  setInrFrame(header, volume);
 }
 
 }  // namespace pbvo
