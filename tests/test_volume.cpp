@@ -593,6 +593,18 @@ TEST(Volume, NonFiniteVoxelsAreRefusedOrBackground) {
 
 namespace {
 
+// The registry's rows in the order the fuzz harness's selector byte assumes (its seeds' first
+// bytes: 0 .inr, 1 .nii, 2 .vdb, 3 raw, 4 .inr.gz, 5 .nii.gz), each with a reader.
+TEST(Volume, TheFormatRowsKeepTheFuzzSelectorsOrder) {
+  EXPECT_EQ(pbvo::volumeFormats().names(),
+            (std::vector<std::string>{"inr", "nifti", "vdb", "raw"}));
+  EXPECT_EQ(pbvo::volumeFileEndings(), ".inr, .inr.gz, .nii, .nii.gz, .vdb");
+  for (const pbvo::VolumeFormat& f : pbvo::volumeFormats())
+    EXPECT_NE(f.read, nullptr) << f.name;
+  ASSERT_NE(pbvo::volumeFormats().find("raw"), nullptr);
+  EXPECT_TRUE(pbvo::volumeFormats().find("raw")->endings.empty());
+}
+
 // Each INR header error with its message (and the file:line:col of a bad value): one header
 // line replaced in a file that otherwise reads.
 TEST(Volume, InrHeaderErrorsNameTheProblem) {

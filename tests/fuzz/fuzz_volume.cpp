@@ -11,7 +11,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 6) return 0;
-  const std::vector<pbvo::VolumeFormat>& formats = pbvo::volumeFormats();
+  const std::vector<pbvo::VolumeFormat>& formats = pbvo::volumeFormats().rows();
   const pbvo::VolumeFormat& format = formats[data[0] % formats.size()];
   pbvo::VolumeLoadOptions options;
   options.maxVoxels = std::uint64_t{1} << 22;

@@ -105,9 +105,9 @@ std::shared_ptr<const VolumeData> VolumeData::load(const std::string& path,
   if (!std::filesystem::is_regular_file(path, ec))
     throw Error(FileLoc{path},
                 std::filesystem::exists(path, ec) ? "not a regular file" : "no such file");
-  const VolumeFormatReader& reader = volumeFormatFor(path, options);
+  const VolumeFormat& format = volumeFormatFor(path, options);
   auto impl = std::make_unique<Impl>();
-  reader.read(path, options, *impl);
+  format.read(path, options, *impl);
   if (options.clip && !options.clip->empty()) {
     const Box3d& c = *options.clip;
     const auto at = [](double v) { return static_cast<openvdb::Int32>(std::clamp(v, -1e9, 1e9)); };
@@ -119,7 +119,7 @@ std::shared_ptr<const VolumeData> VolumeData::load(const std::string& path,
     impl->grid->clear();
   }
   impl->source = path;
-  impl->format = reader.format.name;
+  impl->format = format.name;
   return std::shared_ptr<const VolumeData>(new VolumeData(std::move(impl)));
 }
 

@@ -10,8 +10,8 @@
 /// placement, fileFrame(): voxel index -> world (scanner millimetres for NIfTI), which a scene
 /// applies with `frame: file`; by default a scene places [0, N-1]·voxel size instead.
 ///
-/// Formats: the registry listed by volumeFormats() (one row per format: name, file-name endings,
-/// synopsis); VolumeData::load picks a format by the file's ending, or raw with a RawLayout.
+/// Formats: the registry volumeFormats() (one row per format: name, synopsis, file-name endings,
+/// reader); VolumeData::load picks a format by the file's ending, or raw with a RawLayout.
 /// Headers are checked before any allocation: dimensions must be positive and their product
 /// within VolumeLoadOptions::maxVoxels, and the file must be large enough for the data.
 ///
@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "pbvo/core/math.hpp"
+#include "pbvo/core/registry.hpp"
 #include "pbvo/core/transform.hpp"
 
 namespace pbvo {
@@ -44,21 +45,6 @@ struct RawLayout {
   bool bigEndian = false;
   std::uint64_t offset = 0;  ///< bytes to skip before the voxel data
 };
-
-/// @brief A file format that VolumeData::load reads: one row of the volume format registry.
-struct VolumeFormat {
-  std::string name;  ///< VolumeData::format() of the volumes it reads: "inr", "nifti", ...
-  /// Lower-case file-name endings (".nii.gz"), matched ignoring case; none for raw, which reads
-  /// any file name with a RawLayout.
-  std::vector<std::string> endings;
-  std::string synopsis;  ///< what it reads, one line (help texts, docs/scene-format.md)
-};
-
-/// @brief The registered volume formats, in the order their endings are matched and listed.
-const std::vector<VolumeFormat>& volumeFormats();
-
-/// @brief The registered file-name endings, comma-separated: ".inr, .inr.gz, .nii, ...".
-std::string volumeFileEndings();
 
 /// @brief What VolumeData::load does with NaN and ±inf voxels.
 enum class NonFinite {
@@ -131,5 +117,24 @@ class VolumeData {
   explicit VolumeData(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
+
+/// @brief A file format that VolumeData::load reads: one row of the volume format registry.
+struct VolumeFormat {
+  std::string name;      ///< VolumeData::format() of the volumes it reads: "inr", "nifti", ...
+  std::string synopsis;  ///< what it reads, one line (help texts, docs/scene-format.md)
+  /// Lower-case file-name endings (".nii.gz"), matched ignoring case; none for raw, which reads
+  /// any file name with a RawLayout.
+  std::vector<std::string> endings;
+  /// Reads `path` into `volume`: grid, domain, dims, voxel size and value range (VolumeData::load
+  /// sets the source and the format name). The library's own: Impl is private to it.
+  /// @throws Error naming the file.
+  void (*read)(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume);
+};
+
+/// @brief The registered volume formats, in the order their endings are matched and listed.
+const Registry<VolumeFormat>& volumeFormats();
+
+/// @brief The registered file-name endings, comma-separated: ".inr, .inr.gz, .nii, ...".
+std::string volumeFileEndings();
 
 }  // namespace pbvo
