@@ -14,6 +14,7 @@
 #include <map>
 #include <optional>
 #include <sstream>
+#include <tuple>
 
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
@@ -603,6 +604,33 @@ TEST(Volume, TheFormatRowsKeepTheFuzzSelectorsOrder) {
     EXPECT_NE(f.read, nullptr) << f.name;
   ASSERT_NE(pbvo::volumeFormats().find("raw"), nullptr);
   EXPECT_TRUE(pbvo::volumeFormats().find("raw")->endings.empty());
+}
+
+TEST(Volume, VoxelTypesParseByNameAndAlias) {
+  using pbvo::VoxelType;
+  const std::vector<std::tuple<std::string, std::string, VoxelType>> types = {
+      {"uint8", "uchar", VoxelType::UInt8},     {"int8", "char", VoxelType::Int8},
+      {"uint16", "ushort", VoxelType::UInt16},  {"int16", "short", VoxelType::Int16},
+      {"uint32", "uint", VoxelType::UInt32},    {"int32", "int", VoxelType::Int32},
+      {"float32", "float", VoxelType::Float32}, {"float64", "double", VoxelType::Float64}};
+  for (const auto& [name, alias, type] : types) {
+    EXPECT_EQ(pbvo::parseVoxelType(name), type) << name;
+    EXPECT_EQ(pbvo::parseVoxelType(alias), type) << alias;
+  }
+  const std::string expected =
+      "unknown voxel type '%' (expected uint8, int8, uint16, int16, uint32, int32, float32 or "
+      "float64)";
+  for (const auto& [name, suffix] : std::vector<std::pair<std::string, std::string>>{
+           {"half", ""}, {"uint9", "; did you mean 'uint8'?"}}) {
+    try {
+      pbvo::parseVoxelType(name);
+      ADD_FAILURE() << name << " was accepted";
+    } catch (const pbvo::Error& e) {
+      std::string message = expected;
+      message.replace(message.find('%'), 1, name);
+      EXPECT_EQ(std::string(e.what()), message + suffix);
+    }
+  }
 }
 
 // Each INR header error with its message (and the file:line:col of a bad value): one header

@@ -4,11 +4,11 @@
 #include <algorithm>
 #include <bit>
 #include <cstring>
-#include <iterator>
+#include <string>
+#include <vector>
 
-#include "core/row_names.hpp"
 #include "pbvo/core/error.hpp"
-#include "pbvo/core/format.hpp"
+#include "pbvo/core/registry.hpp"
 
 namespace pbvo {
 
@@ -27,45 +27,48 @@ void convert(const unsigned char* bytes, std::size_t n, bool swap, std::vector<f
   }
 }
 
-// A voxel type: its names in raw layouts (the first one listed in messages), its size and its
-// conversion to float.
+// A voxel type: its names in raw layouts (the name, listed in messages, and a C-style alias),
+// its size and its conversion to float.
 struct StoredType {
+  std::string name;
+  std::string synopsis;
+  std::string alias;
   VoxelType type;
-  const char* name;
-  const char* alias;
   std::size_t bytes;
   void (*convert)(const unsigned char* bytes, std::size_t n, bool swap, std::vector<float>& out);
 };
 
 template <class T>
-constexpr StoredType stored(VoxelType type, const char* name, const char* alias) {
-  return {type, name, alias, sizeof(T), &convert<T>};
+StoredType stored(VoxelType type, const char* name, const char* alias, const char* synopsis) {
+  return {name, synopsis, alias, type, sizeof(T), &convert<T>};
 }
 
 // Every VoxelType, once.
-constexpr StoredType kStoredTypes[] = {
-    stored<std::uint8_t>(VoxelType::UInt8, "uint8", "uchar"),
-    stored<std::int8_t>(VoxelType::Int8, "int8", "char"),
-    stored<std::uint16_t>(VoxelType::UInt16, "uint16", "ushort"),
-    stored<std::int16_t>(VoxelType::Int16, "int16", "short"),
-    stored<std::uint32_t>(VoxelType::UInt32, "uint32", "uint"),
-    stored<std::int32_t>(VoxelType::Int32, "int32", "int"),
-    stored<float>(VoxelType::Float32, "float32", "float"),
-    stored<double>(VoxelType::Float64, "float64", "double"),
-};
+const Registry<StoredType>& storedTypes() {
+  static const Registry<StoredType> registry(
+      "voxel type",
+      {stored<std::uint8_t>(VoxelType::UInt8, "uint8", "uchar", "unsigned 8-bit integer"),
+       stored<std::int8_t>(VoxelType::Int8, "int8", "char", "signed 8-bit integer"),
+       stored<std::uint16_t>(VoxelType::UInt16, "uint16", "ushort", "unsigned 16-bit integer"),
+       stored<std::int16_t>(VoxelType::Int16, "int16", "short", "signed 16-bit integer"),
+       stored<std::uint32_t>(VoxelType::UInt32, "uint32", "uint", "unsigned 32-bit integer"),
+       stored<std::int32_t>(VoxelType::Int32, "int32", "int", "signed 32-bit integer"),
+       stored<float>(VoxelType::Float32, "float32", "float", "IEEE 754 single precision"),
+       stored<double>(VoxelType::Float64, "float64", "double", "IEEE 754 double precision")});
+  return registry;
+}
 
 const StoredType& storedType(VoxelType type) {
-  return *std::find_if(std::begin(kStoredTypes), std::end(kStoredTypes),
+  return *std::find_if(storedTypes().begin(), storedTypes().end(),
                        [&](const StoredType& s) { return s.type == type; });
 }
 
 }  // namespace
 
 VoxelType parseVoxelType(const std::string& name) {
-  for (const StoredType& s : kStoredTypes)
-    if (name == s.name || name == s.alias) return s.type;
-  throw Error("unknown voxel type '" + name + "' (expected " +
-              oneOf(detail::rowNames(kStoredTypes)) + ")");
+  for (const StoredType& s : storedTypes())
+    if (name == s.alias) return s.type;
+  return storedTypes().at(name).type;
 }
 
 std::size_t voxelBytes(VoxelType type) {
