@@ -13,6 +13,7 @@ add_library(pbvo SHARED
   src/core/spec.cpp
   src/core/transfer.cpp
   src/core/transform.cpp
+  src/points/attribute_plan.cpp
   src/points/ply.cpp
   src/points/point_io.cpp
   src/points/point_set.cpp

@@ -19,17 +19,14 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
-#include <tuple>
 #include <utility>
 
 #include "pbvo/core/atomic_file.hpp"
 #include "pbvo/core/error.hpp"
-#include "pbvo/core/format.hpp"
-#include "core/huge_pages.hpp"
+#include "points/attribute_plan.hpp"
 #include "points/ply.hpp"
 #include "points/point_source.hpp"
 #include "points/point_table.hpp"
-#include "core/spec.hpp"
 
 namespace pbvo {
 
@@ -104,6 +101,7 @@ std::uint64_t offVertexCount(const std::string& path) {
   return n;
 }
 
+using detail::AttributePlan;
 using detail::checkPlyHeader;
 using detail::checkVertexElement;
 using detail::PlyElement;
@@ -111,9 +109,10 @@ using detail::PlyHeader;
 using detail::PlyProperty;
 using detail::plyTypeSize;
 using detail::PointTable;
+using detail::PropertyCatalog;
+using detail::RawProperty;
 using detail::readBinaryVertices;
 using detail::vertexElementOnly;
-using detail::RawProperty;
 using CgalKernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using CgalPointSet = CGAL::Point_set_3<CgalKernel::Point_3>;
 
@@ -162,222 +161,6 @@ PointTable toTable(const CgalPointSet& ps, const std::string& path) {
   return t;
 }
 
-// ---------------------------------------------------------------------------------------------
-// Attribute mapping, the same for every format: a plan resolved against the file's property
-// names, then applied vertex by vertex (by the table readers and by the parallel binary PLY
-// reader alike).
-
-/// A file's vertex properties besides x, y, z: name -> the integer type's maximum (0 for float
-/// types), for colour scaling.
-using Catalog = std::map<std::string, double>;
-
-std::string availableProperties(const Catalog& c) {
-  std::string list = "x, y, z";
-  for (const auto& [name, max] : c)
-    list += ", " + name;
-  return list;
-}
-
-void requireProperty(const Catalog& c, const std::string& path, const std::string& name,
-                     const char* role) {
-  if (!c.count(name))
-    throw Error(FileLoc{path}, std::string("no vertex property '") + name + "' for the " + role +
-                                   " (available: " + availableProperties(c) + ")");
-}
-
-// Unset attributes take the property names pbvo-extract (and Houdini) write, if present.
-AttributeSource withDefault(const Catalog& c, const AttributeSource& src,
-                            std::initializer_list<const char*> names, bool constantOne) {
-  if (src.kind() != AttributeSource::Kind::Unset) return src;
-  for (const char* n : names)
-    if (c.count(n)) return AttributeSource::property(n);
-  return constantOne ? AttributeSource::constant(1.0) : src;
-}
-
-/// What every vertex's radius, value and colour come from; `properties` lists the file
-/// properties the plan reads, in the order apply() takes their raw values.
-struct AttributePlan {
-  AttributeSource radius, value;
-  enum class Colors { None, Constant, Properties, Mapped } colors = Colors::None;
-  Rgb constantColor;
-  AttributeSource mapped;
-  ColorTransferFunction colormap{{{0.0, Rgbd{0, 0, 0}}, {1.0, Rgbd{1, 1, 1}}}};
-  double channelMax[3] = {0, 0, 0};
-  std::vector<std::string> properties;
-  int radiusSlot = -1, valueSlot = -1, colorSlot = -1;  // indices into `properties`
-  std::string path;
-
-  AttributePlan(const Catalog& c, const std::string& file, const PointLoadOptions& o)
-      : path(file) {
-    radius = withDefault(c, o.radius, {"pscale", "radius"}, false);
-    value = withDefault(c, o.value, {"value"}, true);
-    for (auto [src, role, slot] : {std::tuple{&radius, "radius", &radiusSlot},
-                                   std::tuple{&value, "value", &valueSlot}}) {
-      if (src->kind() == AttributeSource::Kind::Unset)
-        throw Error(FileLoc{path}, std::string("no ") + role +
-                                       " given: use a constant or a vertex property (available: " +
-                                       availableProperties(c) + ")");
-      if (src->kind() == AttributeSource::Kind::Property) {
-        requireProperty(c, path, src->propertyName(), role);
-        *slot = static_cast<int>(properties.size());
-        properties.push_back(src->propertyName());
-      }
-    }
-    using K = ColorSource::Kind;
-    const ColorSource& cs = o.color;
-    if (cs.kind == K::Constant) {
-      colors = Colors::Constant;
-      constantColor = cs.constant;
-    } else if (cs.kind == K::Mapped) {
-      if (cs.mapped.kind() != AttributeSource::Kind::Property)
-        throw Error(FileLoc{path}, "a mapped colour needs a vertex property");
-      requireProperty(c, path, cs.mapped.propertyName(), "colour");
-      colors = Colors::Mapped;
-      mapped = cs.mapped;
-      if (cs.colormap) colormap = *cs.colormap;
-      colorSlot = static_cast<int>(properties.size());
-      properties.push_back(cs.mapped.propertyName());
-    } else if (cs.kind == K::Properties ||
-               (cs.kind == K::Auto && c.count(cs.red) && c.count(cs.green) && c.count(cs.blue))) {
-      colors = Colors::Properties;
-      colorSlot = static_cast<int>(properties.size());
-      int k = 0;
-      for (const std::string* name : {&cs.red, &cs.green, &cs.blue}) {
-        requireProperty(c, path, *name, "colour");
-        channelMax[k++] = c.at(*name);
-        properties.push_back(*name);
-      }
-    }
-  }
-
-  double attribute(const AttributeSource& src, int slot, const double* raw, std::size_t i) const {
-    if (src.kind() == AttributeSource::Kind::Constant) return src.constantValue();
-    const double v = raw[slot];
-    if (!std::isfinite(v))
-      throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": property '" +
-                                     src.propertyName() + "' is " + formatDouble(v));
-    return src.hasMap() ? src.map()(v) : v;
-  }
-
-  /// Stores vertex i (position p, raw values of `properties`) at entry `at` of a, which has room
-  /// for it.
-  void apply(std::size_t i, std::size_t at, const Vec3d& p, const double* raw,
-             PointArrays& a) const {
-    if (!isFinite(p))
-      throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": non-finite coordinate");
-    a.positions[at] = p;
-    const double r = attribute(radius, radiusSlot, raw, i);
-    if (!(r > 0))
-      throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": radius " + formatDouble(r) +
-                                     " (" + radius.describe() + ") must be > 0");
-    a.radii[at] = static_cast<float>(r);
-    a.values[at] = static_cast<float>(attribute(value, valueSlot, raw, i));
-    if (colors == Colors::Constant) a.colors[at] = constantColor;
-    if (colors == Colors::Mapped) {
-      const Rgbd m = colormap(attribute(mapped, colorSlot, raw, i));
-      a.colors[at] = Rgb{static_cast<float>(m.r), static_cast<float>(m.g), static_cast<float>(m.b)};
-    }
-    if (colors != Colors::Properties) return;
-    float ch[3];
-    for (int k = 0; k < 3; ++k) {
-      const double x = raw[colorSlot + k];
-      const double v = channelMax[k] > 0 ? x / channelMax[k] : x;
-      if (!(v >= 0.0 && v <= 1.0))
-        throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": colour component " +
-                                       formatDouble(v) + " outside [0, 1]");
-      ch[k] = static_cast<float>(v);
-    }
-    a.colors[at] = Rgb{ch[0], ch[1], ch[2]};
-  }
-
-  /// Room for n vertices in `a` (kept when it has it already).
-  void allocate(std::size_t n, PointArrays& a) const {
-    detail::resizeHuge(a.positions, n);
-    detail::resizeHuge(a.radii, n);
-    detail::resizeHuge(a.values, n);
-    if (colors != Colors::None) detail::resizeHuge(a.colors, n);
-  }
-};
-
-}  // namespace
-
-LinearMap LinearMap::make(double inLo, double inHi, double outLo, double outHi) {
-  for (const double v : {inLo, inHi, outLo, outHi})
-    if (!std::isfinite(v)) throw Error("map: all four bounds must be finite numbers");
-  if (!(inLo < inHi))
-    throw Error("map: IN_LO must be < IN_HI, got [" + formatDouble(inLo) + ", " +
-                formatDouble(inHi) + "]");
-  return LinearMap{inLo, inHi, outLo, outHi};
-}
-
-LinearMap LinearMap::parse(std::string_view text, std::string_view what) {
-  double v[4];
-  std::string_view rest = text;
-  for (int i = 0; i < 4; ++i) {
-    const auto comma = rest.find(',');
-    if ((i < 3) == (comma == std::string_view::npos) || !parseDouble(rest.substr(0, comma), v[i]))
-      throw Error(std::string(what) + " '" + std::string(text) +
-                  "': expected four finite numbers IN_LO,IN_HI,OUT_LO,OUT_HI");
-    rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
-  }
-  try {
-    return make(v[0], v[1], v[2], v[3]);
-  } catch (const Error& e) {
-    throw Error(std::string(what) + " '" + std::string(text) + "': " + e.message());
-  }
-}
-
-ColorSource ColorSource::fromProperty(AttributeSource property,
-                                      std::optional<ColorTransferFunction> colormap) {
-  if (property.kind() != AttributeSource::Kind::Property)
-    throw Error("a mapped colour needs a vertex property");
-  ColorSource c;
-  c.kind = Kind::Mapped;
-  c.mapped = std::move(property);
-  c.colormap = std::move(colormap);
-  return c;
-}
-
-AttributeSource AttributeSource::constant(double v) {
-  if (!std::isfinite(v)) throw Error("constant attribute must be finite, got " + formatDouble(v));
-  AttributeSource s;
-  s.kind_ = Kind::Constant;
-  s.constant_ = v;
-  return s;
-}
-
-AttributeSource AttributeSource::property(std::string name) {
-  AttributeSource s;
-  s.kind_ = Kind::Property;
-  s.property_ = std::move(name);
-  return s;
-}
-
-AttributeSource AttributeSource::property(std::string name, const LinearMap& map) {
-  AttributeSource s = property(std::move(name));
-  s.hasMap_ = true;
-  s.map_ = map;
-  return s;
-}
-
-std::string AttributeSource::describe() const {
-  switch (kind_) {
-    case Kind::Unset:
-      return "unset";
-    case Kind::Constant:
-      return "constant " + formatDouble(constant_);
-    case Kind::Property:
-      return "property '" + property_ + "'" +
-             (hasMap_
-                  ? " mapped [" + formatDouble(map_.inLo) + ", " + formatDouble(map_.inHi) +
-                        "] -> [" + formatDouble(map_.outLo) + ", " + formatDouble(map_.outHi) + "]"
-                  : std::string());
-  }
-  return {};
-}
-
-namespace {
-
 PointTable readTable(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
@@ -421,10 +204,6 @@ PointTable readTable(const std::string& path) {
   return toTable(ps, path);
 }
 
-}  // namespace
-
-namespace {
-
 // The vertices of a binary PLY file, decoded chunk by chunk on every pass (PointSet reads its
 // source three times; from the page cache that costs less than holding the cloud in input order:
 // 32 bytes per point, and at 10^8 points the random reads of it were half of the load).
@@ -440,19 +219,18 @@ class PlySource final : public detail::PointSource {
   bool hasColors() const override { return plan_.colors != AttributePlan::Colors::None; }
   void forEachChunk(const std::function<void(const detail::PointChunk&)>& consume) const override {
     tbb::enumerable_thread_specific<PointArrays> buffers;
-    readBinaryVertices(path_, header_, columns_,
-                       [&](std::size_t first, std::size_t count, const double* rows) {
-                         PointArrays& a = buffers.local();
-                         plan_.allocate(count, a);
-                         const std::size_t width = columns_.size();
-                         for (std::size_t j = 0; j < count; ++j) {
-                           const double* row = rows + j * width;
-                           plan_.apply(first + j, j, Vec3d{row[0], row[1], row[2]}, row + 3, a);
-                         }
-                         consume(detail::PointChunk{first, count, a.positions.data(),
-                                                    a.radii.data(), a.values.data(),
-                                                    hasColors() ? a.colors.data() : nullptr});
-                       });
+    readBinaryVertices(
+        path_, header_, columns_, [&](std::size_t first, std::size_t count, const double* rows) {
+          PointArrays& a = buffers.local();
+          plan_.allocate(count, a);
+          const std::size_t width = columns_.size();
+          for (std::size_t j = 0; j < count; ++j) {
+            const double* row = rows + j * width;
+            plan_.apply(first + j, j, Vec3d{row[0], row[1], row[2]}, row + 3, a);
+          }
+          consume(detail::PointChunk{first, count, a.positions.data(), a.radii.data(),
+                                     a.values.data(), hasColors() ? a.colors.data() : nullptr});
+        });
   }
 
  private:
@@ -478,14 +256,14 @@ std::optional<BinaryPly> planBinaryPly(const std::string& path, const PointLoadO
   if (!header.binary) return std::nullopt;
   const PlyElement& vertex = checkVertexElement(path, header);
   if (vertex.count == 0) throw Error(FileLoc{path}, "the file holds no points");
-  Catalog catalog;
+  PropertyCatalog catalog;
   std::map<std::string, std::size_t> column;
   for (std::size_t k = 0; k < vertex.properties.size(); ++k) {
     const PlyProperty& p = vertex.properties[k];
     column[p.name] = k;
     if (p.name == "x" || p.name == "y" || p.name == "z") continue;
-    const bool isFloat = p.type == "float" || p.type == "float32" || p.type == "double" ||
-                         p.type == "float64";
+    const bool isFloat =
+        p.type == "float" || p.type == "float32" || p.type == "double" || p.type == "float64";
     const int bits = 8 * plyTypeSize(p.type);
     const bool isSigned = p.type == "char" || p.type == "short" || p.type.rfind("int", 0) == 0;
     catalog[p.name] = isFloat ? 0.0 : std::ldexp(1.0, isSigned ? bits - 1 : bits) - 1;
@@ -519,15 +297,11 @@ PointTable readTableOrError(const std::string& path) {
   }
 }
 
-}  // namespace
-
-namespace {
-
 // The attributes of every vertex of a file that CGAL reads (every format but binary PLY).
 PointArrays readArrays(const std::string& path, const PointLoadOptions& options) {
   const PointTable table = readTableOrError(path);
   if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
-  Catalog catalog;
+  PropertyCatalog catalog;
   for (const auto& [name, p] : table.properties)
     catalog.emplace(name, p.integerMax);
   const AttributePlan plan(catalog, path, options);
