@@ -221,6 +221,57 @@ TEST(PointIO, ErrorsNameTheFileAndPlace) {
   }
 }
 
+// Every message of the PLY header check, with the line and column it names (a header line
+// changed in a file that otherwise loads; comments, obj_info and blank lines are skipped).
+TEST(PointIO, EveryPlyHeaderErrorNamesItsLineAndColumn) {
+  const auto dir = pbvo::test::scratchDir("ply-header-errors");
+  const std::string tail = "property float x\nproperty float y\nproperty float z\nend_header\n";
+  const std::string good = "ply\nformat ascii 1.0\nelement vertex 1\n" + tail + "0 0 0\n";
+  const auto errorOf = [&](const std::string& name, const std::string& text) -> std::string {
+    const std::string path = writeText(dir / name, text);
+    try {
+      pbvo::loadPointSet(path, constantRadius(1));
+    } catch (const pbvo::Error& e) {
+      const std::string what = e.what();
+      return what.rfind(dir.string() + "/", 0) == 0 ? what.substr(dir.string().size() + 1) : what;
+    }
+    return "no error";
+  };
+  // Binary: pbvo's own reader, which takes the header as checked (CGAL's ASCII reader does not
+  // skip blank lines).
+  EXPECT_EQ(errorOf("good.ply",
+                    "ply\ncomment made here\nformat binary_little_endian 1.0\n"
+                    "obj_info x\n\nelement vertex 1\n" +
+                        tail + std::string(12, '\0')),
+            "no error");
+  EXPECT_EQ(errorOf("nul.ply", std::string("ply\nform") + '\0' + good.substr(8)),
+            "nul.ply:2:5: NUL byte in the PLY header");
+  EXPECT_EQ(errorOf("format.ply", "ply\nformat binary 1.0\nelement vertex 1\n" + tail),
+            "format.ply:2:8: unknown PLY format 'binary'");
+  EXPECT_EQ(errorOf("count.ply", "ply\nformat ascii 1.0\nelement vertex x\n" + tail),
+            "count.ply:3:1: expected 'element NAME COUNT'");
+  EXPECT_EQ(errorOf("absurd.ply", "ply\nformat ascii 1.0\nelement vertex 1e16\n" + tail),
+            "absurd.ply:3:1: element 'vertex' declares an absurd count 1e16");
+  EXPECT_EQ(errorOf("early.ply", "ply\nformat ascii 1.0\n" + tail),
+            "early.ply:3:1: property before any element");
+  EXPECT_EQ(errorOf("list.ply",
+                    "ply\nformat ascii 1.0\nelement vertex 1\n"
+                    "property list uchar flaot idx\n" +
+                        tail),
+            "list.ply:4:1: expected 'property list COUNT_TYPE ITEM_TYPE NAME' with known types");
+  EXPECT_EQ(errorOf("unnamed.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float\n"),
+            "unnamed.ply:4:15: property without a name");
+  EXPECT_EQ(errorOf("keyword.ply", "ply\nformat ascii 1.0\n  flob 1\n"),
+            "keyword.ply:3:3: unknown PLY header keyword 'flob'");
+  EXPECT_EQ(errorOf("empty.ply", ""), "empty.ply: the file is empty");
+  EXPECT_EQ(errorOf("noformat.ply", "ply\nelement vertex 1\n" + tail + "0 0 0\n"),
+            "noformat.ply:2: PLY header has no format line");
+  EXPECT_EQ(errorOf("short.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 2\n" + tail +
+                                     std::string(10, 'x')),
+            "short.ply: truncated file: the header declares 2 vertex, which need at least 24 "
+            "bytes, but only 10 bytes follow the header");
+}
+
 TEST(PointIO, PointSetValidation) {
   EXPECT_THROW(pbvo::PointSet({}, {}, {}, {}, "x"), pbvo::Error);
   EXPECT_THROW(pbvo::PointSet({{0, 0, 0}}, {0.0}, {1.0}), pbvo::Error);

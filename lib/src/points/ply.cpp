@@ -28,92 +28,74 @@ int plyTypeSize(const std::string& t) {
   return 0;
 }
 
-PlyHeader checkPlyHeader(const std::string& path) {
-  std::ifstream is(path, std::ios::binary);
-  PlyHeader h;
-  std::string line;
-  int lineNo = 0;
-  bool sawFormat = false, sawEnd = false;
-  constexpr int kMaxHeaderLines = 10000;
-  auto fail = [&](int column, const std::string& msg) -> void {
-    throw Error(FileLoc{path, lineNo, column}, msg);
-  };
-  while (lineNo < kMaxHeaderLines && std::getline(is, line)) {
-    ++lineNo;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (const auto nul = line.find('\0'); nul != std::string::npos)
-      fail(static_cast<int>(nul) + 1, "NUL byte in the PLY header");
-    std::istringstream ls(line);
-    std::string keyword;
-    ls >> keyword;
-    const int keywordColumn = static_cast<int>(line.find_first_not_of(" \t")) + 1;
-    if (lineNo == 1) {
-      if (keyword != "ply") fail(1, "not a PLY file (the first line must be 'ply')");
-      continue;
-    }
-    if (keyword == "format") {
-      std::string fmt, version;
-      ls >> fmt >> version;
-      if (fmt == "ascii") {
-        h.binary = false;
-      } else if (fmt == "binary_little_endian" || fmt == "binary_big_endian") {
-        h.binary = true;
-        h.bigEndian = fmt == "binary_big_endian";
-      }
-      else
-        fail(keywordColumn + 7, "unknown PLY format '" + fmt + "'");
-      sawFormat = true;
-    } else if (keyword == "element") {
-      PlyElement e;
-      std::string count;
-      ls >> e.name >> count;
-      double n = 0;
-      if (e.name.empty() || !parseDouble(count, n) || n < 0 || n != std::floor(n))
-        fail(keywordColumn, "expected 'element NAME COUNT'");
-      if (n > 1e15)
-        fail(keywordColumn, "element '" + e.name + "' declares an absurd count " + count);
-      e.count = static_cast<std::uint64_t>(n);
-      h.elements.push_back(std::move(e));
-    } else if (keyword == "property") {
-      if (h.elements.empty()) fail(keywordColumn, "property before any element");
-      PlyProperty p;
-      ls >> p.type;
-      if (p.type == "list") {
-        p.isList = true;
-        std::string itemType;
-        ls >> p.countType >> itemType >> p.name;
-        if (plyTypeSize(p.countType) == 0 || plyTypeSize(itemType) == 0 || p.name.empty())
-          fail(keywordColumn,
-               "expected 'property list COUNT_TYPE ITEM_TYPE NAME' with known types");
-        p.type = itemType;
-      } else {
-        const int typeColumn = static_cast<int>(line.find(p.type, keywordColumn + 8)) + 1;
-        ls >> p.name;
-        if (plyTypeSize(p.type) == 0)
-          fail(typeColumn, "unknown property type '" + p.type +
-                               "' (expected char, uchar, short, ushort, int, uint, float, double)");
-        if (p.name.empty()) fail(static_cast<int>(line.size()) + 1, "property without a name");
-      }
-      h.elements.back().properties.push_back(std::move(p));
-    } else if (keyword == "comment" || keyword == "obj_info" || keyword.empty()) {
-      continue;
-    } else if (keyword == "end_header") {
-      sawEnd = true;
-      break;
-    } else {
-      fail(keywordColumn, "unknown PLY header keyword '" + keyword + "'");
-    }
-  }
-  if (lineNo == 0) throw Error(FileLoc{path}, "the file is empty");
-  if (!sawEnd) throw Error(FileLoc{path, lineNo}, "PLY header has no end_header line");
-  if (!sawFormat) throw Error(FileLoc{path, 2}, "PLY header has no format line");
-  const std::uintmax_t headerBytes = static_cast<std::uintmax_t>(is.tellg());
-  const std::uintmax_t size = std::filesystem::file_size(path);
-  h.dataOffset = headerBytes;
-  h.dataBytes = size > headerBytes ? size - headerBytes : 0;
+namespace {
 
-  // The least number of bytes the declared elements can occupy: binary, the fixed sizes (a list
-  // at least its count); ascii, one digit and one separator per value.
+// A line of a PLY header after its keyword: where it is, for messages, and the words left.
+struct HeaderLine {
+  const std::string& path;
+  const std::string& text;
+  int number;
+  int keywordColumn;
+  std::istringstream& words;
+
+  [[noreturn]] void fail(int column, const std::string& msg) const {
+    throw Error(FileLoc{path, number, column}, msg);
+  }
+};
+
+void parseFormat(const HeaderLine& l, PlyHeader& h) {
+  std::string fmt, version;
+  l.words >> fmt >> version;
+  if (fmt == "ascii") {
+    h.binary = false;
+  } else if (fmt == "binary_little_endian" || fmt == "binary_big_endian") {
+    h.binary = true;
+    h.bigEndian = fmt == "binary_big_endian";
+  } else {
+    l.fail(l.keywordColumn + 7, "unknown PLY format '" + fmt + "'");
+  }
+}
+
+void parseElement(const HeaderLine& l, PlyHeader& h) {
+  PlyElement e;
+  std::string count;
+  l.words >> e.name >> count;
+  double n = 0;
+  if (e.name.empty() || !parseDouble(count, n) || n < 0 || n != std::floor(n))
+    l.fail(l.keywordColumn, "expected 'element NAME COUNT'");
+  if (n > 1e15)
+    l.fail(l.keywordColumn, "element '" + e.name + "' declares an absurd count " + count);
+  e.count = static_cast<std::uint64_t>(n);
+  h.elements.push_back(std::move(e));
+}
+
+void parseProperty(const HeaderLine& l, PlyHeader& h) {
+  if (h.elements.empty()) l.fail(l.keywordColumn, "property before any element");
+  PlyProperty p;
+  l.words >> p.type;
+  if (p.type == "list") {
+    p.isList = true;
+    std::string itemType;
+    l.words >> p.countType >> itemType >> p.name;
+    if (plyTypeSize(p.countType) == 0 || plyTypeSize(itemType) == 0 || p.name.empty())
+      l.fail(l.keywordColumn,
+             "expected 'property list COUNT_TYPE ITEM_TYPE NAME' with known types");
+    p.type = itemType;
+  } else {
+    const int typeColumn = static_cast<int>(l.text.find(p.type, l.keywordColumn + 8)) + 1;
+    l.words >> p.name;
+    if (plyTypeSize(p.type) == 0)
+      l.fail(typeColumn, "unknown property type '" + p.type +
+                             "' (expected char, uchar, short, ushort, int, uint, float, double)");
+    if (p.name.empty()) l.fail(static_cast<int>(l.text.size()) + 1, "property without a name");
+  }
+  h.elements.back().properties.push_back(std::move(p));
+}
+
+// Refuses a file too short for the elements its header declares: the least number of bytes they
+// can occupy is, binary, the fixed sizes (a list at least its count); ascii, one digit and one
+// separator per value.
+void checkDeclaredSize(const std::string& path, const PlyHeader& h) {
   long double minimum = 0;
   for (const PlyElement& e : h.elements) {
     long double perItem = 0;
@@ -131,6 +113,50 @@ PlyHeader checkPlyHeader(const std::string& path) {
         << h.dataBytes << " bytes follow the header";
     throw Error(FileLoc{path}, msg.str());
   }
+}
+
+}  // namespace
+
+PlyHeader checkPlyHeader(const std::string& path) {
+  std::ifstream is(path, std::ios::binary);
+  PlyHeader h;
+  std::string line;
+  int lineNo = 0;
+  bool sawFormat = false, sawEnd = false;
+  constexpr int kMaxHeaderLines = 10000;
+  while (!sawEnd && lineNo < kMaxHeaderLines && std::getline(is, line)) {
+    ++lineNo;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream words(line);
+    std::string keyword;
+    words >> keyword;
+    const HeaderLine l{path, line, lineNo, static_cast<int>(line.find_first_not_of(" \t")) + 1,
+                       words};
+    if (const auto nul = line.find('\0'); nul != std::string::npos)
+      l.fail(static_cast<int>(nul) + 1, "NUL byte in the PLY header");
+    if (lineNo == 1) {
+      if (keyword != "ply") l.fail(1, "not a PLY file (the first line must be 'ply')");
+    } else if (keyword == "format") {
+      parseFormat(l, h);
+      sawFormat = true;
+    } else if (keyword == "element") {
+      parseElement(l, h);
+    } else if (keyword == "property") {
+      parseProperty(l, h);
+    } else if (keyword == "end_header") {
+      sawEnd = true;
+    } else if (keyword != "comment" && keyword != "obj_info" && !keyword.empty()) {
+      l.fail(l.keywordColumn, "unknown PLY header keyword '" + keyword + "'");
+    }
+  }
+  if (lineNo == 0) throw Error(FileLoc{path}, "the file is empty");
+  if (!sawEnd) throw Error(FileLoc{path, lineNo}, "PLY header has no end_header line");
+  if (!sawFormat) throw Error(FileLoc{path, 2}, "PLY header has no format line");
+  const std::uintmax_t headerBytes = static_cast<std::uintmax_t>(is.tellg());
+  const std::uintmax_t size = std::filesystem::file_size(path);
+  h.dataOffset = headerBytes;
+  h.dataBytes = size > headerBytes ? size - headerBytes : 0;
+  checkDeclaredSize(path, h);
   return h;
 }
 
