@@ -13,10 +13,12 @@ add_library(pbvo SHARED
   src/core/spec.cpp
   src/core/transfer.cpp
   src/core/transform.cpp
+  src/points/attribute_plan.cpp
   src/points/ply.cpp
   src/points/point_io.cpp
   src/points/point_set.cpp
   src/points/point_vdb.cpp
+  src/points/sorted_store.cpp
   src/volume/inr_reader.cpp
   src/volume/nifti_reader.cpp
   src/volume/raw_reader.cpp
