@@ -16,8 +16,8 @@ const Registry<BlendRow>& blends() {
       "blend",
       {{"eq2", "S / w_sum above w_sum = 1, S / w_sum^(1-eta) below (Chen 2005 Eq. 2)",
         {{"eta", "1", "the exponent below w_sum = 1 (1: Eq. 1 there)", "[0, 1]"}},
-        Rule::Normalized, "Eq. 2"},
-       {"sum", "S = sum of w_i v_i (Chen 2005 Eq. 1)", {}, Rule::Sum, "Eq. 1"}});
+        Blend::Rule::Normalized, "Eq. 2"},
+       {"sum", "S = sum of w_i v_i (Chen 2005 Eq. 1)", {}, Blend::Rule::Sum, "Eq. 1"}});
   return registry;
 }
 

@@ -6,6 +6,7 @@
 #include <mutex>
 
 #include "pbvo/core/error.hpp"
+#include "pbvo/field/volume_sampler.hpp"
 #include "index/occupancy.hpp"
 #include "scene/scene_impl.hpp"
 #include "volume/value_ranges.hpp"
