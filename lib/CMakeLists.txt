@@ -29,7 +29,6 @@ add_library(pbvo SHARED
   src/index/cell_grid.cpp
   src/index/embree_bvh.cpp
   src/index/index_registry.cpp
-  src/index/index_spec.cpp
   src/index/influence.cpp
   src/index/kdtree.cpp
   src/index/occupancy.cpp
@@ -73,7 +72,7 @@ target_include_directories(pbvo PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# Private headers are included by folder ("index/index_types.hpp"), from src/.
+# Private headers are included by folder ("index/index_spec.hpp"), from src/.
 target_include_directories(pbvo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(pbvo PUBLIC cxx_std_20)
 # No FMA contraction: every influence structure must round distance tests identically (math.hpp).

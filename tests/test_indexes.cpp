@@ -187,8 +187,8 @@ TEST(Indexes, RendersAreBitIdenticalToBruteForce) {
                            pbvo::PointSet(std::move(p), std::move(r), std::move(v)));
   }
   // The object settings each render mode is checked with; a mode without an entry fails here.
-  const std::map<std::string, std::string> objectSettings = {
-      {"dvr", "opacity: [[0, 0], [1, 0.4]]"}, {"iso", "color: [1, 0.8, 0.6]"}};
+  const std::map<std::string, std::string> objectSettings = {{"dvr", "opacity: [[0, 0], [1, 0.4]]"},
+                                                             {"iso", "color: [1, 0.8, 0.6]"}};
   for (const std::string& mode : pbvo::renderModeNames()) {
     ASSERT_TRUE(objectSettings.count(mode)) << "no settings for render mode " << mode;
     const std::string& extra = objectSettings.at(mode);
@@ -289,6 +289,18 @@ TEST(Indexes, UnknownNamesListTheRegistry) {
   }
 }
 
+// The registry's rows are found by name and declare the range of every parameter their factory
+// checks.
+TEST(Indexes, RegistryRowsAreFoundByNameAndDeclareTheirRanges) {
+  for (const pbvo::IndexType& t : pbvo::indexTypes()) {
+    EXPECT_EQ(pbvo::indexTypes().find(t.name), &t);
+    for (const pbvo::Parameter& p : t.parameters)
+      EXPECT_FALSE(p.range.empty()) << t.name << ": " << p.name;
+  }
+  EXPECT_EQ(pbvo::indexTypes().find("quadtree"), nullptr);
+  EXPECT_EQ(pbvo::indexTypes().size(), registeredNames().size());
+}
+
 // docs/scene-format.md's `index` row is written by hand: it must show every registered structure
 // with its parameters and defaults, and the `auto` rule as the registry states it.
 TEST(Indexes, SceneFormatDocumentsEveryRegisteredStructure) {
@@ -327,8 +339,7 @@ TEST(Indexes, AutoWeighsTheBuildAgainstTheJob) {
     ASSERT_EQ(costs.front().structure, "brute");
     // The least modelled cost of 10^7 queries over this size's rows, brute force included.
     std::string middle = "brute", fastestSample, fastestNarrow;
-    double middleCost = 1e7 * brute / pbvo::kAutoCostThreads, sample = INFINITY,
-           narrow = INFINITY;
+    double middleCost = 1e7 * brute / pbvo::kAutoCostThreads, sample = INFINITY, narrow = INFINITY;
     for (const pbvo::AutoCost& c : costs) {
       if (c.points != n || c.structure == "brute") continue;
       const double cost =
@@ -346,17 +357,19 @@ TEST(Indexes, AutoWeighsTheBuildAgainstTheJob) {
     // Radii spread beyond the factor: never the VDB grid, whatever the job.
     EXPECT_EQ(pick(points, 1.01 * pbvo::kAutoGridMaxRadiusRatio, 1e13), fastestNarrow) << n;
   }
-  // At each measured size the modelled cost is the row itself: build n x ns + queries x ns / threads.
+  // At each measured size the modelled cost is the row itself: build n x ns + queries x ns /
+  // threads.
   for (const pbvo::AutoCost& c : costs) {
     if (c.structure == "brute") continue;
     const auto cost = pbvo::autoCostSeconds(c.structure, c.points, 1e7);
     ASSERT_TRUE(cost) << c.structure << " " << c.points;
-    EXPECT_NEAR(*cost, 1e-9 * (c.buildNsPerPoint * c.points + c.sampleNs * 1e7 / pbvo::kAutoCostThreads),
+    EXPECT_NEAR(*cost,
+                1e-9 * (c.buildNsPerPoint * c.points + c.sampleNs * 1e7 / pbvo::kAutoCostThreads),
                 1e-9 * *cost);
   }
   // Brute force tests n points per sample: its cost grows exactly with n.
-  EXPECT_NEAR(*pbvo::autoCostSeconds("brute", 2e4, 1e6), 2 * *pbvo::autoCostSeconds("brute", 1e4, 1e6),
-              1e-12);
+  EXPECT_NEAR(*pbvo::autoCostSeconds("brute", 2e4, 1e6),
+              2 * *pbvo::autoCostSeconds("brute", 1e4, 1e6), 1e-12);
   EXPECT_FALSE(pbvo::autoCostSeconds("no-such-structure", 1e4, 1));
   EXPECT_THROW(pbvo::makeIndex(cloud({{0, 0, 0}}, 1), "auto:x=1"), pbvo::Error);
   EXPECT_THROW(pbvo::makeIndex(cloud({{0, 0, 0}}, 1), "auto:queries=-1"), pbvo::Error);

@@ -1,5 +1,8 @@
 #include "core/spec.hpp"
 
+#include <algorithm>
+#include <stdexcept>
+
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
 
@@ -83,6 +86,55 @@ void Spec::finish(std::string_view accepted) const {
     unknown += (unknown.empty() ? "" : ", ") + k;
   throw Error(what_ + " '" + text_ + "': unknown parameter(s) " + unknown + " for '" + name_ +
               "' (accepted: " + std::string(accepted.empty() ? "none" : accepted) + ")");
+}
+
+void Spec::throwUnknownName(const RegistryNames& rows, std::string_view noun) const {
+  throw Error(what_ + " '" + text_ + "': unknown " + std::string(noun) + " (expected " +
+              rows.choices() + ")" + rows.didYouMean(name_));
+}
+
+bool declares(const std::vector<Parameter>& parameters, std::string_view key) {
+  return std::any_of(parameters.begin(), parameters.end(),
+                     [&](const Parameter& p) { return p.name == key; });
+}
+
+RowSpec::RowSpec(Spec parsed, std::string row, const std::vector<Parameter>& parameters)
+    : parsed_(std::move(parsed)), row_(std::move(row)), parameters_(parameters) {}
+
+const std::string& RowSpec::declared(const std::string& key) const {
+  if (!declares(parameters_, key))
+    throw std::logic_error(parsed_.what() + " " + row_ + ": parameter '" + key +
+                           "' is read but not registered");
+  return key;
+}
+
+double RowSpec::number(const std::string& key, double fallback) {
+  return parsed_.number(declared(key), fallback);
+}
+
+double RowSpec::positiveNumber(const std::string& key, double fallback) {
+  const double v = number(key, fallback);
+  if (!(v > 0)) throw Error(parsed_.what() + ": " + key + " must be > 0, got " + formatDouble(v));
+  return v;
+}
+
+std::string RowSpec::word(const std::string& key, const std::string& fallback) {
+  return parsed_.text(declared(key), fallback);
+}
+
+bool RowSpec::flag(const std::string& key, bool fallback) {
+  return parsed_.flag(declared(key), fallback);
+}
+
+double RowSpec::bytes(const std::string& key, double fallback) {
+  return parsed_.bytes(declared(key), fallback);
+}
+
+void RowSpec::finish() const {
+  std::string accepted;
+  for (const Parameter& p : parameters_)
+    accepted += (accepted.empty() ? "" : ", ") + p.name;
+  parsed_.finish(accepted);
 }
 
 }  // namespace pbvo::detail

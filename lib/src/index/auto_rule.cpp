@@ -4,7 +4,6 @@
 #include <limits>
 
 #include "index/index_spec.hpp"
-#include "index/index_types.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
 
@@ -90,8 +89,8 @@ std::optional<double> autoCostSeconds(std::string_view structure, double n, doub
     if (n > rows.back().points && rows.back().points < largestMeasured()) return std::nullopt;
     build = rows.back().buildNsPerPoint, sample = rows.back().sampleNs;
   } else {
-    const auto hi = std::find_if(rows.begin(), rows.end(),
-                                 [&](const AutoCost& c) { return c.points >= n; });
+    const auto hi =
+        std::find_if(rows.begin(), rows.end(), [&](const AutoCost& c) { return c.points >= n; });
     const auto lo = hi - 1;
     build = logInterpolate(lo->points, lo->buildNsPerPoint, hi->points, hi->buildNsPerPoint, n);
     sample = logInterpolate(lo->points, lo->sampleNs, hi->points, hi->sampleNs, n);
@@ -116,22 +115,27 @@ std::string_view autoIndexName(const PointSet& points, double expectedQueries) {
   return best;
 }
 
-IndexType detail::autoIndexType() {
+namespace detail {
+
+IndexType autoIndexType() {
   return {"auto",
           "the structure with the least build time plus queries x time per sample, both measured "
           "per structure and size on this project's reference machine (autoCosts(), "
           "docs/scene-format.md), vdb-grid only for radii within a factor " +
               formatDouble(kAutoGridMaxRadiusRatio),
           {{"queries", formatDouble(kAutoDefaultQueries),
-            "the expected number of queries (scenes estimate it from the camera and the step)"}},
-          [](std::shared_ptr<const PointSet> points, IndexSpec& spec) {
+            "the expected number of queries (scenes estimate it from the camera and the step)",
+            ">= 0"}},
+          [](std::shared_ptr<const PointSet> points, RowSpec& spec) {
             const double queries = spec.number("queries", kAutoDefaultQueries);
             if (!(queries >= 0))
               throw Error("index '" + spec.text() + "': queries must be a number >= 0");
             spec.finish();
             const std::string_view name = autoIndexName(*points, queries);
-            return makeIndex(std::move(points), name);
+            return pbvo::makeIndex(std::move(points), name);
           }};
 }
+
+}  // namespace detail
 
 }  // namespace pbvo

@@ -4,7 +4,6 @@
 #include <array>
 
 #include "index/index_spec.hpp"
-#include "index/index_types.hpp"
 
 namespace pbvo {
 
@@ -55,16 +54,20 @@ IndexStats BruteForceIndex::stats() const {
   return s;
 }
 
-IndexType detail::bruteForceIndexType() {
-  return {"brute",
-          "tests every point: O(n) per query; the reference for every other structure (24 bytes "
-          "per point: the positions in double, by coordinate, so that the tests vectorise)",
-          {},
-          [](std::shared_ptr<const PointSet> points,
-             IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
-            spec.finish();
-            return std::make_unique<BruteForceIndex>(std::move(points));
-          }};
+namespace detail {
+
+IndexType bruteForceIndexType() {
+  return {
+      "brute",
+      "tests every point: O(n) per query; the reference for every other structure (24 bytes "
+      "per point: the positions in double, by coordinate, so that the tests vectorise)",
+      {},
+      [](std::shared_ptr<const PointSet> points, RowSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+        spec.finish();
+        return std::make_unique<BruteForceIndex>(std::move(points));
+      }};
 }
+
+}  // namespace detail
 
 }  // namespace pbvo

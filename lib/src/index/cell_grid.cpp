@@ -9,7 +9,6 @@
 
 #include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
-#include "index/index_types.hpp"
 #include "index/radius_classes.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
@@ -150,19 +149,19 @@ class CellGridIndex final : public InfluenceIndex {
 }  // namespace
 
 IndexType cellGridIndexType() {
-  return {"cell-grid",
-          "points bucketed (OpenVDB PointIndexGrid) in cells as wide as the largest radius of "
-          "their class of radii within a factor `ratio`; a query tests the 27 cells around it "
-          "and reuses them for the next query in the same cell",
-          {{"ratio", "2", "largest radius ratio within one class, > 1"}},
-          [](std::shared_ptr<const PointSet> points,
-             IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
-            const double ratio = spec.number("ratio", 2.0);
-            if (!(ratio > 1))
-              throw Error("index cell-grid: ratio must be > 1, got " + formatDouble(ratio));
-            spec.finish();
-            return std::make_unique<CellGridIndex>(std::move(points), ratio);
-          }};
+  return {
+      "cell-grid",
+      "points bucketed (OpenVDB PointIndexGrid) in cells as wide as the largest radius of "
+      "their class of radii within a factor `ratio`; a query tests the 27 cells around it "
+      "and reuses them for the next query in the same cell",
+      {{"ratio", "2", "largest radius ratio within one class", "> 1"}},
+      [](std::shared_ptr<const PointSet> points, RowSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+        const double ratio = spec.number("ratio", 2.0);
+        if (!(ratio > 1))
+          throw Error("index cell-grid: ratio must be > 1, got " + formatDouble(ratio));
+        spec.finish();
+        return std::make_unique<CellGridIndex>(std::move(points), ratio);
+      }};
 }
 
 }  // namespace pbvo::detail

@@ -7,7 +7,6 @@
 
 #include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
-#include "index/index_types.hpp"
 #include "pbvo/core/error.hpp"
 
 namespace pbvo::detail {
@@ -104,15 +103,15 @@ class EmbreeIndex final : public InfluenceIndex {
 }  // namespace
 
 IndexType embreeBvhIndexType() {
-  return {"embree-bvh",
-          "an Embree BVH over the balls' bounding boxes, queried with rtcPointQuery, then the "
-          "exact filter",
-          {},
-          [](std::shared_ptr<const PointSet> points,
-             IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
-            spec.finish();
-            return std::make_unique<EmbreeIndex>(std::move(points));
-          }};
+  return {
+      "embree-bvh",
+      "an Embree BVH over the balls' bounding boxes, queried with rtcPointQuery, then the "
+      "exact filter",
+      {},
+      [](std::shared_ptr<const PointSet> points, RowSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+        spec.finish();
+        return std::make_unique<EmbreeIndex>(std::move(points));
+      }};
 }
 
 }  // namespace pbvo::detail

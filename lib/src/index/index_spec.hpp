@@ -1,38 +1,17 @@
-// The parsed spec a registered structure's factory reads: only the parameters its registry entry
-// declares, so that the entry (shown by the tools' help and the docs) is the whole truth. Private.
+// Index specs `name[:key=value,...]` as the registry reads them: parsed by core/spec.hpp, and
+// read by a structure's factory through its row's declaration (RowSpec), so that the row (shown
+// by the tools' help and the docs) is the whole truth. Private.
 #pragma once
 
+#include <memory>
 #include <string>
-#include <string_view>
 
 #include "core/spec.hpp"
 #include "pbvo/index/influence.hpp"
 
 namespace pbvo::detail {
 
-class IndexSpec {
- public:
-  IndexSpec(Spec parsed, std::string_view text, const IndexType& type);
-
-  /// The spec as written, for messages.
-  const std::string& text() const { return text_; }
-  /// Removes and returns a declared parameter (see Spec), or `fallback` when absent.
-  double number(const std::string& key, double fallback);
-  double positiveNumber(const std::string& key, double fallback);
-  std::string word(const std::string& key, const std::string& fallback);
-  bool flag(const std::string& key, bool fallback);
-  double bytes(const std::string& key, double fallback);
-  /// @throws Error if parameters are left over, naming them and the entry's parameters.
-  void finish() const;
-
- private:
-  /// @throws std::logic_error if the entry does not declare `key` (a factory out of step with
-  /// its registry entry).
-  const std::string& declared(const std::string& key) const;
-
-  Spec parsed_;
-  std::string text_;
-  const IndexType& type_;
-};
+/// makeIndex on a parsed spec. @throws Error as makeIndex.
+std::unique_ptr<InfluenceIndex> makeIndex(std::shared_ptr<const PointSet> points, Spec spec);
 
 }  // namespace pbvo::detail

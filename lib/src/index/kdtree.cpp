@@ -5,7 +5,6 @@
 
 #include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
-#include "index/index_types.hpp"
 #include "index/radius_classes.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
@@ -108,18 +107,18 @@ class KdTreeIndex final : public InfluenceIndex {
 }  // namespace
 
 IndexType kdTreeIndexType() {
-  return {"kdtree",
-          "nanoflann k-d trees, one per class of radii within a factor `ratio`, each searched "
-          "within its class's largest radius, then the exact filter",
-          {{"ratio", "2", "largest radius ratio within one class, > 1"}},
-          [](std::shared_ptr<const PointSet> points,
-             IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
-            const double ratio = spec.number("ratio", 2.0);
-            if (!(ratio > 1))
-              throw Error("index kdtree: ratio must be > 1, got " + formatDouble(ratio));
-            spec.finish();
-            return std::make_unique<KdTreeIndex>(std::move(points), ratio);
-          }};
+  return {
+      "kdtree",
+      "nanoflann k-d trees, one per class of radii within a factor `ratio`, each searched "
+      "within its class's largest radius, then the exact filter",
+      {{"ratio", "2", "largest radius ratio within one class", "> 1"}},
+      [](std::shared_ptr<const PointSet> points, RowSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+        const double ratio = spec.number("ratio", 2.0);
+        if (!(ratio > 1))
+          throw Error("index kdtree: ratio must be > 1, got " + formatDouble(ratio));
+        spec.finish();
+        return std::make_unique<KdTreeIndex>(std::move(points), ratio);
+      }};
 }
 
 }  // namespace pbvo::detail

@@ -7,7 +7,6 @@
 
 #include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
-#include "index/index_types.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
 
@@ -235,25 +234,28 @@ void Octree::forEachLeaf(
   }
 }
 
-IndexType detail::octreeIndexType() {
+namespace detail {
+
+IndexType octreeIndexType() {
   const OctreeParams d;
   return {
       "octree",
       "the octree of Chen 2005 section 5.2 (octree.hpp): a query tests the points of the "
       "terminal node holding it",
       {{"hmax", "auto",
-        "h_max, the deepest level: an integer in [0, 20], or auto: nodes down to 2 r_median wide, "
-        "at least 7 levels (autoOctreeDepth in octree.hpp)"},
-       {"pmax", std::to_string(d.maxPoints),
-        "p_max: nodes with fewer points are terminal, an integer >= 1"},
+        "h_max, the deepest level; auto: nodes down to 2 r_median wide, at least 7 levels "
+        "(autoOctreeDepth in octree.hpp)",
+        "an integer in [0, 20], or auto"},
+       {"pmax", std::to_string(d.maxPoints), "p_max: nodes with fewer points are terminal",
+        "an integer >= 1"},
        {"cache", d.lastLeafCache ? "on" : "off",
-        "start from the previous query's terminal node (the last-octant cache)"},
+        "start from the previous query's terminal node (the last-octant cache)", "on|off"},
        {"prune", d.prune ? "on" : "off",
-        "keep a node terminal when splitting cannot separate its points (off: the paper's rule)"},
-       {"memory", std::to_string(d.memoryLimit >> 30) + "G",
-        "bytes for nodes and stored indices (suffix K, M or G)"}},
-      [](std::shared_ptr<const PointSet> points,
-         IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+        "keep a node terminal when splitting cannot separate its points (off: the paper's rule)",
+        "on|off"},
+       {"memory", std::to_string(d.memoryLimit >> 30) + "G", "bytes for nodes and stored indices",
+        "> 0, suffix K, M or G"}},
+      [](std::shared_ptr<const PointSet> points, RowSpec& spec) -> std::unique_ptr<InfluenceIndex> {
         OctreeParams p;
         const std::string hmaxText = spec.word("hmax", "auto");
         const double pmax = spec.number("pmax", static_cast<double>(p.maxPoints));
@@ -274,5 +276,7 @@ IndexType detail::octreeIndexType() {
         return std::make_unique<Octree>(std::move(points), p);
       }};
 }
+
+}  // namespace detail
 
 }  // namespace pbvo

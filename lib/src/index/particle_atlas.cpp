@@ -13,7 +13,6 @@
 
 #include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
-#include "index/index_types.hpp"
 #include "index/vdb_particles.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
@@ -97,10 +96,10 @@ IndexType particleAtlasIndexType() {
       "the exact filter",
       {{"mode", "levels",
         "levels: search each level's PointIndexGrid within the level's largest radius; "
-        "iterator: the atlas iterator, which adds each particle's radius to the query radius"},
-       {"search", "0", "iterator mode's query radius as a multiple of the largest radius, >= 0"}},
-      [](std::shared_ptr<const PointSet> points,
-         IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+        "iterator: the atlas iterator, which adds each particle's radius to the query radius",
+        "levels|iterator"},
+       {"search", "0", "iterator mode's query radius as a multiple of the largest radius", ">= 0"}},
+      [](std::shared_ptr<const PointSet> points, RowSpec& spec) -> std::unique_ptr<InfluenceIndex> {
         const std::string mode = spec.word("mode", "levels");
         if (mode != "levels" && mode != "iterator")
           throw Error("index particle-atlas: mode must be levels or iterator, got '" + mode + "'");

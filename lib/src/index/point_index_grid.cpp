@@ -4,7 +4,6 @@
 
 #include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
-#include "index/index_types.hpp"
 #include "index/vdb_particles.hpp"
 #include "pbvo/core/format.hpp"
 #include "core/openvdb.hpp"
@@ -53,16 +52,16 @@ class PointIndexGridIndex final : public InfluenceIndex {
 }  // namespace
 
 IndexType pointIndexGridIndexType() {
-  return {"point-index-grid",
-          "OpenVDB's tools::PointIndexGrid searched within the largest radius, then the exact "
-          "filter",
-          {{"voxel", "r_max", "voxel edge in data units, > 0; default r_max, the largest radius"}},
-          [](std::shared_ptr<const PointSet> points,
-             IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
-            const double voxel = spec.positiveNumber("voxel", points->maxRadius());
-            spec.finish();
-            return std::make_unique<PointIndexGridIndex>(std::move(points), voxel);
-          }};
+  return {
+      "point-index-grid",
+      "OpenVDB's tools::PointIndexGrid searched within the largest radius, then the exact "
+      "filter",
+      {{"voxel", "r_max", "voxel edge in data units; default r_max, the largest radius", "> 0"}},
+      [](std::shared_ptr<const PointSet> points, RowSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+        const double voxel = spec.positiveNumber("voxel", points->maxRadius());
+        spec.finish();
+        return std::make_unique<PointIndexGridIndex>(std::move(points), voxel);
+      }};
 }
 
 }  // namespace pbvo::detail

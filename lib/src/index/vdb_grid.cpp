@@ -29,7 +29,6 @@
 
 #include "core/build_timer.hpp"
 #include "index/index_spec.hpp"
-#include "index/index_types.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
 #include "core/openvdb.hpp"
@@ -320,25 +319,26 @@ class VdbGridIndex final : public InfluenceIndex {
 }  // namespace
 
 IndexType vdbGridIndexType() {
-  return {"vdb-grid",
-          "a sparse OpenVDB tree whose voxels list the points whose ball touches them (the "
-          "OpenVDB counterpart of the octree); a query tests the list of its voxel",
-          {{"voxel", "r_mean", "voxel edge in data units, > 0; default r_mean, the mean radius"},
-           {"memory", std::to_string(kDefaultMemoryLimit >> 30) + "G",
-            "bytes for the structure: the tree and its voxels' point lists, 4 bytes per (voxel, "
-            "point) pair (suffix K, M or G)"}},
-          [](std::shared_ptr<const PointSet> points,
-             IndexSpec& spec) -> std::unique_ptr<InfluenceIndex> {
-            double sum = 0;
-            for (std::size_t i = 0; i < points->size(); ++i)
-              sum += points->radius(i);
-            const double mean = sum / static_cast<double>(points->size());
-            const double voxel = spec.positiveNumber("voxel", mean);
-            const auto memory = static_cast<std::size_t>(
-                spec.bytes("memory", static_cast<double>(kDefaultMemoryLimit)));
-            spec.finish();
-            return std::make_unique<VdbGridIndex>(std::move(points), voxel, memory);
-          }};
+  return {
+      "vdb-grid",
+      "a sparse OpenVDB tree whose voxels list the points whose ball touches them (the "
+      "OpenVDB counterpart of the octree); a query tests the list of its voxel",
+      {{"voxel", "r_mean", "voxel edge in data units; default r_mean, the mean radius", "> 0"},
+       {"memory", std::to_string(kDefaultMemoryLimit >> 30) + "G",
+        "bytes for the structure: the tree and its voxels' point lists, 4 bytes per (voxel, "
+        "point) pair",
+        "> 0, suffix K, M or G"}},
+      [](std::shared_ptr<const PointSet> points, RowSpec& spec) -> std::unique_ptr<InfluenceIndex> {
+        double sum = 0;
+        for (std::size_t i = 0; i < points->size(); ++i)
+          sum += points->radius(i);
+        const double mean = sum / static_cast<double>(points->size());
+        const double voxel = spec.positiveNumber("voxel", mean);
+        const auto memory = static_cast<std::size_t>(
+            spec.bytes("memory", static_cast<double>(kDefaultMemoryLimit)));
+        spec.finish();
+        return std::make_unique<VdbGridIndex>(std::move(points), voxel, memory);
+      }};
 }
 
 }  // namespace pbvo::detail

@@ -66,6 +66,7 @@ class Registry : public RegistryNames {
   auto begin() const { return rows_.begin(); }
   auto end() const { return rows_.end(); }
   std::size_t size() const { return rows_.size(); }
+  const Row& front() const { return rows_.front(); }
   /// The row called `name`, or nullptr.
   const Row* find(std::string_view name) const {
     for (const Row& row : rows_)

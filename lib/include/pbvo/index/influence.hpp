@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "pbvo/core/math.hpp"
+#include "pbvo/core/registry.hpp"
 #include "pbvo/points/point_set.hpp"
 
 namespace pbvo {
@@ -204,34 +205,31 @@ std::string_view autoIndexName(const PointSet& points,
                                double expectedQueries = kAutoDefaultQueries);
 
 namespace detail {
-class IndexSpec;
+class RowSpec;
 }
 
-/// @brief One parameter of a registered structure's spec (`name:key=value,...`).
-struct IndexParameter {
-  std::string name;
-  /// As written in a spec, or a symbol (r_mean, r_max) that `meaning` defines.
-  std::string defaultValue;
-  std::string meaning;
-};
+/// @brief A parameter of a registered structure's spec (`name:key=value,...`): the core type.
+using IndexParameter = Parameter;
 
-/// @brief One entry of the index registry: what makeIndex, the tools' help, the docs, the tests
+/// @brief One row of the index registry: what makeIndex, the tools' help, the docs, the tests
 /// and the benchmarks know about a structure.
 struct IndexType {
   std::string name;
   std::string synopsis;
-  std::vector<IndexParameter> parameters;
-  /// Builds the structure from its parsed spec; called by makeIndex (the parser is private).
+  std::vector<Parameter> parameters;
+  /// Builds the structure from its parsed spec, of which it reads only the declared parameters;
+  /// called by makeIndex (the parser is private).
   std::unique_ptr<InfluenceIndex> (*factory)(std::shared_ptr<const PointSet> points,
-                                             detail::IndexSpec& spec);
+                                             detail::RowSpec& spec);
 
   /// @brief The spec with every parameter at its default, e.g. `kdtree[:ratio=2]`.
-  std::string usage() const;
+  std::string usage() const { return pbvo::usage(name, parameters); }
 };
 
 /// @brief The registry: every structure makeIndex builds, `auto` first, then brute force (the
-/// reference), then the accelerated structures.
-const std::vector<IndexType>& indexTypes();
+/// reference), then the accelerated structures. Adding one: its .cpp defines its row function
+/// (`IndexType xxxIndexType()` in pbvo::detail), and index_registry.cpp declares and lists it.
+const Registry<IndexType>& indexTypes();
 
 /// @brief Builds the registered structure a spec `name[:key=value,...]` names (see indexTypes()
 /// for the names, parameters and defaults; octree.hpp for the octree). Every structure returns
