@@ -301,6 +301,51 @@ TEST(Indexes, RegistryRowsAreFoundByNameAndDeclareTheirRanges) {
   EXPECT_EQ(pbvo::indexTypes().size(), registeredNames().size());
 }
 
+// A scene's memory cap is a default of the structures that declare `memory`: a spec without one
+// is the spec written with the cap (so it shares the index of that spec, and messages quote it
+// so), a spec with its own keeps it, and the other structures are built as written.
+TEST(Indexes, TheScenesMemoryCapIsADefaultOfTheStructuresThatDeclareIt) {
+  const auto dir = pbvo::test::scratchDir("index-memory-cap");
+  pbvo::writePointSetPly((dir / "p.ply").string(),
+                         pbvo::PointSet({{0, 0, 0}, {0.5, 0, 0}}, {0.5, 0.5}, {1, 1}));
+  std::ofstream(dir / "s.yaml") << R"(objects:
+  a: {type: points, file: p.ply, radius: 0.5, index: octree}
+  b: {type: points, file: p.ply, radius: 0.5, index: "octree:memory=67108864"}
+  c: {type: points, file: p.ply, radius: 0.5, index: "octree:memory=1G"}
+  d: {type: points, file: p.ply, radius: 0.5, index: vdb-grid}
+  e: {type: points, file: p.ply, radius: 0.5, index: kdtree}
+scene: union(a, b, c, d, e)
+)";
+  pbvo::SceneOptions options;
+  options.indexMemoryLimit = std::size_t{64} << 20;
+  const auto scene = pbvo::Scene::load((dir / "s.yaml").string(), options);
+  const auto& built = scene->stats().indexes;
+  ASSERT_EQ(built.size(), 4u);
+  EXPECT_EQ(built[0].objects, (std::vector<std::string>{"a", "b"}));
+  EXPECT_NE(built[0].stats.parameters.find(",memory=67108864"), std::string::npos)
+      << built[0].stats.parameters;
+  EXPECT_EQ(built[1].objects, (std::vector<std::string>{"c"}));
+  EXPECT_NE(built[1].stats.parameters.find(",memory=1073741824"), std::string::npos)
+      << built[1].stats.parameters;
+  EXPECT_EQ(built[2].stats.name, "vdb-grid");
+  EXPECT_EQ(built[3].stats.parameters, "kdtree:ratio=2");
+
+  std::ofstream(dir / "bad.yaml") << R"(objects:
+  a: {type: points, file: p.ply, radius: 0.5, index: "octree:pmax=0"}
+scene: a
+)";
+  try {
+    pbvo::Scene::load((dir / "bad.yaml").string(), options);
+    ADD_FAILURE() << "pmax=0 accepted";
+  } catch (const pbvo::Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("bad.yaml:2:"), std::string::npos) << m;
+    EXPECT_NE(m.find("object 'a': index 'octree:pmax=0,memory=67108864': pmax must be"),
+              std::string::npos)
+        << m;
+  }
+}
+
 // docs/scene-format.md's `index` row is written by hand: it must show every registered structure
 // with its parameters and defaults, and the `auto` rule as the registry states it.
 TEST(Indexes, SceneFormatDocumentsEveryRegisteredStructure) {

@@ -79,6 +79,11 @@ double Spec::bytes(const std::string& key, double fallback) {
   return n * scale;
 }
 
+void Spec::setDefault(const std::string& key, const std::string& value) {
+  if (!params_.emplace(key, value).second) return;
+  text_ += std::string(text_.find(':') == std::string::npos ? ":" : ",") + key + "=" + value;
+}
+
 void Spec::finish(std::string_view accepted) const {
   if (params_.empty()) return;
   std::string unknown;

@@ -22,7 +22,7 @@ class Spec {
   const std::string& name() const { return name_; }
   /// What the option is, as messages name it ("kernel", "index").
   const std::string& what() const { return what_; }
-  /// The spec as written: what messages quote.
+  /// The spec as written, with the parameters setDefault added: what messages quote.
   const std::string& text() const { return text_; }
   /// Removes and returns the parameter as a finite number, or `fallback` when absent.
   double number(const std::string& key, double fallback);
@@ -32,6 +32,10 @@ class Spec {
   bool flag(const std::string& key, bool fallback);
   /// Removes and returns a byte count; accepts suffixes K, M, G (powers of 1024).
   double bytes(const std::string& key, double fallback);
+  /// Sets `key` to `value` unless the spec sets it. The text then reads as if it had been written
+  /// with `key=value` at the end, so that messages and anything keyed by text() see the spec in
+  /// effect.
+  void setDefault(const std::string& key, const std::string& value);
   /// @throws Error if parameters are left over, naming them and the accepted ones.
   void finish(std::string_view accepted) const;
   /// @throws Error "WHAT 'TEXT': unknown NOUN (expected a, b or c)", with "did you mean" when a

@@ -10,6 +10,11 @@ IndexType autoIndexType(), bruteForceIndexType(), cellGridIndexType(), octreeInd
     vdbGridIndexType(), particleAtlasIndexType(), pointIndexGridIndexType(), embreeBvhIndexType(),
     kdTreeIndexType();
 
+void setDeclaredDefault(Spec& spec, const std::string& key, const std::string& value) {
+  const IndexType* type = indexTypes().find(spec.name());
+  if (type && declares(type->parameters, key)) spec.setDefault(key, value);
+}
+
 std::unique_ptr<InfluenceIndex> makeIndex(std::shared_ptr<const PointSet> points, Spec spec) {
   const IndexType* type = indexTypes().find(spec.name());
   if (!type) spec.throwUnknownName(indexTypes(), "structure");

@@ -11,6 +11,11 @@
 
 namespace pbvo::detail {
 
+/// Spec::setDefault(key, value) when the structure the spec names declares `key`; specs of other
+/// structures (and unknown names, which makeIndex reports) are left as they are. A scene's
+/// memory cap reaches the structures that have one this way.
+void setDeclaredDefault(Spec& spec, const std::string& key, const std::string& value);
+
 /// makeIndex on a parsed spec. @throws Error as makeIndex.
 std::unique_ptr<InfluenceIndex> makeIndex(std::shared_ptr<const PointSet> points, Spec spec);
 

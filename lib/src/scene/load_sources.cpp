@@ -7,11 +7,12 @@
 #include <memory>
 #include <tuple>
 
-#include "pbvo/field/delaunay.hpp"
+#include "index/index_spec.hpp"
+#include "index/occupancy.hpp"
 #include "pbvo/core/format.hpp"
+#include "pbvo/field/delaunay.hpp"
 #include "pbvo/points/point_io.hpp"
 #include "scene/load_phases.hpp"
-#include "index/occupancy.hpp"
 
 namespace pbvo::detail {
 
@@ -113,7 +114,26 @@ class SourceLoader {
   SourceLoader(const SceneOptions& options, const SceneSpec& spec, SceneStats& stats)
       : options_(options), spec_(spec), st_(stats) {}
 
+  // A point object: its point set, then a Delaunay field, or its index and either the field
+  // over it or a raster of that field.
   std::unique_ptr<Source> points(const ObjectSpec& o, const PointsSpec& p) {
+    const PointLoadOptions lo = pointLoadOptions(o, p);
+    const PointSetKey key{o.resolvedFile, p.points.get(), lo.radius, lo.value, lo.color};
+    const Cached<PointSet>& ps = pointSet(o, p, key, lo);
+    if (p.field == PointObject::Field::Delaunay) return delaunay(o, p, key, ps);
+    auto& occupancy = occupancy_[key];
+    if (!occupancy && !p.raster)
+      occupancy =
+          std::make_shared<const OccupancyGrid>(*ps.item, OccupancyGrid::resolutionFor(*ps.item));
+    const Cached<InfluenceIndex>& index = this->index(o, p, key, ps, occupancy.get());
+    if (p.raster) return raster(p, *ps.item, index.item);
+    auto& rayGrid = rayGrids_[key];
+    if (!rayGrid) rayGrid = std::make_shared<const detail::LazyRayGrid>(ps.item);
+    return makePointSource(index.item, p.kernel, p.blend, occupancy, rayGrid);
+  }
+
+  // How loadPointSet reads a point object's file: its radius, value and colour sources.
+  static PointLoadOptions pointLoadOptions(const ObjectSpec& o, const PointsSpec& p) {
     PointLoadOptions lo;
     lo.radius = p.radius;
     lo.value = p.value;
@@ -123,7 +143,12 @@ class SourceLoader {
       lo.color.kind = o.common.color.kind == ColorSpec::Kind::PerPoint
                           ? ColorSource::Kind::Properties
                           : ColorSource::Kind::None;
-    const PointSetKey key{o.resolvedFile, p.points.get(), lo.radius, lo.value, lo.color};
+    return lo;
+  }
+
+  // The point set of a point object, read once per key (or given in memory).
+  const Cached<PointSet>& pointSet(const ObjectSpec& o, const PointsSpec& p, const PointSetKey& key,
+                                   const PointLoadOptions& lo) {
     auto& ps = pointSets_[key];
     if (!ps.item) {
       const auto t = Clock::now();
@@ -140,64 +165,67 @@ class SourceLoader {
                            ps.item->size()});
     }
     st_.files[ps.stat].objects.push_back(o.id);
-    if (p.field == PointObject::Field::Delaunay) return delaunay(o, p, key, ps);
-    auto& occupancy = occupancy_[key];
-    if (!occupancy && !p.raster)
-      occupancy = std::make_shared<const OccupancyGrid>(*ps.item, OccupancyGrid::resolutionFor(*ps.item));
-    std::string spec = p.index;
-    double autoQueries = 0;
-    if (spec == "auto") {
-      const CameraSpec& c = spec_.camera;
-      const RenderJob& job = options_.job;
-      const double rays = static_cast<double>(job.width.value_or(c.width)) *
-                          job.height.value_or(c.height) * job.spp.value_or(c.spp);
-      const double step =
-          job.step.value_or(spec_.render.step.value_or(0.5 * ps.item->minRadius()));
-      const Vec3d e = ps.item->domain().extent();
-      // A raster samples the field once per grid vertex, a render along its rays.
-      autoQueries =
-          job.queries  ? *job.queries
-          : p.raster   ? e.x * e.y * e.z / (*p.raster * *p.raster * *p.raster)
-          : occupancy  ? expectedRenderQueries(*occupancy, rays, step)
+    return ps;
+  }
+
+  // The queries `auto` expects of a point object: the job's count if it gives one; else a
+  // raster samples the field once per grid vertex, a render along its rays.
+  double autoQueries(const PointsSpec& p, const PointSet& points,
+                     const OccupancyGrid* occupancy) const {
+    const CameraSpec& c = spec_.camera;
+    const RenderJob& job = options_.job;
+    const double rays = static_cast<double>(job.width.value_or(c.width)) *
+                        job.height.value_or(c.height) * job.spp.value_or(c.spp);
+    const double step = job.step.value_or(spec_.render.step.value_or(0.5 * points.minRadius()));
+    const Vec3d e = points.domain().extent();
+    return job.queries ? *job.queries
+           : p.raster  ? e.x * e.y * e.z / (*p.raster * *p.raster * *p.raster)
+           : occupancy ? expectedRenderQueries(*occupancy, rays, step)
                        : rays;
-      spec = autoIndexName(*ps.item, autoQueries);
-    }
-    // Structures with a memory cap (a `memory` parameter in the registry) get the scene's limit
-    // unless the spec sets its own.
-    const auto& types = indexTypes();
-    const auto type = std::find_if(types.begin(), types.end(), [&](const IndexType& k) {
-      return k.name == spec.substr(0, spec.find(':'));
-    });
-    const bool capped = type != types.end() &&
-                        std::any_of(type->parameters.begin(), type->parameters.end(),
-                                    [](const IndexParameter& q) { return q.name == "memory"; });
-    if (capped && spec.find("memory=") == std::string::npos)
-      spec += std::string(spec.find(':') == std::string::npos ? ":" : ",") +
-              "memory=" + std::to_string(options_.indexMemoryLimit);
-    auto& index = indexes_[IndexKey{key, spec}];
-    if (!index.item) {
-      const auto t = Clock::now();
-      try {
-        index.item = makeIndex(ps.item, spec);
-      } catch (const Error& e) {
-        throw Error(p.indexLoc.file.empty() ? o.loc : p.indexLoc,
-                    "object '" + o.id + "': " + e.message());
+  }
+
+  // The index spec of a point object: its own, or for `auto` the structure the rule picks for
+  // `queries`; a structure with a memory cap (a `memory` parameter in the registry) gets the
+  // scene's limit unless the spec sets its own.
+  Spec indexSpec(const PointsSpec& p, const PointSet& points, double queries) const {
+    Spec spec(p.index == "auto" ? std::string(autoIndexName(points, queries)) : p.index, "index");
+    setDeclaredDefault(spec, "memory", std::to_string(options_.indexMemoryLimit));
+    return spec;
+  }
+
+  // The index of a point object, built once per (point set, spec in effect); its errors are
+  // reported at the object's `index:` (or at the object).
+  const Cached<InfluenceIndex>& index(const ObjectSpec& o, const PointsSpec& p,
+                                      const PointSetKey& key, const Cached<PointSet>& ps,
+                                      const OccupancyGrid* occupancy) {
+    const double queries = p.index == "auto" ? autoQueries(p, *ps.item, occupancy) : 0;
+    try {
+      Spec spec = indexSpec(p, *ps.item, queries);
+      auto& index = indexes_[IndexKey{key, spec.text()}];
+      if (!index.item) {
+        const auto t = Clock::now();
+        index.item = makeIndex(ps.item, std::move(spec));
+        indexSeconds_ += secondsSince(t);
+        index.stat = st_.indexes.size();
+        st_.indexes.push_back({st_.files[ps.stat].path, {}, index.item->stats(), queries});
       }
-      indexSeconds_ += secondsSince(t);
-      index.stat = st_.indexes.size();
-      st_.indexes.push_back({st_.files[ps.stat].path, {}, index.item->stats(), autoQueries});
+      st_.indexes[index.stat].objects.push_back(o.id);
+      return index;
+    } catch (const Error& e) {
+      throw Error(p.indexLoc.file.empty() ? o.loc : p.indexLoc,
+                  "object '" + o.id + "': " + e.message());
     }
-    st_.indexes[index.stat].objects.push_back(o.id);
-    if (!p.raster) {
-      auto& rayGrid = rayGrids_[key];
-      if (!rayGrid) rayGrid = std::make_shared<const detail::LazyRayGrid>(ps.item);
-      return makePointSource(index.item, p.kernel, p.blend, occupancy, rayGrid);
-    }
+  }
+
+  // The field over a point object's index sampled at the vertices of its `raster:` grid (timed
+  // with the indexes).
+  std::unique_ptr<Source> raster(const PointsSpec& p, const PointSet& points,
+                                 const std::shared_ptr<const InfluenceIndex>& index) {
     const auto t = Clock::now();
-    const PointField field(index.item, p.kernel, p.blend);
+    const PointField field(index, p.kernel, p.blend);
     const auto raster = rasterize(field, *p.raster, options_.maxVoxels);
     indexSeconds_ += secondsSince(t);
-    return makeRasterSource(raster, ps.item->domain().lo, *p.raster);
+    return makeRasterSource(raster, points.domain().lo, *p.raster);
   }
 
   std::unique_ptr<Source> volume(const ObjectSpec& o, const VolumeSpec& v) {
@@ -231,8 +259,8 @@ class SourceLoader {
   }
 
   // A Delaunay field, one per (point set, max_edge), listed with the indexes.
-  std::unique_ptr<Source> delaunay(const ObjectSpec& o, const PointsSpec& p,
-                                   const PointSetKey& key, const Cached<PointSet>& ps) {
+  std::unique_ptr<Source> delaunay(const ObjectSpec& o, const PointsSpec& p, const PointSetKey& key,
+                                   const Cached<PointSet>& ps) {
     auto& field = delaunays_[{key, p.maxEdge.value_or(0)}];
     if (!field.item) {
       DelaunayOptions d;
