@@ -6,8 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <limits>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "pbvo/core/error.hpp"
@@ -340,6 +344,81 @@ TEST(TabulatedKernel, SpecRoundTripsAndSizeIsValidated) {
   for (const char* bad : {"wyvill:table=1", "wyvill:table=2.5", "wyvill:table=-4",
                           "wyvill:table=1e9", "wyvill:table=x"})
     EXPECT_THROW(Kernel::parse(bad), pbvo::Error) << bad;
+}
+
+// table= is read from the parsed spec wherever it stands; the rest is the base kernel's spec,
+// checked as that kernel's (a key that merely contains "table" is no table).
+TEST(TabulatedKernel, TheBaseKernelIsTheRestOfTheSameSpec) {
+  EXPECT_EQ(Kernel::parse("chen:table=64,alpha1=1").spec(), "chen:alpha1=1,alpha2=3,table=64");
+  EXPECT_EQ(Kernel::parse("chen:alpha1=1,table=64").spec(), "chen:alpha1=1,alpha2=3,table=64");
+  EXPECT_EQ(Kernel::parse("chen:table=0").spec(), "chen:alpha1=1.2,alpha2=3");
+  for (const auto& [bad, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"chen:xtable=5,table=3", "unknown parameter(s) xtable for 'chen'"},
+           {"wyvill:beta=2,table=8", "kernel 'wyvill:beta=2,table=8': unknown parameter(s) beta"},
+           {"gauss:table=8", "kernel 'gauss:table=8': unknown name"},
+           {"wyvill:table=1", "kernel 'wyvill:table=1': table must be an integer in [2, 2^24]"}}) {
+    try {
+      Kernel::parse(bad);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const pbvo::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The registry: every row builds its kernel from the bare name, its declared defaults are the
+// ones the factory uses (the spec written out with every default is the bare name's kernel),
+// every declared parameter is read (an unparsable value is refused as that parameter's), and an
+// unknown name gets the registry's list and nearest name.
+TEST(KernelRegistry, RowsDeclareTheParametersAndDefaultsTheirFactoriesUse) {
+  ASSERT_EQ(pbvo::kernels().size(), 6u);
+  for (const pbvo::KernelRow& row : pbvo::kernels()) {
+    SCOPED_TRACE(row.name);
+    EXPECT_FALSE(row.synopsis.empty());
+    const Kernel bare = Kernel::parse(row.name);
+    EXPECT_EQ(bare.spec().substr(0, bare.spec().find(':')), row.name);
+    std::string withDefaults = row.name;
+    for (const pbvo::Parameter& p : row.parameters) {
+      EXPECT_FALSE(p.meaning.empty()) << p.name;
+      EXPECT_FALSE(p.range.empty()) << p.name;
+      withDefaults += (withDefaults == row.name ? ":" : ",") + p.name + "=" + p.defaultValue;
+      try {
+        Kernel::parse(row.name + ":" + p.name + "=@");
+        ADD_FAILURE() << p.name << "=@ accepted";
+      } catch (const pbvo::Error& e) {
+        EXPECT_NE(std::string(e.what()).find("'" + p.name + "' must be"), std::string::npos)
+            << e.what();
+      }
+    }
+    EXPECT_EQ(Kernel::parse(withDefaults).spec(), bare.spec()) << withDefaults;
+    EXPECT_EQ(pbvo::usage(row.name, row.parameters),
+              row.parameters.empty() ? row.name
+                                     : row.name + "[" + withDefaults.substr(row.name.size()) + "]");
+  }
+  EXPECT_EQ(pbvo::kernelTableParameter().defaultValue, "0");
+  try {
+    Kernel::parse("chenn");
+    ADD_FAILURE() << "chenn accepted";
+  } catch (const pbvo::Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "kernel 'chenn': unknown name (expected blinn, nishimura, wyvill, sk97, chen or "
+              "wendland); did you mean 'chen'?");
+  }
+}
+
+// docs/scene-format.md's `kernel` row is written by hand: it must name every registered kernel
+// and its parameters.
+TEST(KernelRegistry, SceneFormatNamesEveryKernel) {
+  std::ifstream is(std::filesystem::path(PBVO_SOURCE_DIR) / "docs" / "scene-format.md");
+  std::string line, row;
+  while (std::getline(is, line))
+    if (line.rfind("| `kernel` |", 0) == 0) row = line;
+  ASSERT_FALSE(row.empty()) << "no `kernel` row in docs/scene-format.md";
+  for (const pbvo::KernelRow& k : pbvo::kernels()) {
+    EXPECT_NE(row.find(k.name), std::string::npos) << k.name;
+    for (const pbvo::Parameter& p : k.parameters)
+      EXPECT_NE(row.find(p.name), std::string::npos) << k.name << ": " << p.name;
+  }
 }
 
 }  // namespace

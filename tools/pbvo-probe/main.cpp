@@ -400,9 +400,7 @@ int main(int argc, char** argv) {
                  "CVG scene file (.yaml or .json); positions in world coordinates");
   app.add_option("--queries", o.queries, "CSV of query positions x,y,z")->required();
   app.add_option("--out", o.out, "Output CSV (default: stdout)");
-  app.add_option("--kernel", o.kernel,
-                 "blinn:beta=2 | nishimura | wyvill | sk97 | chen:alpha1=1.2,alpha2=3 | wendland")
-      ->capture_default_str();
+  app.add_option("--kernel", o.kernel, pbvo::kernels().usages(" | "))->capture_default_str();
   app.add_option("--radius", o.radius,
                  "Constant radius of influence (default: a pscale or radius property)");
   app.add_option("--radius-from", o.radiusFrom, "Vertex property giving the radius");

@@ -4,9 +4,9 @@
 #include <cmath>
 
 #include "core/spec.hpp"
+#include "field/lanes.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
-#include "field/lanes.hpp"
 
 namespace pbvo {
 
@@ -138,45 +138,88 @@ TabulatedKernel::TabulatedKernel(const Kernel& base, std::size_t size)
   }
 }
 
+const Registry<KernelRow>& kernels() {
+  static const Registry<KernelRow> registry(
+      "kernel",
+      {{"blinn",
+        "Blinn's Gaussian exp(-beta u^2) cut at the unit support, discontinuous there [Bli82]",
+        {{"beta", formatDouble(BlinnKernel().beta()), "the Gaussian's decay", "> 0"}},
+        [](detail::RowSpec& s) {
+          Kernel k{BlinnKernel(s.number("beta", BlinnKernel().beta()))};
+          s.finish();
+          return k;
+        }},
+       {"nishimura",
+        "piecewise quadratic 1 - 3u^2, then 3(1 - u)^2 / 2 from u = 1/3 (C1) [NHK85]",
+        {},
+        [](detail::RowSpec& s) {
+          s.finish();
+          return Kernel{NishimuraKernel{}};
+        }},
+       {"wyvill",
+        "the soft-object sextic 1 - (4u^6 - 17u^4 + 22u^2) / 9 (C1) [WMW86]",
+        {},
+        [](detail::RowSpec& s) {
+          s.finish();
+          return Kernel{WyvillKernel{}};
+        }},
+       {"sk97",
+        "(1 - u^2)^4 (C3 at the boundary) [SK97]",
+        {},
+        [](detail::RowSpec& s) {
+          s.finish();
+          return Kernel{SK97Kernel{}};
+        }},
+       {"chen",
+        "Chen 2005's (1 - 2u^(2 alpha1) / (1 + u^2))^alpha2, the default",
+        {{"alpha1", formatDouble(ChenKernel().alpha1()), "the exponent of u^2", ">= 0.5"},
+         {"alpha2", formatDouble(ChenKernel().alpha2()), "the exponent of the base", ">= 0"}},
+        [](detail::RowSpec& s) {
+          const ChenKernel d;
+          const double a1 = s.number("alpha1", d.alpha1()), a2 = s.number("alpha2", d.alpha2());
+          s.finish();
+          return Kernel{ChenKernel(a1, a2)};
+        }},
+       {"wendland",
+        "Wendland's C2 (1 - u)^4 (4u + 1), positive definite in 3D",
+        {},
+        [](detail::RowSpec& s) {
+          s.finish();
+          return Kernel{WendlandKernel{}};
+        }}});
+  return registry;
+}
+
+const Parameter& kernelTableParameter() {
+  static const Parameter table{"table", "0",
+                               "tabulate the kernel at this many u in [0, 1] and interpolate "
+                               "linearly (TabulatedKernel); 0: evaluate it exactly",
+                               "0, or an integer in [2, 2^24]"};
+  return table;
+}
+
+namespace {
+
+/// The table size a parsed spec asks for (0: none), removed from it so that the rest is the
+/// tabulated kernel's own spec.
+std::size_t takeTableSize(detail::Spec& s) {
+  const double table = s.number(kernelTableParameter().name, 0);
+  if (table != 0 && (table != std::floor(table) || table < 2 || table > 16777216))
+    throw Error("kernel '" + s.text() + "': table must be an integer in [2, 2^24]");
+  return static_cast<std::size_t>(table);
+}
+
+}  // namespace
+
 Kernel Kernel::parse(std::string_view text) {
   detail::Spec s(text, "kernel");
-  const double table = s.number("table", 0);
-  if (table != 0) {
-    if (table != std::floor(table) || table < 2 || table > 16777216)
-      throw Error("kernel '" + std::string(text) + "': table must be an integer in [2, 2^24]");
-    std::string base(text);
-    const auto at = base.find("table=");
-    base.erase(at, base.find(',', at) == std::string::npos ? std::string::npos
-                                                           : base.find(',', at) - at + 1);
-    while (!base.empty() && (base.back() == ',' || base.back() == ':'))
-      base.pop_back();
-    return Kernel{TabulatedKernel(parse(base), static_cast<std::size_t>(table))};
-  }
-  const std::string& n = s.name();
-  if (n == "blinn") {
-    Kernel k{BlinnKernel(s.number("beta", 2.0))};
-    s.finish("beta");
-    return k;
-  }
-  if (n == "chen") {
-    const double a1 = s.number("alpha1", 1.2), a2 = s.number("alpha2", 3.0);
-    s.finish("alpha1, alpha2");
-    return Kernel{ChenKernel(a1, a2)};
-  }
-  Kernel k;
-  if (n == "nishimura")
-    k = NishimuraKernel{};
-  else if (n == "wyvill")
-    k = WyvillKernel{};
-  else if (n == "sk97")
-    k = SK97Kernel{};
-  else if (n == "wendland")
-    k = WendlandKernel{};
-  else
-    throw Error("kernel '" + std::string(text) +
-                "': unknown name (expected blinn, nishimura, wyvill, sk97, chen or wendland)");
-  s.finish("");
-  return k;
+  const std::size_t table = takeTableSize(s);
+  const KernelRow* row = kernels().find(s.name());
+  if (!row) s.throwUnknownName(kernels(), "name");
+  detail::RowSpec declared(std::move(s), row->name, row->parameters);
+  Kernel k = row->factory(declared);
+  if (table == 0) return k;
+  return Kernel{TabulatedKernel(k, table)};
 }
 
 std::string Kernel::spec() const {

@@ -73,6 +73,14 @@ class Registry : public RegistryNames {
       if (row.name == name) return &row;
     return nullptr;
   }
+  /// Every row's usage() joined by `separator` ("a | b[:k=1]"): the list help texts show. Only
+  /// for rows that declare parameters.
+  std::string usages(std::string_view separator) const {
+    std::string s;
+    for (const Row& row : rows_)
+      s += (s.empty() ? "" : std::string(separator)) + usage(row.name, row.parameters);
+    return s;
+  }
   /// The row called `name`. @throws Error unknownMessage(name), prefixed by `context` if given.
   const Row& at(std::string_view name, std::string_view context = {}) const {
     if (const Row* row = find(name)) return *row;

@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "pbvo/core/math.hpp"
+#include "pbvo/core/registry.hpp"
 
 namespace pbvo {
 
@@ -240,9 +241,10 @@ enum class KernelType { Blinn, Nishimura, Wyvill, SK97, Chen, Wendland, Tabulate
 
 /// @brief One of the six kernels, chosen at run time and dispatched once per batch via visit().
 ///
-/// Spec strings (used by tools and scene files): `blinn:beta=2`, `nishimura`, `wyvill`, `sk97`,
-/// `chen:alpha1=1.2,alpha2=3`, `wendland`. Omitted parameters take the defaults shown. Any of
-/// them with `table=N` (e.g. `chen:alpha1=1.2,alpha2=3,table=4096`) is tabulated.
+/// Spec strings (used by tools and scene files) name a row of kernels(): `blinn:beta=2`,
+/// `nishimura`, `wyvill`, `sk97`, `chen:alpha1=1.2,alpha2=3`, `wendland`. Omitted parameters take
+/// the defaults the rows declare (shown). Any of them with `table=N` (kernelTableParameter(), e.g.
+/// `chen:alpha1=1.2,alpha2=3,table=4096`) is tabulated.
 class Kernel {
  public:
   using Variant = std::variant<BlinnKernel, NishimuraKernel, WyvillKernel, SK97Kernel, ChenKernel,
@@ -253,7 +255,8 @@ class Kernel {
   template <class K>
   Kernel(K k) : k_(std::move(k)) {}
 
-  /// Parses a spec string (see the class comment). @throws Error naming the bad part.
+  /// Parses a spec string (see the class comment). @throws Error naming the bad part: an
+  /// unknown name as "kernel 'SPEC': unknown name (expected blinn, ...)" with "did you mean".
   static Kernel parse(std::string_view spec);
   /// The canonical spec string, e.g. "chen:alpha1=1.2,alpha2=3"; parse(spec()) round-trips.
   std::string spec() const;
@@ -274,5 +277,28 @@ class Kernel {
  private:
   Variant k_;
 };
+
+namespace detail {
+class RowSpec;
+}
+
+/// @brief One row of the kernel registry: a kernel family with its declared parameters (defaults
+/// and ranges) and how Kernel::parse builds it.
+struct KernelRow {
+  std::string name;
+  std::string synopsis;
+  std::vector<Parameter> parameters;
+  /// Builds the kernel from its parsed spec, of which it reads only the declared parameters.
+  Kernel (*factory)(detail::RowSpec& spec);
+};
+
+/// @brief The kernels Kernel::parse takes, in the order of the file comment's table. Adding one:
+/// its class above (with its alternative in Kernel::Variant and KernelType), its row here and its
+/// canonical spec in Kernel::spec() (kernel.cpp).
+const Registry<KernelRow>& kernels();
+
+/// @brief `table=N`, which every kernel's spec takes besides its row's parameters: the kernel
+/// tabulated at N points (TabulatedKernel); 0, the default, evaluates it exactly.
+const Parameter& kernelTableParameter();
 
 }  // namespace pbvo
