@@ -10,12 +10,12 @@
 #include <vector>
 
 #include "pbvo/core/coordinates.hpp"
-#include "pbvo/scene/cvg.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/generators.hpp"
-#include "pbvo/field/procedural.hpp"
 #include "pbvo/core/transfer.hpp"
 #include "pbvo/core/transform.hpp"
+#include "pbvo/field/procedural.hpp"
+#include "pbvo/scene/cvg.hpp"
 
 namespace {
 
@@ -86,6 +86,24 @@ TEST(CvgOperatorTable, EveryRowIsFoundByItsNameAndItsOperator) {
   EXPECT_EQ(pbvo::findCvgOperator("unite"), nullptr);
   EXPECT_EQ(pbvo::cvgOperatorNames(),
             (std::vector<std::string>{"union", "intersection", "difference", "blend"}));
+}
+
+// The registry is the table: the same rows in the same order, each with a synopsis, and its
+// message for an unknown name lists them and suggests the nearest.
+TEST(CvgOperatorTable, TheRegistryHoldsTheTableAndNamesItsRows) {
+  const auto& registry = pbvo::cvgOperators();
+  ASSERT_EQ(registry.size(), pbvo::kCvgOperators.size());
+  for (std::size_t i = 0; i < registry.size(); ++i) {
+    EXPECT_EQ(registry.rows()[i].name, pbvo::kCvgOperators[i].name);
+    EXPECT_EQ(registry.rows()[i].op, pbvo::kCvgOperators[i].op);
+    EXPECT_FALSE(registry.rows()[i].synopsis.empty()) << registry.rows()[i].name;
+  }
+  EXPECT_EQ(registry.names(), pbvo::cvgOperatorNames());
+  EXPECT_EQ(registry.unknownMessage("unite"),
+            "unknown operator 'unite' (expected union, intersection, difference or blend); did "
+            "you mean 'union'?");
+  EXPECT_EQ(registry.unknownMessage("xor"),
+            "unknown operator 'xor' (expected union, intersection, difference or blend)");
 }
 
 // What a node OP(o1, ..., on) is, as its row's absent rule and combine function define it:

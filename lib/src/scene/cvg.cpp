@@ -1,12 +1,11 @@
 #include "pbvo/scene/cvg.hpp"
 
-#include "core/row_names.hpp"
-
 namespace pbvo {
 
-const std::vector<std::string>& cvgOperatorNames() {
-  static const std::vector<std::string> names = detail::rowNames(kCvgOperators);
-  return names;
+const Registry<CvgOperatorRule>& cvgOperators() {
+  static const Registry<CvgOperatorRule> registry(
+      "operator", std::vector<CvgOperatorRule>(kCvgOperators.begin(), kCvgOperators.end()));
+  return registry;
 }
 
 }  // namespace pbvo

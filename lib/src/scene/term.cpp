@@ -2,8 +2,6 @@
 
 #include <cctype>
 
-#include "pbvo/core/format.hpp"
-
 namespace pbvo::detail {
 
 namespace {
@@ -58,7 +56,7 @@ class Parser {
     const CvgOperatorRule* rule = findCvgOperator(t.id);
     if (!rule) {
       pos_ = begin;
-      fail("unknown operator '" + t.id + "' (expected " + oneOf(cvgOperatorNames()) + ")");
+      fail(cvgOperators().unknownMessage(t.id));
     }
     t.op = rule->op;
     if (depth >= maxDepth_) {

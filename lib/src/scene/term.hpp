@@ -1,5 +1,6 @@
-// The CVG term language of scene files: an object id, or OP(term, term, ...) with OP the name of a
-// row of kCvgOperators (cvg.hpp), which also gives its number of operands. Private to the library.
+// The CVG term language of scene files: an object id, or OP(term, term, ...) with OP the name of an
+// operator of the registry cvgOperators() (cvg.hpp), whose row also gives its number of operands.
+// Private to the library.
 #pragma once
 
 #include <cstddef>
@@ -7,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "pbvo/scene/cvg.hpp"
 #include "pbvo/core/error.hpp"
+#include "pbvo/scene/cvg.hpp"
 
 namespace pbvo::detail {
 

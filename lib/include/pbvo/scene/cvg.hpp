@@ -1,7 +1,7 @@
 /// @file cvg.hpp
 /// @brief Samples of volume objects and the CVG operators of Chen 2005 section 4.2: their pointwise
-/// functions and the table (kCvgOperators) that the term parser, the scene loader and scene
-/// evaluation read.
+/// functions and the table (kCvgOperators, and the registry cvgOperators() built from it) that
+/// the term parser, the scene loader and scene evaluation read.
 ///
 /// A volume object is o = (O, R, G, B) with every field in [0, 1]. With C = (R, G, B):
 /// - union(o1, o2)        = (max(O1, O2), SELECT(O1, C1, O2, C2))
@@ -13,8 +13,9 @@
 /// selected operand for max/min, ∇O1 - ∇O2 or 0 for difference, ∇O1 + ∇O2 or 0 for blend).
 ///
 /// Adding an operator: its function below, its enumerator in CvgOperator, its row in
-/// kCvgOperators, and its line in docs/scene-format.md (a test checks that the docs name it); the
-/// list of names in the message that tests/scenes/bad/09-unknown-operator.yaml expects grows too.
+/// kCvgOperators (lookup, the list of names and the "unknown operator" message follow from it),
+/// and its line in docs/scene-format.md (a test checks that the docs name it); the list of names
+/// in the message that tests/scenes/bad/09-unknown-operator.yaml expects grows too.
 #pragma once
 
 #include <algorithm>
@@ -28,6 +29,7 @@
 
 #include "pbvo/core/color.hpp"
 #include "pbvo/core/math.hpp"
+#include "pbvo/core/registry.hpp"
 
 namespace pbvo {
 
@@ -136,6 +138,7 @@ inline constexpr std::size_t kAnyNumberOfOperands = std::numeric_limits<std::siz
 struct CvgOperatorRule {
   CvgOperator op;
   std::string_view name;  ///< as written in terms: name(t1, t2, ...)
+  std::string_view synopsis;
   std::size_t minOperands, maxOperands;
   /// The node's box (in its own frame) from its operands' boxes (in the same frame). Evaluation
   /// takes the node as absent outside it, so it must contain every position where the node can
@@ -157,6 +160,7 @@ struct CvgOperatorRule {
 inline constexpr auto kCvgOperators = std::to_array<CvgOperatorRule>({
     {.op = CvgOperator::Union,
      .name = "union",
+     .synopsis = "max(O1, O2) with the colour of the more opaque operand (SELECT)",
      .minOperands = 2,
      .maxOperands = kAnyNumberOfOperands,
      .box = cvgHullBox,
@@ -167,6 +171,7 @@ inline constexpr auto kCvgOperators = std::to_array<CvgOperatorRule>({
      .preservesZeroOutside = true},
     {.op = CvgOperator::Intersection,
      .name = "intersection",
+     .synopsis = "min(O1, O2) with the colour of the more opaque operand (SELECT)",
      .minOperands = 2,
      .maxOperands = kAnyNumberOfOperands,
      .box = cvgOverlapBox,
@@ -177,6 +182,7 @@ inline constexpr auto kCvgOperators = std::to_array<CvgOperatorRule>({
      .preservesZeroOutside = true},
     {.op = CvgOperator::Difference,
      .name = "difference",
+     .synopsis = "max(0, O1 - O2) with the first operand's colour",
      .minOperands = 2,
      .maxOperands = 2,
      .box = cvgFirstBox,
@@ -187,6 +193,7 @@ inline constexpr auto kCvgOperators = std::to_array<CvgOperatorRule>({
      .preservesZeroOutside = true},
     {.op = CvgOperator::Blend,
      .name = "blend",
+     .synopsis = "min(1, O1 + O2) with the opacity-weighted mean colour",
      .minOperands = 2,
      .maxOperands = kAnyNumberOfOperands,
      .box = cvgHullBox,
@@ -210,14 +217,21 @@ inline const CvgOperatorRule& cvgOperatorRule(CvgOperator op) {
   return kCvgOperators[static_cast<std::size_t>(op)];
 }
 
-/// @brief The row of the operator called `name`, or null.
+/// @brief The operators as a registry: kCvgOperators' rows, with their names, lookup and the
+/// "unknown operator 'x' (expected ...)" message.
+const Registry<CvgOperatorRule>& cvgOperators();
+
+/// @brief The row of kCvgOperators of the operator called `name`, or null.
 inline const CvgOperatorRule* findCvgOperator(std::string_view name) {
-  for (const CvgOperatorRule& r : kCvgOperators)
-    if (r.name == name) return &r;
-  return nullptr;
+  // The registry holds copies of the rows: answer with the table's own, so that a rule has one
+  // address (cvgOperatorRule(op) gives the same).
+  const CvgOperatorRule* copy = cvgOperators().find(name);
+  return copy ? &cvgOperatorRule(copy->op) : nullptr;
 }
 
 /// @brief Every operator's name in table order ("union", ..., "blend"), for messages.
-const std::vector<std::string>& cvgOperatorNames();
+inline const std::vector<std::string>& cvgOperatorNames() {
+  return cvgOperators().names();
+}
 
 }  // namespace pbvo
