@@ -138,6 +138,17 @@ TabulatedKernel::TabulatedKernel(const Kernel& base, std::size_t size)
   }
 }
 
+namespace {
+
+/// The factory of a kernel that takes no parameters.
+template <class K>
+Kernel withoutParameters(detail::RowSpec& s) {
+  s.finish();
+  return Kernel{K{}};
+}
+
+}  // namespace
+
 const Registry<KernelRow>& kernels() {
   static const Registry<KernelRow> registry(
       "kernel",
@@ -152,24 +163,12 @@ const Registry<KernelRow>& kernels() {
        {"nishimura",
         "piecewise quadratic 1 - 3u^2, then 3(1 - u)^2 / 2 from u = 1/3 (C1) [NHK85]",
         {},
-        [](detail::RowSpec& s) {
-          s.finish();
-          return Kernel{NishimuraKernel{}};
-        }},
+        withoutParameters<NishimuraKernel>},
        {"wyvill",
         "the soft-object sextic 1 - (4u^6 - 17u^4 + 22u^2) / 9 (C1) [WMW86]",
         {},
-        [](detail::RowSpec& s) {
-          s.finish();
-          return Kernel{WyvillKernel{}};
-        }},
-       {"sk97",
-        "(1 - u^2)^4 (C3 at the boundary) [SK97]",
-        {},
-        [](detail::RowSpec& s) {
-          s.finish();
-          return Kernel{SK97Kernel{}};
-        }},
+        withoutParameters<WyvillKernel>},
+       {"sk97", "(1 - u^2)^4 (C3 at the boundary) [SK97]", {}, withoutParameters<SK97Kernel>},
        {"chen",
         "Chen 2005's (1 - 2u^(2 alpha1) / (1 + u^2))^alpha2, the default",
         {{"alpha1", formatDouble(ChenKernel().alpha1()), "the exponent of u^2", ">= 0.5"},
@@ -183,10 +182,7 @@ const Registry<KernelRow>& kernels() {
        {"wendland",
         "Wendland's C2 (1 - u)^4 (4u + 1), positive definite in 3D",
         {},
-        [](detail::RowSpec& s) {
-          s.finish();
-          return Kernel{WendlandKernel{}};
-        }}});
+        withoutParameters<WendlandKernel>}});
   return registry;
 }
 
