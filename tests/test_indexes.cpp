@@ -153,7 +153,7 @@ void expectEveryStructureMatchesBruteForce(const Workload& w, std::size_t count)
 
 TEST(Indexes, EveryStructureReturnsTheBruteForceSet) {
   for (const Workload& w : workloads())
-    expectEveryStructureMatchesBruteForce(w, 100000);
+    expectEveryStructureMatchesBruteForce(w, pbvo::test::sanitizedCount(100000));
 }
 
 // The gate at scale: 10^6 points on the unit sphere, r giving about 13 influencers on the surface

@@ -12,6 +12,7 @@
 #include <limits>
 
 #include "pbvo/pbvo.hpp"
+#include "sanitized.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -192,7 +193,7 @@ TEST(Numerics, RadiiOverTenDecadesInOneCloud) {
     r[i] = std::pow(10.0, -8 + 10 * rnd.next());  // 1e-8 .. 1e2
   }
   const auto ps = cloud(p, r);
-  expectStructuresExact(ps, queriesAround(*ps, 20000, 3), "radii 1e-8..1e2");
+  expectStructuresExact(ps, queriesAround(*ps, pbvo::test::sanitizedCount(20000), 3), "radii 1e-8..1e2");
 }
 
 TEST(Numerics, DegenerateClouds) {

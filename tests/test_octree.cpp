@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "pbvo/pbvo.hpp"
+#include "sanitized.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -100,12 +101,12 @@ TEST(Octree, BunnyIdenticalToBruteForce) {
   auto ps = bunny();
   ASSERT_TRUE(ps);
   const pbvo::Octree tree(ps, {});
-  const auto queries = makeQueries(*ps, tree, 100000, 1);
+  const auto queries = makeQueries(*ps, tree, pbvo::test::sanitizedCount(100000), 1);
   const std::size_t nonEmpty =
       expectSameAsBruteForce(*ps, ps, queries,
                              {"octree", "octree:cache=off", "octree:prune=off",
                               "octree:hmax=4,pmax=100", "octree:hmax=9,pmax=4", "octree:hmax=0"});
-  EXPECT_GT(nonEmpty, 50000u);
+  EXPECT_GT(nonEmpty, queries.size() / 2);
 }
 
 TEST(Octree, RandomCloudsIdenticalToBruteForce) {
@@ -121,7 +122,7 @@ TEST(Octree, RandomCloudsIdenticalToBruteForce) {
     SCOPED_TRACE(c.name);
     auto ps = makeSet(c.points, std::vector<double>(c.points.size(), c.radius));
     const pbvo::Octree tree(ps, {});
-    const auto queries = makeQueries(*ps, tree, 100000, 7);
+    const auto queries = makeQueries(*ps, tree, pbvo::test::sanitizedCount(100000), 7);
     expectSameAsBruteForce(
         *ps, ps, queries,
         {"octree", "octree:cache=off", "octree:pmax=1000", "octree:prune=off,pmax=30"});
@@ -141,9 +142,9 @@ TEST(Octree, WildlyVaryingRadii) {
   const auto start = std::chrono::steady_clock::now();
   const pbvo::Octree tree(ps, {});
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 60.0);
-  auto queries = makeQueries(*ps, tree, 60000, 9);
+  auto queries = makeQueries(*ps, tree, pbvo::test::sanitizedCount(60000), 9);
   // Queries inside the tiniest balls, where only exact arithmetic finds them.
-  for (std::size_t i = 0; i < 40000; ++i) {
+  for (std::size_t i = 0; i < pbvo::test::sanitizedCount(40000); ++i) {
     const std::size_t k = i % p.size();
     queries.push_back(p[k] + Vec3d{rnd.next() - 0.5, rnd.next() - 0.5, rnd.next() - 0.5} * r[k]);
   }

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "pbvo/pbvo.hpp"
+#include "sanitized.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -64,7 +65,8 @@ TEST(ProbeCli, BruteAndOctreeIdenticalForEveryKernelOnTheBunny) {
   const auto dir = pbvo::test::scratchDir("probe-kernels");
   const std::string bunny = pbvo::test::bunnyPath();
   ASSERT_FALSE(bunny.empty());
-  const fs::path q = writeBunnyQueries(dir, 20000);
+  const std::size_t n = pbvo::test::sanitizedCount(20000);
+  const fs::path q = writeBunnyQueries(dir, n);
   const std::string common = "--points '" + bunny + "' --queries '" + q.string() +
                              "' --radius-from confidence --radius-map 0,1,0.002,0.006";
   for (const char* kernel :
@@ -72,7 +74,7 @@ TEST(ProbeCli, BruteAndOctreeIdenticalForEveryKernelOnTheBunny) {
     SCOPED_TRACE(kernel);
     const ProbeRun brute = probe(dir, common + " --kernel " + kernel + " --index brute --gradient");
     ASSERT_EQ(brute.status, 0) << brute.err;
-    EXPECT_EQ(countLines(brute.out), 20001u);
+    EXPECT_EQ(countLines(brute.out), n + 1);
     EXPECT_EQ(brute.out.substr(0, brute.out.find('\n')), "x,y,z,V,dV/dx,dV/dy,dV/dz");
     for (const char* index : {"octree", "octree:hmax=7,pmax=10,cache=off", "octree:prune=off",
                               "octree:hmax=5,pmax=100"}) {
@@ -94,7 +96,7 @@ TEST(ProbeCli, BruteAndOctreeIdenticalForEveryKernelOnTheBunny) {
       ASSERT_TRUE(v >= 0 && v <= 1) << line;
       positive += v > 0;
     }
-    EXPECT_GT(positive, 10000u);
+    EXPECT_GT(positive, n / 2);
   }
 }
 

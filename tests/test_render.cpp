@@ -20,6 +20,7 @@
 
 #include "pbvo/pbvo.hpp"
 #include "project_scenes.hpp"
+#include "sanitized.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -289,7 +290,7 @@ TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
       SCOPED_TRACE(name);
       tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
       pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
-      s.camera.width = s.camera.height = 40;
+      s.camera.width = s.camera.height = pbvo::test::kSanitized ? 24 : 40;
       s.render.mode = *pbvo::parseRenderMode(name);
       pbvo::RenderStats on, off;
       s.sweep = true;
