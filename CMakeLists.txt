@@ -9,9 +9,14 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(PBVO_SANITIZE "" CACHE STRING "Sanitizers for every target: address,undefined or thread")
 # -O2 rather than CMake's default -O3: the guide asks for it and it compiles faster on small CI
-# machines. Sanitized builds use -O1 -g: readable reports, suite still within minutes.
-if(PBVO_SANITIZE)
-  set(CMAKE_CXX_FLAGS_RELEASE "-O1 -g -DNDEBUG" CACHE STRING "" FORCE)
+# machines. Instrumented builds (sanitizers, fuzzers) use -O1 with line tables only: a report
+# names file and line per frame, and the OpenVDB units compile 30-40 % faster than with full -g.
+if(PBVO_SANITIZE OR PBVO_FUZZ)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    set(CMAKE_CXX_FLAGS_RELEASE "-O1 -gline-tables-only -DNDEBUG" CACHE STRING "" FORCE)
+  else()
+    set(CMAKE_CXX_FLAGS_RELEASE "-O1 -g1 -DNDEBUG" CACHE STRING "" FORCE)
+  endif()
 else()
   set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "" FORCE)
 endif()
@@ -26,7 +31,8 @@ option(PBVO_WITH_PYTHON "Build the Python module pbvo (pybind11, NumPy)" ON)
 option(PBVO_FUZZ "Build the libFuzzer harnesses (clang; instruments every target)" OFF)
 
 if(PBVO_SANITIZE)
-  add_compile_options(-fsanitize=${PBVO_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_compile_options(-fsanitize=${PBVO_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all
+    $<$<CXX_COMPILER_ID:Clang>:-fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/cmake/sanitizer-ignorelist.txt>)
   add_link_options(-fsanitize=${PBVO_SANITIZE})
 endif()
 # ThreadSanitizer must see oneTBB's own hand-off of tasks between threads, which happens inside

@@ -23,11 +23,18 @@ PBVO_PACKAGES=(
   universal-ctags  # scripts/function_lengths.py (a test: no function over 120 lines without a reason)
 )
 
+# The instrumented builds (scripts/test --sanitize, scripts/fuzz) are clang's: libFuzzer is clang's,
+# and clang compiles the OpenVDB units under ASan + UBSan about 40 % faster than GCC here.
+PBVO_CLANG_PACKAGES=(clang libclang-rt-dev)
+
 say() { printf '\033[1m[pbvo]\033[0m %s\n' "$*" >&2; }
 
+# ensure_packages [PACKAGE...]: installs those of the packages (PBVO_PACKAGES if none are named)
+# that are missing.
 ensure_packages() {
-  local missing=()
-  for p in "${PBVO_PACKAGES[@]}"; do
+  local missing=() wanted=("$@")
+  [ $# -gt 0 ] || wanted=("${PBVO_PACKAGES[@]}")
+  for p in "${wanted[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   [ ${#missing[@]} -eq 0 ] && return 0
@@ -36,6 +43,17 @@ ensure_packages() {
   [ "$(id -u)" -ne 0 ] && sudo=(sudo)
   "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq
   "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+# clang and its sanitizer runtimes, for the instrumented builds; exports CC and CXX.
+ensure_clang() {
+  ensure_packages "${PBVO_CLANG_PACKAGES[@]}"
+  export CC=clang CXX=clang++
+  # A build folder configured by another compiler is configured again (CMake keeps its compiler).
+  if [ -f "$BUILD_DIR/CMakeCache.txt" ] && ! grep -q "^CMAKE_CXX_COMPILER:[A-Z]*=.*clang++" "$BUILD_DIR/CMakeCache.txt"; then
+    say "$BUILD_DIR was configured with another compiler: configuring it again with clang"
+    rm -rf "$BUILD_DIR/CMakeCache.txt" "$BUILD_DIR/CMakeFiles"
+  fi
 }
 
 # Real volume data from Debian packages, copied into the ignored part of data/: the MRI head of
