@@ -24,7 +24,10 @@ add_executable(pbvo-micro micro.cpp)
 target_link_libraries(pbvo-micro PRIVATE pbvo::pbvo benchmark::benchmark)
 target_link_libraries(pbvo-micro PRIVATE pbvo_warnings)
 
-add_executable(pbvo-point-store-bench point_store_bench.cpp)
+# Evidence for a past choice (the point store at 10^8 points, docs/performance.md), not part of
+# benchmarks/run: built on demand (cmake --build build --target pbvo-point-store-bench), as its one
+# unit takes longer to compile than any other.
+add_executable(pbvo-point-store-bench EXCLUDE_FROM_ALL point_store_bench.cpp)
 target_link_libraries(pbvo-point-store-bench PRIVATE pbvo::pbvo CLI11::CLI11
   nlohmann_json::nlohmann_json TBB::tbb OpenVDB::openvdb)
 target_link_libraries(pbvo-point-store-bench PRIVATE pbvo_warnings)
