@@ -206,7 +206,7 @@ TEST(SceneBuilder, ValuesGetTheChecksAndMessagesOfTheFileLoader) {
            {"spp", "2000", [](pbvo::CameraSpec& c) { c.spp = 2000; }},
            {"view_height", "-1", [](pbvo::CameraSpec& c) { c.viewHeight = -1; }}}) {
     const std::string fromFile = yamlError(ball, "camera: {" + key + ": " + value + "}");
-    const std::string fromCode = built([&](pbvo::SceneBuilder& b) {
+    const std::string fromCode = built([&, &set = set](pbvo::SceneBuilder& b) {
       sphere(b);
       pbvo::CameraSpec c;
       set(c);
@@ -225,7 +225,7 @@ TEST(SceneBuilder, ValuesGetTheChecksAndMessagesOfTheFileLoader) {
            {"refine_threshold", "0", [](pbvo::RenderSpec& r) { r.refineThreshold = 0; }},
            {"refine_factor", "4096", [](pbvo::RenderSpec& r) { r.refineFactor = 4096; }}}) {
     const std::string fromFile = yamlError(ball, "render: {" + key + ": " + value + "}");
-    const std::string fromCode = built([&](pbvo::SceneBuilder& b) {
+    const std::string fromCode = built([&, &set = set](pbvo::SceneBuilder& b) {
       sphere(b);
       pbvo::RenderSpec r;
       set(r);
