@@ -11,7 +11,7 @@ export CCACHE_BASEDIR="$PBVO_ROOT" CCACHE_NOHASHDIR=1
 
 # Debian 12 packages pbvo needs to build, test and run.
 PBVO_PACKAGES=(
-  build-essential cmake ccache python3 zlib1g-dev
+  build-essential cmake ninja-build ccache python3 zlib1g-dev
   libopenvdb-dev libboost-iostreams-dev libembree-dev libopenimageio-dev openimageio-tools
   libcgal-dev libtbb-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libnanoflann-dev
   libnifti2-dev libgtest-dev libbenchmark-dev
@@ -80,15 +80,21 @@ ensure_data() {
   fi
 }
 
-# Configures once (Release, -O2), then builds incrementally.
+# Ninja rather than Makefiles: it compiles the units of a target while the targets it links against
+# are still being built, so neither core waits at the end of a library for its slowest unit (on 2
+# cores the OpenVDB units take minutes under the sanitizers). A folder configured before keeps its
+# generator (CMake refuses to change it).
+PBVO_GENERATOR=Ninja
+
 # Debian's interpreter, which has Debian's NumPy, pybind11 and pytest (the first python3 on PATH
 # may be another).
 PBVO_PYTHON=/usr/bin/python3
 
+# Configures once (Release, -O2), then builds incrementally.
 ensure_build() {
   if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
     say "configuring $BUILD_DIR (Release)"
-    cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release \
+    cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" -G "$PBVO_GENERATOR" -DCMAKE_BUILD_TYPE=Release \
       -DPython_EXECUTABLE="$PBVO_PYTHON" "$@" >/dev/null
   elif [ $# -gt 0 ] || ! grep -q "^Python_EXECUTABLE:.*=$PBVO_PYTHON\$" "$BUILD_DIR/CMakeCache.txt"; then
     # options may have changed

@@ -462,7 +462,7 @@ TEST(Volume, EveryRegisteredFormatReadsKnownVoxels) {
   }
   for (const auto& [name, unused] : encodings)
     EXPECT_TRUE(std::any_of(pbvo::volumeFormats().begin(), pbvo::volumeFormats().end(),
-                            [&](const pbvo::VolumeFormat& f) { return f.name == name; }))
+                            [&name = name](const pbvo::VolumeFormat& f) { return f.name == name; }))
         << "test case for the unregistered volume format '" << name << "'";
 }
 
