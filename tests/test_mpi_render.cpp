@@ -128,7 +128,13 @@ TEST_P(MpiRender, TheDistributedImageIsTheSingleProcessImage) {
   }
 }
 
+// Under the sanitizers, 2 and 3 ranks: an even and an odd split of the bricks (each count takes
+// about a minute there); 1 and 4 are the unsanitized suite's.
+#ifdef PBVO_TEST_SANITIZED
+INSTANTIATE_TEST_SUITE_P(Ranks, MpiRender, ::testing::Values(2, 3));
+#else
 INSTANTIATE_TEST_SUITE_P(Ranks, MpiRender, ::testing::Values(1, 2, 3, 4));
+#endif
 
 // A volume in its file's frame (the MRI head at its sform, in millimetres, turned on top): each
 // rank clips the voxels of its brick in index coordinates, so 3 ranks give the one-process image.
