@@ -28,7 +28,7 @@ option(PBVO_BUILD_TESTS "Build the test suite" ON)
 option(PBVO_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(PBVO_WITH_MPI "Build cvg-render with distributed rendering over MPI when MPI is found" ON)
 option(PBVO_WITH_PYTHON "Build the Python module pbvo (pybind11, NumPy)" ON)
-option(PBVO_FUZZ "Build the libFuzzer harnesses (clang; instruments every target)" OFF)
+option(PBVO_FUZZ "Build the libFuzzer harnesses (clang, with PBVO_SANITIZE=address,undefined; adds coverage to every target)" OFF)
 
 if(PBVO_SANITIZE)
   add_compile_options(-fsanitize=${PBVO_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all
@@ -44,14 +44,17 @@ set(PBVO_TSAN_TBB_LIBDIR "" CACHE PATH "Folder of a ThreadSanitizer-instrumented
 if(PBVO_TSAN_TBB_LIBDIR)
   add_link_options("LINKER:--disable-new-dtags,-rpath,${PBVO_TSAN_TBB_LIBDIR}")
 endif()
+# The fuzz harnesses share the sanitized build (scripts/test --sanitize and scripts/fuzz both use
+# build-asan/): libFuzzer's coverage comes on top of ASan + UBSan, so CI compiles the library
+# instrumented once rather than twice.
 if(PBVO_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "PBVO_FUZZ needs clang++ (libFuzzer), got ${CMAKE_CXX_COMPILER_ID}")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=all
-                      -fsanitize-ignorelist=${PROJECT_SOURCE_DIR}/cmake/sanitizer-ignorelist.txt)
-  add_link_options(-fsanitize=address,undefined)
+  if(NOT PBVO_SANITIZE MATCHES "address")
+    message(FATAL_ERROR "PBVO_FUZZ needs PBVO_SANITIZE=address,undefined (got '${PBVO_SANITIZE}')")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # The warnings every target of the project compiles with (linked privately, never exported).
@@ -82,9 +85,9 @@ endif()
 if(PBVO_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
-# Not in sanitized or fuzzing builds: an instrumented extension needs the sanitizer runtime
+# Not in sanitized builds (the fuzzing build is one): an instrumented extension needs the sanitizer runtime
 # preloaded into an uninstrumented interpreter.
-if(PBVO_WITH_PYTHON AND NOT PBVO_SANITIZE AND NOT PBVO_FUZZ)
+if(PBVO_WITH_PYTHON AND NOT PBVO_SANITIZE)
   # Debian's interpreter with Debian's NumPy and pybind11 (scripts/common.sh passes
   # Python_EXECUTABLE: the first python3 on PATH may be another one without them).
   find_package(Python 3 COMPONENTS Interpreter Development.Module REQUIRED)

@@ -23,9 +23,13 @@ PBVO_PACKAGES=(
   universal-ctags  # scripts/function_lengths.py (a test: no function over 120 lines without a reason)
 )
 
-# The instrumented builds (scripts/test --sanitize, scripts/fuzz) are clang's: libFuzzer is clang's,
+# The instrumented build (scripts/test --sanitize, scripts/fuzz) is clang's: libFuzzer is clang's,
 # and clang compiles the OpenVDB units under ASan + UBSan about 40 % faster than GCC here.
 PBVO_CLANG_PACKAGES=(clang libclang-rt-dev)
+# One folder for the sanitized test suite and the fuzz harnesses: the library is compiled
+# instrumented once (ASan + UBSan + libFuzzer's coverage), not once per script.
+PBVO_ASAN_DIR="$PBVO_ROOT/build-asan"
+PBVO_ASAN_OPTIONS=(-DPBVO_SANITIZE=address,undefined -DPBVO_FUZZ=ON -DPBVO_BUILD_BENCHMARKS=OFF)
 
 say() { printf '\033[1m[pbvo]\033[0m %s\n' "$*" >&2; }
 
@@ -45,14 +49,15 @@ ensure_packages() {
   "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 }
 
-# clang and its sanitizer runtimes, for the instrumented builds; exports CC and CXX.
+# ensure_clang DIR: clang and its sanitizer runtimes for the build folder DIR; exports CC and CXX.
 ensure_clang() {
+  local dir="$1"
   ensure_packages "${PBVO_CLANG_PACKAGES[@]}"
   export CC=clang CXX=clang++
   # A build folder configured by another compiler is configured again (CMake keeps its compiler).
-  if [ -f "$BUILD_DIR/CMakeCache.txt" ] && ! grep -q "^CMAKE_CXX_COMPILER:[A-Z]*=.*clang++" "$BUILD_DIR/CMakeCache.txt"; then
-    say "$BUILD_DIR was configured with another compiler: configuring it again with clang"
-    rm -rf "$BUILD_DIR/CMakeCache.txt" "$BUILD_DIR/CMakeFiles"
+  if [ -f "$dir/CMakeCache.txt" ] && ! grep -q "^CMAKE_CXX_COMPILER:[A-Z]*=.*clang++" "$dir/CMakeCache.txt"; then
+    say "$dir was configured with another compiler: configuring it again with clang"
+    rm -rf "$dir/CMakeCache.txt" "$dir/CMakeFiles"
   fi
 }
 
@@ -90,8 +95,9 @@ PBVO_GENERATOR=Ninja
 # may be another).
 PBVO_PYTHON=/usr/bin/python3
 
-# Configures once (Release, -O2), then builds incrementally.
-ensure_build() {
+# configure_build [CMAKE-OPTION...]: configures $BUILD_DIR once (Release), again when options are
+# given or the interpreter changed.
+configure_build() {
   if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
     say "configuring $BUILD_DIR (Release)"
     cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" -G "$PBVO_GENERATOR" -DCMAKE_BUILD_TYPE=Release \
@@ -100,6 +106,11 @@ ensure_build() {
     # options may have changed
     cmake -S "$PBVO_ROOT" -B "$BUILD_DIR" -DPython_EXECUTABLE="$PBVO_PYTHON" "$@" >/dev/null
   fi
+}
+
+# ensure_build [CMAKE-OPTION...]: configures, then builds every target incrementally.
+ensure_build() {
+  configure_build "$@"
   say "building with $JOBS jobs"
   cmake --build "$BUILD_DIR" -j "$JOBS"
 }
