@@ -28,7 +28,7 @@ option(PBVO_BUILD_TESTS "Build the test suite" ON)
 option(PBVO_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(PBVO_WITH_MPI "Build cvg-render with distributed rendering over MPI when MPI is found" ON)
 option(PBVO_WITH_PYTHON "Build the Python module pbvo (pybind11, NumPy)" ON)
-option(PBVO_FUZZ "Build the libFuzzer harnesses (clang, with PBVO_SANITIZE=address,undefined; adds coverage to every target)" OFF)
+option(PBVO_FUZZ "Build the libFuzzer harnesses (clang, with PBVO_SANITIZE=address,undefined)" OFF)
 
 if(PBVO_SANITIZE)
   add_compile_options(-fsanitize=${PBVO_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all
@@ -45,8 +45,9 @@ if(PBVO_TSAN_TBB_LIBDIR)
   add_link_options("LINKER:--disable-new-dtags,-rpath,${PBVO_TSAN_TBB_LIBDIR}")
 endif()
 # The fuzz harnesses share the sanitized build (scripts/test --sanitize and scripts/fuzz both use
-# build-asan/): libFuzzer's coverage comes on top of ASan + UBSan, so CI compiles the library
-# instrumented once rather than twice.
+# build-asan/), so CI compiles the library instrumented once rather than twice. libFuzzer's
+# coverage instrumentation goes only on the code the harnesses feed (lib/CMakeLists.txt, the
+# harnesses themselves): on every target it made the sanitized suite 50 % slower.
 if(PBVO_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "PBVO_FUZZ needs clang++ (libFuzzer), got ${CMAKE_CXX_COMPILER_ID}")
@@ -54,7 +55,6 @@ if(PBVO_FUZZ)
   if(NOT PBVO_SANITIZE MATCHES "address")
     message(FATAL_ERROR "PBVO_FUZZ needs PBVO_SANITIZE=address,undefined (got '${PBVO_SANITIZE}')")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # The warnings every target of the project compiles with (linked privately, never exported).

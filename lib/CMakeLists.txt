@@ -75,6 +75,24 @@ target_include_directories(pbvo PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# What the fuzz harnesses feed (tests/fuzz: scene files, point files, volume files) gets
+# libFuzzer's coverage instrumentation, which guides them; the rest (indexes, fields, rendering,
+# the hot paths of the test suite) is left without it.
+if(PBVO_FUZZ)
+  set_property(SOURCE
+      src/core/format.cpp src/core/spec.cpp src/core/transfer.cpp
+      src/points/attribute_plan.cpp src/points/ply.cpp src/points/point_io.cpp
+      src/points/point_set.cpp
+      src/volume/inr_reader.cpp src/volume/nifti_reader.cpp src/volume/raw_reader.cpp
+      src/volume/reader_support.cpp src/volume/vdb_reader.cpp src/volume/volume.cpp
+      src/volume/volume_formats.cpp
+      src/scene/build_graph.cpp src/scene/cvg.cpp src/scene/diagnostics.cpp
+      src/scene/load_sources.cpp src/scene/parse_sections.cpp src/scene/parse_terminals.cpp
+      src/scene/parse_transform.cpp src/scene/render_spec.cpp src/scene/resolve_files.cpp
+      src/scene/scene_builder.cpp src/scene/spec_checks.cpp src/scene/term.cpp
+      src/scene/validate.cpp src/scene/yaml_reader.cpp
+    APPEND PROPERTY COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+endif()
 # Private headers are included by folder ("index/index_spec.hpp"), from src/.
 target_include_directories(pbvo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(pbvo PUBLIC cxx_std_20)
