@@ -76,16 +76,15 @@ target_include_directories(pbvo PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # What the fuzz harnesses feed (tests/fuzz: scene files, point files, volume files) gets
-# libFuzzer's coverage instrumentation, which guides them; the rest (indexes, fields, rendering,
-# the hot paths of the test suite) is left without it.
+# libFuzzer's coverage instrumentation, which guides them: the readers and the scene loader. The
+# rest is left without it, the point store and the voxel access (point_set.cpp, volume.cpp)
+# included: they are hot paths of the test suite.
 if(PBVO_FUZZ)
   set_property(SOURCE
       src/core/format.cpp src/core/spec.cpp src/core/transfer.cpp
       src/points/attribute_plan.cpp src/points/ply.cpp src/points/point_io.cpp
-      src/points/point_set.cpp
       src/volume/inr_reader.cpp src/volume/nifti_reader.cpp src/volume/raw_reader.cpp
-      src/volume/reader_support.cpp src/volume/vdb_reader.cpp src/volume/volume.cpp
-      src/volume/volume_formats.cpp
+      src/volume/reader_support.cpp src/volume/vdb_reader.cpp src/volume/volume_formats.cpp
       src/scene/build_graph.cpp src/scene/cvg.cpp src/scene/diagnostics.cpp
       src/scene/load_sources.cpp src/scene/parse_sections.cpp src/scene/parse_terminals.cpp
       src/scene/parse_transform.cpp src/scene/render_spec.cpp src/scene/resolve_files.cpp
