@@ -85,8 +85,8 @@ endif()
 if(PBVO_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
-# Not in sanitized builds (the fuzzing build is one): an instrumented extension needs the sanitizer runtime
-# preloaded into an uninstrumented interpreter.
+# Not in sanitized builds (the fuzzing build is one): an instrumented extension needs the
+# sanitizer runtime preloaded into an uninstrumented interpreter.
 if(PBVO_WITH_PYTHON AND NOT PBVO_SANITIZE)
   # Debian's interpreter with Debian's NumPy and pybind11 (scripts/common.sh passes
   # Python_EXECUTABLE: the first python3 on PATH may be another one without them).

@@ -29,7 +29,8 @@ PBVO_CLANG_PACKAGES=(clang libclang-rt-dev)
 # One folder for the sanitized test suite and the fuzz harnesses: the library is compiled
 # instrumented once (ASan + UBSan + libFuzzer's coverage), not once per script.
 PBVO_ASAN_DIR="$PBVO_ROOT/build-asan"
-PBVO_ASAN_OPTIONS=(-DPBVO_SANITIZE=address,undefined -DPBVO_FUZZ=ON -DPBVO_BUILD_BENCHMARKS=OFF)
+PBVO_ASAN_SANITIZERS=address,undefined
+PBVO_ASAN_OPTIONS=(-DPBVO_SANITIZE="$PBVO_ASAN_SANITIZERS" -DPBVO_FUZZ=ON -DPBVO_BUILD_BENCHMARKS=OFF)
 
 say() { printf '\033[1m[pbvo]\033[0m %s\n' "$*" >&2; }
 

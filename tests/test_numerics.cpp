@@ -186,8 +186,8 @@ std::vector<Vec3d> queriesAround(const pbvo::PointSet& ps, std::size_t n, std::u
 
 TEST(Numerics, RadiiOverTenDecadesInOneCloud) {
   pbvo::UniformRandom rnd(9);
-  // Under the sanitizers a third of the points (still 100 per decade of radii): the octree's
-  // build over balls up to 1e2 took 200 s there.
+  // Under the sanitizers a third of the points (still 100 per decade of radii): 173 s there
+  // instead of 206 s, most of it the octree's build over balls up to 1e2.
   std::vector<Vec3d> p(pbvo::test::kSanitized ? 1000 : 3000);
   std::vector<double> r(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) {
