@@ -329,6 +329,43 @@ TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
     EXPECT_GT(gains[level], 0) << level << " skipped nothing in any render";
 }
 
+// Runs of samples (Scene::evaluateRun) of any length, on 1 and 2 threads, give the image of one
+// index query per sample bit for bit: the paper's Plate II(c) (per-point colours, shading), the
+// bunny iso-surface (bisection and shading back within a run) and the DVR with refinement of
+// the example scene, in every mode. A longer run takes fewer runs, so they do differ in work.
+TEST(Render, RunsOfEveryLengthGiveTheImageOfIndexQueries) {
+  for (const char* file : {"plate2c.yaml", "figure3.yaml", "example.yaml"}) {
+    SCOPED_TRACE(file);
+    const auto scene = pbvo::test::loadProjectScene(fs::path(PBVO_SOURCE_DIR) / "scenes" / file);
+    for (const std::string& name : pbvo::renderModeNames()) {
+      SCOPED_TRACE(name);
+      pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+      s.camera.width = s.camera.height = pbvo::test::kSanitized ? 16 : 32;
+      s.render.mode = *pbvo::parseRenderMode(name);
+      if (s.render.mode == pbvo::RenderSpec::Mode::Dvr) s.render.refineThreshold = 0.05;
+      const pbvo::Image reference = pbvo::render(*scene, s);
+      s.sweep = true;
+      for (const std::uint32_t run : {1u, 3u, 32u, 256u})
+        for (const int threads : {1, 2}) {
+          SCOPED_TRACE(std::to_string(run) + " samples per run, " + std::to_string(threads) +
+                       " threads");
+          tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+          s.runSamples = run;
+          pbvo::RenderStats st;
+          EXPECT_TRUE(identical(reference, pbvo::render(*scene, s, &st)));
+          EXPECT_GT(st.counters.sweptQueries, st.counters.pointQueries / 2);
+        }
+    }
+  }
+  const auto scene = pbvo::test::loadProjectScene(fs::path(PBVO_SOURCE_DIR) / "scenes" / "figure3.yaml");
+  pbvo::RenderSettings bad = pbvo::RenderSettings::from(*scene);
+  bad.sweep = true;
+  for (const std::uint32_t run : {0u, 257u}) {
+    bad.runSamples = run;
+    EXPECT_THROW(pbvo::render(*scene, bad), pbvo::Error);
+  }
+}
+
 // Small balls get a finer occupancy grid (cells about 2 r_max wide, up to 256³): along the
 // central ray of a sphere of balls of radius 0.001 (a shell crossed twice at normal incidence)
 // the marked cells span at most 2r + 4 cells per shell, 0.0114 at 256 cells over the 0.6 wide

@@ -479,15 +479,10 @@ TEST(Scene, NestingLimitIsExactAndConfigurable) {
   EXPECT_THROW(load(chain, pbvo::kMaxNestingLimit + 1), pbvo::Error);
 }
 
-// Ray sweeps (Scene::beginRay, evaluateOnRay) against Scene::evaluate at the same positions,
-// field for field and bit for bit: random balls with radii spread by 4, one object as it is and
-// again shifted by about a radius (two instances of one terminal, overlapping), one through a
-// rotation, a scaling and a bbox (so the sweep runs in a different frame), samples
-// advancing by random steps from 1e-12 to several cells of the ray grid, repeated, and stepping
-// back within the last step. A sample further back, and rays far from the origin (beyond the
-// sweeps' bound on coordinates / r_min, ray_grid.hpp), fall back to index queries with the same
-// values.
-TEST(Scene, RaySweepsGiveExactlyTheValuesOfIndexQueries) {
+// Random balls with radii spread by 4, one object as it is and again shifted by about a radius
+// (two instances of one terminal, overlapping), one through a rotation, a scaling and a bbox (so
+// the sweep runs in a different frame), and a cloud far from the origin.
+std::unique_ptr<pbvo::Scene> sweptScene() {
   const auto dir = pbvo::test::scratchDir("scene-ray-sweeps");
   const auto writeCloud = [&](const std::string& name, double offset, double scale) {
     std::mt19937_64 rng(7);
@@ -504,7 +499,7 @@ TEST(Scene, RaySweepsGiveExactlyTheValuesOfIndexQueries) {
   };
   writeCloud("near.ply", 0, 1);
   writeCloud("far.ply", 1e9, 1);
-  const auto scene = pbvo::Scene::load(writeScene(dir, "sweeps.yaml", R"(
+  return pbvo::Scene::load(writeScene(dir, "sweeps.yaml", R"(
 objects:
   a: {type: points, file: near.ply, kernel: wyvill, color: per-point, index: kdtree}
   b0: {type: points, file: near.ply, kernel: {name: chen, alpha1: 1.2, alpha2: 3},
@@ -514,6 +509,18 @@ objects:
   far: {type: points, file: far.ply}
 scene: union(a, a2, b, far)
 )"));
+}
+
+// Ray sweeps (Scene::beginRay, evaluateOnRay) against Scene::evaluate at the same positions,
+// field for field and bit for bit: random balls with radii spread by 4, one object as it is and
+// again shifted by about a radius (two instances of one terminal, overlapping), one through a
+// rotation, a scaling and a bbox (so the sweep runs in a different frame), samples
+// advancing by random steps from 1e-12 to several cells of the ray grid, repeated, and stepping
+// back within the last step. A sample further back, and rays far from the origin (beyond the
+// sweeps' bound on coordinates / r_min, ray_grid.hpp), fall back to index queries with the same
+// values.
+TEST(Scene, RaySweepsGiveExactlyTheValuesOfIndexQueries) {
+  const auto scene = sweptScene();
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> unit(0, 1);
   auto swept = scene->makeContext(), queried = scene->makeContext();
@@ -559,6 +566,64 @@ scene: union(a, a2, b, far)
   EXPECT_EQ(scene->evaluateOnRay(0.5, flags, *fresh).opacity,
             scene->evaluate({0, 0, 0}, flags, *queried).opacity);
   EXPECT_EQ(fresh->counters().sweptQueries, 0u);
+}
+
+// Runs (Scene::evaluateRun) on the scene above against Scene::evaluate, field for field and bit
+// for bit: runs of 1 to 256 samples with random gaps from 1e-12 to several cells of the ray grid,
+// and with and without gradient and colour; every fifth run goes back inside the run before (a
+// bisection's points) and some further back (answered by the indexes, the same values).
+TEST(Scene, RunsOfSamplesGiveExactlyTheValuesOfIndexQueries) {
+  const auto scene = sweptScene();
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0, 1);
+  auto swept = scene->makeContext(), queried = scene->makeContext();
+  int compared = 0, nonZero = 0, mismatches = 0;
+  std::vector<double> t;
+  std::vector<pbvo::VolumeSample> out;
+  for (int ray = 0; ray < 200; ++ray) {
+    const bool far = ray % 10 == 9;
+    const Vec3d base = far ? Vec3d{1e9, 1e9, 1e9} : Vec3d{0, 0, 0};
+    const Vec3d from = base + Vec3d{unit(rng), unit(rng), unit(rng)} * 3 - Vec3d{1, 1, 1};
+    const Vec3d d = (base + Vec3d{unit(rng), unit(rng), unit(rng)} - from) * (0.5 + unit(rng));
+    const unsigned flags = (ray % 3 == 0 ? pbvo::kEvalColor : 0u) |
+                           (ray % 2 == 0 ? pbvo::kEvalGradient : 0u) | pbvo::kEvalOpacity;
+    scene->beginRay(from, d, 0, 4, *swept);
+    double next = 0, lastStart = 0, lastEnd = 0;
+    for (int run = 0; next < 4; ++run) {
+      const std::size_t n = 1 + static_cast<std::size_t>(unit(rng) * unit(rng) * 256);
+      const double gap = std::pow(10.0, -12 + 11 * unit(rng));
+      const bool back = run % 5 == 4;  // inside the run before, or (1 in 4) before it
+      double start = back ? lastStart + (lastEnd - lastStart) * unit(rng) : next;
+      if (back && run % 20 == 19) start = lastStart * 0.5;
+      t.resize(n);
+      for (std::size_t j = 0; j < n; ++j) {
+        t[j] = start;
+        start += back ? (lastEnd - lastStart) * 1e-3 * unit(rng) : gap * (0.5 + unit(rng));
+      }
+      out.resize(n);
+      scene->evaluateRun(t, flags, *swept, out);
+      for (std::size_t j = 0; j < n; ++j) {
+        const pbvo::VolumeSample e = scene->evaluate(from + d * t[j], flags, *queried);
+        ++compared;
+        nonZero += e.opacity > 0;
+        mismatches += !(out[j].opacity == e.opacity && out[j].color == e.color &&
+                        out[j].gradient == e.gradient);
+      }
+      if (!back) {
+        lastStart = t.front();
+        lastEnd = t.back();
+        next = start;
+      }
+    }
+  }
+  EXPECT_EQ(mismatches, 0) << "of " << compared << " samples";
+  EXPECT_GT(nonZero, compared / 20);
+  const pbvo::SceneCounters c = swept->counters();
+  EXPECT_GT(c.sweptQueries, c.pointQueries * 3 / 4) << "the runs answered too few samples";
+  EXPECT_LT(c.sweptQueries, c.pointQueries) << "the fallbacks never ran";
+  EXPECT_THROW(scene->evaluateRun(std::vector<double>(257, 0.5), pbvo::kEvalOpacity, *swept,
+                                  std::vector<pbvo::VolumeSample>(257)),
+               pbvo::Error);
 }
 
 }  // namespace

@@ -8,8 +8,8 @@
 #include <array>
 #include <atomic>
 #include <cmath>
-#include <type_traits>
 
+#include "field/point_sums.hpp"
 #include "pbvo/core/error.hpp"
 
 namespace pbvo {
@@ -38,57 +38,52 @@ PointField::Sample PointField::sampleInfluences(const Vec3d& q,
                                                 std::span<const Vec3d> positions) const {
   const PointSet& ps = index_->points();
   const bool c = color && ps.hasColors();
-  BlendSums sums;
-  BlendGradients grads;
-  Rgbd colorSum;
-  const auto accumulate = [&](std::size_t n, const KernelSample& s) {
-    const Influence& inf = influences[n];
-    const std::uint32_t i = inf.index;
-    const double v = ps.value(i);
-    sums.add(s.value, v);
-    if (c) colorSum += Rgbd::from(ps.color(i)) * s.value;
-    if (gradient && inf.u > 0.0 && s.derivative != 0.0) {
-      // ∇u = (q - p) / (r |q - p|) = e / (u r) with e = (q - p) / r, |e| = u
-      const double r = ps.radius(i);
-      const Vec3d e = (q - (positions.empty() ? ps.position(i) : positions[n])) * (1.0 / r);
-      const Vec3d gw = e * (s.derivative / (inf.u * r));
-      grads.w += gw;
-      grads.wv += gw * v;
-    }
-  };
-  kernel_.visit([&](const auto& k) {
-    if constexpr (std::is_same_v<std::decay_t<decltype(k)>, ChenKernel>) {
-      // ωC's batch evaluates eight influences at a time (the same bits as one at a time).
-      constexpr std::size_t kChunk = 64;
-      double u[kChunk];
-      KernelSample samples[kChunk];
-      for (std::size_t start = 0; start < influences.size(); start += kChunk) {
-        const std::size_t m = std::min(kChunk, influences.size() - start);
-        for (std::size_t j = 0; j < m; ++j)
-          u[j] = influences[start + j].u;
-        k.sample(u, m, samples);
-        for (std::size_t j = 0; j < m; ++j)
-          accumulate(start + j, samples[j]);
-      }
-    } else {
-      for (std::size_t n = 0; n < influences.size(); ++n)
-        accumulate(n, gradient ? k.sample(influences[n].u)
-                               : KernelSample{k.value(influences[n].u), 0.0});
-    }
-  });
-  Sample out;
-  if (gradient) {
-    const ValueGradient vg = blend_.valueGradient(sums, grads);
-    out.value = vg.value;
-    out.gradient = vg.gradient;
-  } else {
-    out.value = blend_.value(sums);
+  constexpr std::size_t kChunk = 64;
+  double u[kChunk];
+  PointSums sums;
+  for (std::size_t start = 0; start < influences.size(); start += kChunk) {
+    const std::size_t m = std::min(kChunk, influences.size() - start);
+    for (std::size_t j = 0; j < m; ++j)
+      u[j] = influences[start + j].u;
+    forEachKernelSample(kernel_, u, m, gradient, [&](std::size_t j, const KernelSample& s) {
+      const std::size_t n = start + j;
+      const std::uint32_t i = influences[n].index;
+      sums.add(ps, i, u[j], s, q, positions.empty() ? ps.position(i) : positions[n], gradient, c);
+    });
   }
-  if (c && sums.w > 0) {
-    const Rgbd m = colorSum * (1.0 / sums.w);  // a convex combination, up to rounding
-    out.color = {clamp01(m.r), clamp01(m.g), clamp01(m.b)};
+  return sums.finish(blend_, gradient, c);
+}
+
+ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
+                           const RunPositions& run, bool gradient, bool color,
+                           std::span<PointSums> sums) {
+  if (run.t.size() > kMaxRunSamples || sums.size() < run.t.size())
+    throw Error("scatterBalls: a run of " + std::to_string(run.t.size()) + " samples");
+  const PointSet& ps = field.index().points();
+  const bool c = color && ps.hasColors();
+  double u[kMaxRunSamples];
+  std::uint32_t at[kMaxRunSamples];
+  ScatterCounts counts;
+  for (const detail::RaySweep::Ball& b : balls) {
+    const auto first = std::lower_bound(run.t.begin(), run.t.end(), b.te);
+    const auto last = std::upper_bound(first, run.t.end(), b.tx);
+    std::size_t m = 0;
+    for (auto it = first; it != last; ++it) {
+      const auto j = static_cast<std::uint32_t>(it - run.t.begin());
+      if (!run.onRay[j]) continue;
+      ++counts.tested;
+      // The shared predicate (InfluenceIndex::testDistance2), bit for bit.
+      const double d2 = distance2(run.q[j], b.p);
+      if (!(d2 < b.r * b.r)) continue;
+      at[m] = j;
+      u[m++] = std::sqrt(d2) / b.r;
+    }
+    counts.influences += m;
+    forEachKernelSample(field.kernel(), u, m, gradient, [&](std::size_t k, const KernelSample& s) {
+      sums[at[k]].add(ps, b.id, u[k], s, run.q[at[k]], b.p, gradient, c);
+    });
   }
-  return out;
+  return counts;
 }
 
 namespace {

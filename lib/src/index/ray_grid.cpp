@@ -161,7 +161,6 @@ void RaySweep::begin(const RayGrid& grid, const PointSet& points, const Vec3d& o
   active_ = false;
   pending_.clear();
   live_.clear();
-  retired_.clear();
   if (grid.ids_.empty()) return;
   double t0 = tmin, t1 = tmax;
   if (!clipRayToBox(grid.box_, o, d, t0, t1)) return;
@@ -189,7 +188,7 @@ void RaySweep::begin(const RayGrid& grid, const PointSet& points, const Vec3d& o
   }
   frontier_ = t0;
   enteredAlong_ = -1;
-  lastT_ = windowLo_ = -INFINITY;
+  lastTa_ = lastTb_ = -INFINITY;
   cellsLeft_ = true;
   active_ = true;
 }
@@ -250,34 +249,15 @@ void RaySweep::visitCell(double needed) {
   }
 }
 
-bool RaySweep::gather(double t, const Vec3d& q, std::vector<Influence>& out,
-                      std::vector<Vec3d>& positions, std::uint64_t& candidates) {
-  // Outside [t0_, t1_] (the ray's range within the grid) the sweep has not gathered.
-  if (!active_ || !(t >= windowLo_ && t >= t0_ && t <= t1_)) return false;
-  out.clear();
-  positions.clear();
-  if (t < lastT_) {
-    // Back inside the last step: a ball holding ray(t) has te <= t < lastT_, so it is live or
-    // was retired by the last forward gather. Index order by an insertion sort of both arrays.
-    for (const Ball& b : live_)
-      test(b, q, out, positions);
-    for (const Ball& b : retired_)
-      test(b, q, out, positions);
-    candidates += live_.size() + retired_.size();
-    for (std::size_t i = 1; i < out.size(); ++i)
-      for (std::size_t j = i; j > 0 && out[j].index < out[j - 1].index; --j) {
-        std::swap(out[j], out[j - 1]);
-        std::swap(positions[j], positions[j - 1]);
-      }
-    return true;
-  }
-  windowLo_ = lastT_;
-  lastT_ = t;
-  while (cellsLeft_ && frontier_ <= t)
-    visitCell(windowLo_);
-  while (!pending_.empty() && pending_.front().te <= t) {
+bool RaySweep::collect(double ta, double tb) {
+  if (!active_ || !(ta >= lastTa_)) return false;
+  lastTa_ = ta;
+  lastTb_ = tb;
+  while (cellsLeft_ && frontier_ <= tb)
+    visitCell(ta);
+  while (!pending_.empty() && pending_.front().te <= tb) {
     std::pop_heap(pending_.begin(), pending_.end(), entersLater);
-    // live_ stays in index order, so that the influences come out in it.
+    // live_ stays in index order, so that each sample's influences come in it.
     const Ball b = pending_.back();
     pending_.pop_back();
     live_.push_back(b);
@@ -286,19 +266,7 @@ bool RaySweep::gather(double t, const Vec3d& q, std::vector<Influence>& out,
       live_[j] = live_[j - 1];
     live_[j] = b;
   }
-  retired_.clear();
-  std::size_t kept = 0;
-  for (std::size_t k = 0; k < live_.size(); ++k) {
-    const Ball& b = live_[k];
-    if (b.tx < t) {  // left behind: only samples back to windowLo_ may still need it
-      if (b.tx >= windowLo_) retired_.push_back(b);
-      continue;
-    }
-    test(b, q, out, positions);
-    live_[kept++] = b;
-  }
-  candidates += kept;
-  live_.resize(kept);
+  std::erase_if(live_, [ta](const Ball& b) { return b.tx < ta; });
   return true;
 }
 

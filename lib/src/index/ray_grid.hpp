@@ -1,17 +1,18 @@
 // "Which balls does this ray pass": the renderer's ray-coherent path to a point field (the design
 // of Knoll et al. 2014 and Open VKL's particle volume: gather the particles along a ray once,
-// then sweep its samples). A RayGrid buckets each ball by its centre into a uniform grid of cells
-// as wide as the largest ball; a RaySweep walks one ray's cells with a 3D DDA as its samples
-// advance, meets the balls centred next to each cell once, computes each one's chord
-// [t_e, t_x], and keeps the balls whose chord holds the current sample. Every sample's influences
-// are then decided by the shared predicate distance2(q, p_i) < r_i² (math.hpp) and put in index
-// order, so the field value is bit for bit the one an index query gives. Private.
+// then integrate a segment of samples at a time). A RayGrid buckets each ball by its centre into
+// a uniform grid of cells as wide as the largest ball; a RaySweep walks one ray's cells with a 3D
+// DDA as the ray's runs of samples advance, meets the balls centred next to each cell once,
+// computes each one's chord [t_e, t_x], and hands each run the balls whose chords overlap it, in
+// index order. The caller (scatterBalls, field/point_sums.hpp) decides each sample's influences
+// by the shared predicate distance2(q, p_i) < r_i² (math.hpp) in that order, so the field value
+// is bit for bit the one an index query gives. Private.
 //
 // The bound this rests on: a chord is computed for the radius r (1 + 2^-20), so it contains every
 // ray parameter t whose point o + t d lies within r (1 + 2^-21) of the centre, as long as the
 // chord's rounding, a few units of 2^-52 times the coordinates' magnitude |o| + |t d|, stays
 // below r 2^-22. RaySweep::begin checks that magnitude against 2^26 r_min (leaving a factor 16
-// for the constant) and otherwise declines the ray. A sample q is answered by a sweep only when
+// for the constant) and otherwise declines the ray. A sample q is answered from a run only when
 // it lies within 2^-24 r_min of o + t d on every axis (RaySweep::passes; sqrt(3) 2^-24 < 2^-22),
 // so a ball holding q holds o + t d in its inflated radius. Declined rays and samples are
 // answered by index queries.
@@ -21,6 +22,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <vector>
 
 #include "pbvo/index/influence.hpp"
@@ -86,7 +88,7 @@ class LazyRayGrid {
 /// ray). See the file comment.
 class RaySweep {
  public:
-  /// Starts the ray o + t d (data coordinates) over [tmin, tmax]; it stays inactive (gather
+  /// Starts the ray o + t d (data coordinates) over [tmin, tmax]; it stays inactive (collect
   /// returns false) when the ray misses the grid or the coordinates are too large for the bound.
   void begin(const RayGrid& grid, const PointSet& points, const Vec3d& o, const Vec3d& d,
              double tmin, double tmax);
@@ -99,18 +101,7 @@ class RaySweep {
            std::fabs(p.z - q.z) <= tolerance_;
   }
 
-  /// Replaces `out` with the influences of q, the ray's sample at t, in ascending index order,
-  /// and `positions` with their stored positions, and adds the balls tested to `candidates`. The
-  /// samples advance: t at least the t of the last call but one (so a sample may go back within the
-  /// last step, as a bisection or the shading of its result does). false (out untouched) when the
-  /// sweep cannot answer: inactive, t further back, or outside the ray's range within the grid.
-  bool gather(double t, const Vec3d& q, std::vector<Influence>& out, std::vector<Vec3d>& positions,
-              std::uint64_t& candidates);
-
-  /// Balls whose chords this sweep computed, over all rays.
-  std::uint64_t chords() const { return chords_; }
-
-  /// A ball met along the current ray (public for the heap's order in ray_grid.cpp).
+  /// A ball met along the current ray.
   struct Ball {
     double te, tx;  ///< chord of the inflated ball
     Vec3d p;        ///< stored position (PointSet::position)
@@ -118,17 +109,21 @@ class RaySweep {
     std::uint32_t id;
   };
 
+  /// Makes balls() the balls whose chords overlap [ta, tb], in ascending index order. The runs
+  /// advance: ta at least the ta of the call before. false (balls() untouched) when the sweep
+  /// cannot answer: inactive, or ta further back.
+  bool collect(double ta, double tb);
+  /// Whether [ta, tb] lies within the range of the last collect(), whose balls() then hold every
+  /// ball whose chord overlaps it (a point back within the last run, as a bisection takes).
+  bool covers(double ta, double tb) const { return active_ && ta >= lastTa_ && tb <= lastTb_; }
+  /// The balls of the last collect().
+  std::span<const Ball> balls() const { return live_; }
+
+  /// Balls whose chords this sweep computed, over all rays.
+  std::uint64_t chords() const { return chords_; }
+
  private:
   void visitCell(double needed);
-  /// The shared predicate (InfluenceIndex::testDistance2), bit for bit.
-  static void test(const Ball& b, const Vec3d& q, std::vector<Influence>& out,
-                   std::vector<Vec3d>& positions) {
-    const double d2 = distance2(q, b.p);
-    if (d2 < b.r * b.r) {
-      out.push_back(Influence{b.id, std::sqrt(d2) / b.r});
-      positions.push_back(b.p);
-    }
-  }
 
   const RayGrid* grid_ = nullptr;
   const PointSet* points_ = nullptr;
@@ -138,13 +133,11 @@ class RaySweep {
   double tolerance_ = 0;    ///< of passes()
   double t0_ = 0, t1_ = 0;  ///< the ray's range inside the grid
   double frontier_ = 0;     ///< where the next cell's range starts
-  double lastT_ = 0;        ///< t of the last forward gather
-  double windowLo_ = 0;     ///< t of the one before: samples back to it are served
+  double lastTa_ = 0, lastTb_ = 0;  ///< the range of the last collect
   int ijk_[3] = {0, 0, 0}, step_[3] = {0, 0, 0};
   int enteredAlong_ = -1;      ///< the axis the walk entered the current cell along; -1: first cell
   std::vector<Ball> pending_;  ///< min-heap on te: chords not yet reached
   std::vector<Ball> live_;     ///< chords reached and not yet left, in index order
-  std::vector<Ball> retired_;  ///< chords left in the last step (ending at windowLo_ or later)
   std::uint64_t chords_ = 0;
 };
 

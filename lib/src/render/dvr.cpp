@@ -29,6 +29,7 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
   }
 
   bool producesDepth() const override { return false; }
+  unsigned latticeFlags() const { return flags_; }
   // Refinement decides about a segment from the samples on either side of it.
   std::uint64_t neighbourSamples() const { return refine_ ? 1 : 0; }
 
@@ -42,8 +43,7 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
    public:
     using RayIntegralBase::RayIntegralBase;
 
-    bool take(std::uint64_t k, double t) {
-      const VolumeSample v = integrator_.sampleOnRay(ray_, t, integrator_.flags_, thread_);
+    bool take(std::uint64_t k, double, const VolumeSample& v) {
       if (!integrator_.refine_) return compositeSample(v, lattice_.segmentLength(k));
       // With refinement a sample's segment waits for its successor's O.
       PendingSample next{k, v, std::nullopt};
@@ -72,12 +72,6 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
       std::optional<double> previous;  ///< O of sample k - 1 (none for k = 0)
     };
 
-    // Off the lattice walk's order (refinement): by evaluate().
-    VolumeSample evaluate(double t) const {
-      return integrator_.scene_.evaluate(ray_.origin + ray_.direction * t, integrator_.flags_,
-                                         *thread_.ctx);
-    }
-
     // Shades (if asked) and composites a sample standing for `segment`; true once the ray is
     // opaque enough to stop.
     bool compositeSample(VolumeSample v, double segment) {
@@ -104,7 +98,8 @@ class DvrIntegrator final : public LatticeIntegrator<DvrIntegrator> {
       const double a = lattice_.segmentStart(p.k), h = seg / n;
       for (int j = 0; j < n; ++j) {
         ++thread_.counters.refinementSamples;
-        if (compositeSample(evaluate(a + (j + 0.5) * h), h)) return true;
+        if (compositeSample(integrator_.sampleOnRay(ray_, a + (j + 0.5) * h, integrator_.flags_, thread_), h))
+          return true;
       }
       return false;
     }

@@ -7,6 +7,7 @@
 #include <concepts>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "render/sample_lattice.hpp"
@@ -27,10 +28,12 @@ struct TraceCounters {
 };
 
 /// @brief One worker thread's scratch: its scene context, the current ray's active intervals
-/// (reused from ray to ray) and its counters.
+/// and run of samples (reused from ray to ray) and its counters.
 struct ThreadState {
   std::unique_ptr<SceneContext> ctx;
   std::vector<Interval> intervals;
+  std::vector<double> runT;          ///< a run's ray parameters (the sweep path)
+  std::vector<VolumeSample> runOut;  ///< and its samples
   std::vector<RayResult> strata;  ///< the current pixel's rays
   TraceCounters counters;
 };
@@ -41,6 +44,7 @@ struct IntegratorSetup {
   const RenderSpec& render;
   double referenceStep;  ///< Δ_ref of the opacity correction
   bool sweep;            ///< RenderSettings::sweep
+  std::uint32_t runSamples;  ///< RenderSettings::runSamples
   const BrickPart* part;  ///< RenderSettings::part, or null: every sample
 };
 
@@ -62,12 +66,12 @@ class Integrator {
 std::unique_ptr<Integrator> makeIntegrator(const IntegratorSetup& setup);
 
 /// @brief The per-ray part of a lattice integrator: made at the start of a ray, then
-/// take(k, t_k) for each active lattice sample in ray order, true to end the ray (early exit);
-/// unless a take ended it, finish() once after the last sample (true if it ended the ray there);
-/// then result().
+/// take(k, t_k, sample) for each active lattice sample in ray order (the scene there, evaluated
+/// with the integrator's latticeFlags()), true to end the ray (early exit); unless a take ended
+/// it, finish() once after the last sample (true if it ended the ray there); then result().
 template <class R>
-concept RayIntegration = requires(R integral, std::uint64_t k, double t) {
-  { integral.take(k, t) } -> std::same_as<bool>;
+concept RayIntegration = requires(R integral, std::uint64_t k, double t, const VolumeSample& v) {
+  { integral.take(k, t, v) } -> std::same_as<bool>;
   { integral.finish() } -> std::same_as<bool>;
   { integral.result() } -> std::same_as<RayResult>;
 };
@@ -98,14 +102,16 @@ class RayIntegralBase {
 /// @brief Base of the integrators that march the sample lattice: trace() walks a ray's active
 /// samples through Derived::RayIntegral (a RayIntegralBase<Derived> and a RayIntegration),
 /// whose calls inline into the walk (no virtual call per sample), and counts rays, samples,
-/// skipped samples and intervals. With RenderSettings::part the walk covers the brick's samples
-/// and Derived::neighbourSamples() more on either side (what the integral needs to decide about
-/// its own samples exactly as the whole ray would).
+/// skipped samples and intervals. The samples come one evaluate() each or, when the render
+/// sweeps, in runs of up to runSamples consecutive active samples (Scene::evaluateRun; the same
+/// values). With RenderSettings::part the walk covers the brick's samples and
+/// Derived::neighbourSamples() more on either side (what the integral needs to decide about its
+/// own samples exactly as the whole ray would).
 template <class Derived>
 class LatticeIntegrator : public Integrator {
  public:
   explicit LatticeIntegrator(const IntegratorSetup& setup)
-      : scene_(setup.scene), sweep_(setup.sweep), part_(setup.part) {}
+      : scene_(setup.scene), sweep_(setup.sweep), runSamples_(setup.runSamples), part_(setup.part) {}
 
   RayResult trace(const Ray& ray, const SampleLattice& lattice, ThreadState& thread) const final {
     using Integral = typename Derived::RayIntegral;
@@ -115,24 +121,39 @@ class LatticeIntegrator : public Integrator {
     if (!l) return {};
     const SampleRange owned = part_ ? ownedSamples(*part_, ray, *l) : SampleRange{0, l->total};
     if (owned.first >= owned.end) return {};
-    const std::uint64_t n = static_cast<const Derived&>(*this).neighbourSamples();
+    const Derived& self = static_cast<const Derived&>(*this);
+    const std::uint64_t n = self.neighbourSamples();
     const SampleRange walked{owned.first - std::min(owned.first, n),
                              std::min(owned.end + n, l->total)};
     thread.counters.intervals += thread.intervals.size();
-    if (sweep_) scene_.beginRay(ray.origin, ray.direction, l->tin, l->tout, *thread.ctx);
-    Integral integral(static_cast<const Derived&>(*this), ray, *l, thread, owned);
-    LatticeWalk walk =
-        walkActiveSamples(*l, thread.intervals, walked,
-                          [&](std::uint64_t k, double t) { return integral.take(k, t); });
+    Integral integral(self, ray, *l, thread, owned);
+    const unsigned flags = self.latticeFlags();
+    LatticeWalk walk;
+    if (sweep_) {
+      scene_.beginRay(ray.origin, ray.direction, l->tin, l->tout, *thread.ctx);
+      walk = walkActiveRuns(*l, thread.intervals, walked, runSamples_,
+                            [&](std::span<const double> t, std::span<VolumeSample> out) {
+                              scene_.evaluateRun(t, flags, *thread.ctx, out);
+                            },
+                            [&](std::uint64_t k, double t, const VolumeSample& v) {
+                              return integral.take(k, t, v);
+                            },
+                            thread.runT, thread.runOut);
+    } else {
+      walk = walkActiveSamples(*l, thread.intervals, walked, [&](std::uint64_t k, double t) {
+        return integral.take(k, t, scene_.evaluate(ray.origin + ray.direction * t, flags,
+                                                   *thread.ctx));
+      });
+    }
     if (!walk.stopped) walk.stopped = integral.finish();
     thread.counters.samples += walk.evaluated;
     thread.counters.skipped += walk.skipped(walked);
     return integral.result();
   }
 
-  /// The scene at ray(t), a sample of the lattice walk or a point within its last step (see
-  /// Scene::evaluateOnRay): through the ray's sweeps when the render sweeps, otherwise by
-  /// evaluate(); the same value either way.
+  /// The scene at ray(t), a point off the lattice walk (refinement, bisection, shading): through
+  /// the ray's sweeps when the render sweeps (Scene::evaluateOnRay), otherwise by evaluate(); the
+  /// same value either way.
   VolumeSample sampleOnRay(const Ray& ray, double t, unsigned flags, ThreadState& thread) const {
     return sweep_ ? scene_.evaluateOnRay(t, flags, *thread.ctx)
                   : scene_.evaluate(ray.origin + ray.direction * t, flags, *thread.ctx);
@@ -141,6 +162,7 @@ class LatticeIntegrator : public Integrator {
  protected:
   const Scene& scene_;
   bool sweep_;
+  std::uint32_t runSamples_;
   const BrickPart* part_;
 };
 

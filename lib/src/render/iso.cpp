@@ -15,6 +15,7 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
       : LatticeIntegrator(setup), render_(setup.render) {}
 
   bool producesDepth() const override { return true; }
+  unsigned latticeFlags() const { return kEvalOpacity; }
   // Bisection and shading cost a number of evaluations per ray, not per segment.
   SegmentCost segmentCost() const override { return {}; }
   // A crossing is bracketed by its own sample and the lattice position before it, which need
@@ -25,10 +26,8 @@ class IsoIntegrator final : public LatticeIntegrator<IsoIntegrator> {
    public:
     using RayIntegralBase::RayIntegralBase;
 
-    bool take(std::uint64_t k, double t) {
-      if (!(integrator_.sampleOnRay(ray_, t, kEvalOpacity, thread_).opacity >=
-            integrator_.render_.iso))
-        return false;
+    bool take(std::uint64_t k, double t, const VolumeSample& v) {
+      if (!(v.opacity >= integrator_.render_.iso)) return false;
       shadeHit(k == 0 ? lattice_.tin : t - lattice_.step, t, k == 0);
       return true;
     }

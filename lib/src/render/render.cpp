@@ -131,8 +131,10 @@ void renderTiles(const Scene& scene, const RenderSettings& s, RenderStats* stats
   const double refStep = s.render.referenceStep.value_or(step);
   if (!(std::isfinite(refStep) && refStep > 0))
     throw Error("render: reference_step must be finite and > 0");
-  const std::unique_ptr<Integrator> integrator =
-      makeIntegrator({scene, s.render, refStep, s.sweep, s.part ? &*s.part : nullptr});
+  if (!(s.runSamples >= 1 && s.runSamples <= 256))
+    throw Error("render: run_samples must be in [1, 256], got " + std::to_string(s.runSamples));
+  const std::unique_ptr<Integrator> integrator = makeIntegrator(
+      {scene, s.render, refStep, s.sweep, s.runSamples, s.part ? &*s.part : nullptr});
   checkSampleLimit(scene.bounds(), step, integrator->segmentCost(), s.maxSamplesPerRay);
 
   const std::vector<TerminalInstance> instances = scene.terminalInstances(

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -68,30 +69,65 @@ class SampleLattice {
 /// in t.
 SampleRange ownedSamples(const BrickPart& part, const Ray& ray, const RayLattice& lattice);
 
-/// @brief Calls take(k, t_k) for each lattice sample with k in `range` inside one of `intervals`
-/// (disjoint, in ray order), in ray order, until take returns true (the integrator's early exit).
-/// The samples outside every interval are skipped: there the scene has O = 0, so they would
-/// change nothing.
-template <class Take>
-LatticeWalk walkActiveSamples(const RayLattice& lattice, const std::vector<Interval>& intervals,
-                              SampleRange range, Take&& take) {
-  LatticeWalk walk;
-  if (range.first >= range.end) return walk;
+/// @brief Calls run(ka, kb) for each stretch [ka, kb] of consecutive lattice samples with k in
+/// `range` inside one of `intervals` (disjoint, in ray order), in ray order, until run returns
+/// true (the integrator's early exit). The samples outside every interval are skipped: there
+/// the scene has O = 0, so they would change nothing.
+template <class Run>
+void forEachActiveStretch(const RayLattice& lattice, const std::vector<Interval>& intervals,
+                          SampleRange range, Run&& run) {
+  if (range.first >= range.end) return;
   for (const Interval& in : intervals) {
     const double k0 = std::ceil((in.t0 - lattice.tin) / lattice.step - 0.5),
                  k1 = std::floor((in.t1 - lattice.tin) / lattice.step - 0.5);
     if (k1 < static_cast<double>(range.first)) continue;
     const std::uint64_t ka = std::max(range.first, static_cast<std::uint64_t>(std::max(0.0, k0)));
     const std::uint64_t kb = std::min<std::uint64_t>(range.end - 1, static_cast<std::uint64_t>(k1));
+    if (ka <= kb && run(ka, kb)) return;
+  }
+}
+
+/// @brief Calls take(k, t_k) for each active lattice sample (forEachActiveStretch) in ray order
+/// until take returns true.
+template <class Take>
+LatticeWalk walkActiveSamples(const RayLattice& lattice, const std::vector<Interval>& intervals,
+                              SampleRange range, Take&& take) {
+  LatticeWalk walk;
+  forEachActiveStretch(lattice, intervals, range, [&](std::uint64_t ka, std::uint64_t kb) {
     for (std::uint64_t k = ka; k <= kb; ++k) {
       ++walk.evaluated;
       walk.lastEvaluated = k;
-      if (take(k, lattice.sample(k))) {
-        walk.stopped = true;
-        return walk;
+      if (take(k, lattice.sample(k))) return walk.stopped = true;
+    }
+    return false;
+  });
+  return walk;
+}
+
+/// @brief The same walk in runs: each stretch is cut into runs of up to `runSamples` samples,
+/// evaluate(t, out) fills a run's samples at once, then take(k, t_k, out[j]) takes them in order
+/// until it returns true. `t` and `out` are the caller's scratch.
+template <class Evaluate, class Take>
+LatticeWalk walkActiveRuns(const RayLattice& lattice, const std::vector<Interval>& intervals,
+                           SampleRange range, std::uint32_t runSamples, Evaluate&& evaluate,
+                           Take&& take, std::vector<double>& t, std::vector<VolumeSample>& out) {
+  LatticeWalk walk;
+  t.resize(runSamples);
+  out.resize(runSamples);
+  forEachActiveStretch(lattice, intervals, range, [&](std::uint64_t ka, std::uint64_t kb) {
+    for (std::uint64_t a = ka; a <= kb; a += runSamples) {
+      const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(runSamples, kb - a + 1));
+      for (std::size_t j = 0; j < n; ++j)
+        t[j] = lattice.sample(a + j);
+      evaluate(std::span<const double>(t.data(), n), std::span<VolumeSample>(out.data(), n));
+      for (std::size_t j = 0; j < n; ++j) {
+        ++walk.evaluated;
+        walk.lastEvaluated = a + j;
+        if (take(a + j, t[j], out[j])) return walk.stopped = true;
       }
     }
-  }
+    return false;
+  });
   return walk;
 }
 

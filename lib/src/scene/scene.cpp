@@ -33,8 +33,6 @@ namespace {
 
 struct PointScratch final : SourceScratch {
   QueryContext query;
-  std::vector<Influence> swept;  ///< a sweep's influences
-  std::vector<Vec3d> sweptPositions;
   std::uint64_t influences = 0, sweptQueries = 0;
 };
 
@@ -55,17 +53,29 @@ class PointSource final : public Source {
   Value evaluate(const Vec3d& d, bool gradient, bool color, SourceScratch* scratch,
                  const RaySample* ray) const override {
     auto& ps = *static_cast<PointScratch*>(scratch);
-    if (ray && ray->sweep->gather(ray->t, d, ps.swept, ps.sweptPositions, ps.query.candidates)) {
+    // A run made with this gradient flag (the value's bits may depend on it) and the colours.
+    if (ray && ray->run->gradient == gradient && (ray->run->color || !color)) {
       ++ps.query.queries;
       ++ps.sweptQueries;
-      ps.influences += ps.swept.size();
+      const PointSums& sums = ray->run->sums[ray->j];
+      ps.influences += sums.influences;
       const PointField::Sample s =
-          field_.sampleInfluences(d, ps.swept, gradient, color, ps.sweptPositions);
+          sums.finish(field_.blend(), gradient, color && points().hasColors());
       return {s.value, s.gradient, s.color};
     }
     const PointField::Sample s = field_.sample(d, ps.query, gradient, color);
     ps.influences += ps.query.result.size();
     return {s.value, s.gradient, s.color};
+  }
+  /// Fills `run` for the samples t of the ray `sweep` follows (collect() done), adding the
+  /// ball-sample pairs tested to the scratch's candidates.
+  void scatter(const detail::RaySweep& sweep, std::span<const double> t, PointRun& run,
+               SourceScratch* scratch) const {
+    run.sums.assign(t.size(), PointSums{});
+    const ScatterCounts n = scatterBalls(field_, sweep.balls(), {t, run.q, run.onRay},
+                                         run.gradient, run.color, run.sums);
+    static_cast<PointScratch*>(scratch)->query.candidates += n.tested;
+    run.filled = true;
   }
   const OccupancyGrid* occupancy() const override { return occupancy_.get(); }
   const detail::LazyRayGrid* rayGrid() const override { return rayGrid_.get(); }
@@ -220,22 +230,28 @@ class ProceduralSource final : public Source {
   Box3d unit_ = unitBox();
 };
 
+// The points' colours, their own or a property's, blend with the value's kernel weights.
+bool blendsPointColours(const SceneNode& n) {
+  return n.color.kind == ColorSpec::Kind::PerPoint || n.color.kind == ColorSpec::Kind::Property;
+}
+
 VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags,
                               SceneContext::Impl& ctx) {
   const bool wantColor = flags & kEvalColor, wantGradient = flags & kEvalGradient;
-  // The points' colours, their own or a property's, blend with the value's kernel weights.
-  const bool perPoint = wantColor && (n.color.kind == ColorSpec::Kind::PerPoint ||
-                                      n.color.kind == ColorSpec::Kind::Property);
+  const bool perPoint = wantColor && blendsPointColours(n);
   ++ctx.counters.terminalEvaluations;
   if (wantColor) ++ctx.counters.colorEvaluations;
   const Vec3d d = n.worldToData.apply(p);
-  // The sweep of the instance this evaluation is in: the one whose ray passes through d at t.
-  RaySample ray{nullptr, ctx.rayT};
-  if (!std::isnan(ctx.rayT))
-    for (std::size_t i = n.sweepBegin; i < n.sweepBegin + n.sweepCount && !ray.sweep; ++i)
-      if (ctx.sweeps[i].passes(ctx.rayT, d)) ray.sweep = &ctx.sweeps[i];
+  // The run of the instance this evaluation is in: the one whose ray passes through d, at the
+  // position the run holds for this sample.
+  RaySample ray{nullptr, ctx.runSample};
+  if (ctx.runSample != SceneContext::Impl::kNoRun)
+    for (std::size_t i = n.sweepBegin; i < n.sweepBegin + n.sweepCount && !ray.run; ++i) {
+      const PointRun& r = ctx.runs[i];
+      if (r.filled && r.onRay[ray.j] && r.q[ray.j] == d) ray.run = &r;
+    }
   const Source::Value f = n.source->evaluate(
-      d, wantGradient, perPoint, ctx.scratch[n.source->slot].get(), ray.sweep ? &ray : nullptr);
+      d, wantGradient, perPoint, ctx.scratch[n.source->slot].get(), ray.run ? &ray : nullptr);
   VolumeSample s;
   if (f.outside) return s;
   double dOdF;
@@ -365,26 +381,29 @@ Scene::Scene(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {
   // Every instance of a point terminal gets a sweep (it follows the ray in that instance's
   // frame), up to kMaxSweptInstances per scene; the instances beyond query their indexes.
   constexpr std::size_t kMaxSweptInstances = 64;
-  std::map<SceneNode*, std::vector<Affine3>> instances;
+  std::map<SceneNode*, std::vector<SweptTerminal>> instances;
   std::size_t count = 0;
+  std::vector<const Affine3*> path;
   std::function<void(SceneNode&, const Affine3&)> walk = [&](SceneNode& n, const Affine3& toLocal) {
     const Affine3 worldToLocal = n.transformed ? n.fromParent * toLocal : toLocal;
+    if (n.transformed) path.push_back(&n.fromParent);
     if (n.kind == SceneNode::Kind::Terminal) {
       if (n.source->rayGrid() && count < kMaxSweptInstances) {
-        instances[&n].push_back(worldToLocal);
+        instances[&n].push_back({&n, worldToLocal, path});
         ++count;
       }
-      return;
+    } else {
+      for (const SceneNode* c : n.children)
+        walk(const_cast<SceneNode&>(*c), worldToLocal);
     }
-    for (const SceneNode* c : n.children)
-      walk(const_cast<SceneNode&>(*c), worldToLocal);
+    if (n.transformed) path.pop_back();
   };
   if (impl_->root) walk(const_cast<SceneNode&>(*impl_->root), Affine3{});
-  for (const auto& [node, maps] : instances) {
+  for (auto& [node, swept] : instances) {
     node->sweepBegin = impl_->sweeps.size();
-    node->sweepCount = maps.size();
-    for (const Affine3& m : maps)
-      impl_->sweeps.push_back({node, m});
+    node->sweepCount = swept.size();
+    for (SweptTerminal& t : swept)
+      impl_->sweeps.push_back(std::move(t));
   }
 }
 Scene::~Scene() = default;
@@ -419,18 +438,65 @@ void Scene::beginRay(const Vec3d& origin, const Vec3d& direction, double tmin, d
   }
 }
 
-VolumeSample Scene::evaluateOnRay(double t, unsigned flags, SceneContext& ctx) const {
+namespace {
+
+// The run's positions in the instance's data frame, mapped as evaluateNode and evaluateTerminal
+// map a sample, and whether each is on the instance's ray.
+void placeRun(const SweptTerminal& s, const detail::RaySweep& sweep, std::span<const double> t,
+              const SceneContext::Impl& c, PointRun& run) {
+  run.q.resize(t.size());
+  run.onRay.resize(t.size());
+  for (std::size_t j = 0; j < t.size(); ++j) {
+    Vec3d p = c.rayOrigin + c.rayDirection * t[j];
+    for (const Affine3* m : s.path)
+      p = m->apply(p);
+    run.q[j] = s.node->worldToData.apply(p);
+    run.onRay[j] = sweep.passes(t[j], run.q[j]);
+  }
+}
+
+}  // namespace
+
+void Scene::evaluateRun(std::span<const double> t, unsigned flags, SceneContext& ctx,
+                        std::span<VolumeSample> out) const {
+  if (t.size() > kMaxRunSamples || out.size() != t.size())
+    throw Error("Scene::evaluateRun: " + std::to_string(t.size()) + " samples for " +
+                std::to_string(out.size()) + " results (at most " +
+                std::to_string(kMaxRunSamples) + ")");
+  if (t.empty()) return;
   SceneContext::Impl& c = *ctx.impl_;
-  c.rayT = t;
-  const VolumeSample s = evaluate(c.rayOrigin + c.rayDirection * t, flags, ctx);
-  c.rayT = NAN;
-  return s;
+  for (std::size_t i = 0; i < impl_->sweeps.size(); ++i) {
+    const SweptTerminal& s = impl_->sweeps[i];
+    PointRun& run = c.runs[i];
+    run.filled = false;
+    detail::RaySweep& sweep = c.sweeps[i];
+    if (!sweep.covers(t.front(), t.back()) && !sweep.collect(t.front(), t.back())) continue;
+    placeRun(s, c.sweeps[i], t, c, run);
+    run.gradient = flags & kEvalGradient;
+    run.color = (flags & kEvalColor) && blendsPointColours(*s.node);
+    static_cast<const PointSource&>(*s.node->source)
+        .scatter(c.sweeps[i], t, run, c.scratch[s.node->source->slot].get());
+  }
+  for (std::size_t j = 0; j < t.size(); ++j) {
+    c.runSample = j;
+    out[j] = evaluate(c.rayOrigin + c.rayDirection * t[j], flags, ctx);
+  }
+  c.runSample = SceneContext::Impl::kNoRun;
+  for (PointRun& run : c.runs)
+    run.filled = false;
+}
+
+VolumeSample Scene::evaluateOnRay(double t, unsigned flags, SceneContext& ctx) const {
+  VolumeSample out;
+  evaluateRun({&t, 1}, flags, ctx, {&out, 1});
+  return out;
 }
 
 std::unique_ptr<SceneContext> Scene::makeContext() const {
   auto impl = std::make_unique<SceneContext::Impl>();
   impl->scratch.resize(impl_->sources.size());
   impl->sweeps.resize(impl_->sweeps.size());
+  impl->runs.resize(impl_->sweeps.size());
   for (const auto& s : impl_->sources) {
     impl->scratch[s->slot] = s->makeScratch();
     if (dynamic_cast<PointScratch*>(impl->scratch[s->slot].get()))

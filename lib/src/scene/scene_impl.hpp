@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "field/point_sums.hpp"
 #include "index/ray_grid.hpp"
 #include "pbvo/core/coordinates.hpp"
 #include "pbvo/scene/cvg.hpp"
@@ -27,11 +28,20 @@ struct SourceScratch {
   virtual ~SourceScratch() = default;
 };
 
-/// A sample on the ray a RaySweep follows: the terminal's sweep (this thread's) and the ray
-/// parameter t of the sample.
+/// One point terminal instance's share of a run of samples along the ray (Scene::evaluateRun):
+/// the samples' positions in its data frame, as the graph's evaluation computes them, whether
+/// each is on its sweep's ray, and their sums (scatterBalls), for the flags they were made with.
+struct PointRun {
+  std::vector<Vec3d> q;
+  std::vector<unsigned char> onRay;
+  std::vector<PointSums> sums;
+  bool filled = false, gradient = false, color = false;
+};
+
+/// A sample of a run: the run of the terminal instance whose ray passes through it, and its index.
 struct RaySample {
-  detail::RaySweep* sweep;
-  double t;
+  const PointRun* run;
+  std::size_t j;
 };
 
 /// Bounds on a source's field per cell of a grid over `box` (data coordinates; resolution³
@@ -58,8 +68,8 @@ class Source {
   /// The smallest feature in data units (point radius, one voxel, a lattice cell).
   virtual double smallestFeature() const = 0;
   virtual std::unique_ptr<SourceScratch> makeScratch() const { return nullptr; }
-  /// `ray`: set when d is a sample on a swept ray (only point sources use it); the value is the
-  /// same either way.
+  /// `ray`: set when d is a sample of a run of a swept ray (only point sources use it); the value
+  /// is the same either way.
   virtual Value evaluate(const Vec3d& d, bool gradient, bool color, SourceScratch* scratch,
                          const RaySample* ray) const = 0;
   /// Where a point source's balls lie (for skipping empty ray segments), else null.
@@ -100,6 +110,9 @@ struct SceneNode {
 struct SweptTerminal {
   const SceneNode* node;
   Affine3 worldToLocal;
+  /// The fromParent maps of the transformed nodes on the path, root first: the positions of a
+  /// run are mapped one by one as evaluateNode maps them (the same bits, not a composed map).
+  std::vector<const Affine3*> path;
 };
 
 struct SceneContext::Impl {
@@ -108,8 +121,10 @@ struct SceneContext::Impl {
   std::vector<const SourceScratch*> delaunayScratch;  ///< of the Delaunay sources, likewise
   SceneCounters counters;
   std::vector<detail::RaySweep> sweeps;  ///< per Scene::Impl::sweeps entry
+  std::vector<PointRun> runs;            ///< likewise
   Vec3d rayOrigin, rayDirection;         ///< of the last beginRay
-  double rayT = NAN;                     ///< t of the sample evaluateOnRay takes, else NaN
+  static constexpr std::size_t kNoRun = ~std::size_t{0};
+  std::size_t runSample = kNoRun;        ///< the sample of the run evaluateRun takes, else kNoRun
 };
 
 struct Scene::Impl {

@@ -156,6 +156,9 @@ struct RenderSettings {
   /// the same bit for bit. Off by default: on this project's machine it renders the paper's
   /// scenes 0–20% slower than the index queries (benchmarks/per_sample.py, README "Ray sweeps").
   bool sweep = false;
+  /// With sweep: the most consecutive active samples of a ray evaluated as one run
+  /// (Scene::evaluateRun), in [1, 256]. The image does not depend on it.
+  std::uint32_t runSamples = 32;
   /// Called with the fraction of tiles done, from worker threads (one call at a time).
   std::function<void(double)> progress;
   /// Refuse a render whose rays would take more lattice samples than this (a step far below

@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <span>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -169,16 +170,23 @@ class Scene {
   VolumeSample evaluate(const Vec3d& world, unsigned flags, SceneContext& ctx) const;
   std::unique_ptr<SceneContext> makeContext() const;
 
-  /// @brief Starts the ray o + t d, t in [tmin, tmax], for evaluateOnRay: each point object that
-  /// one path from the root reaches gathers the balls the ray passes as its samples advance, once
-  /// per ray, instead of one index query per sample (the renderer's ray-coherent path). Builds
-  /// the point objects' ray grids on first use (see prepareRays).
+  /// @brief Starts the ray o + t d, t in [tmin, tmax], for evaluateRun: each point object that
+  /// one path from the root reaches gathers the balls the ray passes as its runs of samples
+  /// advance, once per ray, instead of one index query per sample (the renderer's ray-coherent
+  /// path). Builds the point objects' ray grids on first use (see prepareRays).
   void beginRay(const Vec3d& origin, const Vec3d& direction, double tmin, double tmax,
                 SceneContext& ctx) const;
-  /// @brief evaluate(o + t d) for the ray of ctx's last beginRay, bit for bit: the sweeps find
-  /// exactly the influences an index query finds. They serve samples that advance along the ray,
-  /// each at least as far as the one before the last (a bisection within the last step
-  /// qualifies); the others (and everything when no ray was begun) query the indexes.
+  /// @brief out[j] = evaluate(o + t[j] d) for the ray of ctx's last beginRay, bit for bit: each
+  /// point object adds the kernel weights of the balls crossing the run to the samples along
+  /// their chords (in index order, so each sample sums exactly the influences an index query
+  /// finds, in its order), then the graph runs per sample. Runs advance along the ray (t
+  /// ascending, t[0] at least the t[0] of the run before, or within the run before: a bisection
+  /// there); the samples a sweep cannot serve (a run further back, coordinates beyond its
+  /// bound, no ray begun) query the indexes.
+  /// @throws Error for more than 256 samples or out.size() != t.size().
+  void evaluateRun(std::span<const double> t, unsigned flags, SceneContext& ctx,
+                   std::span<VolumeSample> out) const;
+  /// @brief evaluateRun of the one sample t.
   VolumeSample evaluateOnRay(double t, unsigned flags, SceneContext& ctx) const;
   /// @brief Builds the ray grids of the point objects that rays sweep (once, in parallel);
   /// returns the seconds it took (0 once built).
