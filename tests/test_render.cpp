@@ -353,7 +353,11 @@ TEST(Render, RunsOfEveryLengthGiveTheImageOfIndexQueries) {
           s.runSamples = run;
           pbvo::RenderStats st;
           EXPECT_TRUE(identical(reference, pbvo::render(*scene, s, &st)));
-          EXPECT_GT(st.counters.sweptQueries, st.counters.pointQueries / 2);
+          // One sample per run leaves refinement's points in the segment before a run to the
+          // indexes (the sweep has moved past them).
+          if (run > 1) {
+            EXPECT_GT(st.counters.sweptQueries, st.counters.pointQueries / 2);
+          }
         }
     }
   }

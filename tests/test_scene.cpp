@@ -621,9 +621,9 @@ TEST(Scene, RunsOfSamplesGiveExactlyTheValuesOfIndexQueries) {
   const pbvo::SceneCounters c = swept->counters();
   EXPECT_GT(c.sweptQueries, c.pointQueries * 3 / 4) << "the runs answered too few samples";
   EXPECT_LT(c.sweptQueries, c.pointQueries) << "the fallbacks never ran";
-  EXPECT_THROW(scene->evaluateRun(std::vector<double>(257, 0.5), pbvo::kEvalOpacity, *swept,
-                                  std::vector<pbvo::VolumeSample>(257)),
-               pbvo::Error);
+  t.assign(257, 0.5);
+  out.resize(257);
+  EXPECT_THROW(scene->evaluateRun(t, pbvo::kEvalOpacity, *swept, out), pbvo::Error);
 }
 
 }  // namespace

@@ -92,10 +92,11 @@ class RaySweep {
   /// returns false) when the ray misses the grid or the coordinates are too large for the bound.
   void begin(const RayGrid& grid, const PointSet& points, const Vec3d& o, const Vec3d& d,
              double tmin, double tmax);
-  /// Whether q lies on the ray at t: within 2^-24 r_min of o + t d on every axis (that keeps
-  /// it inside the margin of the chords, see the file comment). false when inactive.
+  /// Whether q lies on the ray at t within the ray's range inside the grid: within 2^-24 r_min
+  /// of o + t d on every axis (that keeps it inside the margin of the chords, see the file
+  /// comment). false when inactive.
   bool passes(double t, const Vec3d& q) const {
-    if (!active_) return false;
+    if (!active_ || !(t >= t0_ && t <= t1_)) return false;
     const Vec3d p = o_ + d_ * t;
     return std::fabs(p.x - q.x) <= tolerance_ && std::fabs(p.y - q.y) <= tolerance_ &&
            std::fabs(p.z - q.z) <= tolerance_;

@@ -32,8 +32,7 @@ struct TraceCounters {
 struct ThreadState {
   std::unique_ptr<SceneContext> ctx;
   std::vector<Interval> intervals;
-  std::vector<double> runT;          ///< a run's ray parameters (the sweep path)
-  std::vector<VolumeSample> runOut;  ///< and its samples
+  std::vector<double> runT;  ///< a run's ray parameters (the sweep path)
   std::vector<RayResult> strata;  ///< the current pixel's rays
   TraceCounters counters;
 };
@@ -103,8 +102,8 @@ class RayIntegralBase {
 /// samples through Derived::RayIntegral (a RayIntegralBase<Derived> and a RayIntegration),
 /// whose calls inline into the walk (no virtual call per sample), and counts rays, samples,
 /// skipped samples and intervals. The samples come one evaluate() each or, when the render
-/// sweeps, in runs of up to runSamples consecutive active samples (Scene::evaluateRun; the same
-/// values). With RenderSettings::part the walk covers the brick's samples and
+/// sweeps, in runs of up to runSamples consecutive active samples (Scene::startRun, then
+/// evaluateRunSample as the integral takes them; the same values). With RenderSettings::part the walk covers the brick's samples and
 /// Derived::neighbourSamples() more on either side (what the integral needs to decide about its
 /// own samples exactly as the whole ray would).
 template <class Derived>
@@ -131,14 +130,13 @@ class LatticeIntegrator : public Integrator {
     LatticeWalk walk;
     if (sweep_) {
       scene_.beginRay(ray.origin, ray.direction, l->tin, l->tout, *thread.ctx);
-      walk = walkActiveRuns(*l, thread.intervals, walked, runSamples_,
-                            [&](std::span<const double> t, std::span<VolumeSample> out) {
-                              scene_.evaluateRun(t, flags, *thread.ctx, out);
-                            },
-                            [&](std::uint64_t k, double t, const VolumeSample& v) {
-                              return integral.take(k, t, v);
-                            },
-                            thread.runT, thread.runOut);
+      walk = walkActiveRuns(
+          *l, thread.intervals, walked, runSamples_,
+          [&](std::span<const double> t) { scene_.startRun(t, flags, *thread.ctx); },
+          [&](std::uint64_t k, double t, std::size_t j) {
+            return integral.take(k, t, scene_.evaluateRunSample(j, flags, *thread.ctx));
+          },
+          thread.runT);
     } else {
       walk = walkActiveSamples(*l, thread.intervals, walked, [&](std::uint64_t k, double t) {
         return integral.take(k, t, scene_.evaluate(ray.origin + ray.direction * t, flags,

@@ -105,25 +105,24 @@ LatticeWalk walkActiveSamples(const RayLattice& lattice, const std::vector<Inter
 }
 
 /// @brief The same walk in runs: each stretch is cut into runs of up to `runSamples` samples,
-/// evaluate(t, out) fills a run's samples at once, then take(k, t_k, out[j]) takes them in order
-/// until it returns true. `t` and `out` are the caller's scratch.
-template <class Evaluate, class Take>
+/// start(t) is told a run's ray parameters, then take(k, t_k, j) takes its samples in order (j:
+/// the index in the run) until it returns true. `t` is the caller's scratch.
+template <class Start, class Take>
 LatticeWalk walkActiveRuns(const RayLattice& lattice, const std::vector<Interval>& intervals,
-                           SampleRange range, std::uint32_t runSamples, Evaluate&& evaluate,
-                           Take&& take, std::vector<double>& t, std::vector<VolumeSample>& out) {
+                           SampleRange range, std::uint32_t runSamples, Start&& start, Take&& take,
+                           std::vector<double>& t) {
   LatticeWalk walk;
   t.resize(runSamples);
-  out.resize(runSamples);
   forEachActiveStretch(lattice, intervals, range, [&](std::uint64_t ka, std::uint64_t kb) {
     for (std::uint64_t a = ka; a <= kb; a += runSamples) {
       const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(runSamples, kb - a + 1));
       for (std::size_t j = 0; j < n; ++j)
         t[j] = lattice.sample(a + j);
-      evaluate(std::span<const double>(t.data(), n), std::span<VolumeSample>(out.data(), n));
+      start(std::span<const double>(t.data(), n));
       for (std::size_t j = 0; j < n; ++j) {
         ++walk.evaluated;
         walk.lastEvaluated = a + j;
-        if (take(a + j, t[j], out[j])) return walk.stopped = true;
+        if (take(a + j, t[j], j)) return walk.stopped = true;
       }
     }
     return false;

@@ -55,6 +55,7 @@ class PointSource final : public Source {
     auto& ps = *static_cast<PointScratch*>(scratch);
     // A run made with this gradient flag (the value's bits may depend on it) and the colours.
     if (ray && ray->run->gradient == gradient && (ray->run->color || !color)) {
+      scatterThrough(*ray->run, ray->j, ps);
       ++ps.query.queries;
       ++ps.sweptQueries;
       const PointSums& sums = ray->run->sums[ray->j];
@@ -67,14 +68,12 @@ class PointSource final : public Source {
     ps.influences += ps.query.result.size();
     return {s.value, s.gradient, s.color};
   }
-  /// Fills `run` for the samples t of the ray `sweep` follows (collect() done), adding the
-  /// ball-sample pairs tested to the scratch's candidates.
-  void scatter(const detail::RaySweep& sweep, std::span<const double> t, PointRun& run,
-               SourceScratch* scratch) const {
-    run.sums.assign(t.size(), PointSums{});
-    const ScatterCounts n = scatterBalls(field_, sweep.balls(), {t, run.q, run.onRay},
-                                         run.gradient, run.color, run.sums);
-    static_cast<PointScratch*>(scratch)->query.candidates += n.tested;
+  /// Makes `run` (its t, q and onRay placed) ready for its samples with the balls `sweep`
+  /// collected over them.
+  static void prepare(const detail::RaySweep& sweep, PointRun& run) {
+    run.balls.assign(sweep.balls().begin(), sweep.balls().end());
+    run.sums.assign(run.t.size(), PointSums{});
+    run.scattered = 0;
     run.filled = true;
   }
   const OccupancyGrid* occupancy() const override { return occupancy_.get(); }
@@ -82,6 +81,21 @@ class PointSource final : public Source {
   const PointSet& points() const { return field_.index().points(); }
 
  private:
+  // Scatters the run's balls over its samples up to j, kScatterChunk samples or more at a time.
+  void scatterThrough(PointRun& run, std::size_t j, PointScratch& ps) const {
+    if (j < run.scattered) return;
+    constexpr std::size_t kScatterChunk = 8;
+    const std::size_t a = run.scattered,
+                      n = std::min(run.t.size(), std::max(j + 1, a + kScatterChunk)) - a;
+    const ScatterCounts c = scatterBalls(
+        field_, run.balls,
+        {std::span(run.t).subspan(a, n), std::span(run.q).subspan(a, n),
+         std::span(run.onRay).subspan(a, n)},
+        run.gradient, run.color, std::span(run.sums).subspan(a, n));
+    ps.query.candidates += c.tested;
+    run.scattered = a + n;
+  }
+
   PointField field_;
   std::shared_ptr<const OccupancyGrid> occupancy_;
   std::shared_ptr<const detail::LazyRayGrid> rayGrid_;
@@ -247,7 +261,7 @@ VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags
   RaySample ray{nullptr, ctx.runSample};
   if (ctx.runSample != SceneContext::Impl::kNoRun)
     for (std::size_t i = n.sweepBegin; i < n.sweepBegin + n.sweepCount && !ray.run; ++i) {
-      const PointRun& r = ctx.runs[i];
+      PointRun& r = ctx.runSet->runs[i];
       if (r.filled && r.onRay[ray.j] && r.q[ray.j] == d) ray.run = &r;
     }
   const Source::Value f = n.source->evaluate(
@@ -355,6 +369,19 @@ std::unique_ptr<Source> makeProceduralSource(const ProceduralField& field) {
   return std::make_unique<ProceduralSource>(field);
 }
 
+namespace {
+
+// The scene at a world position: the root's evaluation, counted as a sample.
+VolumeSample evaluateRoot(const SceneNode* root, const Vec3d& world, unsigned flags,
+                          SceneContext::Impl& c) {
+  ++c.counters.samples;
+  if (!root) return {};
+  bool present = false;
+  return evaluateNode(*root, world, flags, c, present);
+}
+
+}  // namespace
+
 SceneContext::SceneContext(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 SceneContext::~SceneContext() = default;
 
@@ -409,10 +436,7 @@ Scene::Scene(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {
 Scene::~Scene() = default;
 
 VolumeSample Scene::evaluate(const Vec3d& world, unsigned flags, SceneContext& ctx) const {
-  ++ctx.impl_->counters.samples;
-  if (!impl_->root) return {};
-  bool present = false;
-  return evaluateNode(*impl_->root, world, flags, *ctx.impl_, present);
+  return evaluateRoot(impl_->root, world, flags, *ctx.impl_);
 }
 
 double Scene::prepareRays() const {
@@ -444,6 +468,7 @@ namespace {
 // map a sample, and whether each is on the instance's ray.
 void placeRun(const SweptTerminal& s, const detail::RaySweep& sweep, std::span<const double> t,
               const SceneContext::Impl& c, PointRun& run) {
+  run.t.assign(t.begin(), t.end());
   run.q.resize(t.size());
   run.onRay.resize(t.size());
   for (std::size_t j = 0; j < t.size(); ++j) {
@@ -455,48 +480,74 @@ void placeRun(const SweptTerminal& s, const detail::RaySweep& sweep, std::span<c
   }
 }
 
+// Prepares the point runs of `set` for the samples t: each sweep collects the balls over them
+// (unless its last collect covers them); the samples are placed in each instance's frame.
+void fillRuns(const std::vector<SweptTerminal>& sweeps, std::span<const double> t, unsigned flags,
+              SceneContext::Impl& c, SceneContext::Impl::RunSet& set) {
+  if (t.size() > kMaxRunSamples)
+    throw Error("Scene::startRun: a run of " + std::to_string(t.size()) + " samples (at most " +
+                std::to_string(kMaxRunSamples) + ")");
+  set.t.assign(t.begin(), t.end());
+  for (std::size_t i = 0; i < sweeps.size(); ++i) {
+    const SweptTerminal& s = sweeps[i];
+    PointRun& run = set.runs[i];
+    detail::RaySweep& sweep = c.sweeps[i];
+    run.filled = false;
+    if (t.empty() || (!sweep.covers(t.front(), t.back()) && !sweep.collect(t.front(), t.back())))
+      continue;
+    placeRun(s, sweep, t, c, run);
+    run.gradient = flags & kEvalGradient;
+    run.color = (flags & kEvalColor) && blendsPointColours(*s.node);
+    PointSource::prepare(sweep, run);
+  }
+}
+
+// Sample j of `set`, through the graph as Scene::evaluate takes it.
+VolumeSample evaluateInRun(const SceneNode* root, SceneContext::Impl::RunSet& set,
+                           std::size_t j, unsigned flags, SceneContext::Impl& c) {
+  if (j >= set.t.size())
+    throw Error("Scene::evaluateRunSample: sample " + std::to_string(j) + " of a run of " +
+                std::to_string(set.t.size()));
+  c.runSet = &set;
+  c.runSample = j;
+  const VolumeSample s = evaluateRoot(root, c.rayOrigin + c.rayDirection * set.t[j], flags, c);
+  c.runSet = nullptr;
+  c.runSample = SceneContext::Impl::kNoRun;
+  return s;
+}
+
 }  // namespace
+
+void Scene::startRun(std::span<const double> t, unsigned flags, SceneContext& ctx) const {
+  fillRuns(impl_->sweeps, t, flags, *ctx.impl_, ctx.impl_->lattice);
+}
+
+VolumeSample Scene::evaluateRunSample(std::size_t j, unsigned flags, SceneContext& ctx) const {
+  return evaluateInRun(impl_->root, ctx.impl_->lattice, j, flags, *ctx.impl_);
+}
 
 void Scene::evaluateRun(std::span<const double> t, unsigned flags, SceneContext& ctx,
                         std::span<VolumeSample> out) const {
-  if (t.size() > kMaxRunSamples || out.size() != t.size())
+  if (out.size() != t.size())
     throw Error("Scene::evaluateRun: " + std::to_string(t.size()) + " samples for " +
-                std::to_string(out.size()) + " results (at most " +
-                std::to_string(kMaxRunSamples) + ")");
-  if (t.empty()) return;
-  SceneContext::Impl& c = *ctx.impl_;
-  for (std::size_t i = 0; i < impl_->sweeps.size(); ++i) {
-    const SweptTerminal& s = impl_->sweeps[i];
-    PointRun& run = c.runs[i];
-    run.filled = false;
-    detail::RaySweep& sweep = c.sweeps[i];
-    if (!sweep.covers(t.front(), t.back()) && !sweep.collect(t.front(), t.back())) continue;
-    placeRun(s, c.sweeps[i], t, c, run);
-    run.gradient = flags & kEvalGradient;
-    run.color = (flags & kEvalColor) && blendsPointColours(*s.node);
-    static_cast<const PointSource&>(*s.node->source)
-        .scatter(c.sweeps[i], t, run, c.scratch[s.node->source->slot].get());
-  }
-  for (std::size_t j = 0; j < t.size(); ++j) {
-    c.runSample = j;
-    out[j] = evaluate(c.rayOrigin + c.rayDirection * t[j], flags, ctx);
-  }
-  c.runSample = SceneContext::Impl::kNoRun;
-  for (PointRun& run : c.runs)
-    run.filled = false;
+                std::to_string(out.size()) + " results");
+  startRun(t, flags, ctx);
+  for (std::size_t j = 0; j < t.size(); ++j)
+    out[j] = evaluateRunSample(j, flags, ctx);
 }
 
 VolumeSample Scene::evaluateOnRay(double t, unsigned flags, SceneContext& ctx) const {
-  VolumeSample out;
-  evaluateRun({&t, 1}, flags, ctx, {&out, 1});
-  return out;
+  SceneContext::Impl& c = *ctx.impl_;
+  fillRuns(impl_->sweeps, {&t, 1}, flags, c, c.side);
+  return evaluateInRun(impl_->root, c.side, 0, flags, c);
 }
 
 std::unique_ptr<SceneContext> Scene::makeContext() const {
   auto impl = std::make_unique<SceneContext::Impl>();
   impl->scratch.resize(impl_->sources.size());
   impl->sweeps.resize(impl_->sweeps.size());
-  impl->runs.resize(impl_->sweeps.size());
+  impl->lattice.runs.resize(impl_->sweeps.size());
+  impl->side.runs.resize(impl_->sweeps.size());
   for (const auto& s : impl_->sources) {
     impl->scratch[s->slot] = s->makeScratch();
     if (dynamic_cast<PointScratch*>(impl->scratch[s->slot].get()))

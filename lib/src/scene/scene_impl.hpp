@@ -28,19 +28,25 @@ struct SourceScratch {
   virtual ~SourceScratch() = default;
 };
 
-/// One point terminal instance's share of a run of samples along the ray (Scene::evaluateRun):
-/// the samples' positions in its data frame, as the graph's evaluation computes them, whether
-/// each is on its sweep's ray, and their sums (scatterBalls), for the flags they were made with.
+/// One point terminal instance's share of a run of samples along the ray (Scene::startRun): the
+/// samples' positions in its data frame, as the graph's evaluation computes them, whether each
+/// is on its sweep's ray, the balls crossing the run, and the samples' sums for the flags the
+/// run was made with. The balls are scattered a few samples at a time as the graph asks for
+/// them (samples [0, scattered) are done), so a ray that ends early adds no kernel weights to
+/// the rest of its run.
 struct PointRun {
+  std::vector<double> t;
   std::vector<Vec3d> q;
   std::vector<unsigned char> onRay;
+  std::vector<detail::RaySweep::Ball> balls;
   std::vector<PointSums> sums;
+  std::size_t scattered = 0;
   bool filled = false, gradient = false, color = false;
 };
 
 /// A sample of a run: the run of the terminal instance whose ray passes through it, and its index.
 struct RaySample {
-  const PointRun* run;
+  PointRun* run;
   std::size_t j;
 };
 
@@ -121,10 +127,17 @@ struct SceneContext::Impl {
   std::vector<const SourceScratch*> delaunayScratch;  ///< of the Delaunay sources, likewise
   SceneCounters counters;
   std::vector<detail::RaySweep> sweeps;  ///< per Scene::Impl::sweeps entry
-  std::vector<PointRun> runs;            ///< likewise
-  Vec3d rayOrigin, rayDirection;         ///< of the last beginRay
+  /// The runs of one set of samples, per Scene::Impl::sweeps entry, and their ray parameters.
+  struct RunSet {
+    std::vector<PointRun> runs;
+    std::vector<double> t;
+  };
+  RunSet lattice;  ///< the run of startRun
+  RunSet side;     ///< evaluateOnRay's sample (a bisection's point within the lattice run)
+  Vec3d rayOrigin, rayDirection;  ///< of the last beginRay
   static constexpr std::size_t kNoRun = ~std::size_t{0};
-  std::size_t runSample = kNoRun;        ///< the sample of the run evaluateRun takes, else kNoRun
+  RunSet* runSet = nullptr;  ///< the set whose sample runSample an evaluation takes
+  std::size_t runSample = kNoRun;  ///< else kNoRun
 };
 
 struct Scene::Impl {

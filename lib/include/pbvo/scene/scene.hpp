@@ -176,14 +176,20 @@ class Scene {
   /// path). Builds the point objects' ray grids on first use (see prepareRays).
   void beginRay(const Vec3d& origin, const Vec3d& direction, double tmin, double tmax,
                 SceneContext& ctx) const;
-  /// @brief out[j] = evaluate(o + t[j] d) for the ray of ctx's last beginRay, bit for bit: each
-  /// point object adds the kernel weights of the balls crossing the run to the samples along
-  /// their chords (in index order, so each sample sums exactly the influences an index query
-  /// finds, in its order), then the graph runs per sample. Runs advance along the ray (t
-  /// ascending, t[0] at least the t[0] of the run before, or within the run before: a bisection
-  /// there); the samples a sweep cannot serve (a run further back, coordinates beyond its
-  /// bound, no ray begun) query the indexes.
-  /// @throws Error for more than 256 samples or out.size() != t.size().
+  /// @brief Starts a run of samples o + t[j] d on the ray of ctx's last beginRay, for
+  /// evaluateRunSample: each point object adds the kernel weights of the balls crossing the run
+  /// to the samples along their chords, in index order, so each sample sums exactly the
+  /// influences an index query finds, in its order. Runs advance along the ray (t ascending,
+  /// t[0] at least the t[0] of the run before, or within the run before: a bisection there); the
+  /// samples a sweep cannot serve (a run further back, coordinates beyond its bound, no ray
+  /// begun) query the indexes. @throws Error for more than 256 samples.
+  void startRun(std::span<const double> t, unsigned flags, SceneContext& ctx) const;
+  /// @brief evaluate(o + t[j] d) for sample j of the run started last, bit for bit (the graph
+  /// runs for this sample only, so a ray that ends early evaluates no more of it).
+  /// `flags` as given to startRun.
+  VolumeSample evaluateRunSample(std::size_t j, unsigned flags, SceneContext& ctx) const;
+  /// @brief startRun, then out[j] = evaluateRunSample(j) for every sample.
+  /// @throws Error as startRun, or for out.size() != t.size().
   void evaluateRun(std::span<const double> t, unsigned flags, SceneContext& ctx,
                    std::span<VolumeSample> out) const;
   /// @brief evaluateRun of the one sample t.
