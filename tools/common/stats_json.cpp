@@ -85,6 +85,7 @@ nlohmann::json sceneWork(const SceneCounters& c) {
           {"kernel_evaluations", c.influences},
           {"swept_point_queries", c.sweptQueries},
           {"ray_chords", c.chords},
+          {"run_kernel_evaluations", c.runInfluences},
           {"delaunay_samples", c.delaunaySamples},
           {"delaunay_cells_visited", c.delaunayCells}};
 }

@@ -54,34 +54,63 @@ PointField::Sample PointField::sampleInfluences(const Vec3d& q,
   return sums.finish(blend_, gradient, c);
 }
 
+namespace {
+
+// The first of the ascending t[0..n) at or after te: from the lattice's even spacing, then
+// checked against t itself (so the spacing is only a hint).
+std::size_t firstAtOrAfter(std::span<const double> t, double te) {
+  const std::size_t n = t.size();
+  const double step = n > 1 ? (t[n - 1] - t[0]) / static_cast<double>(n - 1) : 1.0;
+  const double guess = (te - t[0]) / step;
+  std::size_t j = guess > 0 ? static_cast<std::size_t>(std::min<double>(std::ceil(guess), n)) : 0;
+  while (j > 0 && t[j - 1] >= te)
+    --j;
+  while (j < n && t[j] < te)
+    ++j;
+  return j;
+}
+
+}  // namespace
+
 ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
                            const RunPositions& run, bool gradient, bool color,
-                           std::span<PointSums> sums) {
-  if (run.t.size() > kMaxRunSamples || sums.size() < run.t.size())
-    throw Error("scatterBalls: a run of " + std::to_string(run.t.size()) + " samples");
+                           std::span<PointSums> sums, std::span<std::uint32_t> tested,
+                           ScatterScratch& scratch) {
+  const std::size_t n = run.t.size();
+  if (n > kMaxRunSamples || sums.size() < n || tested.size() < n)
+    throw Error("scatterBalls: a run of " + std::to_string(n) + " samples");
   const PointSet& ps = field.index().points();
   const bool c = color && ps.hasColors();
-  double u[kMaxRunSamples];
-  std::uint32_t at[kMaxRunSamples];
+  scratch.u.clear();
+  scratch.sample.clear();
+  scratch.ball.clear();
   ScatterCounts counts;
-  for (const detail::RaySweep::Ball& b : balls) {
-    const auto first = std::lower_bound(run.t.begin(), run.t.end(), b.te);
-    const auto last = std::upper_bound(first, run.t.end(), b.tx);
-    std::size_t m = 0;
-    for (auto it = first; it != last; ++it) {
-      const auto j = static_cast<std::uint32_t>(it - run.t.begin());
+  for (std::size_t bi = 0; bi < balls.size() && n > 0; ++bi) {
+    const detail::RaySweep::Ball& b = balls[bi];
+    const double rr = b.r * b.r;
+    for (std::size_t j = firstAtOrAfter(run.t, b.te); j < n && run.t[j] <= b.tx; ++j) {
       if (!run.onRay[j]) continue;
-      ++counts.tested;
+      ++tested[j];
       // The shared predicate (InfluenceIndex::testDistance2), bit for bit.
       const double d2 = distance2(run.q[j], b.p);
-      if (!(d2 < b.r * b.r)) continue;
-      at[m] = j;
-      u[m++] = std::sqrt(d2) / b.r;
+      if (!(d2 < rr)) continue;
+      scratch.u.push_back(std::sqrt(d2) / b.r);
+      scratch.sample.push_back(static_cast<std::uint32_t>(j));
+      scratch.ball.push_back(static_cast<std::uint32_t>(bi));
     }
-    counts.influences += m;
-    forEachKernelSample(field.kernel(), u, m, gradient, [&](std::size_t k, const KernelSample& s) {
-      sums[at[k]].add(ps, b.id, u[k], s, run.q[at[k]], b.p, gradient, c);
-    });
+  }
+  const std::size_t m = scratch.u.size();
+  counts.influences = m;
+  for (std::size_t j = 0; j < n; ++j)
+    counts.tested += tested[j];
+  scratch.kernel.resize(m);
+  forEachKernelSample(field.kernel(), scratch.u.data(), m, gradient,
+                      [&](std::size_t k, const KernelSample& s) { scratch.kernel[k] = s; });
+  for (std::size_t k = 0; k < m; ++k) {
+    const detail::RaySweep::Ball& b = balls[scratch.ball[k]];
+    const std::uint32_t j = scratch.sample[k];
+    sums[j].add(b.v, b.r, c ? &ps.color(b.id) : nullptr, scratch.u[k], scratch.kernel[k],
+                run.q[j], b.p, gradient);
   }
   return counts;
 }

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <span>
 #include <type_traits>
+#include <vector>
 
 #include "index/ray_grid.hpp"
 #include "pbvo/field/point_field.hpp"
@@ -22,22 +23,25 @@ struct PointSums {
   Rgbd color;
   std::uint32_t influences = 0;  ///< points added
 
-  /// Adds point i at u = |q - p| / r with kernel sample s; `p` is its stored position.
-  /// `color`: the set has colours and they are asked for.
-  void add(const PointSet& ps, std::uint32_t i, double u, const KernelSample& s, const Vec3d& q,
-           const Vec3d& p, bool gradient, bool color) {
+  /// Adds a point of value v and radius r, stored at p, at u = |q - p| / r with kernel sample s;
+  /// `rgb`: its colour when colours are blended, else null.
+  void add(double v, double r, const Rgb* rgb, double u, const KernelSample& s, const Vec3d& q,
+           const Vec3d& p, bool gradient) {
     ++influences;
-    const double v = ps.value(i);
     sums.add(s.value, v);
-    if (color) this->color += Rgbd::from(ps.color(i)) * s.value;
+    if (rgb) this->color += Rgbd::from(*rgb) * s.value;
     if (gradient && u > 0.0 && s.derivative != 0.0) {
       // ∇u = (q - p) / (r |q - p|) = e / (u r) with e = (q - p) / r, |e| = u
-      const double r = ps.radius(i);
       const Vec3d e = (q - p) * (1.0 / r);
       const Vec3d gw = e * (s.derivative / (u * r));
       grads.w += gw;
       grads.wv += gw * v;
     }
+  }
+  /// The same for point i of `ps`. `color`: the set has colours and they are asked for.
+  void add(const PointSet& ps, std::uint32_t i, double u, const KernelSample& s, const Vec3d& q,
+           const Vec3d& p, bool gradient, bool color) {
+    add(ps.value(i), ps.radius(i), color ? &ps.color(i) : nullptr, u, s, q, p, gradient);
   }
 
   /// The blend of the sums (and its gradient), and the blended colour where w_sum > 0.
@@ -98,11 +102,21 @@ struct ScatterCounts {
   std::uint64_t tested = 0, influences = 0;
 };
 
+/// @brief Reused buffers of scatterBalls: the run's influences, ball by ball.
+struct ScatterScratch {
+  std::vector<double> u;
+  std::vector<std::uint32_t> sample, ball;
+  std::vector<KernelSample> kernel;
+};
+
 /// @brief Adds each ball's kernel weights to sums[j] for the run's samples inside its chord (t_j
 /// in [te, tx] and on the ray) that it holds by the shared predicate d² < r² (InfluenceIndex::
-/// testDistance2). `balls` in ascending index order, so each sample's sums grow in that order.
+/// testDistance2), and counts in tested[j] the balls tested at sample j. `balls` in ascending
+/// index order, so each sample's sums grow in that order; the kernel runs once over all the
+/// run's influences (whole vectors, not a ball's few samples).
 ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
                            const RunPositions& run, bool gradient, bool color,
-                           std::span<PointSums> sums);
+                           std::span<PointSums> sums, std::span<std::uint32_t> tested,
+                           ScatterScratch& scratch);
 
 }  // namespace pbvo

@@ -41,11 +41,6 @@ bool chord(const Vec3d& o, const Vec3d& d, double dd, const Vec3d& p, double r, 
   return true;
 }
 
-/// The order of the pending min-heap: the chord entered first on top.
-bool entersLater(const RaySweep::Ball& a, const RaySweep::Ball& b) {
-  return a.te > b.te;
-}
-
 }  // namespace
 
 RayGrid::RayGrid(const PointSet& ps) {
@@ -159,7 +154,7 @@ const RayGrid& LazyRayGrid::get() const {
 void RaySweep::begin(const RayGrid& grid, const PointSet& points, const Vec3d& o, const Vec3d& d,
                      double tmin, double tmax) {
   active_ = false;
-  pending_.clear();
+  met_.clear();
   live_.clear();
   if (grid.ids_.empty()) return;
   double t0 = tmin, t1 = tmax;
@@ -236,8 +231,7 @@ void RaySweep::visitCell(double needed) {
           double te, tx;
           if (!chord(o_, d_, dd_, p, r, te, tx) || tx < needed || tx < t0_ || te > t1_) continue;
           ++chords_;
-          pending_.push_back({te, tx, p, r, *it});
-          std::push_heap(pending_.begin(), pending_.end(), entersLater);
+          met_.push_back({te, tx, p, r, points_->value(*it), *it});
         }
       }
   frontier_ = last ? t1_ : std::max(tb, frontier_);
@@ -255,18 +249,16 @@ bool RaySweep::collect(double ta, double tb) {
   lastTb_ = tb;
   while (cellsLeft_ && frontier_ <= tb)
     visitCell(ta);
-  while (!pending_.empty() && pending_.front().te <= tb) {
-    std::pop_heap(pending_.begin(), pending_.end(), entersLater);
-    // live_ stays in index order, so that each sample's influences come in it.
-    const Ball b = pending_.back();
-    pending_.pop_back();
-    live_.push_back(b);
-    std::size_t j = live_.size() - 1;
-    for (; j > 0 && live_[j - 1].id > b.id; --j)
-      live_[j] = live_[j - 1];
-    live_[j] = b;
+  live_.clear();
+  std::size_t kept = 0;
+  for (const Ball& b : met_) {
+    if (b.tx < ta) continue;  // behind every later run too
+    met_[kept++] = b;
+    if (b.te <= tb) live_.push_back(b);
   }
-  std::erase_if(live_, [ta](const Ball& b) { return b.tx < ta; });
+  met_.resize(kept);
+  // Each sample's influences come in index order.
+  std::sort(live_.begin(), live_.end(), [](const Ball& a, const Ball& b) { return a.id < b.id; });
   return true;
 }
 

@@ -4,7 +4,8 @@
 // a uniform grid of cells as wide as the largest ball; a RaySweep walks one ray's cells with a 3D
 // DDA as the ray's runs of samples advance, meets the balls centred next to each cell once,
 // computes each one's chord [t_e, t_x], and hands each run the balls whose chords overlap it, in
-// index order. The caller (scatterBalls, field/point_sums.hpp) decides each sample's influences
+// index order (a run's balls are a few dozen: sorting them per run is cheaper than keeping the
+// met chords ordered). The caller (scatterBalls, field/point_sums.hpp) decides each sample's influences
 // by the shared predicate distance2(q, p_i) < r_i² (math.hpp) in that order, so the field value
 // is bit for bit the one an index query gives. Private.
 //
@@ -106,7 +107,7 @@ class RaySweep {
   struct Ball {
     double te, tx;  ///< chord of the inflated ball
     Vec3d p;        ///< stored position (PointSet::position)
-    double r;
+    double r, v;    ///< radius and value (PointSet::radius, PointSet::value)
     std::uint32_t id;
   };
 
@@ -137,8 +138,8 @@ class RaySweep {
   double lastTa_ = 0, lastTb_ = 0;  ///< the range of the last collect
   int ijk_[3] = {0, 0, 0}, step_[3] = {0, 0, 0};
   int enteredAlong_ = -1;      ///< the axis the walk entered the current cell along; -1: first cell
-  std::vector<Ball> pending_;  ///< min-heap on te: chords not yet reached
-  std::vector<Ball> live_;     ///< chords reached and not yet left, in index order
+  std::vector<Ball> met_;   ///< chords met by the cells visited and not yet left behind
+  std::vector<Ball> live_;  ///< the last collect's balls, in index order
   std::uint64_t chords_ = 0;
 };
 

@@ -24,6 +24,7 @@ SceneCounters& SceneCounters::operator+=(const SceneCounters& o) {
   influences += o.influences;
   sweptQueries += o.sweptQueries;
   chords += o.chords;
+  runInfluences += o.runInfluences;
   delaunaySamples += o.delaunaySamples;
   delaunayCells += o.delaunayCells;
   return *this;
@@ -33,7 +34,8 @@ namespace {
 
 struct PointScratch final : SourceScratch {
   QueryContext query;
-  std::uint64_t influences = 0, sweptQueries = 0;
+  ScatterScratch scatter;
+  std::uint64_t influences = 0, sweptQueries = 0, scattered = 0;
 };
 
 class PointSource final : public Source {
@@ -55,9 +57,10 @@ class PointSource final : public Source {
     auto& ps = *static_cast<PointScratch*>(scratch);
     // A run made with this gradient flag (the value's bits may depend on it) and the colours.
     if (ray && ray->run->gradient == gradient && (ray->run->color || !color)) {
-      scatterThrough(*ray->run, ray->j, ps);
+      scatter(*ray->run, ps);
       ++ps.query.queries;
       ++ps.sweptQueries;
+      ps.query.candidates += ray->run->tested[ray->j];
       const PointSums& sums = ray->run->sums[ray->j];
       ps.influences += sums.influences;
       const PointField::Sample s =
@@ -73,7 +76,8 @@ class PointSource final : public Source {
   static void prepare(const detail::RaySweep& sweep, PointRun& run) {
     run.balls.assign(sweep.balls().begin(), sweep.balls().end());
     run.sums.assign(run.t.size(), PointSums{});
-    run.scattered = 0;
+    run.tested.assign(run.t.size(), 0);
+    run.scattered = false;
     run.filled = true;
   }
   const OccupancyGrid* occupancy() const override { return occupancy_.get(); }
@@ -81,19 +85,14 @@ class PointSource final : public Source {
   const PointSet& points() const { return field_.index().points(); }
 
  private:
-  // Scatters the run's balls over its samples up to j, kScatterChunk samples or more at a time.
-  void scatterThrough(PointRun& run, std::size_t j, PointScratch& ps) const {
-    if (j < run.scattered) return;
-    constexpr std::size_t kScatterChunk = 8;
-    const std::size_t a = run.scattered,
-                      n = std::min(run.t.size(), std::max(j + 1, a + kScatterChunk)) - a;
-    const ScatterCounts c = scatterBalls(
-        field_, run.balls,
-        {std::span(run.t).subspan(a, n), std::span(run.q).subspan(a, n),
-         std::span(run.onRay).subspan(a, n)},
-        run.gradient, run.color, std::span(run.sums).subspan(a, n));
-    ps.query.candidates += c.tested;
-    run.scattered = a + n;
+  // Scatters the run's balls over all its samples, once.
+  void scatter(PointRun& run, PointScratch& ps) const {
+    if (run.scattered) return;
+    const ScatterCounts c =
+        scatterBalls(field_, run.balls, {run.t, run.q, run.onRay}, run.gradient, run.color,
+                     run.sums, run.tested, ps.scatter);
+    ps.scattered += c.influences;
+    run.scattered = true;
   }
 
   PointField field_;
@@ -393,6 +392,7 @@ SceneCounters SceneContext::counters() const {
     c.candidates += p.query.candidates;
     c.influences += p.influences;
     c.sweptQueries += p.sweptQueries;
+    c.runInfluences += p.scattered;
   }
   for (const detail::RaySweep& s : impl_->sweeps)
     c.chords += s.chords();

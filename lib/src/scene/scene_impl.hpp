@@ -31,16 +31,17 @@ struct SourceScratch {
 /// One point terminal instance's share of a run of samples along the ray (Scene::startRun): the
 /// samples' positions in its data frame, as the graph's evaluation computes them, whether each
 /// is on its sweep's ray, the balls crossing the run, and the samples' sums for the flags the
-/// run was made with. The balls are scattered a few samples at a time as the graph asks for
-/// them (samples [0, scattered) are done), so a ray that ends early adds no kernel weights to
-/// the rest of its run.
+/// run was made with. The balls are scattered over the whole run when the graph first asks for
+/// one of its samples (a run the graph never reaches costs no kernel weight); `tested` counts
+/// each sample's ball tests, added to the counters only for the samples the graph takes.
 struct PointRun {
   std::vector<double> t;
   std::vector<Vec3d> q;
   std::vector<unsigned char> onRay;
   std::vector<detail::RaySweep::Ball> balls;
   std::vector<PointSums> sums;
-  std::size_t scattered = 0;
+  std::vector<std::uint32_t> tested;
+  bool scattered = false;
   bool filled = false, gradient = false, color = false;
 };
 

@@ -108,6 +108,9 @@ struct SceneCounters {
   std::uint64_t pointQueries = 0, candidates = 0, influences = 0;
   std::uint64_t sweptQueries = 0;  ///< of the point queries, those a ray sweep answered
   std::uint64_t chords = 0;        ///< balls whose chord along a ray a sweep computed
+  /// Kernel weights the sweeps' runs added, also at samples past a ray's early exit (the
+  /// samples taken count theirs in `influences` too)
+  std::uint64_t runInfluences = 0;
   std::uint64_t delaunaySamples = 0;  ///< samples of Delaunay fields
   std::uint64_t delaunayCells = 0;    ///< tetrahedra their walks visited
   SceneCounters& operator+=(const SceneCounters& o);
