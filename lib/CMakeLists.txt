@@ -96,7 +96,9 @@ endif()
 target_include_directories(pbvo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_features(pbvo PUBLIC cxx_std_20)
 # No FMA contraction: every influence structure must round distance tests identically (math.hpp).
-target_compile_options(pbvo PRIVATE -ffp-contract=off)
+# -fno-math-errno: no code reads errno after a math call, and without it GCC neither inlines
+# sqrt without a branch nor vectorises it (scatterBalls' distances).
+target_compile_options(pbvo PRIVATE -ffp-contract=off -fno-math-errno)
 # src/field/lanes.hpp's vector types only pass between always-inlined functions: GCC's note that
 # their ABI would differ without AVX does not apply.
 set_source_files_properties(src/field/kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)

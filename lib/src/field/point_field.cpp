@@ -70,6 +70,18 @@ std::size_t firstAtOrAfter(std::span<const double> t, double te) {
   return j;
 }
 
+// u[k] = √d2[k] / r[k] for k < n, n a multiple of 4: four lanes at a time where AVX2 is
+// (correctly rounded either way, so the bits of the scalar expression).
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void unitDistances(const double* __restrict d2, const double* __restrict r, double* __restrict u,
+                   std::size_t n) {
+  for (std::size_t k = 0; k < n; k += 4)
+    for (std::size_t l = 0; l < 4; ++l)
+      u[k + l] = std::sqrt(d2[k + l]) / r[k + l];
+}
+
 }  // namespace
 
 ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
@@ -81,29 +93,40 @@ ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RayS
     throw Error("scatterBalls: a run of " + std::to_string(n) + " samples");
   const PointSet& ps = field.index().points();
   const bool c = color && ps.hasColors();
-  scratch.u.clear();
-  scratch.sample.clear();
-  scratch.ball.clear();
-  ScatterCounts counts;
+  // The ball-sample pairs inside the balls, ball by ball (so in index order for each sample).
+  std::size_t m = 0;
+  const auto grow = [&scratch](std::size_t size) {
+    for (auto* v : {&scratch.d2, &scratch.r, &scratch.u})
+      v->resize(size);
+    scratch.sample.resize(size);
+    scratch.ball.resize(size);
+  };
   for (std::size_t bi = 0; bi < balls.size() && n > 0; ++bi) {
     const detail::RaySweep::Ball& b = balls[bi];
     const double rr = b.r * b.r;
+    if (scratch.d2.size() < m + n + 4) grow(2 * (m + n + 4));
     for (std::size_t j = firstAtOrAfter(run.t, b.te); j < n && run.t[j] <= b.tx; ++j) {
       if (!run.onRay[j]) continue;
       ++tested[j];
       // The shared predicate (InfluenceIndex::testDistance2), bit for bit.
       const double d2 = distance2(run.q[j], b.p);
       if (!(d2 < rr)) continue;
-      scratch.u.push_back(std::sqrt(d2) / b.r);
-      scratch.sample.push_back(static_cast<std::uint32_t>(j));
-      scratch.ball.push_back(static_cast<std::uint32_t>(bi));
+      scratch.d2[m] = d2;
+      scratch.r[m] = b.r;
+      scratch.sample[m] = static_cast<std::uint32_t>(j);
+      scratch.ball[m++] = static_cast<std::uint32_t>(bi);
     }
   }
-  const std::size_t m = scratch.u.size();
+  ScatterCounts counts;
   counts.influences = m;
   for (std::size_t j = 0; j < n; ++j)
     counts.tested += tested[j];
-  scratch.kernel.resize(m);
+  if (m == 0) return counts;
+  const std::size_t padded = (m + 3) & ~std::size_t{3};
+  for (std::size_t k = m; k < padded; ++k)
+    scratch.d2[k] = 0.0, scratch.r[k] = 1.0;
+  unitDistances(scratch.d2.data(), scratch.r.data(), scratch.u.data(), padded);
+  if (scratch.kernel.size() < m) scratch.kernel.resize(2 * m);
   forEachKernelSample(field.kernel(), scratch.u.data(), m, gradient,
                       [&](std::size_t k, const KernelSample& s) { scratch.kernel[k] = s; });
   for (std::size_t k = 0; k < m; ++k) {

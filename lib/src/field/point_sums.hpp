@@ -104,7 +104,7 @@ struct ScatterCounts {
 
 /// @brief Reused buffers of scatterBalls: the run's influences, ball by ball.
 struct ScatterScratch {
-  std::vector<double> u;
+  std::vector<double> d2, r, u;
   std::vector<std::uint32_t> sample, ball;
   std::vector<KernelSample> kernel;
 };

@@ -174,18 +174,32 @@ void RaySweep::begin(const RayGrid& grid, const PointSet& points, const Vec3d& o
   t0_ = t0;
   t1_ = t1;
   tolerance_ = grid.minRadius_ * 0x1p-24;
-  const Vec3d p = o + d * t0;
   for (int a = 0; a < 3; ++a) {
-    ijk_[a] = std::clamp(static_cast<int>(std::floor((p[a] - grid.box_.lo[a]) * grid.invCell_)), 0,
-                         grid.cells_[a] - 1);
     step_[a] = d[a] > 0 ? 1 : d[a] < 0 ? -1 : 0;
     invD_[a] = step_[a] != 0 ? 1.0 / d[a] : 0.0;
   }
-  frontier_ = t0;
-  enteredAlong_ = -1;
+  seeded_ = false;
   lastTa_ = lastTb_ = -INFINITY;
-  cellsLeft_ = true;
   active_ = true;
+}
+
+void RaySweep::cellAt(double t, int ijk[3]) const {
+  const RayGrid& g = *grid_;
+  const Vec3d p = o_ + d_ * t;
+  for (int a = 0; a < 3; ++a)
+    ijk[a] = std::clamp(static_cast<int>(std::floor((p[a] - g.box_.lo[a]) * g.invCell_)), 0,
+                        g.cells_[a] - 1);
+}
+
+// Starts the walk at t afresh: its first cell visits all 3x3x3 cells around it, so every ball
+// holding a point at or after t is met again from there (the balls met before are dropped).
+void RaySweep::seed(double t) {
+  cellAt(t, ijk_);
+  frontier_ = t;
+  enteredAlong_ = -1;
+  cellsLeft_ = true;
+  met_.clear();
+  seeded_ = true;
 }
 
 // Visits the current cell c, whose range of t runs from the frontier to the nearest cell boundary
@@ -247,6 +261,18 @@ bool RaySweep::collect(double ta, double tb) {
   if (!active_ || !(ta >= lastTa_)) return false;
   lastTa_ = ta;
   lastTb_ = tb;
+  // The walk starts at the first run, not where the ray enters the grid, and jumps a gap of more
+  // than a few cells between runs (skipped samples) instead of walking it: a fresh start costs
+  // 27 cells, walking costs 9 per cell.
+  if (!seeded_) {
+    seed(std::max(ta, t0_));
+  } else if (cellsLeft_ && frontier_ < ta && ta <= t1_) {
+    int at[3];
+    cellAt(ta, at);
+    if (std::max({std::abs(at[0] - ijk_[0]), std::abs(at[1] - ijk_[1]), std::abs(at[2] - ijk_[2])}) >
+        3)
+      seed(ta);
+  }
   while (cellsLeft_ && frontier_ <= tb)
     visitCell(ta);
   live_.clear();

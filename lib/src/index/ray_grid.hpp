@@ -126,10 +126,12 @@ class RaySweep {
 
  private:
   void visitCell(double needed);
+  void seed(double t);
+  void cellAt(double t, int ijk[3]) const;
 
   const RayGrid* grid_ = nullptr;
   const PointSet* points_ = nullptr;
-  bool active_ = false, cellsLeft_ = false;
+  bool active_ = false, cellsLeft_ = false, seeded_ = false;
   Vec3d o_, d_, invD_;
   double dd_ = 0;           ///< |d|²
   double tolerance_ = 0;    ///< of passes()

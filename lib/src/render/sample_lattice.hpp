@@ -104,9 +104,12 @@ LatticeWalk walkActiveSamples(const RayLattice& lattice, const std::vector<Inter
   return walk;
 }
 
-/// @brief The same walk in runs: each stretch is cut into runs of up to `runSamples` samples,
-/// start(t) is told a run's ray parameters, then take(k, t_k, j) takes its samples in order (j:
-/// the index in the run) until it returns true. `t` is the caller's scratch.
+/// @brief The same walk in runs: each stretch is cut into runs, the first of kFirstRunSamples
+/// samples and each next twice as long up to `runSamples` (a ray that ends soon after a stretch
+/// begins, as at an opaque surface or an iso-surface, evaluates few samples past its end), start(t)
+/// is told a run's ray parameters, then take(k, t_k, j) takes its samples in order (j: the index in
+/// the run) until it returns true. `t` is the caller's scratch.
+inline constexpr std::uint32_t kFirstRunSamples = 4;
 template <class Start, class Take>
 LatticeWalk walkActiveRuns(const RayLattice& lattice, const std::vector<Interval>& intervals,
                            SampleRange range, std::uint32_t runSamples, Start&& start, Take&& take,
@@ -114,8 +117,9 @@ LatticeWalk walkActiveRuns(const RayLattice& lattice, const std::vector<Interval
   LatticeWalk walk;
   t.resize(runSamples);
   forEachActiveStretch(lattice, intervals, range, [&](std::uint64_t ka, std::uint64_t kb) {
-    for (std::uint64_t a = ka; a <= kb; a += runSamples) {
-      const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(runSamples, kb - a + 1));
+    std::uint64_t length = std::min(kFirstRunSamples, runSamples);
+    for (std::uint64_t a = ka; a <= kb; a += length, length = std::min<std::uint64_t>(2 * length, runSamples)) {
+      const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(length, kb - a + 1));
       for (std::size_t j = 0; j < n; ++j)
         t[j] = lattice.sample(a + j);
       start(std::span<const double>(t.data(), n));

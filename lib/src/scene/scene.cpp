@@ -57,7 +57,7 @@ class PointSource final : public Source {
     auto& ps = *static_cast<PointScratch*>(scratch);
     // A run made with this gradient flag (the value's bits may depend on it) and the colours.
     if (ray && ray->run->gradient == gradient && (ray->run->color || !color)) {
-      scatter(*ray->run, ps);
+      scatterThrough(*ray->run, ray->j, ps);
       ++ps.query.queries;
       ++ps.sweptQueries;
       ps.query.candidates += ray->run->tested[ray->j];
@@ -77,7 +77,7 @@ class PointSource final : public Source {
     run.balls.assign(sweep.balls().begin(), sweep.balls().end());
     run.sums.assign(run.t.size(), PointSums{});
     run.tested.assign(run.t.size(), 0);
-    run.scattered = false;
+    run.scattered = 0;
     run.filled = true;
   }
   const OccupancyGrid* occupancy() const override { return occupancy_.get(); }
@@ -85,14 +85,22 @@ class PointSource final : public Source {
   const PointSet& points() const { return field_.index().points(); }
 
  private:
-  // Scatters the run's balls over all its samples, once.
-  void scatter(PointRun& run, PointScratch& ps) const {
-    if (run.scattered) return;
-    const ScatterCounts c =
-        scatterBalls(field_, run.balls, {run.t, run.q, run.onRay}, run.gradient, run.color,
-                     run.sums, run.tested, ps.scatter);
+  // Scatters the run's balls over its samples through j: the samples after the last scattered,
+  // at least as many as were done before (4 first), so a ray ending early in a run leaves most of
+  // the rest unweighted while a run taken whole is scattered in a few batches.
+  void scatterThrough(PointRun& run, std::size_t j, PointScratch& ps) const {
+    if (j < run.scattered) return;
+    constexpr std::size_t kFirstChunk = 4;
+    const std::size_t a = run.scattered,
+                      n = std::min(run.t.size(), std::max(j + 1, a + std::max(a, kFirstChunk))) - a;
+    const ScatterCounts c = scatterBalls(
+        field_, run.balls,
+        {std::span(run.t).subspan(a, n), std::span(run.q).subspan(a, n),
+         std::span(run.onRay).subspan(a, n)},
+        run.gradient, run.color, std::span(run.sums).subspan(a, n),
+        std::span(run.tested).subspan(a, n), ps.scatter);
     ps.scattered += c.influences;
-    run.scattered = true;
+    run.scattered = a + n;
   }
 
   PointField field_;
@@ -248,6 +256,43 @@ bool blendsPointColours(const SceneNode& n) {
   return n.color.kind == ColorSpec::Kind::PerPoint || n.color.kind == ColorSpec::Kind::Property;
 }
 
+// The ray's point at t in the instance's data frame, mapped as evaluateNode and
+// evaluateTerminal map a sample.
+Vec3d placeSample(const SweptTerminal& s, double t, const SceneContext::Impl& c) {
+  Vec3d p = c.rayOrigin + c.rayDirection * t;
+  for (const Affine3* m : s.path)
+    p = m->apply(p);
+  return s.node->worldToData.apply(p);
+}
+
+// The run's positions in the instance's data frame, and whether each is on the instance's ray.
+void placeRun(const SweptTerminal& s, const detail::RaySweep& sweep, std::span<const double> t,
+              const SceneContext::Impl& c, PointRun& run) {
+  run.t.assign(t.begin(), t.end());
+  run.q.resize(t.size());
+  run.onRay.resize(t.size());
+  for (std::size_t j = 0; j < t.size(); ++j) {
+    run.q[j] = placeSample(s, t[j], c);
+    run.onRay[j] = sweep.passes(t[j], run.q[j]);
+  }
+}
+
+// Prepares run i of `set`: its sweep collects the balls over the run (unless its last collect
+// covers it; a sweep that cannot, having gone past, leaves the run to index queries) and the
+// samples are placed in the instance's frame.
+void prepareRun(std::size_t i, SceneContext::Impl::RunSet& set, SceneContext::Impl& c) {
+  PointRun& run = set.runs[i];
+  run.pending = false;
+  const std::span<const double> t = set.t;
+  detail::RaySweep& sweep = c.sweeps[i];
+  if (!sweep.covers(t.front(), t.back()) && !sweep.collect(t.front(), t.back())) return;
+  const SweptTerminal& s = (*c.swept)[i];
+  placeRun(s, sweep, t, c, run);
+  run.gradient = set.flags & kEvalGradient;
+  run.color = (set.flags & kEvalColor) && blendsPointColours(*s.node);
+  PointSource::prepare(sweep, run);
+}
+
 VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags,
                               SceneContext::Impl& ctx) {
   const bool wantColor = flags & kEvalColor, wantGradient = flags & kEvalGradient;
@@ -261,6 +306,9 @@ VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags
   if (ctx.runSample != SceneContext::Impl::kNoRun)
     for (std::size_t i = n.sweepBegin; i < n.sweepBegin + n.sweepCount && !ray.run; ++i) {
       PointRun& r = ctx.runSet->runs[i];
+      // An instance's run is prepared when a sample of it is first evaluated in that instance.
+      if (r.pending && placeSample((*ctx.swept)[i], ctx.runSet->t[ray.j], ctx) == d)
+        prepareRun(i, *ctx.runSet, ctx);
       if (r.filled && r.onRay[ray.j] && r.q[ray.j] == d) ray.run = &r;
     }
   const Source::Value f = n.source->evaluate(
@@ -464,41 +512,17 @@ void Scene::beginRay(const Vec3d& origin, const Vec3d& direction, double tmin, d
 
 namespace {
 
-// The run's positions in the instance's data frame, mapped as evaluateNode and evaluateTerminal
-// map a sample, and whether each is on the instance's ray.
-void placeRun(const SweptTerminal& s, const detail::RaySweep& sweep, std::span<const double> t,
-              const SceneContext::Impl& c, PointRun& run) {
-  run.t.assign(t.begin(), t.end());
-  run.q.resize(t.size());
-  run.onRay.resize(t.size());
-  for (std::size_t j = 0; j < t.size(); ++j) {
-    Vec3d p = c.rayOrigin + c.rayDirection * t[j];
-    for (const Affine3* m : s.path)
-      p = m->apply(p);
-    run.q[j] = s.node->worldToData.apply(p);
-    run.onRay[j] = sweep.passes(t[j], run.q[j]);
-  }
-}
-
-// Prepares the point runs of `set` for the samples t: each sweep collects the balls over them
-// (unless its last collect covers them); the samples are placed in each instance's frame.
-void fillRuns(const std::vector<SweptTerminal>& sweeps, std::span<const double> t, unsigned flags,
-              SceneContext::Impl& c, SceneContext::Impl::RunSet& set) {
+// Makes the point runs of `set` the runs of the samples t, each prepared when the graph first
+// reaches its instance (prepareRun).
+void fillRuns(std::span<const double> t, unsigned flags, SceneContext::Impl::RunSet& set) {
   if (t.size() > kMaxRunSamples)
     throw Error("Scene::startRun: a run of " + std::to_string(t.size()) + " samples (at most " +
                 std::to_string(kMaxRunSamples) + ")");
   set.t.assign(t.begin(), t.end());
-  for (std::size_t i = 0; i < sweeps.size(); ++i) {
-    const SweptTerminal& s = sweeps[i];
-    PointRun& run = set.runs[i];
-    detail::RaySweep& sweep = c.sweeps[i];
+  set.flags = flags;
+  for (PointRun& run : set.runs) {
+    run.pending = !t.empty();
     run.filled = false;
-    if (t.empty() || (!sweep.covers(t.front(), t.back()) && !sweep.collect(t.front(), t.back())))
-      continue;
-    placeRun(s, sweep, t, c, run);
-    run.gradient = flags & kEvalGradient;
-    run.color = (flags & kEvalColor) && blendsPointColours(*s.node);
-    PointSource::prepare(sweep, run);
   }
 }
 
@@ -519,7 +543,7 @@ VolumeSample evaluateInRun(const SceneNode* root, SceneContext::Impl::RunSet& se
 }  // namespace
 
 void Scene::startRun(std::span<const double> t, unsigned flags, SceneContext& ctx) const {
-  fillRuns(impl_->sweeps, t, flags, *ctx.impl_, ctx.impl_->lattice);
+  fillRuns(t, flags, ctx.impl_->lattice);
 }
 
 VolumeSample Scene::evaluateRunSample(std::size_t j, unsigned flags, SceneContext& ctx) const {
@@ -538,7 +562,7 @@ void Scene::evaluateRun(std::span<const double> t, unsigned flags, SceneContext&
 
 VolumeSample Scene::evaluateOnRay(double t, unsigned flags, SceneContext& ctx) const {
   SceneContext::Impl& c = *ctx.impl_;
-  fillRuns(impl_->sweeps, {&t, 1}, flags, c, c.side);
+  fillRuns({&t, 1}, flags, c.side);
   return evaluateInRun(impl_->root, c.side, 0, flags, c);
 }
 
@@ -546,6 +570,7 @@ std::unique_ptr<SceneContext> Scene::makeContext() const {
   auto impl = std::make_unique<SceneContext::Impl>();
   impl->scratch.resize(impl_->sources.size());
   impl->sweeps.resize(impl_->sweeps.size());
+  impl->swept = &impl_->sweeps;
   impl->lattice.runs.resize(impl_->sweeps.size());
   impl->side.runs.resize(impl_->sweeps.size());
   for (const auto& s : impl_->sources) {

@@ -31,9 +31,10 @@ struct SourceScratch {
 /// One point terminal instance's share of a run of samples along the ray (Scene::startRun): the
 /// samples' positions in its data frame, as the graph's evaluation computes them, whether each
 /// is on its sweep's ray, the balls crossing the run, and the samples' sums for the flags the
-/// run was made with. The balls are scattered over the whole run when the graph first asks for
-/// one of its samples (a run the graph never reaches costs no kernel weight); `tested` counts
-/// each sample's ball tests, added to the counters only for the samples the graph takes.
+/// run was made with. The balls are scattered over the samples in growing chunks as the graph
+/// asks for them (samples [0, scattered) are done), so a ray ending early in a run adds few
+/// kernel weights past its end; `tested` counts each sample's ball tests, added to the counters
+/// only for the samples the graph takes.
 struct PointRun {
   std::vector<double> t;
   std::vector<Vec3d> q;
@@ -41,8 +42,10 @@ struct PointRun {
   std::vector<detail::RaySweep::Ball> balls;
   std::vector<PointSums> sums;
   std::vector<std::uint32_t> tested;
-  bool scattered = false;
-  bool filled = false, gradient = false, color = false;
+  std::size_t scattered = 0;
+  /// pending: made for a new run and not yet prepared (prepared when the graph first reaches the
+  /// instance in this run); filled: prepared, with balls.
+  bool pending = false, filled = false, gradient = false, color = false;
 };
 
 /// A sample of a run: the run of the terminal instance whose ray passes through it, and its index.
@@ -128,10 +131,12 @@ struct SceneContext::Impl {
   std::vector<const SourceScratch*> delaunayScratch;  ///< of the Delaunay sources, likewise
   SceneCounters counters;
   std::vector<detail::RaySweep> sweeps;  ///< per Scene::Impl::sweeps entry
+  const std::vector<SweptTerminal>* swept = nullptr;  ///< Scene::Impl::sweeps
   /// The runs of one set of samples, per Scene::Impl::sweeps entry, and their ray parameters.
   struct RunSet {
     std::vector<PointRun> runs;
     std::vector<double> t;
+    unsigned flags = 0;
   };
   RunSet lattice;  ///< the run of startRun
   RunSet side;     ///< evaluateOnRay's sample (a bisection's point within the lattice run)
