@@ -31,3 +31,15 @@ add_executable(pbvo-point-store-bench EXCLUDE_FROM_ALL point_store_bench.cpp)
 target_link_libraries(pbvo-point-store-bench PRIVATE pbvo::pbvo CLI11::CLI11
   nlohmann_json::nlohmann_json TBB::tbb OpenVDB::openvdb)
 target_link_libraries(pbvo-point-store-bench PRIVATE pbvo_warnings)
+
+# ωC's ln/expm1 chain through pbvo's lanes, SLEEF and Highway (the choice in docs/numerics.md).
+# Its one unit is compiled for AVX2 + FMA; it includes the private lanes.hpp.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
+pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy)
+add_executable(pbvo-simd-math simd_math.cpp)
+target_include_directories(pbvo-simd-math PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
+target_compile_options(pbvo-simd-math PRIVATE -mavx2 -mfma -mbmi -mbmi2 -mf16c -mpclmul -maes
+  -ffp-contract=off)
+target_link_libraries(pbvo-simd-math PRIVATE PkgConfig::SLEEF PkgConfig::HWY benchmark::benchmark
+  pbvo_warnings)

@@ -17,6 +17,7 @@ PBVO_PACKAGES=(
   libnifti2-dev libgtest-dev libbenchmark-dev
   libcgal-demo mricron-data libopenvdb-tools python3-matplotlib
   python3-vtk9  # benchmarks/run: the VTK peer
+  libsleef-dev libhwy-dev pkg-config  # benchmarks: pbvo-simd-math
   libopenmpi-dev openmpi-bin  # cvg-render over MPI
   pybind11-dev python3-pybind11 python3-numpy python3-pytest  # the Python module
   dpkg-dev xz-utils  # scripts/test --tsan: apt-get source and dpkg-source of oneTBB

@@ -2,7 +2,8 @@
 // scenes/distributed.yaml (a point cloud cut by the brick faces, a volume, a procedural field,
 // transforms and the four CVG operators) against the single-process image of the same build, in
 // DVR with and without refinement, in iso (depths identical) and with early termination below 1
-// (within its bound); and errors on one rank ending every rank with one message and no file.
+// (within its bound), with ray sweeps too; and errors on one rank ending every rank with one
+// message and no file.
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
@@ -72,6 +73,8 @@ const Case kCases[] = {
     {"dvr", "", 1.0, false},
     {"iso-fine", "--mode iso", 1.0, true},
     {"dvr-early-termination-0.9", "--early-termination 0.9", 0.9, false},
+    // Ray sweeps (a brick's samples are its rays' runs) with refinement's off-lattice samples.
+    {"dvr-refined-swept", "--step 0.005 --refine-threshold 0.02 --sweep", 1.0, false},
 #endif
     // Under the sanitizers (every rank 5-20 times slower), only the cases that need the ghosts.
     {"dvr-refined", "--step 0.005 --refine-threshold 0.02", 1.0, false},

@@ -42,13 +42,15 @@ class Rendering(_NamedTuple):
 
 
 def render(scene, *, width=None, height=None, spp=None, mode=None, step=None,
-           early_termination=None, skip=None, threads=None) -> Rendering:
+           early_termination=None, skip=None, sweep=False, threads=None) -> Rendering:
     """Renders `scene` with its camera and render settings, each keyword overriding one
-    (as cvg-render's options do). mode: 'dvr' or 'iso'; threads: worker threads (default all).
+    (as cvg-render's options do). mode: 'dvr' or 'iso'; sweep: point objects answer each ray's
+    samples from its ray sweeps (cvg-render --sweep, the same image); threads: worker threads
+    (default all).
     """
     rgba, depth, stats = _render(scene, width=width, height=height, spp=spp, mode=mode or "",
                                  step=step, early_termination=early_termination,
-                                 skip=skip or "", threads=threads)
+                                 skip=skip or "", sweep=sweep, threads=threads)
     return Rendering(rgba, depth, stats)
 
 

@@ -33,8 +33,9 @@ py::dict renderStats(const RenderStats& r) {
 RenderSettings settingsOf(const Scene& scene, std::optional<int> width, std::optional<int> height,
                           std::optional<int> spp, const std::string& mode,
                           std::optional<double> step, std::optional<double> earlyTermination,
-                          const std::string& skip) {
+                          const std::string& skip, bool sweep) {
   RenderSettings s = RenderSettings::from(scene);
+  s.sweep = sweep;
   if (width) s.camera.width = *width;
   if (height) s.camera.height = *height;
   if (spp) s.camera.spp = *spp;
@@ -68,9 +69,9 @@ py::object depthOf(const Image& image) {
 py::tuple renderScene(const std::shared_ptr<Scene>& scene, std::optional<int> width,
                       std::optional<int> height, std::optional<int> spp, const std::string& mode,
                       std::optional<double> step, std::optional<double> earlyTermination,
-                      const std::string& skip, std::optional<int> threads) {
+                      const std::string& skip, bool sweep, std::optional<int> threads) {
   const RenderSettings s =
-      settingsOf(*scene, width, height, spp, mode, step, earlyTermination, skip);
+      settingsOf(*scene, width, height, spp, mode, step, earlyTermination, skip, sweep);
   Image image;
   RenderStats stats;
   parallel(threads,
@@ -84,7 +85,7 @@ void bindRendering(py::module_& m) {
   m.def("render", &renderScene, py::arg("scene"), py::kw_only(), py::arg("width") = py::none(),
         py::arg("height") = py::none(), py::arg("spp") = py::none(), py::arg("mode") = "",
         py::arg("step") = py::none(), py::arg("early_termination") = py::none(),
-        py::arg("skip") = "", py::arg("threads") = py::none());
+        py::arg("skip") = "", py::arg("sweep") = false, py::arg("threads") = py::none());
 }
 
 }  // namespace pbvo::python

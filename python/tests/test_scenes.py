@@ -60,6 +60,9 @@ def test_the_example_built_in_python_renders_the_bytes_of_its_yaml(mode):
     assert ref.stats["rays"] == 64 * 64 and ref.stats["step"] == 0.002
     for scene in (from_text, built, in_memory):
         assert same_bytes(pbvo.render(scene, **kw), ref)
+    swept = pbvo.render(from_file, sweep=True, **kw)
+    assert same_bytes(swept, ref)  # ray sweeps give the image of index queries, bit for bit
+    assert swept.stats["point_queries"] == ref.stats["point_queries"]
 
 
 def test_a_dict_is_a_scene_file_loaded():

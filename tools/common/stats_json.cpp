@@ -86,6 +86,8 @@ nlohmann::json sceneWork(const SceneCounters& c) {
           {"swept_point_queries", c.sweptQueries},
           {"ray_chords", c.chords},
           {"run_kernel_evaluations", c.runInfluences},
+          {"point_runs", c.runs},
+          {"point_run_balls", c.runBalls},
           {"delaunay_samples", c.delaunaySamples},
           {"delaunay_cells_visited", c.delaunayCells}};
 }

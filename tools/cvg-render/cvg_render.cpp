@@ -95,6 +95,10 @@ nlohmann::json renderStatsSections(const RenderOptions& o, const Scene& scene,
   nlohmann::json timings = sceneTimings(ss);
   timings["render_seconds"] = rs.seconds;
   timings["ray_setup_seconds"] = rs.raySetupSeconds;
+  // The sweeps' share of the worker threads' time (thread-seconds, summed over the threads);
+  // the rest of threads x render_seconds is the graph, transfer functions and compositing.
+  timings["sweep_traversal_thread_seconds"] = rs.counters.traversalNanos * 1e-9;
+  timings["sweep_scatter_thread_seconds"] = rs.counters.scatterNanos * 1e-9;
   timings["write_seconds"] = writeSeconds;
   nlohmann::json work = sceneWork(rs.counters);
   work.update({{"rays", rs.rays},

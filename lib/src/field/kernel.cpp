@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "core/spec.hpp"
 #include "field/lanes.hpp"
@@ -89,23 +90,24 @@ void ChenKernel::sample(const double* u, std::size_t n, KernelSample* out) const
     return;
   }
   // Two vectors per iteration: their chains (ln, expm1, three divisions) are independent, so
-  // the core overlaps them (one alone leaves it waiting on latencies).
+  // the core overlaps them (one alone leaves it waiting on latencies). The last block is padded
+  // with u = 2 (outside the support).
   for (std::size_t i = 0; i < n; i += 8) {
     const std::size_t m = std::min<std::size_t>(8, n - i);
-    lanes::V4 x = lanes::splat<lanes::V4>(2.0), y = x;
-    for (std::size_t j = 0; j < m; ++j) {
-      if (j < 4)
-        x[j] = u[i + j];
-      else
-        y[j - 4] = u[i + j];
-    }
+    double in[8] = {2, 2, 2, 2, 2, 2, 2, 2};
+    std::memcpy(in, u + i, m * sizeof(double));
+    lanes::V4 x, y;
+    std::memcpy(&x, in, sizeof x);
+    std::memcpy(&y, in + 4, sizeof y);
     const ChenLanes<lanes::V4> c = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, x);
     const ChenLanes<lanes::V4> e = chenGeneral(alpha1_, alpha2_, integerAlpha2_, alpha2Int_, y);
+    double value[8], derivative[8];
+    std::memcpy(value, &c.value, sizeof c.value);
+    std::memcpy(value + 4, &e.value, sizeof e.value);
+    std::memcpy(derivative, &c.derivative, sizeof c.derivative);
+    std::memcpy(derivative + 4, &e.derivative, sizeof e.derivative);
     for (std::size_t j = 0; j < m; ++j)
-      out[i + j] = (j < 4 ? x[j] : y[j - 4]) < 1.0
-                       ? KernelSample{j < 4 ? c.value[j] : e.value[j - 4],
-                                      j < 4 ? c.derivative[j] : e.derivative[j - 4]}
-                       : KernelSample{};
+      out[i + j] = in[j] < 1.0 ? KernelSample{value[j], derivative[j]} : KernelSample{};
   }
 }
 

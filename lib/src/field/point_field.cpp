@@ -129,11 +129,14 @@ ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RayS
   if (scratch.kernel.size() < m) scratch.kernel.resize(2 * m);
   forEachKernelSample(field.kernel(), scratch.u.data(), m, gradient,
                       [&](std::size_t k, const KernelSample& s) { scratch.kernel[k] = s; });
-  for (std::size_t k = 0; k < m; ++k) {
+  for (std::size_t k = 0; k < m;) {
     const detail::RaySweep::Ball& b = balls[scratch.ball[k]];
-    const std::uint32_t j = scratch.sample[k];
-    sums[j].add(b.v, b.r, c ? &ps.color(b.id) : nullptr, scratch.u[k], scratch.kernel[k],
-                run.q[j], b.p, gradient);
+    const double inverse = 1.0 / b.r;
+    const Rgb* rgb = c ? &ps.color(b.id) : nullptr;
+    for (const std::uint32_t bi = scratch.ball[k]; k < m && scratch.ball[k] == bi; ++k) {
+      const std::uint32_t j = scratch.sample[k];
+      sums[j].add(b.v, b.r, inverse, rgb, scratch.u[k], scratch.kernel[k], run.q[j], b.p, gradient);
+    }
   }
   return counts;
 }

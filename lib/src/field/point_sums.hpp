@@ -23,16 +23,16 @@ struct PointSums {
   Rgbd color;
   std::uint32_t influences = 0;  ///< points added
 
-  /// Adds a point of value v and radius r, stored at p, at u = |q - p| / r with kernel sample s;
-  /// `rgb`: its colour when colours are blended, else null.
-  void add(double v, double r, const Rgb* rgb, double u, const KernelSample& s, const Vec3d& q,
-           const Vec3d& p, bool gradient) {
+  /// Adds a point of value v and radius r (inverse = 1.0 / r), stored at p, at u = |q - p| / r
+  /// with kernel sample s; `rgb`: its colour when colours are blended, else null.
+  void add(double v, double r, double inverse, const Rgb* rgb, double u, const KernelSample& s,
+           const Vec3d& q, const Vec3d& p, bool gradient) {
     ++influences;
     sums.add(s.value, v);
     if (rgb) this->color += Rgbd::from(*rgb) * s.value;
     if (gradient && u > 0.0 && s.derivative != 0.0) {
       // ∇u = (q - p) / (r |q - p|) = e / (u r) with e = (q - p) / r, |e| = u
-      const Vec3d e = (q - p) * (1.0 / r);
+      const Vec3d e = (q - p) * inverse;
       const Vec3d gw = e * (s.derivative / (u * r));
       grads.w += gw;
       grads.wv += gw * v;
@@ -41,7 +41,8 @@ struct PointSums {
   /// The same for point i of `ps`. `color`: the set has colours and they are asked for.
   void add(const PointSet& ps, std::uint32_t i, double u, const KernelSample& s, const Vec3d& q,
            const Vec3d& p, bool gradient, bool color) {
-    add(ps.value(i), ps.radius(i), color ? &ps.color(i) : nullptr, u, s, q, p, gradient);
+    const double r = ps.radius(i);
+    add(ps.value(i), r, 1.0 / r, color ? &ps.color(i) : nullptr, u, s, q, p, gradient);
   }
 
   /// The blend of the sums (and its gradient), and the blended colour where w_sum > 0.

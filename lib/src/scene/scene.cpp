@@ -25,6 +25,10 @@ SceneCounters& SceneCounters::operator+=(const SceneCounters& o) {
   sweptQueries += o.sweptQueries;
   chords += o.chords;
   runInfluences += o.runInfluences;
+  runs += o.runs;
+  runBalls += o.runBalls;
+  traversalNanos += o.traversalNanos;
+  scatterNanos += o.scatterNanos;
   delaunaySamples += o.delaunaySamples;
   delaunayCells += o.delaunayCells;
   return *this;
@@ -35,8 +39,15 @@ namespace {
 struct PointScratch final : SourceScratch {
   QueryContext query;
   ScatterScratch scatter;
-  std::uint64_t influences = 0, sweptQueries = 0, scattered = 0;
+  std::uint64_t influences = 0, sweptQueries = 0, scattered = 0, scatterNanos = 0;
 };
+
+// Nanoseconds since `start` (the sweeps' time split, SceneCounters).
+std::uint64_t nanosSince(std::chrono::steady_clock::time_point start) {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start)
+          .count());
+}
 
 class PointSource final : public Source {
  public:
@@ -90,6 +101,7 @@ class PointSource final : public Source {
   // the rest unweighted while a run taken whole is scattered in a few batches.
   void scatterThrough(PointRun& run, std::size_t j, PointScratch& ps) const {
     if (j < run.scattered) return;
+    const auto start = std::chrono::steady_clock::now();
     constexpr std::size_t kFirstChunk = 4;
     const std::size_t a = run.scattered,
                       n = std::min(run.t.size(), std::max(j + 1, a + std::max(a, kFirstChunk))) - a;
@@ -101,6 +113,7 @@ class PointSource final : public Source {
         std::span(run.tested).subspan(a, n), ps.scatter);
     ps.scattered += c.influences;
     run.scattered = a + n;
+    ps.scatterNanos += nanosSince(start);
   }
 
   PointField field_;
@@ -281,16 +294,21 @@ void placeRun(const SweptTerminal& s, const detail::RaySweep& sweep, std::span<c
 // covers it; a sweep that cannot, having gone past, leaves the run to index queries) and the
 // samples are placed in the instance's frame.
 void prepareRun(std::size_t i, SceneContext::Impl::RunSet& set, SceneContext::Impl& c) {
+  const auto start = std::chrono::steady_clock::now();
   PointRun& run = set.runs[i];
   run.pending = false;
   const std::span<const double> t = set.t;
   detail::RaySweep& sweep = c.sweeps[i];
-  if (!sweep.covers(t.front(), t.back()) && !sweep.collect(t.front(), t.back())) return;
-  const SweptTerminal& s = (*c.swept)[i];
-  placeRun(s, sweep, t, c, run);
-  run.gradient = set.flags & kEvalGradient;
-  run.color = (set.flags & kEvalColor) && blendsPointColours(*s.node);
-  PointSource::prepare(sweep, run);
+  if (sweep.covers(t.front(), t.back()) || sweep.collect(t.front(), t.back())) {
+    const SweptTerminal& s = (*c.swept)[i];
+    placeRun(s, sweep, t, c, run);
+    run.gradient = set.flags & kEvalGradient;
+    run.color = (set.flags & kEvalColor) && blendsPointColours(*s.node);
+    PointSource::prepare(sweep, run);
+    ++c.counters.runs;
+    c.counters.runBalls += run.balls.size();
+  }
+  c.counters.traversalNanos += nanosSince(start);
 }
 
 VolumeSample evaluateTerminal(const SceneNode& n, const Vec3d& p, unsigned flags,
@@ -441,6 +459,7 @@ SceneCounters SceneContext::counters() const {
     c.influences += p.influences;
     c.sweptQueries += p.sweptQueries;
     c.runInfluences += p.scattered;
+    c.scatterNanos += p.scatterNanos;
   }
   for (const detail::RaySweep& s : impl_->sweeps)
     c.chords += s.chords();

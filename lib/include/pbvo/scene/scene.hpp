@@ -111,6 +111,11 @@ struct SceneCounters {
   /// Kernel weights the sweeps' runs added, also at samples past a ray's early exit (the
   /// samples taken count theirs in `influences` too)
   std::uint64_t runInfluences = 0;
+  std::uint64_t runs = 0;      ///< runs of samples a point terminal instance's sweep answered
+  std::uint64_t runBalls = 0;  ///< balls those sweeps handed to them (summed over the runs)
+  /// Thread time of the sweeps: collecting the balls of runs and placing their samples
+  /// (traversal), and adding their kernel weights (scatter), in nanoseconds
+  std::uint64_t traversalNanos = 0, scatterNanos = 0;
   std::uint64_t delaunaySamples = 0;  ///< samples of Delaunay fields
   std::uint64_t delaunayCells = 0;    ///< tetrahedra their walks visited
   SceneCounters& operator+=(const SceneCounters& o);
