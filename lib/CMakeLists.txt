@@ -101,8 +101,7 @@ target_compile_features(pbvo PUBLIC cxx_std_20)
 target_compile_options(pbvo PRIVATE -ffp-contract=off -fno-math-errno)
 # src/field/lanes.hpp's vector types only pass between always-inlined functions: GCC's note that
 # their ABI would differ without AVX does not apply.
-set_source_files_properties(src/field/kernel.cpp src/field/point_field.cpp PROPERTIES
-  COMPILE_OPTIONS -Wno-psabi)
+set_source_files_properties(src/field/kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 # Public headers use only the standard library; the heavy dependencies stay private.
 target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL CGAL::TBB_support OpenVDB::openvdb embree nanoflann::nanoflann
   yaml-cpp pbvo_nifti2 ZLIB::ZLIB ${CMAKE_DL_LIBS})

@@ -8,10 +8,7 @@
 #include <array>
 #include <atomic>
 #include <cmath>
-#include <numeric>
-#include <cstring>
 
-#include "field/lanes.hpp"
 #include "field/point_sums.hpp"
 #include "pbvo/core/error.hpp"
 
@@ -73,187 +70,75 @@ std::size_t firstAtOrAfter(std::span<const double> t, double te) {
   return j;
 }
 
-}  // namespace
-
-void RunSums::reset(std::size_t n) {
-  const std::size_t m = n + kRunPadding;
-  for (auto* v : {&w, &wv, &gwx, &gwy, &gwz, &gvx, &gvy, &gvz, &cr, &cg, &cb})
-    v->assign(m, 0.0);
-  const BlendSums empty;
-  vmin.assign(m, empty.vmin);
-  vmax.assign(m, empty.vmax);
-  influences.assign(m, 0);
-}
-
-PointSums RunSums::at(std::size_t j) const {
-  PointSums p;
-  p.sums = {w[j], wv[j], vmin[j], vmax[j]};
-  p.grads = {{gwx[j], gwy[j], gwz[j]}, {gvx[j], gvy[j], gvz[j]}};
-  p.color = {cr[j], cg[j], cb[j]};
-  p.influences = influences[j];
-  return p;
-}
-
-namespace {
-
-using lanes::V4;
-using lanes::V4i;
-
-PBVO_LANES_INLINE V4 load4(const double* p) {
-  V4 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-PBVO_LANES_INLINE void store4(double* p, V4 v) {
-  std::memcpy(p, &v, sizeof v);
-}
-// Lanes l < 4 with flags[l] set.
-PBVO_LANES_INLINE V4i mask4(const unsigned char* flags) {
-  return V4i{flags[0] ? -1 : 0, flags[1] ? -1 : 0, flags[2] ? -1 : 0, flags[3] ? -1 : 0};
-}
-
-// A ball's chord samples [first, end) of the run: u = √d² / r where it holds the sample (inside,
-// by d² < r², on the ray), else 2 (no weight), four lanes at a time; counts the tests.
-PBVO_LANES_INLINE void chordDistances(const detail::RaySweep::Ball& b, const RunPositions& run,
-                                      std::uint32_t first, std::uint32_t end, double* u,
-                                      unsigned char* inside, std::span<std::uint32_t> tested) {
-  const double rr = b.r * b.r;
-  for (std::uint32_t j = first; j < end; j += 4) {
-    // The shared predicate (InfluenceIndex::testDistance2, distance2's operation order).
-    const V4 dx = load4(&run.x[j]) - b.p.x, dy = load4(&run.y[j]) - b.p.y,
-             dz = load4(&run.z[j]) - b.p.z;
-    const V4 d2 = dx * dx + dy * dy + dz * dz;
-    V4 root;
-    for (int l = 0; l < 4; ++l)
-      root[l] = std::sqrt(d2[l]);
-    const V4 q = root / b.r;
-    for (std::uint32_t l = 0; l < 4; ++l) {
-      const bool tests = j + l < end && run.onRay[j + l];
-      tested[j + l] += tests;
-      inside[j - first + l] = tests && d2[l] < rr;
-      u[j - first + l] = inside[j - first + l] ? q[l] : 2.0;
-    }
-  }
-}
-
-// Adds a ball's kernel samples k to the sums of its chord samples [first, end), four at a time,
-// each lane by PointSums::add's operations (masked where the ball does not hold the sample).
-PBVO_LANES_INLINE void addChord(const detail::RaySweep::Ball& b, const Rgb* rgb,
-                                const RunPositions& run, std::uint32_t first, std::uint32_t end,
-                                const double* u, const unsigned char* inside,
-                                const KernelSample* k, bool gradient, RunSums& s) {
-  const double inverse = 1.0 / b.r;
-  const Rgbd c = rgb ? Rgbd::from(*rgb) : Rgbd{};
-  for (std::uint32_t j = first; j < end; j += 4) {
-    const std::uint32_t o = j - first;
-    const V4i in = mask4(inside + o);
-    const V4 value{k[o].value, k[o + 1].value, k[o + 2].value, k[o + 3].value};
-    // BlendSums::add: weights > 0 only.
-    const V4i positive = in & (value > 0.0);
-    const V4 vmin = load4(&s.vmin[j]), vmax = load4(&s.vmax[j]);
-    store4(&s.w[j], positive ? load4(&s.w[j]) + value : load4(&s.w[j]));
-    store4(&s.wv[j], positive ? load4(&s.wv[j]) + value * b.v : load4(&s.wv[j]));
-    store4(&s.vmin[j], (positive & (lanes::splat<V4>(b.v) < vmin)) ? lanes::splat<V4>(b.v) : vmin);
-    store4(&s.vmax[j], (positive & (vmax < lanes::splat<V4>(b.v))) ? lanes::splat<V4>(b.v) : vmax);
-    if (rgb) {
-      store4(&s.cr[j], in ? load4(&s.cr[j]) + c.r * value : load4(&s.cr[j]));
-      store4(&s.cg[j], in ? load4(&s.cg[j]) + c.g * value : load4(&s.cg[j]));
-      store4(&s.cb[j], in ? load4(&s.cb[j]) + c.b * value : load4(&s.cb[j]));
-    }
-    if (gradient) {
-      const V4 uu = load4(u + o);
-      const V4 derivative{k[o].derivative, k[o + 1].derivative, k[o + 2].derivative,
-                          k[o + 3].derivative};
-      const V4i g = in & (uu > 0.0) & (derivative != 0.0);
-      const V4 factor = derivative / (uu * b.r);
-      const V4 ex = (load4(&run.x[j]) - b.p.x) * inverse, ey = (load4(&run.y[j]) - b.p.y) * inverse,
-               ez = (load4(&run.z[j]) - b.p.z) * inverse;
-      const V4 gx = ex * factor, gy = ey * factor, gz = ez * factor;
-      store4(&s.gwx[j], g ? load4(&s.gwx[j]) + gx : load4(&s.gwx[j]));
-      store4(&s.gwy[j], g ? load4(&s.gwy[j]) + gy : load4(&s.gwy[j]));
-      store4(&s.gwz[j], g ? load4(&s.gwz[j]) + gz : load4(&s.gwz[j]));
-      store4(&s.gvx[j], g ? load4(&s.gvx[j]) + gx * b.v : load4(&s.gvx[j]));
-      store4(&s.gvy[j], g ? load4(&s.gvy[j]) + gy * b.v : load4(&s.gvy[j]));
-      store4(&s.gvz[j], g ? load4(&s.gvz[j]) + gz * b.v : load4(&s.gvz[j]));
-    }
-  }
-  for (std::uint32_t j = first; j < end; ++j)
-    s.influences[j] += inside[j - first];
-}
-
-// The whole scatter, compiled for AVX2 beside the baseline (the same IEEE operations, so the
-// same bits either way).
+// u[k] = √d2[k] / r[k] for k < n, n a multiple of 4: four lanes at a time where AVX2 is
+// (correctly rounded either way, so the bits of the scalar expression).
 #if defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("avx2", "default")))
 #endif
-ScatterCounts scatterRange(const Kernel& kernel, const PointSet& ps,
-                           std::span<const detail::RaySweep::Ball> balls,
-                           std::span<const std::pair<std::uint32_t, std::uint32_t>> chords,
-                           const RunPositions& run,
-                           std::size_t a, std::size_t b, bool gradient, bool color, RunSums& sums,
-                           std::span<std::uint32_t> tested, ScatterScratch& scratch) {
-  scratch.ranges.clear();
-  std::uint32_t total = 0;
-  for (std::size_t bi = 0; bi < balls.size(); ++bi) {
-    const auto first = static_cast<std::uint32_t>(std::max<std::size_t>(chords[bi].first, a));
-    const auto end = static_cast<std::uint32_t>(std::min<std::size_t>(chords[bi].second, b));
-    if (first >= end) continue;
-    scratch.ranges.push_back({static_cast<std::uint32_t>(bi), first, end, total});
-    total += (end - first + 3) & ~3u;
-  }
-  if (scratch.u.size() < total) {
-    scratch.u.resize(2 * total);
-    scratch.inside.resize(2 * total);
-    scratch.kernel.resize(2 * total);
-  }
-  ScatterCounts counts;
-  const std::uint64_t testedBefore = std::accumulate(tested.begin() + a, tested.begin() + b, 0ull);
-  for (const ScatterScratch::Range& r : scratch.ranges)
-    chordDistances(balls[r.ball], run, r.first, r.end, &scratch.u[r.offset],
-                   &scratch.inside[r.offset], tested);
-  counts.tested = std::accumulate(tested.begin() + a, tested.begin() + b, 0ull) - testedBefore;
-  forEachKernelSample(kernel, scratch.u.data(), total, gradient,
-                      [&](std::size_t k, const KernelSample& s) { scratch.kernel[k] = s; });
-  const bool c = color && ps.hasColors();
-  for (const ScatterScratch::Range& r : scratch.ranges) {
-    const detail::RaySweep::Ball& ball = balls[r.ball];
-    addChord(ball, c ? &ps.color(ball.id) : nullptr, run, r.first, r.end, &scratch.u[r.offset],
-             &scratch.inside[r.offset], &scratch.kernel[r.offset], gradient, sums);
-    for (std::uint32_t j = r.offset; j < r.offset + (r.end - r.first); ++j)
-      counts.influences += scratch.inside[j];
-  }
-  return counts;
+void unitDistances(const double* __restrict d2, const double* __restrict r, double* __restrict u,
+                   std::size_t n) {
+  for (std::size_t k = 0; k < n; k += 4)
+    for (std::size_t l = 0; l < 4; ++l)
+      u[k + l] = std::sqrt(d2[k + l]) / r[k + l];
 }
 
 }  // namespace
 
 ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
-                           std::span<const std::pair<std::uint32_t, std::uint32_t>> chords,
-                           const RunPositions& run, std::size_t a, std::size_t b, bool gradient,
-                           bool color, RunSums& sums, std::span<std::uint32_t> tested,
+                           const RunPositions& run, bool gradient, bool color,
+                           std::span<PointSums> sums, std::span<std::uint32_t> tested,
                            ScatterScratch& scratch) {
   const std::size_t n = run.t.size();
-  if (n > kMaxRunSamples || a > b || b > n || tested.size() < n + kRunPadding ||
-      run.x.size() < n + kRunPadding || run.y.size() < n + kRunPadding ||
-      run.z.size() < n + kRunPadding || run.onRay.size() < n + kRunPadding ||
-      sums.w.size() < n + kRunPadding || chords.size() != balls.size())
-    throw Error("scatterBalls: samples [" + std::to_string(a) + ", " + std::to_string(b) +
-                ") of a run of " + std::to_string(n) + " (arrays padded by " +
-                std::to_string(kRunPadding) + ")");
-  return scatterRange(field.kernel(), field.index().points(), balls, chords, run, a, b, gradient,
-                      color, sums, tested, scratch);
-}
-
-void chordSamples(std::span<const detail::RaySweep::Ball> balls, std::span<const double> t,
-                  std::vector<std::pair<std::uint32_t, std::uint32_t>>& chords) {
-  chords.resize(balls.size());
-  for (std::size_t i = 0; i < balls.size(); ++i) {
-    std::size_t end = firstAtOrAfter(t, balls[i].te);
-    const auto first = static_cast<std::uint32_t>(end);
-    while (end < t.size() && t[end] <= balls[i].tx)
-      ++end;
-    chords[i] = {first, static_cast<std::uint32_t>(end)};
+  if (n > kMaxRunSamples || sums.size() < n || tested.size() < n)
+    throw Error("scatterBalls: a run of " + std::to_string(n) + " samples");
+  const PointSet& ps = field.index().points();
+  const bool c = color && ps.hasColors();
+  // The ball-sample pairs inside the balls, ball by ball (so in index order for each sample).
+  std::size_t m = 0;
+  const auto grow = [&scratch](std::size_t size) {
+    for (auto* v : {&scratch.d2, &scratch.r, &scratch.u})
+      v->resize(size);
+    scratch.sample.resize(size);
+    scratch.ball.resize(size);
+  };
+  for (std::size_t bi = 0; bi < balls.size() && n > 0; ++bi) {
+    const detail::RaySweep::Ball& b = balls[bi];
+    const double rr = b.r * b.r;
+    if (scratch.d2.size() < m + n + 4) grow(2 * (m + n + 4));
+    for (std::size_t j = firstAtOrAfter(run.t, b.te); j < n && run.t[j] <= b.tx; ++j) {
+      if (!run.onRay[j]) continue;
+      ++tested[j];
+      // The shared predicate (InfluenceIndex::testDistance2), bit for bit.
+      const double d2 = distance2(run.q[j], b.p);
+      if (!(d2 < rr)) continue;
+      scratch.d2[m] = d2;
+      scratch.r[m] = b.r;
+      scratch.sample[m] = static_cast<std::uint32_t>(j);
+      scratch.ball[m++] = static_cast<std::uint32_t>(bi);
+    }
   }
+  ScatterCounts counts;
+  counts.influences = m;
+  for (std::size_t j = 0; j < n; ++j)
+    counts.tested += tested[j];
+  if (m == 0) return counts;
+  const std::size_t padded = (m + 3) & ~std::size_t{3};
+  for (std::size_t k = m; k < padded; ++k)
+    scratch.d2[k] = 0.0, scratch.r[k] = 1.0;
+  unitDistances(scratch.d2.data(), scratch.r.data(), scratch.u.data(), padded);
+  if (scratch.kernel.size() < m) scratch.kernel.resize(2 * m);
+  forEachKernelSample(field.kernel(), scratch.u.data(), m, gradient,
+                      [&](std::size_t k, const KernelSample& s) { scratch.kernel[k] = s; });
+  for (std::size_t k = 0; k < m;) {
+    const detail::RaySweep::Ball& b = balls[scratch.ball[k]];
+    const double inverse = 1.0 / b.r;
+    const Rgb* rgb = c ? &ps.color(b.id) : nullptr;
+    for (const std::uint32_t bi = scratch.ball[k]; k < m && scratch.ball[k] == bi; ++k) {
+      const std::uint32_t j = scratch.sample[k];
+      sums[j].add(b.v, b.r, inverse, rgb, scratch.u[k], scratch.kernel[k], run.q[j], b.p, gradient);
+    }
+  }
+  return counts;
 }
 
 namespace {

@@ -9,7 +9,6 @@
 #include <cstdint>
 #include <span>
 #include <type_traits>
-#include <utility>
 #include <vector>
 
 #include "index/ray_grid.hpp"
@@ -90,28 +89,13 @@ void forEachKernelSample(const Kernel& kernel, const double* u, std::size_t n, b
 /// @brief The most samples one run may hold (the renderer's runs are shorter).
 inline constexpr std::size_t kMaxRunSamples = 256;
 
-/// @brief Entries past a run's last sample in its arrays (a whole vector of four may be read).
-inline constexpr std::size_t kRunPadding = 4;
-
 /// @brief The samples of one run along a ray, in one point terminal instance's data frame: ray
-/// parameters t (ascending), positions (x, y, z: as the scene's evaluation computes them, padded
-/// by kRunPadding) and whether each lies on the sweep's ray closely enough for its chords
-/// (RaySweep::passes).
+/// parameters t (ascending), positions q (as the scene's evaluation computes them) and whether
+/// each lies on the sweep's ray closely enough for its chords (RaySweep::passes).
 struct RunPositions {
-  std::span<const double> t, x, y, z;
+  std::span<const double> t;
+  std::span<const Vec3d> q;
   std::span<const unsigned char> onRay;
-};
-
-/// @brief PointSums of each sample of a run, one array per quantity (so that a ball adds to the
-/// samples of its chord four at a time), padded by kRunPadding.
-struct RunSums {
-  std::vector<double> w, wv, vmin, vmax, gwx, gwy, gwz, gvx, gvy, gvz, cr, cg, cb;
-  std::vector<std::uint32_t> influences;
-
-  /// n samples, each as PointSums{} is.
-  void reset(std::size_t n);
-  /// Sample j's sums.
-  PointSums at(std::size_t j) const;
 };
 
 /// @brief What a scatter did: ball-sample pairs tested and kernel weights added.
@@ -119,34 +103,21 @@ struct ScatterCounts {
   std::uint64_t tested = 0, influences = 0;
 };
 
-/// @brief Reused buffers of scatterBalls: per ball, its chord's samples; all their u, whether
-/// each is inside the ball, and their kernel samples.
+/// @brief Reused buffers of scatterBalls: the run's influences, ball by ball.
 struct ScatterScratch {
-  struct Range {
-    std::uint32_t ball, first, end, offset;
-  };
-  std::vector<Range> ranges;
-  std::vector<double> u;
-  std::vector<unsigned char> inside;
+  std::vector<double> d2, r, u;
+  std::vector<std::uint32_t> sample, ball;
   std::vector<KernelSample> kernel;
 };
 
-/// @brief Adds each ball's kernel weights to the sums of the run's samples j in [a, b) inside its
-/// chord (t_j in [te, tx] and on the ray) that it holds by the shared predicate d² < r²
-/// (InfluenceIndex::testDistance2), and counts in tested[j] the balls tested at sample j. `balls`
-/// in ascending index order, so each sample's sums grow in that order, by the operations of
-/// PointSums::add (the bits of an index query's sums); the kernel runs once over all the chords'
-/// samples, and each ball adds to its chord four samples at a time.
-/// `chords[i]`: the samples [first, end) of the run inside ball i's chord (chordSamples).
+/// @brief Adds each ball's kernel weights to sums[j] for the run's samples inside its chord (t_j
+/// in [te, tx] and on the ray) that it holds by the shared predicate d² < r² (InfluenceIndex::
+/// testDistance2), and counts in tested[j] the balls tested at sample j. `balls` in ascending
+/// index order, so each sample's sums grow in that order; the kernel runs once over all the
+/// run's influences (whole vectors, not a ball's few samples).
 ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
-                           std::span<const std::pair<std::uint32_t, std::uint32_t>> chords,
-                           const RunPositions& run, std::size_t a, std::size_t b, bool gradient,
-                           bool color, RunSums& sums, std::span<std::uint32_t> tested,
+                           const RunPositions& run, bool gradient, bool color,
+                           std::span<PointSums> sums, std::span<std::uint32_t> tested,
                            ScatterScratch& scratch);
-
-/// @brief Per ball, the samples [first, end) of the ascending t whose t_j lie in its chord
-/// [te, tx] (found once per run, so a run scattered in chunks does not search again).
-void chordSamples(std::span<const detail::RaySweep::Ball> balls, std::span<const double> t,
-                  std::vector<std::pair<std::uint32_t, std::uint32_t>>& chords);
 
 }  // namespace pbvo

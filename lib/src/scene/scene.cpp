@@ -72,7 +72,7 @@ class PointSource final : public Source {
       ++ps.query.queries;
       ++ps.sweptQueries;
       ps.query.candidates += ray->run->tested[ray->j];
-      const PointSums sums = ray->run->sums.at(ray->j);
+      const PointSums& sums = ray->run->sums[ray->j];
       ps.influences += sums.influences;
       const PointField::Sample s =
           sums.finish(field_.blend(), gradient, color && points().hasColors());
@@ -86,9 +86,8 @@ class PointSource final : public Source {
   /// collected over them.
   static void prepare(const detail::RaySweep& sweep, PointRun& run) {
     run.balls.assign(sweep.balls().begin(), sweep.balls().end());
-    chordSamples(run.balls, run.t, run.chords);
-    run.sums.reset(run.t.size());
-    run.tested.assign(run.t.size() + kRunPadding, 0);
+    run.sums.assign(run.t.size(), PointSums{});
+    run.tested.assign(run.t.size(), 0);
     run.scattered = 0;
     run.filled = true;
   }
@@ -105,12 +104,15 @@ class PointSource final : public Source {
     const auto start = std::chrono::steady_clock::now();
     constexpr std::size_t kFirstChunk = 4;
     const std::size_t a = run.scattered,
-                      b = std::min(run.t.size(), std::max(j + 1, a + std::max(a, kFirstChunk)));
-    const ScatterCounts c =
-        scatterBalls(field_, run.balls, run.chords, {run.t, run.x, run.y, run.z, run.onRay}, a, b,
-                     run.gradient, run.color, run.sums, run.tested, ps.scatter);
+                      n = std::min(run.t.size(), std::max(j + 1, a + std::max(a, kFirstChunk))) - a;
+    const ScatterCounts c = scatterBalls(
+        field_, run.balls,
+        {std::span(run.t).subspan(a, n), std::span(run.q).subspan(a, n),
+         std::span(run.onRay).subspan(a, n)},
+        run.gradient, run.color, std::span(run.sums).subspan(a, n),
+        std::span(run.tested).subspan(a, n), ps.scatter);
     ps.scattered += c.influences;
-    run.scattered = b;
+    run.scattered = a + n;
     ps.scatterNanos += nanosSince(start);
   }
 
@@ -281,14 +283,9 @@ void placeRun(const SweptTerminal& s, const detail::RaySweep& sweep, std::span<c
               const SceneContext::Impl& c, PointRun& run) {
   run.t.assign(t.begin(), t.end());
   run.q.resize(t.size());
-  for (auto* v : {&run.x, &run.y, &run.z})
-    v->assign(t.size() + kRunPadding, 0.0);
-  run.onRay.assign(t.size() + kRunPadding, 0);
+  run.onRay.resize(t.size());
   for (std::size_t j = 0; j < t.size(); ++j) {
     run.q[j] = placeSample(s, t[j], c);
-    run.x[j] = run.q[j].x;
-    run.y[j] = run.q[j].y;
-    run.z[j] = run.q[j].z;
     run.onRay[j] = sweep.passes(t[j], run.q[j]);
   }
 }

@@ -38,12 +38,10 @@ struct SourceScratch {
 struct PointRun {
   std::vector<double> t;
   std::vector<Vec3d> q;
-  std::vector<double> x, y, z;  ///< q by coordinate, padded by kRunPadding (scatterBalls)
-  std::vector<unsigned char> onRay;  ///< padded likewise
+  std::vector<unsigned char> onRay;
   std::vector<detail::RaySweep::Ball> balls;
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> chords;  ///< per ball (chordSamples)
-  RunSums sums;
-  std::vector<std::uint32_t> tested;  ///< padded likewise
+  std::vector<PointSums> sums;
+  std::vector<std::uint32_t> tested;
   std::size_t scattered = 0;
   /// pending: made for a new run and not yet prepared (prepared when the graph first reaches the
   /// instance in this run); filled: prepared, with balls.
