@@ -32,12 +32,13 @@ target_link_libraries(pbvo-point-store-bench PRIVATE pbvo::pbvo CLI11::CLI11
   nlohmann_json::nlohmann_json TBB::tbb OpenVDB::openvdb)
 target_link_libraries(pbvo-point-store-bench PRIVATE pbvo_warnings)
 
-# ωC's ln/expm1 chain through pbvo's lanes, SLEEF and Highway (the choice in docs/numerics.md).
-# Its one unit is compiled for AVX2 + FMA; it includes the private lanes.hpp.
+# ωC's ln/expm1 chain through pbvo's lanes, SLEEF and Highway: evidence for a choice
+# (docs/numerics.md), not part of benchmarks/run, so built on demand (cmake --build build --target
+# pbvo-simd-math). Its one unit is compiled for AVX2 + FMA; it includes the private lanes.hpp.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SLEEF REQUIRED IMPORTED_TARGET sleef)
 pkg_check_modules(HWY REQUIRED IMPORTED_TARGET libhwy)
-add_executable(pbvo-simd-math simd_math.cpp)
+add_executable(pbvo-simd-math EXCLUDE_FROM_ALL simd_math.cpp)
 target_include_directories(pbvo-simd-math PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 target_compile_options(pbvo-simd-math PRIVATE -mavx2 -mfma -mbmi -mbmi2 -mf16c -mpclmul -maes
   -ffp-contract=off)

@@ -85,11 +85,12 @@ void unitDistances(const double* __restrict d2, const double* __restrict r, doub
 }  // namespace
 
 ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
-                           const RunPositions& run, bool gradient, bool color,
+                           std::span<const std::pair<std::uint32_t, std::uint32_t>> chords,
+                           std::size_t a, const RunPositions& run, bool gradient, bool color,
                            std::span<PointSums> sums, std::span<std::uint32_t> tested,
                            ScatterScratch& scratch) {
   const std::size_t n = run.t.size();
-  if (n > kMaxRunSamples || sums.size() < n || tested.size() < n)
+  if (n > kMaxRunSamples || sums.size() < n || tested.size() < n || chords.size() != balls.size())
     throw Error("scatterBalls: a run of " + std::to_string(n) + " samples");
   const PointSet& ps = field.index().points();
   const bool c = color && ps.hasColors();
@@ -105,7 +106,9 @@ ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RayS
     const detail::RaySweep::Ball& b = balls[bi];
     const double rr = b.r * b.r;
     if (scratch.d2.size() < m + n + 4) grow(2 * (m + n + 4));
-    for (std::size_t j = firstAtOrAfter(run.t, b.te); j < n && run.t[j] <= b.tx; ++j) {
+    const std::size_t first = std::max<std::size_t>(chords[bi].first, a),
+                      end = std::min<std::size_t>(chords[bi].second, a + n);
+    for (std::size_t j = first - a; first < end && j < end - a; ++j) {
       if (!run.onRay[j]) continue;
       ++tested[j];
       // The shared predicate (InfluenceIndex::testDistance2), bit for bit.
@@ -139,6 +142,18 @@ ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RayS
     }
   }
   return counts;
+}
+
+void chordSamples(std::span<const detail::RaySweep::Ball> balls, std::span<const double> t,
+                  std::vector<std::pair<std::uint32_t, std::uint32_t>>& chords) {
+  chords.resize(balls.size());
+  for (std::size_t i = 0; i < balls.size(); ++i) {
+    std::size_t end = firstAtOrAfter(t, balls[i].te);
+    const auto first = static_cast<std::uint32_t>(end);
+    while (end < t.size() && t[end] <= balls[i].tx)
+      ++end;
+    chords[i] = {first, static_cast<std::uint32_t>(end)};
+  }
 }
 
 namespace {

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <span>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "index/ray_grid.hpp"
@@ -115,9 +116,17 @@ struct ScatterScratch {
 /// testDistance2), and counts in tested[j] the balls tested at sample j. `balls` in ascending
 /// index order, so each sample's sums grow in that order; the kernel runs once over all the
 /// run's influences (whole vectors, not a ball's few samples).
+/// `run`, `sums` and `tested` hold samples [a, a + n) of a run whose samples [first, end) lie
+/// inside ball i's chord, chords[i] (chordSamples).
 ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
-                           const RunPositions& run, bool gradient, bool color,
+                           std::span<const std::pair<std::uint32_t, std::uint32_t>> chords,
+                           std::size_t a, const RunPositions& run, bool gradient, bool color,
                            std::span<PointSums> sums, std::span<std::uint32_t> tested,
                            ScatterScratch& scratch);
+
+/// @brief Per ball, the samples [first, end) of the ascending t whose t_j lie in its chord
+/// [te, tx] (found once per run, so a run scattered in chunks does not search again).
+void chordSamples(std::span<const detail::RaySweep::Ball> balls, std::span<const double> t,
+                  std::vector<std::pair<std::uint32_t, std::uint32_t>>& chords);
 
 }  // namespace pbvo

@@ -86,6 +86,7 @@ class PointSource final : public Source {
   /// collected over them.
   static void prepare(const detail::RaySweep& sweep, PointRun& run) {
     run.balls.assign(sweep.balls().begin(), sweep.balls().end());
+    chordSamples(run.balls, run.t, run.chords);
     run.sums.assign(run.t.size(), PointSums{});
     run.tested.assign(run.t.size(), 0);
     run.scattered = 0;
@@ -106,7 +107,7 @@ class PointSource final : public Source {
     const std::size_t a = run.scattered,
                       n = std::min(run.t.size(), std::max(j + 1, a + std::max(a, kFirstChunk))) - a;
     const ScatterCounts c = scatterBalls(
-        field_, run.balls,
+        field_, run.balls, run.chords, a,
         {std::span(run.t).subspan(a, n), std::span(run.q).subspan(a, n),
          std::span(run.onRay).subspan(a, n)},
         run.gradient, run.color, std::span(run.sums).subspan(a, n),

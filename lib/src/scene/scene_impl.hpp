@@ -40,6 +40,7 @@ struct PointRun {
   std::vector<Vec3d> q;
   std::vector<unsigned char> onRay;
   std::vector<detail::RaySweep::Ball> balls;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> chords;  ///< per ball (chordSamples)
   std::vector<PointSums> sums;
   std::vector<std::uint32_t> tested;
   std::size_t scattered = 0;
