@@ -153,11 +153,13 @@ struct RenderSettings {
   Skipping skipping = Skipping::ValueRanges;  ///< see the file comment
   /// Point objects answer the lattice samples of a ray from the balls gathered along it once
   /// (Scene::beginRay) instead of one index query per sample (the reference path). The image is
-  /// the same bit for bit. Off by default: on this project's machine it renders the paper's
-  /// scenes 0–20% slower than the index queries (benchmarks/per_sample.py, README "Ray sweeps").
+  /// the same bit for bit. Off by default: on this project's machine it renders the Color Plates
+  /// as fast as the index queries and scenes whose rays end soon after they enter (opaque or
+  /// iso-surfaces) 1.25–1.7× slower (benchmarks/per_sample.py; docs/performance.md, "Ray sweeps").
   bool sweep = false;
   /// With sweep: the most consecutive active samples of a ray evaluated as one run
-  /// (Scene::evaluateRun), in [1, 256]. The image does not depend on it.
+  /// (Scene::evaluateRun), in [1, 256]; each stretch of active samples starts with a run of 4 and
+  /// doubles up to this. The image does not depend on it.
   std::uint32_t runSamples = 32;
   /// Called with the fraction of tiles done, from worker threads (one call at a time).
   std::function<void(double)> progress;
