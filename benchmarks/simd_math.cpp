@@ -48,21 +48,24 @@ void pbvoScalar(const double* u, double* out, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i)
     out[i] = pbvo::lanes::expm1(kExponent * pbvo::lanes::log(u[i]));
 }
-void sleefCinzAvx(const double* u, double* out, std::size_t n) {
+// SLEEF's 4-lane ln and expm1 of one flavour (cinz: no FMA, finz: FMA); they are calls into
+// the library either way.
+using SleefAvxFunction = decltype(&Sleef_cinz_logd4_u10avx);
+void sleefAvx(const double* u, double* out, std::size_t n, SleefAvxFunction log,
+              SleefAvxFunction expm1) {
   const __m256d k = _mm256_set1_pd(kExponent);
   for (std::size_t i = 0; i < n; i += 4)
-    _mm256_storeu_pd(out + i, Sleef_cinz_expm1d4_u10avx(
-                                  _mm256_mul_pd(k, Sleef_cinz_logd4_u10avx(_mm256_loadu_pd(u + i)))));
+    _mm256_storeu_pd(out + i, expm1(_mm256_mul_pd(k, log(_mm256_loadu_pd(u + i)))));
+}
+void sleefCinzAvx(const double* u, double* out, std::size_t n) {
+  sleefAvx(u, out, n, Sleef_cinz_logd4_u10avx, Sleef_cinz_expm1d4_u10avx);
+}
+void sleefFinzAvx2(const double* u, double* out, std::size_t n) {
+  sleefAvx(u, out, n, Sleef_finz_logd4_u10avx2, Sleef_finz_expm1d4_u10avx2);
 }
 void sleefCinzScalar(const double* u, double* out, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i)
     out[i] = Sleef_cinz_expm1d1_u10purec(kExponent * Sleef_cinz_logd1_u10purec(u[i]));
-}
-void sleefFinzAvx2(const double* u, double* out, std::size_t n) {
-  const __m256d k = _mm256_set1_pd(kExponent);
-  for (std::size_t i = 0; i < n; i += 4)
-    _mm256_storeu_pd(out + i, Sleef_finz_expm1d4_u10avx2(
-                                  _mm256_mul_pd(k, Sleef_finz_logd4_u10avx2(_mm256_loadu_pd(u + i)))));
 }
 void highway(const double* u, double* out, std::size_t n) {
   const hn::FixedTag<double, 4> d;
