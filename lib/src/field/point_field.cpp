@@ -84,7 +84,7 @@ void unitDistances(const double* __restrict d2, const double* __restrict r, doub
 
 }  // namespace
 
-ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
+std::uint64_t scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
                            std::span<const std::pair<std::uint32_t, std::uint32_t>> chords,
                            std::size_t a, const RunPositions& run, bool gradient, bool color,
                            std::span<PointSums> sums, std::span<std::uint32_t> tested,
@@ -120,11 +120,7 @@ ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RayS
       scratch.ball[m++] = static_cast<std::uint32_t>(bi);
     }
   }
-  ScatterCounts counts;
-  counts.influences = m;
-  for (std::size_t j = 0; j < n; ++j)
-    counts.tested += tested[j];
-  if (m == 0) return counts;
+  if (m == 0) return 0;
   const std::size_t padded = (m + 3) & ~std::size_t{3};
   for (std::size_t k = m; k < padded; ++k)
     scratch.d2[k] = 0.0, scratch.r[k] = 1.0;
@@ -141,7 +137,7 @@ ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RayS
       sums[j].add(b.v, b.r, inverse, rgb, scratch.u[k], scratch.kernel[k], run.q[j], b.p, gradient);
     }
   }
-  return counts;
+  return m;
 }
 
 void chordSamples(std::span<const detail::RaySweep::Ball> balls, std::span<const double> t,

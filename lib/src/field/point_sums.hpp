@@ -99,11 +99,6 @@ struct RunPositions {
   std::span<const unsigned char> onRay;
 };
 
-/// @brief What a scatter did: ball-sample pairs tested and kernel weights added.
-struct ScatterCounts {
-  std::uint64_t tested = 0, influences = 0;
-};
-
 /// @brief Reused buffers of scatterBalls: the run's influences, ball by ball.
 struct ScatterScratch {
   std::vector<double> d2, r, u;
@@ -111,14 +106,14 @@ struct ScatterScratch {
   std::vector<KernelSample> kernel;
 };
 
-/// @brief Adds each ball's kernel weights to sums[j] for the run's samples inside its chord (t_j
-/// in [te, tx] and on the ray) that it holds by the shared predicate d² < r² (InfluenceIndex::
-/// testDistance2), and counts in tested[j] the balls tested at sample j. `balls` in ascending
-/// index order, so each sample's sums grow in that order; the kernel runs once over all the
-/// run's influences (whole vectors, not a ball's few samples).
+/// @brief Adds each ball's kernel weights to sums[j] for the run's samples inside its chord (t_j in
+/// [te, tx] and on the ray) that it holds by the shared predicate d² < r² (InfluenceIndex::
+/// testDistance2), and counts in tested[j] the balls tested at sample j; returns the kernel weights
+/// added. `balls` in ascending index order, so each sample's sums grow in that order; the kernel
+/// runs once over all the chunk's influences (whole vectors, not a ball's few samples).
 /// `run`, `sums` and `tested` hold samples [a, a + n) of a run whose samples [first, end) lie
 /// inside ball i's chord, chords[i] (chordSamples).
-ScatterCounts scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
+std::uint64_t scatterBalls(const PointField& field, std::span<const detail::RaySweep::Ball> balls,
                            std::span<const std::pair<std::uint32_t, std::uint32_t>> chords,
                            std::size_t a, const RunPositions& run, bool gradient, bool color,
                            std::span<PointSums> sums, std::span<std::uint32_t> tested,

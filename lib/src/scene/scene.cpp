@@ -106,13 +106,12 @@ class PointSource final : public Source {
     constexpr std::size_t kFirstChunk = 4;
     const std::size_t a = run.scattered,
                       n = std::min(run.t.size(), std::max(j + 1, a + std::max(a, kFirstChunk))) - a;
-    const ScatterCounts c = scatterBalls(
+    ps.scattered += scatterBalls(
         field_, run.balls, run.chords, a,
         {std::span(run.t).subspan(a, n), std::span(run.q).subspan(a, n),
          std::span(run.onRay).subspan(a, n)},
         run.gradient, run.color, std::span(run.sums).subspan(a, n),
         std::span(run.tested).subspan(a, n), ps.scatter);
-    ps.scattered += c.influences;
     run.scattered = a + n;
     ps.scatterNanos += nanosSince(start);
   }
