@@ -93,6 +93,10 @@ TEST(PointIO, PlyRoundTripBinaryAndAscii) {
   for (const bool ascii : {false, true}) {
     const std::string path = (dir / (ascii ? "a.ply" : "b.ply")).string();
     pbvo::writePointSetPly(path, ps, ascii);
+    std::string header(400, '\0');
+    std::ifstream(path, std::ios::binary).read(header.data(), 400);
+    EXPECT_NE(header.find("comment written by pbvo "), std::string::npos) << header;
+    EXPECT_EQ(header.find("CGAL"), std::string::npos) << header;
     pbvo::PointLoadOptions o;
     o.radius = pbvo::AttributeSource::property("radius");
     o.value = pbvo::AttributeSource::property("value");
@@ -116,6 +120,50 @@ TEST(PointIO, PlyRoundTripBinaryAndAscii) {
   // No temporary file left behind.
   for (const auto& entry : std::filesystem::directory_iterator(dir))
     EXPECT_EQ(entry.path().filename().string().find(".tmp-"), std::string::npos);
+}
+
+// Points in memory with named properties map exactly as the same points in a file: a PLY file
+// with the properties written here byte by byte, loaded with the same options.
+TEST(PointIO, PointPropertiesMapAsAFilesDo) {
+  const auto dir = pbvo::test::scratchDir("point-records");
+  pbvo::PointProperties r;
+  r.source = "records";
+  std::vector<double> t, c;
+  for (int i = 0; i < 50; ++i) {
+    r.positions.push_back({0.1 * i, std::sin(i), 1e6 + i});
+    t.push_back(0.02 * i);
+    c.push_back(1.0 - 0.02 * i);
+  }
+  r.properties = {{"temperature", t}, {"confidence", c}};
+  {
+    std::ofstream os(dir / "r.ply", std::ios::binary);
+    os << "ply\nformat binary_little_endian 1.0\nelement vertex 50\nproperty double x\n"
+          "property double y\nproperty double z\nproperty double temperature\n"
+          "property double confidence\nend_header\n";
+    for (int i = 0; i < 50; ++i)
+      for (const double v : {r.positions[i].x, r.positions[i].y, r.positions[i].z, t[i], c[i]})
+        os.write(reinterpret_cast<const char*>(&v), 8);
+  }
+  pbvo::PointLoadOptions o;
+  o.radius = pbvo::AttributeSource::property("confidence", pbvo::LinearMap::make(0, 1, 0.01, 0.05));
+  o.value = pbvo::AttributeSource::property("temperature");
+  o.color = pbvo::ColorSource::fromProperty(pbvo::AttributeSource::property("temperature"));
+  const pbvo::PointSet memory = pbvo::loadPointProperties(r, o);
+  const pbvo::PointSet file = pbvo::loadPointSet((dir / "r.ply").string(), o);
+  ASSERT_EQ(memory.size(), file.size());
+  for (std::size_t i = 0; i < memory.size(); ++i) {
+    EXPECT_EQ(memory.position(i), file.position(i));
+    EXPECT_EQ(memory.radius(i), file.radius(i));
+    EXPECT_EQ(memory.value(i), file.value(i));
+    EXPECT_EQ(memory.color(i), file.color(i));
+  }
+  r.properties["temperature"].pop_back();
+  try {
+    pbvo::loadPointProperties(r, o);
+    ADD_FAILURE();
+  } catch (const pbvo::Error& e) {
+    EXPECT_EQ(std::string(e.what()), "records: property 'temperature' has 49 values for 50 points");
+  }
 }
 
 TEST(PointIO, XyzAndOff) {

@@ -163,6 +163,133 @@ TEST(Render, CameraRays) {
   EXPECT_THROW(pbvo::Camera{c}, pbvo::Error);
 }
 
+// Where world point p lands on the image of camera c, in units of the half image (|u|, |v| <= 1
+// inside), from the pinhole model of docs/scene-format.md, not from pbvo::Camera.
+std::pair<double, double> projected(const pbvo::CameraSpec& c, const Vec3d& p) {
+  const auto unit = [](const Vec3d& v) { return v * (1.0 / pbvo::length(v)); };
+  const Vec3d f = unit(c.at - c.eye), r = unit(pbvo::cross(f, c.up)), u = pbvo::cross(r, f);
+  const Vec3d d = p - c.eye;
+  const double depth = pbvo::dot(d, f), tanV = std::tan(0.5 * c.fov * M_PI / 180);
+  if (c.type == pbvo::CameraSpec::Type::Orthographic)
+    return {pbvo::dot(d, r) / (0.5 * c.viewHeight * c.width / c.height),
+            pbvo::dot(d, u) / (0.5 * c.viewHeight)};
+  EXPECT_GT(depth, 0) << "a corner behind the eye";
+  return {pbvo::dot(d, r) / depth / (tanV * c.width / c.height), pbvo::dot(d, u) / depth / tanV};
+}
+
+// framedCamera: every corner of the box inside the image with the margin, the widest one at the
+// margin (the fit is tight), the eye outside the box; for flat, far-from-origin, tiny and huge
+// boxes, wide and tall images, perspective and orthographic.
+TEST(Render, TheFramedCameraFitsTheBoxTightly) {
+  const std::vector<pbvo::Box3d> boxes{{{-1.32, -1.32, -0.32}, {1.32, 1.32, 0.32}},
+                                       {{1e6, 2e6, -3e6}, {1e6 + 2, 2e6 + 1, -3e6 + 0.5}},
+                                       {{0, 0, 0}, {1e-6, 2e-6, 1e-6}},
+                                       {{-5e4, 0, 0}, {5e4, 1e3, 1e4}}};
+  for (const pbvo::Box3d& box : boxes)
+    for (const auto [w, h] : {std::pair{512, 512}, {800, 200}, {200, 600}})
+      for (const auto type : {pbvo::CameraSpec::Type::Perspective,
+                              pbvo::CameraSpec::Type::Orthographic}) {
+        pbvo::CameraSpec base;
+        base.width = w;
+        base.height = h;
+        base.type = type;
+        const pbvo::CameraSpec c = pbvo::framedCamera(box, base);
+        EXPECT_FALSE(box.contains(c.eye));
+        EXPECT_EQ(c.fov, base.fov);
+        EXPECT_EQ(c.at, (box.lo + box.hi) * 0.5);
+        double widest = 0;
+        for (int k = 0; k < 8; ++k) {
+          const Vec3d corner{(k & 1) ? box.hi.x : box.lo.x, (k & 2) ? box.hi.y : box.lo.y,
+                             (k & 4) ? box.hi.z : box.lo.z};
+          const auto [u, v] = projected(c, corner);
+          widest = std::max({widest, std::fabs(u), std::fabs(v)});
+        }
+        EXPECT_LE(widest, 1 / 1.1 * (1 + 1e-7)) << w << "x" << h;
+        EXPECT_GE(widest, 1 / 1.1 * (1 - 1e-7)) << w << "x" << h;
+        // The 3/4 view: the eye 30° above the centre, 45° around the up axis from the front.
+        // (Within the rounding of eye = at + d·direction: a few ulps of |at| over |d|.)
+        const double d = pbvo::length(c.eye - c.at), tol = 1e-14 * (1 + (1 + pbvo::length(c.at)) / d);
+        const Vec3d toEye = (c.eye - c.at) * (1.0 / d);
+        EXPECT_NEAR(toEye.y, 0.5, tol);
+        EXPECT_NEAR(toEye.x, toEye.z, tol);
+      }
+  pbvo::CameraSpec base;
+  EXPECT_EQ(pbvo::framedCamera(pbvo::Box3d{}, base).eye, base.eye);  // empty: unchanged
+}
+
+// A scene without a camera section renders framed: the camera the stats name is the framed one
+// of the scene's bounds, and the image is covered; with a camera section it is the scene's, and
+// frameCamera refits it.
+TEST(Render, ASceneWithoutACameraFramesItsBounds) {
+  const auto scene = pbvo::Scene::fromYaml(R"(
+objects:
+  s: {type: procedural, field: sphere, bbox: [[1000, 2000, 3000], [1002, 2001, 3000.5]],
+      opacity: [[0, 0], [1e-12, 0.5], [1, 0.5]]}
+scene: s
+render: {step: 0.05}
+)");
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+  EXPECT_TRUE(s.frameCamera);
+  s.camera.width = s.camera.height = 48;
+  pbvo::RenderStats st;
+  const pbvo::Image image = pbvo::render(*scene, s, &st);
+  EXPECT_TRUE(st.cameraFramed);
+  EXPECT_EQ(st.camera.eye, pbvo::framedCamera(scene->bounds(), s.camera).eye);
+  EXPECT_GT(st.coveredRays, 48u * 48 / 8);  // the ellipsoid in a flat box seen at 3/4
+  EXPECT_EQ(pbvo::emptyImageReason(st, s.render), "");
+  // The centre pixel sees the sphere, a corner pixel does not.
+  EXPECT_GT(image.pixel(24, 24)[3], 0.5f);
+  EXPECT_EQ(image.pixel(0, 0)[3], 0.0f);
+}
+
+// An image no ray covered says why: the camera looks past the scene; the rays meet no object's
+// box; every sample had O = 0; the iso threshold is above the largest O met (named). A covered
+// image says nothing.
+TEST(Render, AnEmptyImageSaysWhy) {
+  const auto scene = [](const std::string& opacity) {
+    return pbvo::Scene::fromYaml(R"(
+objects:
+  c: {type: procedural, field: constant, value: 0.6, bbox: [[0, 0, 0], [1, 1, 1]], opacity: )" +
+                                 opacity + R"(}
+  far: {type: procedural, field: constant, value: 1, bbox: [[5, 5, 5], [6, 6, 6]]}
+scene: union(c, far)
+camera: {eye: [0.5, 0.5, 3], at: [0.5, 0.5, 0.5], fov: 20, width: 16, height: 16}
+render: {step: 0.05}
+)");
+  };
+  const auto reason = [](const pbvo::Scene& sc, const pbvo::RenderSettings& s) {
+    pbvo::RenderStats st;
+    pbvo::render(sc, s, &st);
+    return pbvo::emptyImageReason(st, s.render);
+  };
+  const auto identity = scene("[[0, 0], [1, 1]]");
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(*identity);
+  EXPECT_EQ(reason(*identity, s), "");
+  s.render.mode = pbvo::RenderSpec::Mode::Iso;
+  EXPECT_EQ(reason(*identity, s),
+            "the iso threshold 0.95 is above the largest O met along the rays, 0.6: set "
+            "render.iso (cvg-render --iso) below it");
+  s.render.iso = 0.55;
+  EXPECT_EQ(reason(*identity, s), "");
+  const auto zero = scene("[[0, 0], [1, 0]]");
+  pbvo::RenderSettings z = pbvo::RenderSettings::from(*zero);
+  z.skipping = pbvo::Skipping::None;  // value-ranges skipping would leave no sample at all
+  EXPECT_NE(reason(*zero, z).find("had O = 0 through the objects' transfer functions"),
+            std::string::npos)
+      << reason(*zero, z);
+  z.camera.eye = {0.5, 0.5, 10};  // looking away from the scene
+  z.camera.at = {0.5, 0.5, 20};
+  EXPECT_NE(reason(*zero, z).find("no ray met the scene's bounds"), std::string::npos)
+      << reason(*zero, z);
+  // Rays through the bounds between the two boxes: no object's box on their way.
+  z.skipping = pbvo::Skipping::Boxes;
+  z.camera.eye = {3, 3, 10};
+  z.camera.at = {3, 3, 0};
+  z.camera.fov = 1;
+  EXPECT_NE(reason(*zero, z).find("none met an object's box"), std::string::npos)
+      << reason(*zero, z);
+}
+
 pbvo::Image renderWith(const pbvo::Scene& scene, int threads, bool skip,
                        pbvo::RenderSpec::Mode mode, pbvo::RenderStats* st = nullptr,
                        int tile = 16) {
@@ -253,6 +380,33 @@ TEST(Render, TheDefaultStepIsHalfTheSmallestFeature) {
 
 // The example scene (points, procedural cylinder, MRI volume, transforms, difference and union):
 // bit-identical for 1 and 2 threads, any tile size, and with skipping on or off, in every mode.
+// The smallest feature and what set it: a constant clipping box sets none (the points' radius
+// sets the step), a random field its finest lattice cell 1 / ((R - 1) λ^(octaves - 1)), a shape
+// 1/256 of its box, each scaled to the world by its box; constants alone: 1/256 of the bounds.
+TEST(Render, TheSmallestFeatureNamesTheObjectThatSetIt) {
+  const auto scene = [](const std::string& objects, const std::string& root) {
+    return pbvo::Scene::fromYaml("objects:\n" + objects + "scene: " + root + "\n");
+  };
+  const std::string clip =
+      "  clip: {type: procedural, field: constant, value: 1, bbox: [[0, 0, 0], [2, 2, 2]]}\n";
+  const std::string shape =
+      "  ball: {type: procedural, field: sphere, bbox: [[0, 0, 0], [0.5, 0.5, 0.5]]}\n";
+  const std::string noise =
+      "  fbm: {type: procedural, field: random, resolution: 9, octaves: 3, lacunarity: 2, "
+      "bbox: [[0, 0, 0], [4, 4, 4]]}\n";
+  const auto clipped = scene(clip + shape, "intersection(ball, clip)");
+  EXPECT_EQ(clipped->smallestFeature(), 0.5 / 256);
+  EXPECT_EQ(clipped->smallestFeatureOrigin(), "object 'ball': 1/256 of the sphere field's box");
+  const auto noisy = scene(clip + noise, "intersection(fbm, clip)");
+  EXPECT_DOUBLE_EQ(noisy->smallestFeature(), 4.0 / (8 * 4));
+  EXPECT_EQ(noisy->smallestFeatureOrigin(),
+            "object 'fbm': finest lattice cell of the random field");
+  const auto alone = scene(clip, "clip");
+  EXPECT_EQ(alone->smallestFeature(), 2.0 / 256);
+  EXPECT_EQ(alone->smallestFeatureOrigin(),
+            "1/256 of the scene's bounds (no object has a smaller feature)");
+}
+
 TEST(Render, BitIdenticalAcrossThreadsTilesAndSkipping) {
   const auto scene =
       pbvo::Scene::load((fs::path(PBVO_SOURCE_DIR) / "scenes" / "example.yaml").string());
@@ -547,6 +701,19 @@ TEST(Render, ImageFiles) {
   EXPECT_EQ(png[4 + 2], 128);
   EXPECT_EQ(png[4 + 3], 255);
   EXPECT_EQ(png[2], 255);  // an empty pixel shows the background
+  // JPEG: RGB composited like PNG, lossy (within a few levels on a flat 16 x 16 image).
+  pbvo::Image flat(16, 16, false);
+  for (int i = 0; i < 16 * 16; ++i)
+    std::copy_n(p, 4, flat.rgba.data() + 4 * i);
+  pbvo::writeImage((dir / "a.jpg").string(), flat, bg);
+  in = OIIO::ImageInput::open((dir / "a.jpg").string());
+  ASSERT_TRUE(in);
+  EXPECT_EQ(in->spec().nchannels, 3);
+  std::vector<unsigned char> jpg(16 * 16 * 3);
+  in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, jpg.data());
+  EXPECT_NEAR(jpg[0], 64, 3);
+  EXPECT_NEAR(jpg[1], 128, 3);
+  EXPECT_NEAR(jpg[2], 128, 3);
   EXPECT_THROW(pbvo::writeImage((dir / "a.bmp").string(), im, bg), pbvo::Error);
   for (const auto& e : fs::directory_iterator(dir))
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos);
@@ -625,6 +792,83 @@ TEST(RenderCli, RendersAndReportsErrors) {
   EXPECT_FALSE(fs::exists(dir / "y.png"));
   EXPECT_FALSE(fs::exists(dir / "x.bmp"));
   EXPECT_EQ(run("--help", &err), 0);
+}
+
+// The float pixels of an EXR file (read by OpenImageIO), all channels.
+std::vector<float> exrPixels(const fs::path& path) {
+  auto in = OIIO::ImageInput::open(path.string());
+  if (!in) return {};
+  const OIIO::ImageSpec& spec = in->spec();
+  std::vector<float> pixels(static_cast<std::size_t>(spec.width) * spec.height * spec.nchannels);
+  in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data());
+  return pixels;
+}
+
+// A scene without a camera: cvg-render frames it and prints the camera as a section to paste;
+// the pasted section renders the same bytes, as do --eye/--at/--fov; --camera auto refits a scene
+// that has a camera; an empty iso image exits 0 with a warning naming the largest O.
+TEST(RenderCli, FramesTheSceneAndSaysWhyAnImageIsEmpty) {
+  const auto dir = pbvo::test::scratchDir("render-cli-framing");
+  const std::string objects = R"(
+objects:
+  s: {type: procedural, field: sphere, bbox: [[10, 0, 0], [12, 1, 0.5]],
+      opacity: [[0, 0], [1, 0.6]]}
+scene: s
+render: {step: 0.02}
+)";
+  std::ofstream(dir / "framed.yaml") << objects;
+  const std::string size = " --width 40 --height 30 --quiet";
+  std::string err;
+  ASSERT_EQ(run("'" + (dir / "framed.yaml").string() + "' -o '" + (dir / "framed.exr").string() +
+                    "' --width 40 --height 30",
+                &err),
+            0)
+      << err;
+  EXPECT_NE(err.find("no camera section: framing the scene's bounds"), std::string::npos) << err;
+  const std::size_t at = err.find("camera: {eye: ");
+  ASSERT_NE(at, std::string::npos) << err;
+  const std::string section = err.substr(at, err.find('\n', at) - at);
+  std::ofstream(dir / "pasted.yaml") << objects << section << "\n";
+  ASSERT_EQ(run("'" + (dir / "pasted.yaml").string() + "' -o '" + (dir / "pasted.exr").string() +
+                    "'" + size,
+                &err),
+            0)
+      << err;
+  const std::vector<float> framed = exrPixels(dir / "framed.exr");
+  ASSERT_EQ(framed.size(), 40u * 30 * 4);
+  EXPECT_GT(*std::max_element(framed.begin(), framed.end()), 0.3f);
+  EXPECT_EQ(framed, exrPixels(dir / "pasted.exr"));
+  // The same camera from the command line, and refitted from a scene's own camera.
+  std::ofstream(dir / "other.yaml") << objects << "camera: {eye: [0, 0, 9], at: [0, 0, 0]}\n";
+  ASSERT_EQ(run("'" + (dir / "other.yaml").string() + "' -o '" + (dir / "auto.exr").string() +
+                    "' --camera auto" + size,
+                &err),
+            0)
+      << err;
+  EXPECT_EQ(framed, exrPixels(dir / "auto.exr"));
+  const auto number = [&](const char* key) {  // "[x, y, z]" after key in the section, as X,Y,Z
+    const std::size_t p = section.find(key) + std::string(key).size() + 1;
+    std::string v = section.substr(p, section.find(']', p) - p);
+    v.erase(std::remove(v.begin(), v.end(), ' '), v.end());
+    return v;
+  };
+  ASSERT_EQ(run("'" + (dir / "other.yaml").string() + "' -o '" + (dir / "eye.exr").string() +
+                    "' --eye " + number("eye: ") + " --at " + number("at: ") + " --fov 30" + size,
+                &err),
+            0)
+      << err;
+  EXPECT_EQ(framed, exrPixels(dir / "eye.exr"));
+  // The sphere's O tops at 0.6 (its field's maximum 1 through [[0, 0], [1, 0.6]]).
+  ASSERT_EQ(run("'" + (dir / "framed.yaml").string() + "' -o '" + (dir / "iso.png").string() +
+                    "' --mode iso --width 40 --height 30",
+                &err),
+            0)
+      << err;
+  EXPECT_NE(err.find("warning: the image is empty: the iso threshold 0.95 is above the largest O "
+                     "met along the rays, 0.5"),
+            std::string::npos)
+      << err;
+  EXPECT_TRUE(fs::exists(dir / "iso.png"));
 }
 
 // The command line's width, height, spp and step are both the render's settings and the job the

@@ -476,7 +476,8 @@ TEST(Volume, UnknownFormatListsTheRegisteredEndings) {
     ADD_FAILURE();
   } catch (const pbvo::Error& e) {
     EXPECT_NE(std::string(e.what()).find("unknown volume format (expected " + endings +
-                                         ", or a raw layout)"),
+                                         ", or a raw layout: `raw: {dims: [NX, NY, NZ], type: T}` "
+                                         "in a scene, pbvo-extract --dims NX,NY,NZ --type T"),
               std::string::npos)
         << e.what();
   }
@@ -515,6 +516,59 @@ TEST(Volume, SceneFormatDocListsTheRegisteredFormats) {
 }  // namespace
 
 namespace {
+
+// A raw file larger than its layout is refused with both sizes and the layouts that fill it; a
+// float file read in the other byte order is refused naming the byte order (not as non-finite
+// voxels); the right layout and byte order read it.
+TEST(Volume, RawFilesLargerThanTheLayoutOrOfTheOtherByteOrderAreRefused) {
+  const auto dir = pbvo::test::scratchDir("raw-layouts");
+  const std::array<std::int64_t, 3> n{8, 8, 8};
+  std::vector<float> v(512);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    v[i] = 0.25f + 0.5f * std::sin(0.1f * static_cast<float>(i));  // in (0, 1): smooth data
+  {
+    std::ofstream os(dir / "v.raw", std::ios::binary);
+    for (const float x : v) {  // big-endian float32
+      std::uint32_t b;
+      std::memcpy(&b, &x, 4);
+      const unsigned char be[4] = {static_cast<unsigned char>(b >> 24),
+                                   static_cast<unsigned char>(b >> 16),
+                                   static_cast<unsigned char>(b >> 8),
+                                   static_cast<unsigned char>(b)};
+      os.write(reinterpret_cast<const char*>(be), 4);
+    }
+  }
+  const std::string path = (dir / "v.raw").string();
+  const auto message = [&](const pbvo::RawLayout& layout) {
+    pbvo::VolumeLoadOptions o;
+    o.raw = layout;
+    try {
+      pbvo::VolumeData::load(path, o);
+    } catch (const pbvo::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // 2048 bytes: 8 x 8 x 8 float32 (or 8 x 8 x 32 uint8, 8 x 8 x 16 int16, ...).
+  EXPECT_EQ(message({{8, 8, 7}, pbvo::VoxelType::Float32, true, 0}),
+            path + ": raw volume larger than its layout: 8 x 8 x 7 float32 needs 1792 bytes "
+                   "after offset 0, the file has 2048; layouts that fill it: 8 x 8 x 32 uint8, "
+                   "8 x 8 x 32 int8, 8 x 8 x 16 uint16, 8 x 8 x 16 int16, 8 x 8 x 8 uint32, "
+                   "8 x 8 x 8 int32, 8 x 8 x 8 float32 or 8 x 8 x 4 float64");
+  EXPECT_NE(message({n, pbvo::VoxelType::UInt8, true, 0}).find("layouts that fill it"),
+            std::string::npos);
+  const std::string swapped = message({n, pbvo::VoxelType::Float32, false, 0});
+  EXPECT_NE(swapped.find(path + ": wrong byte order: read as little-endian float32 voxel "),
+            std::string::npos)
+      << swapped;
+  EXPECT_NE(swapped.find("read as big-endian every voxel is finite, in [" +
+                         pbvo::formatDouble(*std::min_element(v.begin(), v.end())) + ", " +
+                         pbvo::formatDouble(*std::max_element(v.begin(), v.end())) +
+                         "] (raw: endian: big"),
+            std::string::npos)
+      << swapped;
+  EXPECT_EQ(message({n, pbvo::VoxelType::Float32, true, 0}), "");
+}
 
 // NaN and ±inf voxels: refused by default with a message naming the option, or made inactive
 // background (0) and counted, every finite voxel sampling as before. A raw float32 file and a

@@ -14,7 +14,11 @@ Errors in scenes and data raise pbvo.Error (with file, line and column where kno
 arguments raise ValueError or TypeError naming the argument.
 """
 
+import difflib as _difflib
+import functools as _functools
 import json as _json
+import re as _re
+import warnings as _warnings
 from typing import NamedTuple as _NamedTuple, Optional as _Optional
 
 import numpy as _np
@@ -30,6 +34,7 @@ from ._pbvo import (  # noqa: F401
     extract,
     index_types,
 )
+from ._pbvo import _PointRecords, _save_image
 from ._pbvo import render as _render
 
 
@@ -38,19 +43,46 @@ class Rendering(_NamedTuple):
 
     rgba: _np.ndarray  #: (H, W, 4) float32, premultiplied RGBA, alpha = coverage
     depth: _Optional[_np.ndarray]  #: (H, W) float32 ray distance of the hit (iso), +inf: none
-    stats: dict  #: the render's counters and times (docs/stats.md, "render")
+    stats: dict  #: the render's counters, times, camera and coverage (docs/stats.md keys)
+
+    def save(self, path) -> None:
+        """Writes the image by the path's extension, as cvg-render does: .png (8-bit) and .jpg
+        (8-bit RGB, lossy) composited over the render's background, .tif (16-bit), .exr (float
+        premultiplied RGBA, with a Z channel when there is depth). Written to a temporary file
+        and renamed; raises pbvo.Error naming the file.
+        """
+        _save_image(str(path), self.rgba, self.depth, self.stats["background"])
 
 
 def render(scene, *, width=None, height=None, spp=None, mode=None, step=None,
-           early_termination=None, skip=None, sweep=False, threads=None) -> Rendering:
-    """Renders `scene` with its camera and render settings, each keyword overriding one
-    (as cvg-render's options do). mode: 'dvr' or 'iso'; sweep: point objects answer each ray's
-    samples from its ray sweeps (cvg-render --sweep, the same image); threads: worker threads
-    (default all).
+           reference_step=None, early_termination=None, iso=None, refine_threshold=None,
+           refine_factor=None, tile=None, skip=None, sweep=False, camera=None, eye=None,
+           at=None, up=None, fov=None, background=None, shading=None, progress=None,
+           threads=None) -> Rendering:
+    """Renders `scene` with its camera and render settings, each keyword overriding one as the
+    cvg-render option of the same name does (docs/tools.md).
+
+    mode: 'dvr' or 'iso'; iso: the iso threshold on O; background: (r, g, b);
+    camera: None (the scene's camera, or the framed scene when it has none), 'auto' (frame the
+    scene's bounds: a 3/4 view fitted to the field of view) or a dict of camera-section keys
+    (eye, at, up, fov, type, view_height); eye/at/up (3 numbers) and fov (degrees) then replace
+    the camera's own. sweep: point objects answer each ray's samples from its ray sweeps (the
+    same image); progress: called with the fraction of tiles done (0 to 1) from the rendering
+    threads, one call at a time; threads: worker threads (default all).
+
+    stats has the keys of docs/stats.md (samples_evaluated, render_seconds, ...), the camera
+    used (stats["camera"], pasteable into a scene) and, for an image no ray covered,
+    stats["empty_image"] saying why (also issued as a RuntimeWarning).
     """
-    rgba, depth, stats = _render(scene, width=width, height=height, spp=spp, mode=mode or "",
-                                 step=step, early_termination=early_termination,
-                                 skip=skip or "", sweep=sweep, threads=threads)
+    rgba, depth, stats = _render(
+        scene, width=width, height=height, spp=spp, mode=mode or "", step=step,
+        reference_step=reference_step, early_termination=early_termination, iso=iso,
+        refine_threshold=refine_threshold, refine_factor=refine_factor, tile=tile,
+        skip=skip or "", sweep=sweep, camera=camera, eye=eye, at=at, up=up, fov=fov,
+        background=background, shading=shading, progress=progress, threads=threads)
+    if stats["empty_image"]:
+        _warnings.warn("pbvo.render: the image is empty: " + stats["empty_image"],
+                       RuntimeWarning, stacklevel=2)
     return Rendering(rgba, depth, stats)
 
 
@@ -64,6 +96,97 @@ def _from_dict(d, *, name="<dict>", data_path=()):
 
 
 Scene.from_dict = staticmethod(_from_dict)
+
+
+def _parameters(function):
+    """The parameters of a pybind11 function from its signature line: [(name, has_default)]."""
+    first = (function.__doc__ or "").split("\n", 1)[0]
+    inside = first[first.find("(") + 1:first.rfind(") ->")] if "(" in first else ""
+    names = []
+    for part in _re.split(r",\s*(?![^\[\]]*\])", inside):
+        m = _re.match(r"\s*(\w+)\s*:[^=]*(=)?", part)
+        if m and m.group(1) != "self":
+            names.append((m.group(1), m.group(2) is not None))
+    return names
+
+
+def _described(value):
+    """An argument as a message names it: an array by shape and dtype, never its values."""
+    if isinstance(value, _np.ndarray):
+        return f"ndarray of shape {value.shape}, {value.dtype}"
+    return type(value).__name__
+
+
+def _concise(qualname, function, method):
+    """`function` with pybind11's "incompatible function arguments" (which prints every
+    argument, arrays whole) replaced by a TypeError naming the unknown or missing keyword, the
+    accepted ones and the types given. method: the first argument is self."""
+    parameters = _parameters(function)
+    accepted = [n for n, _ in parameters]
+
+    @_functools.wraps(function)
+    def call(*args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        except TypeError as e:
+            if "incompatible" not in str(e) or "arguments" not in str(e):
+                raise
+        for key in kwargs:
+            if key not in accepted:
+                close = _difflib.get_close_matches(key, accepted, n=1)
+                hint = f" (did you mean '{close[0]}'?)" if close else ""
+                raise TypeError(f"{qualname}(): unknown keyword '{key}'{hint}; it takes "
+                                f"{', '.join(accepted)}") from None
+        given = args[1:] if method else args
+        named = set(accepted[:len(given)]) | set(kwargs)
+        missing = [n for n, has_default in parameters if not has_default and n not in named]
+        if missing:
+            raise TypeError(f"{qualname}(): missing argument '{missing[0]}'; it takes "
+                            f"{', '.join(accepted)}") from None
+        types = ", ".join([_described(a) for a in given] +
+                          [f"{k}={_described(v)}" for k, v in kwargs.items()])
+        raise TypeError(f"{qualname}(): arguments of the wrong type ({types}); see "
+                        f"help(pbvo.{qualname})") from None
+    return call
+
+
+def _wrap_bindings():
+    for cls in (PointField, PointSet, Scene, SceneBuilder, Volume):
+        for name, member in list(vars(cls).items()):
+            if name.startswith("_") and name != "__init__":
+                continue
+            if isinstance(member, staticmethod):
+                setattr(cls, name, staticmethod(_concise(f"{cls.__name__}.{name}",
+                                                         member.__func__, False)))
+            elif callable(member) and type(member).__name__ == "instancemethod":
+                setattr(cls, name, _concise(cls.__name__ if name == "__init__" else
+                                            f"{cls.__name__}.{name}", member, True))
+
+
+_wrap_bindings()
+
+
+def _with_properties(init):
+    """PointSet.__init__ taking properties={name: (N,) array}: kept beside the store as the
+    records SceneBuilder.points maps by radius, value and colour (see help(pbvo.PointSet))."""
+    @_functools.wraps(init)
+    def call(self, *args, properties=None, **kwargs):
+        init(self, *args, **kwargs)
+        if properties is not None:
+            if not isinstance(properties, dict):
+                raise TypeError(f"properties must be a dict of arrays, got "
+                                f"{type(properties).__name__}")
+            given = dict(zip(("positions", "radii", "values", "colors"), args), **kwargs)
+            self._records = _PointRecords(given["positions"], given["radii"],
+                                          given.get("values"), given.get("colors"), properties)
+    return call
+
+
+PointSet.__init__ = _with_properties(PointSet.__init__)
+PointSet.properties = property(
+    lambda self: self._records.properties if hasattr(self, "_records") else {},
+    doc="The named properties given to PointSet(..., properties=...), float64, input order.")
+extract = _concise("extract", extract, False)
 
 __all__ = ["Error", "PointField", "PointSet", "Rendering", "Scene", "SceneBuilder", "Volume",
            "extract", "index_types", "render"]

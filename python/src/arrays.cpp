@@ -30,11 +30,18 @@ py::array floatArray(const py::handle& a, const char* name, int ndim, py::ssize_
   py::array arr = py::array::ensure(a);
   if (!arr) throw py::type_error(std::string(name) + " must be convertible to a NumPy array");
   const char kind = arr.dtype().kind();
-  if (kind != 'f' || !(arr.itemsize() == 4 || arr.itemsize() == 8))
-    throw py::type_error(std::string(name) + " must hold float32 or float64, got " +
+  // Integers (and booleans) convert exactly up to 2^53: a copy as float64.
+  if (kind == 'i' || kind == 'u' || kind == 'b') {
+    arr = py::array_t<double, py::array::forcecast>::ensure(arr);
+  } else if (kind != 'f' || !(arr.itemsize() == 4 || arr.itemsize() == 8)) {
+    throw py::type_error(std::string(name) + " must hold numbers (float32, float64 or integers), got " +
                          py::str(arr.dtype()).cast<std::string>());
+  }
   if (arr.ndim() != ndim || (columns > 0 && arr.shape(ndim - 1) != columns)) {
-    std::string want = ndim == 1 ? "(N,)" : "(N, " + std::to_string(columns) + ")";
+    // "(N,)", "(N, 3)", "(X, Y, Z)", "(H, W, 4)".
+    std::string want = ndim == 1 ? "(N,)" : ndim == 2 ? "(N, " : ndim == 3 && columns == 0 ? "(X, Y, Z)" : "(H, W, ";
+    if (ndim == 2 || (ndim == 3 && columns > 0))
+      want += (columns > 0 ? std::to_string(columns) : std::string("M")) + ")";
     throw py::value_error(std::string(name) + " must have shape " + want + ", got " + shapeOf(arr));
   }
   return arr;

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "pbvo/core/error.hpp"
+#include "pbvo/points/point_io.hpp"
 #include "pbvo/points/point_set.hpp"
 #include "pbvo/volume/volume.hpp"
 
@@ -28,6 +29,9 @@ void bindRendering(py::module_& m);     // render.cpp: render
 
 /// The PointSet of a pbvo.PointSet (TypeError for anything else).
 std::shared_ptr<const PointSet> pointSetOf(const py::handle& h);
+/// The named properties a pbvo.PointSet was made with (PointSet(..., properties=...)), as point
+/// points for a scene to map by radius, value and colour; null when it has none.
+std::shared_ptr<const PointProperties> pointPropertiesOf(const py::handle& h);
 /// The volume of a pbvo.Volume (TypeError for anything else).
 std::shared_ptr<const VolumeData> volumeOf(const py::handle& h);
 

@@ -8,6 +8,7 @@
 
 #include "arrays.hpp"
 #include "bindings.hpp"
+#include "pbvo/core/format.hpp"
 
 namespace pbvo::python {
 
@@ -66,7 +67,7 @@ std::shared_ptr<PointSet> extract(const py::object& volume, const py::object& is
 
 void bindExtract(py::module_& m) {
   m.def("extract", &extract, py::arg("volume"), py::kw_only(), py::arg("iso") = "40%",
-        py::arg("epsilon") = "5%", py::arg("direction") = "auto", py::arg("radius") = "auto",
+        py::arg("epsilon") = formatDouble(ExtractOptions{}.epsilonPercent) + "%", py::arg("direction") = "auto", py::arg("radius") = "auto",
         py::arg("world") = false, py::arg("file_frame") = false,
         py::arg("normalized_value") = false,
         "The voxels within epsilon of iso as points (Chen 2005 section 3.3, pbvo-extract): iso "

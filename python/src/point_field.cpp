@@ -9,6 +9,7 @@
 #include "arrays.hpp"
 #include "bindings.hpp"
 #include "pbvo/index/influence.hpp"
+#include "pbvo/scene/scene_builder.hpp"
 
 namespace pbvo::python {
 
@@ -84,7 +85,7 @@ PointField(points, kernel="chen:alpha1=1.2,alpha2=3", index="auto", eta=1, blend
   index: a structure spec (pbvo.index_types()) or auto, which weighs the build against 1e6
   queries.)doc")
       .def(py::init(&newPointField), py::arg("points"),
-           py::arg("kernel") = "chen:alpha1=1.2,alpha2=3", py::arg("index") = "auto",
+           py::arg("kernel") = Kernel{}.spec(), py::arg("index") = PointObject{}.index,
            py::arg("eta") = 1.0, py::arg("blend") = "eq2")
       .def("values", &values, py::arg("q"), py::kw_only(), py::arg("gradient") = false,
            py::arg("threads") = py::none(),

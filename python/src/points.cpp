@@ -1,8 +1,10 @@
 // pbvo.PointSet: point clouds from NumPy arrays (read in place) or files, and their stored
 // attributes back as arrays.
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <memory>
+#include <span>
 
 #include "arrays.hpp"
 #include "bindings.hpp"
@@ -104,11 +106,81 @@ py::tuple pointDomain(const PointSet& p) {
   return tupleOf(p.domain());
 }
 
+void savePoints(const PointSet& p, const std::filesystem::path& file, bool ascii) {
+  const std::string path = file.string();
+  if (!path.ends_with(".ply") && !path.ends_with(".vdb"))
+    throw py::value_error("path must end with .ply or .vdb, got '" + path + "'");
+  py::gil_scoped_release release;
+  if (path.ends_with(".ply"))  // pbvo.Error naming the file
+    writePointSetPly(path, p, ascii);
+  else
+    writePointSetVdb(path, p);
+}
+
 std::string pointSetRepr(const PointSet& p) {
   return "<pbvo.PointSet of " + std::to_string(p.size()) + " points from '" + p.source() + "'>";
 }
 
+// The records a PointSet's properties= keep: the positions as given, the named properties and
+// the radii, values and colours given (as the properties radius, value, red, green, blue, the
+// names a point file's mapping falls back to).
+struct PointSetRecords {
+  std::shared_ptr<const PointProperties> records;
+};
+
+// One attribute argument as a column of n values (a number repeated), appended as `name`.
+void addColumn(PointProperties& r, const std::string& name, const py::handle& a, int column = -1) {
+  const std::size_t n = r.positions.size();
+  std::vector<double>& out = r.properties[name];
+  out.resize(n);
+  if (isNumber(a)) {
+    std::fill(out.begin(), out.end(), a.cast<double>());
+    return;
+  }
+  const py::array arr = column < 0 ? floatArray(a, name.c_str(), 1) : floatArray(a, name.c_str(), 2, 3);
+  if (static_cast<std::size_t>(arr.shape(0)) != n)
+    throw py::value_error(name + " has " + std::to_string(arr.shape(0)) + " rows, positions " +
+                          std::to_string(n));
+  const auto d = py::array_t<double, py::array::forcecast>::ensure(arr);
+  for (std::size_t i = 0; i < n; ++i)
+    out[i] = column < 0 ? d.at(static_cast<py::ssize_t>(i))
+                        : d.at(static_cast<py::ssize_t>(i), static_cast<py::ssize_t>(column));
+}
+
+PointSetRecords newRecords(const py::object& positions, const py::object& radii,
+                           const py::object& values, const py::object& colors,
+                           const py::dict& properties) {
+  auto r = std::make_shared<PointProperties>();
+  r->source = "arrays";
+  std::vector<Vec3d> storage;
+  const std::span<const Vec3d> p = pbvo::python::positions(floatArray(positions, "positions", 2, 3), storage);
+  r->positions.assign(p.begin(), p.end());
+  addColumn(*r, "radius", radii);
+  if (!values.is_none()) addColumn(*r, "value", values);
+  if (!colors.is_none())
+    for (int k = 0; k < 3; ++k)
+      addColumn(*r, k == 0 ? "red" : k == 1 ? "green" : "blue", colors, k);
+  for (const auto& [key, array] : properties) {
+    if (!py::isinstance<py::str>(key))
+      throw py::type_error("properties: names must be strings, got " + typeName(key));
+    addColumn(*r, key.cast<std::string>(), array);
+  }
+  return {std::move(r)};
+}
+
+py::dict recordProperties(const PointSetRecords& r) {
+  py::dict d;
+  for (const auto& [name, values] : r.records->properties)
+    d[py::str(name)] = py::array_t<double>(static_cast<py::ssize_t>(values.size()), values.data());
+  return d;
+}
+
 }  // namespace
+
+std::shared_ptr<const PointProperties> pointPropertiesOf(const py::handle& h) {
+  if (!py::hasattr(h, "_records")) return nullptr;
+  return h.attr("_records").cast<const PointSetRecords&>().records;
+}
 
 std::shared_ptr<const PointSet> pointSetOf(const py::handle& h) {
   if (!py::isinstance<PointSet>(h))
@@ -117,14 +189,22 @@ std::shared_ptr<const PointSet> pointSetOf(const py::handle& h) {
 }
 
 void bindPointSet(py::module_& m) {
-  py::class_<PointSet, std::shared_ptr<PointSet>>(m, "PointSet", R"doc(
+  py::class_<PointSetRecords>(m, "_PointRecords")
+      .def(py::init(&newRecords), py::arg("positions"), py::arg("radii"), py::arg("values"),
+           py::arg("colors"), py::arg("properties"))
+      .def_property_readonly("properties", &recordProperties);
+  py::class_<PointSet, std::shared_ptr<PointSet>>(m, "PointSet", py::dynamic_attr(), R"doc(
 A validated, immutable point cloud: positions, radii of influence, values v_i and optional
 colours, stored in Morton order (positions to within 6e-8 of each radius, radii and values as
-float). Attribute arrays are read in place (float32 or float64, any strides) into the store.
+float32, whatever the input's precision). Attribute arrays are read in place (float32 or
+float64, any strides; integer arrays are converted to float64 first) into the store.
 
-PointSet(positions, radii, values=None, colors=None)
+PointSet(positions, radii, values=None, colors=None, properties=None)
   positions: (N, 3); radii: a number or (N,); values: a number or (N,), default 1;
-  colors: None or (N, 3) in [0, 1].)doc")
+  colors: None or (N, 3) in [0, 1]; properties: None or {name: (N,) array}, named per-point
+  properties that SceneBuilder.points maps by radius, value and color={'from': name, ...} as a
+  point file's (the radii, values and colours given are the properties radius, value, red,
+  green, blue there; the properties are kept, as float64, beside the store).)doc")
       .def(py::init(&newPointSet), py::arg("positions"), py::arg("radii"),
            py::arg("values") = py::none(), py::arg("colors") = py::none())
       .def_static(
@@ -144,6 +224,9 @@ PointSet(positions, radii, values=None, colors=None)
                              "((x0, y0, z0), (x1, y1, z1)): the balls' bounding box")
       .def_property_readonly("source", &PointSet::source)
       .def_property_readonly("memory_bytes", &PointSet::memoryBytes)
+      .def("save", &savePoints, py::arg("path"), py::kw_only(), py::arg("ascii") = false,
+           "Writes the points: .ply (binary, or ASCII with ascii=True; x y z, radius, value and "
+           "colours, as pbvo-extract writes them) or .vdb (an OpenVDB PointDataGrid). Atomic.")
       .def("__repr__", &pointSetRepr);
 }
 

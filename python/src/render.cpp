@@ -16,38 +16,134 @@ namespace pbvo::python {
 
 namespace {
 
-py::dict renderStats(const RenderStats& r) {
-  const SceneCounters& c = r.counters;
-  return py::dict(
-      py::arg("seconds") = r.seconds, py::arg("step") = r.step,
-      py::arg("reference_step") = r.referenceStep, py::arg("step_from_scene") = r.stepFromScene,
-      py::arg("tiles") = r.tiles, py::arg("threads") = r.threads, py::arg("rays") = r.rays,
-      py::arg("samples") = r.samples, py::arg("samples_skipped") = r.samplesSkipped,
-      py::arg("refinements") = r.refinements, py::arg("refined_segments") = r.refinedSegments,
-      py::arg("intervals") = r.intervals, py::arg("ray_setup_seconds") = r.raySetupSeconds,
-      py::arg("point_queries") = c.pointQueries, py::arg("influences") = c.influences,
-      py::arg("terminal_evaluations") = c.terminalEvaluations);
+py::dict cameraDict(const CameraSpec& c) {
+  py::dict d;
+  d["type"] = c.type == CameraSpec::Type::Perspective ? "perspective" : "orthographic";
+  d["eye"] = tupleOf(c.eye);
+  d["at"] = tupleOf(c.at);
+  d["up"] = tupleOf(c.up);
+  if (c.type == CameraSpec::Type::Perspective)
+    d["fov"] = c.fov;
+  else
+    d["view_height"] = c.viewHeight;
+  return d;
 }
 
-// The scene's settings with the keywords given ("" or None: the scene's) in their place.
-RenderSettings settingsOf(const Scene& scene, std::optional<int> width, std::optional<int> height,
-                          std::optional<int> spp, const std::string& mode,
-                          std::optional<double> step, std::optional<double> earlyTermination,
-                          const std::string& skip, bool sweep) {
-  RenderSettings s = RenderSettings::from(scene);
-  s.sweep = sweep;
-  if (width) s.camera.width = *width;
-  if (height) s.camera.height = *height;
-  if (spp) s.camera.spp = *spp;
-  if (!mode.empty()) s.render.mode = modeOf(mode);
-  if (step) s.render.step = *step;
-  if (earlyTermination) s.render.earlyTermination = *earlyTermination;
-  if (!skip.empty()) {
-    const auto k = parseSkipping(skip);
-    if (!k)
-      throw py::value_error("skip must be " + oneOf(skippingNames()) + ", got '" + skip + "'");
-    s.skipping = *k;
+// The keys of docs/stats.md (cvg-render's `timings`, `work` and `render` sections, flat).
+py::dict renderStats(const RenderStats& r, const RenderSettings& s) {
+  const SceneCounters& c = r.counters;
+  py::dict d;
+  d["render_seconds"] = r.seconds;
+  d["ray_setup_seconds"] = r.raySetupSeconds;
+  d["step"] = r.step;
+  d["reference_step"] = r.referenceStep;
+  d["step_source"] = r.stepFromScene ? "scene or command line" : "0.5 x smallest feature";
+  d["tiles"] = r.tiles;
+  d["threads"] = r.threads;
+  d["rays"] = r.rays;
+  d["samples_evaluated"] = r.samples;
+  d["samples_skipped"] = r.samplesSkipped;
+  d["iso_refinement_evaluations"] = r.refinements;
+  d["refined_segments"] = r.refinedSegments;
+  d["refinement_samples"] = r.refinementSamples;
+  d["active_intervals"] = r.intervals;
+  d["rays_in_bounds"] = r.raysInBounds;
+  d["covered_rays"] = r.coveredRays;
+  d["samples_with_opacity"] = r.opaqueSamples;
+  d["max_opacity"] = r.maxOpacity;
+  d["point_queries"] = c.pointQueries;
+  d["influences"] = c.influences;
+  d["terminal_evaluations"] = c.terminalEvaluations;
+  d["mode"] = toString(s.render.mode);
+  d["iso"] = s.render.iso;
+  d["background"] = py::make_tuple(s.render.background.r, s.render.background.g,
+                                   s.render.background.b);
+  d["camera"] = cameraDict(r.camera);
+  d["camera_source"] = r.cameraFramed ? "framed" : "scene or keywords";
+  const std::string empty = emptyImageReason(r, s.render);
+  d["empty_image"] = empty.empty() ? py::object(py::none()) : py::object(py::str(empty));
+  return d;
+}
+
+// The render settings a Python call can override, each None when not given (or "" for names).
+struct RenderKeywords {
+  std::optional<int> width, height, spp, refineFactor, tile;
+  std::string mode, skip;
+  std::optional<double> step, referenceStep, earlyTermination, iso, refineThreshold, fov;
+  py::object camera, eye, at, up, background, shading, progress;
+  bool sweep = false;
+};
+
+// camera=: "auto" frames the scene's bounds, a dict sets the camera section's keys (eye, at,
+// up, fov, type, view_height), None keeps the scene's (framed when it has none).
+void applyCamera(const RenderKeywords& k, RenderSettings& s, const Scene& scene) {
+  if (k.fov) s.camera.fov = *k.fov;
+  if (!k.up.is_none()) s.camera.up = vec3(k.up, "up");
+  if (py::isinstance<py::str>(k.camera)) {
+    if (k.camera.cast<std::string>() != "auto")
+      throw py::value_error("camera must be 'auto', a dict or None, got '" +
+                            k.camera.cast<std::string>() + "'");
+    s.frameCamera = true;
+  } else if (py::isinstance<py::dict>(k.camera)) {
+    const py::dict d = k.camera.cast<py::dict>();
+    for (const auto& [key, value] : d) {
+      const std::string name = key.cast<std::string>();
+      if (name == "eye") s.camera.eye = vec3(value, "camera['eye']");
+      else if (name == "at") s.camera.at = vec3(value, "camera['at']");
+      else if (name == "up") s.camera.up = vec3(value, "camera['up']");
+      else if (name == "fov") s.camera.fov = value.cast<double>();
+      else if (name == "view_height") s.camera.viewHeight = value.cast<double>();
+      else if (name == "type") {
+        const std::string t = value.cast<std::string>();
+        if (t != "perspective" && t != "orthographic")
+          throw py::value_error("camera['type'] must be perspective or orthographic, got '" + t +
+                                "'");
+        s.camera.type = t == "perspective" ? CameraSpec::Type::Perspective
+                                           : CameraSpec::Type::Orthographic;
+      } else {
+        throw py::value_error("camera: unknown key '" + name +
+                              "' (expected eye, at, up, fov, type or view_height)");
+      }
+    }
+    s.frameCamera = !d.contains("eye") && !d.contains("at") && s.frameCamera;
+  } else if (!k.camera.is_none()) {
+    throw py::type_error("camera must be 'auto', a dict or None, got " + typeName(k.camera));
   }
+  s.camera = s.cameraFor(scene);
+  if (!k.eye.is_none() || !k.at.is_none()) s.frameCamera = false;
+  if (!k.eye.is_none()) s.camera.eye = vec3(k.eye, "eye");
+  if (!k.at.is_none()) s.camera.at = vec3(k.at, "at");
+  if (!(s.camera.fov > 0 && s.camera.fov < 180))
+    throw py::value_error("fov must be in (0, 180) degrees, got " + formatDouble(s.camera.fov));
+}
+
+// The scene's settings with the keywords given in their place.
+RenderSettings settingsOf(const Scene& scene, const RenderKeywords& k) {
+  RenderSettings s = RenderSettings::from(scene);
+  s.sweep = k.sweep;
+  if (k.width) s.camera.width = *k.width;
+  if (k.height) s.camera.height = *k.height;
+  if (k.spp) s.camera.spp = *k.spp;
+  if (!k.mode.empty()) s.render.mode = modeOf(k.mode);
+  if (k.step) s.render.step = *k.step;
+  if (k.referenceStep) s.render.referenceStep = *k.referenceStep;
+  if (k.earlyTermination) s.render.earlyTermination = *k.earlyTermination;
+  if (k.iso) s.render.iso = *k.iso;
+  if (k.refineThreshold) s.render.refineThreshold = *k.refineThreshold;
+  if (k.refineFactor) s.render.refineFactor = *k.refineFactor;
+  if (k.tile) s.render.tileSize = *k.tile;
+  if (!k.shading.is_none()) s.render.shading = k.shading.cast<bool>();
+  if (!k.background.is_none()) {
+    const Vec3d b = vec3(k.background, "background");
+    s.render.background = {b.x, b.y, b.z};
+  }
+  if (!k.skip.empty()) {
+    const auto level = parseSkipping(k.skip);
+    if (!level)
+      throw py::value_error("skip must be " + oneOf(skippingNames()) + ", got '" + k.skip + "'");
+    s.skipping = *level;
+  }
+  applyCamera(k, s, scene);
   return s;
 }
 
@@ -66,26 +162,84 @@ py::object depthOf(const Image& image) {
   return d;
 }
 
-py::tuple renderScene(const std::shared_ptr<Scene>& scene, std::optional<int> width,
-                      std::optional<int> height, std::optional<int> spp, const std::string& mode,
-                      std::optional<double> step, std::optional<double> earlyTermination,
-                      const std::string& skip, bool sweep, std::optional<int> threads) {
-  const RenderSettings s =
-      settingsOf(*scene, width, height, spp, mode, step, earlyTermination, skip, sweep);
+py::tuple renderScene(const std::shared_ptr<Scene>& scene, const RenderKeywords& k,
+                      std::optional<int> threads) {
+  RenderSettings s = settingsOf(*scene, k);
+  // The callback runs on a worker thread, one call at a time: it takes the GIL for the call; an
+  // exception it raises is kept and raised once the render is done.
+  std::optional<py::error_already_set> callbackError;
+  if (!k.progress.is_none()) {
+    if (!PyCallable_Check(k.progress.ptr()))
+      throw py::type_error("progress must be callable, got " + typeName(k.progress));
+    s.progress = [&, callback = k.progress](double fraction) {
+      py::gil_scoped_acquire gil;
+      if (callbackError) return;
+      try {
+        callback(fraction);
+      } catch (py::error_already_set& e) {
+        callbackError = std::move(e);
+      }
+    };
+  }
   Image image;
   RenderStats stats;
   parallel(threads,
            [&] { image = argument("render", [&] { return pbvo::render(*scene, s, &stats); }); });
-  return py::make_tuple(rgbaOf(image), depthOf(image), renderStats(stats));
+  if (callbackError) throw std::move(*callbackError);
+  return py::make_tuple(rgbaOf(image), depthOf(image), renderStats(stats, s));
+}
+
+// Rendering.save: the arrays render() returned as an image file (writeImage).
+void saveImage(const std::string& path, const py::handle& rgbaArray, const py::handle& depthArray,
+               const py::handle& background) {
+  const auto rgba = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(
+      floatArray(rgbaArray, "rgba", 3, 4));
+  Image image(static_cast<int>(rgba.shape(1)), static_cast<int>(rgba.shape(0)),
+              !depthArray.is_none());
+  std::copy_n(rgba.data(), image.rgba.size(), image.rgba.begin());
+  if (!depthArray.is_none()) {
+    const auto depth = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(
+        floatArray(depthArray, "depth", 2));
+    if (depth.shape(0) != rgba.shape(0) || depth.shape(1) != rgba.shape(1))
+      throw py::value_error("depth must have the shape of rgba's first two axes, got " +
+                            shapeOf(depth));
+    std::copy_n(depth.data(), image.depth.size(), image.depth.begin());
+  }
+  const Vec3d b = vec3(background, "background");
+  py::gil_scoped_release release;
+  writeImage(path, image, {b.x, b.y, b.z});  // pbvo.Error naming the file
 }
 
 }  // namespace
 
 void bindRendering(py::module_& m) {
-  m.def("render", &renderScene, py::arg("scene"), py::kw_only(), py::arg("width") = py::none(),
-        py::arg("height") = py::none(), py::arg("spp") = py::none(), py::arg("mode") = "",
-        py::arg("step") = py::none(), py::arg("early_termination") = py::none(),
-        py::arg("skip") = "", py::arg("sweep") = false, py::arg("threads") = py::none());
+  m.def("_save_image", &saveImage, py::arg("path"), py::arg("rgba"), py::arg("depth"),
+        py::arg("background"));
+  m.def(
+      "render",
+      [](const std::shared_ptr<Scene>& scene, std::optional<int> width, std::optional<int> height,
+         std::optional<int> spp, const std::string& mode, std::optional<double> step,
+         std::optional<double> referenceStep, std::optional<double> earlyTermination,
+         std::optional<double> iso, std::optional<double> refineThreshold,
+         std::optional<int> refineFactor, std::optional<int> tile, const std::string& skip,
+         bool sweep, py::object camera, py::object eye, py::object at, py::object up,
+         std::optional<double> fov, py::object background, py::object shading,
+         py::object progress, std::optional<int> threads) {
+        RenderKeywords k{width, height, spp, refineFactor, tile, mode, skip,
+                         step, referenceStep, earlyTermination, iso, refineThreshold, fov,
+                         camera, eye, at, up, background, shading, progress, sweep};
+        return renderScene(scene, k, threads);
+      },
+      py::arg("scene"), py::kw_only(), py::arg("width") = py::none(),
+      py::arg("height") = py::none(), py::arg("spp") = py::none(), py::arg("mode") = "",
+      py::arg("step") = py::none(), py::arg("reference_step") = py::none(),
+      py::arg("early_termination") = py::none(), py::arg("iso") = py::none(),
+      py::arg("refine_threshold") = py::none(), py::arg("refine_factor") = py::none(),
+      py::arg("tile") = py::none(), py::arg("skip") = "", py::arg("sweep") = false,
+      py::arg("camera") = py::none(), py::arg("eye") = py::none(), py::arg("at") = py::none(),
+      py::arg("up") = py::none(), py::arg("fov") = py::none(),
+      py::arg("background") = py::none(), py::arg("shading") = py::none(),
+      py::arg("progress") = py::none(), py::arg("threads") = py::none());
 }
 
 }  // namespace pbvo::python

@@ -195,10 +195,17 @@ SceneBuilder& addPoints(SceneBuilder& b, const std::string& id, const py::object
                         const py::object& transform, const py::object& opacity,
                         const py::object& color) {
   PointObject p;
-  if (py::isinstance<py::str>(points))
+  if (py::isinstance<py::str>(points)) {
     p.file = points.cast<std::string>();
-  else
+  } else {
     p.points = pointSetOf(points);
+    // A PointSet made with properties= is mapped as a file is when a mapping is asked for.
+    const bool mapped = !radius.is_none() || !value.is_none() || py::isinstance<py::dict>(color);
+    if (auto properties = pointPropertiesOf(points); properties && mapped) {
+      p.properties = std::move(properties);
+      p.points.reset();
+    }
+  }
   p.kernel = argument("kernel", [&] { return Kernel::parse(kernel); });
   p.blend = argument("eta", [&] { return blendOf(blend, eta); });
   p.index = index;
@@ -304,8 +311,9 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
       .def(py::init(&newSceneBuilder), py::kw_only(),
            py::arg("data_path") = std::vector<std::string>{})
       .def("points", &addPoints, py::arg("id"), py::arg("points"), py::kw_only(),
-           py::arg("kernel") = "chen:alpha1=1.2,alpha2=3", py::arg("eta") = 1.0,
-           py::arg("blend") = "eq2", py::arg("index") = "auto", py::arg("radius") = py::none(),
+           py::arg("kernel") = Kernel{}.spec(), py::arg("eta") = 1.0,
+           py::arg("blend") = "eq2", py::arg("index") = PointObject{}.index,
+           py::arg("radius") = py::none(),
            py::arg("value") = py::none(), py::arg("raster") = py::none(), py::arg("field") = "rbf",
            py::arg("max_edge") = py::none(), py::arg("bbox") = py::none(),
            py::arg("transform") = py::none(), py::arg("opacity") = py::none(),

@@ -69,8 +69,8 @@ def test_values_equal_eq2_evaluated_in_numpy():
 
 
 @pytest.mark.parametrize("args, error, words", [
-    (dict(positions=np.zeros((4, 3), dtype=np.int64), radii=0.1), TypeError,
-     "positions must hold float32 or float64, got int64"),
+    (dict(positions=np.zeros((4, 3), dtype=np.complex128), radii=0.1), TypeError,
+     "positions must hold numbers (float32, float64 or integers), got complex128"),
     (dict(positions=np.zeros((4, 2)), radii=0.1), ValueError,
      "positions must have shape (N, 3), got (4, 2)"),
     (dict(positions=np.zeros(12), radii=0.1), ValueError, "positions must have shape (N, 3)"),
@@ -79,8 +79,8 @@ def test_values_equal_eq2_evaluated_in_numpy():
     (dict(positions=np.zeros((4, 3)), radii=np.ones((4, 1))), ValueError,
      "radii must have shape (N,), got (4, 1)"),
     (dict(positions=np.zeros((4, 3)), radii=0.1, values="a"), TypeError, "values must"),
-    (dict(positions=np.zeros((4, 3)), radii=0.1, colors=np.ones((4, 3), dtype=np.uint8)),
-     TypeError, "colors must hold float32 or float64, got uint8"),
+    (dict(positions=np.zeros((4, 3)), radii=0.1, colors=np.full((4, 3), "a")),
+     TypeError, "colors must hold numbers (float32, float64 or integers), got <U1"),
     (dict(positions=np.zeros((4, 3)), radii=None), ValueError, "radii must be given"),
     (dict(positions=np.array([[0, 0, 0], [np.nan, 0, 0.]]), radii=0.1), ValueError,
      "PointSet: point 1: non-finite"),

@@ -10,7 +10,23 @@
 
 namespace pbvo::tools {
 
-void RenderOverrides::applyTo(RenderSettings& s) const {
+namespace {
+
+Vec3d vec3(const std::vector<double>& v) {
+  return {v[0], v[1], v[2]};  // CLI11 took exactly three
+}
+
+std::string cameraSection(const CameraSpec& c) {
+  std::string view = c.type == CameraSpec::Type::Perspective
+                         ? "fov: " + formatDouble(c.fov)
+                         : "type: orthographic, view_height: " + formatDouble(c.viewHeight);
+  return "camera: {eye: " + formatPoint(c.eye) + ", at: " + formatPoint(c.at) +
+         ", up: " + formatPoint(c.up) + ", " + view + "}";
+}
+
+}  // namespace
+
+void RenderOverrides::applyTo(RenderSettings& s, const Scene& scene) const {
   if (width) s.camera.width = *width;
   if (height) s.camera.height = *height;
   if (spp) s.camera.spp = *spp;
@@ -25,6 +41,13 @@ void RenderOverrides::applyTo(RenderSettings& s) const {
   if (noSkip) s.skipping = Skipping::None;
   if (!skip.empty()) s.skipping = *parseSkipping(skip);  // CLI11 checked the name
   s.sweep = sweep;
+  if (fov) s.camera.fov = *fov;
+  if (!up.empty()) s.camera.up = vec3(up);
+  if (camera == "auto") s.frameCamera = true;
+  s.camera = s.cameraFor(scene);
+  if (!eye.empty() || !at.empty()) s.frameCamera = false;
+  if (!eye.empty()) s.camera.eye = vec3(eye);
+  if (!at.empty()) s.camera.at = vec3(at);
 }
 
 RenderJob RenderOverrides::job() const {
@@ -41,6 +64,26 @@ std::string rowsHelp(const Registry<Row>& registry, std::string_view byDefault =
     rows += (rows.empty() ? "" : ", ") + row.name + " (" + row.synopsis +
             (row.name == byDefault ? "; the default)" : ")");
   return rows;
+}
+
+nlohmann::json point(const Vec3d& p) {
+  return nlohmann::json::array({p.x, p.y, p.z});
+}
+
+// The camera of the render, as the scene's camera section writes it, and where it came from.
+nlohmann::json cameraJson(const RenderStats& rs) {
+  const CameraSpec& c = rs.camera;
+  nlohmann::json j = {{"type", c.type == CameraSpec::Type::Perspective ? "perspective"
+                                                                       : "orthographic"},
+                      {"eye", point(c.eye)},
+                      {"at", point(c.at)},
+                      {"up", point(c.up)},
+                      {"source", rs.cameraFramed ? "framed" : "scene or command line"}};
+  if (c.type == CameraSpec::Type::Perspective)
+    j["fov"] = c.fov;
+  else
+    j["view_height"] = c.viewHeight;
+  return j;
 }
 
 }  // namespace
@@ -63,9 +106,12 @@ SceneOptions sceneOptions(const RenderOptions& o) {
 
 RenderSettings renderSettings(const RenderOptions& o, const Scene& scene, bool report) {
   RenderSettings s = RenderSettings::from(scene);
-  o.render.applyTo(s);
-  if (!s.camera.given && report && !o.quiet)
-    std::cerr << "cvg-render: warning: the scene has no camera section; using the default camera\n";
+  o.render.applyTo(s, scene);
+  if (s.frameCamera && report && !o.quiet)
+    std::cerr << "cvg-render: " << (scene.camera().given ? "--camera auto" : "no camera section")
+              << ": framing the scene's bounds " << formatPoint(scene.bounds().lo) << " to "
+              << formatPoint(scene.bounds().hi) << " with\n  " << cameraSection(s.camera)
+              << "\n";
   if (report && !o.quiet && ::isatty(STDERR_FILENO))
     s.progress = [last = -1](double f) mutable {
       const int percent = static_cast<int>(100 * f);
@@ -80,12 +126,16 @@ RenderSettings renderSettings(const RenderOptions& o, const Scene& scene, bool r
   return s;
 }
 
-void printSummary(const RenderOptions& o, const RenderSettings& s, const RenderStats& rs) {
+void printSummary(const RenderOptions& o, const RenderSettings& s, const RenderStats& rs,
+                  const std::string& featureOrigin) {
   if (o.quiet) return;
   std::cerr << "cvg-render: " << o.out << ": " << s.camera.width << "x" << s.camera.height << ", "
-            << toString(s.render.mode) << ", step " << formatDouble(rs.step)
-            << (rs.stepFromScene ? "" : " (from the smallest feature)") << ", " << rs.seconds
-            << " s\n";
+            << toString(s.render.mode) << ", step " << rs.step
+            << (rs.stepFromScene ? "" : " (half the smallest feature, " +
+                                            featureOrigin + ")")
+            << ", " << rs.seconds << " s\n";
+  const std::string empty = emptyImageReason(rs, s.render);
+  if (!empty.empty()) std::cerr << "cvg-render: warning: the image is empty: " << empty << "\n";
 }
 
 nlohmann::json renderStatsSections(const RenderOptions& o, const Scene& scene,
@@ -107,7 +157,12 @@ nlohmann::json renderStatsSections(const RenderOptions& o, const Scene& scene,
                {"iso_refinement_evaluations", rs.refinements},
                {"refined_segments", rs.refinedSegments},
                {"refinement_samples", rs.refinementSamples},
-               {"active_intervals", rs.intervals}});
+               {"active_intervals", rs.intervals},
+               {"rays_in_bounds", rs.raysInBounds},
+               {"covered_rays", rs.coveredRays},
+               {"samples_with_opacity", rs.opaqueSamples},
+               {"max_opacity", rs.maxOpacity}});
+  const std::string empty = emptyImageReason(rs, s.render);
   const nlohmann::json render = {
       {"width", s.camera.width},
       {"height", s.camera.height},
@@ -116,6 +171,7 @@ nlohmann::json renderStatsSections(const RenderOptions& o, const Scene& scene,
       {"step", rs.step},
       {"step_source", rs.stepFromScene ? "scene or command line" : "0.5 x smallest feature"},
       {"smallest_feature", scene.smallestFeature()},
+      {"smallest_feature_origin", scene.smallestFeatureOrigin()},
       {"reference_step", rs.referenceStep},
       {"early_termination", s.render.earlyTermination},
       {"iso", s.render.iso},
@@ -126,7 +182,9 @@ nlohmann::json renderStatsSections(const RenderOptions& o, const Scene& scene,
       {"skipping", skippingName(s.skipping)},
       {"sweep", s.sweep},
       {"tiles", rs.tiles},
-      {"tile_size", s.render.tileSize}};
+      {"tile_size", s.render.tileSize},
+      {"camera", cameraJson(rs)},
+      {"empty_image", empty.empty() ? nlohmann::json(nullptr) : nlohmann::json(empty)}};
   return {{"inputs", {{"scene", o.scene}}},
           {"outputs", {{"image", o.out}}},
           {"timings", timings},

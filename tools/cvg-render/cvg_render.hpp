@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "pbvo/render/render.hpp"
 #include "pbvo/scene/scene.hpp"
@@ -17,14 +18,18 @@ namespace pbvo::tools {
 /// that the scene is loaded for: both come from these values, here and nowhere else.
 struct RenderOverrides {
   std::optional<int> width, height, spp, tile;
-  std::optional<double> step, referenceStep, iso, earlyTermination, refineThreshold;
+  std::optional<double> step, referenceStep, iso, earlyTermination, refineThreshold, fov;
+  std::string camera;                ///< "auto" (frame the scene's bounds), or empty
+  std::vector<double> eye, at, up;   ///< three values each, or empty
   std::optional<int> refineFactor;
   std::string mode;  ///< a render mode's name (CLI11 checked it), or empty
   std::string skip;  ///< a skipping level's name (CLI11 checked it), or empty
   bool noSkip = false, sweep = false;
 
-  /// The given values in place of the settings' own.
-  void applyTo(RenderSettings& s) const;
+  /// The given values in place of the settings' own; the camera made concrete (framed for
+  /// the final image size when the scene has no camera or with --camera auto, then
+  /// --eye/--at/--up in place of the framed ones).
+  void applyTo(RenderSettings& s, const Scene& scene) const;
   /// The job `index: auto` weighs at load: the image size, spp and step given here (the rest
   /// it takes from the scene file).
   RenderJob job() const;
@@ -49,12 +54,15 @@ std::string skipHelp();
 SceneOptions sceneOptions(const RenderOptions& o);
 
 /// @brief The scene's camera and render sections with the command line's overrides. With
-/// `report` (the process that talks to the user) and unless quiet, a warning on stderr when the
-/// scene has no camera and, on a terminal, a progress bar.
+/// `report` (the process that talks to the user) and unless quiet, the framed camera on stderr
+/// (as a camera section to paste) and, on a terminal, a progress bar.
 RenderSettings renderSettings(const RenderOptions& o, const Scene& scene, bool report);
 
-/// @brief "cvg-render: OUT: WxH, MODE, step S, T s" (unless quiet).
-void printSummary(const RenderOptions& o, const RenderSettings& s, const RenderStats& rs);
+/// @brief "cvg-render: OUT: WxH, MODE, step S (what set it: `featureOrigin`, the scene's
+/// smallestFeatureOrigin), T s" and, for an image no ray covered, a warning saying why (unless
+/// quiet).
+void printSummary(const RenderOptions& o, const RenderSettings& s, const RenderStats& rs,
+                  const std::string& featureOrigin);
 
 /// @brief The stats JSON sections of one render (docs/stats.md) for writeStats.
 nlohmann::json renderStatsSections(const RenderOptions& o, const Scene& scene,

@@ -63,13 +63,18 @@ enum RankField {
   kExchangeBytes,
   kCompositeBytes,
   kSamples,
+  kRaysInBounds,
+  kCoveredRays,
+  kOpaqueSamples,
+  kMaxOpacity,
   kRankFields
 };
 constexpr const char* kRankFieldNames[kRankFields] = {
     "points_own",        "points_ghost",      "stand_in_points",     "voxels",
     "peak_memory_bytes", "plan_seconds",      "exchange_seconds",    "load_seconds",
     "render_seconds",    "composite_seconds", "exchange_bytes_sent", "composite_bytes_sent",
-    "samples_evaluated"};
+    "samples_evaluated", "rays_in_bounds",    "covered_rays",        "samples_with_opacity",
+    "max_opacity"};
 
 // The bricks of the scene, and what the rank needs beyond its own brick.
 struct Split {
@@ -169,6 +174,10 @@ std::vector<double> gatherReports(const Ranks& ranks, std::vector<double> me,
   me[kExchangeBytes] = static_cast<double>(ranks.exchangeBytes);
   me[kCompositeBytes] = static_cast<double>(ranks.compositeBytes);
   me[kSamples] = static_cast<double>(rs.samples);
+  me[kRaysInBounds] = static_cast<double>(rs.raysInBounds);
+  me[kCoveredRays] = static_cast<double>(rs.coveredRays);
+  me[kOpaqueSamples] = static_cast<double>(rs.opaqueSamples);
+  me[kMaxOpacity] = rs.maxOpacity;
   me[kPeakRss] = static_cast<double>(peakMemoryBytes());
   std::vector<double> all(ranks.rank == 0 ? me.size() * static_cast<std::size_t>(ranks.size) : 0);
   MPI_Gather(me.data(), kRankFields, MPI_DOUBLE, all.data(), kRankFields, MPI_DOUBLE, 0,
@@ -200,18 +209,36 @@ nlohmann::json distributedSection(const Ranks& ranks, const Split& split,
           {"per_rank", perRank}};
 }
 
+// Rank 0's stats with the coverage of the whole image: every ray visits every brick's stretch,
+// so a ray is in the bounds if it is on any rank, covered and sampled summed over the ranks.
+RenderStats wholeImageCoverage(const Ranks& ranks, RenderStats rs, const std::vector<double>& all) {
+  rs.raysInBounds = rs.coveredRays = rs.opaqueSamples = rs.samples = 0;
+  rs.maxOpacity = 0;
+  for (int r = 0; r < ranks.size; ++r) {
+    const double* f = all.data() + static_cast<std::size_t>(r) * kRankFields;
+    rs.raysInBounds = std::max(rs.raysInBounds, static_cast<std::uint64_t>(f[kRaysInBounds]));
+    rs.coveredRays += static_cast<std::uint64_t>(f[kCoveredRays]);
+    rs.opaqueSamples += static_cast<std::uint64_t>(f[kOpaqueSamples]);
+    rs.samples += static_cast<std::uint64_t>(f[kSamples]);
+    rs.maxOpacity = std::max(rs.maxOpacity, f[kMaxOpacity]);
+  }
+  return rs;
+}
+
 // Rank 0's output: the image, the summary and the stats. The scene goes first: the image codec's
 // libraries (about 0.4 s and 50 MB) would otherwise add to the rank's peak.
 void writeOutputs(const RenderOptions& o, const Ranks& ranks, std::unique_ptr<Scene>& scene,
-                  const RenderSettings& s, const RenderStats& rs, const Image& image,
+                  const RenderSettings& s, const RenderStats& rankStats, const Image& image,
                   const Split& split, const std::vector<double>& all) {
+  const RenderStats rs = wholeImageCoverage(ranks, rankStats, all);
   nlohmann::json sections;
   if (!o.stats.empty()) sections = renderStatsSections(o, *scene, s, rs, 0.0);
+  const std::string featureOrigin = scene->smallestFeatureOrigin();
   scene.reset();
   const auto writeStart = Clock::now();
   writeImage(o.out, image, s.render.background);
   const double writeSeconds = secondsSince(writeStart);
-  printSummary(o, s, rs);
+  printSummary(o, s, rs, featureOrigin);
   if (o.stats.empty()) return;
   sections["timings"]["write_seconds"] = writeSeconds;
   sections["distributed"] = distributedSection(ranks, split, all);

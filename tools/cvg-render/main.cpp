@@ -36,7 +36,7 @@ int run(const RenderOptions& o) {
   codec.get();
   pbvo::writeImage(o.out, image, s.render.background);
   const double writeSeconds = secondsSince(writeStart);
-  pbvo::tools::printSummary(o, s, rs);
+  pbvo::tools::printSummary(o, s, rs, scene->smallestFeatureOrigin());
   if (!o.stats.empty())
     pbvo::tools::writeStats(o.stats, "cvg-render",
                             pbvo::tools::renderStatsSections(o, *scene, s, rs, writeSeconds));
@@ -52,6 +52,16 @@ void addOptions(CLI::App& app, RenderOptions& o) {
   app.add_option("--height", r.height, "Image height in pixels")->check(CLI::Range(1, 32768));
   app.add_option("--spp", r.spp, "Samples per pixel (a square number: stratified)")
       ->check(CLI::Range(1, 1024));
+  app.add_option("--camera", r.camera,
+                 "auto: frame the scene's bounds (a 3/4 view fitted to the field of view) even "
+                 "when the scene has a camera section (without one it is framed anyway)")
+      ->check(CLI::IsMember({"auto"}));
+  app.add_option("--eye", r.eye, "Camera position X,Y,Z (in place of the scene's or the framed)")
+      ->expected(3)->delimiter(',');
+  app.add_option("--at", r.at, "Point the camera looks at, X,Y,Z")->expected(3)->delimiter(',');
+  app.add_option("--up", r.up, "Camera up direction X,Y,Z")->expected(3)->delimiter(',');
+  app.add_option("--fov", r.fov, "Vertical field of view in degrees (perspective)")
+      ->check(CLI::Range(1e-3, 179.999));
   app.add_option("--step", r.step, "Sampling step along rays, world units")
       ->check(CLI::PositiveNumber);
   app.add_option("--reference-step", r.referenceStep, "Reference step of the opacity correction")

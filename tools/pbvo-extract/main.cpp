@@ -16,8 +16,8 @@
 namespace {
 
 struct Options {
-  std::string input, out, stats, iso, epsilon = "1%", direction = "auto", radius = "auto",
-                                      value = "raw";
+  std::string input, out, stats, iso, direction = "auto", radius = "auto", value = "raw";
+  std::string epsilon = pbvo::formatDouble(pbvo::ExtractOptions{}.epsilonPercent) + "%";
   std::string grid, dims, type, endian = "little";
   std::uint64_t offset = 0;
   std::optional<double> voxelSize;

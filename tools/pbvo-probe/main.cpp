@@ -68,12 +68,12 @@ std::vector<pbvo::Vec3d> readQueries(const std::string& path) {
 
 struct Options {
   std::string points, scene, queries, out, stats;
-  std::string kernel = "chen:alpha1=1.2,alpha2=3";
+  std::string kernel = pbvo::Kernel{}.spec();
   std::optional<double> radius, value;
   std::string radiusFrom, radiusMap, valueFrom, valueMap, colorFrom, colorMap, colormap;
   std::optional<double> eta;
   std::string blend = "eq2";
-  std::string index = "octree";
+  std::string index = pbvo::PointObject{}.index;  // the scenes' and Python's default
   std::string field = "rbf";
   std::optional<double> maxEdge;
   bool gradient = false, quiet = false;

@@ -15,14 +15,28 @@ namespace pbvo {
 
 namespace {
 
-// ".NAME.tmp-PID-N.EXT" beside `path`: hidden, unique, and with the same extension so that
-// writers choosing the format by extension still see it.
+// ".NAME.tmp-PID-N.EXT" beside `path`, EXT everything from the name's first dot (".nii.gz"):
+// hidden, unique, and with the same endings so that writers choosing the format by them still
+// see it.
 std::string temporaryPathFor(const std::string& path) {
   static std::atomic<unsigned> counter{0};
   const std::filesystem::path p(path);
-  const std::string name = "." + p.stem().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-                           std::to_string(counter++) + p.extension().string();
+  const std::string file = p.filename().string();
+  const std::size_t dot = file.find('.', 1);
+  const std::string stem = file.substr(0, dot), ext = dot == std::string::npos ? "" : file.substr(dot);
+  const std::string name = "." + stem + ".tmp-" + std::to_string(::getpid()) + "-" +
+                           std::to_string(counter++) + ext;
   return (p.parent_path() / name).string();
+}
+
+// A file in a folder that does not exist is refused naming the file and the folder (not the
+// temporary file a writer would fail to create there).
+void checkFolder(const std::string& path) {
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  std::error_code ec;
+  if (!folder.empty() && !std::filesystem::is_directory(folder, ec))
+    throw Error(FileLoc{path}, "cannot create the file: the folder '" + folder.string() +
+                                   "' does not exist");
 }
 
 void discardTemporary(const std::string& temporary) noexcept {
@@ -54,6 +68,7 @@ void writeFileAtomically(const std::string& path, const std::function<void(std::
     if (!os) throw Error(FileLoc{path}, "write failed");
     return;
   }
+  checkFolder(path);
   const std::string tmp = temporaryPathFor(path);
   {
     std::ofstream os(tmp, mode);
@@ -80,6 +95,7 @@ void writeFileAtomically(const std::string& path, const std::function<void(std::
 
 void writeFileViaTemporary(const std::string& path,
                            const std::function<void(const std::string&)>& write) {
+  checkFolder(path);
   const std::string tmp = temporaryPathFor(path);
   try {
     write(tmp);

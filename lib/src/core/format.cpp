@@ -11,6 +11,10 @@ std::string formatDouble(double v) {
   return std::string(buf, result.ptr);
 }
 
+std::string formatPoint(const Vec3d& p) {
+  return "[" + formatDouble(p.x) + ", " + formatDouble(p.y) + ", " + formatDouble(p.z) + "]";
+}
+
 bool parseDouble(std::string_view s, double& out) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t'))
     s.remove_prefix(1);

@@ -29,18 +29,20 @@ std::string extensionOf(const std::string& path) {
   return ext;
 }
 
+// The colour over the background, `channels` per pixel: RGB, and with 4 an opaque alpha.
 template <class T>
-std::vector<T> composite(const Image& im, const Rgbd& bg, double scale) {
-  std::vector<T> out(static_cast<std::size_t>(im.width) * im.height * 4);
+std::vector<T> composite(const Image& im, const Rgbd& bg, double scale, int channels = 4) {
+  const auto k = static_cast<std::size_t>(channels);
+  std::vector<T> out(static_cast<std::size_t>(im.width) * im.height * k);
   const double b[3] = {bg.r, bg.g, bg.b};
-  for (std::size_t i = 0; i < out.size() / 4; ++i) {
+  for (std::size_t i = 0; i < out.size() / k; ++i) {
     const float* p = im.rgba.data() + 4 * i;
     const double a = std::clamp(static_cast<double>(p[3]), 0.0, 1.0);
     for (int c = 0; c < 3; ++c) {
       const double v = std::clamp(p[c] + (1.0 - a) * b[c], 0.0, 1.0);
-      out[4 * i + c] = static_cast<T>(std::lround(v * scale));
+      out[k * i + c] = static_cast<T>(std::lround(v * scale));
     }
-    out[4 * i + 3] = static_cast<T>(scale);
+    if (k == 4) out[k * i + 3] = static_cast<T>(scale);
   }
   return out;
 }
@@ -78,8 +80,10 @@ void loadImageCodec() {
 
 void writeImage(const std::string& path, const Image& image, const Rgbd& background) {
   const std::string ext = extensionOf(path);
-  if (ext != ".exr" && ext != ".png" && ext != ".tif" && ext != ".tiff")
-    throw Error(FileLoc{path}, "unknown image format '" + ext + "' (expected .png, .exr or .tif)");
+  const bool jpeg = ext == ".jpg" || ext == ".jpeg";
+  if (ext != ".exr" && ext != ".png" && ext != ".tif" && ext != ".tiff" && !jpeg)
+    throw Error(FileLoc{path},
+                "unknown image format '" + ext + "' (expected .png, .exr, .tif or .jpg)");
   // A named pair, not a structured binding: C++17 lambdas cannot capture bindings (clang).
   const auto& codec = loadedCodec();
   if (codec.first == nullptr) throw Error(FileLoc{path}, codec.second);
@@ -104,6 +108,11 @@ void writeImage(const std::string& path, const Image& image, const Rgbd& backgro
       if (channels == 5) floats[channels * i + 4] = image.depth[i];
     }
     encoded.pixels = floats.data();
+  } else if (jpeg) {  // no alpha in JPEG: RGB over the background
+    encoded.channels = 3;
+    bytes = composite<unsigned char>(image, background, 255.0, 3);
+    encoded.type = Type::UInt8;
+    encoded.pixels = bytes.data();
   } else if (ext == ".png") {
     bytes = composite<unsigned char>(image, background, 255.0);
     encoded.type = Type::UInt8;

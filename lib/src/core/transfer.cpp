@@ -16,7 +16,9 @@ void validate(const std::vector<std::pair<double, Value>>& points, const char* w
   if (points.empty()) throw Error(std::string(what) + ": at least one control point is needed");
   for (std::size_t i = 0; i < points.size(); ++i) {
     const double s = points[i].first;
-    const std::string where = std::string(what) + ": control point " + std::to_string(i);
+    // Counted from 1, as a reader counts the points of the list.
+    const std::string where = std::string(what) + ": control point " + std::to_string(i + 1) +
+                              " of " + std::to_string(points.size());
     if (!std::isfinite(s)) throw Error(where + ": the scalar must be finite");
     if (i > 0 && s < points[i - 1].first)
       throw Error(where + ": scalars must be non-decreasing (" + formatDouble(points[i - 1].first) +

@@ -10,11 +10,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <ostream>
 #include <limits>
 #include <sstream>
 
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
+#include "pbvo/points/point_set.hpp"
+#include "pbvo/version.hpp"
 #include "points/point_source.hpp"
 
 namespace pbvo::detail {
@@ -362,6 +365,61 @@ void readBinaryVertices(
             decode(b.bytes.data() + i * record + cols[k].offset, cols[k], swap);
     consume(first, count, b.rows.data());
   });
+}
+
+namespace {
+
+// A double or uchar appended as little-endian bytes.
+template <class T>
+void appendLittleEndian(std::string& out, T v) {
+  unsigned char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  if constexpr (std::endian::native == std::endian::big) std::reverse(b, b + sizeof(T));
+  out.append(reinterpret_cast<const char*>(b), sizeof(T));
+}
+
+}  // namespace
+
+void writePly(std::ostream& os, const PointSet& points, bool ascii) {
+  const bool colors = points.hasColors();
+  os << "ply\nformat " << (ascii ? "ascii" : "binary_little_endian") << " 1.0\n"
+     << "comment written by pbvo " << PBVO_VERSION_STRING << "\n"
+     << "element vertex " << points.size() << "\n"
+     << "property double x\nproperty double y\nproperty double z\n"
+     << "property double radius\nproperty double value\n";
+  if (colors) os << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  os << "end_header\n";
+  std::string chunk;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Vec3d p = points.position(i);
+    const double numbers[5] = {p.x, p.y, p.z, points.radius(i), points.value(i)};
+    unsigned char rgb[3] = {0, 0, 0};
+    if (colors) {
+      const Rgb& c = points.color(i);
+      const float ch[3] = {c.r, c.g, c.b};
+      for (int k = 0; k < 3; ++k)
+        rgb[k] = static_cast<unsigned char>(std::lround(ch[k] * 255.0f));
+    }
+    if (ascii) {
+      for (int k = 0; k < 5; ++k)
+        chunk += (k ? " " : "") + formatDouble(numbers[k]);
+      if (colors)
+        for (const unsigned char c : rgb)
+          chunk += " " + std::to_string(c);
+      chunk += '\n';
+    } else {
+      for (const double x : numbers)
+        appendLittleEndian(chunk, x);
+      if (colors)
+        for (const unsigned char c : rgb)
+          appendLittleEndian(chunk, c);
+    }
+    if (chunk.size() >= (std::size_t{1} << 20)) {
+      os.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+      chunk.clear();
+    }
+  }
+  os.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
 }
 
 }  // namespace pbvo::detail

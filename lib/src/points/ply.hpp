@@ -1,13 +1,18 @@
 // PLY headers checked before any data is read (CGAL's reader ignores property types it does not
-// know, misaligning all data after them, and reserves the declared vertex count), and binary
-// vertex data read in parallel. Private to points/.
+// know, misaligning all data after them, and reserves the declared vertex count), binary vertex
+// data read in parallel, and PLY written. Private to points/.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <iosfwd>
 #include <string>
 #include <vector>
+
+namespace pbvo {
+class PointSet;
+}
 
 namespace pbvo::detail {
 
@@ -59,5 +64,10 @@ void readBinaryVertices(
     const std::string& path, const PlyHeader& h, const std::vector<std::size_t>& columns,
     std::size_t begin, std::size_t end,
     const std::function<void(std::size_t first, std::size_t count, const double* rows)>& consume);
+
+/// Writes `points` as PLY to `os` (binary little-endian unless `ascii`): x, y, z, radius and value
+/// as double (ASCII: the shortest digits that read back exactly) and, when present, red, green,
+/// blue as uchar; a comment names pbvo as the writer.
+void writePly(std::ostream& os, const PointSet& points, bool ascii);
 
 }  // namespace pbvo::detail

@@ -170,6 +170,12 @@ PointTable readTable(const std::string& path) {
 
   const std::string ext = lowerExtension(path);
   if (ext == ".vdb") return detail::readPointDataGrid(path);
+  if (ext == ".csv") return detail::readCsvPoints(path);
+  if (ext == ".pcd") return detail::readPcdPoints(path);
+  if (ext == ".las") return detail::readLasPoints(path);
+  if (ext == ".laz")
+    throw Error(FileLoc{path}, "a LAZ (LASzip-compressed) file: not read, Debian 12 has no LASzip "
+                               "library; decompress it first (laszip or pdal translate)");
   CgalPointSet ps;
   bool ok = false;
   std::uint64_t declared = 0;
@@ -192,7 +198,8 @@ PointTable readTable(const std::string& path) {
     ok = ps.size() == declared;
   } else {
     throw Error(FileLoc{path},
-                "unknown point file format '" + ext + "' (expected .ply, .xyz, .off or .vdb)");
+                "unknown point file format '" + ext +
+                    "' (expected .ply, .xyz, .off, .vdb, .csv, .pcd or .las)");
   }
   if (!ok) {
     std::string msg = "truncated or malformed data at vertex " + std::to_string(ps.size());
@@ -297,10 +304,9 @@ PointTable readTableOrError(const std::string& path) {
   }
 }
 
-// The attributes of every vertex of a file that CGAL reads (every format but binary PLY).
-PointArrays readArrays(const std::string& path, const PointLoadOptions& options) {
-  const PointTable table = readTableOrError(path);
-  if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
+// The attributes of every point of a table (`path` names it in messages) as options map them.
+PointArrays arraysOf(const PointTable& table, const std::string& path,
+                     const PointLoadOptions& options) {
   PropertyCatalog catalog;
   for (const auto& [name, p] : table.properties)
     catalog.emplace(name, p.integerMax);
@@ -319,11 +325,32 @@ PointArrays readArrays(const std::string& path, const PointLoadOptions& options)
   return a;
 }
 
+// The attributes of every vertex of a file that CGAL reads (every format but binary PLY).
+PointArrays readArrays(const std::string& path, const PointLoadOptions& options) {
+  const PointTable table = readTableOrError(path);
+  if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
+  return arraysOf(table, path, options);
+}
+
 }  // namespace
 
 PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
   if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
   return PointSet(readArrays(path, options), path);
+}
+
+PointSet loadPointProperties(const PointProperties& records, const PointLoadOptions& options) {
+  PointTable table;
+  table.positions = records.positions;
+  for (const auto& [name, values] : records.properties) {
+    if (values.size() != records.positions.size())
+      throw Error(FileLoc{records.source},
+                  "property '" + name + "' has " + std::to_string(values.size()) +
+                      " values for " + std::to_string(records.positions.size()) + " points");
+    table.properties[name].values = values;
+  }
+  if (table.positions.empty()) throw Error(FileLoc{records.source}, "no points");
+  return PointSet(arraysOf(table, records.source, options), records.source);
 }
 
 std::uint64_t countPoints(const std::string& path, const PointLoadOptions& options) {
@@ -383,36 +410,7 @@ PointSlice readPointSlice(const std::string& path, const PointLoadOptions& optio
 }
 
 void writePointSetPly(const std::string& path, const PointSet& points, bool ascii) {
-  CgalPointSet ps;
-  ps.reserve(points.size());
-  auto radius = ps.add_property_map<double>("radius", 0.0).first;
-  auto value = ps.add_property_map<double>("value", 0.0).first;
-  CgalPointSet::Property_map<unsigned char> rgb[3];
-  if (points.hasColors())
-    for (int k = 0; k < 3; ++k)
-      rgb[k] =
-          ps.add_property_map<unsigned char>(k == 0 ? "red" : (k == 1 ? "green" : "blue"), 0).first;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Vec3d p = points.position(i);
-    const auto it = ps.insert(CgalKernel::Point_3(p.x, p.y, p.z));
-    radius[*it] = points.radius(i);
-    value[*it] = points.value(i);
-    if (points.hasColors()) {
-      const Rgb& c = points.color(i);
-      const float ch[3] = {c.r, c.g, c.b};
-      for (int k = 0; k < 3; ++k)
-        rgb[k][*it] = static_cast<unsigned char>(std::lround(ch[k] * 255.0f));
-    }
-  }
-  writeFileAtomically(
-      path,
-      [&](std::ostream& os) {
-        if (!ascii) CGAL::IO::set_binary_mode(os);
-        os.precision(17);
-        if (!CGAL::IO::write_PLY(os, ps))
-          throw Error(FileLoc{path}, "CGAL could not write the PLY data");
-      },
-      !ascii);
+  writeFileAtomically(path, [&](std::ostream& os) { detail::writePly(os, points, ascii); }, !ascii);
 }
 
 void writePointSetVdb(const std::string& path, const PointSet& points) {

@@ -32,10 +32,6 @@ constexpr std::size_t kGrain = std::size_t{1} << 14;
   throw Error(FileLoc{source}, "point " + std::to_string(i) + ": " + what);
 }
 
-std::string describe(const Vec3d& p) {
-  return "(" + formatDouble(p.x) + ", " + formatDouble(p.y) + ", " + formatDouble(p.z) + ")";
-}
-
 void checkSizes(const PointArrays& a, const std::string& source) {
   const FileLoc where{source};
   const std::size_t n = a.positions.size();
@@ -73,7 +69,7 @@ void detail::checkChunk(const detail::PointChunk& c, const std::string& source) 
   for (std::size_t j = 0; j < c.count; ++j) {
     const std::size_t i = c.first + j;
     if (!isFinite(c.positions[j]))
-      fail(source, i, "non-finite coordinate " + describe(c.positions[j]));
+      fail(source, i, "non-finite coordinate " + formatPoint(c.positions[j]));
     if (!(std::isfinite(c.radii[j]) && c.radii[j] > 0))
       fail(source, i,
            "radius of influence must be finite and > 0, got " + formatDouble(c.radii[j]));

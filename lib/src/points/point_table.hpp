@@ -1,5 +1,6 @@
 // Points as read from a file, before attribute mapping: positions and named per-point properties.
-// Shared by the CGAL readers (point_io.cpp) and the OpenVDB PointDataGrid reader (point_vdb.cpp).
+// Shared by the CGAL readers (point_io.cpp), the OpenVDB PointDataGrid reader (point_vdb.cpp) and
+// pbvo's own readers of CSV, PCD and LAS files.
 #pragma once
 
 #include <map>
@@ -19,6 +20,13 @@ struct PointTable {
   std::vector<Vec3d> positions;
   std::map<std::string, RawProperty> properties;
 };
+
+/// The point files pbvo reads itself, one reader per format (csv_reader.cpp, pcd_reader.cpp,
+/// las_reader.cpp; each file's comment says what it reads). @throws Error naming the file (and
+/// line:column for text).
+PointTable readCsvPoints(const std::string& path);
+PointTable readPcdPoints(const std::string& path);
+PointTable readLasPoints(const std::string& path);
 
 /// Reads the PointDataGrid named "points" (or the first one) of a .vdb file: P in world space
 /// (the grid's transform applied), pscale, value and any other float/int attributes by name, and

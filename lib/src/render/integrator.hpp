@@ -3,6 +3,7 @@
 // lattice derives from LatticeIntegrator and supplies a RayIntegral, the per-ray part.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
@@ -25,6 +26,14 @@ struct RayResult {
 struct TraceCounters {
   std::uint64_t rays = 0, samples = 0, skipped = 0, intervals = 0;
   std::uint64_t refinements = 0, refinedSegments = 0, refinementSamples = 0;
+  std::uint64_t raysInBounds = 0, coveredRays = 0, opaqueSamples = 0;
+  double maxOpacity = 0;  ///< of the lattice samples
+
+  /// A lattice sample's opacity, for the coverage counts.
+  void noteOpacity(double o) {
+    opaqueSamples += o > 0;
+    maxOpacity = std::max(maxOpacity, o);
+  }
 };
 
 /// @brief One worker thread's scratch: its scene context, the current ray's active intervals
@@ -118,6 +127,7 @@ class LatticeIntegrator : public Integrator {
     ++thread.counters.rays;
     const std::optional<RayLattice> l = lattice.start(ray, thread.intervals);
     if (!l) return {};
+    ++thread.counters.raysInBounds;
     const SampleRange owned = part_ ? ownedSamples(*part_, ray, *l) : SampleRange{0, l->total};
     if (owned.first >= owned.end) return {};
     const Derived& self = static_cast<const Derived&>(*this);
@@ -127,6 +137,10 @@ class LatticeIntegrator : public Integrator {
     thread.counters.intervals += thread.intervals.size();
     Integral integral(self, ray, *l, thread, owned);
     const unsigned flags = self.latticeFlags();
+    const auto take = [&](std::uint64_t k, double t, const VolumeSample& v) {
+      thread.counters.noteOpacity(v.opacity);
+      return integral.take(k, t, v);
+    };
     LatticeWalk walk;
     if (sweep_) {
       scene_.beginRay(ray.origin, ray.direction, l->tin, l->tout, *thread.ctx);
@@ -134,13 +148,12 @@ class LatticeIntegrator : public Integrator {
           *l, thread.intervals, walked, runSamples_,
           [&](std::span<const double> t) { scene_.startRun(t, flags, *thread.ctx); },
           [&](std::uint64_t k, double t, std::size_t j) {
-            return integral.take(k, t, scene_.evaluateRunSample(j, flags, *thread.ctx));
+            return take(k, t, scene_.evaluateRunSample(j, flags, *thread.ctx));
           },
           thread.runT);
     } else {
       walk = walkActiveSamples(*l, thread.intervals, walked, [&](std::uint64_t k, double t) {
-        return integral.take(k, t, scene_.evaluate(ray.origin + ray.direction * t, flags,
-                                                   *thread.ctx));
+        return take(k, t, scene_.evaluate(ray.origin + ray.direction * t, flags, *thread.ctx));
       });
     }
     if (!walk.stopped) walk.stopped = integral.finish();

@@ -13,6 +13,7 @@
 #include <mutex>
 
 #include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
 #include "render/box_traversal.hpp"
 #include "render/integrator.hpp"
 #include "render/sample_lattice.hpp"
@@ -23,7 +24,35 @@ RenderSettings RenderSettings::from(const Scene& scene) {
   RenderSettings s;
   s.camera = scene.camera();
   s.render = scene.render();
+  s.frameCamera = !s.camera.given;
   return s;
+}
+
+CameraSpec RenderSettings::cameraFor(const Scene& scene) const {
+  return frameCamera ? framedCamera(scene.bounds(), camera) : camera;
+}
+
+std::string emptyImageReason(const RenderStats& stats, const RenderSpec& render) {
+  if (stats.coveredRays > 0 || stats.rays == 0) return "";
+  if (stats.bounds.empty()) return "the scene has nothing that can be visible (its bounds are empty)";
+  const CameraSpec& c = stats.camera;
+  if (stats.raysInBounds == 0)
+    return "no ray met the scene's bounds [" + formatPoint(stats.bounds.lo) + ", " +
+           formatPoint(stats.bounds.hi) + "]: the camera (eye " + formatPoint(c.eye) + ", at " +
+           formatPoint(c.at) + ") looks past the scene; without a camera section (or with cvg-render "
+           "--camera auto) the camera frames it";
+  if (stats.samples == 0)
+    return std::to_string(stats.raysInBounds) +
+           " rays entered the scene's bounds but none met an object's box or a cell its data "
+           "reaches (nothing to sample)";
+  if (stats.opaqueSamples == 0)
+    return "every one of the " + std::to_string(stats.samples) +
+           " samples evaluated had O = 0 through the objects' transfer functions";
+  if (render.mode == RenderSpec::Mode::Iso && stats.maxOpacity < render.iso)
+    return "the iso threshold " + formatDouble(render.iso) +
+           " is above the largest O met along the rays, " + formatDouble(stats.maxOpacity) +
+           ": set render.iso (cvg-render --iso) below it";
+  return "";
 }
 
 namespace {
@@ -51,6 +80,10 @@ void addCounters(const TraceCounters& c, RenderStats& stats) {
   stats.refinedSegments += c.refinedSegments;
   stats.refinementSamples += c.refinementSamples;
   stats.intervals += c.intervals;
+  stats.raysInBounds += c.raysInBounds;
+  stats.coveredRays += c.coveredRays;
+  stats.opaqueSamples += c.opaqueSamples;
+  stats.maxOpacity = std::max(stats.maxOpacity, c.maxOpacity);
 }
 
 }  // namespace
@@ -121,7 +154,7 @@ template <class Begin, class Pixel>
 void renderTiles(const Scene& scene, const RenderSettings& s, RenderStats* stats,
                  const Begin& begin, const Pixel& pixel) {
   const auto start = std::chrono::steady_clock::now();
-  const CameraSpec& cam = s.camera;
+  const CameraSpec cam = s.cameraFor(scene);
   const int strata = checkImageSettings(s);
   const Camera camera(cam);
   if (s.part && !(s.part->bricks && s.part->brick >= 0 && s.part->brick < s.part->bricks->size()))
@@ -157,7 +190,9 @@ void renderTiles(const Scene& scene, const RenderSettings& s, RenderStats* stats
     for (int j = 0; j < strata; ++j)
       for (int i = 0; i < strata; ++i) {
         const Ray ray = camera.ray(x + (i + 0.5) / strata, y + (j + 0.5) / strata);
-        ts.strata[static_cast<std::size_t>(j * strata + i)] = integrator->trace(ray, lattice, ts);
+        const RayResult result = integrator->trace(ray, lattice, ts);
+        ts.counters.coveredRays += result.a > 0;
+        ts.strata[static_cast<std::size_t>(j * strata + i)] = result;
       }
     pixel(x, y, std::span<const RayResult>(ts.strata));
   };
@@ -172,6 +207,9 @@ void renderTiles(const Scene& scene, const RenderSettings& s, RenderStats* stats
     stats->tiles = tiles;
     stats->threads = tbb::this_task_arena::max_concurrency();
     stats->raySetupSeconds = raySetupSeconds;
+    stats->camera = cam;
+    stats->cameraFramed = s.frameCamera;
+    stats->bounds = scene.bounds();
     for (const ThreadState& ts : states) {
       addCounters(ts.counters, *stats);
       stats->counters += ts.ctx->counters();

@@ -104,21 +104,36 @@ void buildGraph(const SceneSpec& spec, const std::map<std::string, const Source*
     return paths[n] = c;
   };
   impl.stats.terminalInstances = impl.root ? count(impl.root) : 0;
-  // The smallest feature in world units: a terminal's own, scaled by each transform above it.
-  std::map<const SceneNode*, double> feature;
-  std::function<double(const SceneNode*)> smallest = [&](const SceneNode* n) -> double {
+  // The smallest feature in world units: a terminal's own, scaled by each transform above it;
+  // and the terminal it comes from.
+  struct Smallest {
+    double size = INFINITY;
+    const SceneNode* terminal = nullptr;
+    std::string what;
+  };
+  std::map<const SceneNode*, Smallest> feature;
+  std::function<Smallest(const SceneNode*)> smallest = [&](const SceneNode* n) -> Smallest {
     if (auto it = feature.find(n); it != feature.end()) return it->second;
-    double f = INFINITY;
+    Smallest f;
     if (n->kind == SceneNode::Kind::Terminal) {
       const Vec3d k = n->worldToData.scale();
-      f = n->source->smallestFeature() / std::max({k.x, k.y, k.z});
+      const Feature own = n->source->smallestFeature();
+      if (own.size < INFINITY) f = {own.size / std::max({k.x, k.y, k.z}), n, own.what};
     }
     for (const SceneNode* c : n->children)
-      f = std::min(f, smallest(c));
-    if (n->transformed) f *= smallestColumnNorm(n->toParent);
+      if (Smallest s = smallest(c); s.size < f.size) f = std::move(s);
+    if (n->transformed) f.size *= smallestColumnNorm(n->toParent);
     return feature[n] = f;
   };
-  impl.smallestFeature = impl.root ? smallest(impl.root) : INFINITY;
+  const Smallest f = impl.root ? smallest(impl.root) : Smallest{};
+  impl.smallestFeature = f.size;
+  if (f.terminal) {
+    impl.smallestFeatureOrigin = "object '" + f.terminal->name + "': " + f.what;
+  } else if (impl.root && !impl.root->parentBox.empty()) {
+    const Vec3d e = impl.root->parentBox.extent();
+    impl.smallestFeature = std::max({e.x, e.y, e.z}) / 256.0;
+    impl.smallestFeatureOrigin = "1/256 of the scene's bounds (no object has a smaller feature)";
+  }
 }
 
 }  // namespace pbvo::detail

@@ -30,6 +30,7 @@ auto attributeFields(const AttributeSource& a) {
 struct PointSetKey {
   std::string file;
   const PointSet* memory;
+  const PointProperties* properties;
   AttributeSource radius, value;
   ColorSource color;
 
@@ -42,9 +43,9 @@ struct PointSetKey {
     return std::make_tuple(c.kind, attributeFields(c.mapped), colormap);
   }
   bool operator<(const PointSetKey& o) const {
-    return std::make_tuple(std::cref(file), memory, attributeFields(radius), attributeFields(value),
-                           colorFields(color)) <
-           std::make_tuple(std::cref(o.file), o.memory, attributeFields(o.radius),
+    return std::make_tuple(std::cref(file), memory, properties, attributeFields(radius),
+                           attributeFields(value), colorFields(color)) <
+           std::make_tuple(std::cref(o.file), o.memory, o.properties, attributeFields(o.radius),
                            attributeFields(o.value), colorFields(o.color));
   }
 };
@@ -118,7 +119,8 @@ class SourceLoader {
   // over it or a raster of that field.
   std::unique_ptr<Source> points(const ObjectSpec& o, const PointsSpec& p) {
     const PointLoadOptions lo = pointLoadOptions(o, p);
-    const PointSetKey key{o.resolvedFile, p.points.get(), lo.radius, lo.value, lo.color};
+    const PointSetKey key{o.resolvedFile, p.points.get(), p.properties.get(), lo.radius, lo.value,
+                          lo.color};
     const Cached<PointSet>& ps = pointSet(o, p, key, lo);
     if (p.field == PointObject::Field::Delaunay) return delaunay(o, p, key, ps);
     auto& occupancy = occupancy_[key];
@@ -152,12 +154,15 @@ class SourceLoader {
     auto& ps = pointSets_[key];
     if (!ps.item) {
       const auto t = Clock::now();
-      ps.item = p.points ? p.points
+      ps.item = p.points    ? p.points
+                : p.properties ? std::make_shared<const PointSet>(loadPointProperties(*p.properties, lo))
                 : options_.pointLoader
                     ? options_.pointLoader(o.resolvedFile, lo)
                     : std::make_shared<const PointSet>(loadPointSet(o.resolvedFile, lo));
       ps.stat = st_.files.size();
-      st_.files.push_back({p.points ? memoryName(p.points->source()) : o.resolvedFile,
+      st_.files.push_back({p.points    ? memoryName(p.points->source())
+                           : p.properties ? memoryName(p.properties->source)
+                                       : o.resolvedFile,
                            "points",
                            {},
                            secondsSince(t),

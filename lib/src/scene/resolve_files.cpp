@@ -54,7 +54,8 @@ void resolveFiles(SceneSpec& spec, const std::vector<std::string>& reachable,
       std::string searched;
       for (const std::string& dir :
            fs::path(*file).is_absolute() ? std::vector<std::string>{} : dirs)
-        searched += (searched.empty() ? "" : ", ") + dir;
+        // Absolute, so that "." names the folder it was.
+        searched += (searched.empty() ? "" : ", ") + fs::absolute(dir).lexically_normal().string();
       d.error(*o.dataFileLoc(),
               "object '" + id + "': data file '" + *file + "' not found" +
                   (searched.empty() ? std::string() : " (searched: " + searched + ")"));

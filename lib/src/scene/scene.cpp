@@ -59,7 +59,9 @@ class PointSource final : public Source {
         rayGrid_(std::move(rayGrid)) {}
   const Box3d& dataBox() const override { return field_.index().points().domain(); }
   Box3d defaultWorldBox() const override { return dataBox(); }
-  double smallestFeature() const override { return field_.index().points().minRadius(); }
+  Feature smallestFeature() const override {
+    return {field_.index().points().minRadius(), "smallest point radius"};
+  }
   std::unique_ptr<SourceScratch> makeScratch() const override {
     return std::make_unique<PointScratch>();
   }
@@ -131,7 +133,9 @@ class DelaunaySource final : public Source {
   explicit DelaunaySource(std::shared_ptr<const DelaunayField> f) : field_(std::move(f)) {}
   const Box3d& dataBox() const override { return field_->points().domain(); }
   Box3d defaultWorldBox() const override { return dataBox(); }
-  double smallestFeature() const override { return field_->points().minRadius(); }
+  Feature smallestFeature() const override {
+    return {field_->points().minRadius(), "smallest point radius"};
+  }
   std::unique_ptr<SourceScratch> makeScratch() const override {
     return std::make_unique<DelaunayScratch>();
   }
@@ -193,7 +197,7 @@ class VolumeSource final : public Source {
     return Box3d{{d.lo.x * vs.x, d.lo.y * vs.y, d.lo.z * vs.z},
                  {d.hi.x * vs.x, d.hi.y * vs.y, d.hi.z * vs.z}};
   }
-  double smallestFeature() const override { return feature_; }
+  Feature smallestFeature() const override { return {feature_, "voxel size"}; }
   std::unique_ptr<SourceScratch> makeScratch() const override {
     return std::make_unique<VolumeScratch>(*volume_);
   }
@@ -226,7 +230,7 @@ class RasterSource final : public Source {
   }
   const Box3d& dataBox() const override { return box_; }
   Box3d defaultWorldBox() const override { return box_; }
-  double smallestFeature() const override { return voxel_; }
+  Feature smallestFeature() const override { return {voxel_, "voxel size"}; }
   std::unique_ptr<SourceScratch> makeScratch() const override {
     return std::make_unique<VolumeScratch>(*volume_);
   }
@@ -246,12 +250,29 @@ class RasterSource final : public Source {
   Box3d box_;
 };
 
+// A procedural field's smallest feature in its normalised coordinates: none for a constant (a
+// clipping box must not set the step), the finest octave's lattice cell for random, 1/256 of
+// the box for the shapes (each a single smooth feature of the box's size).
+Feature proceduralFeature(const ProceduralField& f) {
+  switch (f.kind()) {
+    case ProceduralField::Kind::Constant:
+      return {};
+    case ProceduralField::Kind::Random: {
+      const RandomFieldParams& p = f.randomParams();
+      return {1.0 / ((p.resolution - 1) * std::pow(p.lacunarity, p.octaves - 1)),
+              "finest lattice cell of the random field"};
+    }
+    default:
+      return {1.0 / 256.0, "1/256 of the " + f.name() + " field's box"};
+  }
+}
+
 class ProceduralSource final : public Source {
  public:
   explicit ProceduralSource(const ProceduralField& f) : field_(f) {}
   const Box3d& dataBox() const override { return unit_; }
   Box3d defaultWorldBox() const override { return unit_; }
-  double smallestFeature() const override { return 1.0 / 256.0; }
+  Feature smallestFeature() const override { return proceduralFeature(field_); }
   Value evaluate(const Vec3d& d, bool gradient, bool, SourceScratch*,
                  const RaySample*) const override {
     if (!gradient) return {field_.value(d), {}, {}};
@@ -607,6 +628,9 @@ Box3d Scene::bounds() const {
 }
 double Scene::smallestFeature() const {
   return impl_->smallestFeature;
+}
+const std::string& Scene::smallestFeatureOrigin() const {
+  return impl_->smallestFeatureOrigin;
 }
 const CameraSpec& Scene::camera() const {
   return impl_->camera;

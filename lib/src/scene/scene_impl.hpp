@@ -63,6 +63,13 @@ struct ValueRanges {
   std::vector<std::pair<double, double>> cells;
 };
 
+/// The smallest feature of a source, in data units, and what it is ("smallest point radius",
+/// "voxel size", ...); size ∞ (what empty) for a field without one.
+struct Feature {
+  double size = INFINITY;
+  std::string what;
+};
+
 /// The scalar field of a terminal object, in its data coordinates.
 class Source {
  public:
@@ -77,7 +84,7 @@ class Source {
   /// Where the normalised cube goes when the object has no bbox.
   virtual Box3d defaultWorldBox() const = 0;
   /// The smallest feature in data units (point radius, one voxel, a lattice cell).
-  virtual double smallestFeature() const = 0;
+  virtual Feature smallestFeature() const = 0;
   virtual std::unique_ptr<SourceScratch> makeScratch() const { return nullptr; }
   /// `ray`: set when d is a sample of a run of a swept ray (only point sources use it); the value
   /// is the same either way.
@@ -156,6 +163,7 @@ struct Scene::Impl {
   RenderSpec render;
   SceneStats stats;
   double smallestFeature = 0;
+  std::string smallestFeatureOrigin;  ///< Scene::smallestFeatureOrigin
   std::vector<SweptTerminal> sweeps;  ///< set by the Scene constructor
 };
 

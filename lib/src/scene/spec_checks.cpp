@@ -91,7 +91,7 @@ void checkCommon(const ObjectCommon& c, const std::string& what, bool points, co
 
 void checkPoints(const PointObject& p, const ObjectCommon& c, const std::string& what,
                  const FileLoc& at, Diagnostics& d) {
-  if (p.file.empty() == !p.points) {
+  if (!p.file.empty() + !!p.points + !!p.properties != 1) {
     d.error(at, what + ": give either a point file or points in memory");
     return;
   }

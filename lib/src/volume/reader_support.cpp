@@ -75,6 +75,17 @@ std::size_t voxelBytes(VoxelType type) {
   return storedType(type).bytes;
 }
 
+const std::string& voxelTypeName(VoxelType type) {
+  return storedType(type).name;
+}
+
+std::vector<VoxelType> voxelTypes() {
+  std::vector<VoxelType> types;
+  for (const StoredType& s : storedTypes())
+    types.push_back(s.type);
+  return types;
+}
+
 std::uint64_t checkDims(const std::string& path, const std::array<std::int64_t, 3>& dims,
                         const VolumeLoadOptions& options) {
   long double n = 1;

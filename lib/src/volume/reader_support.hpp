@@ -22,6 +22,10 @@ struct DenseVolume {
 
 /// Bytes of one stored voxel of type `type`.
 std::size_t voxelBytes(VoxelType type);
+/// The name raw layouts give `type`: "uint8", "float32", ...
+const std::string& voxelTypeName(VoxelType type);
+/// Every voxel type, in the registry's order.
+std::vector<VoxelType> voxelTypes();
 
 /// Checks that the dimensions are positive and their product within options.maxVoxels.
 /// @returns the voxel count. @throws Error naming `path`.

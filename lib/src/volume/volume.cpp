@@ -169,6 +169,22 @@ const std::string& VolumeData::format() const {
   return impl_->format;
 }
 
+std::vector<float> VolumeData::dense() const {
+  const std::array<std::int64_t, 3> n = impl_->dims;
+  const Box3d& d = impl_->domain;
+  const openvdb::Coord lo(static_cast<int>(d.lo.x), static_cast<int>(d.lo.y),
+                          static_cast<int>(d.lo.z));
+  std::vector<float> out(static_cast<std::size_t>(n[0] * n[1] * n[2]));
+  auto acc = impl_->grid->getConstAccessor();
+  std::size_t o = 0;
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i)
+        out[o++] = acc.getValue(lo + openvdb::Coord(static_cast<int>(i), static_cast<int>(j),
+                                                    static_cast<int>(k)));
+  return out;
+}
+
 void VolumeData::writeVdb(const std::string& path, const std::string& gridName) const {
   openvdb::FloatGrid::Ptr copy = impl_->grid->deepCopy();
   copy->setName(gridName);

@@ -67,7 +67,9 @@ const VolumeFormat& volumeFormatFor(const std::string& path, const VolumeLoadOpt
       if (endsWith(path, ending)) return f;
   }
   throw Error(FileLoc{path},
-              "unknown volume format (expected " + volumeFileEndings() + ", or a raw layout)");
+              "unknown volume format (expected " + volumeFileEndings() +
+                  ", or a raw layout: `raw: {dims: [NX, NY, NZ], type: T}` in a scene, "
+                  "pbvo-extract --dims NX,NY,NZ --type T, Volume.load(path, dims=..., type=...))");
 }
 
 }  // namespace pbvo

@@ -1,4 +1,4 @@
-# expect: 6:14: object 's': opacity transfer function: control point 1: value 2 outside [0, 1]
+# expect: 6:14: object 's': opacity transfer function: control point 2 of 2: value 2 outside [0, 1]
 objects:
   s:
     type: procedural

@@ -10,7 +10,9 @@
 /// - `.png`: 8-bit RGBA, the colour composited over the background (C + (1 - A)·background),
 ///   values in [0, 1] stored as round(255·v) without a transfer curve (transfer-function colours
 ///   are display values), alpha = 255;
-/// - `.tif`/`.tiff`: 16-bit RGBA composited like PNG (round(65535·v)).
+/// - `.tif`/`.tiff`: 16-bit RGBA composited like PNG (round(65535·v));
+/// - `.jpg`/`.jpeg`: 8-bit RGB composited like PNG (JPEG has no alpha; OpenImageIO's default
+///   quality), lossy: for previews, not for measurements.
 /// Files are written to a temporary file and renamed.
 #pragma once
 

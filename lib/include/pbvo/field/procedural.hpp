@@ -62,6 +62,8 @@ class ProceduralField {
                                std::optional<double> value = {});
 
   Kind kind() const { return kind_; }
+  /// The `random` field's parameters (the defaults for the other kinds).
+  const RandomFieldParams& randomParams() const { return random_; }
   /// "sphere", "cylinder", ..., the names scene files use.
   std::string name() const;
   double value(const Vec3d& x) const;

@@ -18,9 +18,11 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "pbvo/points/point_set.hpp"
 #include "pbvo/core/transfer.hpp"
@@ -112,6 +114,21 @@ struct PointLoadOptions {
 /// captures into the Error: those reads are serialised process-wide, and while one runs, other
 /// threads' output to std::cerr is captured (and dropped) with it.
 PointSet loadPointSet(const std::string& path, const PointLoadOptions& options);
+
+/// @brief Points in memory as a point file holds them, before attribute mapping: positions and
+/// named per-point properties (a scene's PointObject::properties, Python's
+/// `PointSet(..., properties=...)`).
+struct PointProperties {
+  std::string source;  ///< what messages and stats call them
+  std::vector<Vec3d> positions;
+  std::map<std::string, std::vector<double>> properties;  ///< one value per position each
+};
+
+/// @brief The point set of `points`, radius, value and colour from its properties exactly as
+/// loadPointSet maps a file's (per-point colour properties in [0, 1]).
+/// @throws Error naming points.source: a property of another length, and loadPointSet's
+///         errors of the mapping and the values.
+PointSet loadPointProperties(const PointProperties& points, const PointLoadOptions& options);
 
 /// @brief One of `parts` consecutive, nearly equal parts of a point file's vertices (distributed
 /// loading: each process reads its own and sends the points on to where they are needed).

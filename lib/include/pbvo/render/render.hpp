@@ -110,6 +110,12 @@ class Camera {
   double halfHeight_ = 1, halfWidth_ = 1;
 };
 
+/// @brief `camera` with eye, at (and, orthographic, view height) set so that the sphere around
+/// `box` fills the field of view: a three-quarter view from 45° about camera.up and 30° above
+/// the box's centre, the front (+z of up's frame) to the right. Size, spp, fov, type and up are
+/// camera's. Returns camera unchanged for an empty or non-finite box.
+CameraSpec framedCamera(const Box3d& box, const CameraSpec& camera);
+
 /// @brief What the renderer leaves out; each level includes the ones before it, and every level
 /// gives the same image bit for bit (they differ in the samples they evaluate). A new level is
 /// its value here, its row in skippingLevels() (render.cpp) and what the tile loop leaves out
@@ -169,8 +175,14 @@ struct RenderSettings {
   /// Take only this brick's samples (a partial render, see the file comment).
   std::optional<BrickPart> part;
 
+  /// Frame the scene's bounds (framedCamera) at the final image size instead of using
+  /// camera's eye, at and view height: set by from() for a scene without a camera section.
+  bool frameCamera = false;
+
   /// The scene's own camera and render settings.
   static RenderSettings from(const Scene& scene);
+  /// The camera the render uses: camera, or the framed one with frameCamera.
+  CameraSpec cameraFor(const Scene& scene) const;
 };
 
 /// @brief The lattice step Δ of a render: render.step when the scene or the command line sets
@@ -192,8 +204,21 @@ struct RenderStats {
   std::uint64_t refinementSamples = 0;  ///< evaluations at sub-segment midpoints
   std::uint64_t intervals = 0;          ///< active intervals after merging
   double raySetupSeconds = 0;           ///< building the ray grids of the sweeps (first render)
+  CameraSpec camera;                    ///< the camera used (RenderSettings::cameraFor)
+  bool cameraFramed = false;            ///< it framed the scene (RenderSettings::frameCamera)
+  /// Coverage, for saying why an image is empty (emptyImageReason).
+  Box3d bounds;                         ///< the scene's bounds the rays were tested against
+  std::uint64_t raysInBounds = 0;       ///< rays that entered the scene's bounds
+  std::uint64_t coveredRays = 0;        ///< rays that brought alpha > 0
+  std::uint64_t opaqueSamples = 0;      ///< lattice samples with O > 0
+  double maxOpacity = 0;                ///< the largest O of the lattice samples
   SceneCounters counters;
 };
+
+/// @brief Why no ray of the render brought anything (a sentence for a warning), or "" when
+/// some did: no ray met the scene's bounds, none reached an object's box or occupied cell,
+/// every sample had O = 0, or (iso) the threshold is above the largest O met.
+std::string emptyImageReason(const RenderStats& stats, const RenderSpec& render);
 
 /// @brief Renders `scene`. @throws Error for invalid settings.
 Image render(const Scene& scene, const RenderSettings& settings, RenderStats* stats = nullptr);

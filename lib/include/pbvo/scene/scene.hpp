@@ -208,9 +208,14 @@ class Scene {
 
   /// World bounding box of the root (empty if nothing can be visible).
   Box3d bounds() const;
-  /// The smallest feature in world units: the smallest point radius or voxel size (or, for a
-  /// procedural field, its box over 256) over reachable terminals.
+  /// The smallest feature in world units over reachable terminals: the smallest point radius,
+  /// voxel size or, for a random field, its finest lattice cell; the other procedural shapes
+  /// count 1/256 of their box and a constant field none. When no terminal has one (constants
+  /// only), 1/256 of the bounds' largest extent.
   double smallestFeature() const;
+  /// Which object and feature gave smallestFeature(), e.g. "object 'bunny': smallest point
+  /// radius" (for the render summary and stats).
+  const std::string& smallestFeatureOrigin() const;
   /// Every terminal instance, once per path from the root; with `occupancy` a point object's
   /// instance keeps only the segments through its occupied cells, with `valueRanges` a volume's
   /// only those through cells where its opacity can be > 0.

@@ -67,7 +67,9 @@ struct ObjectCommon {
 /// @brief A `points` object: a point file or a PointSet in memory, and how its field is made.
 struct PointObject {
   std::string file;                        ///< a point file (point_io.hpp), or empty and
-  std::shared_ptr<const PointSet> points;  ///< points in memory (then radius and value unset)
+  std::shared_ptr<const PointSet> points;  ///< points in memory (then radius and value unset), or
+  /// points in memory with named properties, mapped by radius, value and colour as a file's
+  std::shared_ptr<const PointProperties> properties;
   AttributeSource radius, value;           ///< as PointLoadOptions
   Kernel kernel;
   Blend blend;

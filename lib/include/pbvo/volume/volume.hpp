@@ -107,8 +107,16 @@ class VolumeData {
   /// The name of the VolumeFormat it was read with (volumeFormats()), or "dense" (fromDense).
   const std::string& format() const;
 
+  /// The voxels of the index domain, x fastest (values[i + Nx (j + Ny k)] is voxel
+  /// indexDomain().lo + (i, j, k)), background (inactive) voxels as 0.
+  std::vector<float> dense() const;
+
   /// Writes the grid to a .vdb file (named `gridName`), atomically.
   void writeVdb(const std::string& path, const std::string& gridName = "density") const;
+  /// Writes the voxels (dense()) to a NIfTI-1 file (.nii or .nii.gz), float32, atomically:
+  /// pixdim the voxel size, the sform the file's placement (fileFrame; diag(voxel size) when it
+  /// is not affine), qform unset. @throws Error naming the file.
+  void writeNifti(const std::string& path) const;
 
   struct Impl;
   const Impl& impl() const { return *impl_; }

@@ -1,0 +1,221 @@
+"""render()'s settings (camera, iso, background, progress), what an empty image says, files
+written and read back (images, point sets, volumes, raw voxels), and argument errors that name
+the argument instead of printing it."""
+
+import math
+import subprocess
+import warnings
+
+import numpy as np
+import pytest
+
+import pbvo
+from conftest import tool
+
+SPHERE = {
+    "objects": {"s": {"type": "procedural", "field": "sphere",
+                      "bbox": [[10, 0, 0], [12, 1, 0.5]], "opacity": [[0, 0], [1, 0.6]]}},
+    "scene": "s",
+    "render": {"step": 0.02},
+}
+
+
+def sphere():
+    return pbvo.Scene.from_dict(SPHERE)
+
+
+def projected(camera, p, width, height):
+    """p on the image of a perspective camera dict, in half-image units (pinhole model)."""
+    eye, at, up = (np.array(camera[k], float) for k in ("eye", "at", "up"))
+    f = (at - eye) / np.linalg.norm(at - eye)
+    r = np.cross(f, up)
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    d = np.asarray(p, float) - eye
+    t = math.tan(math.radians(camera["fov"]) / 2)
+    return d @ r / (d @ f) / (t * width / height), d @ u / (d @ f) / t
+
+
+def test_a_scene_without_a_camera_is_framed_and_its_camera_can_be_passed_back():
+    scene = sphere()
+    framed = pbvo.render(scene, width=40, height=30)
+    cam = framed.stats["camera"]
+    assert framed.stats["camera_source"] == "framed"
+    corners = [(x, y, z) for x in (10, 12) for y in (0, 1) for z in (0, 0.5)]
+    widest = max(max(abs(c) for c in projected(cam, p, 40, 30)) for p in corners)
+    assert widest == pytest.approx(1 / 1.1, rel=1e-9)
+    assert framed.rgba[..., 3].max() > 0.3
+    again = pbvo.render(scene, width=40, height=30, camera=dict(cam))
+    assert np.array_equal(again.rgba, framed.rgba)
+    keywords = pbvo.render(scene, width=40, height=30, eye=cam["eye"], at=cam["at"], fov=30)
+    assert np.array_equal(keywords.rgba, framed.rgba)
+    with pytest.warns(RuntimeWarning, match="no ray met the scene's bounds"):
+        away = pbvo.render(scene, width=8, height=8, eye=(0, 0, 0), at=(-1, 0, 0))
+    assert away.stats["covered_rays"] == 0 and away.rgba.max() == 0
+
+
+def test_iso_background_and_the_empty_image_warning():
+    scene = sphere()
+    with pytest.warns(RuntimeWarning, match=r"iso threshold 0.95 is above the largest O met "
+                                            r"along the rays, 0\.5"):
+        empty = pbvo.render(scene, width=24, height=24, mode="iso")
+    assert empty.stats["max_opacity"] < 0.6 and empty.stats["empty_image"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        hit = pbvo.render(scene, width=24, height=24, mode="iso", iso=0.3)
+    assert hit.stats["empty_image"] is None and hit.stats["iso"] == 0.3
+    assert np.isfinite(hit.depth).any() and hit.stats["covered_rays"] > 0
+    blue = pbvo.render(scene, width=8, height=8, background=(0, 0, 1))
+    assert blue.stats["background"] == (0, 0, 1)
+
+
+def test_stats_keys_are_those_of_the_stats_doc():
+    st = pbvo.render(sphere(), width=8, height=8, reference_step=0.04, tile=4).stats
+    for key in ("render_seconds", "samples_evaluated", "samples_skipped", "rays",
+                "iso_refinement_evaluations", "refined_segments", "active_intervals",
+                "rays_in_bounds", "covered_rays", "samples_with_opacity", "max_opacity"):
+        assert key in st, key
+    assert st["rays"] == 64 and st["reference_step"] == 0.04 and st["tiles"] == 4
+
+
+def test_progress_is_called_up_to_one_and_its_exceptions_are_raised():
+    seen = []
+    pbvo.render(sphere(), width=32, height=32, tile=8, progress=seen.append)
+    assert len(seen) == 16 and seen == sorted(seen) and seen[-1] == 1.0
+
+    def fail(fraction):
+        raise KeyError("stop")
+
+    with pytest.raises(KeyError, match="stop"):
+        pbvo.render(sphere(), width=8, height=8, progress=fail)
+    with pytest.raises(TypeError, match="progress must be callable"):
+        pbvo.render(sphere(), width=8, height=8, progress=3)
+
+
+def test_a_rendering_saves_as_png_jpg_tif_and_exr(tmp_path):
+    r = pbvo.render(sphere(), width=20, height=10, background=(0, 0, 1))
+    for name in ("a.png", "a.jpg", "a.tif", "a.exr"):
+        r.save(tmp_path / name)
+        assert (tmp_path / name).stat().st_size > 0
+    with pytest.raises(pbvo.Error, match="a.bmp: unknown image format"):
+        r.save(tmp_path / "a.bmp")
+    with pytest.raises(pbvo.Error, match="the folder .* does not exist"):
+        r.save(tmp_path / "missing" / "a.png")
+
+
+def test_point_sets_and_volumes_save_and_load_back(tmp_path):
+    rng = np.random.default_rng(3)
+    pos = rng.random((50, 3))
+    points = pbvo.PointSet(pos, 0.1, values=rng.random(50))
+    points.save(tmp_path / "p.ply")
+    back = pbvo.PointSet.load(str(tmp_path / "p.ply"))
+    assert np.allclose(back.positions, points.positions, rtol=0, atol=1e-8)  # re-stored
+    assert np.array_equal(back.radii, points.radii) and np.array_equal(back.values, points.values)
+
+    a = rng.random((6, 5, 4)).astype(np.float32) + 0.5
+    vol = pbvo.Volume(a, voxel_size=(0.5, 0.25, 2))
+    assert np.array_equal(vol.voxels(), a)
+    for name in ("v.vdb", "v.nii", "v.nii.gz"):
+        vol.save(str(tmp_path / name))
+        loaded = pbvo.Volume.load(str(tmp_path / name))
+        assert np.array_equal(loaded.voxels(), a), name
+        assert loaded.voxel_size == (0.5, 0.25, 2), name
+    with pytest.raises(ValueError, match="path must end with .vdb, .nii or .nii.gz"):
+        vol.save(str(tmp_path / "v.raw"))
+
+
+def test_volume_load_reads_raw_voxels_and_refuses_a_wrong_layout(tmp_path):
+    a = (np.arange(4 * 3 * 2, dtype=np.int16).reshape(2, 3, 4) * 7 - 50)  # [z, y, x]
+    (tmp_path / "v.raw").write_bytes(b"HEAD" + a.astype(">i2").tobytes())
+    v = pbvo.Volume.load(str(tmp_path / "v.raw"), dims=(4, 3, 2), type="int16", endian="big",
+                         offset=4)
+    assert np.array_equal(v.voxels(), a.transpose(2, 1, 0).astype(np.float32))
+    with pytest.raises(pbvo.Error, match=r"raw volume larger than its layout: 4 x 3 x 1 int16"):
+        pbvo.Volume.load(str(tmp_path / "v.raw"), dims=(4, 3, 1), type="int16", offset=4)
+    with pytest.raises(ValueError, match="give dims too"):
+        pbvo.Volume.load(str(tmp_path / "v.raw"), type="int16")
+
+
+def test_integer_arrays_are_converted():
+    points = pbvo.PointSet(np.array([[0, 0, 0], [1, 0, 0]]), 1)
+    field = pbvo.PointField(points)
+    assert field.values([[0, 0, 0]])[0] == pytest.approx(1.0)
+    assert pbvo.Volume(np.ones((2, 2, 2), dtype=np.uint8)).max == 1
+
+
+def test_argument_errors_name_the_argument_and_never_print_an_array():
+    big = np.zeros((200000, 3))
+    with pytest.raises(TypeError) as e:
+        pbvo.PointSet(big)
+    assert "PointSet(): missing argument 'radii'" in str(e.value) and len(str(e.value)) < 200
+    b = pbvo.SceneBuilder()
+    with pytest.raises(TypeError) as e:
+        b.points("p", pbvo.PointSet(big[:10], 0.1), radious=0.1)
+    assert "SceneBuilder.points(): unknown keyword 'radious' (did you mean 'radius'?)" in \
+        str(e.value) and len(str(e.value)) < 400
+    with pytest.raises(TypeError, match=r"render\(\) got an unexpected keyword argument"):
+        pbvo.render(sphere(), isoo=0.5)
+    with pytest.raises(ValueError, match=r"array must have shape \(X, Y, Z\), got \(4, 4\)"):
+        pbvo.Volume(np.zeros((4, 4)))
+    with pytest.raises(ValueError, match="camera: unknown key 'eyes'"):
+        pbvo.render(sphere(), camera={"eyes": (0, 0, 1)})
+
+
+# One set of defaults: each row's value is the default of every surface that takes it (each
+# surface takes it from the library's PointObject, Kernel and ExtractOptions, as scene files do).
+DEFAULTS = [
+    # (setting, value, [(surface, how its help shows the default, {} the value)])
+    ("index", "auto", [("pbvo-probe", "--index TEXT={}"), ("PointField", "index: str = '{}'"),
+                       ("SceneBuilder.points", "index: str = '{}'")]),
+    ("kernel", "chen:alpha1=1.2,alpha2=3",
+     [("pbvo-probe", "--kernel TEXT={}"), ("PointField", "kernel: str = '{}'"),
+      ("SceneBuilder.points", "kernel: str = '{}'")]),
+    ("epsilon", "1%", [("pbvo-extract", "--epsilon TEXT={}"), ("extract", "epsilon: object = '{}'")]),
+]
+
+
+def surface_text(surface):
+    if surface.startswith("pbvo-"):
+        return subprocess.run([tool(surface), "--help"], capture_output=True, text=True).stdout
+    target = {"PointField": pbvo.PointField.__init__, "SceneBuilder.points":
+              pbvo.SceneBuilder.points, "extract": pbvo.extract}[surface]
+    return " ".join(target.__doc__.split())
+
+
+@pytest.mark.parametrize("setting,value,surfaces", DEFAULTS, ids=[d[0] for d in DEFAULTS])
+def test_one_set_of_defaults(setting, value, surfaces):
+    for surface, shown in surfaces:
+        assert shown.format(value) in " ".join(surface_text(surface).split()), (setting, surface)
+
+
+def test_named_properties_of_points_in_memory_map_as_a_files_do(tmp_path):
+    rng = np.random.default_rng(5)
+    pos = rng.random((400, 3))
+    temperature = rng.random(400)
+    with open(tmp_path / "t.ply", "wb") as f:
+        f.write(b"ply\nformat binary_little_endian 1.0\nelement vertex 400\n"
+                b"property double x\nproperty double y\nproperty double z\n"
+                b"property double temperature\nend_header\n")
+        f.write(np.column_stack([pos, temperature]).astype("<f8").tobytes())
+    memory = pbvo.PointSet(pos, 0.08, properties={"temperature": temperature})
+    assert np.array_equal(memory.properties["temperature"], temperature)
+    keys = dict(radius=0.08, value={"from": "temperature", "map": [0, 1, 0.2, 0.9]},
+                color={"from": "temperature", "colormap": [(0, 0, 0, 1), (1, 1, 0.5, 0)]},
+                opacity=[(0, 0), (1, 0.7)])
+    scenes = []
+    for points in (memory, str(tmp_path / "t.ply")):
+        b = pbvo.SceneBuilder()
+        b.points("p", points, **keys)
+        b.scene("p")
+        scenes.append(b.build())
+    q = rng.random((300, 3))
+    a, b_ = (s.evaluate(q) for s in scenes)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b_))
+    assert a[0].max() > 0.1  # the points reach the queries
+    with pytest.raises(pbvo.Error, match="no vertex property 'pressure'"):
+        b = pbvo.SceneBuilder()
+        b.points("p", memory, value={"from": "pressure"})
+        b.scene("p")
+        b.build()
+    with pytest.raises(ValueError, match="temperature has 3 rows, positions 400"):
+        pbvo.PointSet(pos, 0.08, properties={"temperature": np.ones(3)})
