@@ -219,3 +219,149 @@ def test_named_properties_of_points_in_memory_map_as_a_files_do(tmp_path):
         b.build()
     with pytest.raises(ValueError, match="temperature has 3 rows, positions 400"):
         pbvo.PointSet(pos, 0.08, properties={"temperature": np.ones(3)})
+
+
+def cloud(n=300, seed=7):
+    rng = np.random.default_rng(seed)
+    return rng.random((n, 3)), rng.random(n)
+
+
+def write_pcd(path, pos, t, data):
+    """A PCD v0.7 file as pcl::io::savePCDFile writes it: x y z float, temperature float, rgb
+    packed in a float's bits."""
+    n = len(pos)
+    rgb = (np.arange(n, dtype=np.uint32) % 256) << 16 | np.uint32(0x0080ff)
+    header = ("# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n"
+              "FIELDS x y z temperature rgb\nSIZE 4 4 4 4 4\nTYPE F F F F F\nCOUNT 1 1 1 1 1\n"
+              f"WIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {data}\n")
+    f32 = np.column_stack([pos, t]).astype("<f4")
+    with open(path, "wb") as f:
+        f.write(header.encode())
+        if data == "ascii":
+            for row, c in zip(f32, rgb.view(np.float32)):
+                f.write((" ".join(repr(float(v)) for v in row) + f" {float(c)!r}\n").encode())
+        else:
+            rec = np.zeros(n, dtype=[("p", "<f4", 4), ("rgb", "<u4")])
+            rec["p"], rec["rgb"] = f32, rgb
+            f.write(rec.tobytes())
+    return f32[:, :3].astype(np.float64), rgb
+
+
+def write_las(path, pos, t, fmt):
+    """An uncompressed LAS 1.2 (format 2: RGB) or 1.4 (format 7: RGB, GPS time) file, header and
+    point records packed with NumPy as the ASPRS specification lays them out."""
+    n = len(pos)
+    scale, offset = 1e-4, np.array([10.0, -20.0, 300.0])
+    xyz = np.round((pos + offset - offset) / scale).astype("<i4")  # offset 0 in the file
+    header_size = 227 if fmt == 2 else 375
+    h = bytearray(header_size)
+    h[0:4] = b"LASF"
+    h[24], h[25] = 1, 2 if fmt == 2 else 4
+    np.frombuffer(h, "<u2", 1, 94)[:] = header_size
+    np.frombuffer(h, "<u4", 1, 96)[:] = header_size
+    h[104] = fmt
+    rec_len = 26 if fmt == 2 else 36
+    np.frombuffer(h, "<u2", 1, 105)[:] = rec_len
+    np.frombuffer(h, "<u4", 1, 107)[:] = n if fmt == 2 else 0
+    np.frombuffer(h, "<f8", 3, 131)[:] = scale
+    np.frombuffer(h, "<f8", 3, 155)[:] = 0
+    if fmt == 7:
+        np.frombuffer(h, "<u8", 1, 247)[:] = n
+    intensity = (t * 65535).astype("<u2")
+    red = np.arange(n, dtype="<u2") * 100
+    if fmt == 2:
+        rec = np.zeros(n, dtype=[("xyz", "<i4", 3), ("i", "<u2"), ("ret", "u1"), ("cls", "u1"),
+                                 ("ang", "i1"), ("ud", "u1"), ("src", "<u2"), ("rgb", "<u2", 3)])
+        rec["ret"] = 1 | (1 << 3)
+        rec["cls"] = 2
+    else:
+        rec = np.zeros(n, dtype=[("xyz", "<i4", 3), ("i", "<u2"), ("ret", "u1"), ("flags", "u1"),
+                                 ("cls", "u1"), ("ud", "u1"), ("ang", "<i2"), ("src", "<u2"),
+                                 ("gps", "<f8"), ("rgb", "<u2", 3)])
+        rec["ret"] = 1 | (2 << 4)
+        rec["cls"] = 40
+        rec["gps"] = np.arange(n) * 0.5
+    assert rec.itemsize == rec_len
+    rec["xyz"], rec["i"], rec["src"] = xyz, intensity, 7
+    rec["rgb"][:, 0] = red
+    with open(path, "wb") as f:
+        f.write(bytes(h) + rec.tobytes())
+    return xyz * scale, intensity.astype(np.float64), red
+
+
+def evaluate_file(path, value, q, color=None):
+    b = pbvo.SceneBuilder()
+    b.points("p", str(path), radius=0.1, value=value, opacity=[(0, 0), (1, 0.8)], color=color)
+    b.scene("p")
+    return b.build().evaluate(q)
+
+
+def test_csv_pcd_and_las_points_read_their_positions_and_properties(tmp_path):
+    pos, t = cloud()
+    q = np.random.default_rng(9).random((200, 3))
+    # CSV, written by NumPy: the same field as the points in memory.
+    np.savetxt(tmp_path / "p.csv", np.column_stack([t, pos]), delimiter=",",
+               header="temperature,X,y,z", comments="", fmt="%.17g")
+    memory = pbvo.PointSet(pos, 0.1, properties={"temperature": t})
+    ref = evaluate_file(tmp_path / "p.csv", {"from": "temperature"}, q)
+    b = pbvo.SceneBuilder()
+    b.points("p", memory, radius=0.1, value={"from": "temperature"}, opacity=[(0, 0), (1, 0.8)])
+    b.scene("p")
+    assert all(np.array_equal(x, y) for x, y in zip(ref, b.build().evaluate(q)))
+    assert ref[0].max() > 0.1
+    # PCD, ascii and binary: float32 positions and the packed colour as red/green/blue.
+    for data in ("ascii", "binary"):
+        p32, rgb = write_pcd(tmp_path / f"{data}.pcd", pos, t, data)
+        ps = pbvo.PointSet.load(str(tmp_path / f"{data}.pcd"), radius=0.1,
+                                value={"from": "temperature"}, colors=True)
+        order = ps.input_index
+        assert np.array_equal(ps.positions, p32[order].astype(np.float64)) or \
+            np.allclose(ps.positions, p32[order], rtol=0, atol=1e-8)
+        assert np.array_equal(ps.values, t.astype(np.float32)[order])
+        assert np.allclose(ps.colors[:, 0], ((rgb[order] >> 16) & 0xff) / 255, atol=1e-6)
+        assert np.allclose(ps.colors[:, 2], 1.0)
+    # LAS 1.2 format 2 and 1.4 format 7: scaled integer positions, intensity, 16-bit colour.
+    for fmt in (2, 7):
+        xyz, intensity, red = write_las(tmp_path / f"f{fmt}.las", pos, t, fmt)
+        ps = pbvo.PointSet.load(str(tmp_path / f"f{fmt}.las"), radius=0.1,
+                                value={"from": "intensity", "map": [0, 65535, 0, 1]}, colors=True)
+        order = ps.input_index
+        assert np.allclose(ps.positions, xyz[order], rtol=0, atol=1e-9)
+        assert np.allclose(ps.values, intensity[order] / 65535, atol=1e-6)
+        assert np.allclose(ps.colors[:, 0], red[order] / 65535, atol=1e-6)
+        for prop, want in (("classification", 2 if fmt == 2 else 40), ("return_number", 1),
+                           ("number_of_returns", 1 if fmt == 2 else 2), ("point_source_id", 7)):
+            got = pbvo.PointSet.load(str(tmp_path / f"f{fmt}.las"), radius=0.1,
+                                     value={"from": prop}).values
+            assert np.all(got == want), (fmt, prop)
+    # Each format as a scene's point file (per-point colour from the file's red, green, blue).
+    for name in ("p.csv", "ascii.pcd", "binary.pcd", "f2.las", "f7.las"):
+        o = evaluate_file(tmp_path / name, 1, pos[:20])[0]
+        assert np.all(o > 0.5), name  # at the points themselves: O = opacity(1) = 0.8
+
+
+def test_hostile_csv_pcd_and_las_files_are_refused_naming_the_place(tmp_path):
+    def refused(name, content, words):
+        (tmp_path / name).write_bytes(content)
+        with pytest.raises(pbvo.Error) as e:
+            pbvo.PointSet.load(str(tmp_path / name), radius=0.1)
+        assert words in str(e.value) and name in str(e.value), str(e.value)
+
+    refused("a.csv", b"x,y,z\n0,0,0\n1,zero,0\n", "a.csv:3:3: 'zero' is not a finite number")
+    refused("b.csv", b"x,y\n0,0\n", "the header has no column 'z'")
+    refused("c.csv", b"x,y,z\n0,0\n", "c.csv:2:1: 2 fields, the header has 3")
+    pos, t = cloud(10)
+    write_pcd(tmp_path / "t.pcd", pos, t, "binary")
+    full = (tmp_path / "t.pcd").read_bytes()
+    refused("short.pcd", full[:-7], "truncated")
+    refused("lzf.pcd", full.replace(b"DATA binary", b"DATA binary_compressed"),
+            "DATA binary_compressed (LZF) is not read")
+    refused("huge.pcd", full.replace(b"POINTS 10", b"POINTS 1e300"), "is not a count")
+    write_las(tmp_path / "t.las", pos, t, 2)
+    las = (tmp_path / "t.las").read_bytes()
+    refused("short.las", las[:-5], "truncated: 10 points of 26 bytes")
+    laz = bytearray(las)
+    laz[104] |= 0x80
+    refused("comp.las", bytes(laz), "LAZ (LASzip-compressed)")
+    refused("x.laz", las, "LAZ (LASzip-compressed)")
+    refused("bad.las", b"LASX" + las[4:], "not a LAS file")

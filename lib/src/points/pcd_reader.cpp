@@ -5,6 +5,7 @@
 // before any data: sizes and types that agree, a POINTS count the file can hold.
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -42,9 +43,10 @@ std::vector<std::string> words(const std::string& line) {
   return w;
 }
 
+// A non-negative integer of the header, at most 2^40 (no file holds more of anything).
 std::uint64_t count(const std::string& path, int line, const std::string& w) {
   double v = 0;
-  if (!parseDouble(w, v) || v < 0 || v != static_cast<double>(static_cast<std::uint64_t>(v)))
+  if (!parseDouble(w, v) || !(v >= 0 && v <= 0x1p40) || v != std::floor(v))
     throw Error(FileLoc{path, line, 1}, "'" + w + "' is not a count");
   return static_cast<std::uint64_t>(v);
 }
@@ -99,7 +101,7 @@ PcdHeader readHeader(std::istream& is, const std::string& path) {
     const bool ok = (f.type == 'F' && (f.size == 4 || f.size == 8)) ||
                     ((f.type == 'I' || f.type == 'U') &&
                      (f.size == 1 || f.size == 2 || f.size == 4 || f.size == 8));
-    if (!ok || f.count < 1)
+    if (!ok || f.count < 1 || f.count > 4096)
       throw Error(FileLoc{path}, "field '" + f.name + "': unsupported TYPE " + types[k] +
                                      " SIZE " + sizes[k] + " COUNT " + std::to_string(f.count));
     f.offset = h.recordBytes;
@@ -174,10 +176,11 @@ PointTable readPcdPoints(const std::string& path) {
     const std::streampos start = is.tellg();
     is.seekg(0, std::ios::end);
     const auto bytes = static_cast<std::uint64_t>(is.tellg() - start);
-    if (h.recordBytes * h.points > bytes)
+    if (h.points > bytes / h.recordBytes)
       throw Error(FileLoc{path}, "truncated: " + std::to_string(h.points) + " points of " +
                                      std::to_string(h.recordBytes) + " bytes need " +
-                                     std::to_string(h.recordBytes * h.points) +
+                                     std::to_string(h.recordBytes) + " x " +
+                                     std::to_string(h.points) +
                                      " bytes of data, the file has " + std::to_string(bytes));
     is.seekg(start);
     std::vector<unsigned char> record(h.recordBytes);
@@ -185,9 +188,10 @@ PointTable readPcdPoints(const std::string& path) {
       is.read(reinterpret_cast<char*>(record.data()), static_cast<std::streamsize>(record.size()));
       Vec3d p;
       for (std::size_t k = 0; k < h.fields.size(); ++k) {
+        const unsigned char* at = record.data() + h.fields[k].offset;
         std::uint32_t bits = 0;
-        std::memcpy(&bits, record.data() + h.fields[k].offset, 4);
-        take(k, scalar(h.fields[k], record.data() + h.fields[k].offset), bits, p);
+        if (isColour(h.fields[k])) std::memcpy(&bits, at, 4);  // the packed colour's bits
+        take(k, scalar(h.fields[k], at), bits, p);
       }
       t.positions.push_back(p);
     }

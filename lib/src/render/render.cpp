@@ -7,7 +7,6 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -125,7 +124,7 @@ int forEachPixel(const RenderSettings& s, tbb::enumerable_thread_specific<Thread
   const int tile = s.render.tileSize;
   const int tilesX = (cam.width + tile - 1) / tile, tilesY = (cam.height + tile - 1) / tile;
   const int tiles = tilesX * tilesY;
-  std::atomic<int> tilesDone{0};
+  int tilesDone = 0;
   std::mutex progressMutex;
   tbb::parallel_for(
       tbb::blocked_range<int>(0, tiles, 1),
@@ -136,10 +135,9 @@ int forEachPixel(const RenderSettings& s, tbb::enumerable_thread_specific<Thread
           for (int y = y0; y < std::min(y0 + tile, cam.height); ++y)
             for (int x = x0; x < std::min(x0 + tile, cam.width); ++x)
               pixel(x, y, ts);
-          const int done = ++tilesDone;
-          if (s.progress) {
+          if (s.progress) {  // counted under the lock, so the fractions reported only grow
             std::lock_guard<std::mutex> lock(progressMutex);
-            s.progress(static_cast<double>(done) / tiles);
+            s.progress(static_cast<double>(++tilesDone) / tiles);
           }
         }
       },

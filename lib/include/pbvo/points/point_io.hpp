@@ -1,5 +1,6 @@
 /// @file point_io.hpp
-/// @brief Reading point clouds (PLY ascii/binary, XYZ, OFF, OpenVDB points) into a PointSet, and
+/// @brief Reading point clouds (PLY ascii/binary, XYZ, OFF, OpenVDB points, CSV, PCD, LAS) into a
+/// PointSet, and
 /// writing PLY and OpenVDB PointDataGrids.
 ///
 /// Per-point radius and value come from an AttributeSource: a constant, or a named per-vertex
@@ -103,7 +104,8 @@ struct PointLoadOptions {
   ColorSource color;
 };
 
-/// @brief Loads a point cloud; the format comes from the extension: .ply, .xyz, .off, or .vdb
+/// @brief Loads a point cloud; the format comes from the extension: .ply, .xyz, .off, .csv, .pcd,
+/// .las (each reader's file says what it reads), or .vdb
 /// (an OpenVDB PointDataGrid named "points", or the first one: P with the grid's transform, its
 /// attributes by name, Cd as red/green/blue).
 /// @throws Error naming the file (and the vertex index or header line:column): missing or

@@ -167,7 +167,8 @@ struct RenderSettings {
   /// (Scene::evaluateRun), in [1, 256]; each stretch of active samples starts with a run of 4 and
   /// doubles up to this. The image does not depend on it.
   std::uint32_t runSamples = 32;
-  /// Called with the fraction of tiles done, from worker threads (one call at a time).
+  /// Called with the fraction of tiles done, from worker threads (one call at a time, the
+  /// fractions increasing).
   std::function<void(double)> progress;
   /// Refuse a render whose rays would take more lattice samples than this (a step far below
   /// the scene's size).
