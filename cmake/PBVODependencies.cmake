@@ -21,6 +21,19 @@ foreach(_prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES
   endif()
 endforeach()
 
+# Teem's nrrd library (NRRD volumes): Debian 12 installs libteem.so outside the multiarch folder
+# and its TeemConfig.cmake sets no target, so it is found directly and wrapped in one.
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
+find_library(TEEM_LIBRARY teem PATHS /usr/lib REQUIRED)
+if(NOT TARGET pbvo_teem)
+  add_library(pbvo_teem INTERFACE IMPORTED)
+  set_target_properties(pbvo_teem PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${TEEM_INCLUDE_DIR}"
+    INTERFACE_LINK_LIBRARIES "${TEEM_LIBRARY}")
+endif()
+
+# VTK's IO for the VTK reader module only (lib/src/core/vtk_module.hpp says why it is a module).
+find_package(VTK 9 REQUIRED COMPONENTS IOXML IOLegacy IOImage CommonCore CommonDataModel)
+
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE ON)
 find_package(CGAL REQUIRED)
 # CGAL::TBB_support: CGAL's parallel algorithms (the Delaunay triangulation of field: delaunay)

@@ -8,6 +8,7 @@ add_library(pbvo SHARED
   src/core/format.cpp
   src/core/generators.cpp
   src/core/image.cpp
+  src/core/module.cpp
   src/core/openvdb.cpp
   src/core/registry.cpp
   src/core/spec.cpp
@@ -22,14 +23,18 @@ add_library(pbvo SHARED
   src/points/point_set.cpp
   src/points/point_vdb.cpp
   src/points/sorted_store.cpp
+  src/points/vtk_points.cpp
   src/volume/inr_reader.cpp
   src/volume/nifti_reader.cpp
   src/volume/nifti_writer.cpp
+  src/volume/nrrd_reader.cpp
   src/volume/raw_reader.cpp
   src/volume/reader_support.cpp
+  src/volume/tiff_reader.cpp
   src/volume/vdb_reader.cpp
   src/volume/volume.cpp
   src/volume/volume_formats.cpp
+  src/volume/vtk_reader.cpp
   src/index/auto_rule.cpp
   src/index/brute_force.cpp
   src/index/cell_grid.cpp
@@ -109,7 +114,7 @@ target_compile_options(pbvo PRIVATE -ffp-contract=off -fno-math-errno)
 set_source_files_properties(src/field/kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 # Public headers use only the standard library; the heavy dependencies stay private.
 target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL CGAL::TBB_support OpenVDB::openvdb embree nanoflann::nanoflann
-  yaml-cpp pbvo_nifti2 ZLIB::ZLIB ${CMAKE_DL_LIBS})
+  yaml-cpp pbvo_nifti2 pbvo_teem ZLIB::ZLIB ${CMAKE_DL_LIBS})
 # OpenImageIO only in the image codec module, which libpbvo loads from its own folder when it
 # writes the first image (src/core/image_codec.hpp says why).
 add_library(pbvo_image_oiio MODULE src/core/image_oiio.cpp)
@@ -119,13 +124,23 @@ target_link_libraries(pbvo_image_oiio PRIVATE pbvo_warnings OpenImageIO::OpenIma
 set_target_properties(pbvo_image_oiio PROPERTIES
   PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "$<TARGET_FILE_DIR:pbvo>")
 add_dependencies(pbvo pbvo_image_oiio)
+# VTK only in the VTK reader module, loaded when the first .vti, .vtk, .mha/.mhd
+# volume or .vtp/.vtu point set is read (src/core/vtk_module.hpp).
+add_library(pbvo_vtk MODULE src/core/vtk_io.cpp)
+target_include_directories(pbvo_vtk PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_features(pbvo_vtk PRIVATE cxx_std_20)
+target_link_libraries(pbvo_vtk PRIVATE pbvo_warnings VTK::IOXML VTK::IOLegacy VTK::IOImage
+  VTK::CommonCore VTK::CommonDataModel)
+set_target_properties(pbvo_vtk PROPERTIES
+  PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "$<TARGET_FILE_DIR:pbvo>")
+add_dependencies(pbvo pbvo_vtk)
 set_target_properties(pbvo PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME pbvo
   INSTALL_RPATH "$ORIGIN")
 
 include(CMakePackageConfigHelpers)
-install(TARGETS pbvo_image_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS pbvo_image_oiio pbvo_vtk LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS pbvo EXPORT PBVOTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

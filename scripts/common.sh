@@ -15,6 +15,8 @@ PBVO_PACKAGES=(
   libopenvdb-dev libboost-iostreams-dev libembree-dev libopenimageio-dev openimageio-tools
   libcgal-dev libtbb-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libnanoflann-dev
   libnifti2-dev libgtest-dev libbenchmark-dev
+  libvtk9-dev  # VTK's readers of .vti, .vtk, .mha/.mhd, .vtp, .vtu (the VTK module)
+  libteem-dev  # Teem's nrrd library: .nrrd/.nhdr volumes
   libcgal-demo mricron-data libopenvdb-tools python3-matplotlib
   python3-vtk9  # benchmarks/run: the VTK peer
   libsleef-dev libhwy-dev pkg-config  # benchmarks: pbvo-simd-math

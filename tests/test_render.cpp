@@ -186,7 +186,7 @@ TEST(Render, TheFramedCameraFitsTheBoxTightly) {
                                        {{0, 0, 0}, {1e-6, 2e-6, 1e-6}},
                                        {{-5e4, 0, 0}, {5e4, 1e3, 1e4}}};
   for (const pbvo::Box3d& box : boxes)
-    for (const auto [w, h] : {std::pair{512, 512}, {800, 200}, {200, 600}})
+    for (const auto& [w, h] : {std::pair{512, 512}, {800, 200}, {200, 600}})
       for (const auto type : {pbvo::CameraSpec::Type::Perspective,
                               pbvo::CameraSpec::Type::Orthographic}) {
         pbvo::CameraSpec base;

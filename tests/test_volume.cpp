@@ -1,5 +1,6 @@
 // Volume loaders and trilinear sampling against independent decodings of the same files, and
 // every registered format against files of known voxels that the tests write themselves.
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 #include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
@@ -351,6 +352,75 @@ struct Encoding {
 };
 
 // The encodings of each format, by format name: every registered format needs an entry.
+// The known voxels as the text a format's ASCII data holds (integers: exact).
+std::string knownVoxelText() {
+  std::string text;
+  for (std::int64_t k = 0; k < kKnownDims[2]; ++k)
+    for (std::int64_t j = 0; j < kKnownDims[1]; ++j)
+      for (std::int64_t i = 0; i < kKnownDims[0]; ++i)
+        text += std::to_string(static_cast<int>(knownVoxel(i, j, k))) + " ";
+  return text;
+}
+
+std::string knownSizes(const char* separator) {
+  return std::to_string(kKnownDims[0]) + separator + std::to_string(kKnownDims[1]) + separator +
+         std::to_string(kKnownDims[2]);
+}
+
+// The formats read through VTK and Teem, as their specifications lay them out.
+std::string vtiFile() {
+  const std::string extent = "0 " + std::to_string(kKnownDims[0] - 1) + " 0 " +
+                             std::to_string(kKnownDims[1] - 1) + " 0 " +
+                             std::to_string(kKnownDims[2] - 1);
+  return "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"0.1\" "
+         "byte_order=\"LittleEndian\">\n<ImageData WholeExtent=\"" + extent +
+         "\" Origin=\"0 0 0\" Spacing=\"0.5 1.25 2\">\n<Piece Extent=\"" + extent +
+         "\">\n<PointData Scalars=\"v\">\n<DataArray type=\"Float32\" Name=\"v\" "
+         "format=\"ascii\">" + knownVoxelText() +
+         "</DataArray>\n</PointData>\n<CellData>\n</CellData>\n</Piece>\n</ImageData>\n"
+         "</VTKFile>\n";
+}
+
+std::string legacyVtkFile() {  // binary legacy VTK data is big-endian
+  return "# vtk DataFile Version 3.0\npbvo test\nBINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS " +
+         knownSizes(" ") + "\nORIGIN 0 0 0\nSPACING 0.5 1.25 2\nPOINT_DATA " +
+         std::to_string(kKnownDims[0] * kKnownDims[1] * kKnownDims[2]) +
+         "\nSCALARS v float 1\nLOOKUP_TABLE default\n" + knownVoxels<float>(true);
+}
+
+std::string metaImageFile() {
+  return "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = True\n"
+         "Offset = 0 0 0\nElementSpacing = 0.5 1.25 2\nDimSize = " + knownSizes(" ") +
+         "\nElementType = MET_SHORT\nElementDataFile = LOCAL\n" + knownVoxels<std::int16_t>(true);
+}
+
+std::string nrrdFile() {
+  return "NRRD0004\ntype: float\ndimension: 3\nsizes: " + knownSizes(" ") +
+         "\nspacings: 0.5 1.25 2\nendian: big\nencoding: raw\n\n" + knownVoxels<float>(true);
+}
+
+// A float TIFF stack, one page per z, written by OpenImageIO (the library that reads it).
+std::string tiffStackFile() {
+  const auto path = pbvo::test::scratchDir("tiff-stack") / "known.tif";
+  auto out = OIIO::ImageOutput::create(path.string());
+  const int pages = static_cast<int>(kKnownDims[2]);
+  std::vector<OIIO::ImageSpec> specs(pages, OIIO::ImageSpec(static_cast<int>(kKnownDims[0]),
+                                                            static_cast<int>(kKnownDims[1]), 1,
+                                                            OIIO::TypeDesc::FLOAT));
+  out->open(path.string(), pages, specs.data());
+  for (int k = 0; k < pages; ++k) {
+    if (k > 0) out->open(path.string(), specs[k], OIIO::ImageOutput::AppendSubimage);
+    std::vector<float> page;
+    for (std::int64_t j = 0; j < kKnownDims[1]; ++j)
+      for (std::int64_t i = 0; i < kKnownDims[0]; ++i)
+        page.push_back(knownVoxel(i, j, k));
+    out->write_image(OIIO::TypeDesc::FLOAT, page.data());
+  }
+  out->close();
+  std::ifstream is(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(is), {});
+}
+
 std::map<std::string, std::vector<Encoding>> knownEncodings() {
   using pbvo::VoxelType;
   return {
@@ -379,6 +449,11 @@ std::map<std::string, std::vector<Encoding>> knownEncodings() {
          knownVoxels<std::int8_t>(false),
          pbvo::RawLayout{kKnownDims, VoxelType::Int8, false, 0},
          {1, 1, 1}}}},
+      {"vti", {{"XML image data, ascii Float32 scalars", vtiFile()}}},
+      {"vtk-legacy", {{"STRUCTURED_POINTS, binary float scalars", legacyVtkFile()}}},
+      {"metaimage", {{"MET_SHORT, big-endian, data in the file", metaImageFile()}}},
+      {"nrrd", {{"float, big-endian, raw encoding", nrrdFile()}}},
+      {"tiff-stack", {{"float pages written by OpenImageIO", tiffStackFile(), {}, {1, 1, 1}}}},
   };
 }
 
@@ -651,9 +726,13 @@ namespace {
 // The registry's rows in the order the fuzz harness's selector byte assumes (its seeds' first
 // bytes: 0 .inr, 1 .nii, 2 .vdb, 3 raw, 4 .inr.gz, 5 .nii.gz), each with a reader.
 TEST(Volume, TheFormatRowsKeepTheFuzzSelectorsOrder) {
-  EXPECT_EQ(pbvo::volumeFormats().names(),
-            (std::vector<std::string>{"inr", "nifti", "vdb", "raw"}));
-  EXPECT_EQ(pbvo::volumeFileEndings(), ".inr, .inr.gz, .nii, .nii.gz, .vdb");
+  // The rows pbvo parses itself (the ones the fuzz harness feeds), in their order.
+  std::vector<std::string> own;
+  for (const pbvo::VolumeFormat& f : pbvo::volumeFormats())
+    if (f.library.empty()) own.push_back(f.name);
+  EXPECT_EQ(own, (std::vector<std::string>{"inr", "nifti", "vdb", "raw"}));
+  EXPECT_EQ(pbvo::volumeFileEndings(),
+            ".inr, .inr.gz, .nii, .nii.gz, .vdb, .vti, .vtk, .mha, .mhd, .nrrd, .nhdr, .tif, .tiff");
   for (const pbvo::VolumeFormat& f : pbvo::volumeFormats())
     EXPECT_NE(f.read, nullptr) << f.name;
   ASSERT_NE(pbvo::volumeFormats().find("raw"), nullptr);

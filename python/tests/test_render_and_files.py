@@ -365,3 +365,141 @@ def test_hostile_csv_pcd_and_las_files_are_refused_naming_the_place(tmp_path):
     refused("comp.las", bytes(laz), "LAZ (LASzip-compressed)")
     refused("x.laz", las, "LAZ (LASzip-compressed)")
     refused("bad.las", b"LASX" + las[4:], "not a LAS file")
+
+
+def vtk_image(a, spacing, origin, direction=None):
+    """An image of voxels a[x, y, z] for VTK's writers."""
+    import vtk
+    from vtk.util import numpy_support
+    img = vtk.vtkImageData()
+    img.SetDimensions(*a.shape)
+    img.SetSpacing(*spacing)
+    img.SetOrigin(*origin)
+    if direction is not None:
+        img.SetDirectionMatrix(*np.asarray(direction, float).ravel())
+    scalars = numpy_support.numpy_to_vtk(a.transpose(2, 1, 0).ravel(), deep=1)
+    scalars.SetName("density")
+    img.GetPointData().SetScalars(scalars)
+    return img
+
+
+def test_vtk_metaimage_and_nrrd_volumes_are_read_and_placed_by_their_files(tmp_path):
+    import vtk
+    rng = np.random.default_rng(11)
+    a = (rng.random((5, 4, 3)) + 0.5).astype(np.float32)
+    spacing, origin = (0.5, 0.25, 2.0), (10.0, -3.0, 1.0)
+    rotation = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]  # voxel axis x along world y, y along -x
+    # The expected placement: world = origin + R diag(spacing) index.
+    frame = np.eye(4)
+    frame[:3, :3] = np.array(rotation) @ np.diag(spacing)
+    frame[:3, 3] = origin
+    img = vtk_image(a, spacing, origin, rotation)
+    for name, writer in (("v.vti", vtk.vtkXMLImageDataWriter()), ("v.mha", vtk.vtkMetaImageWriter()),
+                         ("v.vtk", vtk.vtkStructuredPointsWriter())):
+        writer.SetFileName(str(tmp_path / name))
+        writer.SetInputData(img)
+        if name == "v.vtk":
+            writer.SetFileTypeToBinary()  # ASCII keeps 6 digits
+        writer.Write()
+    # MetaImage: VTK's writer leaves the direction out; ITK writes it as TransformMatrix (row i
+    # the direction of axis i).
+    mha = (tmp_path / "v.mha").read_bytes()
+    mha = mha.replace(b"TransformMatrix = 1 0 0 0 1 0 0 0 1", b"TransformMatrix = 0 1 0 -1 0 0 0 0 1")
+    (tmp_path / "r.mha").write_bytes(mha)
+    header = ("NRRD0004\ntype: float\ndimension: 3\nspace: right-anterior-superior\nsizes: 5 4 3\n"
+              "space directions: (0,0.5,0) (-0.25,0,0) (0,0,2)\nspace origin: (10,-3,1)\n"
+              "endian: little\nencoding: gzip\n\n")
+    import gzip
+    (tmp_path / "v.nrrd").write_bytes(header.encode() +
+                                      gzip.compress(a.transpose(2, 1, 0).astype("<f4").tobytes()))
+    for name, placed in (("v.vti", True), ("r.mha", True), ("v.nrrd", True), ("v.vtk", False),
+                         ("v.mha", False)):
+        v = pbvo.Volume.load(str(tmp_path / name))
+        assert np.array_equal(v.voxels(), a), name
+        assert v.voxel_size == spacing, name
+        want = frame if placed else np.block([[np.diag(spacing), np.array(origin)[:, None]],
+                                              [np.zeros((1, 3)), np.ones((1, 1))]])
+        assert np.allclose(np.array(v.file_frame), want, atol=1e-12), (name, v.file_frame)
+        # A scene per format: the volume in its file's frame, sampled at a voxel's world position.
+        b = pbvo.SceneBuilder()
+        b.volume("v", str(tmp_path / name), frame="file")
+        b.scene("v")
+        i, j, k = 3, 2, 1
+        world = (np.array(v.file_frame) @ [i, j, k, 1])[:3]
+        assert b.build().evaluate(world[None, :], color=False)[0][0] == pytest.approx(a[i, j, k]), name
+
+
+def test_vtp_and_vtu_points_carry_their_point_data_as_properties(tmp_path):
+    import vtk
+    from vtk.util import numpy_support
+    rng = np.random.default_rng(12)
+    pos, t = rng.random((60, 3)), rng.random(60)
+    rgb = (rng.random((60, 3)) * 255).astype(np.uint8)
+    points = vtk.vtkPoints()
+    points.SetData(numpy_support.numpy_to_vtk(pos, deep=1))
+    arrays = []
+    for values, name in ((t, "temperature"), (rgb, "RGB")):
+        arr = numpy_support.numpy_to_vtk(values, deep=1)
+        arr.SetName(name)
+        arrays.append(arr)
+    for name, data, writer in (("p.vtp", vtk.vtkPolyData(), vtk.vtkXMLPolyDataWriter()),
+                               ("p.vtu", vtk.vtkUnstructuredGrid(), vtk.vtkXMLUnstructuredGridWriter())):
+        data.SetPoints(points)
+        for arr in arrays:
+            data.GetPointData().AddArray(arr)
+        writer.SetFileName(str(tmp_path / name))
+        writer.SetInputData(data)
+        writer.Write()
+        ps = pbvo.PointSet.load(str(tmp_path / name), radius=0.1, value={"from": "temperature"},
+                                colors=True)
+        order = ps.input_index
+        assert np.allclose(ps.positions, pos[order], rtol=0, atol=1e-8), name
+        assert np.array_equal(ps.values, t.astype(np.float32)[order]), name
+        assert np.allclose(ps.colors, rgb[order] / 255, atol=1e-6), name
+        assert np.all(evaluate_file(tmp_path / name, 1, pos[:10])[0] > 0.5), name
+
+
+def test_hostile_vtk_and_nrrd_files_are_refused_naming_the_file(tmp_path):
+    def refused(name, content, words, points=False):
+        (tmp_path / name).write_bytes(content)
+        with pytest.raises(pbvo.Error) as e:
+            if points:
+                pbvo.PointSet.load(str(tmp_path / name), radius=0.1)
+            else:
+                pbvo.Volume.load(str(tmp_path / name))
+        assert words in str(e.value) and name in str(e.value), str(e.value)
+
+    refused("g.vti", b"<?xml version='1.0'?><VTKFile type='ImageData'><Image", "VTK could not read")
+    refused("g.vtk", b"# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\nPOINTS 0 float\n",
+            "other data than structured points")
+    refused("g.mha", b"ObjectType = Image\nNDims = 3\nDimSize = 4 4 4\nElementType = MET_FLOAT\n"
+                     b"ElementDataFile = LOCAL\n\x00\x00", "truncated MetaImage data: 256 bytes")
+    refused("g.nrrd", b"NRRD0004\ntype: float\ndimension: 4\nsizes: 3 2 2 2\nendian: little\n"
+            b"encoding: raw\n\n" +
+            bytes(96), "a volume needs 3 axes of scalars, the file has 4 axes")
+    refused("h.nrrd", b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nendian: little\n"
+            b"encoding: raw\n\n" +
+            bytes(7), "Teem could not read the NRRD data")
+    refused("g.vtp", b"<VTKFile type='PolyData'", "VTK could not read", points=True)
+
+
+def test_a_tiff_stack_is_a_volume_of_its_pages_in_their_stored_type(tmp_path):
+    from PIL import Image  # Pillow writes the stack, as microscopy tools do
+    a = (np.arange(5 * 4 * 3).reshape(3, 4, 5) * 37 + 100).astype(np.uint16)  # [z, y, x]
+    pages = [Image.fromarray(p) for p in a]
+    pages[0].save(tmp_path / "s.tif", save_all=True, append_images=pages[1:])
+    v = pbvo.Volume.load(str(tmp_path / "s.tif"))
+    assert v.shape == (5, 4, 3) and v.max == a.max()  # not normalised to [0, 1]
+    assert np.array_equal(v.voxels(), a.transpose(2, 1, 0).astype(np.float32))
+    b = pbvo.SceneBuilder()
+    b.volume("v", str(tmp_path / "s.tif"), voxel_size=0.5, frame="voxels")
+    b.scene("v")
+    assert b.build().bounds == ((0, 0, 0), (2, 1.5, 1))
+    rgb = [Image.fromarray(np.zeros((4, 5, 3), np.uint8)) for _ in range(2)]
+    rgb[0].save(tmp_path / "rgb.tif", save_all=True, append_images=rgb[1:])
+    with pytest.raises(pbvo.Error, match="rgb.tif: page 1 has 3 channels"):
+        pbvo.Volume.load(str(tmp_path / "rgb.tif"))
+    mixed = [Image.fromarray(np.zeros((4, 5), np.uint8)), Image.fromarray(np.zeros((3, 5), np.uint8))]
+    mixed[0].save(tmp_path / "mixed.tif", save_all=True, append_images=mixed[1:])
+    with pytest.raises(pbvo.Error, match="mixed.tif: page 2 is 5 x 3 x 1, page 1 5 x 4 x 1"):
+        pbvo.Volume.load(str(tmp_path / "mixed.tif"))

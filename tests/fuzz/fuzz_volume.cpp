@@ -1,6 +1,7 @@
-// libFuzzer harness: volume headers and data in every registered format. The first byte picks the
+// libFuzzer harness: volume headers and data in every registered format that pbvo parses itself
+// (VolumeFormat::library empty: VTK's and Teem's parsers are theirs). The first byte picks the
 // format (byte % formats) and, for a format with several endings, the ending ((byte / formats) %
-// endings): with the registry's rows inr, nifti, vdb, raw, the selectors 0-5 mean what they meant
+// endings): with the rows inr, nifti, vdb, raw, the selectors 0-5 mean what they meant
 // before the registry (0 .inr, 1 .nii, 2 .vdb, 3 raw, 4 .inr.gz, 5 .nii.gz), as the seeds of
 // scripts/fuzz expect; a new row moves the selectors from 4 up (its seeds' first bytes then need
 // the new values). For raw, the next five bytes give the layout; for the other formats the
@@ -11,7 +12,12 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 6) return 0;
-  const std::vector<pbvo::VolumeFormat>& formats = pbvo::volumeFormats().rows();
+  static const std::vector<pbvo::VolumeFormat> formats = [] {
+    std::vector<pbvo::VolumeFormat> own;
+    for (const pbvo::VolumeFormat& f : pbvo::volumeFormats())
+      if (f.library.empty()) own.push_back(f);
+    return own;
+  }();
   const pbvo::VolumeFormat& format = formats[data[0] % formats.size()];
   pbvo::VolumeLoadOptions options;
   options.maxVoxels = std::uint64_t{1} << 22;

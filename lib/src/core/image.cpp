@@ -1,6 +1,5 @@
 #include "pbvo/core/image.hpp"
 
-#include <dlfcn.h>
 
 #include <algorithm>
 #include <cmath>
@@ -9,6 +8,7 @@
 #include <utility>
 
 #include "core/image_codec.hpp"
+#include "core/module.hpp"
 #include "pbvo/core/atomic_file.hpp"
 #include "pbvo/core/error.hpp"
 
@@ -47,32 +47,33 @@ std::vector<T> composite(const Image& im, const Rgbd& bg, double scale, int chan
   return out;
 }
 
-/// An object of this library, for dladdr to name the file it was loaded from.
-const int kThisLibrary = 0;
-
 /// The codec module beside this library, loaded on first use (image_codec.hpp says why): the
 /// writer, or nothing and why.
 const std::pair<detail::WriteEncodedImage, std::string>& loadedCodec() {
-  static const std::pair<detail::WriteEncodedImage, std::string> loaded =
-      []() -> std::pair<detail::WriteEncodedImage, std::string> {
-    Dl_info self{};
-    if (dladdr(&kThisLibrary, &self) == 0 || self.dli_fname == nullptr)
-      return {nullptr, "cannot find the folder of libpbvo to load the image codec from"};
-    const std::string module =
-        (std::filesystem::path(self.dli_fname).parent_path() / detail::kImageCodecModule).string();
-    void* handle = ::dlopen(module.c_str(), RTLD_NOW | RTLD_LOCAL);
-    if (handle == nullptr)
-      return {nullptr, std::string("cannot load the image codec: ") + ::dlerror()};
+  static const std::pair<detail::WriteEncodedImage, std::string> loaded = [] {
+    std::string error;
     using Entry = detail::WriteEncodedImage (*)();
-    const auto entry = reinterpret_cast<Entry>(::dlsym(handle, detail::kImageCodecSymbol));
-    if (entry == nullptr)
-      return {nullptr, "the image codec " + module + " lacks " + detail::kImageCodecSymbol};
-    return {entry(), std::string()};
+    const auto entry = reinterpret_cast<Entry>(
+        detail::moduleSymbol(detail::kImageCodecModule, detail::kImageCodecSymbol, error));
+    return std::pair(entry ? entry() : nullptr, error);
   }();
   return loaded;
 }
 
 }  // namespace
+
+detail::DecodedStack detail::readImageStack(const std::string& path) {
+  static std::string error;
+  static const ReadImageStack reader = [] {
+    using Entry = ReadImageStack (*)();
+    const auto entry = reinterpret_cast<Entry>(moduleSymbol(kImageCodecModule, kImageStackSymbol, error));
+    return entry ? entry() : nullptr;
+  }();
+  if (reader == nullptr) throw Error(FileLoc{path}, error);
+  DecodedStack stack;
+  if (const std::string e = reader(path, stack); !e.empty()) throw Error(FileLoc{path}, e);
+  return stack;
+}
 
 void loadImageCodec() {
   if (loadedCodec().first == nullptr) throw Error(loadedCodec().second);

@@ -22,8 +22,23 @@ struct EncodedImage {
 /// Writes `image` to `file` in the format its extension names; returns "" or the codec's error.
 using WriteEncodedImage = std::string (*)(const std::string& file, const EncodedImage& image);
 
-/// The module's one export: the writer.
+/// A stack of single-channel images as read (a multi-page TIFF: one page per z), the samples
+/// in their stored type converted to float without scaling, x fastest, the top row y = 0.
+struct DecodedStack {
+  int width = 0, height = 0, depth = 0;
+  std::vector<float> values;
+};
+
+/// Reads `file` into `out`; returns "" or the codec's error.
+using ReadImageStack = std::string (*)(const std::string& file, DecodedStack& out);
+
+/// The module's exports: the writer and the stack reader.
 inline constexpr const char* kImageCodecSymbol = "pbvo_image_codec_writer";
+inline constexpr const char* kImageStackSymbol = "pbvo_image_codec_stack_reader";
+
+/// The pages of `path` through the codec module (loaded on first use).
+/// @throws Error naming the file: the module cannot be loaded, or the codec's error.
+DecodedStack readImageStack(const std::string& path);
 inline constexpr const char* kImageCodecModule = "libpbvo_image_oiio.so";
 
 }  // namespace pbvo::detail

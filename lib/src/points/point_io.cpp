@@ -173,6 +173,7 @@ PointTable readTable(const std::string& path) {
   if (ext == ".csv") return detail::readCsvPoints(path);
   if (ext == ".pcd") return detail::readPcdPoints(path);
   if (ext == ".las") return detail::readLasPoints(path);
+  if (ext == ".vtp" || ext == ".vtu") return detail::readVtkPoints(path);
   if (ext == ".laz")
     throw Error(FileLoc{path}, "a LAZ (LASzip-compressed) file: not read, Debian 12 has no LASzip "
                                "library; decompress it first (laszip or pdal translate)");
@@ -199,7 +200,7 @@ PointTable readTable(const std::string& path) {
   } else {
     throw Error(FileLoc{path},
                 "unknown point file format '" + ext +
-                    "' (expected .ply, .xyz, .off, .vdb, .csv, .pcd or .las)");
+                    "' (expected .ply, .xyz, .off, .vdb, .csv, .pcd, .las, .vtp or .vtu)");
   }
   if (!ok) {
     std::string msg = "truncated or malformed data at vertex " + std::to_string(ps.size());

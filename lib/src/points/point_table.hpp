@@ -22,11 +22,12 @@ struct PointTable {
 };
 
 /// The point files pbvo reads itself, one reader per format (csv_reader.cpp, pcd_reader.cpp,
-/// las_reader.cpp; each file's comment says what it reads). @throws Error naming the file (and
-/// line:column for text).
+/// las_reader.cpp; each file's comment says what it reads), and through VTK (.vtp, .vtu:
+/// vtk_points.cpp). @throws Error naming the file (and line:column for text).
 PointTable readCsvPoints(const std::string& path);
 PointTable readPcdPoints(const std::string& path);
 PointTable readLasPoints(const std::string& path);
+PointTable readVtkPoints(const std::string& path);
 
 /// Reads the PointDataGrid named "points" (or the first one) of a .vdb file: P in world space
 /// (the grid's transform applied), pscale, value and any other float/int attributes by name, and

@@ -18,22 +18,57 @@ const Registry<VolumeFormat>& volumeFormats() {
         "bits and float 32/64, little- or big-endian per CPU=; voxel size from VX/VY/VZ, frame: "
         "file adds the origin TX/TY/TZ",
         {".inr", ".inr.gz"},
-        &readInr},
+        &readInr,
+        ""},
        {"nifti",
         "NIfTI-1/2, the header via the nifti2 library: the first 3D volume, scl_slope/scl_inter "
         "applied; voxel size from pixdim, frame: file from the sform, else the qform",
         {".nii", ".nii.gz"},
-        &readNifti},
+        &readNifti,
+        ""},
        {"vdb",
         "OpenVDB: the named FloatGrid (or the first FloatGrid), its domain the active voxels' "
         "bounding box; voxel size from its transform, frame: file the whole affine transform",
         {".vdb"},
-        &readVdb},
+        &readVdb,
+        ""},
        {"raw",
         "headerless voxels, x fastest, any file name: dims, voxel type, endianness and header "
         "offset from a raw layout; voxel size 1",
         {},
-        &readRaw}});
+        &readRaw,
+        ""},
+       {"vti",
+        "VTK XML image data, through VTK's reader: the point-data scalars (one component); voxel "
+        "size from Spacing, frame: file from Origin, Spacing and Direction",
+        {".vti"},
+        &readVtkVolume,
+        "VTK"},
+       {"vtk-legacy",
+        "legacy VTK STRUCTURED_POINTS, through VTK's reader: the scalars; voxel size from "
+        "SPACING, frame: file adds ORIGIN",
+        {".vtk"},
+        &readVtkVolume,
+        "VTK"},
+       {"metaimage",
+        "MetaImage (ITK's .mha, or .mhd with its raw file), through VTK's reader: voxel size "
+        "from ElementSpacing, frame: file adds Offset and TransformMatrix",
+        {".mha", ".mhd"},
+        &readVtkVolume,
+        "VTK"},
+       {"nrrd",
+        "NRRD (.nrrd, or .nhdr with its data file; raw, ascii, gzip or bzip2), through Teem's "
+        "nrrd library: 3 axes of scalars; voxel size from the space directions (or spacings), "
+        "frame: file from the space directions and origin",
+        {".nrrd", ".nhdr"},
+        &readNrrd,
+        "Teem"},
+       {"tiff-stack",
+        "a TIFF stack, through OpenImageIO: one single-channel page per z slice, the samples in "
+        "their stored type; voxel size 1",
+        {".tif", ".tiff"},
+        &readTiffStack,
+        "OpenImageIO"}});
   return registry;
 }
 

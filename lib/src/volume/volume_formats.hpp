@@ -21,5 +21,13 @@ void readNifti(const std::string& path, const VolumeLoadOptions& options, Volume
 void readVdb(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume);
 /// Reads the layout in options.raw.
 void readRaw(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume);
+/// .nrrd/.nhdr through Teem (nrrd_reader.cpp).
+void readNrrd(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume);
+/// A multi-page TIFF through the image codec module (tiff_reader.cpp).
+void readTiffStack(const std::string& path, const VolumeLoadOptions& options,
+                   VolumeData::Impl& volume);
+/// .vti, .vtk, .mha/.mhd through the VTK reader module (vtk_reader.cpp).
+void readVtkVolume(const std::string& path, const VolumeLoadOptions& options,
+                   VolumeData::Impl& volume);
 
 }  // namespace pbvo

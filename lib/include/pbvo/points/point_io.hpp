@@ -1,7 +1,6 @@
 /// @file point_io.hpp
-/// @brief Reading point clouds (PLY ascii/binary, XYZ, OFF, OpenVDB points, CSV, PCD, LAS) into a
-/// PointSet, and
-/// writing PLY and OpenVDB PointDataGrids.
+/// @brief Reading point clouds (PLY ascii/binary, XYZ, OFF, OpenVDB points, CSV, PCD, LAS, VTK's
+/// .vtp/.vtu) into a PointSet, and writing PLY and OpenVDB PointDataGrids.
 ///
 /// Per-point radius and value come from an AttributeSource: a constant, or a named per-vertex
 /// property of the file passed through an optional linear map [in_lo, in_hi] -> [out_lo, out_hi]
@@ -105,7 +104,7 @@ struct PointLoadOptions {
 };
 
 /// @brief Loads a point cloud; the format comes from the extension: .ply, .xyz, .off, .csv, .pcd,
-/// .las (each reader's file says what it reads), or .vdb
+/// .las, .vtp, .vtu (each reader's file says what it reads), or .vdb
 /// (an OpenVDB PointDataGrid named "points", or the first one: P with the grid's transform, its
 /// attributes by name, Cd as red/green/blue).
 /// @throws Error naming the file (and the vertex index or header line:column): missing or

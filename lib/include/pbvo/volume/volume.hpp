@@ -137,6 +137,9 @@ struct VolumeFormat {
   /// sets the source and the format name). The library's own: Impl is private to it.
   /// @throws Error naming the file.
   void (*read)(const std::string& path, const VolumeLoadOptions& options, VolumeData::Impl& volume);
+  /// The library that parses the file ("VTK"), or empty for pbvo's own parser (the ones the
+  /// fuzz harness feeds).
+  std::string library;
 };
 
 /// @brief The registered volume formats, in the order their endings are matched and listed.
