@@ -39,5 +39,5 @@ rgba = image.rgba
 rgb = np.clip(rgba[..., :3] + (1 - rgba[..., 3:4]) * 1.0, 0, 1)  # over a white background
 plt.imsave(out, rgb)
 s = image.stats
-print(f"{out}: {rgba.shape[1]}x{rgba.shape[0]}, {s['samples']} samples, {s['seconds']:.2f} s, "
-      f"alpha sum {rgba[..., 3].sum():.0f}")
+print(f"{out}: {rgba.shape[1]}x{rgba.shape[0]}, {s['samples_evaluated']} samples, "
+      f"{s['render_seconds']:.2f} s, alpha sum {rgba[..., 3].sum():.0f}")

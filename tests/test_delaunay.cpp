@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <random>
 #include <string>
 
@@ -265,6 +266,31 @@ TEST(Delaunay, DegenerateInputsAreRefusedOrMerged) {
 
 // field: delaunay in a scene: the object's values are the field's (through the opacity transfer
 // function), O = 0 outside the support even where opacity(0) > 0, and the RBF keys are refused.
+// A Delaunay object's default step is half the median nearest-neighbour distance, whatever its
+// radii (which it does not use): on a lattice of spacing h, h / 2 exactly.
+TEST(Delaunay, TheStepComesFromThePointSpacingNotTheRadii) {
+  const auto dir = pbvo::test::scratchDir("delaunay-spacing");
+  {
+    std::ofstream os(dir / "lattice.csv");
+    os << "x,y,z,v\n";
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 5; ++j)
+        for (int k = 0; k < 4; ++k)
+          os << 0.25 * i << "," << 0.25 * j << "," << 0.25 * k << "," << 0.1 * (i + j + k) << "\n";
+  }
+  const auto scene = pbvo::Scene::fromYaml(
+      "objects:\n  c: {type: points, file: " + (dir / "lattice.csv").string() +
+      ", field: delaunay, radius: 0.001, value: {from: v}}\nscene: c\n");
+  EXPECT_EQ(scene->smallestFeature(), 0.25);
+  EXPECT_EQ(scene->smallestFeatureOrigin(),
+            "object 'c': median point spacing of the Delaunay field");
+  auto ctx = scene->makeContext();
+  // The lattice's linear field, reproduced inside the hull: 0.1 (i + j + k) at (i, j, k) / 4
+  // (to the float storage of the values, a relative 6e-8).
+  EXPECT_NEAR(scene->evaluate({0.6, 0.4, 0.3}, pbvo::kEvalOpacity, *ctx).opacity, 0.4 * 1.3,
+              1e-7);
+}
+
 TEST(Delaunay, AScenePointObjectTakesTheDelaunayField) {
   std::vector<Vec3d> p;
   std::vector<double> v;

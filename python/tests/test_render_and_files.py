@@ -503,3 +503,18 @@ def test_a_tiff_stack_is_a_volume_of_its_pages_in_their_stored_type(tmp_path):
     mixed[0].save(tmp_path / "mixed.tif", save_all=True, append_images=mixed[1:])
     with pytest.raises(pbvo.Error, match="mixed.tif: page 2 is 5 x 3 x 1, page 1 5 x 4 x 1"):
         pbvo.Volume.load(str(tmp_path / "mixed.tif"))
+
+
+def test_empty_space_has_one_colour_in_probe_points_probe_scene_and_python(tmp_path):
+    from conftest import probe, BUNNY
+    lo = pbvo.PointSet.load(str(BUNNY), radius=0.003).domain[0]
+    q = np.array([lo, [0.5, 0.5, 0.5]])  # a corner of the bunny's box (no ball reaches it); outside
+    points = probe(tmp_path, q, "--points", str(BUNNY), "--radius", "0.003", "--color-from",
+                   "confidence")
+    (tmp_path / "s.yaml").write_text(
+        f"objects:\n  b: {{type: points, file: {BUNNY}, radius: 0.003}}\nscene: b\n")
+    scene = probe(tmp_path, q, "--scene", str(tmp_path / "s.yaml"))
+    python = pbvo.Scene.load(str(tmp_path / "s.yaml")).evaluate(q)
+    assert np.all(points[:, 0] == 0) and np.all(scene[:, 0] == 0)  # nothing there: V = O = 0
+    for rgb in (points[:, 1:4], scene[:, 1:4], np.column_stack(python[1:4])):
+        assert np.all(rgb == 0), rgb

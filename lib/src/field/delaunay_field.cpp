@@ -193,6 +193,12 @@ DelaunayField::DelaunayField(std::shared_ptr<const PointSet> points,
       }
   for (float& s : m.spacing)
     s = std::sqrt(s);
+  std::vector<float> finite;
+  finite.reserve(m.spacing.size());
+  for (const float s : m.spacing)
+    if (std::isfinite(s)) finite.push_back(s);  // merged duplicates keep infinity
+  std::nth_element(finite.begin(), finite.begin() + finite.size() / 2, finite.end());
+  m.stats.medianSpacing = finite.empty() ? 0.0 : finite[finite.size() / 2];
   for (auto c = m.t.finite_cells_begin(); c != m.t.finite_cells_end(); ++c) {
     ++m.stats.tetrahedra;
     m.stats.supportTetrahedra += m.inSupport(c);

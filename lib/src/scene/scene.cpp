@@ -133,8 +133,9 @@ class DelaunaySource final : public Source {
   explicit DelaunaySource(std::shared_ptr<const DelaunayField> f) : field_(std::move(f)) {}
   const Box3d& dataBox() const override { return field_->points().domain(); }
   Box3d defaultWorldBox() const override { return dataBox(); }
+  // The points' radii do not enter a Delaunay field: its feature is the points' spacing.
   Feature smallestFeature() const override {
-    return {field_->points().minRadius(), "smallest point radius"};
+    return {field_->stats().medianSpacing, "median point spacing of the Delaunay field"};
   }
   std::unique_ptr<SourceScratch> makeScratch() const override {
     return std::make_unique<DelaunayScratch>();
@@ -463,7 +464,12 @@ VolumeSample evaluateRoot(const SceneNode* root, const Vec3d& world, unsigned fl
   ++c.counters.samples;
   if (!root) return {};
   bool present = false;
-  return evaluateNode(*root, world, flags, c, present);
+  VolumeSample s = evaluateNode(*root, world, flags, c, present);
+  // Where the scene has O = 0 nothing is there: colour (0, 0, 0), whatever an object's colour or
+  // an operator gives there; the one empty-space colour, as outside every box and as a point
+  // field's blend where no point reaches (pbvo-probe --points).
+  if (!(s.opacity > 0)) s.color = {};
+  return s;
 }
 
 }  // namespace

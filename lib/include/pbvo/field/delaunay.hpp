@@ -53,6 +53,9 @@ struct DelaunayStats {
   std::size_t supportTetrahedra = 0;
   std::size_t bytes = 0;  ///< the triangulation, the vertex data and the start grid
   double buildSeconds = 0;
+  /// The median over the distinct points of the distance to their nearest neighbour (the local
+  /// spacing): the field's feature size, from which a scene's default step comes.
+  double medianSpacing = 0;
 };
 
 /// @brief Barycentric interpolation on the Delaunay tetrahedralisation of a point set (see the
