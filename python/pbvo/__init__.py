@@ -65,8 +65,8 @@ def render(scene, *, width=None, height=None, spp=None, mode=None, step=None,
     mode: 'dvr' or 'iso'; iso: the iso threshold on O; background: (r, g, b);
     camera: None (the scene's camera, or the framed scene when it has none), 'auto' (frame the
     scene's bounds: a 3/4 view fitted to the field of view) or a dict of camera-section keys
-    (eye, at, up, fov, type, view_height); eye/at/up (3 numbers) and fov (degrees) then replace
-    the camera's own. sweep: point objects answer each ray's samples from its ray sweeps (the
+    (eye, at, up, fov, type, view_height); eye/at/up (3 numbers) and fov (degrees) replace the
+    camera's own (over the dict's), as cvg-render's --eye/--at/--up/--fov do. sweep: point objects answer each ray's samples from its ray sweeps (the
     same image); progress: called with the fraction of tiles done (0 to 1) from the rendering
     threads, one call at a time; threads: worker threads (default all).
 

@@ -74,24 +74,23 @@ struct RenderKeywords {
   bool sweep = false;
 };
 
-// camera=: "auto" frames the scene's bounds, a dict sets the camera section's keys (eye, at,
-// up, fov, type, view_height), None keeps the scene's (framed when it has none).
+// camera=: "auto" frames the scene's bounds, a dict sets the camera section's keys (eye, at, up
+// and fov as the keywords of the same name, which win; type, view_height), None keeps the
+// scene's (framed when it has none). Then RenderSettings::overrideCamera, as cvg-render's options.
 void applyCamera(const RenderKeywords& k, RenderSettings& s, const Scene& scene) {
-  if (k.fov) s.camera.fov = *k.fov;
-  if (!k.up.is_none()) s.camera.up = vec3(k.up, "up");
+  CameraOverrides o;
   if (py::isinstance<py::str>(k.camera)) {
     if (k.camera.cast<std::string>() != "auto")
       throw py::value_error("camera must be 'auto', a dict or None, got '" +
                             k.camera.cast<std::string>() + "'");
-    s.frameCamera = true;
+    o.frame = true;
   } else if (py::isinstance<py::dict>(k.camera)) {
-    const py::dict d = k.camera.cast<py::dict>();
-    for (const auto& [key, value] : d) {
+    for (const auto& [key, value] : k.camera.cast<py::dict>()) {
       const std::string name = key.cast<std::string>();
-      if (name == "eye") s.camera.eye = vec3(value, "camera['eye']");
-      else if (name == "at") s.camera.at = vec3(value, "camera['at']");
-      else if (name == "up") s.camera.up = vec3(value, "camera['up']");
-      else if (name == "fov") s.camera.fov = value.cast<double>();
+      if (name == "eye") o.eye = vec3(value, "camera['eye']");
+      else if (name == "at") o.at = vec3(value, "camera['at']");
+      else if (name == "up") o.up = vec3(value, "camera['up']");
+      else if (name == "fov") o.fov = value.cast<double>();
       else if (name == "view_height") s.camera.viewHeight = value.cast<double>();
       else if (name == "type") {
         const std::string t = value.cast<std::string>();
@@ -105,14 +104,14 @@ void applyCamera(const RenderKeywords& k, RenderSettings& s, const Scene& scene)
                               "' (expected eye, at, up, fov, type or view_height)");
       }
     }
-    s.frameCamera = !d.contains("eye") && !d.contains("at") && s.frameCamera;
   } else if (!k.camera.is_none()) {
     throw py::type_error("camera must be 'auto', a dict or None, got " + typeName(k.camera));
   }
-  s.camera = s.cameraFor(scene);
-  if (!k.eye.is_none() || !k.at.is_none()) s.frameCamera = false;
-  if (!k.eye.is_none()) s.camera.eye = vec3(k.eye, "eye");
-  if (!k.at.is_none()) s.camera.at = vec3(k.at, "at");
+  if (k.fov) o.fov = *k.fov;
+  if (!k.eye.is_none()) o.eye = vec3(k.eye, "eye");
+  if (!k.at.is_none()) o.at = vec3(k.at, "at");
+  if (!k.up.is_none()) o.up = vec3(k.up, "up");
+  s.overrideCamera(o, scene);
   if (!(s.camera.fov > 0 && s.camera.fov < 180))
     throw py::value_error("fov must be in (0, 180) degrees, got " + formatDouble(s.camera.fov));
 }

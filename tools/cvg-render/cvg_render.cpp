@@ -41,13 +41,13 @@ void RenderOverrides::applyTo(RenderSettings& s, const Scene& scene) const {
   if (noSkip) s.skipping = Skipping::None;
   if (!skip.empty()) s.skipping = *parseSkipping(skip);  // CLI11 checked the name
   s.sweep = sweep;
-  if (fov) s.camera.fov = *fov;
-  if (!up.empty()) s.camera.up = vec3(up);
-  if (camera == "auto") s.frameCamera = true;
-  s.camera = s.cameraFor(scene);
-  if (!eye.empty() || !at.empty()) s.frameCamera = false;
-  if (!eye.empty()) s.camera.eye = vec3(eye);
-  if (!at.empty()) s.camera.at = vec3(at);
+  CameraOverrides c;
+  c.frame = camera == "auto";
+  c.fov = fov;
+  if (!eye.empty()) c.eye = vec3(eye);
+  if (!at.empty()) c.at = vec3(at);
+  if (!up.empty()) c.up = vec3(up);
+  s.overrideCamera(c, scene);
 }
 
 RenderJob RenderOverrides::job() const {

@@ -31,6 +31,16 @@ CameraSpec RenderSettings::cameraFor(const Scene& scene) const {
   return frameCamera ? framedCamera(scene.bounds(), camera) : camera;
 }
 
+void RenderSettings::overrideCamera(const CameraOverrides& o, const Scene& scene) {
+  if (o.fov) camera.fov = *o.fov;
+  if (o.up) camera.up = *o.up;
+  if (o.frame) frameCamera = true;
+  camera = cameraFor(scene);
+  if (o.eye || o.at) frameCamera = false;
+  if (o.eye) camera.eye = *o.eye;
+  if (o.at) camera.at = *o.at;
+}
+
 std::string emptyImageReason(const RenderStats& stats, const RenderSpec& render) {
   if (stats.coveredRays > 0 || stats.rays == 0) return "";
   if (stats.bounds.empty()) return "the scene has nothing that can be visible (its bounds are empty)";

@@ -152,6 +152,14 @@ struct BrickPart {
   int brick = 0;
 };
 
+/// @brief Camera values given on top of a scene's camera (cvg-render's --camera auto, --eye,
+/// --at, --up, --fov; Python's camera keywords): each one set replaces the camera's own.
+struct CameraOverrides {
+  bool frame = false;  ///< frame the scene's bounds even when it has a camera section
+  std::optional<Vec3d> eye, at, up;
+  std::optional<double> fov;
+};
+
 /// @brief How to render; the scene's camera and render sections are the defaults.
 struct RenderSettings {
   CameraSpec camera;
@@ -184,6 +192,10 @@ struct RenderSettings {
   static RenderSettings from(const Scene& scene);
   /// The camera the render uses: camera, or the framed one with frameCamera.
   CameraSpec cameraFor(const Scene& scene) const;
+  /// Applies `o` and makes the camera concrete for the image size set so far: up and fov first,
+  /// then the framed camera (with o.frame or frameCamera), then eye and at, which replace the
+  /// framed ones and end the framing.
+  void overrideCamera(const CameraOverrides& o, const Scene& scene);
 };
 
 /// @brief The lattice step Δ of a render: render.step when the scene or the command line sets
