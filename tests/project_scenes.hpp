@@ -68,8 +68,7 @@ inline std::unique_ptr<Scene> loadProjectScene(const std::filesystem::path& scen
   }
   const auto at = names.empty() ? std::string::npos : text.find(key);
   if (at == std::string::npos) return Scene::load(scene.string());
-  const auto dir = scratchDir(scene.stem().string() + "-" +
-                              ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  const auto dir = scratchDir(scene.stem().string());
   std::filesystem::create_directories(dir / "extracted");
   for (const std::string& name : names)
     writeExtracted(name, dir);

@@ -23,9 +23,17 @@ inline std::string bunnyPath() {
   return dataFile("stanford-bunny/bun_zipper.ply");
 }
 
-/// A fresh empty folder under the build tree for files a test writes.
+/// A fresh empty folder under the build tree for files a test writes. It lies under the running
+/// test's own folder: ctest runs tests in parallel, and a helper shared by two tests (one scene
+/// written for both) would otherwise have one remove the other's files mid-run.
 inline std::filesystem::path scratchDir(const std::string& name) {
-  const auto dir = std::filesystem::path(PBVO_BINARY_DIR) / "test-scratch" / name;
+  std::string test = "no-test";
+  if (const auto* info = ::testing::UnitTest::GetInstance()->current_test_info()) {
+    test = std::string(info->test_suite_name()) + "." + info->name();
+    for (char& c : test)
+      if (c == '/') c = '_';  // parameterised tests are named Prefix/Suite.Name/Index
+  }
+  const auto dir = std::filesystem::path(PBVO_BINARY_DIR) / "test-scratch" / test / name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

@@ -291,6 +291,66 @@ TEST(Delaunay, TheStepComesFromThePointSpacingNotTheRadii) {
               1e-7);
 }
 
+// pbvo::pointSpacing against its closed form, at the extremes of scale and dimension.
+TEST(Delaunay, PointSpacingIsTheMeanSpacingOfTheBox) {
+  const auto box = [](Vec3d lo, Vec3d hi) {
+    pbvo::Box3d b;
+    b.expand(lo);
+    b.expand(hi);
+    return b;
+  };
+  EXPECT_DOUBLE_EQ(pbvo::pointSpacing(box({0, 0, 0}, {4, 2, 1}), 8), 1.0);       // 8 = 8 cells
+  EXPECT_DOUBLE_EQ(pbvo::pointSpacing(box({0, 5, 0}, {2, 5, 8}), 4), 2.0);       // flat: √(16/4)
+  EXPECT_DOUBLE_EQ(pbvo::pointSpacing(box({1, 1, 1}, {1, 1, 7}), 3), 2.0);       // a line
+  EXPECT_DOUBLE_EQ(pbvo::pointSpacing(box({3, 3, 3}, {3, 3, 3}), 10), 1.0);      // no scale
+  EXPECT_NEAR(pbvo::pointSpacing(box({0, 0, 0}, {1e300, 1e300, 1e300}), 8), 5e299, 1e285);
+  EXPECT_NEAR(pbvo::pointSpacing(box({0, 0, 0}, {1e-300, 1e-300, 1e-300}), 8), 5e-301, 1e-315);
+}
+
+// Without a radius (none given, none in the file) a Delaunay object takes the points' mean
+// spacing as radius, from a CSV file (the table path) and a binary PLY file (the parallel path),
+// at scales 1e-6 (a constant radius of 1 would round the stored positions by 6e-8, a quarter of
+// the spacing), 1 and 1e6, far from the origin too: the lattice's linear field is reproduced
+// (closed form, to the values' float storage) and the domain's margin is the spacing.
+TEST(Delaunay, NoRadiusIsNeededAtAnyScale) {
+  const auto dir = pbvo::test::scratchDir("delaunay-no-radius");
+  for (const double scale : {1e-6, 1.0, 1e6})
+    for (const double offset : {0.0, 1e3 * scale})
+      for (const bool ply : {false, true}) {
+        const std::string file = (dir / (std::to_string(scale) + "-" + std::to_string(offset) +
+                                         (ply ? ".ply" : ".csv"))).string();
+        {
+          std::ofstream os(file, std::ios::binary);
+          os << (ply ? "ply\nformat binary_little_endian 1.0\nelement vertex 120\n"
+                       "property double x\nproperty double y\nproperty double z\n"
+                       "property double v\nend_header\n"
+                     : "x,y,z,v\n");
+          os.precision(17);
+          for (int i = 0; i < 6; ++i)
+            for (int j = 0; j < 5; ++j)
+              for (int k = 0; k < 4; ++k) {
+                const double row[4] = {offset + 0.25 * scale * i, offset + 0.25 * scale * j,
+                                       offset + 0.25 * scale * k, 0.1 * (i + j + k)};
+                if (ply)
+                  os.write(reinterpret_cast<const char*>(row), sizeof row);
+                else
+                  os << row[0] << "," << row[1] << "," << row[2] << "," << row[3] << "\n";
+              }
+        }
+        SCOPED_TRACE(file);
+        const auto scene = pbvo::Scene::fromYaml("objects:\n  c: {type: points, file: " + file +
+                                                 ", field: delaunay, value: {from: v}}\nscene: c\n");
+        const double spacing = 0.25 * scale * std::cbrt(5.0 * 4 * 3 / 120);
+        EXPECT_NEAR(scene->bounds().lo.x, offset - spacing, 1e-6 * spacing);
+        EXPECT_NEAR(scene->bounds().hi.z, offset + 0.75 * scale + spacing, 1e-6 * spacing);
+        auto ctx = scene->makeContext();
+        const Vec3d q{0.6, 0.4, 0.3};
+        EXPECT_NEAR(scene->evaluate(Vec3d{offset, offset, offset} + q * scale, pbvo::kEvalOpacity,
+                                    *ctx).opacity,
+                    0.4 * 1.3, 1e-6);
+      }
+}
+
 TEST(Delaunay, AScenePointObjectTakesTheDelaunayField) {
   std::vector<Vec3d> p;
   std::vector<double> v;

@@ -1,5 +1,5 @@
 // Hostile inputs for every tool: malformed point files, volumes and scenes written by the test
-// into <build>/test-scratch/hostile-<test>, missing files and unwritable outputs. Each run must end
+// into <build>/test-scratch/<test>/hostile, missing files and unwritable outputs. Each run must end
 // within a time limit with exit status 2, exactly one line on stderr that starts with the tool's
 // name and names the offending file (with line:column for text formats), and no output file
 // (not even a temporary one).
@@ -97,9 +97,7 @@ struct Case {
 class Hostile : public ::testing::Test {
  protected:
   void SetUp() override {
-    // One folder per test: ctest runs the tests of this fixture in parallel processes.
-    dir_ = pbvo::test::scratchDir(std::string("hostile-") +
-                                  ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = pbvo::test::scratchDir("hostile");
     out_ = dir_ / "out";
     fs::create_directories(out_);
     write(dir_ / "ok.csv", "0.5,0.5,0.5\n");

@@ -254,8 +254,7 @@ TEST(Numerics, FarFromTheOriginTheFieldIsUnchanged) {
 
 // ------------------------------------------------------------------ rendering extremes
 std::unique_ptr<pbvo::Scene> scene(const std::string& name, const std::string& text) {
-  const auto dir = fs::path(PBVO_BINARY_DIR) / "test-scratch" / "numerics";
-  fs::create_directories(dir);
+  const auto dir = pbvo::test::scratchDir("numerics-" + name);
   std::ofstream(dir / name) << text;
   return pbvo::Scene::load((dir / name).string());
 }

@@ -178,8 +178,8 @@ TEST(ProbeCli, ExtremeCloudsFinishWithFiniteOutput) {
 
 // --field delaunay: f = 3x - 2y + 5z + 7 at random points with 10 fractional bits (exact in the
 // file and the store, values exact in float) comes back as f and its gradient (3, -2, 5) at
-// interior queries (--max-edge 10: the whole hull), outside the hull as 0; the RBF options and
-// too few points exit 2.
+// interior queries (--max-edge 10: the whole hull), outside the hull as 0, from a file without
+// radii too; the RBF options and too few points exit 2.
 TEST(ProbeCli, DelaunayFieldValuesAndGradients) {
   const auto dir = pbvo::test::scratchDir("probe-delaunay");
   pbvo::UniformRandom rnd(17);
@@ -230,6 +230,18 @@ TEST(ProbeCli, DelaunayFieldValuesAndGradients) {
   }
   EXPECT_LE(worst, 1e-12);
   EXPECT_LE(worstGradient, 1e-8);
+  {  // The same points in a file without radii: none is needed (the values, bit for bit).
+    std::ofstream os(dir / "linear.csv");
+    os << "x,y,z,value\n";
+    for (std::size_t i = 0; i < p.size(); ++i)
+      os << pbvo::formatDouble(p[i].x) << "," << pbvo::formatDouble(p[i].y) << ","
+         << pbvo::formatDouble(p[i].z) << "," << pbvo::formatDouble(v[i]) << "\n";
+  }
+  const ProbeRun noRadius =
+      probe(dir, "--points '" + (dir / "linear.csv").string() + "' --queries '" +
+                     (dir / "q.csv").string() + "' --field delaunay --max-edge 10 --gradient");
+  ASSERT_EQ(noRadius.status, 0) << noRadius.err;
+  EXPECT_EQ(noRadius.out, r.out);
   const auto stats = nlohmann::json::parse(slurp(dir / "s.json"));
   EXPECT_EQ(stats["field"]["kind"], "delaunay");
   EXPECT_EQ(stats["field"]["points"], 2000);

@@ -720,7 +720,7 @@ TEST(Render, ImageFiles) {
 }
 
 int run(const std::string& args, std::string* err = nullptr) {
-  const fs::path errFile = fs::path(PBVO_BINARY_DIR) / "test-scratch" / "cvg-render-stderr.txt";
+  const fs::path errFile = pbvo::test::scratchDir("cvg-render-stderr") / "stderr.txt";
   const int raw = std::system(
       (std::string(PBVO_RENDER_EXE) + " " + args + " > /dev/null 2> '" + errFile.string() + "'")
           .c_str());

@@ -180,6 +180,7 @@ PointInputs readPointInputs(const Options& o) {
   in.load.radius = attribute("radius", o.radius, o.radiusFrom, o.radiusMap);
   in.load.value = attribute("value", o.value, o.valueFrom, o.valueMap);
   in.load.color = colorSource(o);
+  in.load.radiusFromSpacing = o.field == "delaunay";
   auto t = Clock::now();
   in.queries = readQueries(o.queries);
   in.readSeconds = secondsSince(t);

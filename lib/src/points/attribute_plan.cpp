@@ -120,6 +120,10 @@ AttributePlan::AttributePlan(const PropertyCatalog& c, const std::string& file,
                              const PointLoadOptions& o)
     : path(file) {
   radius = withDefault(c, o.radius, {"pscale", "radius"}, false);
+  if (radius.kind() == AttributeSource::Kind::Unset && o.radiusFromSpacing) {
+    radius = AttributeSource::constant(1.0);  // replaced by useSpacing
+    spacingPending_ = true;
+  }
   value = withDefault(c, o.value, {"value"}, true);
   for (auto [src, role, slot] :
        {std::tuple{&radius, "radius", &radiusSlot}, std::tuple{&value, "value", &valueSlot}}) {

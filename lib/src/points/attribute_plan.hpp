@@ -3,6 +3,7 @@
 // PLY reader alike). Private to points/.
 #pragma once
 
+#include <cassert>
 #include <cmath>
 #include <cstddef>
 #include <map>
@@ -38,7 +39,16 @@ struct AttributePlan {
   /// colour without a property.
   AttributePlan(const PropertyCatalog& c, const std::string& file, const PointLoadOptions& o);
 
+  /// The radius is the points' mean spacing (PointLoadOptions::radiusFromSpacing, no radius
+  /// given or in the file): call useSpacing with the cloud's bounds before apply().
+  bool needsSpacing() const { return spacingPending_; }
+  void useSpacing(const Box3d& bounds, std::size_t n) {
+    radius = AttributeSource::constant(pointSpacing(bounds, n));
+    spacingPending_ = false;
+  }
+
   double attribute(const AttributeSource& src, int slot, const double* raw, std::size_t i) const {
+    assert(!spacingPending_);
     if (src.kind() == AttributeSource::Kind::Constant) return src.constantValue();
     const double v = raw[slot];
     if (!std::isfinite(v))
@@ -85,6 +95,9 @@ struct AttributePlan {
     resizeHuge(a.values, n);
     if (colors != Colors::None) resizeHuge(a.colors, n);
   }
+
+ private:
+  bool spacingPending_ = false;
 };
 
 }  // namespace pbvo::detail

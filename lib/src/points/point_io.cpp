@@ -256,6 +256,26 @@ struct BinaryPly {
   AttributePlan plan;
 };
 
+// The bounds of a binary PLY file's positions (columns x, y, z), in one parallel pass; a
+// non-finite coordinate is left for the load to report at its vertex.
+Box3d binaryPlyBounds(const std::string& path, const PlyHeader& header,
+                      const std::vector<std::size_t>& xyz) {
+  tbb::enumerable_thread_specific<Box3d> boxes;
+  readBinaryVertices(path, header, xyz, [&](std::size_t, std::size_t count, const double* rows) {
+    Box3d& b = boxes.local();
+    for (std::size_t j = 0; j < count; ++j)
+      if (isFinite(Vec3d{rows[3 * j], rows[3 * j + 1], rows[3 * j + 2]}))
+        b.expand({rows[3 * j], rows[3 * j + 1], rows[3 * j + 2]});
+  });
+  Box3d all;
+  for (const Box3d& b : boxes)
+    if (!b.empty()) {
+      all.expand(b.lo);
+      all.expand(b.hi);
+    }
+  return all;
+}
+
 std::optional<BinaryPly> planBinaryPly(const std::string& path, const PointLoadOptions& options) {
   if (lowerExtension(path) != ".ply") return std::nullopt;
   std::error_code ec;
@@ -278,6 +298,7 @@ std::optional<BinaryPly> planBinaryPly(const std::string& path, const PointLoadO
   }
   AttributePlan plan(catalog, path, options);
   std::vector<std::size_t> columns = {column.at("x"), column.at("y"), column.at("z")};
+  if (plan.needsSpacing()) plan.useSpacing(binaryPlyBounds(path, header, columns), vertex.count);
   for (const std::string& name : plan.properties)
     columns.push_back(column.at(name));
   return BinaryPly{std::move(header), std::move(columns), std::move(plan)};
@@ -311,7 +332,13 @@ PointArrays arraysOf(const PointTable& table, const std::string& path,
   PropertyCatalog catalog;
   for (const auto& [name, p] : table.properties)
     catalog.emplace(name, p.integerMax);
-  const AttributePlan plan(catalog, path, options);
+  AttributePlan plan(catalog, path, options);
+  if (plan.needsSpacing()) {
+    Box3d bounds;
+    for (const Vec3d& p : table.positions)
+      if (isFinite(p)) bounds.expand(p);
+    plan.useSpacing(bounds, table.positions.size());
+  }
   std::vector<const RawProperty*> columns;
   for (const std::string& name : plan.properties)
     columns.push_back(&table.properties.at(name));
@@ -408,6 +435,27 @@ PointSlice readPointSlice(const std::string& path, const PointLoadOptions& optio
        a.radii.data(), a.values.data(), a.colors.empty() ? nullptr : a.colors.data()},
       path);
   return slice;
+}
+
+double pointSpacing(const Box3d& bounds, std::size_t n) {
+  if (bounds.empty() || n == 0) return 1.0;
+  const Vec3d e = bounds.extent();
+  const double largest = std::max({e.x, e.y, e.z});
+  if (!(largest > 0)) return 1.0;
+  // Relative to the largest extent, so that huge or tiny extents cannot overflow the product.
+  double product = 1;
+  int axes = 0;
+  for (int a = 0; a < 3; ++a)
+    if (e[a] > 0) {
+      product *= e[a] / largest;
+      ++axes;
+    }
+  const double perPoint = product / static_cast<double>(n);
+  const double spacing = largest * (axes == 3   ? std::cbrt(perPoint)
+                                    : axes == 2 ? std::sqrt(perPoint)
+                                                : perPoint);
+  // A slab 1e-300 of its width thick underflows the product: its thickness is no scale.
+  return spacing > 0 ? spacing : largest / static_cast<double>(n);
 }
 
 void writePointSetPly(const std::string& path, const PointSet& points, bool ascii) {

@@ -33,6 +33,7 @@ struct PointSetKey {
   const PointProperties* properties;
   AttributeSource radius, value;
   ColorSource color;
+  bool radiusFromSpacing;  // a Delaunay object's: its file may lack radii that others need
 
   // The colour source's fields that make different colours (a mapped property, its colour map).
   static auto colorFields(const ColorSource& c) {
@@ -44,9 +45,9 @@ struct PointSetKey {
   }
   bool operator<(const PointSetKey& o) const {
     return std::make_tuple(std::cref(file), memory, properties, attributeFields(radius),
-                           attributeFields(value), colorFields(color)) <
+                           attributeFields(value), colorFields(color), radiusFromSpacing) <
            std::make_tuple(std::cref(o.file), o.memory, o.properties, attributeFields(o.radius),
-                           attributeFields(o.value), colorFields(o.color));
+                           attributeFields(o.value), colorFields(o.color), o.radiusFromSpacing);
   }
 };
 
@@ -120,7 +121,7 @@ class SourceLoader {
   std::unique_ptr<Source> points(const ObjectSpec& o, const PointsSpec& p) {
     const PointLoadOptions lo = pointLoadOptions(o, p);
     const PointSetKey key{o.resolvedFile, p.points.get(), p.properties.get(), lo.radius, lo.value,
-                          lo.color};
+                          lo.color, lo.radiusFromSpacing};
     const Cached<PointSet>& ps = pointSet(o, p, key, lo);
     if (p.field == PointObject::Field::Delaunay) return delaunay(o, p, key, ps);
     auto& occupancy = occupancy_[key];
@@ -139,6 +140,7 @@ class SourceLoader {
     PointLoadOptions lo;
     lo.radius = p.radius;
     lo.value = p.value;
+    lo.radiusFromSpacing = p.field == PointObject::Field::Delaunay;
     if (o.common.color.kind == ColorSpec::Kind::Property)
       lo.color = o.common.color.property;
     else

@@ -101,7 +101,16 @@ struct PointLoadOptions {
   AttributeSource radius;
   AttributeSource value;
   ColorSource color;
+  /// With no radius given and none in the file: every point's radius is the cloud's mean spacing
+  /// (pointSpacing), for fields that use no radius (Delaunay). It still sets the store's
+  /// fixed-point precision (relative to the radius) and the domain's margin, so it follows the
+  /// data's scale where a constant could not.
+  bool radiusFromSpacing = false;
 };
+
+/// @brief The mean spacing of n points within `bounds`: (extent product / n)^(1/d) over the d
+/// axes with a nonzero extent; 1 when every extent is 0 (coincident points have no scale).
+double pointSpacing(const Box3d& bounds, std::size_t n);
 
 /// @brief Loads a point cloud; the format comes from the extension: .ply, .xyz, .off, .csv, .pcd,
 /// .las, .vtp, .vtu (each reader's file says what it reads), or .vdb
