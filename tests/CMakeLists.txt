@@ -40,6 +40,13 @@ if(PBVO_BUILD_BENCHMARKS)
     PBVO_MAKE_CLOUD_EXE="$<TARGET_FILE:pbvo-make-cloud>")
   add_dependencies(pbvo_tests pbvo-make-cloud)
 endif()
+# cvg-view's HTTP API, talked to with cpp-httplib's client.
+if(TARGET cvg-view)
+  target_sources(pbvo_tests PRIVATE test_viewer.cpp)
+  target_link_libraries(pbvo_tests PRIVATE PkgConfig::HTTPLIB)
+  target_compile_definitions(pbvo_tests PRIVATE PBVO_VIEW_EXE="$<TARGET_FILE:cvg-view>")
+  add_dependencies(pbvo_tests cvg-view)
+endif()
 # cvg-render over MPI, when it is built with MPI: mpirun starts the ranks.
 if(MPI_CXX_FOUND)
   target_sources(pbvo_tests PRIVATE test_mpi_render.cpp)

@@ -92,12 +92,17 @@ nlohmann::json sceneWork(const SceneCounters& c) {
           {"delaunay_cells_visited", c.delaunayCells}};
 }
 
-void writeStats(const std::string& path, const char* tool, nlohmann::json sections) {
+nlohmann::json withToolStats(const char* tool, nlohmann::json sections) {
   sections["tool"] = tool;
   sections["version"] = PBVO_VERSION_STRING;
   sections["threads"] = activeThreads();
   sections["timings"]["total_seconds"] = secondsSinceStart();
   sections["peak_memory_bytes"] = peakMemoryBytes();
+  return sections;
+}
+
+void writeStats(const std::string& path, const char* tool, nlohmann::json sections) {
+  sections = withToolStats(tool, std::move(sections));
   writeFileAtomically(path, [&](std::ostream& os) { os << sections.dump(2) << "\n"; });
 }
 

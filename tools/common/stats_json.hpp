@@ -28,8 +28,11 @@ nlohmann::json sceneWork(const SceneCounters& counters);
 /// @brief The process's peak resident memory so far (getrusage).
 std::size_t peakMemoryBytes();
 
-/// @brief Writes `sections` to `path` (atomically) with what every tool reports added: tool,
-/// version, threads, peak_memory_bytes and timings.total_seconds.
+/// @brief `sections` with what every tool reports added: tool, version, threads,
+/// peak_memory_bytes and timings.total_seconds.
+nlohmann::json withToolStats(const char* tool, nlohmann::json sections);
+
+/// @brief Writes withToolStats(tool, sections) to `path` (atomically).
 void writeStats(const std::string& path, const char* tool, nlohmann::json sections);
 
 }  // namespace pbvo::tools

@@ -3,7 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "cvg_render.hpp"
+#include "render_options.hpp"
 
 namespace pbvo::tools {
 

@@ -4,7 +4,7 @@
 #include <optional>
 #include <string>
 
-#include "cvg_render.hpp"
+#include "render_options.hpp"
 #include "pbvo/core/image.hpp"
 #include "pbvo/render/render.hpp"
 #include "pbvo/scene/scene.hpp"

@@ -136,11 +136,16 @@ int forEachPixel(const RenderSettings& s, tbb::enumerable_thread_specific<Thread
   const int tiles = tilesX * tilesY;
   int tilesDone = 0;
   std::mutex progressMutex;
+  tbb::task_group_context group;
   tbb::parallel_for(
       tbb::blocked_range<int>(0, tiles, 1),
       [&](const tbb::blocked_range<int>& r) {
         ThreadState& ts = states.local();
         for (int t = r.begin(); t != r.end(); ++t) {
+          if (s.cancel && s.cancel->load(std::memory_order_relaxed)) {
+            group.cancel_group_execution();
+            return;
+          }
           const int x0 = (t % tilesX) * tile, y0 = (t / tilesX) * tile;
           for (int y = y0; y < std::min(y0 + tile, cam.height); ++y)
             for (int x = x0; x < std::min(x0 + tile, cam.width); ++x)
@@ -151,7 +156,8 @@ int forEachPixel(const RenderSettings& s, tbb::enumerable_thread_specific<Thread
           }
         }
       },
-      tbb::simple_partitioner());
+      tbb::simple_partitioner(), group);
+  if (s.cancel && s.cancel->load()) throw RenderCancelled();
   return tiles;
 }
 

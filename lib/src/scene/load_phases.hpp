@@ -30,8 +30,10 @@ std::vector<std::string> validateScene(const SceneSpec& spec, std::size_t maxNes
 /// Sets resolvedFile of every reachable points and volume object (resolve_files.cpp): an absolute
 /// file as it is; a relative one in the first of the scene file's folder, its data_path folders
 /// (relative to it), options.dataPaths and PBVO_DATA_PATH (colon-separated) that has it.
-void resolveFiles(SceneSpec& spec, const std::vector<std::string>& reachable,
-                  const std::string& scenePath, const SceneOptions& options, Diagnostics& d);
+/// @returns the folders searched, in order.
+std::vector<std::string> resolveFiles(SceneSpec& spec, const std::vector<std::string>& reachable,
+                                      const std::string& scenePath, const SceneOptions& options,
+                                      Diagnostics& d);
 
 /// The sources of the reachable terminal objects, by id (load_sources.cpp): each distinct file is
 /// read once and each distinct (point set, index) built once; the sources go to impl.sources, the

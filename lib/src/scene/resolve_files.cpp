@@ -1,4 +1,5 @@
 // File resolution: where each reachable object's data file is, before anything is read.
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
@@ -29,10 +30,25 @@ std::vector<std::string> searchFolders(const SceneSpec& spec, const std::string&
   return dirs;
 }
 
+// Whether `file` lies under one of `folders` once symbolic links and ".." are resolved.
+bool insideFolders(const std::string& file, const std::vector<std::string>& folders) {
+  std::error_code ec;
+  const fs::path f = fs::weakly_canonical(file, ec);
+  if (ec) return false;
+  for (const std::string& folder : folders) {
+    const fs::path root = fs::weakly_canonical(folder, ec);
+    if (ec) continue;
+    const auto [end, at] = std::mismatch(root.begin(), root.end(), f.begin(), f.end());
+    if (end == root.end()) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
-void resolveFiles(SceneSpec& spec, const std::vector<std::string>& reachable,
-                  const std::string& scenePath, const SceneOptions& options, Diagnostics& d) {
+std::vector<std::string> resolveFiles(SceneSpec& spec, const std::vector<std::string>& reachable,
+                                      const std::string& scenePath, const SceneOptions& options,
+                                      Diagnostics& d) {
   const std::vector<std::string> dirs = searchFolders(spec, scenePath, options);
   for (const std::string& id : reachable) {
     ObjectSpec& o = spec.objects.at(id);
@@ -50,6 +66,13 @@ void resolveFiles(SceneSpec& spec, const std::vector<std::string>& reachable,
         }
       }
     }
+    if (!o.resolvedFile.empty() && !options.allowedFolders.empty() &&
+        !insideFolders(o.resolvedFile, options.allowedFolders)) {
+      d.error(*o.dataFileLoc(), "object '" + id + "': data file '" + *file +
+                                    "' lies outside the folders this scene may read");
+      o.resolvedFile.clear();
+      continue;
+    }
     if (o.resolvedFile.empty()) {
       std::string searched;
       for (const std::string& dir :
@@ -61,6 +84,7 @@ void resolveFiles(SceneSpec& spec, const std::vector<std::string>& reachable,
                   (searched.empty() ? std::string() : " (searched: " + searched + ")"));
     }
   }
+  return dirs;
 }
 
 }  // namespace pbvo::detail

@@ -101,7 +101,7 @@ std::unique_ptr<Scene> SceneBuilder::Impl::build() const {
   std::vector<std::string> reachable;
   if (!diag.failed()) reachable = validateScene(s, options.maxNesting, diag);
   diag.throwIfFailed();
-  resolveFiles(s, reachable, path, options, diag);
+  std::vector<std::string> dataFolders = resolveFiles(s, reachable, path, options, diag);
   diag.throwIfFailed();
   const double parseSeconds = secondsSince(start);
 
@@ -112,6 +112,7 @@ std::unique_ptr<Scene> SceneBuilder::Impl::build() const {
   SceneStats& st = impl->stats;
   st.parseSeconds = parseSeconds;
   st.reachable = reachable;
+  st.dataFolders = std::move(dataFolders);
   const std::set<std::string> loaded(reachable.begin(), reachable.end());
   for (const std::string& id : s.order)
     if (!loaded.count(id)) {

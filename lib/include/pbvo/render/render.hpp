@@ -74,6 +74,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -83,6 +84,7 @@
 #include <string_view>
 #include <vector>
 
+#include "pbvo/core/error.hpp"
 #include "pbvo/core/image.hpp"
 #include "pbvo/core/registry.hpp"
 #include "pbvo/render/bricks.hpp"
@@ -178,6 +180,11 @@ struct RenderSettings {
   /// Called with the fraction of tiles done, from worker threads (one call at a time, the
   /// fractions increasing).
   std::function<void(double)> progress;
+  /// Set to true, from any thread, to end the render early: the tiles not begun are not
+  /// rendered (the TBB group is cancelled) and render() throws RenderCancelled. Checked before
+  /// each tile, so a render ends within one tile's time per thread (cvg-view drops a frame that
+  /// a newer view made stale).
+  const std::atomic<bool>* cancel = nullptr;
   /// Refuse a render whose rays would take more lattice samples than this (a step far below
   /// the scene's size).
   std::uint64_t maxSamplesPerRay = std::uint64_t{1} << 24;
@@ -233,7 +240,13 @@ struct RenderStats {
 /// every sample had O = 0, or (iso) the threshold is above the largest O met.
 std::string emptyImageReason(const RenderStats& stats, const RenderSpec& render);
 
-/// @brief Renders `scene`. @throws Error for invalid settings.
+/// @brief What render() throws when RenderSettings::cancel was set.
+class RenderCancelled : public Error {
+ public:
+  RenderCancelled() : Error("the render was cancelled") {}
+};
+
+/// @brief Renders `scene`. @throws Error for invalid settings, RenderCancelled.
 Image render(const Scene& scene, const RenderSettings& settings, RenderStats* stats = nullptr);
 
 /// @brief Every ray's own result of rows [y0, y0 + height) of an image `width` wide: premultiplied

@@ -58,6 +58,10 @@ struct SceneOptions {
   /// are refused at load (evaluation recurses once per level). At most kMaxNestingLimit.
   std::size_t maxNesting = 256;
   RenderJob job;
+  /// When not empty, every data file must lie under one of these folders (symbolic links
+  /// resolved): another is refused at its `file` key before anything is read. For scenes from an
+  /// untrusted source (cvg-view's PUT /api/scene may name only the first scene's data).
+  std::vector<std::string> allowedFolders;
   /// Loads the point files in place of loadPointSet (distributed rendering: each process keeps
   /// the points of its brick, see PointSetFrame). Called once per distinct (file, attributes),
   /// in the scene's order of objects, the same on every process that loads the same scene.
@@ -94,6 +98,9 @@ struct SceneStats {
   std::vector<std::string> reachable;    ///< object ids reachable from `scene`
   std::vector<std::string> unreachable;  ///< object ids not reachable (not loaded)
   std::vector<std::string> warnings;
+  /// The folders searched for relative data files, in order: the scene file's, its data_path
+  /// entries, SceneOptions::dataPaths, PBVO_DATA_PATH.
+  std::vector<std::string> dataFolders;
   std::size_t terminalInstances = 0;  ///< terminal objects counted once per path from the root
   double parseSeconds = 0, loadSeconds = 0, indexSeconds = 0;
 };

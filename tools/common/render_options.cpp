@@ -1,4 +1,4 @@
-#include "cvg_render.hpp"
+#include "render_options.hpp"
 
 #include <unistd.h>
 

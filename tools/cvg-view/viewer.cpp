@@ -1,0 +1,172 @@
+#include "viewer.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "pbvo/core/image.hpp"
+#include "pbvo/render/render.hpp"
+#include "stats_json.hpp"
+#include "tool_main.hpp"
+
+namespace pbvo::tools {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string readFile(const std::string& path) {
+  std::ifstream is(path, std::ios::binary);
+  if (!is) throw Error(FileLoc{path}, "cannot read the file");
+  std::ostringstream os;
+  os << is.rdbuf();
+  return os.str();
+}
+
+// A fresh folder only this process writes frames into (mkdtemp: mode 0700, a name no other
+// process can have taken).
+std::string privateFolder() {
+  std::string pattern = (fs::temp_directory_path() / "cvg-view-XXXXXX").string();
+  if (!::mkdtemp(pattern.data())) throw Error("cvg-view: cannot create a folder in " +
+                                              fs::temp_directory_path().string());
+  return pattern;
+}
+
+std::vector<std::string> absoluteFolders(const std::vector<std::string>& folders) {
+  std::vector<std::string> out;
+  for (const std::string& f : folders)
+    out.push_back(fs::absolute(f).lexically_normal().string());
+  return out;
+}
+
+}  // namespace
+
+Viewer::Viewer(ViewerOptions options)
+    : options_(std::move(options)), renders_(std::max(1, options_.maxRenders)) {
+  auto first = std::make_shared<Current>();
+  first->text = readFile(options_.scenePath);
+  first->scene = Scene::load(options_.scenePath, options_.load);
+  allowed_ = absoluteFolders(first->scene->stats().dataFolders);
+  scratch_ = privateFolder();
+  current_ = std::move(first);
+  loadImageCodec();  // now, not in the first frame's encoding time (0.3 s: OpenImageIO's libraries)
+}
+
+Viewer::~Viewer() {
+  std::error_code ec;
+  fs::remove_all(scratch_, ec);
+}
+
+std::shared_ptr<const Viewer::Current> Viewer::current() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return current_;
+}
+
+std::string Viewer::sceneText() const {
+  return current()->text;
+}
+
+nlohmann::json Viewer::lastStats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return lastStats_;
+}
+
+void Viewer::replaceScene(const std::string& text) {
+  SceneOptions load = options_.load;
+  load.allowedFolders = allowed_;
+  auto next = std::make_shared<Current>();
+  next->text = text;
+  // Named as the first scene's file, so that its relative data files resolve as they did.
+  next->scene = Scene::fromYaml(text, options_.scenePath, load);
+  std::lock_guard<std::mutex> lock(mutex_);
+  current_ = std::move(next);
+}
+
+std::shared_ptr<std::atomic<bool>> Viewer::startFrame(const std::string& client) {
+  auto cancel = std::make_shared<std::atomic<bool>>(false);
+  if (client.empty()) return cancel;
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto& slot = inFlight_[client];
+  if (slot) slot->store(true);  // the client's older frame is stale
+  slot = cancel;
+  return cancel;
+}
+
+void Viewer::endFrame(const std::string& client, const std::shared_ptr<std::atomic<bool>>& cancel) {
+  if (client.empty()) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = inFlight_.find(client);
+  if (it != inFlight_.end() && it->second == cancel) inFlight_.erase(it);
+}
+
+namespace {
+
+// The image formats of GET /api/frame: the file ending writeImage takes and the MIME type.
+struct FrameFormat {
+  const char* name;
+  const char* ending;
+  const char* mimeType;
+};
+constexpr FrameFormat kFrameFormats[] = {
+    {"png", ".png", "image/png"}, {"jpeg", ".jpg", "image/jpeg"}, {"exr", ".exr", "image/x-exr"}};
+
+const FrameFormat& frameFormat(const std::string& name) {
+  for (const FrameFormat& f : kFrameFormats)
+    if (name == f.name) return f;
+  throw RequestError(400, "format must be png, jpeg or exr, not '" + name + "'");
+}
+
+}  // namespace
+
+Frame Viewer::frame(const FrameRequest& request) {
+  const FrameFormat& format = frameFormat(request.format);
+  const std::shared_ptr<const Current> now = current();
+  RenderOptions o;
+  o.scene = options_.scenePath;
+  o.render = request.overrides;
+  o.quiet = true;
+  RenderSettings s = renderSettings(o, *now->scene, false);
+  const auto pixels = static_cast<std::uint64_t>(s.camera.width) * s.camera.height;
+  if (pixels > options_.maxPixels)
+    throw RequestError(413, std::to_string(s.camera.width) + "x" +
+                                std::to_string(s.camera.height) + " is more than the " +
+                                std::to_string(options_.maxPixels) +
+                                " pixels this server renders (cvg-view --max-pixels)");
+  const std::shared_ptr<std::atomic<bool>> cancel = startFrame(request.client);
+  struct EndFrame {
+    Viewer* v;
+    const std::string& client;
+    const std::shared_ptr<std::atomic<bool>>& cancel;
+    ~EndFrame() { v->endFrame(client, cancel); }
+  } end{this, request.client, cancel};
+  if (!renders_.try_acquire_for(options_.renderWait))
+    throw RequestError(503, "every render slot is busy (cvg-view --max-renders)");
+  struct Release {
+    std::counting_semaphore<1024>& s;
+    ~Release() { s.release(); }
+  } release{renders_};
+  s.cancel = cancel.get();
+  RenderStats rs;
+  Frame f;
+  const auto start = Clock::now();
+  const Image image = render(*now->scene, s, &rs);
+  f.renderSeconds = secondsSince(start);
+  f.camera = rs.camera;
+  const auto encodeStart = Clock::now();
+  const std::string file =
+      (fs::path(scratch_) / (std::to_string(++frames_) + format.ending)).string();
+  writeImage(file, image, s.render.background);
+  f.bytes = readFile(file);
+  fs::remove(file);
+  f.encodeSeconds = secondsSince(encodeStart);
+  f.mimeType = format.mimeType;
+  o.out = "(GET /api/frame)";
+  nlohmann::json stats = renderStatsSections(o, *now->scene, s, rs, f.encodeSeconds);
+  stats = withToolStats("cvg-view", std::move(stats));
+  std::lock_guard<std::mutex> lock(mutex_);
+  lastStats_ = std::move(stats);
+  return f;
+}
+
+}  // namespace pbvo::tools

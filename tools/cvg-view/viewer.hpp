@@ -1,0 +1,97 @@
+// cvg-view's state apart from HTTP: the current scene (its text and the loaded scene), frames
+// rendered for a camera exactly as cvg-render renders them, the last frame's stats, and the
+// bounds a server exposed to a network needs (pixels, concurrent renders, readable folders).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <semaphore>
+#include <string>
+#include <vector>
+
+#include "pbvo/scene/scene.hpp"
+#include "render_options.hpp"
+
+namespace pbvo::tools {
+
+/// @brief What cvg-view serves and the bounds it keeps.
+struct ViewerOptions {
+  std::string scenePath;
+  SceneOptions load;
+  std::uint64_t maxPixels = std::uint64_t{4096} * 4096;  ///< width x height of one frame
+  int maxRenders = 2;  ///< frames rendered at once; more wait (renderWait), then are refused
+  std::chrono::milliseconds renderWait{20000};
+};
+
+/// @brief A request for one frame: cvg-render's overrides (size, camera, spp, mode, step, ...),
+/// the image format, and the client whose earlier frame in flight it makes stale.
+struct FrameRequest {
+  RenderOverrides overrides;
+  std::string format = "png";  ///< "png" or "exr" (as cvg-render writes), "jpeg" (coarse)
+  std::string client;          ///< empty: cancels nothing
+};
+
+/// @brief One encoded frame and what it cost.
+struct Frame {
+  std::string bytes, mimeType;
+  double renderSeconds = 0, encodeSeconds = 0;
+  CameraSpec camera;
+};
+
+/// @brief A request the server refuses with a 4xx status (the message says why).
+class RequestError : public Error {
+ public:
+  RequestError(int status, const std::string& message) : Error(message), status_(status) {}
+  int status() const { return status_; }
+
+ private:
+  int status_;
+};
+
+/// @brief The viewer's state; every member is safe to call from several threads at once.
+class Viewer {
+ public:
+  /// Loads the scene file. @throws ErrorList or Error as Scene::load.
+  explicit Viewer(ViewerOptions options);
+  ~Viewer();
+
+  /// Renders and encodes a frame of the current scene. @throws RequestError (bad size, busy),
+  /// Error (settings the renderer refuses), RenderCancelled (a newer frame of the same client).
+  Frame frame(const FrameRequest& request);
+
+  /// The current scene's text (YAML, or JSON as a PUT gave it).
+  std::string sceneText() const;
+  /// Replaces the scene by `text` (YAML or JSON), loaded like the file it stands for, with data
+  /// files only under the first scene's search folders. On error the old scene stays.
+  /// @throws ErrorList (line:col per error) or Error.
+  void replaceScene(const std::string& text);
+  /// The last frame's stats in the layout of docs/stats.md (null before the first frame).
+  nlohmann::json lastStats() const;
+  /// The folders a replaced scene may read from.
+  const std::vector<std::string>& allowedFolders() const { return allowed_; }
+
+ private:
+  struct Current {
+    std::string text;
+    std::shared_ptr<const Scene> scene;
+  };
+  std::shared_ptr<const Current> current() const;
+  std::shared_ptr<std::atomic<bool>> startFrame(const std::string& client);
+  void endFrame(const std::string& client, const std::shared_ptr<std::atomic<bool>>& cancel);
+
+  ViewerOptions options_;
+  std::vector<std::string> allowed_;
+  std::string scratch_;  // a private folder for encoding frames
+  mutable std::mutex mutex_;
+  std::shared_ptr<const Current> current_;
+  nlohmann::json lastStats_;
+  std::map<std::string, std::shared_ptr<std::atomic<bool>>> inFlight_;
+  std::counting_semaphore<1024> renders_;
+  std::atomic<std::uint64_t> frames_{0};
+};
+
+}  // namespace pbvo::tools
