@@ -24,6 +24,8 @@ PBVO_PACKAGES=(
   pybind11-dev python3-pybind11 python3-numpy python3-pytest  # the Python module
   dpkg-dev xz-utils  # scripts/test --tsan: apt-get source and dpkg-source of oneTBB
   universal-ctags  # scripts/function_lengths.py (a test: no function over 120 lines without a reason)
+  libcpp-httplib-dev  # cvg-view's HTTP server
+  chromium  # cvg-view's browser test (driven by playwright-core from npm, see ensure_browser_driver)
 )
 
 # The instrumented build (scripts/test --sanitize, scripts/fuzz) is clang's: libFuzzer is clang's,
@@ -63,6 +65,23 @@ ensure_clang() {
     say "$dir was configured with another compiler: configuring it again with clang"
     rm -rf "$dir/CMakeCache.txt" "$dir/CMakeFiles"
   fi
+}
+
+# playwright-core, which drives Debian's Chromium in cvg-view's browser test, from the npm
+# registry into $BUILD_DIR/node (nothing in the source tree; it downloads no browser of its own:
+# the test points it at /usr/bin/chromium). Without node and npm, or when the install fails, the
+# test reports itself skipped and says why.
+PBVO_PLAYWRIGHT="playwright-core@1.66.1"
+ensure_browser_driver() {
+  local dir="$BUILD_DIR/node"
+  [ -f "$dir/node_modules/playwright-core/package.json" ] && return 0
+  if ! command -v npm >/dev/null; then
+    say "npm is missing: the browser test will be skipped"
+    return 0
+  fi
+  mkdir -p "$dir"
+  npm install --prefix "$dir" --no-save --no-package-lock --no-audit --no-fund --silent \
+    "$PBVO_PLAYWRIGHT" || say "npm could not install $PBVO_PLAYWRIGHT: the browser test will be skipped"
 }
 
 # Real volume data from Debian packages, copied into the ignored part of data/: the MRI head of

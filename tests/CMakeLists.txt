@@ -47,6 +47,16 @@ if(TARGET cvg-view)
   target_compile_definitions(pbvo_tests PRIVATE PBVO_VIEW_EXE="$<TARGET_FILE:cvg-view>")
   add_dependencies(pbvo_tests cvg-view)
 endif()
+# cvg-view in Debian's Chromium (tests/browser/viewer_test.mjs), skipped, saying why, without
+# Chromium or the playwright-core that scripts/test installs into <build>/node. Not in sanitized
+# builds: the page is the same there, and ViewerApi tests the instrumented server.
+find_program(PBVO_NODE node)
+if(TARGET cvg-view AND PBVO_NODE AND NOT PBVO_SANITIZE)
+  add_test(NAME viewer.browser
+    COMMAND ${PBVO_NODE} ${PROJECT_SOURCE_DIR}/tests/browser/viewer_test.mjs)
+  set_tests_properties(viewer.browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 LABELS browser
+    ENVIRONMENT "CVG_VIEW=$<TARGET_FILE:cvg-view>;CVG_RENDER=$<TARGET_FILE:cvg-render>;PBVO_SOURCE_DIR=${PROJECT_SOURCE_DIR};PBVO_NODE_MODULES=${PROJECT_BINARY_DIR}/node/node_modules;OUT=${PROJECT_BINARY_DIR}/test-scratch/viewer.browser")
+endif()
 # cvg-render over MPI, when it is built with MPI: mpirun starts the ranks.
 if(MPI_CXX_FOUND)
   target_sources(pbvo_tests PRIVATE test_mpi_render.cpp)

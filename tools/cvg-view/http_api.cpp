@@ -3,6 +3,7 @@
 #include <httplib.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <iomanip>
@@ -133,12 +134,28 @@ nlohmann::json yamlJson(const YAML::Node& n) {
   }
 }
 
-// The scene's text as YAML: as given, or (a JSON text from the page) re-emitted as block YAML.
+// Block style for maps and for lists holding maps, flow style for lists of scalars and of such
+// lists (points, transfer functions): the layout of the project's scene files.
+bool flowStyle(YAML::Node n) {
+  const bool flow = n.IsScalar() || (n.IsSequence() && std::all_of(n.begin(), n.end(), flowStyle));
+  if (n.IsMap() || n.IsSequence()) n.SetStyle(flow ? YAML::EmitterStyle::Flow : YAML::EmitterStyle::Block);
+  if (n.IsMap())
+    for (auto kv : n)
+      flowStyle(kv.second);
+  if (n.IsSequence() && !flow)
+    for (YAML::Node e : n)
+      flowStyle(e);
+  return flow;
+}
+
+// The scene's text as YAML: as given, or (a JSON text from the page) re-emitted as YAML.
 std::string sceneYaml(const std::string& text) {
   const auto first = text.find_first_not_of(" \t\r\n");
   if (first == std::string::npos || text[first] != '{') return text;
+  YAML::Node root = YAML::Load(text);
+  flowStyle(root);
   YAML::Emitter out;
-  out << YAML::Load(text);
+  out << root;
   return std::string(out.c_str()) + "\n";
 }
 
@@ -182,6 +199,7 @@ void HttpServer::Impl::frame(const httplib::Request& req, httplib::Response& res
   res.set_header("Cache-Control", "no-store");
   res.set_header("X-Render-Seconds", formatDouble(f.renderSeconds));
   res.set_header("X-Encode-Seconds", formatDouble(f.encodeSeconds));
+  res.set_header("X-Step", formatDouble(f.step));
   const CameraSpec& c = f.camera;
   res.set_header("X-Camera", nlohmann::json({{"eye", {c.eye.x, c.eye.y, c.eye.z}},
                                              {"at", {c.at.x, c.at.y, c.at.z}},

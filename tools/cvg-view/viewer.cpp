@@ -42,6 +42,38 @@ std::vector<std::string> absoluteFolders(const std::vector<std::string>& folders
 
 }  // namespace
 
+bool RenderSlots::acquire(const std::atomic<bool>& cancel, std::chrono::milliseconds wait) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  const std::uint64_t ticket = nextTicket_++;
+  const auto deadline = std::chrono::steady_clock::now() + wait;
+  const auto skipAbandoned = [&] {
+    while (abandoned_.erase(serving_)) ++serving_;
+  };
+  // Polled every 20 ms for `cancel`, which the client's newer frame sets without this lock.
+  while (!(serving_ == ticket && free_ > 0)) {
+    if (cancel.load() || std::chrono::steady_clock::now() >= deadline) {
+      abandoned_.insert(ticket);
+      skipAbandoned();
+      changed_.notify_all();
+      return false;
+    }
+    changed_.wait_for(lock, std::chrono::milliseconds(20));
+  }
+  --free_;
+  ++serving_;
+  skipAbandoned();
+  changed_.notify_all();
+  return true;
+}
+
+void RenderSlots::release() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++free_;
+  }
+  changed_.notify_all();
+}
+
 Viewer::Viewer(ViewerOptions options)
     : options_(std::move(options)), renders_(std::max(1, options_.maxRenders)) {
   auto first = std::make_shared<Current>();
@@ -140,10 +172,14 @@ Frame Viewer::frame(const FrameRequest& request) {
     const std::shared_ptr<std::atomic<bool>>& cancel;
     ~EndFrame() { v->endFrame(client, cancel); }
   } end{this, request.client, cancel};
-  if (!renders_.try_acquire_for(options_.renderWait))
-    throw RequestError(503, "every render slot is busy (cvg-view --max-renders)");
+  if (!renders_.acquire(*cancel, options_.renderWait)) {
+    if (cancel->load()) throw RenderCancelled();
+    throw RequestError(503, "every render slot was busy for " +
+                                std::to_string(options_.renderWait.count() / 1000) +
+                                " s (cvg-view --max-renders)");
+  }
   struct Release {
-    std::counting_semaphore<1024>& s;
+    RenderSlots& s;
     ~Release() { s.release(); }
   } release{renders_};
   s.cancel = cancel.get();
@@ -153,6 +189,7 @@ Frame Viewer::frame(const FrameRequest& request) {
   const Image image = render(*now->scene, s, &rs);
   f.renderSeconds = secondsSince(start);
   f.camera = rs.camera;
+  f.step = rs.step;
   const auto encodeStart = Clock::now();
   const std::string file =
       (fs::path(scratch_) / (std::to_string(++frames_) + format.ending)).string();

@@ -5,11 +5,12 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
-#include <semaphore>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,7 @@ struct FrameRequest {
 struct Frame {
   std::string bytes, mimeType;
   double renderSeconds = 0, encodeSeconds = 0;
+  double step = 0;  ///< the lattice step used
   CameraSpec camera;
 };
 
@@ -50,6 +52,23 @@ class RequestError : public Error {
 
  private:
   int status_;
+};
+
+/// @brief At most `count` renders at once, granted in the order asked (so that no client starves
+/// under load); a waiter whose frame turns stale gives up its place.
+class RenderSlots {
+ public:
+  explicit RenderSlots(int count) : free_(count) {}
+  /// @returns true once a slot is held; false when `cancel` was set or `wait` passed first.
+  bool acquire(const std::atomic<bool>& cancel, std::chrono::milliseconds wait);
+  void release();
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  int free_;
+  std::uint64_t nextTicket_ = 0, serving_ = 0;
+  std::set<std::uint64_t> abandoned_;  // tickets given up before their turn
 };
 
 /// @brief The viewer's state; every member is safe to call from several threads at once.
@@ -90,7 +109,7 @@ class Viewer {
   std::shared_ptr<const Current> current_;
   nlohmann::json lastStats_;
   std::map<std::string, std::shared_ptr<std::atomic<bool>>> inFlight_;
-  std::counting_semaphore<1024> renders_;
+  RenderSlots renders_;
   std::atomic<std::uint64_t> frames_{0};
 };
 

@@ -13,6 +13,7 @@ const state = {
   camera: null,       // {eye, at, up, fov}: the view being shown
   home: null,         // the scene's own camera (or the framed one): Reset
   size: 512,
+  step: 0,            // the scene's step (X-Step of a full-size frame), for the coarse passes
   render: {mode: '', step: '', iso: '', early_termination: '', spp: ''},
   client: Math.random().toString(36).slice(2),
   generation: 0,
@@ -78,7 +79,9 @@ function cameraYaml(c) {
 }
 
 // ------------------------------------------------------------------ progressive frames
-function frameParams(size, spp, format, withCamera) {
+// The coarse passes also sample each ray more sparsely: `stride` times the step (the opacity
+// correction to the reference step keeps their look); the full-size passes use the step itself.
+function frameParams(size, spp, format, withCamera, stride = 1) {
   const p = new URLSearchParams({width: size, height: size, format, client: state.client});
   if (withCamera) {
     const c = state.camera;
@@ -89,6 +92,8 @@ function frameParams(size, spp, format, withCamera) {
   }
   for (const key of ['mode', 'step', 'iso', 'early_termination'])
     if (state.render[key] !== '') p.set(key, state.render[key]);
+  const step = state.render.step !== '' ? +state.render.step : state.step;
+  if (stride > 1 && step > 0) p.set('step', fmt(step * stride));
   if (spp) p.set('spp', spp);
   return p;
 }
@@ -128,7 +133,8 @@ async function runPasses() {
   for (let i = 0; i < list.length; ++i) {
     const pass = list[i];
     const size = Math.max(1, Math.round(state.size / pass.div));
-    const url = '/api/frame?' + frameParams(size, pass.spp, pass.format, state.camera !== null);
+    const url = '/api/frame?' + frameParams(size, pass.spp, pass.format, state.camera !== null,
+                                            Math.max(1, pass.div / 2));
     const start = performance.now();
     let response;
     try {
@@ -143,6 +149,7 @@ async function runPasses() {
       return;
     }
     if (state.camera === null) setHome(JSON.parse(response.headers.get('X-Camera')));
+    if (pass.div === 1) state.step = +response.headers.get('X-Step');
     const bitmap = await createImageBitmap(await response.blob());
     if (generation !== state.generation) return;
     draw(bitmap, pass.div > 1);
@@ -423,6 +430,7 @@ function transferEditor(id, points) {
     ctx.stroke();
     ctx.fillStyle = '#fff';
     for (const p of points) ctx.fillRect(toX(p[0]) - 3, toY(p[1]) - 3, 6, 6);
+    canvas.dataset.points = JSON.stringify(points.map((p) => [toX(p[0]), toY(p[1])]));
   };
   const nearest = (x, y) => {
     let best = -1, bestD = 64;
@@ -436,12 +444,13 @@ function transferEditor(id, points) {
     const r = canvas.getBoundingClientRect();
     return [(e.clientX - r.left) * canvas.width / r.width, (e.clientY - r.top) * canvas.height / r.height];
   };
-  let dragging = -1;
+  let dragging = -1, startX = 0, startS = 0;
   canvas.addEventListener('pointerdown', (e) => {
     const [x, y] = local(e);
     const i = nearest(x, y);
     if (i >= 0 && e.shiftKey && points.length > 2) { points.splice(i, 1); paint(); send(); return; }
     dragging = i;
+    if (i >= 0) { startX = x; startS = points[i][0]; }
     canvas.setPointerCapture(e.pointerId);
   });
   canvas.addEventListener('pointermove', (e) => {
@@ -449,7 +458,9 @@ function transferEditor(id, points) {
     const [x, y] = local(e);
     const left = dragging > 0 ? points[dragging - 1][0] : -Infinity;
     const right = dragging + 1 < points.length ? points[dragging + 1][0] : Infinity;
-    points[dragging] = [Math.max(left, Math.min(right, fromX(x))), fromY(y)];
+    // Within a pixel of where it was taken the value stays exact (a drag straight up or down).
+    const s = Math.abs(x - startX) < 1 ? startS : fromX(x);
+    points[dragging] = [Math.max(left, Math.min(right, s)), fromY(y)];
     paint();
   });
   canvas.addEventListener('pointerup', () => { if (dragging >= 0) send(); dragging = -1; });
