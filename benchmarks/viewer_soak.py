@@ -86,6 +86,9 @@ def main():
     ap.add_argument("--scene", required=True)
     ap.add_argument("--clients", type=int, default=20)
     ap.add_argument("--seconds", type=float, default=60)
+    ap.add_argument("--encode-frames", type=int, default=0,
+                    help="first, this many 512² PNG frames one at a time: the server's encoding "
+                         "time per frame (X-Encode-Seconds), median and max")
     args = ap.parse_args()
     server = subprocess.Popen([args.view, args.scene, "--port", "0"], stdout=subprocess.PIPE,
                               text=True)
@@ -95,6 +98,14 @@ def main():
         cam = json.loads(r.headers["X-Camera"])
     at = cam["at"]
     distance = math.dist(cam["eye"], at)
+    encode = []
+    rng = random.Random(0)
+    for _ in range(args.encode_frames):
+        with urllib.request.urlopen(base + "/api/frame?width=512&height=512&"
+                                    + camera(rng, at, distance)) as r:
+            r.read()
+            encode.append(1000 * float(r.headers["X-Encode-Seconds"]))
+    encode.sort()
     stats = {"requests": 0, "frames": 0, "errors": 0, "error_kinds": {}}
     lock = threading.Lock()
     deadline = time.time() + args.seconds
@@ -114,6 +125,8 @@ def main():
     code = server.wait(timeout=30)
     third = max(1, len(memory) // 3)
     print(json.dumps({
+        "encode_ms_median": encode[len(encode) // 2] if encode else None,
+        "encode_ms_max": encode[-1] if encode else None,
         "clients": args.clients, "seconds": args.seconds, **stats,
         "frames_per_second": stats["frames"] / args.seconds,
         "rss_mib_start": memory[0], "rss_mib_max": max(memory),

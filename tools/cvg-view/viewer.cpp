@@ -1,5 +1,7 @@
 #include "viewer.hpp"
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -25,11 +27,16 @@ std::string readFile(const std::string& path) {
 }
 
 // A fresh folder only this process writes frames into (mkdtemp: mode 0700, a name no other
-// process can have taken).
+// process can have taken), in memory (/dev/shm) where the system has it: a 512² PNG took 4 ms
+// more to write and read back through the disk's file system.
 std::string privateFolder() {
-  std::string pattern = (fs::temp_directory_path() / "cvg-view-XXXXXX").string();
-  if (!::mkdtemp(pattern.data())) throw Error("cvg-view: cannot create a folder in " +
-                                              fs::temp_directory_path().string());
+  std::error_code ec;
+  const fs::path base = fs::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0
+                            ? fs::path("/dev/shm")
+                            : fs::temp_directory_path();
+  std::string pattern = (base / "cvg-view-XXXXXX").string();
+  if (!::mkdtemp(pattern.data()))
+    throw Error("cvg-view: cannot create a folder in " + base.string());
   return pattern;
 }
 
