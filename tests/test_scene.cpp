@@ -683,3 +683,29 @@ TEST(Scene, NonFiniteVolumesAreRefusedOrBackground) {
 }
 
 }  // namespace
+
+// Scene::sampleField against the closed form: a volume whose voxels are their x index (trilinear
+// interpolation reproduces it exactly) sampled at the cell centres of an n³ lattice over its data
+// box [0, 15]³ gives x = (i + 1/2) / n · 15, n² times each; unknown and cvg objects are refused.
+TEST(Scene, TheFieldOfATerminalIsSampledOverItsDataBox) {
+  const auto dir = pbvo::test::scratchDir("scene-sample-field");
+  std::vector<float> v(16 * 16 * 16);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    v[i] = static_cast<float>(i % 16);
+  std::ofstream(dir / "ramp.raw", std::ios::binary)
+      .write(reinterpret_cast<const char*>(v.data()), static_cast<long>(v.size() * 4));
+  const auto scene = pbvo::Scene::load(writeScene(
+      dir, "ramp.yaml",
+      "objects:\n  ramp: {type: volume, file: ramp.raw, raw: {dims: [16, 16, 16], type: float32}}\n"
+      "  g: {type: cvg, term: ramp}\nscene: g\n"));
+  const int n = 8;
+  std::vector<double> got = scene->sampleField("ramp", n);
+  ASSERT_EQ(got.size(), static_cast<std::size_t>(n * n * n));
+  std::sort(got.begin(), got.end());
+  for (int i = 0; i < n; ++i)
+    for (int m = 0; m < n * n; ++m)
+      EXPECT_NEAR(got[static_cast<std::size_t>(i * n * n + m)], (i + 0.5) / n * 15, 1e-5);
+  EXPECT_THROW(scene->sampleField("nothing", n), pbvo::Error);
+  EXPECT_THROW(scene->sampleField("g", n), pbvo::Error);
+  EXPECT_THROW(scene->sampleField("ramp", 0), pbvo::Error);
+}

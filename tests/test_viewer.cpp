@@ -184,6 +184,16 @@ TEST(ViewerApi, ScenesAreValidatedLikeFiles) {
     EXPECT_NE(r->body.find("lies outside the folders this scene may read"), std::string::npos)
         << r->body;
   }
+  // The histogram of an object's field values: every lattice sample counted once.
+  const auto h = nlohmann::json::parse(client.Get("/api/histogram?object=cloud&bins=16")->body);
+  ASSERT_EQ(h["counts"].size(), 16u);
+  std::uint64_t total = 0;
+  for (const auto& c : h["counts"]) total += c.get<std::uint64_t>();
+  EXPECT_EQ(total, h["samples"].get<std::uint64_t>());
+  EXPECT_EQ(total, 48u * 48 * 48);
+  EXPECT_LE(h["lo"].get<double>(), h["hi"].get<double>());
+  EXPECT_EQ(client.Get("/api/histogram?object=nothing")->status, 404);
+  EXPECT_EQ(client.Get("/api/histogram?object=cloud&bins=0")->status, 400);
   // JSON (what the page sends) replaces the scene, and comes back as YAML.
   auto json = nlohmann::json::parse(client.Get("/api/scene?format=json")->body);
   EXPECT_EQ(json["objects"]["cloud"]["radius"], 0.003);

@@ -149,6 +149,22 @@ const opacity = await page.evaluate(async () =>
 check(opacity[opacity.length - 1][1] > 0.5, `the scene's last control point is now ${JSON.stringify(opacity[opacity.length - 1])}`);
 check(differing(beforeTf, afterTf) > 1000, `the control point changed ${differing(beforeTf, afterTf)} pixels`);
 
+// 4b. Save the scene: cvg-render renders the saved YAML to the canvas, pixel for pixel.
+const [download] = await Promise.all([page.waitForEvent('download'),
+                                      page.locator('#save-scene').click()]);
+const saved = path.join(out, 'saved-scene.yaml');
+await download.saveAs(saved);
+const savedPng = path.join(out, 'saved-scene.png');
+const savedRun = spawnSync(env.CVG_RENDER, [saved, '-o', savedPng, '--quiet'],
+                           {env: {...env, PBVO_DATA_PATH: path.join(env.PBVO_SOURCE_DIR, 'data')}});
+check(savedRun.status === 0, `cvg-render renders the saved scene ${savedRun.stderr}`);
+if (savedRun.status === 0) {
+  const d = differing(afterTf, await decodedPng(fs.readFileSync(savedPng)));
+  check(d === 0, `the saved scene renders to the canvas (${d} pixels differ)`);
+}
+
+await page.screenshot({path: path.join(out, 'viewer-transfer-function.png')});
+
 // 5. Switch the head off: the frame is cvg-render's of the scene without it, pixel for pixel.
 const hidden = await finalAfter(() => page.locator('input[data-object=head]').uncheck());
 const withoutHead = await canvasPixels();

@@ -23,11 +23,12 @@ nlohmann::json errorJson(const std::string& message) {
   return {{"error", message}};
 }
 
-void sendJson(httplib::Response& res, int status, const nlohmann::json& body) {
+template <class Json = nlohmann::json>
+void sendJson(httplib::Response& res, int status, const Json& body) {
   res.status = status;
   res.set_header("Cache-Control", "no-store");
   // Messages quote the request (a scene's unknown key): bytes that are not UTF-8 become U+FFFD.
-  res.set_content(body.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+  res.set_content(body.dump(2, ' ', false, Json::error_handler_t::replace) + "\n",
                   "application/json");
 }
 
@@ -99,7 +100,7 @@ FrameRequest frameRequest(const httplib::Request& req) {
 
 // A YAML scalar as JSON: numbers, booleans and null by their plain spelling, anything quoted
 // or else a string.
-nlohmann::json scalarJson(const YAML::Node& n) {
+nlohmann::ordered_json scalarJson(const YAML::Node& n) {
   const std::string& s = n.Scalar();
   if (n.Tag() != "!") {
     if (s == "true") return true;
@@ -113,16 +114,17 @@ nlohmann::json scalarJson(const YAML::Node& n) {
   return s;
 }
 
-nlohmann::json yamlJson(const YAML::Node& n) {
+// In the file's order of keys (the page sends them back, and GET writes them out, in that order).
+nlohmann::ordered_json yamlJson(const YAML::Node& n) {
   switch (n.Type()) {
     case YAML::NodeType::Sequence: {
-      nlohmann::json a = nlohmann::json::array();
+      nlohmann::ordered_json a = nlohmann::ordered_json::array();
       for (const YAML::Node& e : n)
         a.push_back(yamlJson(e));
       return a;
     }
     case YAML::NodeType::Map: {
-      nlohmann::json m = nlohmann::json::object();
+      nlohmann::ordered_json m = nlohmann::ordered_json::object();
       for (const auto& kv : n)
         m[kv.first.Scalar()] = yamlJson(kv.second);
       return m;
@@ -242,6 +244,10 @@ void HttpServer::Impl::routes() {
   });
   server.Get("/api/stats", [this](const httplib::Request&, httplib::Response& res) {
     sendJson(res, 200, viewer.lastStats());
+  });
+  server.Get("/api/histogram", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string bins = req.has_param("bins") ? req.get_param_value("bins") : "64";
+    sendJson(res, 200, viewer.histogram(req.get_param_value("object"), integer("bins", bins, 1, 1024)));
   });
   server.Get("/api/registries", [](const httplib::Request&, httplib::Response& res) {
     sendJson(res, 200,

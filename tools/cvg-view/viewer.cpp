@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -109,6 +110,24 @@ std::string Viewer::sceneText() const {
 nlohmann::json Viewer::lastStats() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return lastStats_;
+}
+
+nlohmann::json Viewer::histogram(const std::string& object, int bins) const {
+  if (bins < 1 || bins > 1024) throw RequestError(400, "bins must be in [1, 1024]");
+  std::vector<double> values;
+  try {
+    values = current()->scene->sampleField(object, 48);
+  } catch (const Error& e) {
+    throw RequestError(404, e.what());
+  }
+  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+  const double a = values.empty() ? 0 : *lo, b = values.empty() ? 0 : *hi;
+  std::vector<std::uint64_t> counts(static_cast<std::size_t>(bins), 0);
+  for (const double v : values) {
+    const double f = b > a ? (v - a) / (b - a) : 0;
+    ++counts[std::min(counts.size() - 1, static_cast<std::size_t>(f * bins))];
+  }
+  return {{"object", object}, {"lo", a}, {"hi", b}, {"samples", values.size()}, {"counts", counts}};
 }
 
 void Viewer::replaceScene(const std::string& text) {

@@ -88,6 +88,10 @@ class Viewer {
   /// files only under the first scene's search folders. On error the old scene stays.
   /// @throws ErrorList (line:col per error) or Error.
   void replaceScene(const std::string& text);
+  /// A histogram of terminal `object`'s field values (Scene::sampleField on a 48³ lattice) in
+  /// `bins` equal bins over their range: {object, lo, hi, samples, counts}.
+  /// @throws RequestError (unknown object, bins outside [1, 1024]).
+  nlohmann::json histogram(const std::string& object, int bins) const;
   /// The last frame's stats in the layout of docs/stats.md (null before the first frame).
   nlohmann::json lastStats() const;
   /// The folders a replaced scene may read from.

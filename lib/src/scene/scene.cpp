@@ -5,6 +5,8 @@
 #include <map>
 #include <mutex>
 
+#include <tbb/parallel_for.h>
+
 #include "pbvo/core/error.hpp"
 #include "pbvo/field/volume_sampler.hpp"
 #include "index/occupancy.hpp"
@@ -638,6 +640,38 @@ double Scene::smallestFeature() const {
 const std::string& Scene::smallestFeatureOrigin() const {
   return impl_->smallestFeatureOrigin;
 }
+std::vector<double> Scene::sampleField(const std::string& id, int n) const {
+  if (n < 1 || n > 256) throw Error("sampleField: n must be in [1, 256], got " + std::to_string(n));
+  const auto node = std::ranges::find_if(impl_->nodes, [&](const auto& m) {
+    return m->kind == SceneNode::Kind::Terminal && m->name == id;
+  });
+  if (node == impl_->nodes.end())
+    throw Error("no reachable terminal object '" + id + "' in the scene");
+  const Source& source = *(*node)->source;
+  const Box3d& box = source.dataBox();
+  const auto count = static_cast<std::size_t>(n);
+  std::vector<double> values(count * count * count);
+  std::vector<char> inside(values.size(), 0);
+  tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
+    const std::unique_ptr<SourceScratch> scratch = source.makeScratch();
+    for (std::size_t j = 0; j < count; ++j)
+      for (std::size_t i = 0; i < count; ++i) {
+        const auto at = [&](int a, std::size_t c) {
+          return box.lo[a] + (static_cast<double>(c) + 0.5) / count * (box.hi[a] - box.lo[a]);
+        };
+        const Source::Value v =
+            source.evaluate({at(0, i), at(1, j), at(2, k)}, false, false, scratch.get(), nullptr);
+        const std::size_t slot = (k * count + j) * count + i;
+        values[slot] = v.value;
+        inside[slot] = !v.outside;
+      }
+  });
+  std::vector<double> out;
+  for (std::size_t s = 0; s < values.size(); ++s)
+    if (inside[s]) out.push_back(values[s]);
+  return out;
+}
+
 const CameraSpec& Scene::camera() const {
   return impl_->camera;
 }

@@ -352,10 +352,13 @@ function setVisible(id, visible) {
 }
 
 // ------------------------------------------------------------------ one object's controls
-function showObject() {
+async function showObject() {
   const id = state.selected, object = state.scene.objects[id], panel = $('object');
   $('object-name').textContent = id ? `'${id}'` : '';
   if (!object) { panel.replaceChildren(); return; }
+  const response = await fetch(`/api/histogram?object=${encodeURIComponent(id)}&bins=64`);
+  const histogram = response.ok ? await response.json() : null;
+  if (state.selected !== id) return;  // another object was chosen meanwhile
   const parts = [];
   const info = document.createElement('div');
   info.className = 'note';
@@ -364,10 +367,34 @@ function showObject() {
   parts.push(heading('opacity'));
   const opacity = id in state.hidden ? state.hidden[id] : object.opacity;
   if (Array.isArray(opacity) && opacity.every((p) => Array.isArray(p) && p.length === 2))
-    parts.push(transferEditor(id, opacity));
+    parts.push(transferEditor(id, opacity, histogram, object.color));
   else parts.push(note('O = clamp(V, 0, 1): no control points to edit (write opacity: [[s, o], ...])'));
+  if (histogram) parts.push(note(`over the histogram of V at ${histogram.samples.toLocaleString()} lattice points (log scale)`));
+  if (isColorFunction(object.color)) parts.push(heading('colour'), colorPoints(object.color));
   if (object.type === 'points' && object.field !== 'delaunay') parts.push(...pointControls(id, object));
   panel.replaceChildren(...parts);
+}
+
+const isColorFunction = (c) => Array.isArray(c) && c.length > 0 &&
+                               c.every((p) => Array.isArray(p) && p.length === 4);
+const hex = (p) => '#' + p.slice(1).map((v) => Math.round(255 * Math.max(0, Math.min(1, v)))
+                                             .toString(16).padStart(2, '0')).join('');
+
+// A colour transfer function's control points: value and a colour picker each.
+function colorPoints(points) {
+  const div = document.createElement('div');
+  for (const p of points) {
+    const label = Object.assign(document.createElement('label'), {textContent: ` ${fmt(p[0])} `});
+    const input = Object.assign(document.createElement('input'), {type: 'color', value: hex(p)});
+    input.addEventListener('change', () => {
+      const v = input.value;
+      for (let c = 0; c < 3; ++c) p[c + 1] = parseInt(v.slice(1 + 2 * c, 3 + 2 * c), 16) / 255;
+      commit();
+    });
+    label.append(input);
+    div.append(label);
+  }
+  return div;
 }
 
 const heading = (text) => Object.assign(document.createElement('h2'), {textContent: text});
@@ -408,11 +435,12 @@ function pointControls(id, object) {
 
 // A transfer function's control points (s, o) on a canvas: drag a point, double-click to add
 // one, shift-click to remove one; the edit is sent when the button is released.
-function transferEditor(id, points) {
+function transferEditor(id, points, histogram, color) {
   const canvas = Object.assign(document.createElement('canvas'), {width: 250, height: 120, className: 'tf'});
   canvas.id = 'tf-' + id;
   const pad = 8;
   const values = points.map((p) => +p[0]);
+  if (histogram && histogram.samples > 0) values.push(histogram.lo, histogram.hi);
   let lo = Math.min(...values), hi = Math.max(...values);
   if (hi <= lo) hi = lo + 1;
   const margin = 0.05 * (hi - lo);
@@ -424,6 +452,27 @@ function transferEditor(id, points) {
   const paint = () => {
     const ctx = canvas.getContext('2d');
     ctx.clearRect(0, 0, canvas.width, canvas.height);
+    if (histogram && histogram.samples > 0) {  // bars of log(1 + count), to the tallest
+      const top = Math.log1p(Math.max(...histogram.counts));
+      const width = (histogram.hi - histogram.lo) / histogram.counts.length;
+      ctx.fillStyle = '#345';
+      histogram.counts.forEach((n, b) => {
+        const x0 = toX(histogram.lo + b * width), x1 = toX(histogram.lo + (b + 1) * width);
+        const h = top > 0 ? Math.log1p(n) / top : 0;
+        ctx.fillRect(x0, toY(h), Math.max(1, x1 - x0), toY(0) - toY(h));
+      });
+    }
+    if (isColorFunction(color)) {  // the colour transfer function as a strip along the bottom
+      for (let x = pad; x < canvas.width - pad; ++x) {
+        const s = fromX(x);
+        let i = color.findIndex((p) => p[0] > s);
+        if (i < 0) i = color.length;
+        const a = color[Math.max(0, i - 1)], b = color[Math.min(color.length - 1, i)];
+        const t = b[0] > a[0] ? Math.max(0, Math.min(1, (s - a[0]) / (b[0] - a[0]))) : 0;
+        ctx.fillStyle = hex([0, ...[1, 2, 3].map((c) => a[c] + t * (b[c] - a[c]))]);
+        ctx.fillRect(x, canvas.height - pad + 2, 1, pad - 2);
+      }
+    }
     ctx.strokeStyle = '#fc6';
     ctx.beginPath();
     points.forEach((p, i) => (i ? ctx.lineTo : ctx.moveTo).call(ctx, toX(p[0]), toY(p[1])));

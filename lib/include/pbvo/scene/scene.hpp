@@ -229,6 +229,12 @@ class Scene {
   std::vector<TerminalInstance> terminalInstances(bool occupancy = true,
                                                   bool valueRanges = true) const;
 
+  /// The field values V of the reachable terminal object `id` (what its transfer functions map)
+  /// at the cell centres of an n × n × n lattice over its data box, where it has a field (not
+  /// outside a Delaunay support): a histogram of them shows where the values lie (cvg-view).
+  /// @throws Error for an unknown, unreachable or non-terminal object, or n outside [1, 256].
+  std::vector<double> sampleField(const std::string& id, int n) const;
+
   const CameraSpec& camera() const;
   const RenderSpec& render() const;
   const SceneStats& stats() const;
