@@ -217,11 +217,15 @@ Frame Viewer::frame(const FrameRequest& request) {
   f.camera = rs.camera;
   f.step = rs.step;
   const auto encodeStart = Clock::now();
-  const std::string file =
-      (fs::path(scratch_) / (std::to_string(++frames_) + format.ending)).string();
-  writeImage(file, image, s.render.background);
-  f.bytes = readFile(file);
-  fs::remove(file);
+  if (std::optional<std::string> bytes = encodeImage(format.ending, image, s.render.background)) {
+    f.bytes = std::move(*bytes);
+  } else {  // a format encoded only into files: through one in the private folder
+    const std::string file =
+        (fs::path(scratch_) / (std::to_string(++frames_) + format.ending)).string();
+    writeImage(file, image, s.render.background);
+    f.bytes = readFile(file);
+    fs::remove(file);
+  }
   f.encodeSeconds = secondsSince(encodeStart);
   f.mimeType = format.mimeType;
   o.out = "(GET /api/frame)";

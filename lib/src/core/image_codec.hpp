@@ -19,8 +19,11 @@ struct EncodedImage {
   int alphaChannel = -1, zChannel = -1;
 };
 
-/// Writes `image` to `file` in the format its extension names; returns "" or the codec's error.
-using WriteEncodedImage = std::string (*)(const std::string& file, const EncodedImage& image);
+/// Writes `image` in the format the extension of `file` names; returns "" or the codec's error.
+/// With `memory` (and `encoded`): into `memory`, setting `encoded`, when the format's writer can
+/// write to memory; otherwise nothing is written and `encoded` stays false. Without: to `file`.
+using WriteEncodedImage = std::string (*)(const std::string& file, const EncodedImage& image,
+                                          std::vector<unsigned char>* memory, bool* encoded);
 
 /// A stack of single-channel images as read (a multi-page TIFF: one page per z), the samples
 /// in their stored type converted to float without scaling, x fastest, the top row y = 0.

@@ -1,4 +1,5 @@
 // The image codec module: OpenImageIO behind the interface of image_codec.hpp.
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <cstdint>
@@ -8,13 +9,19 @@
 
 namespace {
 
-std::string writeWithOiio(const std::string& file, const pbvo::detail::EncodedImage& image) {
+std::string writeWithOiio(const std::string& file, const pbvo::detail::EncodedImage& image,
+                          std::vector<unsigned char>* memory, bool* encoded) {
   using Type = pbvo::detail::EncodedImage::Type;
   const OIIO::TypeDesc type = image.type == Type::Float   ? OIIO::TypeDesc::FLOAT
                               : image.type == Type::UInt8 ? OIIO::TypeDesc::UINT8
                                                           : OIIO::TypeDesc::UINT16;
   auto out = OIIO::ImageOutput::create(file);
   if (!out) return "OpenImageIO cannot write this format: " + OIIO::geterror();
+  OIIO::Filesystem::IOVecOutput proxy;
+  if (memory) {
+    if (!out->supports("ioproxy")) return "";
+    out->set_ioproxy(&proxy);
+  }
   OIIO::ImageSpec spec(image.width, image.height, image.channels, type);
   if (!image.channelNames.empty()) spec.channelnames = image.channelNames;
   if (image.alphaChannel >= 0) spec.alpha_channel = image.alphaChannel;
@@ -26,7 +33,12 @@ std::string writeWithOiio(const std::string& file, const pbvo::detail::EncodedIm
   spec.attribute("png:filter", 8);  // PNG_FILTER_NONE
   bool ok = out->open(file, spec) && out->write_image(type, image.pixels);
   ok = out->close() && ok;
-  return ok ? std::string() : "writing the image failed: " + out->geterror();
+  if (!ok) return "writing the image failed: " + out->geterror();
+  if (memory) {
+    *memory = std::move(proxy.buffer());
+    *encoded = true;
+  }
+  return "";
 }
 
 // One page's samples in the stored type, as float without OpenImageIO's normalisation of

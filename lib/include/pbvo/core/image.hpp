@@ -16,6 +16,7 @@
 /// Files are written to a temporary file and renamed.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,12 @@ struct Image {
 /// loaded: writeImage does so when first called, a tool may do it earlier on a thread of its
 /// own, while it loads a scene. @throws Error naming the codec module when it cannot be loaded.
 void loadImageCodec();
+
+/// @brief The bytes writeImage writes for a file ending in `extension` (".png", ".jpg", ...),
+/// encoded in memory, or nothing when that format's writer writes only files.
+/// @throws Error for an unknown extension or a failed encoding.
+std::optional<std::string> encodeImage(const std::string& extension, const Image& image,
+                                       const Rgbd& background);
 
 /// @brief Writes `image` to `path` (format by extension, see the file comment).
 /// @throws Error naming the file for an unknown extension or a failed write.
