@@ -56,6 +56,15 @@ if(NOT TARGET pbvo_nifti2)
     INTERFACE_INCLUDE_DIRECTORIES "${NIFTI_INCLUDE_DIR}"
     INTERFACE_LINK_LIBRARIES "${NIFTI2_LIBRARY};${NIFTI_ZNZ_LIBRARY};ZLIB::ZLIB;m")
 endif()
+# libdeflate (Debian's libdeflate-dev, no CMake package): pbvo's PNG encoder (core/png.cpp).
+find_path(DEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
+find_library(DEFLATE_LIBRARY deflate REQUIRED)
+if(NOT TARGET pbvo_deflate)
+  add_library(pbvo_deflate INTERFACE IMPORTED)
+  set_target_properties(pbvo_deflate PROPERTIES
+    INTERFACE_INCLUDE_DIRECTORIES "${DEFLATE_INCLUDE_DIR}"
+    INTERFACE_LINK_LIBRARIES "${DEFLATE_LIBRARY}")
+endif()
 if(PBVO_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -10,6 +10,7 @@ add_library(pbvo SHARED
   src/core/image.cpp
   src/core/module.cpp
   src/core/openvdb.cpp
+  src/core/png.cpp
   src/core/registry.cpp
   src/core/spec.cpp
   src/core/transfer.cpp
@@ -114,7 +115,7 @@ target_compile_options(pbvo PRIVATE -ffp-contract=off -fno-math-errno)
 set_source_files_properties(src/field/kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 # Public headers use only the standard library; the heavy dependencies stay private.
 target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL CGAL::TBB_support OpenVDB::openvdb embree nanoflann::nanoflann
-  yaml-cpp pbvo_nifti2 pbvo_teem ZLIB::ZLIB ${CMAKE_DL_LIBS})
+  yaml-cpp pbvo_nifti2 pbvo_teem pbvo_deflate ZLIB::ZLIB ${CMAKE_DL_LIBS})
 # OpenImageIO only in the image codec module, which libpbvo loads from its own folder when it
 # writes the first image (src/core/image_codec.hpp says why).
 add_library(pbvo_image_oiio MODULE src/core/image_oiio.cpp)

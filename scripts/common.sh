@@ -14,6 +14,7 @@ PBVO_PACKAGES=(
   build-essential cmake ninja-build ccache python3 zlib1g-dev
   libopenvdb-dev libboost-iostreams-dev libembree-dev libopenimageio-dev openimageio-tools
   libcgal-dev libtbb-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libnanoflann-dev
+  libdeflate-dev  # pbvo's PNG encoder
   libnifti2-dev libgtest-dev libbenchmark-dev
   libvtk9-dev  # VTK's readers of .vti, .vtk, .mha/.mhd, .vtp, .vtu (the VTK module)
   libteem-dev  # Teem's nrrd library: .nrrd/.nhdr volumes

@@ -13,6 +13,7 @@
 
 #include "core/image_codec.hpp"
 #include "core/module.hpp"
+#include "core/png.hpp"
 #include "pbvo/core/atomic_file.hpp"
 #include "pbvo/core/error.hpp"
 
@@ -33,26 +34,35 @@ std::string extensionOf(const std::string& path) {
   return ext;
 }
 
-// The colour over the background, `channels` per pixel: RGB, and with 4 an opaque alpha.
+// The colour over the background, `channels` per pixel: RGB, and with 4 an opaque alpha; row y
+// at out + y·stride. In parallel over rows, rounding by v·scale + ½ (v >= 0) rather than
+// std::lround: a 512² PNG's writeImage took 10.3 ms before, 8.2 ms after (2 threads).
+template <class T>
+void compositeInto(const Image& im, const Rgbd& bg, double scale, int channels, T* out,
+                   std::size_t stride) {
+  const auto k = static_cast<std::size_t>(channels), w = static_cast<std::size_t>(im.width);
+  const double b[3] = {bg.r, bg.g, bg.b};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, static_cast<std::size_t>(im.height), 8),
+                    [&](const tbb::blocked_range<std::size_t>& rows) {
+                      for (std::size_t y = rows.begin(); y != rows.end(); ++y)
+                        for (std::size_t x = 0; x < w; ++x) {
+                          const float* p = im.rgba.data() + 4 * (y * w + x);
+                          T* o = out + y * stride + k * x;
+                          const double a = std::clamp(static_cast<double>(p[3]), 0.0, 1.0);
+                          for (int c = 0; c < 3; ++c) {
+                            const double v = std::clamp(p[c] + (1.0 - a) * b[c], 0.0, 1.0);
+                            o[c] = static_cast<T>(v * scale + 0.5);
+                          }
+                          if (k == 4) o[3] = static_cast<T>(scale);
+                        }
+                    });
+}
+
 template <class T>
 std::vector<T> composite(const Image& im, const Rgbd& bg, double scale, int channels = 4) {
   const auto k = static_cast<std::size_t>(channels);
   std::vector<T> out(static_cast<std::size_t>(im.width) * im.height * k);
-  const double b[3] = {bg.r, bg.g, bg.b};
-  // In parallel, rounding by v·scale + ½ (v >= 0) rather than std::lround: a 512² PNG's
-  // writeImage took 10.3 ms before, 8.2 ms after (2 threads), against cvg-view's 10 ms budget.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, out.size() / k, 4096),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                        const float* p = im.rgba.data() + 4 * i;
-                        const double a = std::clamp(static_cast<double>(p[3]), 0.0, 1.0);
-                        for (int c = 0; c < 3; ++c) {
-                          const double v = std::clamp(p[c] + (1.0 - a) * b[c], 0.0, 1.0);
-                          out[k * i + c] = static_cast<T>(v * scale + 0.5);
-                        }
-                        if (k == 4) out[k * i + 3] = static_cast<T>(scale);
-                      }
-                    });
+  compositeInto(im, bg, scale, channels, out.data(), static_cast<std::size_t>(im.width) * k);
   return out;
 }
 
@@ -92,6 +102,8 @@ namespace {
 
 // An image as the codec takes it for a format (by its file ending), with the samples it points to.
 struct Prepared {
+  const Image* image;
+  Rgbd background;
   detail::EncodedImage encoded;
   std::vector<float> floats;
   std::vector<unsigned char> bytes;
@@ -108,6 +120,8 @@ std::unique_ptr<Prepared> prepare(const std::string& where, const std::string& e
                 "unknown image format '" + ext + "' (expected .png, .exr, .tif or .jpg)");
   using Type = detail::EncodedImage::Type;
   auto p = std::make_unique<Prepared>();
+  p->image = &image;
+  p->background = background;
   detail::EncodedImage& encoded = p->encoded;
   encoded = {image.width, image.height, 4, Type::Float, nullptr, {}, -1, -1};
   if (ext == ".exr") {
@@ -125,9 +139,11 @@ std::unique_ptr<Prepared> prepare(const std::string& where, const std::string& e
       if (channels == 5) p->floats[channels * i + 4] = image.depth[i];
     }
     encoded.pixels = p->floats.data();
-  } else if (jpeg || ext == ".png") {
-    p->bytes = composite<unsigned char>(image, background, 255.0, jpeg ? 3 : 4);
-    encoded.channels = jpeg ? 3 : 4;
+  } else if (ext == ".png") {  // composited by the encoder into its own rows (encodePng)
+    encoded.type = Type::UInt8;
+  } else if (jpeg) {
+    p->bytes = composite<unsigned char>(image, background, 255.0, 3);
+    encoded.channels = 3;
     encoded.type = Type::UInt8;
     encoded.pixels = p->bytes.data();
   } else {
@@ -153,6 +169,11 @@ namespace {
 // into files.
 std::optional<std::string> inMemory(const std::string& where, const std::string& ext,
                                     const Prepared& p) {
+  if (ext == ".png")
+    return detail::encodePngRgba8(p.encoded.width, p.encoded.height,
+                                  [&](unsigned char* rows, std::size_t stride) {
+                                    compositeInto(*p.image, p.background, 255.0, 4, rows, stride);
+                                  });
   std::vector<unsigned char> bytes;
   bool encoded = false;
   if (const std::string error = codec(where)("image" + ext, p.encoded, &bytes, &encoded);

@@ -26,11 +26,6 @@ std::string writeWithOiio(const std::string& file, const pbvo::detail::EncodedIm
   if (!image.channelNames.empty()) spec.channelnames = image.channelNames;
   if (image.alphaChannel >= 0) spec.alpha_channel = image.alphaChannel;
   if (image.zChannel >= 0) spec.z_channel = image.zChannel;
-  // PNG: zlib level 1 without row filters encodes a 512² frame in 8.7 ms instead of libpng's
-  // default 36.7 ms (level 6, adaptive filters), for files 17 % larger: cvg-view sends every
-  // final frame as cvg-render writes it, within its 10 ms budget (docs/viewer.md).
-  spec.attribute("png:compressionLevel", 1);
-  spec.attribute("png:filter", 8);  // PNG_FILTER_NONE
   bool ok = out->open(file, spec) && out->write_image(type, image.pixels);
   ok = out->close() && ok;
   if (!ok) return "writing the image failed: " + out->geterror();

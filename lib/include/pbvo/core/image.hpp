@@ -1,6 +1,6 @@
 /// @file image.hpp
-/// @brief Rendered images and their output through OpenImageIO (loaded when the first image is
-/// written).
+/// @brief Rendered images and their output: PNG by pbvo's own encoder (libdeflate), the other
+/// formats through OpenImageIO (loaded when the first of them is written).
 ///
 /// Pixels hold premultiplied RGBA as floats (colour already multiplied by alpha, as composited
 /// front to back), and optionally a depth value (ray distance from the eye; +inf where nothing was
@@ -9,7 +9,7 @@
 ///   plus a `Z` channel when the image has depth;
 /// - `.png`: 8-bit RGBA, the colour composited over the background (C + (1 - A)·background),
 ///   values in [0, 1] stored as round(255·v) without a transfer curve (transfer-function colours
-///   are display values), alpha = 255;
+///   are display values), alpha = 255; rows unfiltered, deflated at libdeflate's level 1;
 /// - `.tif`/`.tiff`: 16-bit RGBA composited like PNG (round(65535·v));
 /// - `.jpg`/`.jpeg`: 8-bit RGB composited like PNG (JPEG has no alpha; OpenImageIO's default
 ///   quality), lossy: for previews, not for measurements.
