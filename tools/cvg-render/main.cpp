@@ -24,16 +24,17 @@ int run(const RenderOptions& o) {
   const pbvo::tools::ThreadLimit threads(o.threads);
   const std::unique_ptr<pbvo::Scene> scene =
       pbvo::Scene::load(o.scene, pbvo::tools::sceneOptions(o));
-  // The image codec's libraries load while the image renders. Not earlier: loading holds the
-  // dynamic loader's lock, which the scene's first worker threads wait for.
-  std::future<void> codec = std::async(std::launch::async, pbvo::loadImageCodec);
+  // The image codec's libraries (not needed for PNG) load while the image renders. Not earlier:
+  // loading holds the dynamic loader's lock, which the scene's first worker threads wait for.
+  std::future<void> codec;
+  if (pbvo::imageNeedsCodec(o.out)) codec = std::async(std::launch::async, pbvo::loadImageCodec);
   pbvo::tools::printWarnings("cvg-render", scene->stats().warnings, o.quiet);
 
   const pbvo::RenderSettings s = pbvo::tools::renderSettings(o, *scene, true);
   pbvo::RenderStats rs;
   const pbvo::Image image = pbvo::render(*scene, s, &rs);
   const auto writeStart = Clock::now();
-  codec.get();
+  if (codec.valid()) codec.get();
   pbvo::writeImage(o.out, image, s.render.background);
   const double writeSeconds = secondsSince(writeStart);
   pbvo::tools::printSummary(o, s, rs, scene->smallestFeatureOrigin());

@@ -94,6 +94,10 @@ detail::DecodedStack detail::readImageStack(const std::string& path) {
   return stack;
 }
 
+bool imageNeedsCodec(const std::string& path) {
+  return extensionOf(path) != ".png";
+}
+
 void loadImageCodec() {
   if (loadedCodec().first == nullptr) throw Error(loadedCodec().second);
 }

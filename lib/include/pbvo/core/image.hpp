@@ -43,6 +43,10 @@ struct Image {
 /// own, while it loads a scene. @throws Error naming the codec module when it cannot be loaded.
 void loadImageCodec();
 
+/// @brief Whether writing `path` needs the image codec (OpenImageIO): every format but PNG,
+/// which pbvo encodes itself. Tools load the codec early only when it does.
+bool imageNeedsCodec(const std::string& path);
+
 /// @brief The bytes writeImage writes for a file ending in `extension` (".png", ".jpg", ...),
 /// encoded in memory, or nothing when that format's writer writes only files.
 /// @throws Error for an unknown extension or a failed encoding.
