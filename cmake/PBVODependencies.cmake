@@ -56,6 +56,10 @@ if(NOT TARGET pbvo_nifti2)
     INTERFACE_INCLUDE_DIRECTORIES "${NIFTI_INCLUDE_DIR}"
     INTERFACE_LINK_LIBRARIES "${NIFTI2_LIBRARY};${NIFTI_ZNZ_LIBRARY};ZLIB::ZLIB;m")
 endif()
+# libhdf5's C API, the serial build (Debian's libhdf5-dev; its hdf5.pc may name the MPI one):
+# particle snapshots (points/hdf5_reader.cpp).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PBVO_HDF5 REQUIRED IMPORTED_TARGET GLOBAL hdf5-serial)
 # libdeflate (Debian's libdeflate-dev, no CMake package): pbvo's PNG encoder (core/png.cpp).
 find_path(DEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
 find_library(DEFLATE_LIBRARY deflate REQUIRED)

@@ -15,6 +15,7 @@ PBVO_PACKAGES=(
   libopenvdb-dev libboost-iostreams-dev libembree-dev libopenimageio-dev openimageio-tools
   libcgal-dev libtbb-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libnanoflann-dev
   libdeflate-dev  # pbvo's PNG encoder
+  libhdf5-dev python3-h5py  # particle snapshots (HDF5), and the tests' snapshot generator
   libnifti2-dev libgtest-dev libbenchmark-dev
   libvtk9-dev  # VTK's readers of .vti, .vtk, .mha/.mhd, .vtp, .vtu (the VTK module)
   libteem-dev  # Teem's nrrd library: .nrrd/.nhdr volumes

@@ -63,8 +63,10 @@ std::shared_ptr<PointSet> newPointSet(const py::object& positions, const py::obj
 }
 
 std::shared_ptr<PointSet> loadPoints(const std::string& path, const py::object& radius,
-                                     const py::object& value, bool colors) {
+                                     const py::object& value, bool colors,
+                                     const std::string& particleType) {
   PointLoadOptions o;
+  o.particleType = particleType;
   o.radius = attribute(radius, "radius");
   o.value = attribute(value, "value");
   o.color.kind = colors ? ColorSource::Kind::Properties : ColorSource::Kind::None;
@@ -210,8 +212,11 @@ PointSet(positions, radii, values=None, colors=None, properties=None)
       .def_static(
           "load", &loadPoints, py::arg("path"), py::arg("radius") = py::none(),
           py::arg("value") = py::none(), py::arg("colors") = false,
-          "A point file (.ply, .xyz, .off, .vdb); radius and value as a scene file's keys: a "
-          "number, a property name, or {'from': NAME, 'map': [IN_LO, IN_HI, OUT_LO, OUT_HI]}.")
+          py::arg("particle_type") = "",
+          "A point file (.ply, .xyz, .off, .csv, .pcd, .las, .vtp, .vtu, .vdb, or an .hdf5 "
+          "particle snapshot: particle_type 'PartType0' (the default) to 'PartType5'); radius "
+          "and value as a scene file's keys: a number, a property name, or {'from': NAME, "
+          "'map': [IN_LO, IN_HI, OUT_LO, OUT_HI]}.")
       .def("__len__", &PointSet::size)
       .def_property_readonly("positions", &pointPositions,
                              "(N, 3) float64, the stored positions in storage order")

@@ -75,6 +75,7 @@ struct Options {
   std::string blend = "eq2";
   std::string index = pbvo::PointObject{}.index;  // the scenes' and Python's default
   std::string field = "rbf";
+  std::string particleType;  // HDF5 snapshots
   std::optional<double> maxEdge;
   bool gradient = false, quiet = false;
   int threads = 0;
@@ -181,6 +182,7 @@ PointInputs readPointInputs(const Options& o) {
   in.load.value = attribute("value", o.value, o.valueFrom, o.valueMap);
   in.load.color = colorSource(o);
   in.load.radiusFromSpacing = o.field == "delaunay";
+  in.load.particleType = o.particleType;
   auto t = Clock::now();
   in.queries = readQueries(o.queries);
   in.readSeconds = secondsSince(t);
@@ -396,7 +398,9 @@ int main(int argc, char** argv) {
       "[,dV/dx,dV/dy,dV/dz][,R,G,B] for --points, x,y,z,O,R,G,B[,dO/dx,dO/dy,dO/dz] for --scene,\n"
       "in shortest round-trip numbers (exact to the last bit).\n"
       "Exit status: 0 on success, 2 on bad options or bad input.");
-  app.add_option("--points", o.points, "Point file (.ply, .xyz, .off, .vdb points)");
+  app.add_option("--points", o.points,
+                 "Point file (.ply, .xyz, .off, .csv, .pcd, .las, .vtp, .vtu, .vdb points, or an "
+                 ".hdf5 particle snapshot)");
   app.add_option("--scene", o.scene,
                  "CVG scene file (.yaml or .json); positions in world coordinates");
   app.add_option("--queries", o.queries, "CSV of query positions x,y,z")->required();
@@ -404,6 +408,10 @@ int main(int argc, char** argv) {
   app.add_option("--kernel", o.kernel, pbvo::kernels().usages(" | "))->capture_default_str();
   app.add_option("--radius", o.radius,
                  "Constant radius of influence (default: a pscale or radius property)");
+  app.add_option("--particle-type", o.particleType,
+                 "HDF5 snapshots: the particle group, PartType0 (default) to PartType5")
+      ->check(CLI::IsMember({"PartType0", "PartType1", "PartType2", "PartType3", "PartType4",
+                             "PartType5"}));
   app.add_option("--radius-from", o.radiusFrom, "Vertex property giving the radius");
   app.add_option("--radius-map", o.radiusMap,
                  "IN_LO,IN_HI,OUT_LO,OUT_HI linear map of the property");

@@ -161,7 +161,7 @@ PointTable toTable(const CgalPointSet& ps, const std::string& path) {
   return t;
 }
 
-PointTable readTable(const std::string& path) {
+PointTable readTable(const std::string& path, const std::string& particleType) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw Error(FileLoc{path},
@@ -174,6 +174,7 @@ PointTable readTable(const std::string& path) {
   if (ext == ".pcd") return detail::readPcdPoints(path);
   if (ext == ".las") return detail::readLasPoints(path);
   if (ext == ".vtp" || ext == ".vtu") return detail::readVtkPoints(path);
+  if (ext == ".hdf5" || ext == ".h5") return detail::readHdf5Snapshot(path, particleType);
   if (ext == ".laz")
     throw Error(FileLoc{path}, "a LAZ (LASzip-compressed) file: not read, Debian 12 has no LASzip "
                                "library; decompress it first (laszip or pdal translate)");
@@ -200,7 +201,7 @@ PointTable readTable(const std::string& path) {
   } else {
     throw Error(FileLoc{path},
                 "unknown point file format '" + ext +
-                    "' (expected .ply, .xyz, .off, .vdb, .csv, .pcd, .las, .vtp or .vtu)");
+                    "' (expected .ply, .xyz, .off, .vdb, .csv, .pcd, .las, .vtp, .vtu or .hdf5)");
   }
   if (!ok) {
     std::string msg = "truncated or malformed data at vertex " + std::to_string(ps.size());
@@ -316,9 +317,9 @@ std::optional<PointSet> readBinaryPly(const std::string& path, const PointLoadOp
 
 // CGAL's readers can throw standard exceptions on hostile data (a list property claiming 2^32
 // entries throws std::length_error, found by fuzz_points): report them as errors naming the file.
-PointTable readTableOrError(const std::string& path) {
+PointTable readTableOrError(const std::string& path, const std::string& particleType) {
   try {
-    return readTable(path);
+    return readTable(path, particleType);
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
@@ -355,14 +356,27 @@ PointArrays arraysOf(const PointTable& table, const std::string& path,
 
 // The attributes of every vertex of a file that CGAL reads (every format but binary PLY).
 PointArrays readArrays(const std::string& path, const PointLoadOptions& options) {
-  const PointTable table = readTableOrError(path);
+  const PointTable table = readTableOrError(path, options.particleType);
   if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
   return arraysOf(table, path, options);
 }
 
 }  // namespace
 
+namespace {
+
+// A particle type names a group of an HDF5 snapshot: for any other file it is a mistake.
+void checkParticleType(const std::string& path, const PointLoadOptions& options) {
+  const std::string ext = lowerExtension(path);
+  if (!options.particleType.empty() && ext != ".hdf5" && ext != ".h5")
+    throw Error(FileLoc{path}, "a particle type (" + options.particleType +
+                                   ") applies to HDF5 snapshots (.hdf5, .h5) only");
+}
+
+}  // namespace
+
 PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
+  checkParticleType(path, options);
   if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
   return PointSet(readArrays(path, options), path);
 }
@@ -382,6 +396,7 @@ PointSet loadPointProperties(const PointProperties& records, const PointLoadOpti
 }
 
 std::uint64_t countPoints(const std::string& path, const PointLoadOptions& options) {
+  checkParticleType(path, options);
   if (std::optional<BinaryPly> ply = planBinaryPly(path, options))
     return ply->header.elements.front().count;
   return readArrays(path, options).positions.size();
@@ -389,6 +404,7 @@ std::uint64_t countPoints(const std::string& path, const PointLoadOptions& optio
 
 PointSlice readPointSlice(const std::string& path, const PointLoadOptions& options,
                           std::uint64_t part, std::uint64_t parts) {
+  checkParticleType(path, options);
   if (parts < 1 || part >= parts)
     throw Error(FileLoc{path}, "slice " + std::to_string(part) + " of " + std::to_string(parts) +
                                    " does not exist");

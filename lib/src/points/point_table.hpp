@@ -28,6 +28,9 @@ PointTable readCsvPoints(const std::string& path);
 PointTable readPcdPoints(const std::string& path);
 PointTable readLasPoints(const std::string& path);
 PointTable readVtkPoints(const std::string& path);
+/// A particle type's particles of an HDF5 snapshot in the Gadget/SWIFT layout (hdf5_reader.cpp),
+/// of all its files; "" reads PartType0.
+PointTable readHdf5Snapshot(const std::string& path, const std::string& particleType);
 
 /// Reads the PointDataGrid named "points" (or the first one) of a .vdb file: P in world space
 /// (the grid's transform applied), pscale, value and any other float/int attributes by name, and

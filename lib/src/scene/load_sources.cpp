@@ -34,6 +34,7 @@ struct PointSetKey {
   AttributeSource radius, value;
   ColorSource color;
   bool radiusFromSpacing;  // a Delaunay object's: its file may lack radii that others need
+  std::string particleType;
 
   // The colour source's fields that make different colours (a mapped property, its colour map).
   static auto colorFields(const ColorSource& c) {
@@ -45,9 +46,11 @@ struct PointSetKey {
   }
   bool operator<(const PointSetKey& o) const {
     return std::make_tuple(std::cref(file), memory, properties, attributeFields(radius),
-                           attributeFields(value), colorFields(color), radiusFromSpacing) <
+                           attributeFields(value), colorFields(color), radiusFromSpacing,
+                           std::cref(particleType)) <
            std::make_tuple(std::cref(o.file), o.memory, o.properties, attributeFields(o.radius),
-                           attributeFields(o.value), colorFields(o.color), o.radiusFromSpacing);
+                           attributeFields(o.value), colorFields(o.color), o.radiusFromSpacing,
+                           std::cref(o.particleType));
   }
 };
 
@@ -121,7 +124,7 @@ class SourceLoader {
   std::unique_ptr<Source> points(const ObjectSpec& o, const PointsSpec& p) {
     const PointLoadOptions lo = pointLoadOptions(o, p);
     const PointSetKey key{o.resolvedFile, p.points.get(), p.properties.get(), lo.radius, lo.value,
-                          lo.color, lo.radiusFromSpacing};
+                          lo.color, lo.radiusFromSpacing, lo.particleType};
     const Cached<PointSet>& ps = pointSet(o, p, key, lo);
     if (p.field == PointObject::Field::Delaunay) return delaunay(o, p, key, ps);
     auto& occupancy = occupancy_[key];
@@ -141,6 +144,7 @@ class SourceLoader {
     lo.radius = p.radius;
     lo.value = p.value;
     lo.radiusFromSpacing = p.field == PointObject::Field::Delaunay;
+    lo.particleType = p.particles;
     if (o.common.color.kind == ColorSpec::Kind::Property)
       lo.color = o.common.color.property;
     else

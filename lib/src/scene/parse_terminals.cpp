@@ -180,6 +180,8 @@ PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
     p.radius = attribute(r, radius, what + ": radius", true);
   if (const YAML::Node v = m.get("value"); v.IsDefined())
     p.value = attribute(r, v, what + ": value", false);
+  if (const YAML::Node particles = m.get("particles"); particles.IsDefined())
+    if (const auto s = r.string(particles, what + ": particles")) p.particles = *s;
   if (const YAML::Node raster = m.get("raster"); raster.IsDefined())
     if (const auto v = r.numberIn(raster, what + ": raster", ranges::kPositive)) p.raster = *v;
   if (const YAML::Node i = m.get("index"); i.IsDefined()) {

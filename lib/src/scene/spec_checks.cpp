@@ -117,6 +117,7 @@ void checkPoints(const PointObject& p, const ObjectCommon& c, const std::string&
   }
   if (p.field == PointObject::Field::Delaunay && p.raster)
     d.error(at, what + ": 'raster' does not apply to field: delaunay");
+
   if (p.index.empty()) d.error(at, what + ": index must not be empty (auto or a structure)");
 }
 

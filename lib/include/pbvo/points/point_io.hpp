@@ -106,6 +106,9 @@ struct PointLoadOptions {
   /// fixed-point precision (relative to the radius) and the domain's margin, so it follows the
   /// data's scale where a constant could not.
   bool radiusFromSpacing = false;
+  /// HDF5 snapshots (.hdf5, .h5; the Gadget/SWIFT layout): the group of the particles to read,
+  /// PartType0 to PartType5; empty: PartType0 (gas, the SPH particles).
+  std::string particleType;
 };
 
 /// @brief The mean spacing of n points within `bounds`: (extent product / n)^(1/d) over the d
@@ -113,7 +116,8 @@ struct PointLoadOptions {
 double pointSpacing(const Box3d& bounds, std::size_t n);
 
 /// @brief Loads a point cloud; the format comes from the extension: .ply, .xyz, .off, .csv, .pcd,
-/// .las, .vtp, .vtu (each reader's file says what it reads), or .vdb
+/// .las, .vtp, .vtu, .hdf5/.h5 (a particle snapshot: PointLoadOptions::particleType; each
+/// reader's file says what it reads), or .vdb
 /// (an OpenVDB PointDataGrid named "points", or the first one: P with the grid's transform, its
 /// attributes by name, Cd as red/green/blue).
 /// @throws Error naming the file (and the vertex index or header line:column): missing or

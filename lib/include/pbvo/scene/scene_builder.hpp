@@ -71,6 +71,7 @@ struct PointObject {
   /// points in memory with named properties, mapped by radius, value and colour as a file's
   std::shared_ptr<const PointProperties> properties;
   AttributeSource radius, value;           ///< as PointLoadOptions
+  std::string particles;  ///< HDF5 snapshots: PointLoadOptions::particleType (empty: PartType0)
   Kernel kernel;
   Blend blend;
   std::string index = "auto";    ///< an index spec (influence.hpp), or auto

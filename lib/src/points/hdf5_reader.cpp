@@ -1,0 +1,241 @@
+// Particle snapshots in HDF5 (.hdf5, .h5) in the Gadget/SWIFT layout, through libhdf5's C API:
+// the `Header` group's attributes (NumFilesPerSnapshot, MassTable) and a group per particle
+// type, PartType0..PartType5, each with a `Coordinates` dataset of N x 3 and any others of N or
+// N x k rows. Coordinates are read as doubles whatever their stored type (a far-from-origin box
+// in float64 keeps its precision); every other numeric dataset becomes properties: one of N rows
+// by its name ("Density"), one of N x 3 by component ("Velocities.x", ".y", ".z"), one of N x k
+// otherwise by index ("Name.0", ...). Without a `Masses` dataset a non-zero MassTable entry for
+// the type is the property `Masses` (Gadget writes equal masses there). A snapshot in several
+// files (snap_042.0.hdf5 ... snap_042.N-1.hdf5, NumFilesPerSnapshot = N) is read whole from any
+// of its files. Errors name the file and the dataset.
+#include <hdf5.h>
+
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+#include <regex>
+#include <vector>
+
+#include "pbvo/core/error.hpp"
+#include "pbvo/core/format.hpp"
+#include "points/point_table.hpp"
+
+namespace pbvo::detail {
+
+namespace {
+
+// An HDF5 identifier closed by its own close function when it goes out of scope.
+class Handle {
+ public:
+  Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() {
+    if (id_ >= 0) close_(id_);
+  }
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+
+ private:
+  hid_t id_;
+  herr_t (*close_)(hid_t);
+};
+
+// libhdf5 (Debian's serial build) is not thread-safe, and prints its error stack to stderr
+// unless told not to: every call goes through this lock, with the printing off.
+std::mutex& hdf5Mutex() {
+  static std::mutex m;
+  static const bool quiet = [] { return H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr) >= 0; }();
+  (void)quiet;
+  return m;
+}
+
+bool hasLink(hid_t where, const std::string& name) {
+  return H5Lexists(where, name.c_str(), H5P_DEFAULT) > 0;
+}
+
+// A numeric attribute of `group` as doubles (empty when absent or not numeric).
+std::vector<double> attribute(hid_t group, const char* name) {
+  if (H5Aexists(group, name) <= 0) return {};
+  const Handle a(H5Aopen(group, name, H5P_DEFAULT), H5Aclose);
+  const Handle type(H5Aget_type(a.get()), H5Tclose);
+  const H5T_class_t c = H5Tget_class(type.get());
+  if (c != H5T_INTEGER && c != H5T_FLOAT) return {};
+  const Handle space(H5Aget_space(a.get()), H5Sclose);
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (n <= 0 || n > 64) return {};
+  std::vector<double> v(static_cast<std::size_t>(n));
+  if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data()) < 0) return {};
+  return v;
+}
+
+// The files of the snapshot `path` belongs to: itself, or all N of a multi-file snapshot.
+std::vector<std::string> snapshotFiles(const std::string& path, hid_t file) {
+  std::vector<double> files;
+  if (hasLink(file, "Header")) {
+    const Handle header(H5Gopen2(file, "Header", H5P_DEFAULT), H5Gclose);
+    files = attribute(header.get(), "NumFilesPerSnapshot");
+  }
+  const double n = files.empty() ? 1 : files[0];
+  if (!(n >= 1 && n <= 65536 && n == std::floor(n)))
+    throw Error(FileLoc{path}, "Header/NumFilesPerSnapshot is " + formatDouble(n) +
+                                   ": expected a whole number from 1 to 65536");
+  if (n == 1) return {path};
+  static const std::regex indexed(R"((.*)\.(\d+)\.(hdf5|h5))");
+  std::smatch m;
+  if (!std::regex_match(path, m, indexed))
+    throw Error(FileLoc{path}, "Header/NumFilesPerSnapshot is " + std::to_string(int(n)) +
+                                   " but the file name has no index (NAME.K.hdf5)");
+  std::vector<std::string> all;
+  for (int k = 0; k < static_cast<int>(n); ++k)
+    all.push_back(m[1].str() + "." + std::to_string(k) + "." + m[3].str());
+  return all;
+}
+
+// The rows and columns of a numeric dataset of rank 1 or 2, or {0, 0} for one to skip.
+std::pair<hsize_t, hsize_t> shapeOf(hid_t dataset) {
+  const Handle type(H5Dget_type(dataset), H5Tclose);
+  const H5T_class_t c = H5Tget_class(type.get());
+  if (c != H5T_INTEGER && c != H5T_FLOAT) return {0, 0};
+  const Handle space(H5Dget_space(dataset), H5Sclose);
+  hsize_t dims[2] = {0, 0};
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 1 || rank > 2) return {0, 0};
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  return {dims[0], rank == 2 ? dims[1] : 1};
+}
+
+// Every value of a dataset of rows x columns as doubles (libhdf5 converts the stored type).
+std::vector<double> readAll(const std::string& file, const std::string& name, hid_t dataset,
+                            hsize_t rows, hsize_t columns) {
+  if (rows > (hsize_t{1} << 32) || columns > 64)
+    throw Error(FileLoc{file}, "dataset '" + name + "': " + std::to_string(rows) + " x " +
+                                   std::to_string(columns) + " is more than pbvo reads");
+  std::vector<double> v;
+  try {
+    v.resize(static_cast<std::size_t>(rows * columns));
+  } catch (const std::bad_alloc&) {
+    throw Error(FileLoc{file}, "dataset '" + name + "': no memory for its " +
+                                   std::to_string(rows) + " rows");
+  }
+  if (!v.empty() &&
+      H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+    throw Error(FileLoc{file}, "dataset '" + name + "': cannot be read (truncated or corrupt)");
+  return v;
+}
+
+// The names of the links (datasets) of a group, in the file's order.
+std::vector<std::string> linkNames(hid_t group) {
+  std::vector<std::string> names;
+  H5Literate(
+      group, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+      [](hid_t, const char* name, const H5L_info_t*, void* out) -> herr_t {
+        static_cast<std::vector<std::string>*>(out)->push_back(name);
+        return 0;
+      },
+      &names);
+  return names;
+}
+
+std::string columnName(const std::string& dataset, hsize_t column, hsize_t columns) {
+  if (columns == 1) return dataset;
+  if (columns == 3) return dataset + "." + "xyz"[column];
+  return dataset + "." + std::to_string(column);
+}
+
+// One file's particles of `type` appended to `t` (properties in the first file's set).
+void readFile(const std::string& path, const std::string& type, bool first, PointTable& t) {
+  const Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.valid()) throw Error(FileLoc{path}, "not an HDF5 file, or unreadable");
+  if (!hasLink(file.get(), type)) {
+    std::string available;
+    for (int k = 0; k < 6; ++k)
+      if (const std::string g = "PartType" + std::to_string(k); hasLink(file.get(), g))
+        available += (available.empty() ? "" : ", ") + g;
+    throw Error(FileLoc{path}, "no group '" + type + "' (particle types in the file: " +
+                                   (available.empty() ? std::string("none") : available) + ")");
+  }
+  const Handle group(H5Gopen2(file.get(), type.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!hasLink(group.get(), "Coordinates"))
+    throw Error(FileLoc{path}, "no dataset '" + type + "/Coordinates'");
+  const std::string coordinatesName = type + "/Coordinates";
+  const Handle coordinates(H5Dopen2(group.get(), "Coordinates", H5P_DEFAULT), H5Dclose);
+  const auto [n, three] = shapeOf(coordinates.get());
+  if (three != 3 || n == 0)
+    throw Error(FileLoc{path}, "dataset '" + coordinatesName + "' must be N x 3 numbers");
+  const std::vector<double> xyz = readAll(path, coordinatesName, coordinates.get(), n, 3);
+  const std::size_t before = t.positions.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3d p{xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]};
+    if (!isFinite(p))
+      throw Error(FileLoc{path}, "dataset '" + coordinatesName + "': particle " +
+                                     std::to_string(i) + " has a non-finite coordinate");
+    t.positions.push_back(p);
+  }
+  std::vector<std::string> seen;
+  for (const std::string& name : linkNames(group.get())) {
+    if (name == "Coordinates") continue;
+    const std::string full = type + "/" + name;
+    const Handle d(H5Dopen2(group.get(), name.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!d.valid()) continue;  // a subgroup
+    const auto [rows, columns] = shapeOf(d.get());
+    if (rows == 0) continue;   // not numeric, or of another rank
+    if (rows != n)
+      throw Error(FileLoc{path}, "dataset '" + full + "' has " + std::to_string(rows) +
+                                     " rows for " + std::to_string(n) + " particles (" +
+                                     coordinatesName + ")");
+    const std::vector<double> v = readAll(path, full, d.get(), rows, columns);
+    for (hsize_t c = 0; c < columns; ++c) {
+      const std::string property = columnName(name, c, columns);
+      if (!first && !t.properties.count(property))
+        throw Error(FileLoc{path}, "dataset '" + full + "' is not in the snapshot's first file");
+      std::vector<double>& values = t.properties[property].values;
+      values.resize(before);  // a property of the first file only is caught below
+      for (hsize_t i = 0; i < rows; ++i)
+        values.push_back(v[i * columns + c]);
+      seen.push_back(property);
+    }
+  }
+  std::vector<double> massTable;
+  if (hasLink(file.get(), "Header")) {
+    const Handle header(H5Gopen2(file.get(), "Header", H5P_DEFAULT), H5Gclose);
+    massTable = attribute(header.get(), "MassTable");
+  }
+  const int k = type.size() == 9 ? type[8] - '0' : -1;
+  if (!hasLink(group.get(), "Masses") && k >= 0 && k < static_cast<int>(massTable.size()) &&
+      massTable[static_cast<std::size_t>(k)] > 0) {
+    std::vector<double>& masses = t.properties["Masses"].values;
+    masses.resize(t.positions.size(), massTable[static_cast<std::size_t>(k)]);
+    seen.push_back("Masses");
+  }
+  for (const auto& [property, raw] : t.properties)
+    if (raw.values.size() != t.positions.size())
+      throw Error(FileLoc{path}, "dataset '" + type + "/" + property.substr(0, property.find('.')) +
+                                     "' is missing from this file of the snapshot");
+}
+
+}  // namespace
+
+PointTable readHdf5Snapshot(const std::string& path, const std::string& particleType) {
+  const std::string type = particleType.empty() ? "PartType0" : particleType;
+  if (!std::regex_match(type, std::regex("PartType[0-5]")))
+    throw Error(FileLoc{path}, "particle type '" + type + "': expected PartType0 to PartType5");
+  std::lock_guard<std::mutex> lock(hdf5Mutex());
+  std::vector<std::string> files;
+  {
+    const Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+    if (!file.valid()) throw Error(FileLoc{path}, "not an HDF5 file, or unreadable");
+    files = snapshotFiles(path, file.get());
+  }
+  PointTable t;
+  for (std::size_t k = 0; k < files.size(); ++k) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(files[k], ec))
+      throw Error(FileLoc{path}, "file " + std::to_string(k) + " of the snapshot, '" + files[k] +
+                                     "', is missing");
+    readFile(files[k], type, k == 0, t);
+  }
+  return t;
+}
+
+}  // namespace pbvo::detail

@@ -1,0 +1,135 @@
+"""HDF5 particle snapshots (the Gadget and SWIFT layouts) read by pbvo against h5py's reading of
+the same files: positions, every dataset as properties (vectors by component), the MassTable's
+masses, one file against the same snapshot split into several, a scene and pbvo-probe with the
+particle type; and hostile files refused with the file and the dataset named."""
+
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+import pbvo
+from conftest import SOURCE, tool
+
+MAKE = [sys.executable, str(SOURCE / "scripts" / "make_snapshot.py")]
+
+
+def snapshot(path, *args):
+    subprocess.run([*MAKE, str(path), "--n", "8", *args], check=True, capture_output=True)
+    return str(path)
+
+
+def stored_order(points, array):
+    """`array` (in file order) in the point set's storage order."""
+    return np.asarray(array)[points.input_index]
+
+
+@pytest.mark.parametrize("layout", ["gadget", "swift"])
+def test_a_snapshot_reads_as_h5py_reads_it(tmp_path, layout):
+    path = snapshot(tmp_path / "snap.hdf5", "--layout", layout, "--double")
+    h = "SmoothingLength" if layout == "gadget" else "SmoothingLengths"
+    rho = "Density" if layout == "gadget" else "Densities"
+    p = pbvo.PointSet.load(path, radius=h, value=rho, particle_type="PartType0")
+    with h5py.File(path) as f:
+        g = f["PartType0"]
+        assert len(p) == len(g["Coordinates"])
+        # The store keeps positions to 2^-24 of each radius (point_set.hpp, kPositionTolerance).
+        error = np.abs(p.positions - stored_order(p, g["Coordinates"][:])).max(axis=1)
+        assert (error <= 2.0 ** -24 * p.radii).all(), (error / p.radii).max()
+        np.testing.assert_array_equal(p.radii, stored_order(p, g[h][:]))
+        np.testing.assert_array_equal(p.values, stored_order(p, g[rho][:]))
+    # Vector datasets by component, and Gadget's equal masses from Header/MassTable.
+    vy = pbvo.PointSet.load(path, radius=h, value="Velocities.y")
+    masses = pbvo.PointSet.load(path, radius=h, value="Masses")
+    with h5py.File(path) as f:
+        np.testing.assert_array_equal(vy.values, stored_order(vy, f["PartType0/Velocities"][:, 1]))
+        mass = f["Header"].attrs["MassTable"][0] if layout == "gadget" else f["PartType0/Masses"][0]
+        np.testing.assert_allclose(masses.values, np.float32(mass), rtol=0)
+
+
+def test_a_snapshot_in_three_files_is_the_snapshot_in_one(tmp_path):
+    one = snapshot(tmp_path / "one.hdf5")
+    snapshot(tmp_path / "split.hdf5", "--files", "3")
+    whole = pbvo.PointSet.load(one, radius="SmoothingLength", value="InternalEnergy")
+    for k in range(3):  # from any of its files
+        split = pbvo.PointSet.load(str(tmp_path / f"split.{k}.hdf5"), radius="SmoothingLength",
+                                   value="InternalEnergy")
+        np.testing.assert_array_equal(split.positions, whole.positions)
+        np.testing.assert_array_equal(split.values, whole.values)
+
+
+def test_scenes_and_the_probe_take_the_particle_type(tmp_path):
+    path = snapshot(tmp_path / "snap.hdf5")
+    with h5py.File(path, "a") as f:  # dark matter too: PartType1, 8 particles
+        f.create_group("PartType1")["Coordinates"] = np.full((8, 3), 0.5) + np.eye(8, 3) * 0.1
+    scene = pbvo.Scene.from_dict({
+        "objects": {"gas": {"type": "points", "file": path, "particles": "PartType0",
+                            "radius": {"from": "SmoothingLength"}, "value": {"from": "Density"}},
+                    "dm": {"type": "points", "file": path, "particles": "PartType1",
+                           "radius": 0.05}},
+        "scene": "union(gas, dm)"})
+    loaded = {tuple(f["objects"]): f["elements"] for f in scene.stats["files"]}
+    assert loaded == {("gas",): 512, ("dm",): 8}
+    bad = {"objects": {"g": {"type": "points", "file": path, "particles": "PartType7",
+                             "radius": 0.1}}, "scene": "g"}
+    with pytest.raises(pbvo.Error, match="particle type 'PartType7': expected PartType0 to PartType5"):
+        pbvo.Scene.from_dict(bad)
+    bad["objects"]["g"].update(file=str(SOURCE / "data" / "stanford-bunny" / "bun_zipper.ply"),
+                               particles="PartType1")
+    with pytest.raises(pbvo.Error, match=r"a particle type \(PartType1\) applies to HDF5"):
+        pbvo.Scene.from_dict(bad)
+    q = tmp_path / "q.csv"
+    q.write_text("0.5,0.5,0.5\n")
+    out = subprocess.run([tool("pbvo-probe"), "--points", path, "--particle-type", "PartType1",
+                          "--radius", "0.2", "--queries", str(q)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert float(out.stdout.splitlines()[1].split(",")[3]) > 0
+
+
+def hostile(tmp_path, name, change):
+    path = snapshot(tmp_path / f"{name}.hdf5")
+    with h5py.File(path, "a") as f:
+        change(f)
+    return path
+
+
+@pytest.mark.parametrize("name, change, message", [
+    ("no-group", lambda f: f.move("PartType0", "PartType3"),
+     "no group 'PartType0' (particle types in the file: PartType3)"),
+    ("no-coordinates", lambda f: f["PartType0"].move("Coordinates", "Positions"),
+     "no dataset 'PartType0/Coordinates'"),
+    ("ragged", lambda f: (f["PartType0"].__delitem__("Density"),
+                          f["PartType0"].create_dataset("Density", data=np.ones(100))),
+     "dataset 'PartType0/Density' has 100 rows for 512 particles (PartType0/Coordinates)"),
+    ("nan", lambda f: f["PartType0/Coordinates"].__setitem__((7, 1), np.nan),
+     "dataset 'PartType0/Coordinates': particle 7 has a non-finite coordinate"),
+    ("negative-h", lambda f: f["PartType0/SmoothingLength"].__setitem__(3, -0.1),
+     "SmoothingLength"),
+    ("shape", lambda f: (f["PartType0"].__delitem__("Coordinates"),
+                         f["PartType0"].create_dataset("Coordinates", data=np.ones((512, 2)))),
+     "dataset 'PartType0/Coordinates' must be N x 3 numbers"),
+    ("files", lambda f: f["Header"].attrs.__setitem__("NumFilesPerSnapshot", 4),
+     "NumFilesPerSnapshot is 4 but the file name has no index"),
+    ("huge-files", lambda f: f["Header"].attrs.__setitem__("NumFilesPerSnapshot", 10**9),
+     "NumFilesPerSnapshot is 1e+09"),
+])
+def test_hostile_snapshots_name_the_file_and_the_dataset(tmp_path, name, change, message):
+    path = hostile(tmp_path, name, change)
+    with pytest.raises(pbvo.Error) as e:
+        pbvo.PointSet.load(path, radius="SmoothingLength", value="Density")
+    assert path in str(e.value) and message in str(e.value), str(e.value)
+
+
+def test_truncated_and_missing_files_are_refused(tmp_path):
+    path = snapshot(tmp_path / "snap.hdf5")
+    data = open(path, "rb").read()
+    truncated = tmp_path / "truncated.hdf5"
+    truncated.write_bytes(data[: len(data) // 2])
+    with pytest.raises(pbvo.Error, match="truncated.hdf5"):
+        pbvo.PointSet.load(str(truncated), radius="SmoothingLength", value="Density")
+    snapshot(tmp_path / "split.hdf5", "--files", "3")
+    (tmp_path / "split.2.hdf5").unlink()
+    with pytest.raises(pbvo.Error, match=r"file 2 of the snapshot, '.*split\.2\.hdf5', is missing"):
+        pbvo.PointSet.load(str(tmp_path / "split.0.hdf5"), radius="SmoothingLength", value="Density")
