@@ -1,7 +1,5 @@
 #include "viewer.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -25,20 +23,6 @@ std::string readFile(const std::string& path) {
   std::ostringstream os;
   os << is.rdbuf();
   return os.str();
-}
-
-// A fresh folder only this process writes frames into (mkdtemp: mode 0700, a name no other
-// process can have taken), in memory (/dev/shm) where the system has it: a 512² PNG took 4 ms
-// more to write and read back through the disk's file system.
-std::string privateFolder() {
-  std::error_code ec;
-  const fs::path base = fs::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0
-                            ? fs::path("/dev/shm")
-                            : fs::temp_directory_path();
-  std::string pattern = (base / "cvg-view-XXXXXX").string();
-  if (!::mkdtemp(pattern.data()))
-    throw Error("cvg-view: cannot create a folder in " + base.string());
-  return pattern;
 }
 
 std::vector<std::string> absoluteFolders(const std::vector<std::string>& folders) {
@@ -88,14 +72,8 @@ Viewer::Viewer(ViewerOptions options)
   first->text = readFile(options_.scenePath);
   first->scene = Scene::load(options_.scenePath, options_.load);
   allowed_ = absoluteFolders(first->scene->stats().dataFolders);
-  scratch_ = privateFolder();
   current_ = std::move(first);
   loadImageCodec();  // now, not in the first frame's encoding time (0.3 s: OpenImageIO's libraries)
-}
-
-Viewer::~Viewer() {
-  std::error_code ec;
-  fs::remove_all(scratch_, ec);
 }
 
 std::shared_ptr<const Viewer::Current> Viewer::current() const {
@@ -217,15 +195,10 @@ Frame Viewer::frame(const FrameRequest& request) {
   f.camera = rs.camera;
   f.step = rs.step;
   const auto encodeStart = Clock::now();
-  if (std::optional<std::string> bytes = encodeImage(format.ending, image, s.render.background)) {
-    f.bytes = std::move(*bytes);
-  } else {  // a format encoded only into files: through one in the private folder
-    const std::string file =
-        (fs::path(scratch_) / (std::to_string(++frames_) + format.ending)).string();
-    writeImage(file, image, s.render.background);
-    f.bytes = readFile(file);
-    fs::remove(file);
-  }
+  // PNG by pbvo's encoder, JPEG and EXR by OpenImageIO's writers, all of them into memory.
+  std::optional<std::string> bytes = encodeImage(format.ending, image, s.render.background);
+  if (!bytes) throw Error("cvg-view: " + request.format + " frames cannot be encoded in memory");
+  f.bytes = std::move(*bytes);
   f.encodeSeconds = secondsSince(encodeStart);
   f.mimeType = format.mimeType;
   o.out = "(GET /api/frame)";

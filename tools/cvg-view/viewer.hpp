@@ -76,7 +76,6 @@ class Viewer {
  public:
   /// Loads the scene file. @throws ErrorList or Error as Scene::load.
   explicit Viewer(ViewerOptions options);
-  ~Viewer();
 
   /// Renders and encodes a frame of the current scene. @throws RequestError (bad size, busy),
   /// Error (settings the renderer refuses), RenderCancelled (a newer frame of the same client).
@@ -108,13 +107,11 @@ class Viewer {
 
   ViewerOptions options_;
   std::vector<std::string> allowed_;
-  std::string scratch_;  // a private folder for encoding frames
   mutable std::mutex mutex_;
   std::shared_ptr<const Current> current_;
   nlohmann::json lastStats_;
   std::map<std::string, std::shared_ptr<std::atomic<bool>>> inFlight_;
   RenderSlots renders_;
-  std::atomic<std::uint64_t> frames_{0};
 };
 
 }  // namespace pbvo::tools
