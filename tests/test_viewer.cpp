@@ -1,7 +1,8 @@
 // cvg-view's HTTP API (docs/viewer.md) against a running server: frames byte for byte what
 // cvg-render writes for the same scene, camera and size; scene replacement validated like a
 // file (400 with line:col, the old scene kept); hostile requests refused with 4xx and the server
-// alive after them; a client's newer frame cancelling its older one.
+// alive after them; a client's newer frame cancelling its older one, in whichever order they
+// arrive.
 #include <gtest/gtest.h>
 #include <httplib.h>
 #include <signal.h>
@@ -271,4 +272,34 @@ TEST(ViewerApi, ANewerFrameOfTheSameClientCancelsTheOlder) {
   EXPECT_EQ(slow.get(), 409);
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 3.0);
   EXPECT_EQ(get("width=8&height=8&client=b"), 200);
+}
+
+// A client's frames numbered by `seq` may arrive out of order (separate connections): one that
+// arrives after a higher-numbered frame is stale at once and cancels nothing; an unnumbered
+// client and another client are not affected.
+TEST(ViewerApi, AFrameArrivingAfterANewerOneOfItsClientIsStale) {
+  const ViewServer server(scenePath("plate2c.yaml"));
+  const auto get = [&](const std::string& query) {
+    auto c = server.client();
+    const auto r = c.Get("/api/frame?width=8&height=8&" + query);
+    return r ? r->status : -1;
+  };
+  EXPECT_EQ(get("client=a&seq=5"), 200);
+  EXPECT_EQ(get("client=a&seq=3"), 409);
+  EXPECT_EQ(get("client=a&seq=5"), 200);
+  EXPECT_EQ(get("client=a&seq=6"), 200);
+  EXPECT_EQ(get("client=b&seq=1"), 200);
+  EXPECT_EQ(get("client=c"), 200);
+  // A newer frame arriving while an older-numbered one renders still cancels it.
+  auto slow = std::async(std::launch::async, [&] {
+    auto s = server.client();
+    const auto r = s.Get("/api/frame?width=512&height=512&client=d&seq=10");
+    return r ? r->status : -1;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(get("client=d&seq=11"), 200);
+  EXPECT_EQ(slow.get(), 409);
+  EXPECT_EQ(get("client=d&seq=10"), 409);
+  for (const char* bad : {"seq=-1", "seq=1.5", "seq=1e300", "seq=x"})
+    EXPECT_EQ(get(std::string("client=e&") + bad), 400) << bad;
 }

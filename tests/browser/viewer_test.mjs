@@ -34,8 +34,21 @@ const out = env.OUT;
 fs.mkdirSync(out, {recursive: true});
 const scene = path.join(env.PBVO_SOURCE_DIR, 'scenes/plate2c.yaml');
 
-// cvg-view on a free port; its URL from its first line.
-const server = spawn(env.CVG_VIEW, [scene, '--port', '0'], {stdio: ['ignore', 'pipe', 'inherit']});
+// cvg-view on a free port; its URL from its first line. Its stderr is piped, not inherited, so
+// that it cannot hold ctest's output open after this script ends.
+const server = spawn(env.CVG_VIEW, [scene, '--port', '0'], {stdio: ['ignore', 'pipe', 'pipe']});
+server.stderr.on('data', (d) => process.stderr.write(d));
+let browser = null;
+// Any failure (a check's exception, a timeout) ends the browser and the server too, at once.
+const abort = async (why) => {
+  console.log(`FAIL ${why}`);
+  server.kill('SIGKILL');
+  if (browser) await browser.close().catch(() => {});
+  process.exit(1);
+};
+process.on('uncaughtException', (e) => abort(e.stack || String(e)));
+process.on('unhandledRejection', (e) => abort((e && e.stack) || String(e)));
+setTimeout(() => abort('the browser test did not end in 480 s'), 480000).unref();
 const url = await new Promise((resolve, reject) => {
   let text = '';
   server.stdout.on('data', (d) => {
@@ -48,7 +61,7 @@ const url = await new Promise((resolve, reject) => {
 });
 console.log(`cvg-view at ${url}`);
 
-const browser = await chromium.launch({executablePath: chromiumPath, args: ['--no-sandbox']});
+browser = await chromium.launch({executablePath: chromiumPath, args: ['--no-sandbox']});
 const page = await browser.newPage({viewport: {width: 1300, height: 900}});
 page.on('pageerror', (e) => check(false, `no error in the page: ${e.message}`));
 

@@ -51,6 +51,15 @@ int integer(const std::string& name, const std::string& text, int lo, int hi) {
   return static_cast<int>(v);
 }
 
+// A frame's sequence number: an integer in [0, 2^53] (exact in a JavaScript number).
+std::uint64_t sequence(const std::string& name, const std::string& text) {
+  const double v = number(name, text);
+  if (v != std::floor(v) || v < 0 || v > 9007199254740992.0)
+    throw RequestError(400, "parameter '" + name + "': " + text +
+                                " is not an integer in [0, 2^53]");
+  return static_cast<std::uint64_t>(v);
+}
+
 std::vector<double> triple(const std::string& name, const std::string& text) {
   std::vector<double> v;
   std::stringstream ss(text);
@@ -91,6 +100,7 @@ FrameRequest frameRequest(const httplib::Request& req) {
       o.mode = value;
     } else if (key == "format") f.format = value;
     else if (key == "client") f.client = value.substr(0, 64);
+    else if (key == "seq") f.sequence = sequence(key, value);
     else throw RequestError(400, "unknown parameter '" + key + "'");
   }
   return f;

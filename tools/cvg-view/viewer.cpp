@@ -119,21 +119,33 @@ void Viewer::replaceScene(const std::string& text) {
   current_ = std::move(next);
 }
 
-std::shared_ptr<std::atomic<bool>> Viewer::startFrame(const std::string& client) {
+std::shared_ptr<std::atomic<bool>> Viewer::startFrame(const std::string& client,
+                                                      std::uint64_t sequence) {
   auto cancel = std::make_shared<std::atomic<bool>>(false);
   if (client.empty()) return cancel;
   std::lock_guard<std::mutex> lock(mutex_);
-  auto& slot = inFlight_[client];
-  if (slot) slot->store(true);  // the client's older frame is stale
-  slot = cancel;
+  // Clients are remembered after their frames end (a stale frame may still arrive); bounded by
+  // forgetting the idle ones when there are many.
+  constexpr std::size_t kRememberedClients = 4096;
+  if (clients_.size() >= kRememberedClients && !clients_.count(client))
+    for (auto it = clients_.begin(); it != clients_.end();)
+      it = it->second.inFlight ? std::next(it) : clients_.erase(it);
+  ClientFrames& c = clients_[client];
+  if (sequence < c.latest) {  // a newer frame of this client arrived first
+    cancel->store(true);
+    return cancel;
+  }
+  c.latest = sequence;
+  if (c.inFlight) c.inFlight->store(true);  // the client's older frame is stale
+  c.inFlight = cancel;
   return cancel;
 }
 
 void Viewer::endFrame(const std::string& client, const std::shared_ptr<std::atomic<bool>>& cancel) {
   if (client.empty()) return;
   std::lock_guard<std::mutex> lock(mutex_);
-  const auto it = inFlight_.find(client);
-  if (it != inFlight_.end() && it->second == cancel) inFlight_.erase(it);
+  const auto it = clients_.find(client);
+  if (it != clients_.end() && it->second.inFlight == cancel) it->second.inFlight.reset();
 }
 
 namespace {
@@ -169,7 +181,7 @@ Frame Viewer::frame(const FrameRequest& request) {
                                 std::to_string(s.camera.height) + " is more than the " +
                                 std::to_string(options_.maxPixels) +
                                 " pixels this server renders (cvg-view --max-pixels)");
-  const std::shared_ptr<std::atomic<bool>> cancel = startFrame(request.client);
+  const std::shared_ptr<std::atomic<bool>> cancel = startFrame(request.client, request.sequence);
   struct EndFrame {
     Viewer* v;
     const std::string& client;

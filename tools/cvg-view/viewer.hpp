@@ -34,6 +34,10 @@ struct FrameRequest {
   RenderOverrides overrides;
   std::string format = "png";  ///< "png" or "exr" (as cvg-render writes), "jpeg" (coarse)
   std::string client;          ///< empty: cancels nothing
+  /// The client's count of its frames: a frame whose sequence is below that of one of the
+  /// client's frames already seen is stale on arrival (the client's requests come over several
+  /// connections, so they may arrive out of order). Equal sequences: the later arrival wins.
+  std::uint64_t sequence = 0;
 };
 
 /// @brief One encoded frame and what it cost.
@@ -102,7 +106,7 @@ class Viewer {
     std::shared_ptr<const Scene> scene;
   };
   std::shared_ptr<const Current> current() const;
-  std::shared_ptr<std::atomic<bool>> startFrame(const std::string& client);
+  std::shared_ptr<std::atomic<bool>> startFrame(const std::string& client, std::uint64_t sequence);
   void endFrame(const std::string& client, const std::shared_ptr<std::atomic<bool>>& cancel);
 
   ViewerOptions options_;
@@ -110,7 +114,12 @@ class Viewer {
   mutable std::mutex mutex_;
   std::shared_ptr<const Current> current_;
   nlohmann::json lastStats_;
-  std::map<std::string, std::shared_ptr<std::atomic<bool>>> inFlight_;
+  /// Per client: the highest sequence seen, and the cancel flag of its frame in flight.
+  struct ClientFrames {
+    std::uint64_t latest = 0;
+    std::shared_ptr<std::atomic<bool>> inFlight;
+  };
+  std::map<std::string, ClientFrames> clients_;
   RenderSlots renders_;
 };
 

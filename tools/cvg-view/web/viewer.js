@@ -16,6 +16,7 @@ const state = {
   step: 0,            // the scene's step (X-Step of a full-size frame), for the coarse passes
   render: {mode: '', step: '', iso: '', early_termination: '', spp: ''},
   client: Math.random().toString(36).slice(2),
+  sequence: 0,  // counts this page's frames: the server drops one that arrives after a newer one
   generation: 0,
   controller: null,
   passes: [],         // {label, ms, renderMs} of the frames of the last change
@@ -82,7 +83,8 @@ function cameraYaml(c) {
 // The coarse passes also sample each ray more sparsely: `stride` times the step (the opacity
 // correction to the reference step keeps their look); the full-size passes use the step itself.
 function frameParams(size, spp, format, withCamera, stride = 1) {
-  const p = new URLSearchParams({width: size, height: size, format, client: state.client});
+  const p = new URLSearchParams({width: size, height: size, format, client: state.client,
+                                 seq: ++state.sequence});
   if (withCamera) {
     const c = state.camera;
     p.set('eye', c.eye.map(fmt).join(','));
