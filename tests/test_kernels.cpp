@@ -83,6 +83,33 @@ Reference wendlandRef(LD u) {
   return {t * t * t * t * (4 * u + 1), -4 * t * t * t * (4 * u + 1) + 4 * t * t * t * t};
 }
 
+// The SPH kernels as the literature prints them, in q = r/h with support κh (Monaghan's M4, M5,
+// M6 with κ = 2, 2.5, 3; Dehnen & Aly's Wendland functions in r/H), normalised here to 1 at 0
+// and written in u = r/H through q = κu, dq/du = κ.
+Reference splineRef(LD u, LD kappa, const std::vector<std::pair<LD, LD>>& terms, int power) {
+  LD w = 0, dw = 0, w0 = 0;
+  for (const auto& [edge, coeff] : terms) {  // Σ coeff (edge - q)^power over edge - q > 0
+    const LD q = kappa * u;
+    if (edge - q > 0) {
+      w += coeff * std::pow(edge - q, power);
+      dw -= coeff * power * std::pow(edge - q, power - 1) * kappa;
+    }
+    w0 += coeff * std::pow(edge, power);
+  }
+  return {w / w0, dw / w0};
+}
+Reference m4Ref(LD u) { return splineRef(u, 2, {{2, 0.25L}, {1, -1}}, 3); }
+Reference m5Ref(LD u) { return splineRef(u, 2.5L, {{2.5L, 1}, {1.5L, -5}, {0.5L, 10}}, 4); }
+Reference m6Ref(LD u) { return splineRef(u, 3, {{3, 1}, {2, -6}, {1, 15}}, 5); }
+Reference wendlandC4Ref(LD u) {
+  const LD t = 1 - u, p = 1 + 6 * u + 35 * u * u / 3;
+  return {std::pow(t, 6) * p, -6 * std::pow(t, 5) * p + std::pow(t, 6) * (6 + 70 * u / 3)};
+}
+Reference wendlandC6Ref(LD u) {
+  const LD t = 1 - u, p = 1 + 8 * u + 25 * u * u + 32 * u * u * u;
+  return {std::pow(t, 8) * p, -8 * std::pow(t, 7) * p + std::pow(t, 8) * (8 + 50 * u + 96 * u * u)};
+}
+
 struct Case {
   const char* name;
   Kernel kernel;
@@ -98,6 +125,11 @@ std::vector<Case> cases() {
   c.push_back({"wyvill", Kernel(pbvo::WyvillKernel()), wyvillRef});
   c.push_back({"sk97", Kernel(pbvo::SK97Kernel()), sk97Ref});
   c.push_back({"wendland", Kernel(pbvo::WendlandKernel()), wendlandRef});
+  c.push_back({"m4", Kernel(pbvo::M4Kernel()), m4Ref});
+  c.push_back({"m5", Kernel(pbvo::M5Kernel()), m5Ref});
+  c.push_back({"m6", Kernel(pbvo::M6Kernel()), m6Ref});
+  c.push_back({"wendland-c4", Kernel(pbvo::WendlandC4Kernel()), wendlandC4Ref});
+  c.push_back({"wendland-c6", Kernel(pbvo::WendlandC6Kernel()), wendlandC6Ref});
   for (auto [a1, a2] : std::vector<std::pair<double, double>>{{1.2, 3},
                                                               {1, 20},
                                                               {0.5, 1},
@@ -273,7 +305,8 @@ TEST(Kernels, InvalidParametersAreRejectedWithTheirName) {
 
 TEST(Kernels, SpecRoundTrips) {
   for (const char* spec : {"blinn:beta=2", "nishimura", "wyvill", "sk97",
-                           "chen:alpha1=1.2,alpha2=3", "wendland", "chen:alpha1=0.5,alpha2=0.1"}) {
+                           "chen:alpha1=1.2,alpha2=3", "wendland", "chen:alpha1=0.5,alpha2=0.1",
+                           "m4", "m5", "m6", "wendland-c4", "wendland-c6"}) {
     const Kernel k = Kernel::parse(spec);
     EXPECT_EQ(k.spec(), spec);
     EXPECT_EQ(Kernel::parse(k.spec()).spec(), spec);
@@ -285,6 +318,62 @@ TEST(Kernels, SpecRoundTrips) {
 }  // namespace
 
 namespace {
+
+// The SPH kernels' constants against quadrature: σ 4π ∫₀¹ ω(u) u² du = 1 (W has unit integral)
+// and γ = H / (2 σ_r) with σ_r² = ∫ W x² d³x the kernel's variance per axis, as Dehnen & Aly and
+// SWIFT define it (SWIFT prints γ to 7 digits). Gauss-Legendre on panels split where the
+// M-splines' pieces meet, in long double: exact for these piecewise polynomials up to rounding.
+TEST(Kernels, SphNormalisationsAndGammasMatchQuadrature) {
+  const LD nodes[] = {-0.9491079123427585245L, -0.7415311855993944399L, -0.4058451513773971669L, 0,
+                      0.4058451513773971669L,  0.7415311855993944399L,  0.9491079123427585245L};
+  const LD weights[] = {0.1294849661688696933L, 0.2797053914892766679L, 0.3818300505051189449L,
+                        0.4179591836734693878L, 0.3818300505051189449L, 0.2797053914892766679L,
+                        0.1294849661688696933L};
+  int checked = 0;
+  for (const pbvo::KernelRow& row : pbvo::kernels()) {
+    if (!row.sph) continue;
+    const Kernel k = Kernel::parse(row.name);
+    ASSERT_EQ(k.sph(), &*row.sph) << row.name;
+    LD mass = 0, second = 0;
+    constexpr int kPanels = 60;  // edges at multiples of 1/60: 1/5, 1/3, 1/2, 3/5, 2/3 among them
+    for (int p = 0; p < kPanels; ++p) {
+      const LD a = LD(p) / kPanels, h = LD(1) / kPanels;
+      for (int j = 0; j < 7; ++j) {
+        const LD u = a + h * (nodes[j] + 1) / 2;
+        const LD w = weights[j] * h / 2 * k.value(static_cast<double>(u));
+        mass += w * u * u;
+        second += w * u * u * u * u;
+      }
+    }
+    const LD pi = 3.141592653589793238462643383279503L;
+    const LD sigma = 1 / (4 * pi * mass);
+    EXPECT_NEAR(row.sph->sigma / static_cast<double>(sigma), 1.0, 1e-13) << row.name;
+    const LD variance = sigma * 4 * pi * second / 3;  // ∫ W x² d³x = ⟨r²⟩ / 3
+    EXPECT_NEAR(row.sph->gamma, static_cast<double>(1 / (2 * std::sqrt(variance))), 1e-6)
+        << row.name;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 6);  // m4, m5, m6 and Wendland C2, C4, C6
+  for (const char* other : {"chen", "blinn", "nishimura", "wyvill", "sk97", "m4:table=512"})
+    EXPECT_EQ(Kernel::parse(other).sph(), nullptr) << other;
+}
+
+TEST(Kernels, SupportConventionsScaleTheStoredSmoothingLength) {
+  const Kernel m4 = Kernel::parse("m4");
+  EXPECT_EQ(pbvo::supportScale("h", m4), 1.0);
+  EXPECT_EQ(pbvo::supportScale("2h", m4), 2.0);
+  EXPECT_EQ(pbvo::supportScale("gamma", m4), 1.825742);
+  EXPECT_EQ(pbvo::supportScale("gamma", Kernel::parse("wendland-c6")), 2.449490);
+  EXPECT_EQ(pbvo::supportScale("2.5", m4), 2.5);
+  for (const char* bad : {"H", "0", "-1", "nan", "inf", "3h", ""})
+    EXPECT_THROW(pbvo::supportScale(bad, m4), pbvo::Error) << bad;
+  try {
+    pbvo::supportScale("gamma", Kernel::parse("chen"));
+    ADD_FAILURE() << "gamma of chen";
+  } catch (const pbvo::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("has no SPH gamma"), std::string::npos) << e.what();
+  }
+}
 
 // ωW'' and ωWendland'' in closed form, to state the interpolation bound h² max|ω''| / 8.
 double maxSecondDerivativeWendland() {
@@ -371,7 +460,7 @@ TEST(TabulatedKernel, TheBaseKernelIsTheRestOfTheSameSpec) {
 // every declared parameter is read (an unparsable value is refused as that parameter's), and an
 // unknown name gets the registry's list and nearest name.
 TEST(KernelRegistry, RowsDeclareTheParametersAndDefaultsTheirFactoriesUse) {
-  ASSERT_EQ(pbvo::kernels().size(), 6u);
+  ASSERT_EQ(pbvo::kernels().size(), 11u);
   for (const pbvo::KernelRow& row : pbvo::kernels()) {
     SCOPED_TRACE(row.name);
     EXPECT_FALSE(row.synopsis.empty());
@@ -401,8 +490,8 @@ TEST(KernelRegistry, RowsDeclareTheParametersAndDefaultsTheirFactoriesUse) {
     ADD_FAILURE() << "chenn accepted";
   } catch (const pbvo::Error& e) {
     EXPECT_EQ(std::string(e.what()),
-              "kernel 'chenn': unknown name (expected blinn, nishimura, wyvill, sk97, chen or "
-              "wendland); did you mean 'chen'?");
+              "kernel 'chenn': unknown name (expected blinn, nishimura, wyvill, sk97, chen, "
+              "wendland, m4, m5, m6, wendland-c4 or wendland-c6); did you mean 'chen'?");
   }
 }
 

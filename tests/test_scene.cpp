@@ -507,7 +507,9 @@ objects:
   b: {type: cvg, term: b0, transform: {rotate: {axis: [1, 2, 3], degrees: 40}, translate: [0.2, 0, 0.1]}}
   a2: {type: cvg, term: a, transform: {translate: [0.05, 0, 0]}}
   far: {type: points, file: far.ply}
-scene: union(a, a2, b, far)
+  sph: {type: points, file: near.ply, kernel: m6, blend: sph, mass: 1e-4, density: 1,
+        transform: {translate: [0, 0.1, 0]}, opacity: [[0, 0], [100, 0.5]]}
+scene: union(a, a2, b, far, sph)
 )"));
 }
 
@@ -518,7 +520,7 @@ scene: union(a, a2, b, far)
 // advancing by random steps from 1e-12 to several cells of the ray grid, repeated, and stepping
 // back within the last step. A sample further back, and rays far from the origin (beyond the
 // sweeps' bound on coordinates / r_min, ray_grid.hpp), fall back to index queries with the same
-// values.
+// values. One object is an SPH sum (its particle weights on the sweep's path too).
 TEST(Scene, RaySweepsGiveExactlyTheValuesOfIndexQueries) {
   const auto scene = sweptScene();
   std::mt19937_64 rng(11);

@@ -256,15 +256,18 @@ TEST(ViewerApi, HostileRequestsAreRefusedAndTheServerStaysUp) {
   EXPECT_EQ(client.Get("/api/frame?width=16&height=16")->status, 200);
 }
 
+// The status of GET /api/frame?QUERY on a connection of its own (-1: no answer).
+static int frameStatus(const ViewServer& server, const std::string& query) {
+  auto c = server.client();
+  const auto r = c.Get("/api/frame?" + query);
+  return r ? r->status : -1;
+}
+
 // Two frames of one client: the newer cancels the older, which answers 409 at once; frames of
 // another client are not touched.
 TEST(ViewerApi, ANewerFrameOfTheSameClientCancelsTheOlder) {
   const ViewServer server(scenePath("plate2c.yaml"));
-  const auto get = [&](const std::string& query) {
-    auto c = server.client();
-    const auto r = c.Get("/api/frame?" + query);
-    return r ? r->status : -1;
-  };
+  const auto get = [&](const std::string& query) { return frameStatus(server, query); };
   auto slow = std::async(std::launch::async, get, "width=512&height=512&client=a");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const auto start = std::chrono::steady_clock::now();
@@ -280,9 +283,7 @@ TEST(ViewerApi, ANewerFrameOfTheSameClientCancelsTheOlder) {
 TEST(ViewerApi, AFrameArrivingAfterANewerOneOfItsClientIsStale) {
   const ViewServer server(scenePath("plate2c.yaml"));
   const auto get = [&](const std::string& query) {
-    auto c = server.client();
-    const auto r = c.Get("/api/frame?width=8&height=8&" + query);
-    return r ? r->status : -1;
+    return frameStatus(server, "width=8&height=8&" + query);
   };
   EXPECT_EQ(get("client=a&seq=5"), 200);
   EXPECT_EQ(get("client=a&seq=3"), 409);
@@ -291,11 +292,8 @@ TEST(ViewerApi, AFrameArrivingAfterANewerOneOfItsClientIsStale) {
   EXPECT_EQ(get("client=b&seq=1"), 200);
   EXPECT_EQ(get("client=c"), 200);
   // A newer frame arriving while an older-numbered one renders still cancels it.
-  auto slow = std::async(std::launch::async, [&] {
-    auto s = server.client();
-    const auto r = s.Get("/api/frame?width=512&height=512&client=d&seq=10");
-    return r ? r->status : -1;
-  });
+  auto slow = std::async(std::launch::async, frameStatus, std::cref(server),
+                         "width=512&height=512&client=d&seq=10");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   EXPECT_EQ(get("client=d&seq=11"), 200);
   EXPECT_EQ(slow.get(), 409);

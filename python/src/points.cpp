@@ -8,6 +8,7 @@
 
 #include "arrays.hpp"
 #include "bindings.hpp"
+#include "pbvo/field/kernel.hpp"
 #include "pbvo/points/point_io.hpp"
 
 namespace pbvo::python {
@@ -64,9 +65,15 @@ std::shared_ptr<PointSet> newPointSet(const py::object& positions, const py::obj
 
 std::shared_ptr<PointSet> loadPoints(const std::string& path, const py::object& radius,
                                      const py::object& value, bool colors,
-                                     const std::string& particleType) {
+                                     const std::string& particleType, const std::string& support,
+                                     const std::string& kernel, bool sph, const py::object& mass,
+                                     const py::object& density) {
   PointLoadOptions o;
   o.particleType = particleType;
+  o.supportScale = argument("support", [&] { return supportScale(support, Kernel::parse(kernel)); });
+  o.particleWeights = sph;
+  o.mass = attribute(mass, "mass");
+  o.density = attribute(density, "density");
   o.radius = attribute(radius, "radius");
   o.value = attribute(value, "value");
   o.color.kind = colors ? ColorSource::Kind::Properties : ColorSource::Kind::None;
@@ -212,16 +219,27 @@ PointSet(positions, radii, values=None, colors=None, properties=None)
       .def_static(
           "load", &loadPoints, py::arg("path"), py::arg("radius") = py::none(),
           py::arg("value") = py::none(), py::arg("colors") = false,
-          py::arg("particle_type") = "",
+          py::arg("particle_type") = "", py::arg("support") = "h", py::arg("kernel") = "m4",
+          py::arg("sph") = false, py::arg("mass") = py::none(), py::arg("density") = py::none(),
           "A point file (.ply, .xyz, .off, .csv, .pcd, .las, .vtp, .vtu, .vdb, or an .hdf5 "
-          "particle snapshot: particle_type 'PartType0' (the default) to 'PartType5'); radius "
-          "and value as a scene file's keys: a number, a property name, or {'from': NAME, "
+          "particle snapshot: particle_type 'PartType0' (the default) to 'PartType5'); support: "
+          "the smoothing-length convention (h, 2h, gamma of `kernel`, or a factor of the radius); "
+          "sph=True also reads each particle's mass and density (default datasets Masses, "
+          "Density or Densities) for PointField(blend='sph' or 'sph-normalised'); radius, value, "
+          "mass and density as a scene file's keys: a number, a property name, or {'from': NAME, "
           "'map': [IN_LO, IN_HI, OUT_LO, OUT_HI]}.")
       .def("__len__", &PointSet::size)
       .def_property_readonly("positions", &pointPositions,
                              "(N, 3) float64, the stored positions in storage order")
       .def_property_readonly("radii", &pointRadii)
       .def_property_readonly("values", &pointValues)
+      .def_property_readonly(
+          "weights",
+          [](const PointSet& p) -> py::object {
+            if (!p.hasWeights()) return py::none();
+            return perPoint(p, 0, [&](std::size_t i, double* o) { *o = p.weight(i); });
+          },
+          "(N,) float64 particle weights m / (rho H^3) in storage order, or None")
       .def_property_readonly("colors", &pointColors)
       .def_property_readonly("input_index", &inputIndices,
                              "(N,) uint32: the input position of each stored point")

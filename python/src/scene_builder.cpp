@@ -193,9 +193,14 @@ SceneBuilder& addPoints(SceneBuilder& b, const std::string& id, const py::object
                         const py::object& raster, const std::string& field,
                         const py::object& maxEdge, const py::object& bbox,
                         const py::object& transform, const py::object& opacity,
-                        const py::object& color, const std::string& particles) {
+                        const py::object& color, const std::string& particles,
+                        const std::string& support, const py::object& mass,
+                        const py::object& density) {
   PointObject p;
   p.particles = particles;
+  p.support = support;
+  p.mass = attribute(mass, "mass");
+  p.density = attribute(density, "density");
   if (py::isinstance<py::str>(points)) {
     p.file = points.cast<std::string>();
   } else {
@@ -318,9 +323,11 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
            py::arg("value") = py::none(), py::arg("raster") = py::none(), py::arg("field") = "rbf",
            py::arg("max_edge") = py::none(), py::arg("bbox") = py::none(),
            py::arg("transform") = py::none(), py::arg("opacity") = py::none(),
-           py::arg("color") = py::none(), py::arg("particles") = "", chained,
+           py::arg("color") = py::none(), py::arg("particles") = "", py::arg("support") = "h",
+           py::arg("mass") = py::none(), py::arg("density") = py::none(), chained,
            "A points object from a pbvo.PointSet or a point file's path (particles: an HDF5 "
-           "snapshot's particle type); field='delaunay' (with max_edge) interpolates "
+           "snapshot's particle type; support, mass, density: as the scene keys, for "
+           "blend='sph' and 'sph-normalised'); field='delaunay' (with max_edge) interpolates "
            "barycentrically on the Delaunay tetrahedralisation instead.")
       .def("volume", &addVolume, py::arg("id"), py::arg("volume"), py::kw_only(),
            py::arg("grid") = "", py::arg("voxel_size") = py::none(), py::arg("frame") = "voxels",

@@ -76,6 +76,7 @@ struct Options {
   std::string index = pbvo::PointObject{}.index;  // the scenes' and Python's default
   std::string field = "rbf";
   std::string particleType;  // HDF5 snapshots
+  std::string support = "h", massFrom, densityFrom;  // SPH particles
   std::optional<double> maxEdge;
   bool gradient = false, quiet = false;
   int threads = 0;
@@ -176,8 +177,15 @@ struct PointInputs {
   double readSeconds = 0, loadSeconds = 0;
 };
 
-PointInputs readPointInputs(const Options& o) {
+// `sph`: the blend needs particle weights, `supportScale` the smoothing-length convention's.
+PointInputs readPointInputs(const Options& o, bool sph = false, double supportScale = 1) {
   PointInputs in;
+  in.load.particleWeights = sph;
+  in.load.supportScale = supportScale;
+  if (!sph && !(o.massFrom.empty() && o.densityFrom.empty()))
+    throw pbvo::Error("--mass-from and --density-from apply to --blend sph and sph-normalised");
+  if (!o.massFrom.empty()) in.load.mass = pbvo::AttributeSource::property(o.massFrom);
+  if (!o.densityFrom.empty()) in.load.density = pbvo::AttributeSource::property(o.densityFrom);
   in.load.radius = attribute("radius", o.radius, o.radiusFrom, o.radiusMap);
   in.load.value = attribute("value", o.value, o.valueFrom, o.valueMap);
   in.load.color = colorSource(o);
@@ -243,7 +251,7 @@ nlohmann::json pointRunStats(const Options& o, const PointInputs& in, const Fiel
 int runPoints(const Options& o) {
   const pbvo::Kernel kernel = pbvo::Kernel::parse(o.kernel);
   const pbvo::Blend blend = pbvo::Blend::parse(o.blend, o.eta, "--blend");
-  const PointInputs in = readPointInputs(o);
+  const PointInputs in = readPointInputs(o, blend.isSph(), pbvo::supportScale(o.support, kernel));
   const std::vector<pbvo::Vec3d>& queries = in.queries;
   const auto& points = in.points;
   // `auto` weighs the build against this job's queries.
@@ -279,7 +287,11 @@ int runPoints(const Options& o) {
           {"color", o.colorFrom.empty() ? "none" : in.load.color.mapped.describe()}}},
         {"field",
          {{"kernel", kernel.spec()},
-          {"blend", o.blend == "sum" ? "eq1" : "eq2:eta=" + pbvo::formatDouble(blend.eta())}}}});
+          {"blend", blend.rule() == pbvo::Blend::Rule::Sum ? "eq1"
+                    : blend.rule() == pbvo::Blend::Rule::Normalized
+                        ? "eq2:eta=" + pbvo::formatDouble(blend.eta())
+                        : std::string(blend.name())},
+          {"support_scale", in.load.supportScale}}}});
     pbvo::tools::writeStats(o.stats, "pbvo-probe", std::move(stats));
   }
   return 0;
@@ -424,7 +436,17 @@ int main(int argc, char** argv) {
   app.add_option("--colormap", o.colormap,
                  "S,R,G,B[,S,R,G,B...] colour map of the mapped property (default: grey 0..1)");
   app.add_option("--eta", o.eta, "eta of Eq. (2), in [0, 1] (default 1)");
-  app.add_option("--blend", o.blend, "eq2 (Eq. 2, default) or sum (Eq. 1)")->capture_default_str();
+  app.add_option("--blend", o.blend,
+                 "eq2 (Eq. 2, default), sum (Eq. 1), sph (the SPH sum) or sph-normalised")
+      ->capture_default_str();
+  app.add_option("--support", o.support,
+                 "The smoothing-length convention: h (the radius is the kernel's support H, as "
+                 "Gadget writes it), 2h (H = 2h, SPLASH), gamma (SWIFT's H = gamma h) or a factor")
+      ->capture_default_str();
+  app.add_option("--mass-from", o.massFrom,
+                 "sph blends: the particle masses (default: Masses or mass)");
+  app.add_option("--density-from", o.densityFrom,
+                 "sph blends: the particle densities (default: Density, Densities or density)");
   std::string indexHelp;  // the registry's structures with their defaults
   for (const pbvo::IndexType& t : pbvo::indexTypes())
     indexHelp += (indexHelp.empty() ? "" : " | ") + t.usage();

@@ -17,7 +17,11 @@ const Registry<BlendRow>& blends() {
       {{"eq2", "S / w_sum above w_sum = 1, S / w_sum^(1-eta) below (Chen 2005 Eq. 2)",
         {{"eta", "1", "the exponent below w_sum = 1 (1: Eq. 1 there)", "[0, 1]"}},
         Blend::Rule::Normalized, "Eq. 2"},
-       {"sum", "S = sum of w_i v_i (Chen 2005 Eq. 1)", {}, Blend::Rule::Sum, "Eq. 1"}});
+       {"sum", "S = sum of w_i v_i (Chen 2005 Eq. 1)", {}, Blend::Rule::Sum, "Eq. 1"},
+       {"sph", "the SPH sum of (m_j / rho_j) A_j W(r, H_j) (needs an SPH kernel, masses, densities)",
+        {}, Blend::Rule::Sph, "SPH"},
+       {"sph-normalised", "the SPH sum over the sum of (m_j / rho_j) W(r, H_j) (Shepard)", {},
+        Blend::Rule::SphNormalised, "normalised SPH"}});
   return registry;
 }
 
@@ -30,9 +34,10 @@ Blend Blend::parse(std::string_view name, std::optional<double> eta, std::string
     throw Error(std::string(option) + " must be " + accepted + ", got '" + std::string(name) +
                 "'" + blends().didYouMean(name));
   }
-  if (row->rule == Rule::Sum) {
-    if (eta) throw Error("eta applies to Eq. (2), not to " + std::string(option) + " sum");
-    return sum();
+  if (row->rule != Rule::Normalized) {
+    if (eta)
+      throw Error("eta applies to Eq. (2), not to " + std::string(option) + " " + row->name);
+    return Blend(row->rule, row->rule == Rule::SphNormalised ? 0.0 : 1.0);
   }
   return normalized(eta.value_or(1.0));
 }

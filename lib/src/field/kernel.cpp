@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <numbers>
 
 #include "core/spec.hpp"
 #include "field/lanes.hpp"
@@ -161,16 +162,17 @@ const Registry<KernelRow>& kernels() {
           Kernel k{BlinnKernel(s.number("beta", BlinnKernel().beta()))};
           s.finish();
           return k;
-        }},
+        },
+        KernelType::Blinn},
        {"nishimura",
         "piecewise quadratic 1 - 3u^2, then 3(1 - u)^2 / 2 from u = 1/3 (C1) [NHK85]",
         {},
-        withoutParameters<NishimuraKernel>},
+        withoutParameters<NishimuraKernel>, KernelType::Nishimura},
        {"wyvill",
         "the soft-object sextic 1 - (4u^6 - 17u^4 + 22u^2) / 9 (C1) [WMW86]",
         {},
-        withoutParameters<WyvillKernel>},
-       {"sk97", "(1 - u^2)^4 (C3 at the boundary) [SK97]", {}, withoutParameters<SK97Kernel>},
+        withoutParameters<WyvillKernel>, KernelType::Wyvill},
+       {"sk97", "(1 - u^2)^4 (C3 at the boundary) [SK97]", {}, withoutParameters<SK97Kernel>, KernelType::SK97},
        {"chen",
         "Chen 2005's (1 - 2u^(2 alpha1) / (1 + u^2))^alpha2, the default",
         {{"alpha1", formatDouble(ChenKernel().alpha1()), "the exponent of u^2", ">= 0.5"},
@@ -180,11 +182,44 @@ const Registry<KernelRow>& kernels() {
           const double a1 = s.number("alpha1", d.alpha1()), a2 = s.number("alpha2", d.alpha2());
           s.finish();
           return Kernel{ChenKernel(a1, a2)};
-        }},
+        },
+        KernelType::Chen},
        {"wendland",
-        "Wendland's C2 (1 - u)^4 (4u + 1), positive definite in 3D",
+        "Wendland's C2 (1 - u)^4 (4u + 1), positive definite in 3D (SPH: sigma 21/2pi)",
         {},
-        withoutParameters<WendlandKernel>}});
+        withoutParameters<WendlandKernel>,
+        KernelType::Wendland,
+        SphConstants{21.0 / (2.0 * std::numbers::pi), 1.936492}},
+       {"m4",
+        "the M4 cubic spline 2(1 - u)^3 - (1 - 2u)^3+ in u = r/H (SPH: sigma 8/pi)",
+        {},
+        withoutParameters<M4Kernel>,
+        KernelType::M4,
+        SphConstants{8.0 / std::numbers::pi, 1.825742}},
+       {"m5",
+        "the M5 quartic spline in u = r/H, scaled to 1 at 0 (SPH: sigma 15.625 14.375/20pi)",
+        {},
+        withoutParameters<M5Kernel>,
+        KernelType::M5,
+        SphConstants{15.625 * 14.375 / (20.0 * std::numbers::pi), 2.018932}},
+       {"m6",
+        "the M6 quintic spline in u = r/H, scaled to 1 at 0 (SPH: sigma 27 66/120pi)",
+        {},
+        withoutParameters<M6Kernel>,
+        KernelType::M6,
+        SphConstants{27.0 * 66.0 / (120.0 * std::numbers::pi), 2.195775}},
+       {"wendland-c4",
+        "Wendland's C4 (1 - u)^6 (1 + 6u + 35u^2/3) (SPH: sigma 495/32pi)",
+        {},
+        withoutParameters<WendlandC4Kernel>,
+        KernelType::WendlandC4,
+        SphConstants{495.0 / (32.0 * std::numbers::pi), 2.207940}},
+       {"wendland-c6",
+        "Wendland's C6 (1 - u)^8 (1 + 8u + 25u^2 + 32u^3) (SPH: sigma 1365/64pi)",
+        {},
+        withoutParameters<WendlandC6Kernel>,
+        KernelType::WendlandC6,
+        SphConstants{1365.0 / (64.0 * std::numbers::pi), 2.449490}}});
   return registry;
 }
 
@@ -220,6 +255,26 @@ Kernel Kernel::parse(std::string_view text) {
   return Kernel{TabulatedKernel(k, table)};
 }
 
+double supportScale(std::string_view convention, const Kernel& kernel) {
+  if (convention == "h") return 1.0;
+  if (convention == "2h") return 2.0;
+  if (convention == "gamma") {
+    if (const SphConstants* sph = kernel.sph()) return sph->gamma;
+    throw Error("support gamma: kernel '" + kernel.spec() + "' has no SPH gamma (an SPH kernel has)");
+  }
+  double v = 0;
+  if (parseDouble(convention, v) && std::isfinite(v) && v > 0) return v;
+  throw Error("support '" + std::string(convention) +
+              "': expected h (the file stores the support H), 2h, gamma (SWIFT's H/h of the "
+              "kernel) or a number > 0");
+}
+
+const SphConstants* Kernel::sph() const {
+  for (const KernelRow& row : kernels().rows())
+    if (row.sph && row.type == type()) return &*row.sph;
+  return nullptr;
+}
+
 std::string Kernel::spec() const {
   struct Namer {
     std::string operator()(const BlinnKernel& k) const {
@@ -232,6 +287,11 @@ std::string Kernel::spec() const {
       return "chen:alpha1=" + formatDouble(k.alpha1()) + ",alpha2=" + formatDouble(k.alpha2());
     }
     std::string operator()(const WendlandKernel&) const { return "wendland"; }
+    std::string operator()(const M4Kernel&) const { return "m4"; }
+    std::string operator()(const M5Kernel&) const { return "m5"; }
+    std::string operator()(const M6Kernel&) const { return "m6"; }
+    std::string operator()(const WendlandC4Kernel&) const { return "wendland-c4"; }
+    std::string operator()(const WendlandC6Kernel&) const { return "wendland-c6"; }
     std::string operator()(const TabulatedKernel& k) const {
       return k.baseSpec() + (k.baseSpec().find(':') == std::string::npos ? ":" : ",") +
              "table=" + std::to_string(k.size());

@@ -24,6 +24,21 @@ PointField::PointField(std::shared_ptr<const InfluenceIndex> index, Kernel kerne
       blend_(blend),
       totals_(std::make_shared<Totals>()) {
   if (!index_) throw Error("point field: no index given");
+  if (!blend_.isSph()) return;
+  const SphConstants* sph = kernel_.sph();
+  if (!sph) {
+    std::string accepted;
+    for (const KernelRow& row : kernels())
+      if (row.sph) accepted += (accepted.empty() ? "" : ", ") + row.name;
+    throw Error("blend " + std::string(blend_.name()) + " needs an SPH kernel with a 3D "
+                "normalisation (" + accepted + "), not '" + kernel_.spec() + "'");
+  }
+  if (!index_->points().hasWeights())
+    throw Error(FileLoc{index_->points().source()},
+                "blend " + std::string(blend_.name()) +
+                    " needs each particle's mass and density (the points were loaded without "
+                    "them: Masses and Density datasets, or mass: and density: sources)");
+  sigma_ = sph->sigma;
 }
 
 PointField::Sample PointField::sample(const Vec3d& q, QueryContext& ctx, bool gradient,
@@ -48,7 +63,8 @@ PointField::Sample PointField::sampleInfluences(const Vec3d& q,
     forEachKernelSample(kernel_, u, m, gradient, [&](std::size_t j, const KernelSample& s) {
       const std::size_t n = start + j;
       const std::uint32_t i = influences[n].index;
-      sums.add(ps, i, u[j], s, q, positions.empty() ? ps.position(i) : positions[n], gradient, c);
+      sums.add(ps, i, u[j], weighted(s, i), q, positions.empty() ? ps.position(i) : positions[n],
+               gradient, c);
     });
   }
   return sums.finish(blend_, gradient, c);
@@ -134,7 +150,8 @@ std::uint64_t scatterBalls(const PointField& field, std::span<const detail::RayS
     const Rgb* rgb = c ? &ps.color(b.id) : nullptr;
     for (const std::uint32_t bi = scratch.ball[k]; k < m && scratch.ball[k] == bi; ++k) {
       const std::uint32_t j = scratch.sample[k];
-      sums[j].add(b.v, b.r, inverse, rgb, scratch.u[k], scratch.kernel[k], run.q[j], b.p, gradient);
+      sums[j].add(b.v, b.r, inverse, rgb, scratch.u[k], field.weighted(scratch.kernel[k], b.id),
+                  run.q[j], b.p, gradient);
     }
   }
   return m;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <initializer_list>
+#include <limits>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -137,6 +138,11 @@ AttributePlan::AttributePlan(const PropertyCatalog& c, const std::string& file,
       properties.push_back(src->propertyName());
     }
   }
+  if (!(std::isfinite(o.supportScale) && o.supportScale > 0))
+    throw Error(FileLoc{path}, "the support scale (the smoothing-length convention) must be "
+                               "finite and > 0, got " + formatDouble(o.supportScale));
+  supportScale = o.supportScale;
+  if (o.particleWeights) planWeights(c, o);
   using K = ColorSource::Kind;
   const ColorSource& cs = o.color;
   if (cs.kind == K::Constant) {
@@ -162,6 +168,37 @@ AttributePlan::AttributePlan(const PropertyCatalog& c, const std::string& file,
       properties.push_back(*name);
     }
   }
+}
+
+void AttributePlan::planWeights(const PropertyCatalog& c, const PointLoadOptions& o) {
+  weights = true;
+  mass = withDefault(c, o.mass, {"Masses", "mass"}, false);
+  density = withDefault(c, o.density, {"Density", "Densities", "density"}, false);
+  for (auto [src, role, slot, names] :
+       {std::tuple{&mass, "particle mass", &massSlot, "Masses or mass"},
+        std::tuple{&density, "particle density", &densitySlot, "Density, Densities or density"}}) {
+    if (src->kind() == AttributeSource::Kind::Unset)
+      throw Error(FileLoc{path}, std::string("the sph blends need a ") + role + ": no " + names +
+                                     " (available: " + availableProperties(c) + ")");
+    if (src->kind() == AttributeSource::Kind::Property) {
+      requireProperty(c, path, src->propertyName(), role);
+      *slot = static_cast<int>(properties.size());
+      properties.push_back(src->propertyName());
+    }
+  }
+}
+
+float AttributePlan::particleWeight(std::size_t i, double r, const double* raw) const {
+  const double m = attribute(mass, massSlot, raw, i), rho = attribute(density, densitySlot, raw, i);
+  for (auto [v, src] : {std::pair{m, &mass}, std::pair{rho, &density}})
+    if (!(v > 0))
+      throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": " + src->describe() + " is " +
+                                     formatDouble(v) + ", must be > 0");
+  const double w = m / rho / (r * r * r);
+  if (!(w >= std::numeric_limits<float>::min() && w <= std::numeric_limits<float>::max()))
+    throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": the particle weight m / (rho H^3) = " +
+                                   formatDouble(w) + " is outside float's normal range");
+  return static_cast<float>(w);
 }
 
 }  // namespace detail

@@ -25,6 +25,9 @@ using PropertyCatalog = std::map<std::string, double>;
 /// properties the plan reads, in the order apply() takes their raw values.
 struct AttributePlan {
   AttributeSource radius, value;
+  double supportScale = 1;
+  bool weights = false;  ///< particle weights m / (ρ H³) from mass and density
+  AttributeSource mass, density;
   enum class Colors { None, Constant, Properties, Mapped } colors = Colors::None;
   Rgb constantColor;
   AttributeSource mapped;
@@ -32,6 +35,7 @@ struct AttributePlan {
   double channelMax[3] = {0, 0, 0};
   std::vector<std::string> properties;
   int radiusSlot = -1, valueSlot = -1, colorSlot = -1;  // indices into `properties`
+  int massSlot = -1, densitySlot = -1;
   std::string path;
 
   /// Resolves the options against the file's properties (unset ones take the names pbvo-extract
@@ -64,12 +68,13 @@ struct AttributePlan {
     if (!isFinite(p))
       throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": non-finite coordinate");
     a.positions[at] = p;
-    const double r = attribute(radius, radiusSlot, raw, i);
+    const double r = supportScale * attribute(radius, radiusSlot, raw, i);
     if (!(r > 0))
       throw Error(FileLoc{path}, "vertex " + std::to_string(i) + ": radius " + formatDouble(r) +
                                      " (" + radius.describe() + ") must be > 0");
     a.radii[at] = static_cast<float>(r);
     a.values[at] = static_cast<float>(attribute(value, valueSlot, raw, i));
+    if (weights) a.weights[at] = particleWeight(i, a.radii[at], raw);  // the stored H
     if (colors == Colors::Constant) a.colors[at] = constantColor;
     if (colors == Colors::Mapped) {
       const Rgbd m = colormap(attribute(mapped, colorSlot, raw, i));
@@ -88,15 +93,20 @@ struct AttributePlan {
     a.colors[at] = Rgb{ch[0], ch[1], ch[2]};
   }
 
+  /// m / (ρ r³) of vertex i, checked: m and ρ finite and > 0, the weight in float's normal range.
+  float particleWeight(std::size_t i, double r, const double* raw) const;
+
   /// Room for n vertices in `a` (kept when it has it already).
   void allocate(std::size_t n, PointArrays& a) const {
     resizeHuge(a.positions, n);
     resizeHuge(a.radii, n);
     resizeHuge(a.values, n);
     if (colors != Colors::None) resizeHuge(a.colors, n);
+    if (weights) resizeHuge(a.weights, n);
   }
 
  private:
+  void planWeights(const PropertyCatalog& c, const PointLoadOptions& o);
   bool spacingPending_ = false;
 };
 

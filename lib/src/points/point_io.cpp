@@ -226,6 +226,7 @@ class PlySource final : public detail::PointSource {
         plan_(std::move(plan)) {}
   std::size_t size() const override { return static_cast<std::size_t>(header_.elements[0].count); }
   bool hasColors() const override { return plan_.colors != AttributePlan::Colors::None; }
+  bool hasWeights() const override { return plan_.weights; }
   void forEachChunk(const std::function<void(const detail::PointChunk&)>& consume) const override {
     tbb::enumerable_thread_specific<PointArrays> buffers;
     readBinaryVertices(
@@ -238,7 +239,8 @@ class PlySource final : public detail::PointSource {
             plan_.apply(first + j, j, Vec3d{row[0], row[1], row[2]}, row + 3, a);
           }
           consume(detail::PointChunk{first, count, a.positions.data(), a.radii.data(),
-                                     a.values.data(), hasColors() ? a.colors.data() : nullptr});
+                                     a.values.data(), hasColors() ? a.colors.data() : nullptr,
+                                     hasWeights() ? a.weights.data() : nullptr});
         });
   }
 
@@ -443,12 +445,14 @@ PointSlice readPointSlice(const std::string& path, const PointLoadOptions& optio
     cut(all.radii);
     cut(all.values);
     cut(all.colors);
+    cut(all.weights);
     slice.points = std::move(all);
   }
   const PointArrays& a = slice.points;
   detail::checkChunk(
       {static_cast<std::size_t>(slice.first), a.positions.size(), a.positions.data(),
-       a.radii.data(), a.values.data(), a.colors.empty() ? nullptr : a.colors.data()},
+       a.radii.data(), a.values.data(), a.colors.empty() ? nullptr : a.colors.data(),
+       a.weights.empty() ? nullptr : a.weights.data()},
       path);
   return slice;
 }

@@ -35,7 +35,8 @@ constexpr std::size_t kGrain = std::size_t{1} << 14;
 void checkSizes(const PointArrays& a, const std::string& source) {
   const FileLoc where{source};
   const std::size_t n = a.positions.size();
-  if (a.radii.size() != n || a.values.size() != n || (!a.colors.empty() && a.colors.size() != n))
+  if (a.radii.size() != n || a.values.size() != n || (!a.colors.empty() && a.colors.size() != n) ||
+      (!a.weights.empty() && a.weights.size() != n))
     throw Error(where, "attribute arrays differ in length");
 }
 
@@ -45,6 +46,7 @@ class ArraySource final : public detail::PointSource {
   explicit ArraySource(const PointArrays& a) : a_(a) {}
   std::size_t size() const override { return a_.positions.size(); }
   bool hasColors() const override { return !a_.colors.empty(); }
+  bool hasWeights() const override { return !a_.weights.empty(); }
   void forEachChunk(const std::function<void(const detail::PointChunk&)>& consume) const override {
     const std::size_t n = size(), chunks = (n + detail::kChunkPoints - 1) / detail::kChunkPoints;
     detail::forEachChunkInOrder(chunks, [&](std::size_t c) {
@@ -52,7 +54,8 @@ class ArraySource final : public detail::PointSource {
       consume(detail::PointChunk{first, std::min(detail::kChunkPoints, n - first),
                                  a_.positions.data() + first, a_.radii.data() + first,
                                  a_.values.data() + first,
-                                 hasColors() ? a_.colors.data() + first : nullptr});
+                                 hasColors() ? a_.colors.data() + first : nullptr,
+                                 hasWeights() ? a_.weights.data() + first : nullptr});
     });
   }
 
@@ -75,6 +78,9 @@ void detail::checkChunk(const detail::PointChunk& c, const std::string& source) 
            "radius of influence must be finite and > 0, got " + formatDouble(c.radii[j]));
     if (!std::isfinite(c.values[j]))
       fail(source, i, "non-finite value " + formatDouble(c.values[j]));
+    if (c.weights && !(std::isfinite(c.weights[j]) && c.weights[j] > 0))
+      fail(source, i, "particle weight m / (rho H^3) must be finite and > 0, got " +
+                          formatDouble(c.weights[j]));
     if (c.colors && !goodColor(c.colors[j]))
       for (const float ch : {c.colors[j].r, c.colors[j].g, c.colors[j].b})
         if (!(ch >= 0.0f && ch <= 1.0f))
@@ -426,7 +432,7 @@ std::size_t PointSet::memoryBytes() const {
   return s.blocks.capacity() * sizeof(Block) + s.offsets.capacity() * sizeof(Offset) +
          s.exact.capacity() * sizeof(Vec3d) + s.radii.capacity() * sizeof(float) +
          s.values.capacity() * sizeof(float) + s.colors.capacity() * sizeof(Rgb) +
-         s.inputIndex.capacity() * sizeof(std::uint32_t);
+         s.inputIndex.capacity() * sizeof(std::uint32_t) + s.weights.capacity() * sizeof(float);
 }
 
 }  // namespace pbvo

@@ -23,6 +23,7 @@ struct PointChunk {
   const float* radii = nullptr;
   const float* values = nullptr;
   const Rgb* colors = nullptr;  ///< null when the source has no colours
+  const float* weights = nullptr;  ///< null when the source has no particle weights
 };
 
 /// @brief A point cloud readable any number of times in chunks. Every call delivers the same
@@ -32,6 +33,8 @@ class PointSource {
   virtual ~PointSource() = default;
   virtual std::size_t size() const = 0;
   virtual bool hasColors() const = 0;
+  /// Particle weights (PointSet::weight), which only array sources carry.
+  virtual bool hasWeights() const { return false; }
   /// Calls `consume` once for each chunk of a partition of [0, size()), chunks concurrently.
   /// Of the errors thrown (by reading or by consume), the one of the earliest chunk is rethrown,
   /// so that a message names the same point a sequential scan would.
@@ -39,7 +42,8 @@ class PointSource {
 };
 
 /// Throws an Error naming `source` and the chunk's first invalid point (by its input index):
-/// a non-finite coordinate, radius or value, a radius <= 0, a colour component outside [0, 1].
+/// a non-finite coordinate, radius or value, a radius <= 0, a colour component outside [0, 1], a
+/// particle weight not finite and > 0.
 void checkChunk(const PointChunk& c, const std::string& source);
 
 /// Points per chunk of the library's sources: 2^16 points' buffers (a few MB) stay per thread.

@@ -194,12 +194,13 @@ Buckets countBuckets(const PointSource& points, const Box3d& box) {
 }
 
 /// Sizes the store's per-point arrays for n points.
-void allocate(PointStore& store, std::size_t n, bool colors) {
+void allocate(PointStore& store, std::size_t n, bool colors, bool weights) {
   resizeHuge(store.offsets, n);
   resizeHuge(store.radii, n);
   resizeHuge(store.values, n);
   resizeHuge(store.inputIndex, n);
   if (colors) resizeHuge(store.colors, n);
+  if (weights) resizeHuge(store.weights, n);
 }
 
 /// The positions as given while they are sorted, until their block is framed: a float position in
@@ -271,6 +272,7 @@ void scatterIntoBuckets(const PointSource& points, const Buckets& buckets,
       store.values[at] = c.values[j];
       store.inputIndex[at] = static_cast<std::uint32_t>(c.first + j);
       if (c.colors) store.colors[at] = c.colors[j];
+      if (c.weights) store.weights[at] = c.weights[j];
     }
     for (const std::uint32_t b : s.touched)
       s.slot[b] = 0;
@@ -292,7 +294,7 @@ void sortBuckets(const Buckets& buckets, const StagedPositions<Coordinate>& stag
   struct Bucket {
     std::vector<SortEntry> entries, spare;
     std::vector<typename StagedPositions<Coordinate>::Position> positions;
-    std::vector<float> radii, values;
+    std::vector<float> radii, values, weights;
     std::vector<Rgb> colors;
   };
   tbb::enumerable_thread_specific<Bucket> sorting;
@@ -313,6 +315,7 @@ void sortBuckets(const Buckets& buckets, const StagedPositions<Coordinate>& stag
           for (std::uint32_t j = 0; j < count; ++j)
             store.inputIndex[lo + j] = s.entries[j].index;
           if (!store.colors.empty()) permute(store.colors.data() + lo, s.colors, s.entries);
+          if (!store.weights.empty()) permute(store.weights.data() + lo, s.weights, s.entries);
         }
       });
 }
@@ -376,7 +379,7 @@ void gatherExactBlocks(ExactBlocks& perThread, PointStore& store) {
 template <class Coordinate>
 double storeSortedAs(const PointSource& points, const Box3d& box, PointStore& store) {
   const Buckets buckets = countBuckets(points, box);
-  allocate(store, points.size(), points.hasColors());
+  allocate(store, points.size(), points.hasColors(), points.hasWeights());
   ExactBlocks exact;
   double worst = 0;
   {

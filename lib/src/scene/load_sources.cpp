@@ -35,6 +35,9 @@ struct PointSetKey {
   ColorSource color;
   bool radiusFromSpacing;  // a Delaunay object's: its file may lack radii that others need
   std::string particleType;
+  double supportScale;
+  bool particleWeights;
+  AttributeSource mass, density;
 
   // The colour source's fields that make different colours (a mapped property, its colour map).
   static auto colorFields(const ColorSource& c) {
@@ -47,10 +50,12 @@ struct PointSetKey {
   bool operator<(const PointSetKey& o) const {
     return std::make_tuple(std::cref(file), memory, properties, attributeFields(radius),
                            attributeFields(value), colorFields(color), radiusFromSpacing,
-                           std::cref(particleType)) <
+                           std::cref(particleType), supportScale, particleWeights,
+                           attributeFields(mass), attributeFields(density)) <
            std::make_tuple(std::cref(o.file), o.memory, o.properties, attributeFields(o.radius),
                            attributeFields(o.value), colorFields(o.color), o.radiusFromSpacing,
-                           std::cref(o.particleType));
+                           std::cref(o.particleType), o.supportScale, o.particleWeights,
+                           attributeFields(o.mass), attributeFields(o.density));
   }
 };
 
@@ -124,7 +129,8 @@ class SourceLoader {
   std::unique_ptr<Source> points(const ObjectSpec& o, const PointsSpec& p) {
     const PointLoadOptions lo = pointLoadOptions(o, p);
     const PointSetKey key{o.resolvedFile, p.points.get(), p.properties.get(), lo.radius, lo.value,
-                          lo.color, lo.radiusFromSpacing, lo.particleType};
+                          lo.color, lo.radiusFromSpacing, lo.particleType, lo.supportScale,
+                          lo.particleWeights, lo.mass, lo.density};
     const Cached<PointSet>& ps = pointSet(o, p, key, lo);
     if (p.field == PointObject::Field::Delaunay) return delaunay(o, p, key, ps);
     auto& occupancy = occupancy_[key];
@@ -145,6 +151,10 @@ class SourceLoader {
     lo.value = p.value;
     lo.radiusFromSpacing = p.field == PointObject::Field::Delaunay;
     lo.particleType = p.particles;
+    lo.supportScale = supportScale(p.support, p.kernel);
+    lo.particleWeights = p.blend.isSph() && p.field == PointObject::Field::Rbf;
+    lo.mass = p.mass;
+    lo.density = p.density;
     if (o.common.color.kind == ColorSpec::Kind::Property)
       lo.color = o.common.color.property;
     else

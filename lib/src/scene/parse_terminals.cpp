@@ -182,6 +182,22 @@ PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
     p.value = attribute(r, v, what + ": value", false);
   if (const YAML::Node particles = m.get("particles"); particles.IsDefined())
     if (const auto s = r.string(particles, what + ": particles")) p.particles = *s;
+  if (const YAML::Node support = m.get("support"); support.IsDefined()) {
+    try {
+      if (!support.IsScalar()) throw Error("support must be h, 2h, gamma or a number");
+      supportScale(support.Scalar(), p.kernel);
+      p.support = support.Scalar();
+    } catch (const Error& e) {
+      r.error(support, what + ": " + e.message());
+    }
+  }
+  for (auto [key, source] : {std::pair{"mass", &p.mass}, std::pair{"density", &p.density}})
+    if (const YAML::Node n = m.get(key); n.IsDefined()) {
+      if (!p.blend.isSph())
+        r.error(n, what + ": '" + key + "' applies to blend: sph and sph-normalised");
+      else
+        *source = attribute(r, n, what + ": " + key, false);
+    }
   if (const YAML::Node raster = m.get("raster"); raster.IsDefined())
     if (const auto v = r.numberIn(raster, what + ": raster", ranges::kPositive)) p.raster = *v;
   if (const YAML::Node i = m.get("index"); i.IsDefined()) {

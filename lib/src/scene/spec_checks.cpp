@@ -117,6 +117,14 @@ void checkPoints(const PointObject& p, const ObjectCommon& c, const std::string&
   }
   if (p.field == PointObject::Field::Delaunay && p.raster)
     d.error(at, what + ": 'raster' does not apply to field: delaunay");
+  try {
+    supportScale(p.support, p.kernel);
+  } catch (const Error& e) {
+    d.error(at, what + ": " + e.message());
+  }
+  if (!p.blend.isSph() && (p.mass.kind() != AttributeSource::Kind::Unset ||
+                           p.density.kind() != AttributeSource::Kind::Unset))
+    d.error(at, what + ": mass and density apply to blend: sph and sph-normalised");
 
   if (p.index.empty()) d.error(at, what + ": index must not be empty (auto or a structure)");
 }

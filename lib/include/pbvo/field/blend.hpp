@@ -1,5 +1,13 @@
 /// @file blend.hpp
-/// @brief Combining kernel weights into a field value: Chen 2005 Eq.(1) and Eq.(2).
+/// @brief Combining kernel weights into a field value: Chen 2005 Eq.(1) and Eq.(2), and the SPH
+/// interpolants.
+///
+/// The SPH blends weigh each particle by its SPH kernel, W_j = σ ω(u_j) / H_j³ (kernel.hpp), times
+/// its volume m_j / ρ_j: the weight c_j ω(u_j) with c_j = σ m_j / (ρ_j H_j³), the point's
+/// particle weight (PointSet::weight) times the kernel's σ. Over those weights:
+/// - `sph`: A(q) = Σ_j (m_j / ρ_j) A_j W_j = S, the SPH sum (Eq. 1's rule);
+/// - `sph-normalised`: S / w_sum (0 where w_sum = 0), the Shepard-corrected sum, exact for a
+///   constant field wherever a particle reaches (Eq. 2's rule with η = 0).
 ///
 /// With S = Σ ω_i v_i and w_sum = Σ ω_i over the points influencing q:
 /// - Eq.(1): V = S.
@@ -79,7 +87,7 @@ inline ValueGradient blendEq2Gradient(const BlendSums& s, const BlendGradients& 
 /// @brief How weights combine into a field value: Eq.(1) (plain sum) or Eq.(2) with η.
 class Blend {
  public:
-  enum class Rule { Sum, Normalized };
+  enum class Rule { Sum, Normalized, Sph, SphNormalised };
 
   /// Eq.(2) with η = 1, the setting of all images in the paper.
   Blend() = default;
@@ -93,19 +101,29 @@ class Blend {
   ///         or when eta is given to a blend that takes none, or is outside [0, 1].
   static Blend parse(std::string_view name, std::optional<double> eta = {},
                      std::string_view option = "blend");
-  /// The name parse() takes for this blend: "eq2" or "sum".
+  /// The name parse() takes for this blend: "eq2", "sum", "sph" or "sph-normalised".
   std::string_view name() const;
+
+  /// `sph` or `sph-normalised`.
+  static Blend sph(bool normalised) {
+    return Blend(normalised ? Rule::SphNormalised : Rule::Sph, normalised ? 0.0 : 1.0);
+  }
 
   Rule rule() const { return rule_; }
   double eta() const { return eta_; }
+  /// The SPH blends weigh each point by its particle weight and the kernel's σ.
+  bool isSph() const { return rule_ == Rule::Sph || rule_ == Rule::SphNormalised; }
 
-  double value(const BlendSums& s) const { return rule_ == Rule::Sum ? s.wv : blendEq2(s, eta_); }
+  double value(const BlendSums& s) const {
+    return sums() ? s.wv : blendEq2(s, eta_);
+  }
   ValueGradient valueGradient(const BlendSums& s, const BlendGradients& g) const {
-    return rule_ == Rule::Sum ? ValueGradient{s.wv, g.wv} : blendEq2Gradient(s, g, eta_);
+    return sums() ? ValueGradient{s.wv, g.wv} : blendEq2Gradient(s, g, eta_);
   }
 
  private:
   Blend(Rule rule, double eta) : rule_(rule), eta_(eta) {}
+  bool sums() const { return rule_ == Rule::Sum || rule_ == Rule::Sph; }
   Rule rule_ = Rule::Normalized;
   double eta_ = 1.0;
 };
@@ -119,7 +137,7 @@ struct BlendRow {
   std::string equation;  ///< "Eq. 2", as messages cite it
 };
 
-/// @brief The blends: eq2 (Eq. 2 with η, the default) and sum (Eq. 1).
+/// @brief The blends: eq2 (Eq. 2 with η, the default), sum (Eq. 1), sph and sph-normalised.
 const Registry<BlendRow>& blends();
 
 }  // namespace pbvo

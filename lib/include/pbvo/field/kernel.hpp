@@ -14,6 +14,23 @@
 /// | Chen        | (1 - 2u^(2α1) / (1 + u²))^α2, α1 >= 0.5, α2 >= 0 | ωC (new) |
 /// | Wendland C2 | (1 - u)⁴ (4u + 1)                               | extra      |
 ///
+/// and the SPH kernels (Dehnen & Aly 2012, Table 1), written in u = r / H with H the support
+/// radius and scaled to ω(0) = 1, so that they fit Eq.(1)/(2) like the others:
+///
+/// | kernel      | ω(u), u < 1 (x₊ = max(x, 0))                        | σ (3D)           | γ = H/h  |
+/// |-------------|-----------------------------------------------------|------------------|----------|
+/// | M4 (cubic)  | 2(1-u)³ - (1-2u)³₊                                  | 8/π              | 1.825742 |
+/// | M5 (quartic)| (125/46)[(1-u)⁴ - 5(3/5-u)⁴₊ + 10(1/5-u)⁴₊]          | 15.625·14.375/20π | 2.018932 |
+/// | M6 (quintic)| (81/22)[(1-u)⁵ - 6(2/3-u)⁵₊ + 15(1/3-u)⁵₊]          | 27·66/120π       | 2.195775 |
+/// | Wendland C2 | (1-u)⁴(1+4u)                                        | 21/2π            | 1.936492 |
+/// | Wendland C4 | (1-u)⁶(1+6u+35u²/3)                                 | 495/32π          | 2.207940 |
+/// | Wendland C6 | (1-u)⁸(1+8u+25u²+32u³)                              | 1365/64π         | 2.449490 |
+///
+/// The physical SPH kernel is W(r, H) = σ ω(r/H) / H³, with ∫ W d³x = 1 (σ = 1 / (4π ∫₀¹ ω u²
+/// du)); the `sph` blends (blend.hpp) apply σ, Eq.(1)/(2) do not. The M-splines' textbook forms
+/// in q = r/h are these at q = (H/h) u with H/h = 2, 2.5, 3 and σ_h = 1/π, 1/20π, 1/120π. γ is
+/// H over the kernel's standard deviation, SWIFT's kernel_gamma (its files store h = H/γ).
+///
 /// **ωC uses u, not the raw distance.** The paper prints ωC with |q - p_i|. With the raw distance
 /// ωC is not zero at |q - p_i| = r_i (so the G0 continuity the paper claims fails) and its base
 /// 1 - 2d^(2α1)/(1 + d²) goes negative for d > 1. With u the base is 0 at u = 1 and, because
@@ -32,7 +49,9 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <algorithm>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -127,6 +146,68 @@ class WendlandKernel {
     if (!(u < 1.0)) return {};
     const double t = 1.0 - u, t2 = t * t;
     return {t2 * t2 * (4.0 * u + 1.0), -20.0 * u * t2 * t};
+  }
+};
+
+/// @brief The M4 cubic spline in u = r/H (see the file comment's table).
+class M4Kernel {
+ public:
+  double value(double u) const { return sample(u).value; }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    const double a = 1.0 - u, b = std::max(0.0, 1.0 - 2.0 * u);
+    return {2.0 * a * a * a - b * b * b, 6.0 * (b * b - a * a)};
+  }
+};
+
+/// @brief The M5 quartic spline in u = r/H (see the file comment's table).
+class M5Kernel {
+ public:
+  double value(double u) const { return sample(u).value; }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    constexpr double c = 125.0 / 46.0;
+    const double a = 1.0 - u, b = std::max(0.0, 0.6 - u), d = std::max(0.0, 0.2 - u);
+    const double a3 = a * a * a, b3 = b * b * b, d3 = d * d * d;
+    return {c * (a3 * a - 5.0 * b3 * b + 10.0 * d3 * d),
+            c * (-4.0 * a3 + 20.0 * b3 - 40.0 * d3)};
+  }
+};
+
+/// @brief The M6 quintic spline in u = r/H (see the file comment's table).
+class M6Kernel {
+ public:
+  double value(double u) const { return sample(u).value; }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    constexpr double c = 81.0 / 22.0;
+    const double a = 1.0 - u, b = std::max(0.0, 2.0 / 3.0 - u), d = std::max(0.0, 1.0 / 3.0 - u);
+    const double a4 = sqr(a * a), b4 = sqr(b * b), d4 = sqr(d * d);
+    return {c * (a4 * a - 6.0 * b4 * b + 15.0 * d4 * d),
+            c * (-5.0 * a4 + 30.0 * b4 - 75.0 * d4)};
+  }
+};
+
+/// @brief Wendland's C4 kernel (1 - u)⁶ (1 + 6u + 35u²/3).
+class WendlandC4Kernel {
+ public:
+  double value(double u) const { return sample(u).value; }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    const double t = 1.0 - u, t2 = t * t, t5 = t2 * t2 * t;
+    return {t5 * t * (1.0 + u * (6.0 + u * (35.0 / 3.0))), -(56.0 / 3.0) * u * t5 * (1.0 + 5.0 * u)};
+  }
+};
+
+/// @brief Wendland's C6 kernel (1 - u)⁸ (1 + 8u + 25u² + 32u³).
+class WendlandC6Kernel {
+ public:
+  double value(double u) const { return sample(u).value; }
+  KernelSample sample(double u) const {
+    if (!(u < 1.0)) return {};
+    const double t = 1.0 - u, t2 = t * t, t4 = t2 * t2, t7 = t4 * t2 * t;
+    return {t7 * t * (1.0 + u * (8.0 + u * (25.0 + 32.0 * u))),
+            -22.0 * u * t7 * (1.0 + u * (7.0 + 16.0 * u))};
   }
 };
 
@@ -237,7 +318,9 @@ class TabulatedKernel {
 };
 
 /// @brief Identifies a kernel family.
-enum class KernelType { Blinn, Nishimura, Wyvill, SK97, Chen, Wendland, Tabulated };
+enum class KernelType {
+  Blinn, Nishimura, Wyvill, SK97, Chen, Wendland, Tabulated, M4, M5, M6, WendlandC4, WendlandC6
+};
 
 /// @brief One of the six kernels, chosen at run time and dispatched once per batch via visit().
 ///
@@ -248,7 +331,8 @@ enum class KernelType { Blinn, Nishimura, Wyvill, SK97, Chen, Wendland, Tabulate
 class Kernel {
  public:
   using Variant = std::variant<BlinnKernel, NishimuraKernel, WyvillKernel, SK97Kernel, ChenKernel,
-                               WendlandKernel, TabulatedKernel>;
+                               WendlandKernel, TabulatedKernel, M4Kernel, M5Kernel, M6Kernel,
+                               WendlandC4Kernel, WendlandC6Kernel>;
 
   /// The paper's recommended default, ωC with α1 = 1.2, α2 = 3.
   Kernel() : k_(ChenKernel{}) {}
@@ -261,6 +345,9 @@ class Kernel {
   /// The canonical spec string, e.g. "chen:alpha1=1.2,alpha2=3"; parse(spec()) round-trips.
   std::string spec() const;
   KernelType type() const { return static_cast<KernelType>(k_.index()); }
+  /// The SPH kernels' 3D normalisation σ and γ = H/h (the file comment's table), from the row of
+  /// kernels(); null for the others (and tabulated ones), which have no SPH normalisation here.
+  const struct SphConstants* sph() const;
 
   double value(double u) const {
     return std::visit([u](const auto& k) { return k.value(u); }, k_);
@@ -282,6 +369,13 @@ namespace detail {
 class RowSpec;
 }
 
+/// @brief An SPH kernel's constants: ∫ σ ω(|x|) d³x = 1 over the unit ball (so W(r, H) = σ
+/// ω(r/H) / H³ has unit integral) and SWIFT's γ = H / h.
+struct SphConstants {
+  double sigma = 0;
+  double gamma = 0;
+};
+
 /// @brief One row of the kernel registry: a kernel family with its declared parameters (defaults
 /// and ranges) and how Kernel::parse builds it.
 struct KernelRow {
@@ -290,12 +384,22 @@ struct KernelRow {
   std::vector<Parameter> parameters;
   /// Builds the kernel from its parsed spec, of which it reads only the declared parameters.
   Kernel (*factory)(detail::RowSpec& spec);
+  KernelType type;
+  /// Set for the SPH kernels: the `sph` blends need it.
+  std::optional<SphConstants> sph;
 };
 
 /// @brief The kernels Kernel::parse takes, in the order of the file comment's table. Adding one:
 /// its class above (with its alternative in Kernel::Variant and KernelType), its row here and its
 /// canonical spec in Kernel::spec() (kernel.cpp).
 const Registry<KernelRow>& kernels();
+
+/// @brief The support radius H over the smoothing length a file stores, by its convention: "h"
+/// gives 1 (Gadget stores H), "2h" 2 (SPLASH and Monaghan store h, H = 2h), "gamma" the kernel's
+/// γ (SWIFT stores h = H/γ), and a number > 0 itself.
+/// @throws Error naming the convention: another word, a number not > 0, gamma of a kernel
+///         without SphConstants.
+double supportScale(std::string_view convention, const Kernel& kernel);
 
 /// @brief `table=N`, which every kernel's spec takes besides its row's parameters: the kernel
 /// tabulated at N points (TabulatedKernel); 0, the default, evaluates it exactly.

@@ -1,5 +1,6 @@
 /// @file point_field.hpp
-/// @brief The scalar field V(q) of a point-based volume object: kernels blended by Eq.(1)/(2).
+/// @brief The scalar field V(q) of a point-based volume object: kernels blended by Eq.(1)/(2),
+/// or SPH particles' kernels by the SPH interpolant.
 ///
 /// V(q) is evaluated in the point set's data coordinates: the index reports the influencing points
 /// (ascending index order), the kernel weighs each by ω(u_i), and the blend rule combines the
@@ -28,6 +29,8 @@ namespace pbvo {
 /// @brief V(q) of a point set under a kernel and a blend rule (see the file comment).
 class PointField {
  public:
+  /// @throws Error for an sph blend without an SPH kernel (KernelRow::sph) or without the
+  ///         points' particle weights (PointSet::hasWeights).
   PointField(std::shared_ptr<const InfluenceIndex> index, Kernel kernel, Blend blend = {});
 
   /// V(q), optionally ∇V(q) and the per-point colours blended with the same weights,
@@ -64,6 +67,13 @@ class PointField {
   const InfluenceIndex& index() const { return *index_; }
   const Kernel& kernel() const { return kernel_; }
   const Blend& blend() const { return blend_; }
+  /// The kernel sample s of point i as the blend weighs it: s itself, or for the sph blends
+  /// s σ m_i / (ρ_i H_i³) (blend.hpp).
+  KernelSample weighted(const KernelSample& s, std::uint32_t i) const {
+    if (sigma_ == 0) return s;
+    const double c = sigma_ * index_->points().weight(i);
+    return {s.value * c, s.derivative * c};
+  }
 
   /// Totals over the batch calls so far (queries, candidates tested, influences = kernel
   /// evaluations); single-position calls count into the caller's QueryContext instead.
@@ -76,6 +86,7 @@ class PointField {
   std::shared_ptr<const InfluenceIndex> index_;
   Kernel kernel_;
   Blend blend_;
+  double sigma_ = 0;  ///< the kernel's σ under an sph blend, else 0
   struct Totals;
   std::shared_ptr<Totals> totals_;
 };

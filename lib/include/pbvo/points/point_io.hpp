@@ -109,6 +109,15 @@ struct PointLoadOptions {
   /// HDF5 snapshots (.hdf5, .h5; the Gadget/SWIFT layout): the group of the particles to read,
   /// PartType0 to PartType5; empty: PartType0 (gas, the SPH particles).
   std::string particleType;
+  /// The smoothing-length convention: each point's radius (its kernel's support H) is this times
+  /// what `radius` gives (1: the file stores H, as Gadget does; 2: it stores h with H = 2h, as
+  /// SPLASH and Monaghan write it; the kernel's γ for SWIFT's h). Must be finite and > 0.
+  double supportScale = 1;
+  /// Read each particle's weight m / (ρ H³) (PointSet::weight), which the `sph` blends need, from
+  /// `mass` and `density`; unset ones take the datasets Masses or mass, and Density, Densities or
+  /// density. Both must be finite and > 0.
+  bool particleWeights = false;
+  AttributeSource mass, density;
 };
 
 /// @brief The mean spacing of n points within `bounds`: (extent product / n)^(1/d) over the d

@@ -65,6 +65,7 @@ struct PointStore {
   std::vector<float> values;
   std::vector<Rgb> colors;
   std::vector<std::uint32_t> inputIndex;
+  std::vector<float> weights;
 };
 class PointSource;
 }  // namespace detail
@@ -76,6 +77,8 @@ struct PointArrays {
   std::vector<float> radii;
   std::vector<float> values;
   std::vector<Rgb> colors;
+  /// Empty or one per point: the particle weights m / (ρ H³) of SPH particles (PointSet::weight).
+  std::vector<float> weights;
 };
 
 /// @brief What a part of a larger cloud keeps of the whole (distributed rendering: a process's
@@ -175,6 +178,12 @@ class PointSet {
   /// Requires hasColors().
   const Rgb& color(std::size_t i) const { return store_.colors[i]; }
   bool hasColors() const { return !store_.colors.empty(); }
+  /// The particle weight m_i / (ρ_i r_i³) of an SPH particle of mass m_i, density ρ_i and support
+  /// radius r_i: dimensionless (of order 1 / neighbours), so float keeps it to 2^-24 relative.
+  /// The `sph` blends multiply it by the kernel's σ (blend.hpp). Requires hasWeights().
+  double weight(std::size_t i) const { return store_.weights[i]; }
+  /// Only sets built from PointArrays with weights have them (loaders fill them for SPH blends).
+  bool hasWeights() const { return !store_.weights.empty(); }
   const std::string& source() const { return source_; }
 
   /// The data coordinate domain [min(p - r), max(p + r)] per axis.

@@ -72,6 +72,9 @@ struct PointObject {
   std::shared_ptr<const PointProperties> properties;
   AttributeSource radius, value;           ///< as PointLoadOptions
   std::string particles;  ///< HDF5 snapshots: PointLoadOptions::particleType (empty: PartType0)
+  /// The smoothing-length convention (supportScale, kernel.hpp): h, 2h, gamma or a factor.
+  std::string support = "h";
+  AttributeSource mass, density;  ///< sph blends: PointLoadOptions::mass and density
   Kernel kernel;
   Blend blend;
   std::string index = "auto";    ///< an index spec (influence.hpp), or auto
