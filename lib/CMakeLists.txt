@@ -20,6 +20,7 @@ add_library(pbvo SHARED
   src/points/hdf5_reader.cpp
   src/points/las_reader.cpp
   src/points/pcd_reader.cpp
+  src/points/periodic.cpp
   src/points/ply.cpp
   src/points/point_io.cpp
   src/points/point_set.cpp

@@ -509,7 +509,9 @@ objects:
   far: {type: points, file: far.ply}
   sph: {type: points, file: near.ply, kernel: m6, blend: sph, mass: 1e-4, density: 1,
         transform: {translate: [0, 0.1, 0]}, opacity: [[0, 0], [100, 0.5]]}
-scene: union(a, a2, b, far, sph)
+  per: {type: points, file: near.ply, kernel: m4, periodic: [[0, 0, 0], [1, 1, 1]],
+        transform: {translate: [0.3, -0.2, 0.1]}}
+scene: union(a, a2, b, far, sph, per)
 )"));
 }
 
@@ -520,7 +522,8 @@ scene: union(a, a2, b, far, sph)
 // advancing by random steps from 1e-12 to several cells of the ray grid, repeated, and stepping
 // back within the last step. A sample further back, and rays far from the origin (beyond the
 // sweeps' bound on coordinates / r_min, ray_grid.hpp), fall back to index queries with the same
-// values. One object is an SPH sum (its particle weights on the sweep's path too).
+// values. One object is an SPH sum (its particle weights on the sweep's path too), one a
+// periodic box (its images across the faces stored beside the points).
 TEST(Scene, RaySweepsGiveExactlyTheValuesOfIndexQueries) {
   const auto scene = sweptScene();
   std::mt19937_64 rng(11);

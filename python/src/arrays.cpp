@@ -100,6 +100,14 @@ Vec3d vec3(const py::handle& v, const char* name) {
                         py::repr(v).cast<std::string>());
 }
 
+std::optional<Box3d> boxOf(const py::handle& b, const char* name) {
+  if (b.is_none()) return std::nullopt;
+  const auto rows = b.cast<std::vector<py::object>>();
+  if (rows.size() != 2)
+    throw py::value_error(std::string(name) + " must be ((x0, y0, z0), (x1, y1, z1))");
+  return Box3d{vec3(rows[0], name), vec3(rows[1], name)};
+}
+
 Vec3d voxelSizeOf(const py::handle& v) {
   return isNumber(v) ? Vec3d{1, 1, 1} * v.cast<double>() : vec3(v, "voxel_size");
 }

@@ -48,6 +48,8 @@ void parallel(std::optional<int> threads, const std::function<void()>& work);
 
 /// A 3-vector from any sequence of 3 numbers; else ValueError naming `name`.
 Vec3d vec3(const py::handle& v, const char* name);
+/// ((x0, y0, z0), (x1, y1, z1)) as a box, None as none; `name` names it in errors.
+std::optional<Box3d> boxOf(const py::handle& b, const char* name = "bbox");
 
 /// A voxel size: a number (the same on every axis) or 3 numbers; else ValueError naming
 /// voxel_size.

@@ -67,8 +67,12 @@ std::shared_ptr<PointSet> loadPoints(const std::string& path, const py::object& 
                                      const py::object& value, bool colors,
                                      const std::string& particleType, const std::string& support,
                                      const std::string& kernel, bool sph, const py::object& mass,
-                                     const py::object& density) {
+                                     const py::object& density, const py::object& periodic) {
   PointLoadOptions o;
+  if (!periodic.is_none() && !(py::isinstance<py::bool_>(periodic) && !periodic.cast<bool>())) {
+    o.periodic = true;
+    if (!py::isinstance<py::bool_>(periodic)) o.periodicBox = boxOf(periodic, "periodic");
+  }
   o.particleType = particleType;
   o.supportScale = argument("support", [&] { return supportScale(support, Kernel::parse(kernel)); });
   o.particleWeights = sph;
@@ -221,9 +225,12 @@ PointSet(positions, radii, values=None, colors=None, properties=None)
           py::arg("value") = py::none(), py::arg("colors") = false,
           py::arg("particle_type") = "", py::arg("support") = "h", py::arg("kernel") = "m4",
           py::arg("sph") = false, py::arg("mass") = py::none(), py::arg("density") = py::none(),
+          py::arg("periodic") = false,
           "A point file (.ply, .xyz, .off, .csv, .pcd, .las, .vtp, .vtu, .vdb, or an .hdf5 "
           "particle snapshot: particle_type 'PartType0' (the default) to 'PartType5'); support: "
           "the smoothing-length convention (h, 2h, gamma of `kernel`, or a factor of the radius); "
+          "periodic: True (an HDF5 snapshot's [0, BoxSize]) or ((x0, y0, z0), (x1, y1, z1)), "
+          "balls reaching across the box's faces; "
           "sph=True also reads each particle's mass and density (default datasets Masses, "
           "Density or Densities) for PointField(blend='sph' or 'sph-normalised'); radius, value, "
           "mass and density as a scene file's keys: a number, a property name, or {'from': NAME, "

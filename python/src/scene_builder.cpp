@@ -32,12 +32,6 @@ std::optional<Affine3> transformOf(const py::handle& t) {
   return argument("transform", [&] { return Affine3::fromMatrix(m); });
 }
 
-std::optional<Box3d> boxOf(const py::handle& b) {
-  if (b.is_none()) return std::nullopt;
-  const auto rows = b.cast<std::vector<py::object>>();
-  if (rows.size() != 2) throw py::value_error("bbox must be ((x0, y0, z0), (x1, y1, z1))");
-  return Box3d{vec3(rows[0], "bbox"), vec3(rows[1], "bbox")};
-}
 
 // [(s, r, g, b), ...] as a colour transfer function.
 ColorTransferFunction colorTransferOf(const py::handle& rows, const char* what) {
@@ -195,12 +189,16 @@ SceneBuilder& addPoints(SceneBuilder& b, const std::string& id, const py::object
                         const py::object& transform, const py::object& opacity,
                         const py::object& color, const std::string& particles,
                         const std::string& support, const py::object& mass,
-                        const py::object& density) {
+                        const py::object& density, const py::object& periodic) {
   PointObject p;
   p.particles = particles;
   p.support = support;
   p.mass = attribute(mass, "mass");
   p.density = attribute(density, "density");
+  if (!periodic.is_none() && !(py::isinstance<py::bool_>(periodic) && !periodic.cast<bool>())) {
+    p.periodic = true;
+    if (!py::isinstance<py::bool_>(periodic)) p.periodicBox = boxOf(periodic, "periodic");
+  }
   if (py::isinstance<py::str>(points)) {
     p.file = points.cast<std::string>();
   } else {
@@ -324,9 +322,11 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
            py::arg("max_edge") = py::none(), py::arg("bbox") = py::none(),
            py::arg("transform") = py::none(), py::arg("opacity") = py::none(),
            py::arg("color") = py::none(), py::arg("particles") = "", py::arg("support") = "h",
-           py::arg("mass") = py::none(), py::arg("density") = py::none(), chained,
+           py::arg("mass") = py::none(), py::arg("density") = py::none(),
+           py::arg("periodic") = false, chained,
            "A points object from a pbvo.PointSet or a point file's path (particles: an HDF5 "
-           "snapshot's particle type; support, mass, density: as the scene keys, for "
+           "snapshot's particle type; periodic: True or a box, as the scene key; support, mass, "
+           "density: as the scene keys, for "
            "blend='sph' and 'sph-normalised'); field='delaunay' (with max_edge) interpolates "
            "barycentrically on the Delaunay tetrahedralisation instead.")
       .def("volume", &addVolume, py::arg("id"), py::arg("volume"), py::kw_only(),

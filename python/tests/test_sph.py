@@ -217,3 +217,77 @@ def test_bad_sph_requests_are_refused(tmp_path, args, message):
                        capture_output=True, text=True)
     assert r.returncode == 2, r.stderr
     assert message in r.stderr, r.stderr
+
+
+def periodic_brute_force(q, parts, kernel, normalised, box=1.0):
+    """The sum over the 27 images p + k L (k in {-1, 0, 1}^3) of every particle, q wrapped."""
+    p, H, m, rho, A = parts
+    shifts = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
+    images = (p[None, :, :] + box * shifts[:, None, :]).reshape(-1, 3)
+    tile = lambda a: np.tile(a, 27)
+    return brute_force(np.mod(q, box), (images, tile(H), tile(m), tile(rho), tile(A)), kernel,
+                       normalised)
+
+
+@pytest.mark.parametrize("blend", ["sph", "sph-normalised"])
+def test_periodic_boxes_sum_the_27_images(tmp_path, blend):
+    snap = snapshot(tmp_path / "snap.hdf5", "gadget")
+    rng = np.random.default_rng(11)
+    # Near the faces, edges and corners, inside and outside the box (wrapped into it).
+    q = np.concatenate([rng.uniform(-0.04, 0.04, (100, 3)) % 1.0, rng.uniform(0, 1, (100, 3)),
+                        rng.uniform(-1.5, 2.5, (100, 3)), [[0, 0, 0], [1, 1, 1], [1, 0.5, 0]]])
+    qcsv = str(tmp_path / "q.csv")
+    np.savetxt(qcsv, q, delimiter=",", header="x,y,z", comments="")
+    out = str(tmp_path / "v.csv")
+    subprocess.run([tool("pbvo-probe"), "--points", snap, "--radius-from", "SmoothingLength",
+                    "--value-from", "InternalEnergy", "--kernel", "m4", "--blend", blend,
+                    "--periodic", "--queries", qcsv, "--out", out, "--gradient"], check=True,
+                   capture_output=True)
+    v = np.loadtxt(out, delimiter=",", skiprows=1)
+    parts = particles(snap, "gadget", "m4")
+    ref_v, ref_g = periodic_brute_force(q, parts, "m4", blend == "sph-normalised")
+    assert (ref_v > 0).all(), "a periodic box has particles everywhere"
+    ok, dv, dg = agree(v[:, 3], v[:, 4:7], ref_v, ref_g)
+    print(f"periodic {blend}: values within {dv:.2e}, gradients within {dg:.2e} relative")
+    assert ok, (dv, dg)
+    # The wrap matters: without it the sum near the faces is the open box's, far from the 27.
+    plain = brute_force(q[:100], parts, "m4", blend == "sph-normalised")[0]
+    assert np.abs(plain - ref_v[:100]).max() > 0.05 * np.abs(ref_v).max()
+    # ...and so does the box: a box one part in 10^4 larger moves the images.
+    moved = periodic_brute_force(q[:100] % 1.0, parts, "m4", blend == "sph-normalised", 1.0001)
+    assert not agree(v[:100, 3], v[:100, 4:7], *moved)[0]
+
+
+def test_a_periodic_scene_and_python_agree_with_the_probe(tmp_path):
+    snap = snapshot(tmp_path / "snap.hdf5", "gadget")
+    q = np.random.default_rng(4).uniform(0, 1, (60, 3))
+    qcsv = str(tmp_path / "q.csv")
+    np.savetxt(qcsv, q, delimiter=",", header="x,y,z", comments="")
+    out = str(tmp_path / "v.csv")
+    subprocess.run([tool("pbvo-probe"), "--points", snap, "--radius-from", "SmoothingLength",
+                    "--value-from", "InternalEnergy", "--kernel", "m4", "--blend", "sph",
+                    "--periodic-box", "0,0,0,1,1,1", "--queries", qcsv, "--out", out],
+                   check=True, capture_output=True)
+    v = np.loadtxt(out, delimiter=",", skiprows=1)[:, 3]
+    points = pbvo.PointSet.load(snap, radius="SmoothingLength", value="InternalEnergy", sph=True,
+                                periodic=True)
+    assert points.domain == ((0, 0, 0), (1, 1, 1))
+    assert len(points) > 1000  # the images across the faces are stored too
+    np.testing.assert_array_equal(pbvo.PointField(points, kernel="m4", blend="sph").values(q), v)
+    scene = (pbvo.SceneBuilder()
+             .points("gas", snap, kernel="m4", blend="sph", radius="SmoothingLength",
+                     value="InternalEnergy", periodic=True, opacity=[[0, 0], [100, 1]])
+             .scene("gas").build())
+    np.testing.assert_allclose(scene.evaluate(q, color=False)[0] * 100, v, rtol=1e-12)
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--periodic-box", "0,0,0,0.1,1,1"], "is not below the periodic box's side"),
+    (["--periodic-box", "0,0,0,-1,1,1"], "must be finite and not empty"),
+])
+def test_bad_periodic_boxes_are_refused(tmp_path, extra, message):
+    snap = snapshot(tmp_path / "snap.hdf5", "gadget")
+    _, qcsv = queries(tmp_path, 5)
+    r = subprocess.run([tool("pbvo-probe"), "--points", snap, "--radius-from", "SmoothingLength",
+                        "--queries", qcsv, *extra], capture_output=True, text=True)
+    assert r.returncode == 2 and message in r.stderr, r.stderr

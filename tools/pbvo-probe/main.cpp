@@ -77,6 +77,8 @@ struct Options {
   std::string field = "rbf";
   std::string particleType;  // HDF5 snapshots
   std::string support = "h", massFrom, densityFrom;  // SPH particles
+  bool periodic = false;
+  std::vector<double> periodicBox;
   std::optional<double> maxEdge;
   bool gradient = false, quiet = false;
   int threads = 0;
@@ -181,6 +183,10 @@ struct PointInputs {
 PointInputs readPointInputs(const Options& o, bool sph = false, double supportScale = 1) {
   PointInputs in;
   in.load.particleWeights = sph;
+  in.load.periodic = o.periodic || !o.periodicBox.empty();
+  if (!o.periodicBox.empty())
+    in.load.periodicBox = pbvo::Box3d{{o.periodicBox[0], o.periodicBox[1], o.periodicBox[2]},
+                                      {o.periodicBox[3], o.periodicBox[4], o.periodicBox[5]}};
   in.load.supportScale = supportScale;
   if (!sph && !(o.massFrom.empty() && o.densityFrom.empty()))
     throw pbvo::Error("--mass-from and --density-from apply to --blend sph and sph-normalised");
@@ -443,6 +449,12 @@ int main(int argc, char** argv) {
                  "The smoothing-length convention: h (the radius is the kernel's support H, as "
                  "Gadget writes it), 2h (H = 2h, SPLASH), gamma (SWIFT's H = gamma h) or a factor")
       ->capture_default_str();
+  app.add_flag("--periodic", o.periodic,
+               "A periodic box: balls reach across its faces, queries outside are wrapped in "
+               "(the box: --periodic-box, or an HDF5 snapshot's [0, BoxSize])");
+  app.add_option("--periodic-box", o.periodicBox, "x0,y0,z0,x1,y1,z1: the periodic box")
+      ->delimiter(',')
+      ->expected(6);
   app.add_option("--mass-from", o.massFrom,
                  "sph blends: the particle masses (default: Masses or mass)");
   app.add_option("--density-from", o.densityFrom,

@@ -41,10 +41,32 @@ PointField::PointField(std::shared_ptr<const InfluenceIndex> index, Kernel kerne
   sigma_ = sph->sigma;
 }
 
+namespace {
+
+// q moved into a periodic box by whole periods when it lies outside the closed box (inside, the
+// stored images already make the sum periodic, and q is left as it is, bit for bit).
+Vec3d intoPeriod(const Vec3d& q, const Box3d& box) {
+  if (box.contains(q)) return q;
+  Vec3d w = q;
+  for (int k = 0; k < 3; ++k) {
+    const double side = box.hi[k] - box.lo[k];
+    if (w[k] < box.lo[k] || w[k] > box.hi[k]) {
+      double r = std::fmod(w[k] - box.lo[k], side);
+      if (r < 0) r += side;
+      w[k] = std::min(box.lo[k] + r, box.hi[k]);
+    }
+  }
+  return w;
+}
+
+}  // namespace
+
 PointField::Sample PointField::sample(const Vec3d& q, QueryContext& ctx, bool gradient,
                                       bool color) const {
-  index_->query(q, ctx);
-  return sampleInfluences(q, ctx.result, gradient, color);
+  const std::optional<Box3d>& period = index_->points().period();
+  const Vec3d at = period ? intoPeriod(q, *period) : q;
+  index_->query(at, ctx);
+  return sampleInfluences(at, ctx.result, gradient, color);
 }
 
 PointField::Sample PointField::sampleInfluences(const Vec3d& q,

@@ -200,6 +200,9 @@ void readFile(const std::string& path, const std::string& type, bool first, Poin
   if (hasLink(file.get(), "Header")) {
     const Handle header(H5Gopen2(file.get(), "Header", H5P_DEFAULT), H5Gclose);
     massTable = attribute(header.get(), "MassTable");
+    const std::vector<double> box = attribute(header.get(), "BoxSize");
+    if (box.size() == 1) t.boxSize = Vec3d{box[0], box[0], box[0]};
+    if (box.size() == 3) t.boxSize = Vec3d{box[0], box[1], box[2]};
   }
   const int k = type.size() == 9 ? type[8] - '0' : -1;
   if (!hasLink(group.get(), "Masses") && k >= 0 && k < static_cast<int>(massTable.size()) &&

@@ -24,6 +24,7 @@
 #include "pbvo/core/atomic_file.hpp"
 #include "pbvo/core/error.hpp"
 #include "points/attribute_plan.hpp"
+#include "points/periodic.hpp"
 #include "points/ply.hpp"
 #include "points/point_source.hpp"
 #include "points/point_table.hpp"
@@ -356,11 +357,29 @@ PointArrays arraysOf(const PointTable& table, const std::string& path,
   return a;
 }
 
-// The attributes of every vertex of a file that CGAL reads (every format but binary PLY).
-PointArrays readArrays(const std::string& path, const PointLoadOptions& options) {
+// The attributes of every vertex of a file that CGAL reads (every format but binary PLY), and
+// the box the file states (an HDF5 snapshot's BoxSize).
+PointArrays readArrays(const std::string& path, const PointLoadOptions& options,
+                       std::optional<Vec3d>* boxSize = nullptr) {
   const PointTable table = readTableOrError(path, options.particleType);
   if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
+  if (boxSize) *boxSize = table.boxSize;
   return arraysOf(table, path, options);
+}
+
+// The point set of mapped arrays, with the images of a periodic box when asked (its box given,
+// or [0, BoxSize] from the file).
+PointSet pointSetOf(PointArrays a, const std::string& path, const PointLoadOptions& options,
+                    const std::optional<Vec3d>& boxSize) {
+  if (!options.periodic) return PointSet(std::move(a), path);
+  Box3d box;
+  if (options.periodicBox) box = *options.periodicBox;
+  else if (boxSize) box = Box3d{{0, 0, 0}, *boxSize};
+  else
+    throw Error(FileLoc{path}, "periodic: no box given, and the file states none (an HDF5 "
+                               "snapshot's Header/BoxSize)");
+  const PointSetFrame frame = detail::addPeriodicImages(a, box, path);
+  return PointSet(std::move(a), path, frame);
 }
 
 }  // namespace
@@ -379,8 +398,11 @@ void checkParticleType(const std::string& path, const PointLoadOptions& options)
 
 PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) {
   checkParticleType(path, options);
-  if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
-  return PointSet(readArrays(path, options), path);
+  if (!options.periodic)
+    if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
+  std::optional<Vec3d> boxSize;
+  PointArrays a = readArrays(path, options, &boxSize);
+  return pointSetOf(std::move(a), path, options, boxSize);
 }
 
 PointSet loadPointProperties(const PointProperties& records, const PointLoadOptions& options) {
@@ -394,7 +416,7 @@ PointSet loadPointProperties(const PointProperties& records, const PointLoadOpti
     table.properties[name].values = values;
   }
   if (table.positions.empty()) throw Error(FileLoc{records.source}, "no points");
-  return PointSet(arraysOf(table, records.source, options), records.source);
+  return pointSetOf(arraysOf(table, records.source, options), records.source, options, {});
 }
 
 std::uint64_t countPoints(const std::string& path, const PointLoadOptions& options) {
@@ -407,6 +429,8 @@ std::uint64_t countPoints(const std::string& path, const PointLoadOptions& optio
 PointSlice readPointSlice(const std::string& path, const PointLoadOptions& options,
                           std::uint64_t part, std::uint64_t parts) {
   checkParticleType(path, options);
+  if (options.periodic)
+    throw Error(FileLoc{path}, "periodic boxes are not read in slices (distributed rendering)");
   if (parts < 1 || part >= parts)
     throw Error(FileLoc{path}, "slice " + std::to_string(part) + " of " + std::to_string(parts) +
                                    " does not exist");

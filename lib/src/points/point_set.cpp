@@ -363,6 +363,7 @@ void PointSet::store(const detail::PointSource& points, const PointSetFrame* fra
   if (frame) {
     domain_ = frame->domain;
     minRadius_ = frame->minRadius;
+    period_ = frame->period;
   }
 }
 

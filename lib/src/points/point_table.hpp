@@ -4,6 +4,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,8 @@ struct RawProperty {
 struct PointTable {
   std::vector<Vec3d> positions;
   std::map<std::string, RawProperty> properties;
+  /// An HDF5 snapshot's Header/BoxSize (one value or three), the side of its box [0, BoxSize].
+  std::optional<Vec3d> boxSize;
 };
 
 /// The point files pbvo reads itself, one reader per format (csv_reader.cpp, pcd_reader.cpp,

@@ -38,7 +38,12 @@ struct PointSetKey {
   double supportScale;
   bool particleWeights;
   AttributeSource mass, density;
+  std::optional<Box3d> period;  // the periodic box asked for (an empty box: the file's)
 
+  static auto periodFields(const std::optional<Box3d>& b) {
+    return b ? std::tuple(true, b->lo.x, b->lo.y, b->lo.z, b->hi.x, b->hi.y, b->hi.z)
+             : std::tuple(false, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+  }
   // The colour source's fields that make different colours (a mapped property, its colour map).
   static auto colorFields(const ColorSource& c) {
     std::vector<std::array<double, 4>> colormap;
@@ -51,11 +56,12 @@ struct PointSetKey {
     return std::make_tuple(std::cref(file), memory, properties, attributeFields(radius),
                            attributeFields(value), colorFields(color), radiusFromSpacing,
                            std::cref(particleType), supportScale, particleWeights,
-                           attributeFields(mass), attributeFields(density)) <
+                           attributeFields(mass), attributeFields(density), periodFields(period)) <
            std::make_tuple(std::cref(o.file), o.memory, o.properties, attributeFields(o.radius),
                            attributeFields(o.value), colorFields(o.color), o.radiusFromSpacing,
                            std::cref(o.particleType), o.supportScale, o.particleWeights,
-                           attributeFields(o.mass), attributeFields(o.density));
+                           attributeFields(o.mass), attributeFields(o.density),
+                           periodFields(o.period));
   }
 };
 
@@ -130,7 +136,8 @@ class SourceLoader {
     const PointLoadOptions lo = pointLoadOptions(o, p);
     const PointSetKey key{o.resolvedFile, p.points.get(), p.properties.get(), lo.radius, lo.value,
                           lo.color, lo.radiusFromSpacing, lo.particleType, lo.supportScale,
-                          lo.particleWeights, lo.mass, lo.density};
+                          lo.particleWeights, lo.mass, lo.density,
+                          lo.periodic ? lo.periodicBox.value_or(Box3d{}) : std::optional<Box3d>{}};
     const Cached<PointSet>& ps = pointSet(o, p, key, lo);
     if (p.field == PointObject::Field::Delaunay) return delaunay(o, p, key, ps);
     auto& occupancy = occupancy_[key];
@@ -155,6 +162,8 @@ class SourceLoader {
     lo.particleWeights = p.blend.isSph() && p.field == PointObject::Field::Rbf;
     lo.mass = p.mass;
     lo.density = p.density;
+    lo.periodic = p.periodic;
+    lo.periodicBox = p.periodicBox;
     if (o.common.color.kind == ColorSpec::Kind::Property)
       lo.color = o.common.color.property;
     else

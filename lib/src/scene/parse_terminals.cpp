@@ -148,6 +148,35 @@ ColorSpec parseColor(YamlReader& r, const YAML::Node& n, const std::string& what
 
 }  // namespace
 
+namespace {
+
+// [[x0, y0, z0], [x1, y1, z1]] with x0 < x1, y0 < y1, z0 < z1 (`what` names it in errors).
+std::optional<Box3d> box(YamlReader& r, const YAML::Node& n, const std::string& what) {
+  const auto rows = r.rows(n, what, 3);
+  if (!rows) return std::nullopt;
+  if (rows->size() != 2) {
+    r.error(n, what + " must be [[x0, y0, z0], [x1, y1, z1]]");
+    return std::nullopt;
+  }
+  const Box3d b{{(*rows)[0][0], (*rows)[0][1], (*rows)[0][2]},
+                {(*rows)[1][0], (*rows)[1][1], (*rows)[1][2]}};
+  if (b.lo.x < b.hi.x && b.lo.y < b.hi.y && b.lo.z < b.hi.z) return b;
+  r.error(n, what + " needs x0 < x1, y0 < y1 and z0 < z1");
+  return std::nullopt;
+}
+
+// `periodic: true` (the file's box), `false`, or the box [[x0, y0, z0], [x1, y1, z1]].
+void parsePeriodic(YamlReader& r, const YAML::Node& n, const std::string& what, PointsSpec& p) {
+  if (n.IsSequence()) {
+    p.periodicBox = box(r, n, what + ": periodic");
+    p.periodic = p.periodicBox.has_value();
+  } else if (const auto on = r.boolean(n, what + ": periodic")) {
+    p.periodic = *on;
+  }
+}
+
+}  // namespace
+
 PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
   PointsSpec p;
   const YAML::Node file = m.require("file");
@@ -182,6 +211,8 @@ PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
     p.value = attribute(r, v, what + ": value", false);
   if (const YAML::Node particles = m.get("particles"); particles.IsDefined())
     if (const auto s = r.string(particles, what + ": particles")) p.particles = *s;
+  if (const YAML::Node periodic = m.get("periodic"); periodic.IsDefined())
+    parsePeriodic(r, periodic, what, p);
   if (const YAML::Node support = m.get("support"); support.IsDefined()) {
     try {
       if (!support.IsScalar()) throw Error("support must be h, 2h, gamma or a number");
@@ -334,19 +365,7 @@ ProceduralSpec parseProcedural(YamlReader& r, MapReader& m, const std::string& w
 }
 
 void parseCommon(YamlReader& r, MapReader& m, CommonSpec& c, const std::string& what, bool points) {
-  if (const YAML::Node b = m.get("bbox"); b.IsDefined())
-    if (const auto rows = r.rows(b, what + ": bbox", 3)) {
-      if (rows->size() != 2) {
-        r.error(b, what + ": bbox must be [[x0, y0, z0], [x1, y1, z1]]");
-      } else {
-        Box3d box{{(*rows)[0][0], (*rows)[0][1], (*rows)[0][2]},
-                  {(*rows)[1][0], (*rows)[1][1], (*rows)[1][2]}};
-        if (!(box.lo.x < box.hi.x && box.lo.y < box.hi.y && box.lo.z < box.hi.z))
-          r.error(b, what + ": bbox needs x0 < x1, y0 < y1 and z0 < z1");
-        else
-          c.bbox = box;
-      }
-    }
+  if (const YAML::Node b = m.get("bbox"); b.IsDefined()) c.bbox = box(r, b, what + ": bbox");
   c.transform = parseTransform(r, m.get("transform"), what);
   if (const YAML::Node o = m.get("opacity"); o.IsDefined())
     if (const auto rows = r.rows(o, what + ": opacity", 2)) {

@@ -118,6 +118,11 @@ struct PointLoadOptions {
   /// density. Both must be finite and > 0.
   bool particleWeights = false;
   AttributeSource mass, density;
+  /// A periodic box: each particle's ball reaches across the faces (PointSet::period); the box is
+  /// periodicBox, or for an HDF5 snapshot [0, BoxSize] from its header. Off unless asked: Gadget
+  /// writes a BoxSize for every run. Every radius must be below the box's smallest side.
+  bool periodic = false;
+  std::optional<Box3d> periodicBox;
 };
 
 /// @brief The mean spacing of n points within `bounds`: (extent product / n)^(1/d) over the d

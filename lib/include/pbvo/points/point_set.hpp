@@ -31,6 +31,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -90,6 +91,8 @@ struct PointSetFrame {
   Box3d positions;
   Box3d domain;
   double minRadius = 0;
+  /// A periodic cloud's box (its images across the faces are among the points): PointSet::period.
+  std::optional<Box3d> period;
 };
 
 /// @brief How a PointRecords record holds one point: x, y, z (float when every coordinate of the
@@ -189,6 +192,10 @@ class PointSet {
   /// The data coordinate domain [min(p - r), max(p + r)] per axis.
   const Box3d& domain() const { return domain_; }
   double minRadius() const { return minRadius_; }
+  /// A periodic cloud's box (PointLoadOptions::periodic): the points include the images of those
+  /// whose balls cross its faces, so sums at positions inside the closed box are periodic sums;
+  /// PointField wraps positions outside it into it. Unset for other clouds.
+  const std::optional<Box3d>& period() const { return period_; }
   double maxRadius() const { return maxRadius_; }
   /// max_i |stored p_i - given p_i| / r_i, at most kPositionTolerance. Storing stored positions
   /// again (e.g. after writing and reading a file) moves them by at most this much once more.
@@ -212,6 +219,7 @@ class PointSet {
   std::string source_;
   Box3d domain_;
   double minRadius_ = 0, maxRadius_ = 0, positionError_ = 0;
+  std::optional<Box3d> period_;
 };
 
 }  // namespace pbvo

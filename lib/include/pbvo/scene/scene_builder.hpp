@@ -75,6 +75,8 @@ struct PointObject {
   /// The smoothing-length convention (supportScale, kernel.hpp): h, 2h, gamma or a factor.
   std::string support = "h";
   AttributeSource mass, density;  ///< sph blends: PointLoadOptions::mass and density
+  bool periodic = false;             ///< PointLoadOptions::periodic
+  std::optional<Box3d> periodicBox;  ///< PointLoadOptions::periodicBox
   Kernel kernel;
   Blend blend;
   std::string index = "auto";    ///< an index spec (influence.hpp), or auto
