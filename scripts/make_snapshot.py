@@ -81,7 +81,7 @@ def header(f, count, total, files, box, mass, swift):
     h.attrs["Time"] = 0.0
     h.attrs["Redshift"] = 0.0
     if swift:
-        h.attrs["Code"] = "SWIFT"
+        h.attrs["Code"] = np.bytes_("SWIFT")  # fixed-length ASCII, as SWIFT writes it
         h.attrs["Dimension"] = np.int32(3)
         units = f.create_group("Units")
         for key, value in [("Unit mass in cgs (U_M)", 1.98841e43), ("Unit length in cgs (U_L)", 3.08567758e24),

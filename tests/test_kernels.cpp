@@ -361,6 +361,7 @@ TEST(Kernels, SphNormalisationsAndGammasMatchQuadrature) {
 TEST(Kernels, SupportConventionsScaleTheStoredSmoothingLength) {
   const Kernel m4 = Kernel::parse("m4");
   EXPECT_EQ(pbvo::supportScale("h", m4), 1.0);
+  EXPECT_EQ(pbvo::supportScale("auto", m4), 1.0);  // unless the file says (setSupport)
   EXPECT_EQ(pbvo::supportScale("2h", m4), 2.0);
   EXPECT_EQ(pbvo::supportScale("gamma", m4), 1.825742);
   EXPECT_EQ(pbvo::supportScale("gamma", Kernel::parse("wendland-c6")), 2.449490);

@@ -74,7 +74,10 @@ std::shared_ptr<PointSet> loadPoints(const std::string& path, const py::object& 
     if (!py::isinstance<py::bool_>(periodic)) o.periodicBox = boxOf(periodic, "periodic");
   }
   o.particleType = particleType;
-  o.supportScale = argument("support", [&] { return supportScale(support, Kernel::parse(kernel)); });
+  argument("support", [&] {
+    setSupport(o, support, Kernel::parse(kernel));
+    return 0;
+  });
   o.particleWeights = sph;
   o.mass = attribute(mass, "mass");
   o.density = attribute(density, "density");
@@ -223,7 +226,7 @@ PointSet(positions, radii, values=None, colors=None, properties=None)
       .def_static(
           "load", &loadPoints, py::arg("path"), py::arg("radius") = py::none(),
           py::arg("value") = py::none(), py::arg("colors") = false,
-          py::arg("particle_type") = "", py::arg("support") = "h", py::arg("kernel") = "m4",
+          py::arg("particle_type") = "", py::arg("support") = "auto", py::arg("kernel") = "m4",
           py::arg("sph") = false, py::arg("mass") = py::none(), py::arg("density") = py::none(),
           py::arg("periodic") = false,
           "A point file (.ply, .xyz, .off, .csv, .pcd, .las, .vtp, .vtu, .vdb, or an .hdf5 "

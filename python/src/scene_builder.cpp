@@ -321,7 +321,7 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
            py::arg("value") = py::none(), py::arg("raster") = py::none(), py::arg("field") = "rbf",
            py::arg("max_edge") = py::none(), py::arg("bbox") = py::none(),
            py::arg("transform") = py::none(), py::arg("opacity") = py::none(),
-           py::arg("color") = py::none(), py::arg("particles") = "", py::arg("support") = "h",
+           py::arg("color") = py::none(), py::arg("particles") = "", py::arg("support") = "auto",
            py::arg("mass") = py::none(), py::arg("density") = py::none(),
            py::arg("periodic") = false, chained,
            "A points object from a pbvo.PointSet or a point file's path (particles: an HDF5 "

@@ -164,6 +164,25 @@ def test_swift_files_take_gamma_and_their_own_dataset_names(tmp_path):
     # The same particles with support h (the convention mistaken): the field is not the same.
     v_h, _ = probe(snap, qcsv, str(tmp_path / "vh.csv"), "m4", "sph", "h", "swift")
     assert np.abs(v_h - v).max() > 0.1 * np.abs(v).max()
+    # auto, the default, reads the convention from the file: Header/Code "SWIFT" stores h = H/gamma.
+    v_auto, _ = probe(snap, qcsv, str(tmp_path / "va.csv"), "m4", "sph", "auto", "swift")
+    np.testing.assert_array_equal(v_auto, v)
+    points = pbvo.PointSet.load(snap, radius="SmoothingLengths", kernel="wendland-c6")
+    with h5py.File(snap) as f:
+        h = f["PartType0/SmoothingLengths"][:].astype(np.float64)
+    np.testing.assert_array_equal(points.radii, (2.449490 * h).astype(np.float32)[points.input_index])
+    # ...and a kernel without a gamma cannot read it so.
+    r = subprocess.run([tool("pbvo-probe"), "--points", snap, "--radius-from", "SmoothingLengths",
+                        "--kernel", "chen", "--queries", qcsv], capture_output=True, text=True)
+    assert r.returncode == 2 and "this kernel has no gamma" in r.stderr, r.stderr
+
+
+def test_gadget_files_keep_their_smoothing_lengths_by_default(tmp_path):
+    snap = snapshot(tmp_path / "snap.hdf5", "gadget")
+    points = pbvo.PointSet.load(snap, radius="SmoothingLength")
+    with h5py.File(snap) as f:
+        H = f["PartType0/SmoothingLength"][:]
+    np.testing.assert_array_equal(points.radii, H[points.input_index])
 
 
 def test_a_constant_field_is_reproduced_exactly_by_the_normalised_blend(tmp_path):

@@ -76,7 +76,7 @@ struct Options {
   std::string index = pbvo::PointObject{}.index;  // the scenes' and Python's default
   std::string field = "rbf";
   std::string particleType;  // HDF5 snapshots
-  std::string support = "h", massFrom, densityFrom;  // SPH particles
+  std::string support = "auto", massFrom, densityFrom;  // SPH particles
   bool periodic = false;
   std::vector<double> periodicBox;
   std::optional<double> maxEdge;
@@ -179,15 +179,16 @@ struct PointInputs {
   double readSeconds = 0, loadSeconds = 0;
 };
 
-// `sph`: the blend needs particle weights, `supportScale` the smoothing-length convention's.
-PointInputs readPointInputs(const Options& o, bool sph = false, double supportScale = 1) {
+// `sph`: the blend needs particle weights; `kernel`: the one the support convention refers to.
+PointInputs readPointInputs(const Options& o, bool sph = false,
+                            const pbvo::Kernel& kernel = pbvo::Kernel{}) {
   PointInputs in;
   in.load.particleWeights = sph;
   in.load.periodic = o.periodic || !o.periodicBox.empty();
   if (!o.periodicBox.empty())
     in.load.periodicBox = pbvo::Box3d{{o.periodicBox[0], o.periodicBox[1], o.periodicBox[2]},
                                       {o.periodicBox[3], o.periodicBox[4], o.periodicBox[5]}};
-  in.load.supportScale = supportScale;
+  pbvo::setSupport(in.load, o.support, kernel);
   if (!sph && !(o.massFrom.empty() && o.densityFrom.empty()))
     throw pbvo::Error("--mass-from and --density-from apply to --blend sph and sph-normalised");
   if (!o.massFrom.empty()) in.load.mass = pbvo::AttributeSource::property(o.massFrom);
@@ -257,7 +258,7 @@ nlohmann::json pointRunStats(const Options& o, const PointInputs& in, const Fiel
 int runPoints(const Options& o) {
   const pbvo::Kernel kernel = pbvo::Kernel::parse(o.kernel);
   const pbvo::Blend blend = pbvo::Blend::parse(o.blend, o.eta, "--blend");
-  const PointInputs in = readPointInputs(o, blend.isSph(), pbvo::supportScale(o.support, kernel));
+  const PointInputs in = readPointInputs(o, blend.isSph(), kernel);
   const std::vector<pbvo::Vec3d>& queries = in.queries;
   const auto& points = in.points;
   // `auto` weighs the build against this job's queries.
@@ -446,7 +447,8 @@ int main(int argc, char** argv) {
                  "eq2 (Eq. 2, default), sum (Eq. 1), sph (the SPH sum) or sph-normalised")
       ->capture_default_str();
   app.add_option("--support", o.support,
-                 "The smoothing-length convention: h (the radius is the kernel's support H, as "
+                 "The smoothing-length convention: auto (SWIFT's files gamma, others h), h (the "
+                 "radius is the kernel's support H, as "
                  "Gadget writes it), 2h (H = 2h, SPLASH), gamma (SWIFT's H = gamma h) or a factor")
       ->capture_default_str();
   app.add_flag("--periodic", o.periodic,

@@ -9,6 +9,7 @@
 #include "field/lanes.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
+#include "pbvo/points/point_io.hpp"
 
 namespace pbvo {
 
@@ -256,7 +257,7 @@ Kernel Kernel::parse(std::string_view text) {
 }
 
 double supportScale(std::string_view convention, const Kernel& kernel) {
-  if (convention == "h") return 1.0;
+  if (convention == "h" || convention == "auto") return 1.0;
   if (convention == "2h") return 2.0;
   if (convention == "gamma") {
     if (const SphConstants* sph = kernel.sph()) return sph->gamma;
@@ -265,8 +266,14 @@ double supportScale(std::string_view convention, const Kernel& kernel) {
   double v = 0;
   if (parseDouble(convention, v) && std::isfinite(v) && v > 0) return v;
   throw Error("support '" + std::string(convention) +
-              "': expected h (the file stores the support H), 2h, gamma (SWIFT's H/h of the "
-              "kernel) or a number > 0");
+              "': expected auto (as the file states, else h), h (the file stores the support "
+              "H), 2h, gamma (SWIFT's H/h of the kernel) or a number > 0");
+}
+
+void setSupport(PointLoadOptions& o, std::string_view convention, const Kernel& kernel) {
+  o.supportScale = supportScale(convention, kernel);
+  o.supportFromFile = convention == "auto";
+  o.kernelGamma = kernel.sph() ? kernel.sph()->gamma : 0.0;
 }
 
 const SphConstants* Kernel::sph() const {

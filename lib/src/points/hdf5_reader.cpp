@@ -69,6 +69,32 @@ std::vector<double> attribute(hid_t group, const char* name) {
   return v;
 }
 
+// A string attribute of `group` (fixed or variable length; empty when absent or not a string).
+std::string textAttribute(hid_t group, const char* name) {
+  if (H5Aexists(group, name) <= 0) return {};
+  const Handle a(H5Aopen(group, name, H5P_DEFAULT), H5Aclose);
+  const Handle type(H5Aget_type(a.get()), H5Tclose);
+  if (H5Tget_class(type.get()) != H5T_STRING) return {};
+  const Handle space(H5Aget_space(a.get()), H5Sclose);
+  if (H5Sget_simple_extent_npoints(space.get()) != 1) return {};
+  const Handle memory(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_cset(memory.get(), H5Tget_cset(type.get()));  // h5py writes UTF-8, SWIFT ASCII
+  if (H5Tis_variable_str(type.get()) > 0) {
+    H5Tset_size(memory.get(), H5T_VARIABLE);
+    char* text = nullptr;
+    if (H5Aread(a.get(), memory.get(), &text) < 0 || !text) return {};
+    std::string s(text);
+    H5free_memory(text);
+    return s;
+  }
+  const std::size_t size = H5Tget_size(type.get());
+  if (size == 0 || size > 4096) return {};
+  std::string s(size + 1, '\0');
+  H5Tset_size(memory.get(), size + 1);
+  if (H5Aread(a.get(), memory.get(), s.data()) < 0) return {};
+  return s.substr(0, s.find('\0'));
+}
+
 // The files of the snapshot `path` belongs to: itself, or all N of a multi-file snapshot.
 std::vector<std::string> snapshotFiles(const std::string& path, hid_t file) {
   std::vector<double> files;
@@ -203,6 +229,7 @@ void readFile(const std::string& path, const std::string& type, bool first, Poin
     const std::vector<double> box = attribute(header.get(), "BoxSize");
     if (box.size() == 1) t.boxSize = Vec3d{box[0], box[0], box[0]};
     if (box.size() == 3) t.boxSize = Vec3d{box[0], box[1], box[2]};
+    t.code = textAttribute(header.get(), "Code");
   }
   const int k = type.size() == 9 ? type[8] - '0' : -1;
   if (!hasLink(group.get(), "Masses") && k >= 0 && k < static_cast<int>(massTable.size()) &&

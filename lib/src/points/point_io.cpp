@@ -330,13 +330,26 @@ PointTable readTableOrError(const std::string& path, const std::string& particle
   }
 }
 
+// The options with the support convention the file states, for `support: auto`: SWIFT's files
+// store h = H / gamma.
+PointLoadOptions withFileSupport(const PointLoadOptions& options, const PointTable& table,
+                                 const std::string& path) {
+  if (!options.supportFromFile || table.code != "SWIFT") return options;
+  if (!(options.kernelGamma > 0))
+    throw Error(FileLoc{path}, "a SWIFT snapshot stores h = H / gamma, and this kernel has no "
+                               "gamma: use an SPH kernel (m4, ...) or say support: h, 2h or a factor");
+  PointLoadOptions o = options;
+  o.supportScale = options.kernelGamma;
+  return o;
+}
+
 // The attributes of every point of a table (`path` names it in messages) as options map them.
 PointArrays arraysOf(const PointTable& table, const std::string& path,
                      const PointLoadOptions& options) {
   PropertyCatalog catalog;
   for (const auto& [name, p] : table.properties)
     catalog.emplace(name, p.integerMax);
-  AttributePlan plan(catalog, path, options);
+  AttributePlan plan(catalog, path, withFileSupport(options, table, path));
   if (plan.needsSpacing()) {
     Box3d bounds;
     for (const Vec3d& p : table.positions)

@@ -22,6 +22,8 @@ struct PointTable {
   std::map<std::string, RawProperty> properties;
   /// An HDF5 snapshot's Header/BoxSize (one value or three), the side of its box [0, BoxSize].
   std::optional<Vec3d> boxSize;
+  /// An HDF5 snapshot's Header/Code ("SWIFT" for SWIFT's files), else empty.
+  std::string code;
 };
 
 /// The point files pbvo reads itself, one reader per format (csv_reader.cpp, pcd_reader.cpp,

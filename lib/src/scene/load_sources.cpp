@@ -36,6 +36,7 @@ struct PointSetKey {
   bool radiusFromSpacing;  // a Delaunay object's: its file may lack radii that others need
   std::string particleType;
   double supportScale;
+  bool supportFromFile;
   bool particleWeights;
   AttributeSource mass, density;
   std::optional<Box3d> period;  // the periodic box asked for (an empty box: the file's)
@@ -55,11 +56,11 @@ struct PointSetKey {
   bool operator<(const PointSetKey& o) const {
     return std::make_tuple(std::cref(file), memory, properties, attributeFields(radius),
                            attributeFields(value), colorFields(color), radiusFromSpacing,
-                           std::cref(particleType), supportScale, particleWeights,
+                           std::cref(particleType), supportScale, supportFromFile, particleWeights,
                            attributeFields(mass), attributeFields(density), periodFields(period)) <
            std::make_tuple(std::cref(o.file), o.memory, o.properties, attributeFields(o.radius),
                            attributeFields(o.value), colorFields(o.color), o.radiusFromSpacing,
-                           std::cref(o.particleType), o.supportScale, o.particleWeights,
+                           std::cref(o.particleType), o.supportScale, o.supportFromFile, o.particleWeights,
                            attributeFields(o.mass), attributeFields(o.density),
                            periodFields(o.period));
   }
@@ -135,7 +136,7 @@ class SourceLoader {
   std::unique_ptr<Source> points(const ObjectSpec& o, const PointsSpec& p) {
     const PointLoadOptions lo = pointLoadOptions(o, p);
     const PointSetKey key{o.resolvedFile, p.points.get(), p.properties.get(), lo.radius, lo.value,
-                          lo.color, lo.radiusFromSpacing, lo.particleType, lo.supportScale,
+                          lo.color, lo.radiusFromSpacing, lo.particleType, lo.supportScale, lo.supportFromFile,
                           lo.particleWeights, lo.mass, lo.density,
                           lo.periodic ? lo.periodicBox.value_or(Box3d{}) : std::optional<Box3d>{}};
     const Cached<PointSet>& ps = pointSet(o, p, key, lo);
@@ -158,7 +159,7 @@ class SourceLoader {
     lo.value = p.value;
     lo.radiusFromSpacing = p.field == PointObject::Field::Delaunay;
     lo.particleType = p.particles;
-    lo.supportScale = supportScale(p.support, p.kernel);
+    setSupport(lo, p.support, p.kernel);
     lo.particleWeights = p.blend.isSph() && p.field == PointObject::Field::Rbf;
     lo.mass = p.mass;
     lo.density = p.density;

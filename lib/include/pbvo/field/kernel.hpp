@@ -396,10 +396,17 @@ const Registry<KernelRow>& kernels();
 
 /// @brief The support radius H over the smoothing length a file stores, by its convention: "h"
 /// gives 1 (Gadget stores H), "2h" 2 (SPLASH and Monaghan store h, H = 2h), "gamma" the kernel's
-/// γ (SWIFT stores h = H/γ), and a number > 0 itself.
+/// γ (SWIFT stores h = H/γ), a number > 0 itself, and "auto" 1 unless the file says otherwise
+/// (setSupport).
 /// @throws Error naming the convention: another word, a number not > 0, gamma of a kernel
 ///         without SphConstants.
 double supportScale(std::string_view convention, const Kernel& kernel);
+
+struct PointLoadOptions;
+/// @brief Sets how `o` scales radii for `convention` (supportScale) under `kernel`: for "auto" a
+/// file that states its convention decides (a SWIFT snapshot: the kernel's γ), any other takes 1.
+/// @throws Error as supportScale.
+void setSupport(PointLoadOptions& o, std::string_view convention, const Kernel& kernel);
 
 /// @brief `table=N`, which every kernel's spec takes besides its row's parameters: the kernel
 /// tabulated at N points (TabulatedKernel); 0, the default, evaluates it exactly.

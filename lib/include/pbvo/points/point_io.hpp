@@ -113,6 +113,11 @@ struct PointLoadOptions {
   /// what `radius` gives (1: the file stores H, as Gadget does; 2: it stores h with H = 2h, as
   /// SPLASH and Monaghan write it; the kernel's γ for SWIFT's h). Must be finite and > 0.
   double supportScale = 1;
+  /// `support: auto` (setSupport, kernel.hpp): supportScale holds unless the file states its
+  /// convention; an HDF5 snapshot written by SWIFT (Header/Code "SWIFT") stores h = H/γ, and its
+  /// radii are scaled by kernelGamma (an error when it is 0: the kernel has no γ).
+  bool supportFromFile = false;
+  double kernelGamma = 0;
   /// Read each particle's weight m / (ρ H³) (PointSet::weight), which the `sph` blends need, from
   /// `mass` and `density`; unset ones take the datasets Masses or mass, and Density, Densities or
   /// density. Both must be finite and > 0.

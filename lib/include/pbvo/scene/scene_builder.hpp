@@ -73,7 +73,7 @@ struct PointObject {
   AttributeSource radius, value;           ///< as PointLoadOptions
   std::string particles;  ///< HDF5 snapshots: PointLoadOptions::particleType (empty: PartType0)
   /// The smoothing-length convention (supportScale, kernel.hpp): h, 2h, gamma or a factor.
-  std::string support = "h";
+  std::string support = "auto";
   AttributeSource mass, density;  ///< sph blends: PointLoadOptions::mass and density
   bool periodic = false;             ///< PointLoadOptions::periodic
   std::optional<Box3d> periodicBox;  ///< PointLoadOptions::periodicBox
