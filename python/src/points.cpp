@@ -256,6 +256,9 @@ PointSet(positions, radii, values=None, colors=None, properties=None)
       .def_property_readonly("domain", &pointDomain,
                              "((x0, y0, z0), (x1, y1, z1)): the balls' bounding box")
       .def_property_readonly("source", &PointSet::source)
+      .def_property_readonly("metadata", &PointSet::metadata,
+                             "[(name, text)]: what the file states (an HDF5 snapshot's Header/ "
+                             "and Units/ attributes)")
       .def_property_readonly("memory_bytes", &PointSet::memoryBytes)
       .def("save", &savePoints, py::arg("path"), py::kw_only(), py::arg("ascii") = false,
            "Writes the points: .ply (binary, or ASCII with ascii=True; x y z, radius, value and "

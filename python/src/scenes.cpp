@@ -81,7 +81,8 @@ py::dict sceneStats(const Scene& s) {
     files.append(py::dict(py::arg("path") = f.path, py::arg("kind") = f.kind,
                           py::arg("objects") = f.objects, py::arg("seconds") = f.seconds,
                           py::arg("bytes") = f.bytes, py::arg("elements") = f.elements,
-                          py::arg("non_finite_voxels") = f.nonFiniteVoxels));
+                          py::arg("non_finite_voxels") = f.nonFiniteVoxels,
+                          py::arg("metadata") = f.metadata));
   for (const auto& i : st.indexes)
     indexes.append(py::dict(py::arg("file") = i.file, py::arg("objects") = i.objects,
                             py::arg("structure") = i.stats.parameters,

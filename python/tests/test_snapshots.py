@@ -31,7 +31,8 @@ def test_a_snapshot_reads_as_h5py_reads_it(tmp_path, layout):
     path = snapshot(tmp_path / "snap.hdf5", "--layout", layout, "--double")
     h = "SmoothingLength" if layout == "gadget" else "SmoothingLengths"
     rho = "Density" if layout == "gadget" else "Densities"
-    p = pbvo.PointSet.load(path, radius=h, value=rho, particle_type="PartType0")
+    # support="h": the radii as stored (by default a SWIFT file's h becomes H = gamma h).
+    p = pbvo.PointSet.load(path, radius=h, value=rho, particle_type="PartType0", support="h")
     with h5py.File(path) as f:
         g = f["PartType0"]
         assert len(p) == len(g["Coordinates"])
@@ -133,3 +134,26 @@ def test_truncated_and_missing_files_are_refused(tmp_path):
     (tmp_path / "split.2.hdf5").unlink()
     with pytest.raises(pbvo.Error, match=r"file 2 of the snapshot, '.*split\.2\.hdf5', is missing"):
         pbvo.PointSet.load(str(tmp_path / "split.0.hdf5"), radius="SmoothingLength", value="Density")
+
+
+@pytest.mark.parametrize("layout", ["gadget", "swift"])
+def test_the_header_and_units_are_recorded_as_the_file_states_them(tmp_path, layout):
+    path = snapshot(tmp_path / "snap.hdf5", "--layout", layout)
+    h = "SmoothingLength" if layout == "gadget" else "SmoothingLengths"
+    points = pbvo.PointSet.load(path, radius=h)
+    metadata = dict(points.metadata)
+    with h5py.File(path) as f:
+        expected = {f"{group}/{k}": v for group in ("Header", "Units") if group in f
+                    for k, v in f[group].attrs.items()}
+    assert sorted(metadata) == sorted(expected)
+    for key, value in expected.items():
+        if isinstance(value, (bytes, str)):
+            assert metadata[key] == (value.decode() if isinstance(value, bytes) else value), key
+        else:  # numbers as shortest round-trip text, arrays joined by ", "
+            np.testing.assert_array_equal([float(x) for x in metadata[key].split(", ")],
+                                          np.atleast_1d(value).astype(float), err_msg=key)
+    if layout == "swift":
+        assert metadata["Header/Code"] == "SWIFT" and "Units/Unit length in cgs (U_L)" in metadata
+    # The same in a scene's stats and pbvo-probe's --stats.
+    scene = pbvo.SceneBuilder().points("gas", path, radius=h, kernel="m4").scene("gas").build()
+    assert scene.stats["files"][0]["metadata"] == points.metadata

@@ -47,6 +47,13 @@ nlohmann::json indexSection(const std::vector<SceneStats::Index>& built) {
   return {{"built", list}};
 }
 
+nlohmann::json metadataJson(const PointMetadata& metadata) {
+  nlohmann::json m = nlohmann::json::object();
+  for (const auto& [key, value] : metadata)
+    m[key] = value;
+  return m;
+}
+
 nlohmann::json sceneSection(const Scene& scene) {
   const SceneStats& s = scene.stats();
   nlohmann::json files = nlohmann::json::array();
@@ -58,6 +65,7 @@ nlohmann::json sceneSection(const Scene& scene) {
                      {"bytes", f.bytes},
                      {"elements", f.elements}});
     if (f.kind == "volume") files.back()["non_finite_voxels"] = f.nonFiniteVoxels;
+    if (!f.metadata.empty()) files.back()["metadata"] = metadataJson(f.metadata);
   }
   const Box3d b = scene.bounds();
   return {{"files_loaded", files},

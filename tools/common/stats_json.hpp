@@ -18,6 +18,8 @@ nlohmann::json indexSection(const std::vector<SceneStats::Index>& built);
 /// @brief The `scene` section: files loaded, reachable and unreachable objects, terminal
 /// instances, warnings, bounds.
 nlohmann::json sceneSection(const Scene& scene);
+/// What a point file states about its points (PointSet::metadata) as a JSON object.
+nlohmann::json metadataJson(const PointMetadata& metadata);
 
 /// @brief The timings of loading a scene: parse_seconds, load_seconds, index_build_seconds.
 nlohmann::json sceneTimings(const SceneStats& stats);

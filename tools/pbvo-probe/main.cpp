@@ -255,6 +255,12 @@ nlohmann::json pointRunStats(const Options& o, const PointInputs& in, const Fiel
             {"write_seconds", rows.writeSeconds}}}};
 }
 
+// A periodic box as [[x0, y0, z0], [x1, y1, z1]], or false.
+nlohmann::json periodJson(const std::optional<pbvo::Box3d>& b) {
+  if (!b) return false;
+  return {{b->lo.x, b->lo.y, b->lo.z}, {b->hi.x, b->hi.y, b->hi.z}};
+}
+
 int runPoints(const Options& o) {
   const pbvo::Kernel kernel = pbvo::Kernel::parse(o.kernel);
   const pbvo::Blend blend = pbvo::Blend::parse(o.blend, o.eta, "--blend");
@@ -291,14 +297,16 @@ int runPoints(const Options& o) {
           {"radius_max", points->maxRadius()},
           {"radius", in.load.radius.describe()},
           {"value", in.load.value.describe()},
-          {"color", o.colorFrom.empty() ? "none" : in.load.color.mapped.describe()}}},
+          {"color", o.colorFrom.empty() ? "none" : in.load.color.mapped.describe()},
+          {"support", o.support},
+          {"periodic", periodJson(points->period())},
+          {"metadata", pbvo::tools::metadataJson(points->metadata())}}},
         {"field",
          {{"kernel", kernel.spec()},
           {"blend", blend.rule() == pbvo::Blend::Rule::Sum ? "eq1"
                     : blend.rule() == pbvo::Blend::Rule::Normalized
                         ? "eq2:eta=" + pbvo::formatDouble(blend.eta())
-                        : std::string(blend.name())},
-          {"support_scale", in.load.supportScale}}}});
+                        : std::string(blend.name())}}}});
     pbvo::tools::writeStats(o.stats, "pbvo-probe", std::move(stats));
   }
   return 0;

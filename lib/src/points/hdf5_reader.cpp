@@ -95,6 +95,28 @@ std::string textAttribute(hid_t group, const char* name) {
   return s.substr(0, s.find('\0'));
 }
 
+// Every numeric or string attribute of `group` as text ("a, b, c" for arrays), named prefix +
+// its name, in the order of the names.
+PointMetadata attributesOf(hid_t group, const std::string& prefix) {
+  PointMetadata out;
+  H5O_info_t info;
+  if (H5Oget_info2(group, &info, H5O_INFO_NUM_ATTRS) < 0) return out;
+  for (hsize_t k = 0; k < info.num_attrs && k < 256; ++k) {
+    char name[256];
+    if (H5Aget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name,
+                           H5P_DEFAULT) < 0)
+      continue;
+    std::string text = textAttribute(group, name);
+    if (text.empty()) {
+      const std::vector<double> v = attribute(group, name);
+      for (std::size_t i = 0; i < v.size(); ++i)
+        text += (i ? ", " : "") + formatDouble(v[i]);
+    }
+    if (!text.empty()) out.emplace_back(prefix + name, text);
+  }
+  return out;
+}
+
 // The files of the snapshot `path` belongs to: itself, or all N of a multi-file snapshot.
 std::vector<std::string> snapshotFiles(const std::string& path, hid_t file) {
   std::vector<double> files;
@@ -230,6 +252,12 @@ void readFile(const std::string& path, const std::string& type, bool first, Poin
     if (box.size() == 1) t.boxSize = Vec3d{box[0], box[0], box[0]};
     if (box.size() == 3) t.boxSize = Vec3d{box[0], box[1], box[2]};
     t.code = textAttribute(header.get(), "Code");
+    if (first) t.metadata = attributesOf(header.get(), "Header/");
+  }
+  if (first && hasLink(file.get(), "Units")) {
+    const Handle units(H5Gopen2(file.get(), "Units", H5P_DEFAULT), H5Gclose);
+    const PointMetadata u = attributesOf(units.get(), "Units/");
+    t.metadata.insert(t.metadata.end(), u.begin(), u.end());
   }
   const int k = type.size() == 9 ? type[8] - '0' : -1;
   if (!hasLink(group.get(), "Masses") && k >= 0 && k < static_cast<int>(massTable.size()) &&

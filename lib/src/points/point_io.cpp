@@ -370,13 +370,10 @@ PointArrays arraysOf(const PointTable& table, const std::string& path,
   return a;
 }
 
-// The attributes of every vertex of a file that CGAL reads (every format but binary PLY), and
-// the box the file states (an HDF5 snapshot's BoxSize).
-PointArrays readArrays(const std::string& path, const PointLoadOptions& options,
-                       std::optional<Vec3d>* boxSize = nullptr) {
+// The attributes of every vertex of a file that CGAL reads (every format but binary PLY).
+PointArrays readArrays(const std::string& path, const PointLoadOptions& options) {
   const PointTable table = readTableOrError(path, options.particleType);
   if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
-  if (boxSize) *boxSize = table.boxSize;
   return arraysOf(table, path, options);
 }
 
@@ -413,9 +410,11 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
   checkParticleType(path, options);
   if (!options.periodic)
     if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
-  std::optional<Vec3d> boxSize;
-  PointArrays a = readArrays(path, options, &boxSize);
-  return pointSetOf(std::move(a), path, options, boxSize);
+  const PointTable table = readTableOrError(path, options.particleType);
+  if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
+  PointSet s = pointSetOf(arraysOf(table, path, options), path, options, table.boxSize);
+  detail::attachMetadata(s, table.metadata);
+  return s;
 }
 
 PointSet loadPointProperties(const PointProperties& records, const PointLoadOptions& options) {

@@ -367,6 +367,10 @@ void PointSet::store(const detail::PointSource& points, const PointSetFrame* fra
   }
 }
 
+void detail::attachMetadata(PointSet& points, PointMetadata metadata) {
+  points.metadata_ = std::move(metadata);
+}
+
 std::vector<Vec3d> PointSet::copyPositions() const {
   std::vector<Vec3d> out;
   detail::resizeHuge(out, size());

@@ -24,6 +24,8 @@ struct PointTable {
   std::optional<Vec3d> boxSize;
   /// An HDF5 snapshot's Header/Code ("SWIFT" for SWIFT's files), else empty.
   std::string code;
+  /// What the file states about its points (PointSet::metadata).
+  PointMetadata metadata;
 };
 
 /// The point files pbvo reads itself, one reader per format (csv_reader.cpp, pcd_reader.cpp,

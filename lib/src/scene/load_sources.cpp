@@ -193,7 +193,9 @@ class SourceLoader {
                            {},
                            secondsSince(t),
                            ps.item->memoryBytes(),
-                           ps.item->size()});
+                           ps.item->size(),
+                           0,
+                           ps.item->metadata()});
     }
     st_.files[ps.stat].objects.push_back(o.id);
     return ps;

@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pbvo/core/color.hpp"
@@ -136,6 +137,16 @@ struct PointViews {
   StridedAttribute positions, radii, values, colors;
 };
 
+/// @brief What a file states about its points, by name: an HDF5 snapshot's header
+/// attributes ("Header/BoxSize": "1") and units ("Units/Unit length in cgs (U_L)": ...).
+using PointMetadata = std::vector<std::pair<std::string, std::string>>;
+
+class PointSet;
+namespace detail {
+/// Gives a loaded set what its file states (the loaders' step after construction).
+void attachMetadata(PointSet& points, PointMetadata metadata);
+}  // namespace detail
+
 /// @brief Validated, immutable point cloud in compact Morton-ordered storage (see the file
 /// comment).
 class PointSet {
@@ -196,6 +207,8 @@ class PointSet {
   /// whose balls cross its faces, so sums at positions inside the closed box are periodic sums;
   /// PointField wraps positions outside it into it. Unset for other clouds.
   const std::optional<Box3d>& period() const { return period_; }
+  /// What the file the points were loaded from states about them (empty for most formats).
+  const PointMetadata& metadata() const { return metadata_; }
   double maxRadius() const { return maxRadius_; }
   /// max_i |stored p_i - given p_i| / r_i, at most kPositionTolerance. Storing stored positions
   /// again (e.g. after writing and reading a file) moves them by at most this much once more.
@@ -220,6 +233,8 @@ class PointSet {
   Box3d domain_;
   double minRadius_ = 0, maxRadius_ = 0, positionError_ = 0;
   std::optional<Box3d> period_;
+  PointMetadata metadata_;
+  friend void detail::attachMetadata(PointSet& points, PointMetadata metadata);
 };
 
 }  // namespace pbvo

@@ -85,6 +85,7 @@ struct SceneStats {
     std::size_t bytes = 0;
     std::size_t elements = 0;  ///< points or active voxels
     std::size_t nonFiniteVoxels = 0;  ///< volumes: NaN and inf voxels made background
+    PointMetadata metadata;           ///< points: what the file states (PointSet::metadata)
   };
   struct Index {
     std::string file;
