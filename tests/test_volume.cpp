@@ -797,6 +797,11 @@ TEST(Volume, InrHeaderErrorsNameTheProblem) {
             ":2:6: XDIM must be an integer, got '4.5'");
   EXPECT_EQ(load("vx.inr", replaced("\nVX=", "\nVX=a")), ":9:4: VX must be a number, got 'a0.5'");
   EXPECT_EQ(load("pixsize.inr", replaced("PIXSIZE=32", "PIXSIZE=x")), ":7:9: bad PIXSIZE 'x bits'");
+  // fuzz_volume's find: a size beyond any integer type was converted unchecked (UBSan).
+  EXPECT_EQ(load("huge.inr", replaced("PIXSIZE=32", "PIXSIZE=6.66667e39")),
+            ":7:9: bad PIXSIZE '6.66667e39 bits'");
+  EXPECT_EQ(load("half.inr", replaced("PIXSIZE=32", "PIXSIZE=32.5")),
+            ":7:9: bad PIXSIZE '32.5 bits'");
   EXPECT_EQ(load("vdim.inr", replaced("VDIM=1", "VDIM=3")),
             ": only scalar INR images are supported (VDIM=3)");
   EXPECT_EQ(load("type.inr", replaced("PIXSIZE=32", "PIXSIZE=16")),

@@ -106,9 +106,12 @@ void parseHeaderLine(const std::string& key, const std::string& value, const Fil
     real(h.rotation[key[1] - 'X']);
   else if (key == "PIXSIZE") {  // "32 bits": the number before the unit
     double v = 0;
-    if (!parseDouble(value.substr(0, value.find(' ')), v))
+    // A size in bits: an integer of at most 64 (checked before the conversion, which a huge or
+    // fractional number would make undefined or wrong; found by fuzz_volume).
+    if (!parseDouble(value.substr(0, value.find(' ')), v) || !(v >= 0 && v <= 64) ||
+        v != std::floor(v))
       throw Error(at, "bad PIXSIZE '" + value + "'");
-    h.pixsize = static_cast<int>(static_cast<std::int64_t>(v));
+    h.pixsize = static_cast<int>(v);
   }
 }
 
