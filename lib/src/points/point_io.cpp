@@ -319,10 +319,13 @@ std::optional<PointSet> readBinaryPly(const std::string& path, const PointLoadOp
 }
 
 // CGAL's readers can throw standard exceptions on hostile data (a list property claiming 2^32
-// entries throws std::length_error, found by fuzz_points): report them as errors naming the file.
+// entries throws std::length_error, found by fuzz_points): report them as errors naming the file,
+// as is a file that holds no points.
 PointTable readTableOrError(const std::string& path, const std::string& particleType) {
   try {
-    return readTable(path, particleType);
+    PointTable t = readTable(path, particleType);
+    if (t.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
+    return t;
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
@@ -373,7 +376,6 @@ PointArrays arraysOf(const PointTable& table, const std::string& path,
 // The attributes of every vertex of a file that CGAL reads (every format but binary PLY).
 PointArrays readArrays(const std::string& path, const PointLoadOptions& options) {
   const PointTable table = readTableOrError(path, options.particleType);
-  if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
   return arraysOf(table, path, options);
 }
 
@@ -411,7 +413,6 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
   if (!options.periodic)
     if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
   const PointTable table = readTableOrError(path, options.particleType);
-  if (table.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
   PointSet s = pointSetOf(arraysOf(table, path, options), path, options, table.boxSize);
   detail::attachMetadata(s, table.metadata);
   return s;
