@@ -3,6 +3,7 @@ the same files: positions, every dataset as properties (vectors by component), t
 masses, one file against the same snapshot split into several, a scene and pbvo-probe with the
 particle type; and hostile files refused with the file and the dataset named."""
 
+import shutil
 import subprocess
 import sys
 
@@ -96,6 +97,31 @@ def hostile(tmp_path, name, change):
     return path
 
 
+def replace(f, name, **dataset):
+    """Dataset `name` of PartType0 made again with h5py's create_dataset arguments."""
+    del f["PartType0"][name]
+    return f["PartType0"].create_dataset(name, **dataset)
+
+
+def partly_written(f):
+    """Density in gzip chunks of 100 rows, the last two never written (a writer that stopped)."""
+    rho = f["PartType0/Density"][:]
+    d = replace(f, "Density", shape=rho.shape, dtype=rho.dtype, chunks=(100,), compression="gzip")
+    d[:400] = rho[:400]
+
+
+def refused_by_the_probe(tmp_path, path, message):
+    """pbvo-probe on the file exits with status 2 and one error line naming it and `message`."""
+    q = tmp_path / "q.csv"
+    q.write_text("0.5,0.5,0.5\n")
+    out = subprocess.run([tool("pbvo-probe"), "--points", path, "--particle-type", "PartType0",
+                          "--radius-from", "SmoothingLength", "--value-from", "Density",
+                          "--queries", str(q)], capture_output=True, text=True)
+    assert out.returncode == 2, (out.returncode, out.stderr)
+    assert out.stderr.startswith("pbvo-probe: error: ") and out.stderr.count("\n") == 1, out.stderr
+    assert path in out.stderr and message in out.stderr, out.stderr
+
+
 @pytest.mark.parametrize("name, change, message", [
     ("no-group", lambda f: f.move("PartType0", "PartType3"),
      "no group 'PartType0' (particle types in the file: PartType3)"),
@@ -107,10 +133,34 @@ def hostile(tmp_path, name, change):
     ("nan", lambda f: f["PartType0/Coordinates"].__setitem__((7, 1), np.nan),
      "dataset 'PartType0/Coordinates': particle 7 has a non-finite coordinate"),
     ("negative-h", lambda f: f["PartType0/SmoothingLength"].__setitem__(3, -0.1),
-     "SmoothingLength"),
+     "vertex 3: radius -0.10000000149011612 (property 'SmoothingLength') must be > 0"),
+    ("nan-h", lambda f: f["PartType0/SmoothingLength"].__setitem__(5, np.nan),
+     "vertex 5: property 'SmoothingLength' is nan"),
+    ("no-h", lambda f: f["PartType0"].__delitem__("SmoothingLength"),
+     "no vertex property 'SmoothingLength' for the radius (available: x, y, z, Density, "),
     ("shape", lambda f: (f["PartType0"].__delitem__("Coordinates"),
                          f["PartType0"].create_dataset("Coordinates", data=np.ones((512, 2)))),
      "dataset 'PartType0/Coordinates' must be N x 3 numbers"),
+    ("rank-3", lambda f: replace(f, "Coordinates", data=np.ones((512, 3, 2))),
+     "dataset 'PartType0/Coordinates' must be N x 3 numbers"),
+    ("h-shape", lambda f: replace(f, "SmoothingLength", data=np.ones((512, 2))),
+     "SmoothingLength.0, SmoothingLength.1"),  # not the radius: its columns are listed
+    # fuzz_snapshot: 2^28 rows declared in a few kilobytes (chunks never written) were read as
+    # 6 GiB of fill-value zeros.
+    ("unwritten", lambda f: replace(f, "Coordinates", shape=(2**28, 3), dtype="f4", chunks=(64, 3)),
+     "dataset 'PartType0/Coordinates': its 268435456 x 3 values are not all stored in the file"),
+    ("partly-written", partly_written,
+     "dataset 'PartType0/Density': its 512 x 1 values are not all stored in the file"),
+    ("huge-count", lambda f: f["Header"].attrs.__setitem__(
+        "NumPart_ThisFile", np.array([10**12, 0, 0, 0, 0, 0], dtype=np.uint64)),
+     "Header/NumPart_ThisFile counts 1e+12 particles of PartType0 but dataset "
+     "'PartType0/Coordinates' has 512 rows"),
+    ("huge-total", lambda f: f["Header"].attrs.__setitem__(
+        "NumPart_Total", np.array([10**12, 0, 0, 0, 0, 0], dtype=np.uint64)),
+     "Header/NumPart_Total counts 1e+12 particles of PartType0"),
+    ("high-word", lambda f: f["Header"].attrs.__setitem__(
+        "NumPart_Total_HighWord", np.array([1, 0, 0, 0, 0, 0], dtype=np.uint32)),
+     "Header/NumPart_Total counts 4294967808 particles of PartType0"),  # 2^32 + 512
     ("files", lambda f: f["Header"].attrs.__setitem__("NumFilesPerSnapshot", 4),
      "NumFilesPerSnapshot is 4 but the file name has no index"),
     ("huge-files", lambda f: f["Header"].attrs.__setitem__("NumFilesPerSnapshot", 10**9),
@@ -121,6 +171,7 @@ def test_hostile_snapshots_name_the_file_and_the_dataset(tmp_path, name, change,
     with pytest.raises(pbvo.Error) as e:
         pbvo.PointSet.load(path, radius="SmoothingLength", value="Density")
     assert path in str(e.value) and message in str(e.value), str(e.value)
+    refused_by_the_probe(tmp_path, path, message)
 
 
 def test_truncated_and_missing_files_are_refused(tmp_path):
@@ -128,12 +179,33 @@ def test_truncated_and_missing_files_are_refused(tmp_path):
     data = open(path, "rb").read()
     truncated = tmp_path / "truncated.hdf5"
     truncated.write_bytes(data[: len(data) // 2])
-    with pytest.raises(pbvo.Error, match="truncated.hdf5"):
+    message = "not an HDF5 file, or unreadable (libhdf5: truncated file: eof = "
+    with pytest.raises(pbvo.Error) as e:
         pbvo.PointSet.load(str(truncated), radius="SmoothingLength", value="Density")
+    assert str(truncated) in str(e.value) and message in str(e.value), str(e.value)
+    refused_by_the_probe(tmp_path, str(truncated), message)
     snapshot(tmp_path / "split.hdf5", "--files", "3")
     (tmp_path / "split.2.hdf5").unlink()
     with pytest.raises(pbvo.Error, match=r"file 2 of the snapshot, '.*split\.2\.hdf5', is missing"):
         pbvo.PointSet.load(str(tmp_path / "split.0.hdf5"), radius="SmoothingLength", value="Density")
+
+
+def test_compressed_snapshots_read_as_uncompressed_ones(tmp_path):
+    """Chunks that do not divide the rows, gzip and shuffle: all stored, so all read (libhdf5's
+    space status calls such datasets partly allocated; the reader counts their chunks)."""
+    plain = snapshot(tmp_path / "plain.hdf5")
+    packed = str(tmp_path / "packed.hdf5")
+    shutil.copy(plain, packed)
+    with h5py.File(packed, "a") as f:
+        for name, chunks in [("Coordinates", (100, 2)), ("SmoothingLength", (100,)),
+                             ("Density", (7,))]:
+            data = f["PartType0"][name][:]
+            replace(f, name, data=data, chunks=chunks, compression="gzip", shuffle=True)
+    a, b = (pbvo.PointSet.load(p, radius="SmoothingLength", value="Density")
+            for p in (plain, packed))
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.radii, b.radii)
+    np.testing.assert_array_equal(a.values, b.values)
 
 
 @pytest.mark.parametrize("layout", ["gadget", "swift"])

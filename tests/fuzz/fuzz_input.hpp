@@ -12,9 +12,8 @@
 
 namespace pbvo::fuzz {
 
-/// Writes `data` to <tmp>/pbvo-fuzz-<pid>/input<extension> and returns the path.
-inline std::string writeInput(const std::uint8_t* data, std::size_t size,
-                              const std::string& extension) {
+/// The folder <tmp>/pbvo-fuzz-<pid> (created on the first call) for this process's inputs.
+inline const std::filesystem::path& inputDir() {
   static const std::filesystem::path dir = [] {
     std::error_code ec;
     const std::filesystem::path shm = "/dev/shm";
@@ -24,7 +23,13 @@ inline std::string writeInput(const std::uint8_t* data, std::size_t size,
     std::filesystem::create_directories(d);
     return d;
   }();
-  const std::string path = (dir / ("input" + extension)).string();
+  return dir;
+}
+
+/// Writes `data` to inputDir()/input<extension> and returns the path.
+inline std::string writeInput(const std::uint8_t* data, std::size_t size,
+                              const std::string& extension) {
+  const std::string path = (inputDir() / ("input" + extension)).string();
   std::ofstream(path, std::ios::binary | std::ios::trunc)
       .write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   return path;

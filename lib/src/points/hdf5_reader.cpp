@@ -7,13 +7,16 @@
 // otherwise by index ("Name.0", ...). Without a `Masses` dataset a non-zero MassTable entry for
 // the type is the property `Masses` (Gadget writes equal masses there). A snapshot in several
 // files (snap_042.0.hdf5 ... snap_042.N-1.hdf5, NumFilesPerSnapshot = N) is read whole from any
-// of its files. Errors name the file and the dataset.
+// of its files. The datasets' shapes give the particle counts; a header that counts more
+// (NumPart_ThisFile, NumPart_Total) is refused, as is a dataset whose values the file does not
+// store. Errors name the file and the dataset.
 #include <hdf5.h>
 
 #include <cmath>
 #include <filesystem>
 #include <mutex>
 #include <regex>
+#include <string_view>
 #include <vector>
 
 #include "pbvo/core/error.hpp"
@@ -48,6 +51,23 @@ std::mutex& hdf5Mutex() {
   static const bool quiet = [] { return H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr) >= 0; }();
   (void)quiet;
   return m;
+}
+
+// What libhdf5 said about the call that failed last: its innermost error ("truncated file: eof =
+// ..." for a file cut short, "file signature not found" for one that is not HDF5, "required
+// filter 'lzf' is not registered"), as " (libhdf5: ...)", or "" when it said nothing.
+std::string libhdf5Reason() {
+  std::string reason;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_DOWNWARD,
+      [](unsigned, const H5E_error2_t* e, void* out) -> herr_t {
+        // Not the plugin search's (a filter not found is the frame above it).
+        const bool plugins = e->func_name && std::string_view(e->func_name).substr(0, 4) == "H5PL";
+        if (e->desc && *e->desc && !plugins) *static_cast<std::string*>(out) = e->desc;
+        return 0;
+      },
+      &reason);
+  return reason.empty() ? reason : " (libhdf5: " + reason + ")";
 }
 
 bool hasLink(hid_t where, const std::string& name) {
@@ -117,6 +137,29 @@ PointMetadata attributesOf(hid_t group, const std::string& prefix) {
   return out;
 }
 
+// The particles of type k that the Header attribute `name` counts (with `name`_HighWord, where
+// Gadget keeps the upper 32 bits of NumPart_Total), or -1 when it counts none.
+double headerCount(hid_t file, const std::string& name, int k) {
+  if (!hasLink(file, "Header")) return -1;
+  const Handle header(H5Gopen2(file, "Header", H5P_DEFAULT), H5Gclose);
+  const std::vector<double> low = attribute(header.get(), name.c_str());
+  const std::vector<double> high = attribute(header.get(), (name + "_HighWord").c_str());
+  if (k < 0 || k >= static_cast<int>(low.size())) return -1;
+  const auto at = static_cast<std::size_t>(k);
+  return low[at] + (at < high.size() ? high[at] * 4294967296.0 : 0.0);
+}
+
+// A header that counts more particles of `type` than the file (or snapshot) holds: a file cut
+// short or a count gone wrong, refused rather than read as fewer particles. A header counting
+// fewer is let be (a group added to a file after its header was written).
+void checkCount(const std::string& path, const std::string& attribute, double counted,
+                const std::string& type, std::size_t rows, const std::string& where) {
+  if (counted > static_cast<double>(rows))
+    throw Error(FileLoc{path}, "Header/" + attribute + " counts " + formatDouble(counted) +
+                                   " particles of " + type + " but dataset '" + type +
+                                   "/Coordinates' has " + std::to_string(rows) + " rows" + where);
+}
+
 // The files of the snapshot `path` belongs to: itself, or all N of a multi-file snapshot.
 std::vector<std::string> snapshotFiles(const std::string& path, hid_t file) {
   std::vector<double> files;
@@ -153,12 +196,41 @@ std::pair<hsize_t, hsize_t> shapeOf(hid_t dataset) {
   return {dims[0], rank == 2 ? dims[1] : 1};
 }
 
+// Whether the file stores every value of a dataset. One can declare rows its file never stored
+// (a writer that stopped early, or a hostile file: 2^28 rows in a few kilobytes), which libhdf5
+// reads as the fill value: gigabytes of zeros taken for particles. libhdf5 1.10's space status
+// calls every compressed dataset partly allocated, so chunks are counted instead.
+bool storedWhole(hid_t dataset) {
+  const Handle plist(H5Dget_create_plist(dataset), H5Pclose);
+  if (H5Pget_layout(plist.get()) != H5D_CHUNKED) {
+    H5D_space_status_t status = H5D_SPACE_STATUS_ERROR;
+    return H5Dget_space_status(dataset, &status) >= 0 && status == H5D_SPACE_STATUS_ALLOCATED;
+  }
+  const Handle space(H5Dget_space(dataset), H5Sclose);
+  hsize_t dims[2] = {0, 0}, chunk[2] = {0, 0};  // rank 1 or 2 (shapeOf)
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 1 || rank > 2 || H5Sget_simple_extent_dims(space.get(), dims, nullptr) != rank ||
+      H5Pget_chunk(plist.get(), rank, chunk) != rank)
+    return false;
+  hsize_t chunks = 1;
+  for (int k = 0; k < rank; ++k) {
+    if (chunk[k] == 0) return false;
+    chunks *= (dims[k] + chunk[k] - 1) / chunk[k];  // dims below 2^32 x 64 (readAll)
+  }
+  hsize_t written = 0;
+  return H5Dget_num_chunks(dataset, space.get(), &written) >= 0 && written == chunks;
+}
+
 // Every value of a dataset of rows x columns as doubles (libhdf5 converts the stored type).
 std::vector<double> readAll(const std::string& file, const std::string& name, hid_t dataset,
                             hsize_t rows, hsize_t columns) {
   if (rows > (hsize_t{1} << 32) || columns > 64)
     throw Error(FileLoc{file}, "dataset '" + name + "': " + std::to_string(rows) + " x " +
                                    std::to_string(columns) + " is more than pbvo reads");
+  if (rows * columns > 0 && !storedWhole(dataset))
+    throw Error(FileLoc{file}, "dataset '" + name + "': its " + std::to_string(rows) + " x " +
+                                   std::to_string(columns) +
+                                   " values are not all stored in the file (never written)");
   std::vector<double> v;
   try {
     v.resize(static_cast<std::size_t>(rows * columns));
@@ -167,8 +239,11 @@ std::vector<double> readAll(const std::string& file, const std::string& name, hi
                                    std::to_string(rows) + " rows");
   }
   if (!v.empty() &&
-      H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
-    throw Error(FileLoc{file}, "dataset '" + name + "': cannot be read (truncated or corrupt)");
+      H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) {
+    const std::string reason = libhdf5Reason();
+    throw Error(FileLoc{file}, "dataset '" + name + "': cannot be read" +
+                                   (reason.empty() ? " (truncated or corrupt)" : reason));
+  }
   return v;
 }
 
@@ -194,7 +269,8 @@ std::string columnName(const std::string& dataset, hsize_t column, hsize_t colum
 // One file's particles of `type` appended to `t` (properties in the first file's set).
 void readFile(const std::string& path, const std::string& type, bool first, PointTable& t) {
   const Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!file.valid()) throw Error(FileLoc{path}, "not an HDF5 file, or unreadable");
+  if (!file.valid())
+    throw Error(FileLoc{path}, "not an HDF5 file, or unreadable" + libhdf5Reason());
   if (!hasLink(file.get(), type)) {
     std::string available;
     for (int k = 0; k < 6; ++k)
@@ -211,6 +287,9 @@ void readFile(const std::string& path, const std::string& type, bool first, Poin
   const auto [n, three] = shapeOf(coordinates.get());
   if (three != 3 || n == 0)
     throw Error(FileLoc{path}, "dataset '" + coordinatesName + "' must be N x 3 numbers");
+  const int k = type[8] - '0';  // PartTypeK
+  checkCount(path, "NumPart_ThisFile", headerCount(file.get(), "NumPart_ThisFile", k), type,
+             static_cast<std::size_t>(n), "");
   const std::vector<double> xyz = readAll(path, coordinatesName, coordinates.get(), n, 3);
   const std::size_t before = t.positions.size();
   for (std::size_t i = 0; i < n; ++i) {
@@ -259,7 +338,6 @@ void readFile(const std::string& path, const std::string& type, bool first, Poin
     const PointMetadata u = attributesOf(units.get(), "Units/");
     t.metadata.insert(t.metadata.end(), u.begin(), u.end());
   }
-  const int k = type.size() == 9 ? type[8] - '0' : -1;
   if (!hasLink(group.get(), "Masses") && k >= 0 && k < static_cast<int>(massTable.size()) &&
       massTable[static_cast<std::size_t>(k)] > 0) {
     std::vector<double>& masses = t.properties["Masses"].values;
@@ -280,10 +358,13 @@ PointTable readHdf5Snapshot(const std::string& path, const std::string& particle
     throw Error(FileLoc{path}, "particle type '" + type + "': expected PartType0 to PartType5");
   std::lock_guard<std::mutex> lock(hdf5Mutex());
   std::vector<std::string> files;
+  double total = -1;  // what the header of `path` counts over the snapshot's files
   {
     const Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-    if (!file.valid()) throw Error(FileLoc{path}, "not an HDF5 file, or unreadable");
+    if (!file.valid())
+      throw Error(FileLoc{path}, "not an HDF5 file, or unreadable" + libhdf5Reason());
     files = snapshotFiles(path, file.get());
+    total = headerCount(file.get(), "NumPart_Total", type[8] - '0');
   }
   PointTable t;
   for (std::size_t k = 0; k < files.size(); ++k) {
@@ -293,6 +374,9 @@ PointTable readHdf5Snapshot(const std::string& path, const std::string& particle
                                      "', is missing");
     readFile(files[k], type, k == 0, t);
   }
+  checkCount(path, "NumPart_Total", total, type, t.positions.size(),
+             files.size() > 1 ? " in the snapshot's " + std::to_string(files.size()) + " files"
+                              : std::string());
   return t;
 }
 
