@@ -62,6 +62,41 @@ def test_a_snapshot_in_three_files_is_the_snapshot_in_one(tmp_path):
         np.testing.assert_array_equal(split.values, whole.values)
 
 
+@pytest.mark.parametrize("empty", [0, 1])
+@pytest.mark.parametrize("how", ["no group", "no rows"])
+def test_a_file_of_a_snapshot_may_hold_no_particles_of_the_type(tmp_path, empty, how):
+    """Gadget writes every file of a snapshot, with NumPart_ThisFile 0 where a file's share of a
+    type is empty (and then no group, or an empty one); the others make the snapshot."""
+    snapshot(tmp_path / "split.hdf5", "--files", "3")
+    kept = [k for k in range(3) if k != empty]
+    with h5py.File(tmp_path / f"split.{empty}.hdf5", "a") as f:
+        counts = f["Header"].attrs["NumPart_ThisFile"].copy()
+        removed = counts[0]
+        counts[0] = 0
+        f["Header"].attrs["NumPart_ThisFile"] = counts
+        del f["PartType0"]
+        if how == "no rows":
+            g = f.create_group("PartType0")
+            g["Coordinates"] = np.zeros((0, 3), np.float32)
+    for k in range(3):  # the snapshot's total without them, as its writer would count
+        with h5py.File(tmp_path / f"split.{k}.hdf5", "a") as f:
+            total = f["Header"].attrs["NumPart_Total"].copy()
+            total[0] -= removed
+            f["Header"].attrs["NumPart_Total"] = total
+    whole = [pbvo.PointSet.load(str(tmp_path / f"split.{k}.hdf5"), radius="SmoothingLength",
+                                value="InternalEnergy") for k in kept]
+    split = pbvo.PointSet.load(str(tmp_path / f"split.{empty}.hdf5"), radius="SmoothingLength",
+                               value="InternalEnergy")
+    with h5py.File(tmp_path / f"split.{kept[0]}.hdf5") as a, \
+            h5py.File(tmp_path / f"split.{kept[1]}.hdf5") as b:
+        expected = np.concatenate([a["PartType0/Coordinates"][:], b["PartType0/Coordinates"][:]])
+    assert len(split.positions) == len(expected)
+    np.testing.assert_allclose(np.sort(split.positions, axis=0),  # the store keeps float32's
+                               np.sort(expected.astype(np.float64), axis=0), rtol=2e-7, atol=1e-9)
+    for w in whole:
+        np.testing.assert_array_equal(w.positions, split.positions)
+
+
 def test_scenes_and_the_probe_take_the_particle_type(tmp_path):
     path = snapshot(tmp_path / "snap.hdf5")
     with h5py.File(path, "a") as f:  # dark matter too: PartType1, 8 particles

@@ -266,11 +266,26 @@ std::string columnName(const std::string& dataset, hsize_t column, hsize_t colum
   return dataset + "." + std::to_string(column);
 }
 
-// One file's particles of `type` appended to `t` (properties in the first file's set).
-void readFile(const std::string& path, const std::string& type, bool first, PointTable& t) {
+// Whether a file of a multi-file snapshot holds no particles of `type` and says so: its header
+// counts none, and it has no group for them or an empty Coordinates (Gadget writes files whose
+// share of a type is empty either way).
+bool emptyShare(hid_t file, const std::string& type) {
+  if (headerCount(file, "NumPart_ThisFile", type[8] - '0') != 0) return false;
+  if (!hasLink(file, type)) return true;
+  const Handle group(H5Gopen2(file, type.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!hasLink(group.get(), "Coordinates")) return true;
+  const Handle coordinates(H5Dopen2(group.get(), "Coordinates", H5P_DEFAULT), H5Dclose);
+  return coordinates.valid() && shapeOf(coordinates.get()).first == 0;
+}
+
+// One file's particles of `type` appended to `t` (properties in the set of the first file that
+// has particles; `shared`: one file of several, which may hold none, emptyShare).
+void readFile(const std::string& path, const std::string& type, bool shared, PointTable& t) {
   const Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!file.valid())
     throw Error(FileLoc{path}, "not an HDF5 file, or unreadable" + libhdf5Reason());
+  if (shared && emptyShare(file.get(), type)) return;
+  const bool first = t.positions.empty();
   if (!hasLink(file.get(), type)) {
     std::string available;
     for (int k = 0; k < 6; ++k)
@@ -372,7 +387,7 @@ PointTable readHdf5Snapshot(const std::string& path, const std::string& particle
     if (!std::filesystem::is_regular_file(files[k], ec))
       throw Error(FileLoc{path}, "file " + std::to_string(k) + " of the snapshot, '" + files[k] +
                                      "', is missing");
-    readFile(files[k], type, k == 0, t);
+    readFile(files[k], type, files.size() > 1, t);
   }
   checkCount(path, "NumPart_Total", total, type, t.positions.size(),
              files.size() > 1 ? " in the snapshot's " + std::to_string(files.size()) + " files"
