@@ -55,6 +55,7 @@ add_library(pbvo SHARED
   src/field/delaunay_field.cpp
   src/field/extract.cpp
   src/field/kernel.cpp
+  src/field/line_integral.cpp
   src/field/point_field.cpp
   src/field/procedural.cpp
   src/field/volume_sampler.cpp
@@ -79,6 +80,7 @@ add_library(pbvo SHARED
   src/render/dvr.cpp
   src/render/integrator_registry.cpp
   src/render/iso.cpp
+  src/render/project.cpp
   src/render/render.cpp
   src/render/sample_lattice.cpp
 )

@@ -4,6 +4,8 @@
 // scratch folder searched before data/.
 #pragma once
 
+#include "pbvo/scene/render_spec.hpp"
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -52,6 +54,15 @@ inline void writeExtracted(const std::string& name, const std::filesystem::path&
   } else {
     FAIL() << "a scene names data/extracted/" << name << ", which the tests cannot make";
   }
+}
+
+/// The names of the render modes that march each ray's sample lattice (every mode but the
+/// object-order ones, RenderModeRow::objectOrder): the modes the lattice tests compare.
+inline std::vector<std::string> rayMarchedModeNames() {
+  std::vector<std::string> names;
+  for (const RenderModeRow& row : renderModes())
+    if (!row.objectOrder) names.push_back(row.name);
+  return names;
 }
 
 /// scenes/<name>, with `data_path: [../data]` widened to a folder of the running test's own (ctest

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "pbvo/pbvo.hpp"
+#include "project_scenes.hpp"
 #include "sanitized.hpp"
 #include "test_data.hpp"
 
@@ -189,7 +190,7 @@ TEST(Indexes, RendersAreBitIdenticalToBruteForce) {
   // The object settings each render mode is checked with; a mode without an entry fails here.
   const std::map<std::string, std::string> objectSettings = {{"dvr", "opacity: [[0, 0], [1, 0.4]]"},
                                                              {"iso", "color: [1, 0.8, 0.6]"}};
-  for (const std::string& mode : pbvo::renderModeNames()) {
+  for (const std::string& mode : pbvo::test::rayMarchedModeNames()) {
     ASSERT_TRUE(objectSettings.count(mode)) << "no settings for render mode " << mode;
     const std::string& extra = objectSettings.at(mode);
     pbvo::Image reference;

@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -17,6 +19,7 @@
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/generators.hpp"
 #include "pbvo/field/kernel.hpp"
+#include "pbvo/field/line_integral.hpp"
 
 namespace {
 
@@ -380,6 +383,82 @@ TEST(Kernels, SupportConventionsScaleTheStoredSmoothingLength) {
 double maxSecondDerivativeWendland() {
   return 20.0;
 }  // 20 (1-u)² (4u-1), largest at u = 0
+
+// The line integral through a kernel's ball: the adaptive quadrature against closed forms and
+// a fixed composite rule, and the projection tables against the quadrature (their stated bound).
+TEST(Kernels, LineIntegralTablesMatchQuadrature) {
+  using pbvo::KernelLineTable;
+  using pbvo::kernelChordIntegral;
+  // Wendland C2 through the centre: ω(u) = 1 − 10u² + 20u³ − 15u⁴ + 4u⁵ integrates in closed form.
+  const Kernel c2 = Kernel::parse("wendland"), m4 = Kernel::parse("m4");
+  const auto c2Antiderivative = [](double s) {
+    return s - 10 * s * s * s / 3 + 5 * std::pow(s, 4) - 3 * std::pow(s, 5) + 2 * std::pow(s, 6) / 3;
+  };
+  for (const double s : {0.1, 0.37, 0.5, 0.99, 1.0})
+    EXPECT_NEAR(kernelChordIntegral(c2, 0, 0, s), c2Antiderivative(s), 1e-14) << s;
+  EXPECT_NEAR(kernelChordIntegral(c2, 0, -1, 1), 2.0 / 3, 1e-14);
+  // M4 through the centre: 2 ∫ 2(1 − u)³ − (1 − 2u)³₊ du = 2 (1/2 − 1/8).
+  EXPECT_NEAR(kernelChordIntegral(m4, 0, -1, 1), 0.75, 1e-14);
+  EXPECT_EQ(kernelChordIntegral(m4, 1.0, -1, 1), 0.0);
+  EXPECT_EQ(kernelChordIntegral(m4, 0.3, 0.5, 0.5), 0.0);
+  // Off the centre: a fixed 7-point Gauss–Legendre rule on 20000 panels of the chord.
+  const double nodes[] = {-0.9491079123427585, -0.7415311855993945, -0.4058451513773972, 0,
+                          0.4058451513773972,  0.7415311855993945,  0.9491079123427585};
+  const double weights[] = {0.1294849661688697, 0.2797053914892767, 0.3818300505051189,
+                            0.4179591836734694, 0.3818300505051189, 0.2797053914892767,
+                            0.1294849661688697};
+  const auto composite = [&](const Kernel& k, double b, double s0, double s1) {
+    constexpr int kPanels = 20000;
+    double sum = 0;
+    for (int p = 0; p < kPanels; ++p) {
+      const double a = s0 + (s1 - s0) * p / kPanels, h = (s1 - s0) / kPanels;
+      for (int j = 0; j < 7; ++j) {
+        const double s = a + h * (nodes[j] + 1) / 2;
+        sum += weights[j] * h / 2 * k.value(std::sqrt(b * b + s * s));
+      }
+    }
+    return sum;
+  };
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (const char* name : {"m4", "m5", "m6", "wendland", "wendland-c4", "wendland-c6"}) {
+    const Kernel k = Kernel::parse(name);
+    const KernelLineTable table(k);
+    for (int i = 0; i < 4; ++i) {
+      const double b = unit(rng), end = std::sqrt(1 - b * b);
+      EXPECT_NEAR(kernelChordIntegral(k, b, -1, 1), composite(k, b, -end, end), 1e-12)
+          << name << " b " << b;
+    }
+    // ∫ W d³x = 1 seen from the side: 2π σ ∫ F(b) b db = 1.
+    double mass = 0;
+    constexpr int kPanels = 2000;
+    for (int p = 0; p < kPanels; ++p)
+      for (int j = 0; j < 7; ++j) {
+        const double b = (p + (nodes[j] + 1) / 2) / kPanels;
+        mass += weights[j] / 2 / kPanels * table.full(b) * b;
+      }
+    EXPECT_NEAR(2 * 3.141592653589793 * k.sph()->sigma * mass, 1.0, 1e-8) << name;
+    // The tables against the quadrature, relative to F(0).
+    const double f0 = kernelChordIntegral(k, 0, -1, 1);
+    double fullError = 0, partialError = 0;
+    for (int i = 0; i < 20000; ++i) {
+      const double b = unit(rng);
+      fullError = std::max(fullError, std::fabs(table.full(b) - kernelChordIntegral(k, b, -1, 1)));
+      if (i % 10 == 0) {
+        double s0 = 2 * unit(rng) - 1, s1 = 2 * unit(rng) - 1;
+        if (s0 > s1) std::swap(s0, s1);
+        partialError = std::max(
+            partialError, std::fabs(table.partial(b, s0, s1) - kernelChordIntegral(k, b, s0, s1)));
+      }
+    }
+    std::printf("%-12s F table max error %.2e, partial table %.2e (relative to F(0) = %.6f)\n",
+                name, fullError / f0, partialError / f0, f0);
+    EXPECT_LT(fullError / f0, 2e-8) << name;
+    EXPECT_LT(partialError / f0, 1e-8) << name;
+    EXPECT_EQ(table.full(1.0), 0.0);
+    EXPECT_NEAR(table.partial(0.2, -1, 1), table.full(0.2), 2e-8 * f0) << name;
+  }
+}
 
 TEST(TabulatedKernel, ErrorWithinTheInterpolationBoundAndReportedMaximum) {
   const Kernel exact(pbvo::WendlandKernel{});

@@ -313,9 +313,10 @@ bool identical(const pbvo::Image& a, const pbvo::Image& b) {
 // The render modes as docs/scene-format.md names them, in RenderSpec::Mode's order; each name
 // and its mode map to each other, and an unknown name to none.
 TEST(Render, ModeNamesMatchTheDocumentedModes) {
-  EXPECT_EQ(pbvo::renderModeNames(), (std::vector<std::string>{"dvr", "iso"}));
+  EXPECT_EQ(pbvo::renderModeNames(), (std::vector<std::string>{"dvr", "iso", "project"}));
   EXPECT_EQ(pbvo::parseRenderMode("dvr"), pbvo::RenderSpec::Mode::Dvr);
   EXPECT_EQ(pbvo::parseRenderMode("iso"), pbvo::RenderSpec::Mode::Iso);
+  EXPECT_EQ(pbvo::parseRenderMode("project"), pbvo::RenderSpec::Mode::Project);
   for (const std::string& name : pbvo::renderModeNames()) {
     const auto mode = pbvo::parseRenderMode(name);
     ASSERT_TRUE(mode) << name;
@@ -326,18 +327,29 @@ TEST(Render, ModeNamesMatchTheDocumentedModes) {
 }
 
 // The mode registry lists the modes in RenderSpec::Mode's order, each with a synopsis, and every
-// row has an integrator: a render in each mode succeeds.
+// row has an integrator (or, object-order, its own loop): a render in each mode succeeds, on a
+// procedural sphere for the ray-marched modes and on points for project.
 TEST(Render, EveryRegisteredModeHasAnIntegrator) {
   EXPECT_EQ(pbvo::renderModes().names(), pbvo::renderModeNames());
   EXPECT_EQ(pbvo::renderModes().unknownMessage("dvx"),
-            "unknown render mode 'dvx' (expected dvr or iso); did you mean 'dvr'?");
+            "unknown render mode 'dvx' (expected dvr, iso or project); did you mean 'dvr'?");
   const auto dir = pbvo::test::scratchDir("render-modes");
-  const auto scene = sceneFrom(dir, "s.yaml", kSphereScene);
+  const auto sphere = sceneFrom(dir, "s.yaml", kSphereScene);
+  pbvo::SceneBuilder b;
+  pbvo::PointObject p;
+  p.points = std::make_shared<const pbvo::PointSet>(
+      std::vector<pbvo::Vec3d>{{0.4, 0.5, 0.5}, {0.6, 0.5, 0.5}}, std::vector<double>{0.2, 0.2},
+      std::vector<double>{1.0, 1.0});
+  p.blend = pbvo::Blend::sum();
+  b.points("p", p);
+  b.scene("p");
+  const auto points = b.build();
   int k = 0;
   for (const pbvo::RenderModeRow& row : pbvo::renderModes()) {
     SCOPED_TRACE(row.name);
     EXPECT_EQ(static_cast<int>(row.mode), k++);
     EXPECT_FALSE(row.synopsis.empty());
+    const pbvo::Scene* scene = row.objectOrder ? points.get() : sphere.get();
     pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
     s.camera.width = s.camera.height = 8;
     s.render.mode = row.mode;
@@ -410,7 +422,7 @@ TEST(Render, TheSmallestFeatureNamesTheObjectThatSetIt) {
 TEST(Render, BitIdenticalAcrossThreadsTilesAndSkipping) {
   const auto scene =
       pbvo::Scene::load((fs::path(PBVO_SOURCE_DIR) / "scenes" / "example.yaml").string());
-  for (const std::string& name : pbvo::renderModeNames()) {
+  for (const std::string& name : pbvo::test::rayMarchedModeNames()) {
     SCOPED_TRACE(name);
     const pbvo::RenderSpec::Mode mode = *pbvo::parseRenderMode(name);
     pbvo::RenderStats skipped, full;
@@ -440,7 +452,7 @@ TEST(Render, RaySweepsGiveTheImageOfIndexQueriesOnEveryScene) {
     if (entry.path().extension() != ".yaml") continue;
     SCOPED_TRACE(entry.path().filename().string());
     const auto scene = pbvo::test::loadProjectScene(entry.path());
-    for (const std::string& name : pbvo::renderModeNames()) {
+    for (const std::string& name : pbvo::test::rayMarchedModeNames()) {
       SCOPED_TRACE(name);
       tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
       pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
@@ -491,7 +503,7 @@ TEST(Render, RunsOfEveryLengthGiveTheImageOfIndexQueries) {
   for (const char* file : {"plate2c.yaml", "figure3.yaml", "example.yaml"}) {
     SCOPED_TRACE(file);
     const auto scene = pbvo::test::loadProjectScene(fs::path(PBVO_SOURCE_DIR) / "scenes" / file);
-    for (const std::string& name : pbvo::renderModeNames()) {
+    for (const std::string& name : pbvo::test::rayMarchedModeNames()) {
       SCOPED_TRACE(name);
       pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
       s.camera.width = s.camera.height = pbvo::test::kSanitized ? 16 : 32;

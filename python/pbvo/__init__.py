@@ -44,14 +44,16 @@ class Rendering(_NamedTuple):
     rgba: _np.ndarray  #: (H, W, 4) float32, premultiplied RGBA, alpha = coverage
     depth: _Optional[_np.ndarray]  #: (H, W) float32 ray distance of the hit (iso), +inf: none
     stats: dict  #: the render's counters, times, camera and coverage (docs/stats.md keys)
+    column: _Optional[_np.ndarray] = None  #: (H, W) float32 column integrals (mode 'project')
 
     def save(self, path) -> None:
         """Writes the image by the path's extension, as cvg-render does: .png (8-bit) and .jpg
         (8-bit RGB, lossy) composited over the render's background, .tif (16-bit), .exr (float
-        premultiplied RGBA, with a Z channel when there is depth). Written to a temporary file
-        and renamed; raises pbvo.Error naming the file.
+        premultiplied RGBA, with a Z channel when there is depth; mode 'project': the column
+        integrals alone, channel Y). Written to a temporary file and renamed; raises pbvo.Error
+        naming the file.
         """
-        _save_image(str(path), self.rgba, self.depth, self.stats["background"])
+        _save_image(str(path), self.rgba, self.depth, self.column, self.stats["background"])
 
 
 def render(scene, *, width=None, height=None, spp=None, mode=None, step=None,
@@ -62,7 +64,8 @@ def render(scene, *, width=None, height=None, spp=None, mode=None, step=None,
     """Renders `scene` with its camera and render settings, each keyword overriding one as the
     cvg-render option of the same name does (docs/tools.md).
 
-    mode: 'dvr' or 'iso'; iso: the iso threshold on O; background: (r, g, b);
+    mode: 'dvr', 'iso' or 'project' (column integrals of one point object's field, in
+    Rendering.column; docs/sph.md); iso: the iso threshold on O; background: (r, g, b);
     camera: None (the scene's camera, or the framed scene when it has none), 'auto' (frame the
     scene's bounds: a 3/4 view fitted to the field of view) or a dict of camera-section keys
     (eye, at, up, fov, type, view_height); eye/at/up (3 numbers) and fov (degrees) replace the
@@ -74,7 +77,7 @@ def render(scene, *, width=None, height=None, spp=None, mode=None, step=None,
     used (stats["camera"], pasteable into a scene) and, for an image no ray covered,
     stats["empty_image"] saying why (also issued as a RuntimeWarning).
     """
-    rgba, depth, stats = _render(
+    rgba, depth, stats, column = _render(
         scene, width=width, height=height, spp=spp, mode=mode or "", step=step,
         reference_step=reference_step, early_termination=early_termination, iso=iso,
         refine_threshold=refine_threshold, refine_factor=refine_factor, tile=tile,
@@ -83,7 +86,7 @@ def render(scene, *, width=None, height=None, spp=None, mode=None, step=None,
     if stats["empty_image"]:
         _warnings.warn("pbvo.render: the image is empty: " + stats["empty_image"],
                        RuntimeWarning, stacklevel=2)
-    return Rendering(rgba, depth, stats)
+    return Rendering(rgba, depth, stats, column)
 
 
 def _from_dict(d, *, name="<dict>", data_path=()):

@@ -59,6 +59,9 @@ py::dict renderStats(const RenderStats& r, const RenderSettings& s) {
   d["background"] = py::make_tuple(s.render.background.r, s.render.background.g,
                                    s.render.background.b);
   d["camera"] = cameraDict(r.camera);
+  d["column_range"] = r.columnRange
+                          ? py::object(py::make_tuple(r.columnRange->first, r.columnRange->second))
+                          : py::object(py::none());
   d["camera_source"] = r.cameraFramed ? "framed" : "scene or keywords";
   const std::string empty = emptyImageReason(r, s.render);
   d["empty_image"] = empty.empty() ? py::object(py::none()) : py::object(py::str(empty));
@@ -161,6 +164,14 @@ py::object depthOf(const Image& image) {
   return d;
 }
 
+// The image's column integrals (mode project) as an (H, W) float32 array, or None.
+py::object columnOf(const Image& image) {
+  if (image.column.empty()) return py::none();
+  py::array_t<float> c(std::vector<py::ssize_t>{image.height, image.width});
+  std::copy(image.column.begin(), image.column.end(), c.mutable_data());
+  return c;
+}
+
 py::tuple renderScene(const std::shared_ptr<Scene>& scene, const RenderKeywords& k,
                       std::optional<int> threads) {
   RenderSettings s = settingsOf(*scene, k);
@@ -185,25 +196,30 @@ py::tuple renderScene(const std::shared_ptr<Scene>& scene, const RenderKeywords&
   parallel(threads,
            [&] { image = argument("render", [&] { return pbvo::render(*scene, s, &stats); }); });
   if (callbackError) throw std::move(*callbackError);
-  return py::make_tuple(rgbaOf(image), depthOf(image), renderStats(stats, s));
+  return py::make_tuple(rgbaOf(image), depthOf(image), renderStats(stats, s), columnOf(image));
+}
+
+// An (H, W) channel beside rgba (depth, column) as floats, or empty for None.
+std::vector<float> channelOf(const py::handle& array, const char* name,
+                             const py::array_t<float, py::array::c_style>& rgba) {
+  if (array.is_none()) return {};
+  const auto c = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(
+      floatArray(array, name, 2));
+  if (c.shape(0) != rgba.shape(0) || c.shape(1) != rgba.shape(1))
+    throw py::value_error(std::string(name) + " must have the shape of rgba's first two axes, got " +
+                          shapeOf(c));
+  return {c.data(), c.data() + c.size()};
 }
 
 // Rendering.save: the arrays render() returned as an image file (writeImage).
 void saveImage(const std::string& path, const py::handle& rgbaArray, const py::handle& depthArray,
-               const py::handle& background) {
+               const py::handle& columnArray, const py::handle& background) {
   const auto rgba = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(
       floatArray(rgbaArray, "rgba", 3, 4));
-  Image image(static_cast<int>(rgba.shape(1)), static_cast<int>(rgba.shape(0)),
-              !depthArray.is_none());
+  Image image(static_cast<int>(rgba.shape(1)), static_cast<int>(rgba.shape(0)), false);
   std::copy_n(rgba.data(), image.rgba.size(), image.rgba.begin());
-  if (!depthArray.is_none()) {
-    const auto depth = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(
-        floatArray(depthArray, "depth", 2));
-    if (depth.shape(0) != rgba.shape(0) || depth.shape(1) != rgba.shape(1))
-      throw py::value_error("depth must have the shape of rgba's first two axes, got " +
-                            shapeOf(depth));
-    std::copy_n(depth.data(), image.depth.size(), image.depth.begin());
-  }
+  image.depth = channelOf(depthArray, "depth", rgba);
+  image.column = channelOf(columnArray, "column", rgba);
   const Vec3d b = vec3(background, "background");
   py::gil_scoped_release release;
   writeImage(path, image, {b.x, b.y, b.z});  // pbvo.Error naming the file
@@ -213,7 +229,7 @@ void saveImage(const std::string& path, const py::handle& rgbaArray, const py::h
 
 void bindRendering(py::module_& m) {
   m.def("_save_image", &saveImage, py::arg("path"), py::arg("rgba"), py::arg("depth"),
-        py::arg("background"));
+        py::arg("column"), py::arg("background"));
   m.def(
       "render",
       [](const std::shared_ptr<Scene>& scene, std::optional<int> width, std::optional<int> height,

@@ -41,6 +41,15 @@ void RenderOverrides::applyTo(RenderSettings& s, const Scene& scene) const {
   if (noSkip) s.skipping = Skipping::None;
   if (!skip.empty()) s.skipping = *parseSkipping(skip);  // CLI11 checked the name
   s.sweep = sweep;
+  if (!columnScale.empty())
+    s.render.projection.scale =
+        columnScale == "log" ? ProjectionSpec::Scale::Log : ProjectionSpec::Scale::Linear;
+  if (!columnRange.empty()) {
+    const bool log = s.render.projection.scale == ProjectionSpec::Scale::Log;
+    if (!(columnRange[0] < columnRange[1] && (!log || columnRange[0] > 0)))
+      throw Error("--column-range: LO,HI must have LO < HI (and LO > 0 for the log scale)");
+    s.render.projection.range = std::pair{columnRange[0], columnRange[1]};
+  }
   CameraOverrides c;
   c.frame = camera == "auto";
   c.fov = fov;
@@ -129,11 +138,18 @@ RenderSettings renderSettings(const RenderOptions& o, const Scene& scene, bool r
 void printSummary(const RenderOptions& o, const RenderSettings& s, const RenderStats& rs,
                   const std::string& featureOrigin) {
   if (o.quiet) return;
-  std::cerr << "cvg-render: " << o.out << ": " << s.camera.width << "x" << s.camera.height << ", "
+  if (rs.columnRange) {  // mode project: no lattice step
+    std::cerr << "cvg-render: " << o.out << ": " << s.camera.width << "x" << s.camera.height
+              << ", project, " << rs.samples << " kernel line integrals, column range ["
+              << rs.columnRange->first << ", " << rs.columnRange->second << "], " << rs.seconds
+              << " s\n";
+  } else {
+    std::cerr << "cvg-render: " << o.out << ": " << s.camera.width << "x" << s.camera.height << ", "
             << toString(s.render.mode) << ", step " << rs.step
             << (rs.stepFromScene ? "" : " (half the smallest feature, " +
                                             featureOrigin + ")")
             << ", " << rs.seconds << " s\n";
+  }
   const std::string empty = emptyImageReason(rs, s.render);
   if (!empty.empty()) std::cerr << "cvg-render: warning: the image is empty: " << empty << "\n";
 }
@@ -184,6 +200,8 @@ nlohmann::json renderStatsSections(const RenderOptions& o, const Scene& scene,
       {"tiles", rs.tiles},
       {"tile_size", s.render.tileSize},
       {"camera", cameraJson(rs)},
+      {"column_range", rs.columnRange ? nlohmann::json{rs.columnRange->first, rs.columnRange->second}
+                                      : nlohmann::json(nullptr)},
       {"empty_image", empty.empty() ? nlohmann::json(nullptr) : nlohmann::json(empty)}};
   return {{"inputs", {{"scene", o.scene}}},
           {"outputs", {{"image", o.out}}},

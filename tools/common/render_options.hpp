@@ -25,6 +25,8 @@ struct RenderOverrides {
   std::string mode;  ///< a render mode's name (CLI11 checked it), or empty
   std::string skip;  ///< a skipping level's name (CLI11 checked it), or empty
   bool noSkip = false, sweep = false;
+  std::string columnScale;          ///< "log" or "linear" (CLI11 checked it), or empty
+  std::vector<double> columnRange;  ///< lo and hi, or empty
 
   /// The given values in place of the settings' own; the camera made concrete (framed for
   /// the final image size when the scene has no camera or with --camera auto, then

@@ -80,6 +80,12 @@ void addOptions(CLI::App& app, RenderOptions& o) {
   app.add_option("--refine-factor", r.refineFactor, "DVR: sub-segments per refined segment")
       ->check(CLI::Range(2, pbvo::kMaxRefineFactor));
   app.add_option("--tile", r.tile, "Tile size in pixels")->check(CLI::Range(1, 4096));
+  app.add_option("--column-scale", r.columnScale,
+                 "Project: colour map the column integrals in log10 or linearly")
+      ->check(CLI::IsMember({"log", "linear"}));
+  app.add_option("--column-range", r.columnRange,
+                 "Project: LO,HI of the colour map (default: the image's own)")
+      ->expected(2)->delimiter(',');
   pbvo::tools::addThreadsOption(app, o.threads);
   pbvo::tools::addStatsOption(app, o.stats);
   app.add_option("--max-nesting", o.load.maxNesting,
@@ -107,15 +113,17 @@ int main(int argc, char** argv) {
   RenderOptions o;
   CLI::App app{
       "cvg-render: render a CVG volume scene graph (point clouds, volumes, procedural "
-      "fields) by ray casting: direct volume rendering or direct iso-surface rendering."};
+      "fields) by ray casting: direct volume rendering or direct iso-surface rendering; or the\n"
+      "column integrals of a point object's field (--mode project, e.g. SPH column densities)."};
   app.footer(
       "Example:\n"
       "  cvg-render scenes/plate2c.yaml -o plate2c.png --width 512 --height 512 --stats "
       "stats.json\n"
       "  cvg-render scenes/figure3.yaml -o fig3.exr --mode iso --iso 0.95   (EXR with depth Z)\n"
+      "  cvg-render gas.yaml -o column.exr --mode project   (SPH column densities, EXR Y)\n"
       "Command-line values override the scene's camera and render sections. Output by extension:\n"
       ".png (8-bit, composited over the background), .exr (float RGBA premultiplied, + Z in iso\n"
-      "mode), .tif (16-bit). Exit status: 0 on success, 2 on bad options or input.");
+      "mode; the column integrals alone as Y in project mode), .tif (16-bit). Exit status: 0 on success, 2 on bad options or input.");
   addOptions(app, o);
 #ifdef PBVO_WITH_MPI
   // Started by mpirun: the distributed render (distributed.cpp), one brick per rank.

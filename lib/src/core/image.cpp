@@ -114,7 +114,7 @@ struct Prepared {
   std::vector<unsigned short> words;
 };
 
-// EXR: float RGBA (+ Z); JPEG: 8-bit RGB over the background; PNG: 8-bit RGBA over it (opaque);
+// EXR: float RGBA (+ Z), or the column integrals as Y; JPEG: 8-bit RGB over the background; PNG: 8-bit RGBA over it (opaque);
 // TIFF: 16-bit RGBA over it. @throws Error naming `where` for another ending.
 std::unique_ptr<Prepared> prepare(const std::string& where, const std::string& ext,
                                   const Image& image, const Rgbd& background) {
@@ -128,7 +128,11 @@ std::unique_ptr<Prepared> prepare(const std::string& where, const std::string& e
   p->background = background;
   detail::EncodedImage& encoded = p->encoded;
   encoded = {image.width, image.height, 4, Type::Float, nullptr, {}, -1, -1};
-  if (ext == ".exr") {
+  if (ext == ".exr" && !image.column.empty()) {
+    encoded.channels = 1;
+    encoded.channelNames = {"Y"};
+    encoded.pixels = image.column.data();
+  } else if (ext == ".exr") {
     encoded.channels = image.depth.empty() ? 4 : 5;
     encoded.channelNames = {"R", "G", "B", "A"};
     encoded.alphaChannel = 3;

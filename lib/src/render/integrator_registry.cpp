@@ -1,6 +1,7 @@
 // The integrator of each render mode. The modes and their names are the scene floor's registry
 // (renderModes(), render_spec.hpp); this table adds what the renderer makes for each, and is
-// checked against that registry on first use: one factory for every mode, none for another.
+// checked against that registry on first use: one factory for every ray-marched mode, none for
+// another (an object-order mode, RenderModeRow::objectOrder, is drawn by its own loop).
 // A new mode is its value in RenderSpec::Mode, its row in renderModes() (render_spec.cpp), its
 // integrator in a file of its own (a LatticeIntegrator, integrator.hpp) listed in
 // lib/CMakeLists.txt, and its row here.
@@ -35,14 +36,19 @@ const IntegratorRow* findIntegrator(RenderSpec::Mode mode) {
   return row == kIntegrators.end() ? nullptr : &*row;
 }
 
-// Throws unless every mode of the registry has exactly one integrator and the table no other.
+// Throws unless every ray-marched mode of the registry has exactly one integrator and the table
+// no other (object-order modes have none: render() hands them to renderProjection).
 bool checkComplete() {
-  for (const RenderModeRow& m : renderModes())
+  std::size_t rayMarched = 0;
+  for (const RenderModeRow& m : renderModes()) {
+    if (m.objectOrder) continue;
+    ++rayMarched;
     if (!findIntegrator(m.mode))
       throw Error("render: mode '" + m.name + "' has no integrator (kIntegrators)");
-  if (kIntegrators.size() != renderModes().size())
+  }
+  if (kIntegrators.size() != rayMarched)
     throw Error("render: kIntegrators has " + std::to_string(kIntegrators.size()) + " rows for " +
-                std::to_string(renderModes().size()) + " render modes");
+                std::to_string(rayMarched) + " ray-marched render modes");
   return true;
 }
 

@@ -15,6 +15,7 @@
 #include "pbvo/core/format.hpp"
 #include "render/box_traversal.hpp"
 #include "render/integrator.hpp"
+#include "render/project.hpp"
 #include "render/sample_lattice.hpp"
 
 namespace pbvo {
@@ -236,6 +237,8 @@ void renderTiles(const Scene& scene, const RenderSettings& s, RenderStats* stats
 }  // namespace
 
 Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
+  if (s.render.mode == RenderSpec::Mode::Project)
+    return renderProjection(scene, s, checkImageSettings(s), stats);
   Image image;
   // A pixel is the mean of its strata's rays (one at each stratum's centre); its depth the
   // nearest hit.
@@ -262,6 +265,9 @@ Image render(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
 }
 
 RayImage renderRays(const Scene& scene, const RenderSettings& s, RenderStats* stats) {
+  if (s.render.mode == RenderSpec::Mode::Project)
+    throw Error("render: mode project is drawn whole (its balls splatted onto the rays), not as "
+                "partial images of bricks: distributed renders take dvr or iso");
   RayImage out;
   renderTiles(
       scene, s, stats,

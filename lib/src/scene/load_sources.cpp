@@ -275,7 +275,8 @@ class SourceLoader {
                            secondsSince(t),
                            vol.item->memoryBytes(),
                            vol.item->activeVoxels(),
-                           vol.item->nonFiniteVoxels()});
+                           vol.item->nonFiniteVoxels(),
+                           {}});
     }
     st_.files[vol.stat].objects.push_back(o.id);
     for (int a = 0; a < 3; ++a)

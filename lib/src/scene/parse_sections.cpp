@@ -120,6 +120,35 @@ CameraSpec parseCamera(YamlReader& r, const YAML::Node& n) {
   return c;
 }
 
+// render: projection: {scale: log | linear, range: [lo, hi], colormap: [[s, r, g, b], ...]}.
+ProjectionSpec parseProjection(YamlReader& r, const YAML::Node& n) {
+  ProjectionSpec p;
+  MapReader m(r, n, "render: projection");
+  if (!m.valid()) return p;
+  if (const YAML::Node x = m.get("scale"); x.IsDefined())
+    if (const auto v = r.string(x, "render: projection: scale")) {
+      if (*v == "log" || *v == "linear")
+        p.scale = *v == "log" ? ProjectionSpec::Scale::Log : ProjectionSpec::Scale::Linear;
+      else
+        r.error(x, "render: projection: scale must be log or linear, got '" + *v + "'");
+    }
+  if (const YAML::Node x = m.get("range"); x.IsDefined()) {
+    const auto lo = x.IsSequence() && x.size() == 2 ? r.number(x[0], "render: projection: range")
+                                                    : std::nullopt;
+    const auto hi = lo ? r.number(x[1], "render: projection: range") : std::nullopt;
+    if (!x.IsSequence() || x.size() != 2)
+      r.error(x, "render: projection: range must be [lo, hi]");
+    else if (lo && hi && !(*lo < *hi && (p.scale == ProjectionSpec::Scale::Linear || *lo > 0)))
+      r.error(x, "render: projection: range must have lo < hi (and lo > 0 for scale log)");
+    else if (lo && hi)
+      p.range = std::pair{*lo, *hi};
+  }
+  if (const YAML::Node x = m.get("colormap"); x.IsDefined())
+    p.colormap = colorTransfer(r, x, "render: projection: colormap");
+  m.finish();
+  return p;
+}
+
 RenderSpec parseRender(YamlReader& r, const YAML::Node& n) {
   RenderSpec s;
   MapReader m(r, n, "render");
@@ -160,6 +189,7 @@ RenderSpec parseRender(YamlReader& r, const YAML::Node& n) {
   if (const YAML::Node x = m.get("refine_factor"); x.IsDefined())
     if (const auto v = r.numberIn(x, "render: refine_factor", ranges::kRefineFactor))
       s.refineFactor = static_cast<int>(*v);
+  if (const YAML::Node x = m.get("projection"); x.IsDefined()) s.projection = parseProjection(r, x);
   m.finish();
   return s;
 }

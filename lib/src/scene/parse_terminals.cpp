@@ -91,7 +91,8 @@ AttributeSource attribute(YamlReader& r, const YAML::Node& n, const std::string&
   return a;
 }
 
-// A colour transfer function [[s, r, g, b], ...].
+}  // namespace
+
 std::optional<ColorTransferFunction> colorTransfer(YamlReader& r, const YAML::Node& n,
                                                    const std::string& what) {
   const auto rows = r.rows(n, what, 4);
@@ -106,6 +107,8 @@ std::optional<ColorTransferFunction> colorTransfer(YamlReader& r, const YAML::No
     return std::nullopt;
   }
 }
+
+namespace {
 
 ColorSpec parseColor(YamlReader& r, const YAML::Node& n, const std::string& what, bool points) {
   ColorSpec c;

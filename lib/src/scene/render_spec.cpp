@@ -10,7 +10,9 @@ const Registry<RenderModeRow>& renderModes() {
       "render mode",
       {{"dvr", "direct volume rendering, samples composited front to back", RenderSpec::Mode::Dvr},
        {"iso", "direct iso-surface rendering, the first crossing of O = iso, shaded",
-        RenderSpec::Mode::Iso}});
+        RenderSpec::Mode::Iso},
+       {"project", "column integrals of a point object's field along the rays, colour-mapped",
+        RenderSpec::Mode::Project, true}});
   return registry;
 }
 

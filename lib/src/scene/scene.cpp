@@ -98,6 +98,7 @@ class PointSource final : public Source {
   }
   const OccupancyGrid* occupancy() const override { return occupancy_.get(); }
   const detail::LazyRayGrid* rayGrid() const override { return rayGrid_.get(); }
+  const PointField* pointField() const override { return &field_; }
   const PointSet& points() const { return field_.index().points(); }
 
  private:
@@ -640,6 +641,36 @@ double Scene::smallestFeature() const {
 const std::string& Scene::smallestFeatureOrigin() const {
   return impl_->smallestFeatureOrigin;
 }
+ProjectionSource Scene::projectionSource() const {
+  const std::string why = (impl_->path.empty() ? "" : impl_->path + ": ") +
+                          "render mode project integrates one point object's field along rays: ";
+  Affine3 worldToLocal;
+  const SceneNode* node = impl_->root;
+  while (node && node->kind == SceneNode::Kind::Group) {
+    if (node->transformed) worldToLocal = node->fromParent * worldToLocal;
+    node = node->children.empty() ? nullptr : node->children.front();
+  }
+  if (!node) throw Error(why + "the scene has no object");
+  if (node->kind == SceneNode::Kind::Operator)
+    throw Error(why + "the scene's root is the CVG operator " + node->name +
+                ", which combines opacities pointwise (max, min, clamped sums), not field values");
+  const PointField* field = node->source->pointField();
+  if (!field)
+    throw Error(why + "object '" + node->name +
+                "' is not a point object with a kernel field (a volume, procedural or Delaunay "
+                "field has no exact line integral here)");
+  const Blend::Rule rule = field->blend().rule();
+  if (rule != Blend::Rule::Sum && rule != Blend::Rule::Sph)
+    throw Error(why + "points '" + node->name + "' have blend " +
+                std::string(field->blend().name()) +
+                ", a pointwise quotient of sums; project needs a blend linear in the values: "
+                "sum (Eq. 1) or sph");
+  const BoxMap& m = node->worldToData;
+  const Affine3 toData = Affine3::translation(m.to().lo) * Affine3::scaling(m.scale()) *
+                         Affine3::translation(m.from().lo * -1.0);
+  return {node->name, field, toData * worldToLocal};
+}
+
 std::vector<double> Scene::sampleField(const std::string& id, int n) const {
   if (n < 1 || n > 256) throw Error("sampleField: n must be in [1, 256], got " + std::to_string(n));
   const auto node = std::ranges::find_if(impl_->nodes, [&](const auto& m) {

@@ -98,6 +98,8 @@ class Source {
   virtual const Affine3* indexToData() const { return nullptr; }
   /// A point source's balls for ray sweeps, else null.
   virtual const detail::LazyRayGrid* rayGrid() const { return nullptr; }
+  /// A point source's kernel field (what a projection integrates), else null.
+  virtual const PointField* pointField() const { return nullptr; }
   std::size_t slot = 0;  ///< index of this source's scratch in a SceneContext
 };
 

@@ -27,6 +27,11 @@ ProceduralSpec parseProcedural(YamlReader& r, MapReader& m, const std::string& w
 /// The keys every terminal takes: bbox, transform, opacity, color (per-point only for `points`).
 void parseCommon(YamlReader& r, MapReader& m, CommonSpec& c, const std::string& what, bool points);
 
+/// A colour transfer function [[s, r, g, b], ...] (parse_terminals.cpp); nullopt when wrong
+/// (then recorded).
+std::optional<ColorTransferFunction> colorTransfer(YamlReader& r, const YAML::Node& n,
+                                                   const std::string& what);
+
 /// A `transform` (parse_transform.cpp); nullopt when `n` is undefined or wrong (then recorded).
 std::optional<Affine3> parseTransform(YamlReader& r, const YAML::Node& n, const std::string& what);
 

@@ -6,7 +6,8 @@
 /// front to back), and optionally a depth value (ray distance from the eye; +inf where nothing was
 /// hit). Output formats, by extension:
 /// - `.exr`: float RGBA, premultiplied, alpha = coverage (the background is left transparent),
-///   plus a `Z` channel when the image has depth;
+///   plus a `Z` channel when the image has depth; an image with column integrals (render mode
+///   project) writes them alone, as one float channel `Y`;
 /// - `.png`: 8-bit RGBA, the colour composited over the background (C + (1 - A)·background),
 ///   values in [0, 1] stored as round(255·v) without a transfer curve (transfer-function colours
 ///   are display values), alpha = 255; rows unfiltered, deflated at libdeflate's level 1;
@@ -29,6 +30,9 @@ struct Image {
   int width = 0, height = 0;
   std::vector<float> rgba;   ///< 4 floats per pixel, row-major from the top row
   std::vector<float> depth;  ///< empty, or 1 float per pixel
+  /// Project mode: each pixel's column integral ∫ V dl (the mean over its rays), else empty;
+  /// rgba then holds its colour map.
+  std::vector<float> column;
 
   Image() = default;
   Image(int w, int h, bool withDepth);

@@ -106,6 +106,19 @@ class Camera {
   /// at x + ½, y + ½).
   Ray ray(double px, double py) const;
 
+  /// @brief The camera's frame: ray(px, py) leaves eye (perspective) or eye + right·sx + up·sy
+  /// (orthographic) along forward + right·sx + up·sy (perspective, then normalised) or forward,
+  /// with sx = (2 px / width − 1) halfWidth and sy = (1 − 2 py / height) halfHeight.
+  struct Frame {
+    Vec3d eye, forward, right, up;
+    double halfWidth, halfHeight;
+    bool perspective;
+  };
+  Frame frame() const {
+    return {spec_.eye, forward_, right_, up_, halfWidth_, halfHeight_,
+            spec_.type == CameraSpec::Type::Perspective};
+  }
+
  private:
   CameraSpec spec_;
   Vec3d forward_, right_, up_;
@@ -233,6 +246,9 @@ struct RenderStats {
   std::uint64_t opaqueSamples = 0;      ///< lattice samples with O > 0
   double maxOpacity = 0;                ///< the largest O of the lattice samples
   SceneCounters counters;
+  /// Mode project: samples counts the ray-ball crossings (kernel line integrals), and this is
+  /// the colour map's range of column integrals.
+  std::optional<std::pair<double, double>> columnRange;
 };
 
 /// @brief Why no ray of the render brought anything (a sentence for a warning), or "" when

@@ -18,6 +18,7 @@
 #include "pbvo/core/color.hpp"
 #include "pbvo/core/math.hpp"
 #include "pbvo/core/registry.hpp"
+#include "pbvo/core/transfer.hpp"
 
 namespace pbvo {
 
@@ -33,9 +34,21 @@ struct CameraSpec {
   bool given = false;  ///< the scene has a camera section
 };
 
+/// @brief How render mode project maps column integrals to colours (`render: projection:`):
+/// the colour map (default: viridis, sampled at 11 stops and linear between them) over the range,
+/// in log10 or linearly. Pixels whose integral is 0 keep the background.
+struct ProjectionSpec {
+  enum class Scale { Log, Linear };
+  Scale scale = Scale::Log;
+  /// [lo, hi] (0 < lo < hi for log, lo < hi for linear); unset: the image's own, [smallest
+  /// positive, largest] for log, [0, largest] for linear.
+  std::optional<std::pair<double, double>> range;
+  std::optional<ColorTransferFunction> colormap;  ///< over [0, 1]; unset: viridis
+};
+
 /// @brief The scene file's `render` section.
 struct RenderSpec {
-  enum class Mode { Dvr, Iso };
+  enum class Mode { Dvr, Iso, Project };
   Mode mode = Mode::Dvr;
   std::optional<double> step;           ///< world units; default from the smallest feature
   std::optional<double> referenceStep;  ///< Δ_ref of the opacity correction; default: step
@@ -51,6 +64,7 @@ struct RenderSpec {
   /// Unset: off. In (0, 1].
   std::optional<double> refineThreshold;
   int refineFactor = 8;  ///< sub-segments per refined segment, in [2, kMaxRefineFactor]
+  ProjectionSpec projection;  ///< mode project
 };
 
 /// @brief The largest accepted RenderSpec::refineFactor.
@@ -62,17 +76,21 @@ struct RenderModeRow {
   std::string name;
   std::string synopsis;
   RenderSpec::Mode mode;
+  /// Drawn object by object (the balls splatted onto the rays, render/project.cpp), not by
+  /// marching each ray's sample lattice through an integrator (integrator_registry.cpp).
+  bool objectOrder = false;
 };
 
 /// @brief The render modes, one row per RenderSpec::Mode in declaration order: dvr (direct
-/// volume rendering, the default) and iso (direct iso-surface rendering).
+/// volume rendering, the default), iso (direct iso-surface rendering) and project (column
+/// integrals of a point object's field, docs/sph.md).
 const Registry<RenderModeRow>& renderModes();
 
-/// @brief Every render mode's name, in declaration order ("dvr", "iso"): renderModes().names().
+/// @brief Every render mode's name, in declaration order ("dvr", "iso", "project").
 const std::vector<std::string>& renderModeNames();
 /// @brief The mode called `name`, or std::nullopt for an unknown name.
 std::optional<RenderSpec::Mode> parseRenderMode(std::string_view name);
-/// @brief The name of `mode` ("dvr" or "iso").
+/// @brief The name of `mode` ("dvr", "iso" or "project").
 std::string_view toString(RenderSpec::Mode mode);
 
 }  // namespace pbvo

@@ -170,6 +170,16 @@ struct TerminalInstance {
   Affine3 indexToData;
 };
 
+class PointField;
+
+/// @brief What a column-density projection (render mode `project`) integrates: the scene's one
+/// point object, its field, and the affine map from world to the field's data coordinates.
+struct ProjectionSource {
+  std::string object;
+  const PointField* field = nullptr;
+  Affine3 worldToData;
+};
+
 /// @brief A loaded CVG scene (see the file comment).
 class Scene {
  public:
@@ -235,6 +245,15 @@ class Scene {
   /// outside a Delaunay support): a histogram of them shows where the values lie (cvg-view).
   /// @throws Error for an unknown, unreachable or non-terminal object, or n outside [1, 256].
   std::vector<double> sampleField(const std::string& id, int n) const;
+
+  /// @brief The point object a projection integrates: the root must be one point object, under
+  /// groups and transforms only, whose blend is linear in the point values (Eq. (1) `sum` or
+  /// `sph`), so that the line integral of the field is the sum of its balls' line integrals.
+  /// @throws Error naming what stands in the way: a CVG operator (they combine opacities O,
+  /// not field values, and clamp or select pointwise), a volume, procedural or Delaunay object
+  /// (their line integrals would be quadratures, not exact), or a normalised blend (eq2,
+  /// sph-normalised: a quotient of sums pointwise).
+  ProjectionSource projectionSource() const;
 
   const CameraSpec& camera() const;
   const RenderSpec& render() const;
