@@ -57,9 +57,13 @@ def particles(n, box, seed, neighbours):
     u = np.exp(0.3 * gaussian_field(n, seed + 20, -3.0).ravel())
     mass = 1.0 * box ** 3 / n ** 3  # mean density 1
     tree = cKDTree(pos, boxsize=box)
-    dist, idx = tree.query(pos, k=neighbours + 1)
-    support = dist[:, -1] * 1.0001  # H: the N_ngb-th neighbour inside, strictly
-    rho = (mass * m4(dist / support[:, None])).sum(axis=1) / support ** 3
+    support, rho = np.empty(len(pos)), np.empty(len(pos))
+    chunk = 1 << 17  # neighbour lists a chunk at a time: 10^7 particles fit in memory
+    for a in range(0, len(pos), chunk):
+        dist, _ = tree.query(pos[a:a + chunk], k=neighbours + 1, workers=-1)
+        h = dist[:, -1] * 1.0001  # H: the N_ngb-th neighbour inside, strictly
+        support[a:a + chunk] = h
+        rho[a:a + chunk] = (mass * m4(dist / h[:, None])).sum(axis=1) / h ** 3
     return pos, vel, u, mass, support, rho
 
 
