@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Writes the benchmark report (report.md, CSV tables, PNG plots) from the files benchmarks/run
-leaves in its output folder: bench.json (pbvo-bench), micro.json (Google Benchmark), vtk.json.
+leaves in its output folder: bench.json (pbvo-bench), micro.json (Google Benchmark), vtk.json,
+sph_peers.json (benchmarks/sph_peers.py).
 
 One function per section (SECTIONS, in report order): it gets the section's rows (also written
 as OUT/<name>.csv) and returns the section's Markdown below its heading; a section without rows
@@ -28,6 +29,7 @@ class Inputs:
     bench: dict
     micro: dict
     vtk: dict
+    sph: dict  # sph_peers.json: pbvo's SPH interpolant beside yt's and SPLASH's
     seconds: str  # benchmarks/run's whole run, from seconds.txt
 
 
@@ -338,6 +340,77 @@ def peers(inp, rows):
     return md
 
 
+def sph_peer_rows(inp):
+    """sph_peers.json's comparisons, one row each (values, then column densities), flat for the CSV."""
+    rows = []
+    for r in inp.sph.get("values", []) + inp.sph.get("projections", []):
+        flat = {k: v for k, v in r.items() if k != "samples" and not isinstance(v, dict)}
+        for key in ("peer_vs_exact", "peer_vs_own_table", "own_table_vs_exact", "pbvo_vs_exact"):
+            if key in r:
+                flat.update({f"{key}_{k}": v for k, v in r[key].items()})
+        rows.append(flat)
+    return rows
+
+
+def sph_peers(inp, rows):
+    sph = inp.sph
+    snap, ver = sph["snapshot"], sph["versions"]
+    rel = lambda key: (lambda r: r.get(key, "—"))  # noqa: E731
+    sub = lambda part, key: (lambda r: r.get(f"{part}_{key}", "—"))  # noqa: E731
+    values = [r for r in rows if r["field"] != "Σ = ∫ρ dz"]
+    columns = [r for r in rows if r["field"] == "Σ = ∫ρ dz"]
+    below = sum(r.get("tiny_values", 0) for r in rows)
+    tiny = "none was below" if below == 0 else f"{below:,} were below, counted apart in sph_peers.csv"
+    md = [f"One snapshot, {snap['particles']:,} gas particles in the periodic unit box (`{snap['generator']}`: "
+          f"SmoothingLength = the M4 support H, {snap['H_min']:.3g} to {snap['H_max']:.3g}), read by pbvo-probe "
+          f"and yt {ver['yt']} from the HDF5 file and by SPLASH {ver['splash']} (Debian's, without HDF5) from "
+          "the same particles as ASCII columns x y z h m density u with h = H/2 (SPLASH's cubic spline has "
+          "support 2h). pbvo: `--kernel m4 --support h --periodic`; relative differences |peer − pbvo| / |pbvo| "
+          "(|SPLASH − yt| / |yt| in the rows with yt as the reference) "
+          f"over every value above {1e-6:g} × the largest ({tiny}). Conventions: docs/sph.md, "
+          "\"Peers: yt and SPLASH\".\n",
+          table(values, [("peer", "peer"), ("field", "field"), ("grid", "grid"), ("peer setting", "peer_setting"),
+                         ("pbvo blend", "pbvo_blend"), ("same convention", "conventions_match"),
+                         ("median rel.", rel("median_rel")), ("max rel.", rel("max_rel")), ("note", "note")])]
+    if columns:
+        md.append(f"\nColumn densities Σ = ∫ρ dz along z through the box at the {snap['pixels']}² pixel centres. "
+                  "*Exact*: a NumPy sum over the particles of the closed-form line integral of the M4 spline; "
+                  "*own table*: the same sum through a copy of the peer's kernel-integral table.\n")
+        md.append(table(columns, [("peer", "peer"), ("peer setting", "peer_setting"), ("box", "box"),
+                                  ("pbvo vs peer: median", rel("median_rel")), ("max", rel("max_rel")),
+                                  ("peer vs exact: median", sub("peer_vs_exact", "median_rel")),
+                                  ("max", sub("peer_vs_exact", "max_rel")),
+                                  ("peer vs own table: max", sub("peer_vs_own_table", "max_rel")),
+                                  ("pbvo vs exact: median", sub("pbvo_vs_exact", "median_rel")),
+                                  ("max", sub("pbvo_vs_exact", "max_rel"))]))
+    samples = []
+    for r in sph.get("values", []) + sph.get("projections", []):
+        if r.get("conventions_match", True) and not r.get("pbvo_blend", "").startswith("— (yt"):
+            for s in r["samples"][:3]:
+                samples.append({"peer": r["peer"], "field": r["field"], "pbvo blend": r.get("pbvo_blend", "—"),
+                                "at": ", ".join(f"{c:.4g}" for c in s["at"]),
+                                "pbvo": "—" if s["pbvo"] is None else f"{s['pbvo']:.10g}",
+                                "peer value": f"{s['peer']:.10g}"})
+    md.append("\nSample values (the first cell or pixel, the largest, the smallest):\n")
+    md.append(table(samples, [("peer", "peer"), ("field", "field"), ("pbvo blend", "pbvo blend"), ("at", "at"),
+                              ("pbvo", "pbvo"), ("peer", "peer value")]))
+    load = sph.get("load_average", ["?", "?"])
+    md.append("\nTime and memory, one process per row (GNU time: wall, CPU of all threads, peak RSS); "
+              "*work*: the interpolation alone, where the tool says (pbvo: --stats, yt: timed after import "
+              f"and load). The machine's load average was {fmt(load[0])} before and {fmt(load[1])} after.\n")
+    md.append(table(sph["timings"], [("tool", "tool"), ("operation", "operation"), ("wall (s)", "seconds"),
+                                     ("CPU (s)", lambda r: r.get("cpu_seconds", "—")),
+                                     ("work (s)", lambda r: r.get("operation_seconds", "—")),
+                                     ("peak RSS (MB)", lambda r: r.get("peak_rss_mb", "—")),
+                                     ("command", lambda r: f"`{r['command']}`")]))
+    md.append(f"\nCommands run in {sph['work']} (SPLASH in its splash/ folder, beside splash.limits); "
+              f"the yt and pbvo.render rows run benchmarks/sph_peers.py's workers, whose calls are:\n")
+    for api in dict.fromkeys(r["api"] for r in sph["timings"] if r.get("api")):
+        md.append(f"- `{api}`")
+    md.append("")
+    return md
+
+
 def micro_rows(inp):
     return [b for b in inp.micro.get("benchmarks", []) if b.get("run_type", "iteration") == "iteration"]
 
@@ -399,6 +472,7 @@ SECTIONS = [
     Section("stiff", "A stiff integrand: uniform steps against adaptive refinement (DVR)", stiff),
     Section("atlas", "OpenVDB ParticleAtlas: what its iterator returns against its search radius", atlas),
     Section("peers", "Peers (same points, values and queries)", peers, peer_rows),
+    Section("sph_peers", "SPH peers: yt and SPLASH (same snapshot)", sph_peers, sph_peer_rows),
     Section("delaunay", "The Delaunay field: build, memory, samples along rays", delaunay),
     Section("micro", "Micro-benchmarks (Google Benchmark)", micro, micro_rows),
 ]
@@ -425,6 +499,7 @@ def main(out):
     seconds = f"{out}/seconds.txt"
     inp = Inputs(out, json.load(open(f"{out}/bench.json")), load_json(f"{out}/micro.json", {"benchmarks": []}),
                  load_json(f"{out}/vtk.json", {"missing": "not run"}),
+                 load_json(f"{out}/sph_peers.json", {}),
                  open(seconds).read().strip() if os.path.exists(seconds) else "")
     md = header(inp)
     for s in SECTIONS:
@@ -435,7 +510,7 @@ def main(out):
             md.extend(s.write(inp, rows))
     open(f"{out}/report.md", "w").write("\n".join(md) + "\n")
     with open(f"{out}/report.json", "w") as f:
-        json.dump({"bench": inp.bench, "vtk": inp.vtk, "micro": micro_rows(inp)}, f)
+        json.dump({"bench": inp.bench, "vtk": inp.vtk, "sph_peers": inp.sph, "micro": micro_rows(inp)}, f)
     print("\n".join(md))
 
 

@@ -15,12 +15,13 @@ PBVO_PACKAGES=(
   libopenvdb-dev libboost-iostreams-dev libembree-dev libopenimageio-dev openimageio-tools
   libcgal-dev libtbb-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libnanoflann-dev
   libdeflate-dev  # pbvo's PNG encoder
-  libhdf5-dev python3-h5py  # particle snapshots (HDF5), and the tests' snapshot generator
+  libhdf5-dev python3-h5py python3-scipy  # particle snapshots (HDF5), and the tests' snapshot generator
   libnifti2-dev libgtest-dev libbenchmark-dev
   libvtk9-dev  # VTK's readers of .vti, .vtk, .mha/.mhd, .vtp, .vtu (the VTK module)
   libteem-dev  # Teem's nrrd library: .nrrd/.nhdr volumes
   libcgal-demo mricron-data libopenvdb-tools python3-matplotlib
   python3-vtk9  # benchmarks/run: the VTK peer
+  python3-yt splash time  # benchmarks/run: the SPH peers (sph_peers.py; GNU time: their memory)
   libsleef-dev libhwy-dev pkg-config  # benchmarks: pbvo-simd-math
   libopenmpi-dev openmpi-bin  # cvg-render over MPI
   pybind11-dev python3-pybind11 python3-numpy python3-pytest  # the Python module
