@@ -264,3 +264,21 @@ def test_the_header_and_units_are_recorded_as_the_file_states_them(tmp_path, lay
     # The same in a scene's stats and pbvo-probe's --stats.
     scene = pbvo.SceneBuilder().points("gas", path, radius=h, kernel="m4").scene("gas").build()
     assert scene.stats["files"][0]["metadata"] == points.metadata
+
+
+def test_only_the_datasets_a_load_uses_are_read(tmp_path):
+    """The loader reads the file's catalogue first and then only the datasets its radius, value,
+    colour and weights come from: a dataset it does not use is never read (here one whose values
+    the file never stored, which would be refused if it were), yet it is named among the file's
+    properties."""
+    path = snapshot(tmp_path / "snap.hdf5")
+    with h5py.File(path, "a") as f:
+        f["PartType0"].create_dataset("Unwritten", shape=(512,), dtype="f4", chunks=(64,))
+    points = pbvo.PointSet.load(path, radius="SmoothingLength", value="Density")
+    whole = pbvo.PointSet.load(snapshot(tmp_path / "plain.hdf5"), radius="SmoothingLength",
+                               value="Density")
+    np.testing.assert_array_equal(points.values, whole.values)
+    with pytest.raises(pbvo.Error, match="'PartType0/Unwritten': its 512 x 1 values are not all"):
+        pbvo.PointSet.load(path, radius="SmoothingLength", value="Unwritten")
+    with pytest.raises(pbvo.Error, match=r"available: .*Unwritten.*Velocities\.x"):
+        pbvo.PointSet.load(path, radius="SmoothingLength", value="Velocity")

@@ -12,6 +12,7 @@
 // store. Errors name the file and the dataset.
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <mutex>
@@ -221,9 +222,11 @@ bool storedWhole(hid_t dataset) {
   return H5Dget_num_chunks(dataset, space.get(), &written) >= 0 && written == chunks;
 }
 
-// Every value of a dataset of rows x columns as doubles (libhdf5 converts the stored type).
-std::vector<double> readAll(const std::string& file, const std::string& name, hid_t dataset,
-                            hsize_t rows, hsize_t columns) {
+// Every value of a dataset of rows x columns as doubles into `out` (libhdf5 converts the stored
+// type); `allocate(count)` gives the room and returns where it starts.
+// Refuses a dataset too large for pbvo, or whose values the file does not all store.
+void checkReadable(const std::string& file, const std::string& name, hid_t dataset, hsize_t rows,
+                   hsize_t columns) {
   if (rows > (hsize_t{1} << 32) || columns > 64)
     throw Error(FileLoc{file}, "dataset '" + name + "': " + std::to_string(rows) + " x " +
                                    std::to_string(columns) + " is more than pbvo reads");
@@ -231,19 +234,33 @@ std::vector<double> readAll(const std::string& file, const std::string& name, hi
     throw Error(FileLoc{file}, "dataset '" + name + "': its " + std::to_string(rows) + " x " +
                                    std::to_string(columns) +
                                    " values are not all stored in the file (never written)");
-  std::vector<double> v;
+}
+
+template <class Allocate>
+void readInto(const std::string& file, const std::string& name, hid_t dataset, hsize_t rows,
+              hsize_t columns, const Allocate& allocate) {
+  checkReadable(file, name, dataset, rows, columns);
+  double* out = nullptr;
   try {
-    v.resize(static_cast<std::size_t>(rows * columns));
+    out = allocate(static_cast<std::size_t>(rows * columns));
   } catch (const std::bad_alloc&) {
     throw Error(FileLoc{file}, "dataset '" + name + "': no memory for its " +
                                    std::to_string(rows) + " rows");
   }
-  if (!v.empty() &&
-      H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) {
+  if (rows * columns > 0 && H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0) {
     const std::string reason = libhdf5Reason();
     throw Error(FileLoc{file}, "dataset '" + name + "': cannot be read" +
                                    (reason.empty() ? " (truncated or corrupt)" : reason));
   }
+}
+
+std::vector<double> readAll(const std::string& file, const std::string& name, hid_t dataset,
+                            hsize_t rows, hsize_t columns) {
+  std::vector<double> v;
+  readInto(file, name, dataset, rows, columns, [&](std::size_t n) {
+    v.resize(n);
+    return v.data();
+  });
   return v;
 }
 
@@ -279,8 +296,10 @@ bool emptyShare(hid_t file, const std::string& type) {
 }
 
 // One file's particles of `type` appended to `t` (properties in the set of the first file that
-// has particles; `shared`: one file of several, which may hold none, emptyShare).
-void readFile(const std::string& path, const std::string& type, bool shared, PointTable& t) {
+// has particles; `shared`: one file of several, which may hold none, emptyShare), the properties
+// as `selection` asks.
+void readFile(const std::string& path, const std::string& type, bool shared,
+              const Hdf5Selection& selection, PointTable& t) {
   const Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!file.valid())
     throw Error(FileLoc{path}, "not an HDF5 file, or unreadable" + libhdf5Reason());
@@ -305,16 +324,23 @@ void readFile(const std::string& path, const std::string& type, bool shared, Poi
   const int k = type[8] - '0';  // PartTypeK
   checkCount(path, "NumPart_ThisFile", headerCount(file.get(), "NumPart_ThisFile", k), type,
              static_cast<std::size_t>(n), "");
-  const std::vector<double> xyz = readAll(path, coordinatesName, coordinates.get(), n, 3);
   const std::size_t before = t.positions.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3d p{xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]};
-    if (!isFinite(p))
-      throw Error(FileLoc{path}, "dataset '" + coordinatesName + "': particle " +
-                                     std::to_string(i) + " has a non-finite coordinate");
-    t.positions.push_back(p);
+  if (selection.namesOnly) {
+    checkReadable(path, coordinatesName, coordinates.get(), n, 3);
+  } else {
+    static_assert(sizeof(Vec3d) == 3 * sizeof(double));
+    readInto(path, coordinatesName, coordinates.get(), n, 3, [&](std::size_t) {
+      t.positions.resize(before + n);
+      return &t.positions[before].x;
+    });
+    for (std::size_t i = 0; i < n; ++i)
+      if (!isFinite(t.positions[before + i]))
+        throw Error(FileLoc{path}, "dataset '" + coordinatesName + "': particle " +
+                                       std::to_string(i) + " has a non-finite coordinate");
   }
-  std::vector<std::string> seen;
+  const auto read = [&](const std::string& property) {
+    return !selection.namesOnly && (!selection.wanted || selection.wanted->count(property));
+  };
   for (const std::string& name : linkNames(group.get())) {
     if (name == "Coordinates") continue;
     const std::string full = type + "/" + name;
@@ -326,17 +352,33 @@ void readFile(const std::string& path, const std::string& type, bool shared, Poi
       throw Error(FileLoc{path}, "dataset '" + full + "' has " + std::to_string(rows) +
                                      " rows for " + std::to_string(n) + " particles (" +
                                      coordinatesName + ")");
-    const std::vector<double> v = readAll(path, full, d.get(), rows, columns);
+    std::vector<std::vector<double>*> targets;  // per column, null where not read
     for (hsize_t c = 0; c < columns; ++c) {
       const std::string property = columnName(name, c, columns);
+      if (!read(property)) {
+        t.unread.emplace(property, 0.0);
+        targets.push_back(nullptr);
+        continue;
+      }
       if (!first && !t.properties.count(property))
         throw Error(FileLoc{path}, "dataset '" + full + "' is not in the snapshot's first file");
       std::vector<double>& values = t.properties[property].values;
       values.resize(before);  // a property of the first file only is caught below
-      for (hsize_t i = 0; i < rows; ++i)
-        values.push_back(v[i * columns + c]);
-      seen.push_back(property);
+      targets.push_back(&values);
     }
+    if (std::ranges::none_of(targets, [](const auto* v) { return v != nullptr; })) continue;
+    if (columns == 1) {  // straight into the property
+      readInto(path, full, d.get(), rows, 1, [&](std::size_t) {
+        targets[0]->resize(before + rows);
+        return targets[0]->data() + before;
+      });
+      continue;
+    }
+    const std::vector<double> v = readAll(path, full, d.get(), rows, columns);
+    for (hsize_t c = 0; c < columns; ++c)
+      if (std::vector<double>* values = targets[c])
+        for (hsize_t i = 0; i < rows; ++i)
+          values->push_back(v[i * columns + c]);
   }
   std::vector<double> massTable;
   if (hasLink(file.get(), "Header")) {
@@ -355,9 +397,10 @@ void readFile(const std::string& path, const std::string& type, bool shared, Poi
   }
   if (!hasLink(group.get(), "Masses") && k >= 0 && k < static_cast<int>(massTable.size()) &&
       massTable[static_cast<std::size_t>(k)] > 0) {
-    std::vector<double>& masses = t.properties["Masses"].values;
-    masses.resize(t.positions.size(), massTable[static_cast<std::size_t>(k)]);
-    seen.push_back("Masses");
+    if (read("Masses"))
+      t.properties["Masses"].values.resize(t.positions.size(), massTable[static_cast<std::size_t>(k)]);
+    else
+      t.unread.emplace("Masses", 0.0);
   }
   for (const auto& [property, raw] : t.properties)
     if (raw.values.size() != t.positions.size())
@@ -367,7 +410,8 @@ void readFile(const std::string& path, const std::string& type, bool shared, Poi
 
 }  // namespace
 
-PointTable readHdf5Snapshot(const std::string& path, const std::string& particleType) {
+PointTable readHdf5Snapshot(const std::string& path, const std::string& particleType,
+                            const Hdf5Selection& selection) {
   const std::string type = particleType.empty() ? "PartType0" : particleType;
   if (!std::regex_match(type, std::regex("PartType[0-5]")))
     throw Error(FileLoc{path}, "particle type '" + type + "': expected PartType0 to PartType5");
@@ -387,8 +431,10 @@ PointTable readHdf5Snapshot(const std::string& path, const std::string& particle
     if (!std::filesystem::is_regular_file(files[k], ec))
       throw Error(FileLoc{path}, "file " + std::to_string(k) + " of the snapshot, '" + files[k] +
                                      "', is missing");
-    readFile(files[k], type, files.size() > 1, t);
+    readFile(files[k], type, files.size() > 1, selection, t);
+    if (selection.namesOnly && !t.unread.empty()) return t;  // the catalogue: one file's names
   }
+  if (selection.namesOnly) return t;
   checkCount(path, "NumPart_Total", total, type, t.positions.size(),
              files.size() > 1 ? " in the snapshot's " + std::to_string(files.size()) + " files"
                               : std::string());

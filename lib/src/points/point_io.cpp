@@ -162,7 +162,8 @@ PointTable toTable(const CgalPointSet& ps, const std::string& path) {
   return t;
 }
 
-PointTable readTable(const std::string& path, const std::string& particleType) {
+PointTable readTable(const std::string& path, const std::string& particleType,
+                     const detail::Hdf5Selection& selection = {}) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw Error(FileLoc{path},
@@ -175,7 +176,8 @@ PointTable readTable(const std::string& path, const std::string& particleType) {
   if (ext == ".pcd") return detail::readPcdPoints(path);
   if (ext == ".las") return detail::readLasPoints(path);
   if (ext == ".vtp" || ext == ".vtu") return detail::readVtkPoints(path);
-  if (ext == ".hdf5" || ext == ".h5") return detail::readHdf5Snapshot(path, particleType);
+  if (ext == ".hdf5" || ext == ".h5")
+    return detail::readHdf5Snapshot(path, particleType, selection);
   if (ext == ".laz")
     throw Error(FileLoc{path}, "a LAZ (LASzip-compressed) file: not read, Debian 12 has no LASzip "
                                "library; decompress it first (laszip or pdal translate)");
@@ -321,9 +323,10 @@ std::optional<PointSet> readBinaryPly(const std::string& path, const PointLoadOp
 // CGAL's readers can throw standard exceptions on hostile data (a list property claiming 2^32
 // entries throws std::length_error, found by fuzz_points): report them as errors naming the file,
 // as is a file that holds no points.
-PointTable readTableOrError(const std::string& path, const std::string& particleType) {
+PointTable readTableOrError(const std::string& path, const std::string& particleType,
+                            const detail::Hdf5Selection& selection = {}) {
   try {
-    PointTable t = readTable(path, particleType);
+    PointTable t = readTable(path, particleType, selection);
     if (t.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
     return t;
   } catch (const Error&) {
@@ -346,12 +349,30 @@ PointLoadOptions withFileSupport(const PointLoadOptions& options, const PointTab
   return o;
 }
 
+// What a table's properties offer the attribute plan: the ones read and the ones listed unread.
+PropertyCatalog catalogOf(const PointTable& table) {
+  PropertyCatalog catalog(table.unread.begin(), table.unread.end());
+  for (const auto& [name, p] : table.properties)
+    catalog.emplace(name, p.integerMax);
+  return catalog;
+}
+
+// The properties a load of an HDF5 snapshot reads: those the options' plan takes, resolved
+// against the file's catalogue (its names, read without their values), so that the snapshot's
+// other datasets (velocities, ids, ...) are never read. Other formats: all (null).
+std::optional<std::set<std::string>> wantedProperties(const std::string& path,
+                                                      const PointLoadOptions& options) {
+  const std::string ext = lowerExtension(path);
+  if (ext != ".hdf5" && ext != ".h5") return std::nullopt;
+  const PointTable names = readTable(path, options.particleType, {nullptr, true});
+  const AttributePlan plan(catalogOf(names), path, withFileSupport(options, names, path));
+  return std::set<std::string>(plan.properties.begin(), plan.properties.end());
+}
+
 // The attributes of every point of a table (`path` names it in messages) as options map them.
 PointArrays arraysOf(const PointTable& table, const std::string& path,
                      const PointLoadOptions& options) {
-  PropertyCatalog catalog;
-  for (const auto& [name, p] : table.properties)
-    catalog.emplace(name, p.integerMax);
+  const PropertyCatalog catalog = catalogOf(table);
   AttributePlan plan(catalog, path, withFileSupport(options, table, path));
   if (plan.needsSpacing()) {
     Box3d bounds;
@@ -412,7 +433,9 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
   checkParticleType(path, options);
   if (!options.periodic)
     if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
-  const PointTable table = readTableOrError(path, options.particleType);
+  const std::optional<std::set<std::string>> wanted = wantedProperties(path, options);
+  const PointTable table =
+      readTableOrError(path, options.particleType, {wanted ? &*wanted : nullptr, false});
   PointSet s = pointSetOf(arraysOf(table, path, options), path, options, table.boxSize);
   detail::attachMetadata(s, table.metadata);
   return s;

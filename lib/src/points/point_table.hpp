@@ -5,6 +5,7 @@
 
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,9 @@ struct RawProperty {
 struct PointTable {
   std::vector<Vec3d> positions;
   std::map<std::string, RawProperty> properties;
+  /// Properties the file has but the reader was asked not to read (HDF5 snapshots: their
+  /// datasets cost nothing), by name, with RawProperty::integerMax: for catalogues and messages.
+  std::map<std::string, double> unread;
   /// An HDF5 snapshot's Header/BoxSize (one value or three), the side of its box [0, BoxSize].
   std::optional<Vec3d> boxSize;
   /// An HDF5 snapshot's Header/Code ("SWIFT" for SWIFT's files), else empty.
@@ -35,9 +39,16 @@ PointTable readCsvPoints(const std::string& path);
 PointTable readPcdPoints(const std::string& path);
 PointTable readLasPoints(const std::string& path);
 PointTable readVtkPoints(const std::string& path);
+/// Which of a snapshot's properties to read: all of them, those named (the others listed in
+/// PointTable::unread), or none and no positions either (the file's catalogue: names, Code).
+struct Hdf5Selection {
+  const std::set<std::string>* wanted = nullptr;  ///< null: every property
+  bool namesOnly = false;
+};
 /// A particle type's particles of an HDF5 snapshot in the Gadget/SWIFT layout (hdf5_reader.cpp),
 /// of all its files; "" reads PartType0.
-PointTable readHdf5Snapshot(const std::string& path, const std::string& particleType);
+PointTable readHdf5Snapshot(const std::string& path, const std::string& particleType,
+                            const Hdf5Selection& selection = {});
 
 /// Reads the PointDataGrid named "points" (or the first one) of a .vdb file: P in world space
 /// (the grid's transform applied), pscale, value and any other float/int attributes by name, and
