@@ -35,7 +35,7 @@ namespace pbvo {
 
 namespace {
 
-constexpr int kTile = 32;  // fine rays per tile side
+constexpr int kTile = 64;  // fine rays per tile side
 constexpr std::size_t kChunk = 1 << 16;  // balls per binning task
 // The most ball-tile entries a render lists (16 GiB of ids would be beyond reason).
 constexpr std::uint64_t kMaxEntries = std::uint64_t{1} << 31;
@@ -148,19 +148,6 @@ OrthoPlane orthoPlane(const DataRays& r) {
   return o;
 }
 
-Footprint orthoFootprint(const DataRays& r, const OrthoPlane& o, const Vec3d& p, double h) {
-  const Vec3d e = p - r.o0;
-  const double ea = dot(e, o.a), eb = dot(e, o.b);
-  const double xc = o.inverse[0] * ea + o.inverse[1] * eb, yc = o.inverse[1] * ea + o.inverse[2] * eb;
-  const double hx = h * std::sqrt(o.inverse[0]), hy = h * std::sqrt(o.inverse[2]);
-  const auto clampTo = [](double v, int n) {
-    return static_cast<int>(std::clamp(v, -1.0, static_cast<double>(n)));
-  };
-  return {std::max(clampTo(std::floor(xc - hx) - 1, r.width), 0),
-          std::min(clampTo(std::ceil(xc + hx) + 1, r.width), r.width - 1),
-          std::max(clampTo(std::floor(yc - hy) - 1, r.height), 0),
-          std::min(clampTo(std::ceil(yc + hy) + 1, r.height), r.height - 1)};
-}
 
 // One ray of a tile, ready for its balls.
 struct TileRay {
@@ -246,26 +233,25 @@ struct TileLists {
   std::vector<std::uint32_t> ids;
 };
 
-template <class FootprintOf>
-TileLists binBalls(const Balls& balls, const DataRays& r, const FootprintOf& footprint) {
+template <class Drawer>
+TileLists binBalls(std::size_t count, const DataRays& r, const Drawer& drawer) {
   TileLists lists;
   lists.tilesX = (r.width + kTile - 1) / kTile;
   lists.tilesY = (r.height + kTile - 1) / kTile;
   const std::size_t tiles = static_cast<std::size_t>(lists.tilesX) * lists.tilesY;
-  const std::size_t chunks = (balls.size() + kChunk - 1) / kChunk;
+  const std::size_t chunks = (count + kChunk - 1) / kChunk;
   std::vector<std::uint64_t> counts(chunks * tiles, 0);
   const auto forEachTile = [&](std::size_t i, const auto& f) {
-    const Ball b = balls[i];
-    const Footprint fp = footprint(b.p, b.h);
+    const Footprint fp = drawer.footprint(i);
     if (fp.empty()) return;
     for (int ty = fp.y0 / kTile; ty <= fp.y1 / kTile; ++ty)
       for (int tx = fp.x0 / kTile; tx <= fp.x1 / kTile; ++tx)
         f(static_cast<std::size_t>(ty) * lists.tilesX + tx);
   };
   tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
-    std::uint64_t* count = counts.data() + c * tiles;
-    for (std::size_t i = c * kChunk; i < std::min(balls.size(), (c + 1) * kChunk); ++i)
-      forEachTile(i, [&](std::size_t t) { ++count[t]; });
+    std::uint64_t* counted = counts.data() + c * tiles;
+    for (std::size_t i = c * kChunk; i < std::min(count, (c + 1) * kChunk); ++i)
+      forEachTile(i, [&](std::size_t t) { ++counted[t]; });
   });
   // Offsets tile-major, chunks in order within a tile: each tile's list is in ball order.
   lists.start.assign(tiles + 1, 0);
@@ -285,7 +271,7 @@ TileLists binBalls(const Balls& balls, const DataRays& r, const FootprintOf& foo
   lists.ids.resize(total);
   tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
     std::uint64_t* next = counts.data() + c * tiles;
-    for (std::size_t i = c * kChunk; i < std::min(balls.size(), (c + 1) * kChunk); ++i)
+    for (std::size_t i = c * kChunk; i < std::min(count, (c + 1) * kChunk); ++i)
       forEachTile(i, [&](std::size_t t) { lists.ids[next[t]++] = static_cast<std::uint32_t>(i); });
   });
   return lists;
@@ -298,10 +284,179 @@ struct FineColumns {
   int tiles = 0;
 };
 
-template <class FootprintOf>
+// The rays [x0, x1] × [y0, y1] of one tile, their TileRays and their column integrals.
+struct TileView {
+  int x0, y0, x1, y1;
+  const std::array<TileRay, kTile * kTile>& rays;
+  double* values;  // the fine grid's
+  int width;       // of the fine grid
+  const TileRay& ray(int x, int y) const { return rays[(y - y0) * kTile + (x - x0)]; }
+  double& value(int x, int y) const { return values[static_cast<std::size_t>(y) * width + x]; }
+};
+
+// Adds a ball to the rays of a tile one by one (addBall); returns the crossings.
+std::uint64_t drawEachRay(const Ball& b, const Footprint& fp, const TileView& t,
+                          const KernelLineTable& table) {
+  std::uint64_t crossed = 0;
+  for (int y = std::max(fp.y0, t.y0); y <= std::min(fp.y1, t.y1); ++y)
+    for (int x = std::max(fp.x0, t.x0); x <= std::min(fp.x1, t.x1); ++x)
+      crossed += addBall(b, t.ray(x, y), table, t.value(x, y));
+  return crossed;
+}
+
+// Perspective rays: the footprint above, then every ray of it (addBall).
+struct PerspectiveDrawer {
+  const DataRays& r;
+  const Balls& balls;
+  Footprint footprint(std::size_t i) const {
+    const Ball b = balls[i];
+    return perspectiveFootprint(r, b.p, b.h);
+  }
+  std::uint64_t draw(std::size_t i, const TileView& t, const KernelLineTable& table) const {
+    const Ball b = balls[i];
+    return drawEachRay(b, perspectiveFootprint(r, b.p, b.h), t, table);
+  }
+};
+
+// An orthographic ball drawn whole over rays [x0, x1] × [y0, y1]: ray (x, y) passes at
+// distance² g00 dx² + g01x2 dx dy + g11 dy² from the centre, dx = x − xc, dy = y − yc.
+struct BallForm {
+  double xc, yc, g00, g01x2, g11, h2, invH2, weight;
+};
+
+// Adds the ball's F to every ray of the rectangle that it crosses (F on KernelLineTable's
+// kFullIntervals intervals, linearly: KernelLineTable::full without its branch, u clamped to
+// [0, 1] where F is 0, so that the rays of the rectangle outside the ball add 0), and returns how
+// many it crossed. Written without branches so that GCC may vectorise the rows (AVX2); every
+// lane's arithmetic is the scalar's, in the same order (no fused multiply-adds), so both clones
+// give the same bits.
+__attribute__((target_clones("avx2", "default"), optimize("O3", "no-trapping-math")))
+std::uint64_t addBallRays(double* __restrict values, int width, int x0, int x1, int y0, int y1,
+                          BallForm f, const double* __restrict table) {
+  constexpr double n = static_cast<double>(KernelLineTable::kFullIntervals);
+  std::uint64_t crossed = 0;
+  const double inv2g00 = 0.5 / f.g00;
+  for (int y = y0; y <= y1; ++y) {
+    const double dy = y - f.yc, across = f.g01x2 * dy, rest = f.g11 * dy * dy;
+    // The row's rays within the ball: where g00 dx² + across dx + rest < h², and a ray to spare
+    // either side against rounding (the clamp below makes those add 0).
+    const double disc = across * across - 4 * f.g00 * (rest - f.h2);
+    if (!(disc > 0)) continue;
+    const double root = __builtin_sqrt(disc);
+    const int xa = std::max(x0, static_cast<int>(std::floor(f.xc + (-across - root) * inv2g00)));
+    const int xb = std::min(x1, static_cast<int>(std::ceil(f.xc + (-across + root) * inv2g00)));
+    double* __restrict row = values + static_cast<std::size_t>(y) * width;
+    for (int x = xa; x <= xb; ++x) {
+      const double dx = x - f.xc, b2 = (f.g00 * dx + across) * dx + rest;
+      crossed += b2 < f.h2 ? 1 : 0;
+      double q = b2 * f.invH2;
+      q = q > 0.0 ? q : 0.0;
+      q = q < 1.0 ? q : 1.0;
+      const double t = __builtin_sqrt(q) * n;
+      const int k = static_cast<int>(t);
+      row[x] += f.weight * (table[k] + (t - k) * (table[k + 1] - table[k]));
+    }
+  }
+  return crossed;
+}
+
+// Orthographic rays. A ball every ray crosses whole (in front of the eye's plane, and inside a
+// periodic box with its radius to spare) is drawn over its footprint in one pass: the distance²
+// of ray (X, Y) from its centre is the quadratic form G in (X − xc, Y − yc), and each ray takes
+// one square root and one lookup of F (addBallRays). Other balls go ray by ray (addBall, which
+// cuts their chords).
+class OrthoDrawer {
+ public:
+  OrthoDrawer(const DataRays& rays, const Balls& balls)
+      : r_(rays), balls_(balls), plane_(orthoPlane(rays)) {
+    g00_ = dot(plane_.a, plane_.a);
+    g01_ = dot(plane_.a, plane_.b);
+    g11_ = dot(plane_.b, plane_.b);
+    invLength_ = 1.0 / length(rays.d0);
+    halfX_ = std::sqrt(plane_.inverse[0]);
+    halfY_ = std::sqrt(plane_.inverse[2]);
+    flat_.resize(balls.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, balls.size()),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i != range.end(); ++i)
+                          flat_[i] = flatten(balls[i]);
+                      });
+  }
+
+  Footprint footprint(std::size_t i) const { return footprintOf(flat_[i]); }
+
+  std::uint64_t draw(std::size_t i, const TileView& t, const KernelLineTable& table) const {
+    const Flat& f = flat_[i];
+    const Footprint fp = footprintOf(f);
+    if (!f.whole) return drawEachRay(balls_[i], fp, t, table);
+    const double h2 = static_cast<double>(f.h) * f.h;
+    return addBallRays(t.values, t.width, std::max(fp.x0, t.x0), std::min(fp.x1, t.x1),
+                       std::max(fp.y0, t.y0), std::min(fp.y1, t.y1),
+                       {f.xc, f.yc, g00_, 2 * g01_, g11_, h2, 1.0 / h2, f.weight},
+                       table.fullValues());
+  }
+
+ private:
+  // A ball as the tiles take it, made once in one pass over the set (a tile's balls are spread
+  // over the store; reading their positions, radii, weights and values there cost a cache miss
+  // each): the ray through its centre, its radius (the store's float) and weight, and whether
+  // every ray of its footprint covers its whole chord. 32 bytes per ball.
+  struct Flat {
+    double xc, yc, weight;
+    float h;
+    bool whole;
+  };
+
+  Flat flatten(const Ball& b) const {
+    const Vec3d e = b.p - r_.o0;
+    const double ea = dot(e, plane_.a), eb = dot(e, plane_.b);
+    Flat f{plane_.inverse[0] * ea + plane_.inverse[1] * eb,
+           plane_.inverse[1] * ea + plane_.inverse[2] * eb, b.weight * invLength_,
+           static_cast<float>(b.h), true};
+    f.whole = whole(b, footprintOf(f));
+    return f;
+  }
+
+  // The ellipse G <= h² around the centre's ray, bounded (one ray to spare against rounding).
+  Footprint footprintOf(const Flat& f) const {
+    const double hx = f.h * halfX_, hy = f.h * halfY_;
+    const auto clampTo = [](double v, int n) {
+      return static_cast<int>(std::clamp(v, -1.0, static_cast<double>(n)));
+    };
+    return {std::max(clampTo(std::floor(f.xc - hx) - 1, r_.width), 0),
+            std::min(clampTo(std::ceil(f.xc + hx) + 1, r_.width), r_.width - 1),
+            std::max(clampTo(std::floor(f.yc - hy) - 1, r_.height), 0),
+            std::min(clampTo(std::ceil(f.yc + hy) + 1, r_.height), r_.height - 1)};
+  }
+
+  // Whether every ray of the footprint covers the ball's whole chord: inside a periodic box with
+  // its radius to spare, and in front of every ray's origin, (p − o(X, Y))·D >= h |D|, which is
+  // smallest at a corner of the footprint.
+  bool whole(const Ball& b, const Footprint& fp) const {
+    if (fp.empty()) return true;
+    if (r_.period)
+      for (int a = 0; a < 3; ++a)
+        if (b.p[a] - b.h < r_.period->lo[a] || b.p[a] + b.h > r_.period->hi[a]) return false;
+    const double need = b.h / invLength_;
+    for (const int x : {fp.x0, fp.x1})
+      for (const int y : {fp.y0, fp.y1})
+        if (dot(b.p - r_.origin(x, y), r_.d0) < need) return false;
+    return true;
+  }
+
+  const DataRays& r_;
+  const Balls& balls_;
+  OrthoPlane plane_;
+  double g00_ = 0, g01_ = 0, g11_ = 0;  // G
+  double invLength_ = 0;  // 1 / |D|: world length per unit of the data ray parameter
+  double halfX_ = 0, halfY_ = 0;  // √(G⁻¹)₀₀, √(G⁻¹)₁₁: the footprint's half-widths per radius
+  std::vector<Flat> flat_;
+};
+
+template <class Drawer>
 FineColumns integrate(const Balls& balls, const DataRays& r, const KernelLineTable& table,
-                      const FootprintOf& footprint, const RenderSettings& s) {
-  const TileLists lists = binBalls(balls, r, footprint);
+                      const Drawer& drawer, const RenderSettings& s) {
+  const TileLists lists = binBalls(balls.size(), r, drawer);
   FineColumns out;
   out.values.assign(static_cast<std::size_t>(r.width) * r.height, 0.0);
   out.tiles = lists.tilesX * lists.tilesY;
@@ -319,19 +474,14 @@ FineColumns integrate(const Balls& balls, const DataRays& r, const KernelLineTab
             return;
           }
           const int x0 = (t % lists.tilesX) * kTile, y0 = (t / lists.tilesX) * kTile;
-          const int x1 = std::min(x0 + kTile, r.width) - 1, y1 = std::min(y0 + kTile, r.height) - 1;
-          for (int y = y0; y <= y1; ++y)
-            for (int x = x0; x <= x1; ++x)
+          const TileView view{x0, y0, std::min(x0 + kTile, r.width) - 1,
+                              std::min(y0 + kTile, r.height) - 1, rays, out.values.data(), r.width};
+          for (int y = view.y0; y <= view.y1; ++y)
+            for (int x = view.x0; x <= view.x1; ++x)
               rays[(y - y0) * kTile + (x - x0)] = tileRay(r, x, y);
           std::uint64_t crossed = 0;
-          for (std::uint64_t k = lists.start[t]; k < lists.start[t + 1]; ++k) {
-            const Ball b = balls[lists.ids[k]];
-            const Footprint fp = footprint(b.p, b.h);
-            for (int y = std::max(fp.y0, y0); y <= std::min(fp.y1, y1); ++y)
-              for (int x = std::max(fp.x0, x0); x <= std::min(fp.x1, x1); ++x)
-                crossed += addBall(b, rays[(y - y0) * kTile + (x - x0)], table,
-                                   out.values[static_cast<std::size_t>(y) * r.width + x]);
-          }
+          for (std::uint64_t k = lists.start[t]; k < lists.start[t + 1]; ++k)
+            crossed += drawer.draw(lists.ids[k], view, table);
           crossings += crossed;
           if (s.progress) {
             std::lock_guard<std::mutex> lock(progressMutex);
@@ -410,14 +560,10 @@ Image renderProjection(const Scene& scene, const RenderSettings& s, int strata,
       dataRays(camera, cam, strata, source.worldToData, field.index().points().period());
   const Balls balls(field);
   FineColumns fine;
-  if (r.perspective) {
-    fine = integrate(balls, r, *table,
-                     [&](const Vec3d& p, double h) { return perspectiveFootprint(r, p, h); }, s);
-  } else {
-    const OrthoPlane plane = orthoPlane(r);
-    fine = integrate(balls, r, *table,
-                     [&](const Vec3d& p, double h) { return orthoFootprint(r, plane, p, h); }, s);
-  }
+  if (r.perspective)
+    fine = integrate(balls, r, *table, PerspectiveDrawer{r, balls}, s);
+  else
+    fine = integrate(balls, r, *table, OrthoDrawer(r, balls), s);
   Image image(cam.width, cam.height, false);
   image.column.assign(static_cast<std::size_t>(cam.width) * cam.height, 0.0f);
   std::uint64_t covered = 0;

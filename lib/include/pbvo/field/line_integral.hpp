@@ -49,6 +49,9 @@ class KernelLineTable {
     const double f = t - static_cast<double>(k);
     return full_[k] + f * (full_[k + 1] - full_[k]);
   }
+  /// F at b = k / kFullIntervals for k = 0 .. kFullIntervals + 1 (the last two 0): what full()
+  /// interpolates, for callers that interpolate it themselves in bulk.
+  const double* fullValues() const { return full_.data(); }
   /// ∫_{s0}^{s1} ω(√(b² + s²)) ds (s0 <= s1; the chord's part of it).
   double partial(double b, double s0, double s1) const { return cumulative(b, s1) - cumulative(b, s0); }
   /// C(b, s).
