@@ -20,6 +20,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/huge_pages.hpp"
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
 #include "points/point_table.hpp"
@@ -330,7 +331,7 @@ void readFile(const std::string& path, const std::string& type, bool shared,
   } else {
     static_assert(sizeof(Vec3d) == 3 * sizeof(double));
     readInto(path, coordinatesName, coordinates.get(), n, 3, [&](std::size_t) {
-      t.positions.resize(before + n);
+      resizeHuge(t.positions, before + n);
       return &t.positions[before].x;
     });
     for (std::size_t i = 0; i < n; ++i)
@@ -369,7 +370,7 @@ void readFile(const std::string& path, const std::string& type, bool shared,
     if (std::ranges::none_of(targets, [](const auto* v) { return v != nullptr; })) continue;
     if (columns == 1) {  // straight into the property
       readInto(path, full, d.get(), rows, 1, [&](std::size_t) {
-        targets[0]->resize(before + rows);
+        resizeHuge(*targets[0], before + rows);
         return targets[0]->data() + before;
       });
       continue;

@@ -369,30 +369,68 @@ std::optional<std::set<std::string>> wantedProperties(const std::string& path,
   return std::set<std::string>(plan.properties.begin(), plan.properties.end());
 }
 
-// The attributes of every point of a table (`path` names it in messages) as options map them.
-PointArrays arraysOf(const PointTable& table, const std::string& path,
+// The attribute plan of a table's points (`path` names it in messages) under the options.
+AttributePlan planOf(const PointTable& table, const std::string& path,
                      const PointLoadOptions& options) {
-  const PropertyCatalog catalog = catalogOf(table);
-  AttributePlan plan(catalog, path, withFileSupport(options, table, path));
+  AttributePlan plan(catalogOf(table), path, withFileSupport(options, table, path));
   if (plan.needsSpacing()) {
     Box3d bounds;
     for (const Vec3d& p : table.positions)
       if (isFinite(p)) bounds.expand(p);
     plan.useSpacing(bounds, table.positions.size());
   }
+  return plan;
+}
+
+// Points [first, first + count) of a table mapped by the plan into a (from index 0).
+void applyPlan(const PointTable& table, const AttributePlan& plan, std::size_t first,
+               std::size_t count, PointArrays& a) {
   std::vector<const RawProperty*> columns;
   for (const std::string& name : plan.properties)
     columns.push_back(&table.properties.at(name));
-  PointArrays a;
-  plan.allocate(table.positions.size(), a);
+  plan.allocate(count, a);
   std::vector<double> raw(columns.size());
-  for (std::size_t i = 0; i < table.positions.size(); ++i) {
+  for (std::size_t j = 0; j < count; ++j) {
     for (std::size_t k = 0; k < columns.size(); ++k)
-      raw[k] = columns[k]->values[i];
-    plan.apply(i, i, table.positions[i], raw.data(), a);
+      raw[k] = columns[k]->values[first + j];
+    plan.apply(first + j, j, table.positions[first + j], raw.data(), a);
   }
+}
+
+// The attributes of every point of a table (`path` names it in messages) as options map them.
+PointArrays arraysOf(const PointTable& table, const std::string& path,
+                     const PointLoadOptions& options) {
+  PointArrays a;
+  applyPlan(table, planOf(table, path, options), 0, table.positions.size(), a);
   return a;
 }
+
+// A table's points mapped by its plan a chunk at a time, the chunks in parallel: the store is
+// built from them without the mapped copy of the whole cloud that arraysOf makes.
+class TableSource final : public detail::PointSource {
+ public:
+  TableSource(const PointTable& table, AttributePlan plan) : table_(table), plan_(std::move(plan)) {}
+  std::size_t size() const override { return table_.positions.size(); }
+  bool hasColors() const override { return plan_.colors != AttributePlan::Colors::None; }
+  bool hasWeights() const override { return plan_.weights; }
+  void forEachChunk(const std::function<void(const detail::PointChunk&)>& consume) const override {
+    tbb::enumerable_thread_specific<PointArrays> buffers;
+    const std::size_t chunks = (size() + detail::kChunkPoints - 1) / detail::kChunkPoints;
+    detail::forEachChunkInOrder(chunks, [&](std::size_t c) {
+      const std::size_t first = c * detail::kChunkPoints;
+      const std::size_t count = std::min(detail::kChunkPoints, size() - first);
+      PointArrays& a = buffers.local();
+      applyPlan(table_, plan_, first, count, a);
+      consume(detail::PointChunk{first, count, a.positions.data(), a.radii.data(),
+                                 a.values.data(), hasColors() ? a.colors.data() : nullptr,
+                                 hasWeights() ? a.weights.data() : nullptr});
+    });
+  }
+
+ private:
+  const PointTable& table_;
+  AttributePlan plan_;
+};
 
 // The attributes of every vertex of a file that CGAL reads (every format but binary PLY).
 PointArrays readArrays(const std::string& path, const PointLoadOptions& options) {
@@ -436,7 +474,9 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
   const std::optional<std::set<std::string>> wanted = wantedProperties(path, options);
   const PointTable table =
       readTableOrError(path, options.particleType, {wanted ? &*wanted : nullptr, false});
-  PointSet s = pointSetOf(arraysOf(table, path, options), path, options, table.boxSize);
+  PointSet s = options.periodic
+                   ? pointSetOf(arraysOf(table, path, options), path, options, table.boxSize)
+                   : PointSet(TableSource(table, planOf(table, path, options)), path);
   detail::attachMetadata(s, table.metadata);
   return s;
 }
