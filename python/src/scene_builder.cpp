@@ -149,6 +149,36 @@ const Fields<CameraSpec>& cameraFields() {
   return f;
 }
 
+// render's projection {"scale": "log" | "linear", "range": (lo, hi), "colormap": [(s, r, g, b), ...]}
+// (scene-format.md), checked as a scene file's.
+ProjectionSpec projectionOf(const py::handle& v) {
+  if (!py::isinstance<py::dict>(v))
+    throw py::type_error("projection must be a dict of scale, range, colormap, got " + typeName(v));
+  ProjectionSpec p;
+  for (const auto& [k, value] : v.cast<py::dict>()) {
+    const std::string key = py::str(k);
+    if (key == "scale") {
+      const std::string scale = value.cast<std::string>();
+      if (scale != "log" && scale != "linear")
+        throw py::value_error("projection: scale must be log or linear, got '" + scale + "'");
+      p.scale = scale == "log" ? ProjectionSpec::Scale::Log : ProjectionSpec::Scale::Linear;
+    } else if (key == "colormap") {
+      p.colormap = colorTransferOf(value, "projection: colormap");
+    } else if (key != "range") {
+      throw py::value_error("projection: unknown key '" + key + "' (expected scale, range, colormap)");
+    }
+  }
+  if (v.cast<py::dict>().contains("range")) {
+    const auto range = v.cast<py::dict>()["range"].cast<std::vector<double>>();
+    const bool log = p.scale == ProjectionSpec::Scale::Log;
+    if (range.size() != 2 || !(range[0] < range[1]) || (log && !(range[0] > 0)))
+      throw py::value_error("projection: range must be (lo, hi) with lo < hi (and lo > 0 for "
+                            "scale log)");
+    p.range = std::pair{range[0], range[1]};
+  }
+  return p;
+}
+
 const Fields<RenderSpec>& renderFields() {
   using R = RenderSpec;
   const auto num = [](double R::*field) {
@@ -173,6 +203,7 @@ const Fields<RenderSpec>& renderFields() {
       {"shininess", num(&R::shininess)},
       {"refine_threshold", [](R& r, const py::handle& v) { r.refineThreshold = v.cast<double>(); }},
       {"refine_factor", [](R& r, const py::handle& v) { r.refineFactor = v.cast<int>(); }},
+      {"projection", [](R& r, const py::handle& v) { r.projection = projectionOf(v); }},
   }};
   return f;
 }

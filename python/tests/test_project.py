@@ -163,3 +163,39 @@ def test_refusals_name_what_has_no_exact_line_integral(snap, tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and "'v' is not a point object" in r.stderr, r.stderr
     assert not (tmp_path / "o.png").exists()
+
+
+def test_the_builder_and_the_file_take_the_same_projection_keys(snap, tmp_path):
+    camera = dict(type="orthographic", eye=(0.5, 0.5, 3), at=(0.5, 0.5, 0.5), up=(0, 1, 0),
+                  view_height=1.0, width=32, height=32)
+    projection = {"scale": "linear", "range": (0.2, 1.5), "colormap": [(0, 0, 0, 0), (1, 1, 1, 1)]}
+    b = pbvo.SceneBuilder()
+    b.points("gas", snap, radius="SmoothingLength", value="Density", kernel="m4", blend="sph",
+             support="h")
+    b.scene("gas")
+    b.camera(**camera)
+    b.render(mode="project", projection=projection)
+    built = pbvo.render(b.build())
+    text = (f"objects:\n  gas: {{type: points, file: {snap}, radius: {{from: SmoothingLength}},\n"
+            "        value: {from: Density}, kernel: m4, blend: sph, support: h}\nscene: gas\n"
+            "camera: {type: orthographic, eye: [0.5, 0.5, 3], at: [0.5, 0.5, 0.5], up: [0, 1, 0],\n"
+            "         view_height: 1, width: 32, height: 32}\n"
+            "render: {mode: project, projection: {scale: linear, range: [0.2, 1.5],\n"
+            "         colormap: [[0, 0, 0, 0], [1, 1, 1, 1]]}}\n")
+    loaded = pbvo.render(pbvo.Scene.from_yaml(text))
+    assert built.stats["column_range"] == loaded.stats["column_range"] == (0.2, 1.5)
+    assert built.rgba.tobytes() == loaded.rgba.tobytes()
+    # the grey map, linear over [0.2, 1.5]: every covered pixel's grey is its clamped position
+    c = built.column.astype(np.float64)
+    grey = np.clip((c - 0.2) / 1.3, 0, 1)
+    covered = c > 0
+    np.testing.assert_allclose(built.rgba[..., 0][covered], grey[covered], atol=1e-6)
+    with pytest.raises(ValueError, match="range must be"):
+        pbvo.SceneBuilder().render(projection={"range": (0, 1)})   # log needs lo > 0
+    with pytest.raises(ValueError, match="unknown key 'scales'"):
+        pbvo.SceneBuilder().render(projection={"scales": "log"})
+    scene = tmp_path / "bad.yaml"
+    scene.write_text(text.replace("range: [0.2, 1.5]", "range: [1.5, 0.2]"))
+    r = subprocess.run([tool("cvg-render"), str(scene), "-o", str(tmp_path / "o.png")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "bad.yaml:7:60:" in r.stderr and "lo < hi" in r.stderr, r.stderr
