@@ -15,7 +15,7 @@ with gamma = 1.825742 (its cubic spline), `Densities`, `InternalEnergies`, `Mass
 group (cgs) and HydroScheme attributes naming the kernel. `--files K` splits the particles over
 snap.0.hdf5 ... snap.K-1.hdf5 (NumFilesPerSnapshot = K). Needs python3-h5py and python3-scipy.
 
-  scripts/make_snapshot.py out.hdf5 --n 16 --layout gadget [--files 2] [--seed 1]
+  scripts/make_snapshot.py out.hdf5 --n 16 --layout gadget [--files 2] [--seed 1] [--displacement 0.15]
 """
 import argparse
 import math
@@ -46,12 +46,12 @@ def m4(q):
     return np.where(q < 1, 8 / math.pi * w, 0.0)
 
 
-def particles(n, box, seed, neighbours):
+def particles(n, box, seed, neighbours, displacement=0.15):
     rng = np.random.default_rng(seed)
     cell = box / n
     grid = (np.indices((n, n, n)).reshape(3, -1).T + 0.5) * cell
     shift = np.stack([gaussian_field(n, seed + a, -3.0).ravel() for a in range(3)], axis=1)
-    pos = grid + 0.15 * cell * shift + 0.05 * cell * rng.standard_normal(grid.shape)
+    pos = grid + displacement * cell * shift + 0.05 * cell * rng.standard_normal(grid.shape)
     pos %= box
     vel = np.stack([gaussian_field(n, seed + 10 + a, -4.0).ravel() for a in range(3)], axis=1)
     u = np.exp(0.3 * gaussian_field(n, seed + 20, -3.0).ravel())
@@ -133,10 +133,13 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--neighbours", type=int, default=48, help="N_ngb inside each support")
     ap.add_argument("--double", action="store_true", help="float64 coordinates (else float32)")
+    ap.add_argument("--displacement", type=float, default=0.15,
+                    help="the displacement field's standard deviation in lattice cells (larger: "
+                         "denser filaments and emptier voids)")
     args = ap.parse_args()
     if not args.out.endswith(".hdf5"):
         ap.error("the output name must end in .hdf5")
-    parts = particles(args.n, args.box, args.seed, args.neighbours)
+    parts = particles(args.n, args.box, args.seed, args.neighbours, args.displacement)
     names = write(args.out, parts, args.box, args.layout, args.files,
                   np.float64 if args.double else np.float32)
     print(f"make_snapshot: {len(parts[0])} particles in {', '.join(names)}")
