@@ -132,7 +132,7 @@ def test_errors_carry_file_line_and_column(tmp_path):
         pbvo.SceneBuilder().procedural("a", "spher")
     with pytest.raises(ValueError, match="transform must have shape"):
         pbvo.SceneBuilder().cvg("c", "a", transform=np.eye(3))
-    with pytest.raises(ValueError, match="mode must be dvr or iso, got 'mip'"):
+    with pytest.raises(ValueError, match="mode must be dvr, iso or project, got 'mip'"):
         pbvo.render(pbvo.Scene.from_dict({"objects": {"a": {"type": "procedural",
                                                             "field": "sphere"}},
                                           "scene": "a"}), mode="mip")
