@@ -319,7 +319,9 @@ void readFile(const std::string& path, const std::string& type, bool shared,
     throw Error(FileLoc{path}, "no dataset '" + type + "/Coordinates'");
   const std::string coordinatesName = type + "/Coordinates";
   const Handle coordinates(H5Dopen2(group.get(), "Coordinates", H5P_DEFAULT), H5Dclose);
-  const auto [n, three] = shapeOf(coordinates.get());
+  // Named variables, not structured bindings: clang 14's lambdas cannot capture bindings.
+  const std::pair<hsize_t, hsize_t> shape = shapeOf(coordinates.get());
+  const hsize_t n = shape.first, three = shape.second;
   if (three != 3 || n == 0)
     throw Error(FileLoc{path}, "dataset '" + coordinatesName + "' must be N x 3 numbers");
   const int k = type[8] - '0';  // PartTypeK
@@ -347,7 +349,8 @@ void readFile(const std::string& path, const std::string& type, bool shared,
     const std::string full = type + "/" + name;
     const Handle d(H5Dopen2(group.get(), name.c_str(), H5P_DEFAULT), H5Dclose);
     if (!d.valid()) continue;  // a subgroup
-    const auto [rows, columns] = shapeOf(d.get());
+    const std::pair<hsize_t, hsize_t> dims = shapeOf(d.get());
+    const hsize_t rows = dims.first, columns = dims.second;
     if (rows == 0) continue;   // not numeric, or of another rank
     if (rows != n)
       throw Error(FileLoc{path}, "dataset '" + full + "' has " + std::to_string(rows) +

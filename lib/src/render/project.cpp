@@ -330,7 +330,9 @@ struct BallForm {
 // many it crossed. Written without branches so that GCC may vectorise the rows (AVX2); every
 // lane's arithmetic is the scalar's, in the same order (no fused multiply-adds), so both clones
 // give the same bits.
+#if defined(__GNUC__) && !defined(__clang__)
 __attribute__((target_clones("avx2", "default"), optimize("O3", "no-trapping-math")))
+#endif
 std::uint64_t addBallRays(double* __restrict values, int width, int x0, int x1, int y0, int y1,
                           BallForm f, const double* __restrict table) {
   constexpr double n = static_cast<double>(KernelLineTable::kFullIntervals);
