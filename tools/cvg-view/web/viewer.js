@@ -152,7 +152,13 @@ async function runPasses() {
     }
     if (state.camera === null) setHome(JSON.parse(response.headers.get('X-Camera')));
     if (pass.div === 1) state.step = +response.headers.get('X-Step');
-    const bitmap = await createImageBitmap(await response.blob());
+    let bitmap;
+    try {
+      bitmap = await createImageBitmap(await response.blob());
+    } catch (e) {
+      if (e.name === 'AbortError') return;  // aborted by a newer change while the body came
+      throw e;
+    }
     if (generation !== state.generation) return;
     draw(bitmap, pass.div > 1);
     const ms = performance.now() - start;
