@@ -131,20 +131,23 @@ Footprint perspectiveFootprint(const DataRays& r, const Vec3d& p, double h) {
 // oX and oY projected across the direction; the ellipse G <= h² has half-widths
 // h √(G⁻¹)₀₀ and h √(G⁻¹)₁₁.
 struct OrthoPlane {
-  Vec3d a, b;        // oX, oY across the direction
+  Vec3d a, b;         // oX, oY across the direction
+  double g00, g01, g11;  // G
   double inverse[3];  // G⁻¹: [0][0], [0][1], [1][1]
 };
 
 OrthoPlane orthoPlane(const DataRays& r) {
   const Vec3d d = r.d0;
   const auto across = [&](const Vec3d& v) { return v - d * (dot(v, d) / dot(d, d)); };
-  OrthoPlane o{across(r.oX), across(r.oY), {}};
-  const double g00 = dot(o.a, o.a), g01 = dot(o.a, o.b), g11 = dot(o.b, o.b);
-  const double det = g00 * g11 - g01 * g01;
+  OrthoPlane o{across(r.oX), across(r.oY), 0, 0, 0, {}};
+  o.g00 = dot(o.a, o.a);
+  o.g01 = dot(o.a, o.b);
+  o.g11 = dot(o.b, o.b);
+  const double det = o.g00 * o.g11 - o.g01 * o.g01;
   if (!(det > 0)) throw Error("project: the camera's image plane is degenerate in data space");
-  o.inverse[0] = g11 / det;
-  o.inverse[1] = -g01 / det;
-  o.inverse[2] = g00 / det;
+  o.inverse[0] = o.g11 / det;
+  o.inverse[1] = -o.g01 / det;
+  o.inverse[2] = o.g00 / det;
   return o;
 }
 
@@ -371,9 +374,6 @@ class OrthoDrawer {
  public:
   OrthoDrawer(const DataRays& rays, const Balls& balls)
       : r_(rays), balls_(balls), plane_(orthoPlane(rays)) {
-    g00_ = dot(plane_.a, plane_.a);
-    g01_ = dot(plane_.a, plane_.b);
-    g11_ = dot(plane_.b, plane_.b);
     invLength_ = 1.0 / length(rays.d0);
     halfX_ = std::sqrt(plane_.inverse[0]);
     halfY_ = std::sqrt(plane_.inverse[2]);
@@ -394,7 +394,7 @@ class OrthoDrawer {
     const double h2 = static_cast<double>(f.h) * f.h;
     return addBallRays(t.values, t.width, std::max(fp.x0, t.x0), std::min(fp.x1, t.x1),
                        std::max(fp.y0, t.y0), std::min(fp.y1, t.y1),
-                       {f.xc, f.yc, g00_, 2 * g01_, g11_, h2, 1.0 / h2, f.weight},
+                       {f.xc, f.yc, plane_.g00, 2 * plane_.g01, plane_.g11, h2, 1.0 / h2, f.weight},
                        table.fullValues());
   }
 
@@ -449,7 +449,6 @@ class OrthoDrawer {
   const DataRays& r_;
   const Balls& balls_;
   OrthoPlane plane_;
-  double g00_ = 0, g01_ = 0, g11_ = 0;  // G
   double invLength_ = 0;  // 1 / |D|: world length per unit of the data ray parameter
   double halfX_ = 0, halfY_ = 0;  // √(G⁻¹)₀₀, √(G⁻¹)₁₁: the footprint's half-widths per radius
   std::vector<Flat> flat_;
