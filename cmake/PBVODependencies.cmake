@@ -60,6 +60,9 @@ endif()
 # particle snapshots (points/hdf5_reader.cpp).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PBVO_HDF5 REQUIRED IMPORTED_TARGET GLOBAL hdf5-serial)
+# Highway (Debian's libhwy-dev): the projection's row loop, compiled per x86 target and chosen at
+# run time (render/ball_rows.cpp).
+find_package(hwy CONFIG REQUIRED)
 # libdeflate (Debian's libdeflate-dev, no CMake package): pbvo's PNG encoder (core/png.cpp).
 find_path(DEFLATE_INCLUDE_DIR libdeflate.h REQUIRED)
 find_library(DEFLATE_LIBRARY deflate REQUIRED)

@@ -74,6 +74,7 @@ add_library(pbvo SHARED
   src/scene/term.cpp
   src/scene/validate.cpp
   src/scene/yaml_reader.cpp
+  src/render/ball_rows.cpp
   src/render/box_traversal.cpp
   src/render/bricks.cpp
   src/render/camera.cpp
@@ -120,7 +121,7 @@ target_compile_options(pbvo PRIVATE -ffp-contract=off -fno-math-errno)
 set_source_files_properties(src/field/kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno-psabi)
 # Public headers use only the standard library; the heavy dependencies stay private.
 target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL CGAL::TBB_support OpenVDB::openvdb embree nanoflann::nanoflann
-  yaml-cpp pbvo_nifti2 pbvo_teem pbvo_deflate PkgConfig::PBVO_HDF5 ZLIB::ZLIB ${CMAKE_DL_LIBS})
+  yaml-cpp pbvo_nifti2 pbvo_teem pbvo_deflate PkgConfig::PBVO_HDF5 hwy::hwy ZLIB::ZLIB ${CMAKE_DL_LIBS})
 # OpenImageIO only in the image codec module, which libpbvo loads from its own folder when it
 # writes the first image (src/core/image_codec.hpp says why).
 add_library(pbvo_image_oiio MODULE src/core/image_oiio.cpp)

@@ -22,7 +22,8 @@ PBVO_PACKAGES=(
   libcgal-demo mricron-data libopenvdb-tools python3-matplotlib
   python3-vtk9  # benchmarks/run: the VTK peer
   python3-yt splash time  # benchmarks/run: the SPH peers (sph_peers.py; GNU time: their memory)
-  libsleef-dev libhwy-dev pkg-config  # benchmarks: pbvo-simd-math
+  libhwy-dev  # Highway: the projection's row loop (render/ball_rows.cpp)
+  libsleef-dev pkg-config  # benchmarks: pbvo-simd-math (with Highway)
   libopenmpi-dev openmpi-bin  # cvg-render over MPI
   pybind11-dev python3-pybind11 python3-numpy python3-pytest  # the Python module
   dpkg-dev xz-utils  # scripts/test --tsan: apt-get source and dpkg-source of oneTBB

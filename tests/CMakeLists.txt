@@ -24,7 +24,8 @@ add_executable(pbvo_tests
   test_volume.cpp
 )
 target_link_libraries(pbvo_tests PRIVATE pbvo::pbvo GTest::gtest GTest::gtest_main
-  nlohmann_json::nlohmann_json ZLIB::ZLIB OpenImageIO::OpenImageIO TBB::tbb OpenVDB::openvdb)
+  nlohmann_json::nlohmann_json ZLIB::ZLIB OpenImageIO::OpenImageIO TBB::tbb OpenVDB::openvdb
+  hwy::hwy)  # hwy: a projection test chooses the SIMD target libpbvo dispatches to
 target_link_libraries(pbvo_tests PRIVATE pbvo_warnings)
 target_compile_definitions(pbvo_tests PRIVATE
   PBVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -2,6 +2,7 @@
 // of a sphere), determinism over threads and skipping, image output, and cvg-render end to end.
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 #include <tbb/global_control.h>
 
 #include <cctype>
@@ -14,6 +15,7 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -355,6 +357,67 @@ TEST(Render, EveryRegisteredModeHasAnIntegrator) {
     s.render.mode = row.mode;
     const pbvo::Image image = pbvo::render(*scene, s);
     EXPECT_EQ(image.width, 8);
+  }
+}
+
+// Render mode project draws orthographic balls four rays at a time with the widest SIMD target
+// the processor has (render/ball_rows.cpp, Highway's run-time dispatch); every target libpbvo is
+// built for must give the same columns: each the closed-form total (∫ column dA = Σ A_j H_j³
+// ∫ ω d³x, Wendland C2's ∫ ω d³x = 2π/21 on the unit ball) and each other's to rounding, with the
+// same crossings. 150² pixels of 2 × 2 rays are 5 × 5 tiles of 64² rays: tile edges cut balls.
+TEST(Render, ProjectionColumnsAgreeOnEverySimdTarget) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> at(0.25, 0.75), radius(0.04, 0.09), value(0.5, 2.0);
+  std::vector<pbvo::Vec3d> positions;
+  std::vector<double> radii, values;
+  for (int i = 0; i < 300; ++i) {
+    positions.push_back({at(rng), at(rng), at(rng)});
+    radii.push_back(radius(rng));
+    values.push_back(value(rng));
+  }
+  pbvo::PointObject p;
+  p.points = std::make_shared<const pbvo::PointSet>(positions, radii, values);
+  p.kernel = pbvo::Kernel::parse("wendland");
+  p.blend = pbvo::Blend::sum();
+  double mass = 0;  // with the stored (float) radii and values
+  for (std::size_t i = 0; i < p.points->size(); ++i)
+    mass += p.points->value(i) * std::pow(p.points->radius(i), 3) * 2 * std::numbers::pi / 21;
+  pbvo::SceneBuilder b;
+  b.points("p", p);
+  b.scene("p");
+  pbvo::CameraSpec camera;
+  camera.type = pbvo::CameraSpec::Type::Orthographic;
+  camera.eye = {0.5, 0.5, 3};
+  camera.at = {0.5, 0.5, 0.5};
+  camera.viewHeight = 1.2;
+  camera.width = camera.height = 150;
+  camera.spp = 4;  // 300² rays: a ball's radius is 10 to 22 of them
+  b.camera(camera);
+  const auto scene = b.build();
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+  s.render.mode = pbvo::RenderSpec::Mode::Project;
+  std::vector<std::vector<float>> columns;
+  std::vector<std::uint64_t> crossings;
+  for (const std::int64_t target : {HWY_AVX2, HWY_EMU128}) {
+    if (!(hwy::SupportedTargets() & target)) continue;
+    SCOPED_TRACE(hwy::TargetName(target));
+    hwy::SetSupportedTargetsForTest(target);
+    pbvo::RenderStats stats;
+    const pbvo::Image image = pbvo::render(*scene, s, &stats);
+    hwy::SetSupportedTargetsForTest(0);
+    double sum = 0;
+    for (const float c : image.column) sum += c;
+    const double pixel = camera.viewHeight / camera.height;
+    EXPECT_NEAR(sum * pixel * pixel / mass, 1.0, 1e-6);
+    columns.push_back(image.column);
+    crossings.push_back(stats.samples);
+  }
+  ASSERT_FALSE(columns.empty());
+  const float top = *std::max_element(columns[0].begin(), columns[0].end());
+  for (std::size_t t = 1; t < columns.size(); ++t) {
+    EXPECT_EQ(crossings[t], crossings[0]);
+    for (std::size_t i = 0; i < columns[0].size(); ++i)
+      ASSERT_NEAR(columns[t][i], columns[0][i], 1e-6 * top) << "pixel " << i;
   }
 }
 

@@ -116,6 +116,26 @@ def test_each_pixel_is_the_integral_of_the_field_along_its_ray(snap, case):
     assert np.abs(column - reference).max() < 1e-6 * reference.max()
 
 
+def test_pixels_either_side_of_tile_edges_are_the_integrals_along_their_rays(snap):
+    """Orthographic balls are drawn four rays at a time within tiles of 64² rays, each tile by
+    one thread (render/ball_rows.cpp): the pixels beside the tile edges of a 140² image, where
+    balls are cut and the last rays of a row are masked, against the brute force."""
+    camera = CASES["orthographic"]["camera"]
+    width = 140
+    column = render(snap, camera, width).column.astype(np.float64).reshape(-1)
+    o, d = rays(camera, width, width)
+    edges, lines = np.array([62, 63, 64, 65, 126, 127, 128, 129]), np.arange(1, width, 7)
+    pick = np.concatenate([(lines[:, None] * width + edges).reshape(-1),     # columns at edges
+                           (edges[:, None] * width + lines).reshape(-1)])    # rows at edges
+    t0, t1 = box_span(o[pick], d[pick], -0.3, 1.3)
+    reference = brute_force(field_of(snap), o[pick], d[pick], t0, t1)
+    big = reference > 1e-3 * reference.max()
+    relative = np.abs(column[pick][big] - reference[big]) / reference[big]
+    print(f"tile edges: {big.sum()} pixels, max relative error {relative.max():.2e}")
+    assert big.sum() > 0.5 * len(pick)
+    assert relative.max() < 1e-6
+
+
 def test_the_image_integrates_to_the_total_mass(snap):
     import h5py
     with h5py.File(snap) as f:
@@ -130,13 +150,16 @@ def test_the_image_integrates_to_the_total_mass(snap):
     assert abs(periodic_error) < 1e-5
 
 
-def test_the_image_does_not_depend_on_the_thread_count(snap):
+@pytest.mark.parametrize("camera", [
+    dict(eye=(0.5, 0.45, 0.55), at=(0.9, 0.3, 0.2), up=(0, 1, 0), fov=70),   # ray by ray
+    dict(type="orthographic", eye=(0.3, 0.8, 3.0), at=(0.5, 0.5, 0.5), up=(0, 1, 0),
+         view_height=1.5)])                                                  # four rays at a time
+def test_the_image_does_not_depend_on_the_thread_count(snap, camera):
     b = pbvo.SceneBuilder()
     b.points("gas", snap, radius="SmoothingLength", value="Density", kernel="m4", blend="sph",
-             support="h", periodic=True)
+             support="h", periodic="fov" in camera)
     b.scene("gas")
-    b.camera(eye=(0.5, 0.45, 0.55), at=(0.9, 0.3, 0.2), up=(0, 1, 0), fov=70, width=96,
-             height=96, spp=4)
+    b.camera(width=96, height=96, spp=4, **camera)
     scene = b.build()
     one = pbvo.render(scene, mode="project", threads=1)
     two = pbvo.render(scene, mode="project", threads=2)

@@ -2,6 +2,8 @@
 // tables interpolated from it (line_integral.hpp).
 #include "pbvo/field/line_integral.hpp"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -85,18 +87,21 @@ double kernelChordIntegral(const Kernel& kernel, double b, double s0, double s1)
 }
 
 KernelLineTable::KernelLineTable(const Kernel& kernel)
-    : full_(kFullIntervals + 2, 0.0),
+    : full_(kFullIntervals + 1, 0.0),
+      steps_(kFullIntervals + 1, 0.0),
       partial_((kPartialCells + 1) * (kPartialCells + 1), 0.0),
       slopes_(partial_.size(), 0.0),
       slopesB_(partial_.size(), 0.0) {
-  for (std::size_t k = 0; k <= kFullIntervals; ++k) {
-    const double b = static_cast<double>(k) / kFullIntervals;
+  // Each entry is its own quadrature (a render waits for the ~330,000 of them): in parallel.
+  tbb::parallel_for(std::size_t{0}, kFullIntervals + 1, [&](std::size_t k) {
+    const double b = std::sqrt(static_cast<double>(k) / kFullIntervals);
     full_[k] = 2.0 * chordFromZero(kernel, b, 0.0, 1.0);
-  }
+  });
+  for (std::size_t k = 0; k < kFullIntervals; ++k) steps_[k] = full_[k + 1] - full_[k];
   // C over (b, x) with s = x √(1 − b²): the chord's end is x = 1 on every row, so no cell holds
   // the kink where C turns constant.
   const double cell = 1.0 / kPartialCells;
-  for (std::size_t k = 0; k <= kPartialCells; ++k) {
+  tbb::parallel_for(std::size_t{0}, kPartialCells + 1, [&](std::size_t k) {
     double* row = partial_.data() + k * (kPartialCells + 1);
     const double b = static_cast<double>(k) * cell, end = std::sqrt(std::max(0.0, 1.0 - b * b));
     double* slope = slopes_.data() + k * (kPartialCells + 1);
@@ -113,7 +118,7 @@ KernelLineTable::KernelLineTable(const Kernel& kernel)
         inner += chordSlopeInB(kernel, b, x * end, (x + cell) * end);
       }
     }
-  }
+  });
 }
 
 double KernelLineTable::cumulative(double b, double s) const {

@@ -25,20 +25,27 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <numeric>
 
 #include "pbvo/core/error.hpp"
 #include "pbvo/field/line_integral.hpp"
 #include "pbvo/field/point_field.hpp"
+#include "render/ball_rows.hpp"
 #include "render/project.hpp"
 
 namespace pbvo {
 
 namespace {
 
-constexpr int kTile = 64;  // fine rays per tile side
-constexpr std::size_t kChunk = 1 << 16;  // balls per binning task
-// The most ball-tile entries a render lists (16 GiB of ids would be beyond reason).
+constexpr int kTile = 64;                 // fine rays per tile side
+constexpr std::size_t kBatch = 1 << 17;   // balls prepared, listed and drawn together
+constexpr std::size_t kChunk = 1 << 14;   // balls per binning task
+// The most ball-tile entries a batch lists (16 GiB of ids would be beyond reason).
 constexpr std::uint64_t kMaxEntries = std::uint64_t{1} << 31;
+
+using detail::addBallRows;
+using detail::BallForm;
+using detail::RayRect;
 
 // The render's rays in data coordinates (see the file comment).
 struct DataRays {
@@ -229,193 +236,141 @@ class Balls {
   double sigma_ = 0;
 };
 
-// Each ball listed in the tiles its footprint touches, the lists in ascending ball order.
-struct TileLists {
-  int tilesX = 0, tilesY = 0;
-  std::vector<std::uint64_t> start;  // tiles + 1
-  std::vector<std::uint32_t> ids;
-};
-
-template <class Drawer>
-TileLists binBalls(std::size_t count, const DataRays& r, const Drawer& drawer) {
-  TileLists lists;
-  lists.tilesX = (r.width + kTile - 1) / kTile;
-  lists.tilesY = (r.height + kTile - 1) / kTile;
-  const std::size_t tiles = static_cast<std::size_t>(lists.tilesX) * lists.tilesY;
-  const std::size_t chunks = (count + kChunk - 1) / kChunk;
-  std::vector<std::uint64_t> counts(chunks * tiles, 0);
-  const auto forEachTile = [&](std::size_t i, const auto& f) {
-    const Footprint fp = drawer.footprint(i);
-    if (fp.empty()) return;
-    for (int ty = fp.y0 / kTile; ty <= fp.y1 / kTile; ++ty)
-      for (int tx = fp.x0 / kTile; tx <= fp.x1 / kTile; ++tx)
-        f(static_cast<std::size_t>(ty) * lists.tilesX + tx);
-  };
-  tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
-    std::uint64_t* counted = counts.data() + c * tiles;
-    for (std::size_t i = c * kChunk; i < std::min(count, (c + 1) * kChunk); ++i)
-      forEachTile(i, [&](std::size_t t) { ++counted[t]; });
-  });
-  // Offsets tile-major, chunks in order within a tile: each tile's list is in ball order.
-  lists.start.assign(tiles + 1, 0);
-  std::uint64_t total = 0;
-  for (std::size_t t = 0; t < tiles; ++t) {
-    lists.start[t] = total;
-    for (std::size_t c = 0; c < chunks; ++c) {
-      const std::uint64_t n = counts[c * tiles + t];
-      counts[c * tiles + t] = total;
-      total += n;
+// The rays [x0, x1] × [y0, y1] of one tile and their column integrals; the tile's TileRays,
+// made when a ball first needs them (balls drawn whole do not).
+class TileView {
+ public:
+  TileView(const DataRays& r, const RayRect& rect, double* values, std::vector<TileRay>& rays)
+      : r_(r), rect_(rect), values_(values), rays_(rays) {}
+  const RayRect& rect() const { return rect_; }
+  double* values() const { return values_; }
+  int width() const { return r_.width; }
+  double& value(int x, int y) const { return values_[static_cast<std::size_t>(y) * r_.width + x]; }
+  const TileRay& ray(int x, int y) const {
+    if (rays_.empty()) {
+      rays_.reserve(kTile * kTile);
+      for (int ry = rect_.y0; ry <= rect_.y1; ++ry)
+        for (int rx = rect_.x0; rx <= rect_.x1; ++rx) rays_.push_back(tileRay(r_, rx, ry));
     }
+    return rays_[static_cast<std::size_t>(y - rect_.y0) * (rect_.x1 - rect_.x0 + 1) + (x - rect_.x0)];
   }
-  lists.start[tiles] = total;
-  if (total > kMaxEntries)
-    throw Error("project: the balls cover " + std::to_string(total) +
-                " tile entries (at most 2^31): the image is too large for balls this size");
-  lists.ids.resize(total);
-  tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
-    std::uint64_t* next = counts.data() + c * tiles;
-    for (std::size_t i = c * kChunk; i < std::min(count, (c + 1) * kChunk); ++i)
-      forEachTile(i, [&](std::size_t t) { lists.ids[next[t]++] = static_cast<std::uint32_t>(i); });
-  });
-  return lists;
+
+ private:
+  const DataRays& r_;
+  RayRect rect_;
+  double* values_;  // the fine grid's
+  std::vector<TileRay>& rays_;
+};
+
+// The footprint's rays within the tile.
+RayRect within(const Footprint& fp, const RayRect& tile) {
+  return {std::max(fp.x0, tile.x0), std::min(fp.x1, tile.x1), std::max(fp.y0, tile.y0),
+          std::min(fp.y1, tile.y1)};
 }
-
-// The column integrals of the fine grid's rays, and the ray-ball pairs that crossed.
-struct FineColumns {
-  std::vector<double> values;  // width × height of the fine grid
-  std::uint64_t crossings = 0;
-  int tiles = 0;
-};
-
-// The rays [x0, x1] × [y0, y1] of one tile, their TileRays and their column integrals.
-struct TileView {
-  int x0, y0, x1, y1;
-  const std::array<TileRay, kTile * kTile>& rays;
-  double* values;  // the fine grid's
-  int width;       // of the fine grid
-  const TileRay& ray(int x, int y) const { return rays[(y - y0) * kTile + (x - x0)]; }
-  double& value(int x, int y) const { return values[static_cast<std::size_t>(y) * width + x]; }
-};
 
 // Adds a ball to the rays of a tile one by one (addBall); returns the crossings.
 std::uint64_t drawEachRay(const Ball& b, const Footprint& fp, const TileView& t,
                           const KernelLineTable& table) {
+  const RayRect rect = within(fp, t.rect());
   std::uint64_t crossed = 0;
-  for (int y = std::max(fp.y0, t.y0); y <= std::min(fp.y1, t.y1); ++y)
-    for (int x = std::max(fp.x0, t.x0); x <= std::min(fp.x1, t.x1); ++x)
-      crossed += addBall(b, t.ray(x, y), table, t.value(x, y));
+  for (int y = rect.y0; y <= rect.y1; ++y)
+    for (int x = rect.x0; x <= rect.x1; ++x) crossed += addBall(b, t.ray(x, y), table, t.value(x, y));
   return crossed;
 }
 
-// Perspective rays: the footprint above, then every ray of it (addBall).
-struct PerspectiveDrawer {
-  const DataRays& r;
-  const Balls& balls;
-  Footprint footprint(std::size_t i) const {
-    const Ball b = balls[i];
-    return perspectiveFootprint(r, b.p, b.h);
-  }
-  std::uint64_t draw(std::size_t i, const TileView& t, const KernelLineTable& table) const {
-    const Ball b = balls[i];
-    return drawEachRay(b, perspectiveFootprint(r, b.p, b.h), t, table);
-  }
-};
-
-// An orthographic ball drawn whole over rays [x0, x1] × [y0, y1]: ray (x, y) passes at
-// distance² g00 dx² + g01x2 dx dy + g11 dy² from the centre, dx = x − xc, dy = y − yc.
-struct BallForm {
-  double xc, yc, g00, g01x2, g11, h2, invH2, weight;
-};
-
-// Adds the ball's F to every ray of the rectangle that it crosses (F on KernelLineTable's
-// kFullIntervals intervals, linearly: KernelLineTable::full without its branch, u clamped to
-// [0, 1] where F is 0, so that the rays of the rectangle outside the ball add 0), and returns how
-// many it crossed. Written without branches so that GCC may vectorise the rows (AVX2); every
-// lane's arithmetic is the scalar's, in the same order (no fused multiply-adds), so both clones
-// give the same bits.
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("avx2", "default"), optimize("O3", "no-trapping-math")))
-#endif
-std::uint64_t addBallRays(double* __restrict values, int width, int x0, int x1, int y0, int y1,
-                          BallForm f, const double* __restrict table) {
-  constexpr double n = static_cast<double>(KernelLineTable::kFullIntervals);
-  std::uint64_t crossed = 0;
-  const double inv2g00 = 0.5 / f.g00;
-  for (int y = y0; y <= y1; ++y) {
-    const double dy = y - f.yc, across = f.g01x2 * dy, rest = f.g11 * dy * dy;
-    // The row's rays within the ball: where g00 dx² + across dx + rest < h², and a ray to spare
-    // either side against rounding (the clamp below makes those add 0).
-    const double disc = across * across - 4 * f.g00 * (rest - f.h2);
-    if (!(disc > 0)) continue;
-    const double root = __builtin_sqrt(disc);
-    const int xa = std::max(x0, static_cast<int>(std::floor(f.xc + (-across - root) * inv2g00)));
-    const int xb = std::min(x1, static_cast<int>(std::ceil(f.xc + (-across + root) * inv2g00)));
-    double* __restrict row = values + static_cast<std::size_t>(y) * width;
-    for (int x = xa; x <= xb; ++x) {
-      const double dx = x - f.xc, b2 = (f.g00 * dx + across) * dx + rest;
-      crossed += b2 < f.h2 ? 1 : 0;
-      double q = b2 * f.invH2;
-      q = q > 0.0 ? q : 0.0;
-      q = q < 1.0 ? q : 1.0;
-      const double t = __builtin_sqrt(q) * n;
-      const int k = static_cast<int>(t);
-      row[x] += f.weight * (table[k] + (t - k) * (table[k + 1] - table[k]));
-    }
-  }
-  return crossed;
-}
-
-// Orthographic rays. A ball every ray crosses whole (in front of the eye's plane, and inside a
-// periodic box with its radius to spare) is drawn over its footprint in one pass: the distance²
-// of ray (X, Y) from its centre is the quadratic form G in (X − xc, Y − yc), and each ray takes
-// one square root and one lookup of F (addBallRays). Other balls go ray by ray (addBall, which
-// cuts their chords).
-class OrthoDrawer {
+// Perspective rays: the footprint above, then every ray of it (addBall). A batch's balls are
+// kept with their footprints.
+class PerspectiveDrawer {
  public:
-  OrthoDrawer(const DataRays& rays, const Balls& balls)
-      : r_(rays), balls_(balls), plane_(orthoPlane(rays)) {
-    invLength_ = 1.0 / length(rays.d0);
-    halfX_ = std::sqrt(plane_.inverse[0]);
-    halfY_ = std::sqrt(plane_.inverse[2]);
-    flat_.resize(balls.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, balls.size()),
+  PerspectiveDrawer(const DataRays& rays, const Balls& balls) : r_(rays), balls_(balls) {}
+  std::size_t size() const { return balls_.size(); }
+  void prepare(std::size_t first, std::size_t count) {
+    batch_.resize(count);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count),
                       [&](const tbb::blocked_range<std::size_t>& range) {
-                        for (std::size_t i = range.begin(); i != range.end(); ++i)
-                          flat_[i] = flatten(balls[i]);
+                        for (std::size_t k = range.begin(); k != range.end(); ++k) {
+                          const Ball b = balls_[first + k];
+                          batch_[k] = {b, perspectiveFootprint(r_, b.p, b.h)};
+                        }
                       });
   }
-
-  Footprint footprint(std::size_t i) const { return footprintOf(flat_[i]); }
-
-  std::uint64_t draw(std::size_t i, const TileView& t, const KernelLineTable& table) const {
-    const Flat& f = flat_[i];
-    const Footprint fp = footprintOf(f);
-    if (!f.whole) return drawEachRay(balls_[i], fp, t, table);
-    const double h2 = static_cast<double>(f.h) * f.h;
-    return addBallRays(t.values, t.width, std::max(fp.x0, t.x0), std::min(fp.x1, t.x1),
-                       std::max(fp.y0, t.y0), std::min(fp.y1, t.y1),
-                       {f.xc, f.yc, plane_.g00, 2 * plane_.g01, plane_.g11, h2, 1.0 / h2, f.weight},
-                       table.fullValues());
+  Footprint footprint(std::size_t k) const { return batch_[k].footprint; }
+  std::uint64_t draw(std::size_t k, const TileView& t, const KernelLineTable& table) const {
+    return drawEachRay(batch_[k].ball, batch_[k].footprint, t, table);
   }
 
  private:
-  // A ball as the tiles take it, made once in one pass over the set (a tile's balls are spread
-  // over the store; reading their positions, radii, weights and values there cost a cache miss
-  // each): the ray through its centre, its radius (the store's float) and weight, and whether
-  // every ray of its footprint covers its whole chord. 32 bytes per ball.
+  struct Prepared {
+    Ball ball;
+    Footprint footprint;
+  };
+  const DataRays& r_;
+  const Balls& balls_;
+  std::vector<Prepared> batch_;
+};
+
+// Orthographic rays. A ball every ray crosses whole (in front of the eye's plane, and inside a
+// periodic box with its radius to spare) is drawn over its footprint row by row: the distance²
+// of ray (X, Y) from its centre is the quadratic form G in (X − xc, Y − yc), and each ray takes
+// one lookup of F in u² (addBallRows, four rays at a time). Other balls go ray by ray (addBall,
+// which cuts their chords).
+class OrthoDrawer {
+ public:
+  OrthoDrawer(const DataRays& rays, const Balls& balls, const KernelLineTable& table)
+      : r_(rays),
+        balls_(balls),
+        packed_(table.fullValues(), table.fullSteps(), KernelLineTable::kFullIntervals),
+        plane_(orthoPlane(rays)) {
+    invLength_ = 1.0 / length(rays.d0);
+    halfX_ = std::sqrt(plane_.inverse[0]);
+    halfY_ = std::sqrt(plane_.inverse[2]);
+  }
+  std::size_t size() const { return balls_.size(); }
+  void prepare(std::size_t first, std::size_t count) {
+    batch_.resize(count);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t k = range.begin(); k != range.end(); ++k)
+                          batch_[k] = flatten(first + k);
+                      });
+  }
+  Footprint footprint(std::size_t k) const { return batch_[k].footprint; }
+
+  std::uint64_t draw(std::size_t k, const TileView& t, const KernelLineTable& table) const {
+    const Flat& f = batch_[k];
+    if (!f.whole) return drawEachRay(balls_[f.index], f.footprint, t, table);
+    const double h2 = static_cast<double>(f.h) * f.h;
+    const BallForm form{f.xc, f.yc, plane_.g00, 2 * plane_.g01, plane_.g11, h2, 1.0 / h2, f.weight};
+    return addBallRows(t.values(), static_cast<std::size_t>(t.width()), within(f.footprint, t.rect()),
+                       form, packed_);
+  }
+
+ private:
+  // A ball as the tiles take it, made once per batch (a tile's balls are spread over the store:
+  // reading their positions, radii, weights and values there cost a cache miss each): the ray
+  // through its centre, its footprint, its radius (the store's float) and weight, and whether
+  // every ray of its footprint covers its whole chord.
   struct Flat {
     double xc, yc, weight;
+    Footprint footprint;
     float h;
     bool whole;
+    std::uint32_t index;  // in the set, for balls drawn ray by ray
   };
 
-  Flat flatten(const Ball& b) const {
+  Flat flatten(std::size_t i) const { return flatten(balls_[i], i); }
+  Flat flatten(const Ball& b, std::size_t i) const {
     const Vec3d e = b.p - r_.o0;
     const double ea = dot(e, plane_.a), eb = dot(e, plane_.b);
     Flat f{plane_.inverse[0] * ea + plane_.inverse[1] * eb,
-           plane_.inverse[1] * ea + plane_.inverse[2] * eb, b.weight * invLength_,
-           static_cast<float>(b.h), true};
-    f.whole = whole(b, footprintOf(f));
+           plane_.inverse[1] * ea + plane_.inverse[2] * eb,
+           b.weight * invLength_,
+           {},
+           static_cast<float>(b.h),
+           true,
+           static_cast<std::uint32_t>(i)};
+    f.footprint = footprintOf(f);
+    f.whole = whole(b, f.footprint);
     return f;
   }
 
@@ -448,50 +403,122 @@ class OrthoDrawer {
 
   const DataRays& r_;
   const Balls& balls_;
+  detail::PackedLineTable packed_;  // F for addBallRows
   OrthoPlane plane_;
   double invLength_ = 0;  // 1 / |D|: world length per unit of the data ray parameter
   double halfX_ = 0, halfY_ = 0;  // √(G⁻¹)₀₀, √(G⁻¹)₁₁: the footprint's half-widths per radius
-  std::vector<Flat> flat_;
+  std::vector<Flat> batch_;
+};
+
+// Each ball of a batch listed in the tiles its footprint touches, the lists in ascending ball
+// order. The vectors keep their storage from batch to batch.
+struct TileLists {
+  int tilesX = 0, tilesY = 0;
+  std::vector<std::uint64_t> start;   // tiles + 1
+  std::vector<std::uint32_t> ids;     // in the batch
+  std::vector<std::uint64_t> counts;  // per binning task and tile
 };
 
 template <class Drawer>
-FineColumns integrate(const Balls& balls, const DataRays& r, const KernelLineTable& table,
-                      const Drawer& drawer, const RenderSettings& s) {
-  const TileLists lists = binBalls(balls.size(), r, drawer);
+void binBalls(std::size_t count, const Drawer& drawer, TileLists& lists) {
+  const std::size_t tiles = static_cast<std::size_t>(lists.tilesX) * lists.tilesY;
+  const std::size_t chunks = (count + kChunk - 1) / kChunk;
+  lists.counts.assign(chunks * tiles, 0);
+  const auto forEachTile = [&](std::size_t k, const auto& f) {
+    const Footprint fp = drawer.footprint(k);
+    if (fp.empty()) return;
+    for (int ty = fp.y0 / kTile; ty <= fp.y1 / kTile; ++ty)
+      for (int tx = fp.x0 / kTile; tx <= fp.x1 / kTile; ++tx)
+        f(static_cast<std::size_t>(ty) * lists.tilesX + tx);
+  };
+  tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+    std::uint64_t* counted = lists.counts.data() + c * tiles;
+    for (std::size_t k = c * kChunk; k < std::min(count, (c + 1) * kChunk); ++k)
+      forEachTile(k, [&](std::size_t t) { ++counted[t]; });
+  });
+  // Offsets tile-major, chunks in order within a tile: each tile's list is in ball order.
+  lists.start.assign(tiles + 1, 0);
+  std::uint64_t total = 0;
+  for (std::size_t t = 0; t < tiles; ++t) {
+    lists.start[t] = total;
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const std::uint64_t n = lists.counts[c * tiles + t];
+      lists.counts[c * tiles + t] = total;
+      total += n;
+    }
+  }
+  lists.start[tiles] = total;
+  if (total > kMaxEntries)
+    throw Error("project: the balls cover " + std::to_string(total) +
+                " tile entries (at most 2^31): the image is too large for balls this size");
+  lists.ids.resize(total);
+  tbb::parallel_for(std::size_t{0}, chunks, [&](std::size_t c) {
+    std::uint64_t* next = lists.counts.data() + c * tiles;
+    for (std::size_t k = c * kChunk; k < std::min(count, (c + 1) * kChunk); ++k)
+      forEachTile(k, [&](std::size_t t) { lists.ids[next[t]++] = static_cast<std::uint32_t>(k); });
+  });
+}
+
+// The column integrals of the fine grid's rays, and the ray-ball pairs that crossed.
+struct FineColumns {
+  std::vector<double> values;  // width × height of the fine grid
+  std::uint64_t crossings = 0;
+  int tiles = 0;
+};
+
+// The balls a batch at a time: the drawer prepares the batch's balls, they are listed in their
+// tiles, and the tiles add them in parallel. Each ray sums its balls in ascending order whatever
+// the thread count; a batch's records stay in cache while its tiles draw them, and the memory of
+// one batch serves them all.
+template <class Drawer>
+FineColumns integrate(const DataRays& r, const KernelLineTable& table, Drawer& drawer,
+                      const RenderSettings& s) {
+  TileLists lists;
+  lists.tilesX = (r.width + kTile - 1) / kTile;
+  lists.tilesY = (r.height + kTile - 1) / kTile;
   FineColumns out;
   out.values.assign(static_cast<std::size_t>(r.width) * r.height, 0.0);
   out.tiles = lists.tilesX * lists.tilesY;
+  const std::size_t batches = std::max<std::size_t>(1, (drawer.size() + kBatch - 1) / kBatch);
   std::atomic<std::uint64_t> crossings{0};
-  std::atomic<int> done{0};
+  std::atomic<std::size_t> done{0};
   std::mutex progressMutex;
-  tbb::task_group_context group;
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, out.tiles, 1),
-      [&](const tbb::blocked_range<int>& range) {
-        std::array<TileRay, kTile * kTile> rays;
-        for (int t = range.begin(); t != range.end(); ++t) {
+  for (std::size_t batch = 0; batch < batches; ++batch) {
+    const std::size_t first = batch * kBatch, count = std::min(kBatch, drawer.size() - first);
+    drawer.prepare(first, count);
+    binBalls(count, drawer, lists);
+    // The longest lists first, so that the batch does not end waiting on one long tile.
+    std::vector<int> order(out.tiles);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return lists.start[a + 1] - lists.start[a] > lists.start[b + 1] - lists.start[b];
+    });
+    tbb::task_group_context group;
+    tbb::parallel_for(
+        0, out.tiles,
+        [&](int i) {
+          const int t = order[i];
           if (s.cancel && s.cancel->load(std::memory_order_relaxed)) {
             group.cancel_group_execution();
             return;
           }
           const int x0 = (t % lists.tilesX) * kTile, y0 = (t / lists.tilesX) * kTile;
-          const TileView view{x0, y0, std::min(x0 + kTile, r.width) - 1,
-                              std::min(y0 + kTile, r.height) - 1, rays, out.values.data(), r.width};
-          for (int y = view.y0; y <= view.y1; ++y)
-            for (int x = view.x0; x <= view.x1; ++x)
-              rays[(y - y0) * kTile + (x - x0)] = tileRay(r, x, y);
+          std::vector<TileRay> rays;
+          const TileView view(
+              r, {x0, std::min(x0 + kTile, r.width) - 1, y0, std::min(y0 + kTile, r.height) - 1},
+              out.values.data(), rays);
           std::uint64_t crossed = 0;
           for (std::uint64_t k = lists.start[t]; k < lists.start[t + 1]; ++k)
             crossed += drawer.draw(lists.ids[k], view, table);
           crossings += crossed;
           if (s.progress) {
             std::lock_guard<std::mutex> lock(progressMutex);
-            s.progress(static_cast<double>(++done) / out.tiles);
+            s.progress(static_cast<double>(++done) / (batches * out.tiles));
           }
-        }
-      },
-      tbb::simple_partitioner(), group);
-  if (s.cancel && s.cancel->load()) throw RenderCancelled();
+        },
+        tbb::simple_partitioner(), group);
+    if (s.cancel && s.cancel->load()) throw RenderCancelled();
+  }
   out.crossings = crossings;
   return out;
 }
@@ -561,10 +588,13 @@ Image renderProjection(const Scene& scene, const RenderSettings& s, int strata,
       dataRays(camera, cam, strata, source.worldToData, field.index().points().period());
   const Balls balls(field);
   FineColumns fine;
-  if (r.perspective)
-    fine = integrate(balls, r, *table, PerspectiveDrawer{r, balls}, s);
-  else
-    fine = integrate(balls, r, *table, OrthoDrawer(r, balls), s);
+  if (r.perspective) {
+    PerspectiveDrawer drawer(r, balls);
+    fine = integrate(r, *table, drawer, s);
+  } else {
+    OrthoDrawer drawer(r, balls, *table);
+    fine = integrate(r, *table, drawer, s);
+  }
   Image image(cam.width, cam.height, false);
   image.column.assign(static_cast<std::size_t>(cam.width) * cam.height, 0.0f);
   std::uint64_t covered = 0;
