@@ -17,6 +17,7 @@ add_library(pbvo SHARED
   src/core/transform.cpp
   src/points/attribute_plan.cpp
   src/points/csv_reader.cpp
+  src/points/file_columns.cpp
   src/points/hdf5_reader.cpp
   src/points/las_reader.cpp
   src/points/pcd_reader.cpp
@@ -97,8 +98,9 @@ target_include_directories(pbvo PUBLIC
 if(PBVO_FUZZ)
   set_property(SOURCE
       src/core/format.cpp src/core/spec.cpp src/core/transfer.cpp
-      src/points/attribute_plan.cpp src/points/csv_reader.cpp src/points/hdf5_reader.cpp
-      src/points/las_reader.cpp src/points/pcd_reader.cpp src/points/periodic.cpp
+      src/points/attribute_plan.cpp src/points/csv_reader.cpp src/points/file_columns.cpp
+      src/points/hdf5_reader.cpp src/points/las_reader.cpp src/points/pcd_reader.cpp
+      src/points/periodic.cpp
       src/points/ply.cpp src/points/point_io.cpp
       src/volume/inr_reader.cpp src/volume/nifti_reader.cpp src/volume/raw_reader.cpp
       src/volume/reader_support.cpp src/volume/vdb_reader.cpp src/volume/volume_formats.cpp

@@ -243,6 +243,44 @@ def test_compressed_snapshots_read_as_uncompressed_ones(tmp_path):
     np.testing.assert_array_equal(a.values, b.values)
 
 
+def with_userblock(plain, path):
+    """The snapshot copied into a file whose HDF5 data starts after a 4 KiB user block."""
+    with h5py.File(plain) as src, h5py.File(path, "w", userblock_size=4096) as dst:
+        for key in src:
+            src.copy(key, dst)
+        for k, v in src.attrs.items():
+            dst.attrs[k] = v
+    return path
+
+
+@pytest.mark.parametrize("how", ["big-endian", "integer", "user block"])
+def test_datasets_stored_in_other_ways_read_as_plain_ones(tmp_path, how):
+    """Contiguous little-endian floats are read in place, chunk by chunk with pread, without
+    libhdf5 (file_columns.cpp); any other dataset the load uses sends the snapshot through
+    libhdf5. Both give the same points, and an offset past a user block is taken as libhdf5
+    takes it."""
+    plain = snapshot(tmp_path / "plain.hdf5")
+    other = str(tmp_path / "other.hdf5")
+    if how == "user block":
+        with_userblock(plain, other)
+    elif how == "big-endian":
+        shutil.copy(plain, other)
+        with h5py.File(other, "a") as f:
+            replace(f, "Coordinates", data=f["PartType0/Coordinates"][:].astype(">f8"))
+    else:  # Density as whole numbers, stored so in the other file only
+        with h5py.File(plain, "a") as f:
+            rho = np.rint(1000 * f["PartType0/Density"][:])
+            replace(f, "Density", data=rho.astype("<f4"))
+        shutil.copy(plain, other)
+        with h5py.File(other, "a") as f:
+            replace(f, "Density", data=rho.astype("<i4"))
+    a, b = (pbvo.PointSet.load(p, radius="SmoothingLength", value="Density")
+            for p in (plain, other))
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.radii, b.radii)
+    np.testing.assert_array_equal(a.values, b.values)
+
+
 @pytest.mark.parametrize("layout", ["gadget", "swift"])
 def test_the_header_and_units_are_recorded_as_the_file_states_them(tmp_path, layout):
     path = snapshot(tmp_path / "snap.hdf5", "--layout", layout)

@@ -13,6 +13,7 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <filesystem>
 #include <mutex>
@@ -265,6 +266,32 @@ std::vector<double> readAll(const std::string& file, const std::string& name, hi
   return v;
 }
 
+// Thrown while a snapshot is read in place (Hdf5Selection::inPlace) at a dataset the load reads
+// that is not stored plainly: the snapshot is then read through libhdf5.
+struct NotPlain {};
+
+// Column `column` of a dataset of rows x columns stored plainly (FileColumn): contiguous, within
+// the file, little-endian IEEE float32 or float64 on a little-endian host; else NotPlain.
+FileColumn plainColumn(const std::string& path, hid_t dataset, hsize_t rows, hsize_t columns,
+                       hsize_t column) {
+  if constexpr (std::endian::native != std::endian::little) throw NotPlain{};
+  const Handle plist(H5Dget_create_plist(dataset), H5Pclose);
+  const Handle type(H5Dget_type(dataset), H5Tclose);
+  if (H5Pget_layout(plist.get()) != H5D_CONTIGUOUS || H5Pget_external_count(plist.get()) != 0)
+    throw NotPlain{};
+  const bool f32 = H5Tequal(type.get(), H5T_IEEE_F32LE) > 0;
+  if (!f32 && !(H5Tequal(type.get(), H5T_IEEE_F64LE) > 0)) throw NotPlain{};
+  const std::uint32_t size = f32 ? 4 : 8;
+  const hsize_t bytes = rows * columns * size;  // rows < 2^32 + 1, columns <= 64 (checkReadable)
+  const haddr_t offset = H5Dget_offset(dataset);
+  std::error_code ec;
+  const std::uintmax_t fileSize = std::filesystem::file_size(path, ec);
+  if (offset == HADDR_UNDEF || ec || H5Dget_storage_size(dataset) != bytes ||
+      offset > fileSize || bytes > fileSize - offset)
+    throw NotPlain{};
+  return {offset, size, static_cast<std::uint32_t>(columns), static_cast<std::uint32_t>(column), 0};
+}
+
 // The names of the links (datasets) of a group, in the file's order.
 std::vector<std::string> linkNames(hid_t group) {
   std::vector<std::string> names;
@@ -296,6 +323,89 @@ bool emptyShare(hid_t file, const std::string& type) {
   return coordinates.valid() && shapeOf(coordinates.get()).first == 0;
 }
 
+// One file's share of a snapshot as readFile reads it: where its rows go in the table, and how.
+struct FileRead {
+  const std::string& path;
+  const std::string& type;
+  const Hdf5Selection& selection;
+  PointTable& t;
+  hsize_t n;             // its particles
+  std::size_t before;    // the table's rows before them
+  bool first, inPlace;   // the first file with particles; left in the file (FileShare)
+  FileShare share;
+  bool read(const std::string& property) const {
+    return !selection.namesOnly && (!selection.wanted || selection.wanted->count(property));
+  }
+};
+
+// A dataset of the particle group other than Coordinates: its columns the properties the load
+// reads (into the table, or left in the file), the others listed as unread.
+void readDataset(FileRead& f, hid_t group, const std::string& name) {
+  const std::string full = f.type + "/" + name;
+  const Handle d(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.valid()) return;  // a subgroup
+  const std::pair<hsize_t, hsize_t> dims = shapeOf(d.get());
+  const hsize_t rows = dims.first, columns = dims.second;
+  if (rows == 0) return;   // not numeric, or of another rank
+  if (rows != f.n)
+    throw Error(FileLoc{f.path}, "dataset '" + full + "' has " + std::to_string(rows) +
+                                     " rows for " + std::to_string(f.n) + " particles (" +
+                                     f.share.coordinatesName + ")");
+  std::vector<std::vector<double>*> targets;  // per column, null where not read
+  for (hsize_t c = 0; c < columns; ++c) {
+    const std::string property = columnName(name, c, columns);
+    targets.push_back(nullptr);
+    if (!f.read(property)) {
+      f.t.unread.emplace(property, 0.0);
+      continue;
+    }
+    if (!f.first && !f.t.properties.count(property))
+      throw Error(FileLoc{f.path}, "dataset '" + full + "' is not in the snapshot's first file");
+    std::vector<double>& values = f.t.properties[property].values;
+    if (f.inPlace) {
+      checkReadable(f.path, full, d.get(), rows, columns);
+      f.share.properties[property] = plainColumn(f.path, d.get(), rows, columns, c);
+      continue;
+    }
+    values.resize(f.before);  // a property of the first file only is caught by readFile
+    targets.back() = &values;
+  }
+  if (std::ranges::none_of(targets, [](const auto* v) { return v != nullptr; })) return;
+  if (columns == 1) {  // straight into the property
+    readInto(f.path, full, d.get(), rows, 1, [&](std::size_t) {
+      resizeHuge(*targets[0], f.before + rows);
+      return targets[0]->data() + f.before;
+    });
+    return;
+  }
+  const std::vector<double> v = readAll(f.path, full, d.get(), rows, columns);
+  for (hsize_t c = 0; c < columns; ++c)
+    if (std::vector<double>* values = targets[c])
+      for (hsize_t i = 0; i < rows; ++i)
+        values->push_back(v[i * columns + c]);
+}
+
+// The file's Header (BoxSize, Code; the first file's attributes as metadata) and Units (the
+// first file's, as metadata) into the table; returns its MassTable.
+std::vector<double> readHeader(hid_t file, bool first, PointTable& t) {
+  std::vector<double> massTable;
+  if (hasLink(file, "Header")) {
+    const Handle header(H5Gopen2(file, "Header", H5P_DEFAULT), H5Gclose);
+    massTable = attribute(header.get(), "MassTable");
+    const std::vector<double> box = attribute(header.get(), "BoxSize");
+    if (box.size() == 1) t.boxSize = Vec3d{box[0], box[0], box[0]};
+    if (box.size() == 3) t.boxSize = Vec3d{box[0], box[1], box[2]};
+    t.code = textAttribute(header.get(), "Code");
+    if (first) t.metadata = attributesOf(header.get(), "Header/");
+  }
+  if (first && hasLink(file, "Units")) {
+    const Handle units(H5Gopen2(file, "Units", H5P_DEFAULT), H5Gclose);
+    const PointMetadata u = attributesOf(units.get(), "Units/");
+    t.metadata.insert(t.metadata.end(), u.begin(), u.end());
+  }
+  return massTable;
+}
+
 // One file's particles of `type` appended to `t` (properties in the set of the first file that
 // has particles; `shared`: one file of several, which may hold none, emptyShare), the properties
 // as `selection` asks.
@@ -305,7 +415,6 @@ void readFile(const std::string& path, const std::string& type, bool shared,
   if (!file.valid())
     throw Error(FileLoc{path}, "not an HDF5 file, or unreadable" + libhdf5Reason());
   if (shared && emptyShare(file.get(), type)) return;
-  const bool first = t.positions.empty();
   if (!hasLink(file.get(), type)) {
     std::string available;
     for (int k = 0; k < 6; ++k)
@@ -327,9 +436,14 @@ void readFile(const std::string& path, const std::string& type, bool shared,
   const int k = type[8] - '0';  // PartTypeK
   checkCount(path, "NumPart_ThisFile", headerCount(file.get(), "NumPart_ThisFile", k), type,
              static_cast<std::size_t>(n), "");
-  const std::size_t before = t.positions.size();
-  if (selection.namesOnly) {
+  const std::size_t before = t.rows();
+  FileRead f{path, type, selection, t, n, before, before == 0,
+             selection.inPlace && !selection.namesOnly,
+             {path, coordinatesName, before, static_cast<std::size_t>(n), {}, {}}};
+  if (selection.namesOnly || f.inPlace) {
     checkReadable(path, coordinatesName, coordinates.get(), n, 3);
+    for (hsize_t c = 0; f.inPlace && c < 3; ++c)
+      f.share.coordinates[c] = plainColumn(path, coordinates.get(), n, 3, c);
   } else {
     static_assert(sizeof(Vec3d) == 3 * sizeof(double));
     readInto(path, coordinatesName, coordinates.get(), n, 3, [&](std::size_t) {
@@ -341,75 +455,26 @@ void readFile(const std::string& path, const std::string& type, bool shared,
         throw Error(FileLoc{path}, "dataset '" + coordinatesName + "': particle " +
                                        std::to_string(i) + " has a non-finite coordinate");
   }
-  const auto read = [&](const std::string& property) {
-    return !selection.namesOnly && (!selection.wanted || selection.wanted->count(property));
-  };
-  for (const std::string& name : linkNames(group.get())) {
-    if (name == "Coordinates") continue;
-    const std::string full = type + "/" + name;
-    const Handle d(H5Dopen2(group.get(), name.c_str(), H5P_DEFAULT), H5Dclose);
-    if (!d.valid()) continue;  // a subgroup
-    const std::pair<hsize_t, hsize_t> dims = shapeOf(d.get());
-    const hsize_t rows = dims.first, columns = dims.second;
-    if (rows == 0) continue;   // not numeric, or of another rank
-    if (rows != n)
-      throw Error(FileLoc{path}, "dataset '" + full + "' has " + std::to_string(rows) +
-                                     " rows for " + std::to_string(n) + " particles (" +
-                                     coordinatesName + ")");
-    std::vector<std::vector<double>*> targets;  // per column, null where not read
-    for (hsize_t c = 0; c < columns; ++c) {
-      const std::string property = columnName(name, c, columns);
-      if (!read(property)) {
-        t.unread.emplace(property, 0.0);
-        targets.push_back(nullptr);
-        continue;
-      }
-      if (!first && !t.properties.count(property))
-        throw Error(FileLoc{path}, "dataset '" + full + "' is not in the snapshot's first file");
-      std::vector<double>& values = t.properties[property].values;
-      values.resize(before);  // a property of the first file only is caught below
-      targets.push_back(&values);
-    }
-    if (std::ranges::none_of(targets, [](const auto* v) { return v != nullptr; })) continue;
-    if (columns == 1) {  // straight into the property
-      readInto(path, full, d.get(), rows, 1, [&](std::size_t) {
-        resizeHuge(*targets[0], before + rows);
-        return targets[0]->data() + before;
-      });
-      continue;
-    }
-    const std::vector<double> v = readAll(path, full, d.get(), rows, columns);
-    for (hsize_t c = 0; c < columns; ++c)
-      if (std::vector<double>* values = targets[c])
-        for (hsize_t i = 0; i < rows; ++i)
-          values->push_back(v[i * columns + c]);
-  }
-  std::vector<double> massTable;
-  if (hasLink(file.get(), "Header")) {
-    const Handle header(H5Gopen2(file.get(), "Header", H5P_DEFAULT), H5Gclose);
-    massTable = attribute(header.get(), "MassTable");
-    const std::vector<double> box = attribute(header.get(), "BoxSize");
-    if (box.size() == 1) t.boxSize = Vec3d{box[0], box[0], box[0]};
-    if (box.size() == 3) t.boxSize = Vec3d{box[0], box[1], box[2]};
-    t.code = textAttribute(header.get(), "Code");
-    if (first) t.metadata = attributesOf(header.get(), "Header/");
-  }
-  if (first && hasLink(file.get(), "Units")) {
-    const Handle units(H5Gopen2(file.get(), "Units", H5P_DEFAULT), H5Gclose);
-    const PointMetadata u = attributesOf(units.get(), "Units/");
-    t.metadata.insert(t.metadata.end(), u.begin(), u.end());
-  }
+  for (const std::string& name : linkNames(group.get()))
+    if (name != "Coordinates") readDataset(f, group.get(), name);
+  const std::vector<double> massTable = readHeader(file.get(), f.first, t);
   if (!hasLink(group.get(), "Masses") && k >= 0 && k < static_cast<int>(massTable.size()) &&
       massTable[static_cast<std::size_t>(k)] > 0) {
-    if (read("Masses"))
-      t.properties["Masses"].values.resize(t.positions.size(), massTable[static_cast<std::size_t>(k)]);
-    else
+    const double mass = massTable[static_cast<std::size_t>(k)];
+    if (!f.read("Masses")) {
       t.unread.emplace("Masses", 0.0);
+    } else if (f.inPlace) {
+      f.share.properties["Masses"] = FileColumn{0, 0, 1, 0, mass};
+      t.properties["Masses"];
+    } else {
+      t.properties["Masses"].values.resize(t.positions.size(), mass);
+    }
   }
   for (const auto& [property, raw] : t.properties)
-    if (raw.values.size() != t.positions.size())
+    if (f.inPlace ? !f.share.properties.count(property) : raw.values.size() != t.positions.size())
       throw Error(FileLoc{path}, "dataset '" + type + "/" + property.substr(0, property.find('.')) +
                                      "' is missing from this file of the snapshot");
+  if (f.inPlace) t.inPlace.push_back(std::move(f.share));
 }
 
 }  // namespace
@@ -430,16 +495,24 @@ PointTable readHdf5Snapshot(const std::string& path, const std::string& particle
     total = headerCount(file.get(), "NumPart_Total", type[8] - '0');
   }
   PointTable t;
-  for (std::size_t k = 0; k < files.size(); ++k) {
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(files[k], ec))
-      throw Error(FileLoc{path}, "file " + std::to_string(k) + " of the snapshot, '" + files[k] +
-                                     "', is missing");
-    readFile(files[k], type, files.size() > 1, selection, t);
-    if (selection.namesOnly && !t.unread.empty()) return t;  // the catalogue: one file's names
+  const auto readFiles = [&](const Hdf5Selection& as) {
+    for (std::size_t k = 0; k < files.size(); ++k) {
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(files[k], ec))
+        throw Error(FileLoc{path}, "file " + std::to_string(k) + " of the snapshot, '" +
+                                       files[k] + "', is missing");
+      readFile(files[k], type, files.size() > 1, as, t);
+      if (as.namesOnly && !t.unread.empty()) return;  // the catalogue: one file's names
+    }
+  };
+  try {
+    readFiles(selection);
+  } catch (const NotPlain&) {
+    t = PointTable{};
+    readFiles({selection.wanted, false, false});
   }
   if (selection.namesOnly) return t;
-  checkCount(path, "NumPart_Total", total, type, t.positions.size(),
+  checkCount(path, "NumPart_Total", total, type, t.rows(),
              files.size() > 1 ? " in the snapshot's " + std::to_string(files.size()) + " files"
                               : std::string());
   return t;

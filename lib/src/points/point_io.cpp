@@ -24,6 +24,7 @@
 #include "pbvo/core/atomic_file.hpp"
 #include "pbvo/core/error.hpp"
 #include "points/attribute_plan.hpp"
+#include "points/file_columns.hpp"
 #include "points/periodic.hpp"
 #include "points/ply.hpp"
 #include "points/point_source.hpp"
@@ -327,7 +328,7 @@ PointTable readTableOrError(const std::string& path, const std::string& particle
                             const detail::Hdf5Selection& selection = {}) {
   try {
     PointTable t = readTable(path, particleType, selection);
-    if (t.positions.empty()) throw Error(FileLoc{path}, "the file holds no points");
+    if (t.rows() == 0) throw Error(FileLoc{path}, "the file holds no points");
     return t;
   } catch (const Error&) {
     throw;
@@ -374,10 +375,10 @@ AttributePlan planOf(const PointTable& table, const std::string& path,
                      const PointLoadOptions& options) {
   AttributePlan plan(catalogOf(table), path, withFileSupport(options, table, path));
   if (plan.needsSpacing()) {
-    Box3d bounds;
+    Box3d bounds = detail::inPlaceBounds(table);
     for (const Vec3d& p : table.positions)
       if (isFinite(p)) bounds.expand(p);
-    plan.useSpacing(bounds, table.positions.size());
+    plan.useSpacing(bounds, table.rows());
   }
   return plan;
 }
@@ -472,11 +473,14 @@ PointSet loadPointSet(const std::string& path, const PointLoadOptions& options) 
   if (!options.periodic)
     if (std::optional<PointSet> s = readBinaryPly(path, options)) return std::move(*s);
   const std::optional<std::set<std::string>> wanted = wantedProperties(path, options);
-  const PointTable table =
-      readTableOrError(path, options.particleType, {wanted ? &*wanted : nullptr, false});
-  PointSet s = options.periodic
-                   ? pointSetOf(arraysOf(table, path, options), path, options, table.boxSize)
-                   : PointSet(TableSource(table, planOf(table, path, options)), path);
+  // A periodic set is made from whole arrays (its images are added to them): read into memory.
+  const PointTable table = readTableOrError(
+      path, options.particleType, {wanted ? &*wanted : nullptr, false, !options.periodic});
+  PointSet s = options.periodic ? pointSetOf(arraysOf(table, path, options), path, options,
+                                             table.boxSize)
+               : table.inPlace.empty()
+                   ? PointSet(TableSource(table, planOf(table, path, options)), path)
+                   : PointSet(*detail::inPlaceSource(table, planOf(table, path, options)), path);
   detail::attachMetadata(s, table.metadata);
   return s;
 }

@@ -3,6 +3,8 @@
 // pbvo's own readers of CSV, PCD and LAS files.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <set>
@@ -18,6 +20,24 @@ struct RawProperty {
   double integerMax = 0;  ///< > 0 for integer types: the type's maximum (for colour scaling)
 };
 
+/// Numbers stored plainly in a file (an HDF5 snapshot's contiguous datasets): row r's value at
+/// byte offset + (r · columns + column) · size, a little-endian IEEE float of `size` 4 or 8
+/// bytes; size 0: `constant` in every row (Gadget's MassTable masses).
+struct FileColumn {
+  std::uint64_t offset = 0;
+  std::uint32_t size = 0, columns = 1, column = 0;
+  double constant = 0;
+};
+
+/// One file's share of a table left in its files: the table's rows [first, first + rows), their
+/// coordinates (x, y, z, of the dataset named `coordinatesName`) and properties by name.
+struct FileShare {
+  std::string path, coordinatesName;
+  std::size_t first = 0, rows = 0;
+  std::array<FileColumn, 3> coordinates;
+  std::map<std::string, FileColumn> properties;
+};
+
 struct PointTable {
   std::vector<Vec3d> positions;
   std::map<std::string, RawProperty> properties;
@@ -30,6 +50,12 @@ struct PointTable {
   std::string code;
   /// What the file states about its points (PointSet::metadata).
   PointMetadata metadata;
+  /// A table left in its files (Hdf5Selection::inPlace): where its rows are, positions and
+  /// property values then being empty (the properties keep their names).
+  std::vector<FileShare> inPlace;
+  std::size_t rows() const {
+    return inPlace.empty() ? positions.size() : inPlace.back().first + inPlace.back().rows;
+  }
 };
 
 /// The point files pbvo reads itself, one reader per format (csv_reader.cpp, pcd_reader.cpp,
@@ -44,6 +70,9 @@ PointTable readVtkPoints(const std::string& path);
 struct Hdf5Selection {
   const std::set<std::string>* wanted = nullptr;  ///< null: every property
   bool namesOnly = false;
+  /// Leave the datasets in the files (PointTable::inPlace) when every one the load reads is
+  /// stored plainly (contiguous little-endian IEEE floats within the file); else read them.
+  bool inPlace = false;
 };
 /// A particle type's particles of an HDF5 snapshot in the Gadget/SWIFT layout (hdf5_reader.cpp),
 /// of all its files; "" reads PartType0.
