@@ -85,6 +85,10 @@ CASES = {
                                      up=(0, 1, 0), view_height=1.5)),
     "perspective, eye inside": dict(camera=dict(eye=(0.5, 0.45, 0.55), at=(0.9, 0.3, 0.2),
                                                 up=(0, 1, 0), fov=70)),
+    # Rays start on the plane through the eye: balls it cuts go ray by ray, those behind add 0.
+    "orthographic, eye inside": dict(camera=dict(type="orthographic", eye=(0.5, 0.45, 0.55),
+                                                 at=(0.9, 0.3, 0.2), up=(0, 1, 0),
+                                                 view_height=1.2)),
     "periodic, oblique": dict(camera=dict(type="orthographic", eye=(2.5, 1.9, 2.2),
                                           at=(0.5, 0.5, 0.5), up=(0, 1, 0), view_height=1.8),
                               periodic=True),

@@ -289,8 +289,9 @@ class PerspectiveDrawer {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         for (std::size_t k = range.begin(); k != range.end(); ++k) {
-                          const Ball b = balls_[first + k];
-                          batch_[k] = {b, perspectiveFootprint(r_, b.p, b.h)};
+                          Prepared& p = batch_[k];  // in place (OrthoDrawer::flatten says why)
+                          p.ball = balls_[first + k];
+                          p.footprint = perspectiveFootprint(r_, p.ball.p, p.ball.h);
                         }
                       });
   }
@@ -324,6 +325,9 @@ class OrthoDrawer {
     invLength_ = 1.0 / length(rays.d0);
     halfX_ = std::sqrt(plane_.inverse[0]);
     halfY_ = std::sqrt(plane_.inverse[2]);
+    originAlong_[0] = dot(rays.o0, rays.d0);
+    originAlong_[1] = dot(rays.oX, rays.d0);
+    originAlong_[2] = dot(rays.oY, rays.d0);
   }
   std::size_t size() const { return balls_.size(); }
   void prepare(std::size_t first, std::size_t count) {
@@ -331,7 +335,7 @@ class OrthoDrawer {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         for (std::size_t k = range.begin(); k != range.end(); ++k)
-                          batch_[k] = flatten(first + k);
+                          flatten(first + k, batch_[k]);
                       });
   }
   Footprint footprint(std::size_t k) const { return batch_[k].footprint; }
@@ -358,32 +362,37 @@ class OrthoDrawer {
     std::uint32_t index;  // in the set, for balls drawn ray by ray
   };
 
-  Flat flatten(std::size_t i) const { return flatten(balls_[i], i); }
-  Flat flatten(const Ball& b, std::size_t i) const {
+  // Writes ball i's record into f field by field: a record made on the stack and copied would
+  // be read back with wide loads from its narrow stores, which cannot be forwarded (perf: 59%
+  // of the preparation stalled on that copy).
+  void flatten(std::size_t i, Flat& f) const {
+    const Ball b = balls_[i];
     const Vec3d e = b.p - r_.o0;
     const double ea = dot(e, plane_.a), eb = dot(e, plane_.b);
-    Flat f{plane_.inverse[0] * ea + plane_.inverse[1] * eb,
-           plane_.inverse[1] * ea + plane_.inverse[2] * eb,
-           b.weight * invLength_,
-           {},
-           static_cast<float>(b.h),
-           true,
-           static_cast<std::uint32_t>(i)};
+    f.xc = plane_.inverse[0] * ea + plane_.inverse[1] * eb;
+    f.yc = plane_.inverse[1] * ea + plane_.inverse[2] * eb;
+    f.weight = b.weight * invLength_;
+    f.h = static_cast<float>(b.h);
+    f.index = static_cast<std::uint32_t>(i);
     f.footprint = footprintOf(f);
     f.whole = whole(b, f.footprint);
-    return f;
   }
 
   // The ellipse G <= h² around the centre's ray, bounded (one ray to spare against rounding).
   Footprint footprintOf(const Flat& f) const {
     const double hx = f.h * halfX_, hy = f.h * halfY_;
-    const auto clampTo = [](double v, int n) {
-      return static_cast<int>(std::clamp(v, -1.0, static_cast<double>(n)));
-    };
-    return {std::max(clampTo(std::floor(f.xc - hx) - 1, r_.width), 0),
-            std::min(clampTo(std::ceil(f.xc + hx) + 1, r_.width), r_.width - 1),
-            std::max(clampTo(std::floor(f.yc - hy) - 1, r_.height), 0),
-            std::min(clampTo(std::ceil(f.yc + hy) + 1, r_.height), r_.height - 1)};
+    const std::pair<int, int> x = raySpan(f.xc - hx, f.xc + hx, r_.width),
+                              y = raySpan(f.yc - hy, f.yc + hy, r_.height);
+    return {x.first, x.second, y.first, y.second};
+  }
+
+  // The rays [lo − 1, hi + 1] within [0, n − 1], floor and ceiling taken by conversion (this
+  // file is built for baseline x86-64, where std::floor is a call): exact for the clamped bounds.
+  static std::pair<int, int> raySpan(double lo, double hi, int n) {
+    lo = std::clamp(lo - 1, -1.0, static_cast<double>(n));
+    hi = std::clamp(hi + 1, -1.0, static_cast<double>(n));
+    const int a = static_cast<int>(lo), b = static_cast<int>(hi);  // toward zero
+    return {std::max(a - (a > lo), 0), std::min(b + (b < hi), n - 1)};
   }
 
   // Whether every ray of the footprint covers the ball's whole chord: inside a periodic box with
@@ -394,11 +403,12 @@ class OrthoDrawer {
     if (r_.period)
       for (int a = 0; a < 3; ++a)
         if (b.p[a] - b.h < r_.period->lo[a] || b.p[a] + b.h > r_.period->hi[a]) return false;
-    const double need = b.h / invLength_;
-    for (const int x : {fp.x0, fp.x1})
-      for (const int y : {fp.y0, fp.y1})
-        if (dot(b.p - r_.origin(x, y), r_.d0) < need) return false;
-    return true;
+    // (p − o(X, Y))·D = p·D − o0·D − X oX·D − Y oY·D, least at the corner that maximises the
+    // last two terms.
+    const double reach = dot(b.p, r_.d0) - originAlong_[0] -
+                         std::max(originAlong_[1] * fp.x0, originAlong_[1] * fp.x1) -
+                         std::max(originAlong_[2] * fp.y0, originAlong_[2] * fp.y1);
+    return reach >= b.h / invLength_;
   }
 
   const DataRays& r_;
@@ -407,6 +417,7 @@ class OrthoDrawer {
   OrthoPlane plane_;
   double invLength_ = 0;  // 1 / |D|: world length per unit of the data ray parameter
   double halfX_ = 0, halfY_ = 0;  // √(G⁻¹)₀₀, √(G⁻¹)₁₁: the footprint's half-widths per radius
+  double originAlong_[3] = {0, 0, 0};  // o0·D, oX·D, oY·D
   std::vector<Flat> batch_;
 };
 
