@@ -421,6 +421,51 @@ TEST(Render, ProjectionColumnsAgreeOnEverySimdTarget) {
   }
 }
 
+// Render mode project draws the balls a batch of 2^17 at a time (orthographic rays): 300,000
+// balls are three batches, and a projection is linear in its balls, so the columns of two
+// halves, each with batches of its own, add up to the whole's.
+TEST(Render, ProjectionBatchesAddUpToTheWhole) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> at(0.1, 0.9), radius(0.01, 0.03), value(0.5, 2.0);
+  std::vector<pbvo::Vec3d> positions;
+  std::vector<double> radii, values;
+  for (int i = 0; i < 300000; ++i) {
+    positions.push_back({at(rng), at(rng), at(rng)});
+    radii.push_back(radius(rng));
+    values.push_back(value(rng));
+  }
+  pbvo::CameraSpec camera;
+  camera.type = pbvo::CameraSpec::Type::Orthographic;
+  camera.eye = {0.4, 0.6, 3};
+  camera.at = {0.5, 0.5, 0.5};
+  camera.width = camera.height = 96;
+  const auto columns = [&](std::size_t from, std::size_t to) {
+    pbvo::PointObject p;
+    p.points = std::make_shared<const pbvo::PointSet>(
+        std::vector<pbvo::Vec3d>(positions.begin() + from, positions.begin() + to),
+        std::vector<double>(radii.begin() + from, radii.begin() + to),
+        std::vector<double>(values.begin() + from, values.begin() + to));
+    p.kernel = pbvo::Kernel::parse("m4");
+    p.blend = pbvo::Blend::sum();
+    pbvo::SceneBuilder b;
+    b.points("p", p);
+    b.scene("p");
+    b.camera(camera);
+    const auto scene = b.build();
+    pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+    s.render.mode = pbvo::RenderSpec::Mode::Project;
+    pbvo::RenderStats stats;
+    pbvo::Image image = pbvo::render(*scene, s, &stats);
+    return std::pair{image.column, stats.samples};
+  };
+  const auto whole = columns(0, 300000), first = columns(0, 140000), second = columns(140000, 300000);
+  EXPECT_EQ(whole.second, first.second + second.second);  // the same crossings
+  const float top = *std::max_element(whole.first.begin(), whole.first.end());
+  ASSERT_GT(top, 0.0f);
+  for (std::size_t i = 0; i < whole.first.size(); ++i)
+    ASSERT_NEAR(first.first[i] + second.first[i], whole.first[i], 1e-6 * top) << "pixel " << i;
+}
+
 // The skipping levels as cvg-render --skip and the stats JSON name them, in Skipping's order.
 TEST(Render, SkippingLevelsAreRegistryRows) {
   EXPECT_EQ(pbvo::skippingNames(),

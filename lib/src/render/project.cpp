@@ -38,7 +38,6 @@ namespace pbvo {
 namespace {
 
 constexpr int kTile = 64;                 // fine rays per tile side
-constexpr std::size_t kBatch = 1 << 17;   // balls prepared, listed and drawn together
 constexpr std::size_t kChunk = 1 << 14;   // balls per binning task
 // The most ball-tile entries a batch lists (16 GiB of ids would be beyond reason).
 constexpr std::uint64_t kMaxEntries = std::uint64_t{1} << 31;
@@ -282,6 +281,9 @@ std::uint64_t drawEachRay(const Ball& b, const Footprint& fp, const TileView& t,
 // kept with their footprints.
 class PerspectiveDrawer {
  public:
+  // Balls per batch: each ray of a tile is made again for each batch that draws there, and a
+  // ball here costs a ray-by-ray integral per ray: few large batches (59 MB of records).
+  static constexpr std::size_t kBatch = std::size_t{1} << 20;
   PerspectiveDrawer(const DataRays& rays, const Balls& balls) : r_(rays), balls_(balls) {}
   std::size_t size() const { return balls_.size(); }
   void prepare(std::size_t first, std::size_t count) {
@@ -317,6 +319,8 @@ class PerspectiveDrawer {
 // which cuts their chords).
 class OrthoDrawer {
  public:
+  // Balls per batch: a batch's records (7 MB) stay in cache while its tiles draw them.
+  static constexpr std::size_t kBatch = std::size_t{1} << 17;
   OrthoDrawer(const DataRays& rays, const Balls& balls, const KernelLineTable& table)
       : r_(rays),
         balls_(balls),
@@ -490,6 +494,7 @@ FineColumns integrate(const DataRays& r, const KernelLineTable& table, Drawer& d
   FineColumns out;
   out.values.assign(static_cast<std::size_t>(r.width) * r.height, 0.0);
   out.tiles = lists.tilesX * lists.tilesY;
+  constexpr std::size_t kBatch = Drawer::kBatch;
   const std::size_t batches = std::max<std::size_t>(1, (drawer.size() + kBatch - 1) / kBatch);
   std::atomic<std::uint64_t> crossings{0};
   std::atomic<std::size_t> done{0};
