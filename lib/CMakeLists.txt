@@ -60,6 +60,7 @@ add_library(pbvo SHARED
   src/field/point_field.cpp
   src/field/procedural.cpp
   src/field/volume_sampler.cpp
+  src/scene/animation.cpp
   src/scene/build_graph.cpp
   src/scene/cvg.cpp
   src/scene/diagnostics.cpp
@@ -100,8 +101,7 @@ if(PBVO_FUZZ)
       src/core/format.cpp src/core/spec.cpp src/core/transfer.cpp
       src/points/attribute_plan.cpp src/points/csv_reader.cpp src/points/file_columns.cpp
       src/points/hdf5_reader.cpp src/points/las_reader.cpp src/points/pcd_reader.cpp
-      src/points/periodic.cpp
-      src/points/ply.cpp src/points/point_io.cpp
+      src/points/periodic.cpp src/points/ply.cpp src/points/point_io.cpp
       src/volume/inr_reader.cpp src/volume/nifti_reader.cpp src/volume/raw_reader.cpp
       src/volume/reader_support.cpp src/volume/vdb_reader.cpp src/volume/volume_formats.cpp
       src/scene/build_graph.cpp src/scene/cvg.cpp src/scene/diagnostics.cpp

@@ -1,6 +1,7 @@
 include(GoogleTest)
 
 add_executable(pbvo_tests
+  test_animation.cpp
   test_attributes.cpp
   test_blend.cpp
   test_bricks.cpp

@@ -1,4 +1,4 @@
-add_executable(cvg-render main.cpp)
+add_executable(cvg-render main.cpp movie.cpp)
 target_link_libraries(cvg-render PRIVATE pbvo_tool_support CLI11::CLI11 TBB::tbb)
 target_link_libraries(cvg-render PRIVATE pbvo_warnings)
 # With MPI the same tool renders distributed when mpirun starts it (distributed.cpp runs the

@@ -22,6 +22,7 @@
 // the point files' slices and their exchange (1, 3, 4), scene_bricks.hpp what the plan scene
 // gives for the bricks (2, 4), compositing.hpp the direct send (6).
 #include "distributed.hpp"
+#include "movie.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -92,7 +93,13 @@ std::unique_ptr<Scene> loadPlan(const RenderOptions& o, const Ranks& ranks,
     return points.plan(f, p);
   };
   std::unique_ptr<Scene> plan;
-  ranks.step([&] { plan = Scene::load(o.scene, load); });
+  ranks.step([&] {
+    plan = Scene::load(o.scene, load);
+    // A movie's frames are one process's (movie.hpp); every rank refuses it alike.
+    if (plan->animation().given() || namesFrames(o.out))
+      throw Error("distributed render: animations and image sequences (-o " + o.out +
+                  ") are rendered by one process, without mpirun");
+  });
   return plan;
 }
 

@@ -4,6 +4,7 @@
 #include <optional>
 #include <string>
 
+#include "movie.hpp"
 #include "render_options.hpp"
 #include "pbvo/core/image.hpp"
 #include "pbvo/render/render.hpp"
@@ -16,9 +17,10 @@
 
 namespace {
 
+using pbvo::tools::FrameOptions;
 using pbvo::tools::RenderOptions;
 
-int run(const RenderOptions& o) {
+int run(const RenderOptions& o, const FrameOptions& frames) {
   using pbvo::tools::Clock;
   using pbvo::tools::secondsSince;
   const pbvo::tools::ThreadLimit threads(o.threads);
@@ -29,6 +31,9 @@ int run(const RenderOptions& o) {
   std::future<void> codec;
   if (pbvo::imageNeedsCodec(o.out)) codec = std::async(std::launch::async, pbvo::loadImageCodec);
   pbvo::tools::printWarnings("cvg-render", scene->stats().warnings, o.quiet);
+  if (scene->animation().given() || pbvo::tools::namesFrames(o.out) || !frames.range.empty() ||
+      frames.resume)
+    return pbvo::tools::renderFrames(o, *scene, frames);
 
   const pbvo::RenderSettings s = pbvo::tools::renderSettings(o, *scene, true);
   pbvo::RenderStats rs;
@@ -45,10 +50,17 @@ int run(const RenderOptions& o) {
 }
 
 // The options in the order --help lists them.
-void addOptions(CLI::App& app, RenderOptions& o) {
+void addOptions(CLI::App& app, RenderOptions& o, FrameOptions& f) {
   pbvo::tools::RenderOverrides& r = o.render;
   app.add_option("scene", o.scene, "Scene file (.yaml or .json)")->required();
-  app.add_option("-o,--out", o.out, "Output image (.png, .exr, .tif)")->required();
+  app.add_option("-o,--out", o.out,
+                 "Output image (.png, .exr, .tif); for a scene with an animation section an "
+                 "image sequence named with the frame number, such as frames/f_%04d.png")
+      ->required();
+  app.add_option("--frames", f.range,
+                 "FIRST:LAST (or FRAME): render these frames of the animation only (from 0)");
+  app.add_flag("--resume", f.resume,
+               "Skip the frames whose files exist (each is written whole or not at all)");
   app.add_option("--width", r.width, "Image width in pixels")->check(CLI::Range(1, 32768));
   app.add_option("--height", r.height, "Image height in pixels")->check(CLI::Range(1, 32768));
   app.add_option("--spp", r.spp, "Samples per pixel (a square number: stratified)")
@@ -111,6 +123,7 @@ void addOptions(CLI::App& app, RenderOptions& o) {
 
 int main(int argc, char** argv) {
   RenderOptions o;
+  FrameOptions frames;
   CLI::App app{
       "cvg-render: render a CVG volume scene graph (point clouds, volumes, procedural "
       "fields) by ray casting: direct volume rendering or direct iso-surface rendering; or the\n"
@@ -121,13 +134,14 @@ int main(int argc, char** argv) {
       "stats.json\n"
       "  cvg-render scenes/figure3.yaml -o fig3.exr --mode iso --iso 0.95   (EXR with depth Z)\n"
       "  cvg-render gas.yaml -o column.exr --mode project   (SPH column densities, EXR Y)\n"
+      "  cvg-render turntable.yaml -o frames/f_%04d.png [--frames 0:9] [--resume]   (animation)\n"
       "Command-line values override the scene's camera and render sections. Output by extension:\n"
       ".png (8-bit, composited over the background), .exr (float RGBA premultiplied, + Z in iso\n"
       "mode; the column integrals alone as Y in project mode), .tif (16-bit). Exit status: 0 on success, 2 on bad options or input.");
-  addOptions(app, o);
+  addOptions(app, o, frames);
 #ifdef PBVO_WITH_MPI
   // Started by mpirun: the distributed render (distributed.cpp), one brick per rank.
   if (pbvo::tools::launchedByMpirun()) return pbvo::tools::distributedMain(app, argc, argv, o);
 #endif
-  return pbvo::tools::toolMain("cvg-render", app, argc, argv, [&] { return run(o); });
+  return pbvo::tools::toolMain("cvg-render", app, argc, argv, [&] { return run(o, frames); });
 }

@@ -24,6 +24,7 @@
 #include "pbvo/field/point_field.hpp"
 #include "pbvo/field/procedural.hpp"
 #include "pbvo/field/volume_sampler.hpp"
+#include "pbvo/scene/animation.hpp"
 #include "pbvo/scene/cvg.hpp"
 #include "pbvo/scene/scene.hpp"
 #include "pbvo/scene/scene_builder.hpp"

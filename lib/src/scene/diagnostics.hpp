@@ -15,6 +15,7 @@ class Diagnostics {
  public:
   void error(const FileLoc& where, const std::string& message);
   bool failed() const { return !errors_.empty(); }
+  std::size_t errorCount() const { return errors_.size(); }
   /// Throws ErrorList with everything collected so far, if anything.
   void throwIfFailed() const;
 

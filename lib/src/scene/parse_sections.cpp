@@ -194,6 +194,69 @@ RenderSpec parseRender(YamlReader& r, const YAML::Node& n) {
   return s;
 }
 
+// animation: keys: [{time, eye, at, up, fov, view_height}, ...]: one keyframe (eye and at
+// required), or nothing when one of them is missing or malformed.
+std::optional<CameraKey> parseKey(YamlReader& r, const YAML::Node& n, std::size_t i) {
+  const std::string what = "animation: keys[" + std::to_string(i) + "]";
+  MapReader m(r, n, what);
+  if (!m.valid()) return std::nullopt;
+  CameraKey k;
+  std::optional<double> time;
+  std::optional<Vec3d> eye, at;
+  if (const YAML::Node x = m.require("time"); x.IsDefined()) time = r.number(x, what + ": time");
+  if (const YAML::Node x = m.require("eye"); x.IsDefined()) eye = r.vec3(x, what + ": eye");
+  if (const YAML::Node x = m.require("at"); x.IsDefined()) at = r.vec3(x, what + ": at");
+  if (const YAML::Node x = m.get("up"); x.IsDefined()) k.up = r.vec3(x, what + ": up");
+  if (const YAML::Node x = m.get("fov"); x.IsDefined())
+    k.fov = r.numberIn(x, what + ": fov", ranges::kFov);
+  if (const YAML::Node x = m.get("view_height"); x.IsDefined())
+    k.viewHeight = r.numberIn(x, what + ": view_height", ranges::kViewHeight);
+  m.finish();
+  if (!time || !eye || !at) return std::nullopt;
+  k.time = *time;
+  k.eye = *eye;
+  k.at = *at;
+  return k;
+}
+
+// animation: orbit: {axis, degrees, center}.
+OrbitSpec parseOrbit(YamlReader& r, const YAML::Node& n) {
+  OrbitSpec o;
+  MapReader m(r, n, "animation: orbit");
+  if (!m.valid()) return o;
+  if (const YAML::Node x = m.get("axis"); x.IsDefined())
+    if (const auto v = r.vec3(x, "animation: orbit: axis")) o.axis = *v;
+  if (const YAML::Node x = m.get("degrees"); x.IsDefined())
+    if (const auto v = r.number(x, "animation: orbit: degrees")) o.degrees = *v;
+  if (const YAML::Node x = m.get("center"); x.IsDefined())
+    o.center = r.vec3(x, "animation: orbit: center");
+  m.finish();
+  return o;
+}
+
+// animation: {frames, rate, keys: [...] | orbit: {...}}; the rules across keys (animation.hpp,
+// checkAnimation) when the section's own values read without error.
+AnimationSpec parseAnimation(YamlReader& r, const YAML::Node& n) {
+  AnimationSpec a;
+  const std::size_t before = r.errorCount();
+  MapReader m(r, n, "animation");
+  if (!m.valid()) return a;
+  if (const YAML::Node x = m.require("frames"); x.IsDefined())
+    if (const auto v = r.numberIn(x, "animation: frames", ranges::kFrames))
+      a.frames = static_cast<int>(*v);
+  if (const YAML::Node x = m.get("rate"); x.IsDefined())
+    if (const auto v = r.numberIn(x, "animation: rate", ranges::kPositive)) a.rate = *v;
+  if (const YAML::Node x = m.get("keys"); x.IsDefined()) {
+    if (!x.IsSequence() || x.size() == 0) r.error(x, "animation: keys must be a list of keyframes");
+    for (std::size_t i = 0; x.IsSequence() && i < x.size(); ++i)
+      if (const std::optional<CameraKey> k = parseKey(r, x[i], i)) a.keys.push_back(*k);
+  }
+  if (const YAML::Node x = m.get("orbit"); x.IsDefined()) a.orbit = parseOrbit(r, x);
+  m.finish();
+  if (r.errorCount() == before) checkAnimation(a, r.loc(n), r);
+  return a;
+}
+
 }  // namespace
 
 void parseSceneFile(YamlReader& r, const YAML::Node& root, SceneBuilder::Impl& b) {
@@ -204,6 +267,7 @@ void parseSceneFile(YamlReader& r, const YAML::Node& root, SceneBuilder::Impl& b
   const YAML::Node scene = top.require("scene");
   const YAML::Node camera = top.get("camera");
   const YAML::Node render = top.get("render");
+  const YAML::Node animation = top.get("animation");
   top.finish();
   if (objects.IsDefined()) parseObjects(r, objects, b);
   if (scene.IsDefined()) {
@@ -213,6 +277,7 @@ void parseSceneFile(YamlReader& r, const YAML::Node& root, SceneBuilder::Impl& b
   }
   if (camera.IsDefined()) b.spec.camera = parseCamera(r, camera);
   if (render.IsDefined()) b.spec.render = parseRender(r, render);
+  if (animation.IsDefined()) b.spec.animation = parseAnimation(r, animation);
 }
 
 }  // namespace pbvo::detail

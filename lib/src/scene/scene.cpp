@@ -709,6 +709,9 @@ const CameraSpec& Scene::camera() const {
 const RenderSpec& Scene::render() const {
   return impl_->render;
 }
+const AnimationSpec& Scene::animation() const {
+  return impl_->animation;
+}
 const SceneStats& Scene::stats() const {
   return impl_->stats;
 }

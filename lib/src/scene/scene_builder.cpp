@@ -109,6 +109,7 @@ std::unique_ptr<Scene> SceneBuilder::Impl::build() const {
   impl->path = path;
   impl->camera = s.camera;
   impl->render = s.render;
+  impl->animation = s.animation;
   SceneStats& st = impl->stats;
   st.parseSeconds = parseSeconds;
   st.reachable = reachable;
@@ -211,6 +212,12 @@ SceneBuilder& SceneBuilder::camera(const CameraSpec& camera) {
 SceneBuilder& SceneBuilder::render(const RenderSpec& render) {
   detail::checkRender(render, {}, *impl_->d);
   impl_->spec.render = render;
+  return *this;
+}
+
+SceneBuilder& SceneBuilder::animation(const AnimationSpec& animation) {
+  detail::checkAnimation(animation, {}, *impl_->d);
+  impl_->spec.animation = animation;
   return *this;
 }
 

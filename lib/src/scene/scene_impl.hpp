@@ -163,6 +163,7 @@ struct Scene::Impl {
   const SceneNode* root = nullptr;
   CameraSpec camera;
   RenderSpec render;
+  AnimationSpec animation;
   SceneStats stats;
   double smallestFeature = 0;
   std::string smallestFeatureOrigin;  ///< Scene::smallestFeatureOrigin

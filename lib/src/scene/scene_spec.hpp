@@ -72,6 +72,7 @@ struct SceneSpec {
   Term root;                                  ///< the `scene` term
   CameraSpec camera;
   RenderSpec render;
+  AnimationSpec animation;
 };
 
 }  // namespace pbvo::detail

@@ -41,6 +41,35 @@ void checkCamera(const CameraSpec& c, const FileLoc& at, Diagnostics& d) {
   if (length(c.at - c.eye) == 0) d.error(at, "camera: eye and at must differ");
 }
 
+void checkAnimation(const AnimationSpec& a, const FileLoc& at, Diagnostics& d) {
+  check(d, at, "animation: frames", ranges::kFrames, a.frames);
+  check(d, at, "animation: rate", ranges::kPositive, a.rate);
+  if (a.keys.empty() == !a.orbit)
+    d.error(at, "animation: give either keys or orbit (the camera of each frame), not " +
+                    std::string(a.orbit ? "both" : "neither"));
+  for (std::size_t i = 0; i < a.keys.size(); ++i) {
+    const CameraKey& k = a.keys[i];
+    const std::string key = "animation: keys[" + std::to_string(i) + "]";
+    if (!std::isfinite(k.time)) d.error(at, key + ": time must be finite");
+    if (i > 0 && !(k.time > a.keys[i - 1].time))
+      d.error(at, key + ": time must be after the previous key's (" +
+                      formatDouble(a.keys[i - 1].time) + "), got " + formatDouble(k.time));
+    if (!finite(k.eye) || !finite(k.at) || length(k.at - k.eye) == 0)
+      d.error(at, key + ": eye and at must be finite and differ");
+    if (k.up && (!finite(*k.up) || length(*k.up) == 0))
+      d.error(at, key + ": up must be finite and not zero");
+    if (k.fov) check(d, at, key + ": fov", ranges::kFov, *k.fov);
+    if (k.viewHeight) check(d, at, key + ": view_height", ranges::kViewHeight, *k.viewHeight);
+  }
+  if (a.orbit) {
+    if (!finite(a.orbit->axis) || length(a.orbit->axis) == 0)
+      d.error(at, "animation: orbit: axis must be finite and not zero");
+    if (!std::isfinite(a.orbit->degrees)) d.error(at, "animation: orbit: degrees must be finite");
+    if (a.orbit->center && !finite(*a.orbit->center))
+      d.error(at, "animation: orbit: center must be finite");
+  }
+}
+
 void checkRender(const RenderSpec& s, const FileLoc& at, Diagnostics& d) {
   if (s.step) check(d, at, "render: step", ranges::kPositive, *s.step);
   if (s.referenceStep) check(d, at, "render: reference_step", ranges::kPositive, *s.referenceStep);

@@ -33,12 +33,14 @@ inline constexpr Range kUnit{0, 1};                   ///< eta, ambient, diffuse
 inline constexpr Range kShininess{0, 1e4};
 inline constexpr Range kTile{1, 4096, false, false, true};
 inline constexpr Range kRefineFactor{2, kMaxRefineFactor, false, false, true};
+inline constexpr Range kFrames{1, 1048576, false, false, true};  // 2^20: 9.7 h at 30 per second
 }  // namespace ranges
 
 // Each records an error at `at` for every value outside its rule; `what` names the object
 // ("object 'a'") where there is one.
 void checkCamera(const CameraSpec& c, const FileLoc& at, Diagnostics& d);
 void checkRender(const RenderSpec& s, const FileLoc& at, Diagnostics& d);
+void checkAnimation(const AnimationSpec& a, const FileLoc& at, Diagnostics& d);
 void checkCommon(const ObjectCommon& c, const std::string& what, bool points, const FileLoc& at,
                  Diagnostics& d);
 void checkPoints(const PointObject& p, const ObjectCommon& c, const std::string& what,

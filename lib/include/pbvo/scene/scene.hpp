@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "pbvo/core/color.hpp"
+#include "pbvo/scene/animation.hpp"
 #include "pbvo/scene/cvg.hpp"
 #include "pbvo/index/influence.hpp"
 #include "pbvo/core/math.hpp"
@@ -257,6 +258,8 @@ class Scene {
 
   const CameraSpec& camera() const;
   const RenderSpec& render() const;
+  /// The `animation` section (not given: frames 0).
+  const AnimationSpec& animation() const;
   const SceneStats& stats() const;
   const std::string& path() const;
 

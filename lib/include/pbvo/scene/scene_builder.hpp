@@ -123,6 +123,8 @@ class SceneBuilder {
   SceneBuilder& scene(const std::string& term);
   SceneBuilder& camera(const CameraSpec& camera);
   SceneBuilder& render(const RenderSpec& render);
+  /// The camera of each frame of a movie (animation.hpp); checked as the file's section is.
+  SceneBuilder& animation(const AnimationSpec& animation);
 
   /// Validates (references, cycles, nesting), finds and loads the reachable data, builds the
   /// graph. The builder can build again (each call loads anew).
