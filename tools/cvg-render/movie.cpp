@@ -98,7 +98,11 @@ nlohmann::json cameraOf(const CameraSpec& c) {
 }  // namespace
 
 bool namesFrames(const std::string& out) {
-  return framePattern(out).has_value();
+  try {
+    return framePattern(out).has_value();
+  } catch (const Error&) {
+    return false;  // not a pattern: a still image's name may hold a '%'
+  }
 }
 
 int renderFrames(const RenderOptions& o, const Scene& scene, const FrameOptions& f) {

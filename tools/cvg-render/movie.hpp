@@ -16,7 +16,8 @@ struct FrameOptions {
   bool resume = false;
 };
 
-/// @brief Whether -o names an image sequence: a printf-style frame number (%d, %04d) in it.
+/// @brief Whether -o names an image sequence: one printf-style frame number (%d, %04d) in it and
+/// no other conversion (a still image's name may hold other '%'s).
 bool namesFrames(const std::string& out);
 
 /// @brief Renders the scene's animation frames into the files -o names: each written whole or
