@@ -361,31 +361,54 @@ TEST(Render, EveryRegisteredModeHasAnIntegrator) {
   }
 }
 
+// n balls drawn from `rng`: centres uniform in [lo, hi]³, radii in [r0, r1], values in [0.5, 2].
+struct RandomBalls {
+  std::vector<pbvo::Vec3d> positions;
+  std::vector<double> radii, values;
+};
+RandomBalls randomBalls(std::uint64_t seed, int n, double lo, double hi, double r0, double r1) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> at(lo, hi), radius(r0, r1), value(0.5, 2.0);
+  RandomBalls balls;
+  for (int i = 0; i < n; ++i) {
+    balls.positions.push_back({at(rng), at(rng), at(rng)});
+    balls.radii.push_back(radius(rng));
+    balls.values.push_back(value(rng));
+  }
+  return balls;
+}
+
+// The scene of one point object (`kernel`, blend sum) seen by `camera`, and its settings in
+// render mode project.
+std::pair<std::unique_ptr<pbvo::Scene>, pbvo::RenderSettings> projectionScene(
+    std::shared_ptr<const pbvo::PointSet> points, const char* kernel,
+    const pbvo::CameraSpec& camera) {
+  pbvo::PointObject p;
+  p.points = std::move(points);
+  p.kernel = pbvo::Kernel::parse(kernel);
+  p.blend = pbvo::Blend::sum();
+  pbvo::SceneBuilder b;
+  b.points("p", p);
+  b.scene("p");
+  b.camera(camera);
+  std::unique_ptr<pbvo::Scene> scene = b.build();
+  pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
+  s.render.mode = pbvo::RenderSpec::Mode::Project;
+  return {std::move(scene), s};
+}
+
 // Render mode project draws orthographic balls four rays at a time with the widest SIMD target
 // the processor has (render/ball_rows.cpp, Highway's run-time dispatch); every target libpbvo is
 // built for must give the same columns: each the closed-form total (∫ column dA = Σ A_j H_j³
 // ∫ ω d³x, Wendland C2's ∫ ω d³x = 2π/21 on the unit ball) and each other's to rounding, with the
 // same crossings. 150² pixels of 2 × 2 rays are 5 × 5 tiles of 64² rays: tile edges cut balls.
 TEST(Render, ProjectionColumnsAgreeOnEverySimdTarget) {
-  std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> at(0.25, 0.75), radius(0.04, 0.09), value(0.5, 2.0);
-  std::vector<pbvo::Vec3d> positions;
-  std::vector<double> radii, values;
-  for (int i = 0; i < 300; ++i) {
-    positions.push_back({at(rng), at(rng), at(rng)});
-    radii.push_back(radius(rng));
-    values.push_back(value(rng));
-  }
-  pbvo::PointObject p;
-  p.points = std::make_shared<const pbvo::PointSet>(positions, radii, values);
-  p.kernel = pbvo::Kernel::parse("wendland");
-  p.blend = pbvo::Blend::sum();
+  const RandomBalls balls = randomBalls(11, 300, 0.25, 0.75, 0.04, 0.09);
+  const auto points = std::make_shared<const pbvo::PointSet>(balls.positions, balls.radii,
+                                                             balls.values);
   double mass = 0;  // with the stored (float) radii and values
-  for (std::size_t i = 0; i < p.points->size(); ++i)
-    mass += p.points->value(i) * std::pow(p.points->radius(i), 3) * 2 * std::numbers::pi / 21;
-  pbvo::SceneBuilder b;
-  b.points("p", p);
-  b.scene("p");
+  for (std::size_t i = 0; i < points->size(); ++i)
+    mass += points->value(i) * std::pow(points->radius(i), 3) * 2 * std::numbers::pi / 21;
   pbvo::CameraSpec camera;
   camera.type = pbvo::CameraSpec::Type::Orthographic;
   camera.eye = {0.5, 0.5, 3};
@@ -393,10 +416,7 @@ TEST(Render, ProjectionColumnsAgreeOnEverySimdTarget) {
   camera.viewHeight = 1.2;
   camera.width = camera.height = 150;
   camera.spp = 4;  // 300² rays: a ball's radius is 10 to 22 of them
-  b.camera(camera);
-  const auto scene = b.build();
-  pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
-  s.render.mode = pbvo::RenderSpec::Mode::Project;
+  const auto [scene, s] = projectionScene(points, "wendland", camera);
   std::vector<std::vector<float>> columns;
   std::vector<std::uint64_t> crossings;
   for (const std::int64_t target : {HWY_AVX2, HWY_EMU128}) {
@@ -426,35 +446,18 @@ TEST(Render, ProjectionColumnsAgreeOnEverySimdTarget) {
 // balls are three batches, and a projection is linear in its balls, so the columns of two
 // halves, each with batches of its own, add up to the whole's.
 TEST(Render, ProjectionBatchesAddUpToTheWhole) {
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> at(0.1, 0.9), radius(0.01, 0.03), value(0.5, 2.0);
-  std::vector<pbvo::Vec3d> positions;
-  std::vector<double> radii, values;
-  for (int i = 0; i < 300000; ++i) {
-    positions.push_back({at(rng), at(rng), at(rng)});
-    radii.push_back(radius(rng));
-    values.push_back(value(rng));
-  }
+  const RandomBalls balls = randomBalls(5, 300000, 0.1, 0.9, 0.01, 0.03);
   pbvo::CameraSpec camera;
   camera.type = pbvo::CameraSpec::Type::Orthographic;
   camera.eye = {0.4, 0.6, 3};
   camera.at = {0.5, 0.5, 0.5};
   camera.width = camera.height = 96;
   const auto columns = [&](std::size_t from, std::size_t to) {
-    pbvo::PointObject p;
-    p.points = std::make_shared<const pbvo::PointSet>(
-        std::vector<pbvo::Vec3d>(positions.begin() + from, positions.begin() + to),
-        std::vector<double>(radii.begin() + from, radii.begin() + to),
-        std::vector<double>(values.begin() + from, values.begin() + to));
-    p.kernel = pbvo::Kernel::parse("m4");
-    p.blend = pbvo::Blend::sum();
-    pbvo::SceneBuilder b;
-    b.points("p", p);
-    b.scene("p");
-    b.camera(camera);
-    const auto scene = b.build();
-    pbvo::RenderSettings s = pbvo::RenderSettings::from(*scene);
-    s.render.mode = pbvo::RenderSpec::Mode::Project;
+    const auto part = [&](const auto& v) { return std::vector(v.begin() + from, v.begin() + to); };
+    const auto [scene, s] = projectionScene(
+        std::make_shared<const pbvo::PointSet>(part(balls.positions), part(balls.radii),
+                                               part(balls.values)),
+        "m4", camera);
     pbvo::RenderStats stats;
     pbvo::Image image = pbvo::render(*scene, s, &stats);
     return std::pair{image.column, stats.samples};
