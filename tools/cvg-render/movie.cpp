@@ -154,6 +154,8 @@ int renderFrames(const RenderOptions& o, const Scene& scene, const FrameOptions&
     else if (!o.quiet)
       std::cerr << "cvg-render: " << path << ": frame " << k << ", " << rs.seconds << " s\n";
   }
+  if (bar && done > 0 && !skipped.empty() && skipped.back() == last)
+    std::fputc('\n', stderr);  // the progress line is left open when the last frame was skipped
   if (!o.quiet)
     std::cerr << "cvg-render: frames " << first << " to " << last << ": " << done << " rendered"
               << (skipped.empty() ? "" : ", " + std::to_string(skipped.size()) + " already written")
