@@ -60,6 +60,10 @@ endif()
 # particle snapshots (points/hdf5_reader.cpp).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PBVO_HDF5 REQUIRED IMPORTED_TARGET GLOBAL hdf5-serial)
+# FFmpeg's libraries (Debian's libavcodec-dev, libavformat-dev, libswscale-dev): the video module
+# only (core/video_ffmpeg.cpp).
+pkg_check_modules(PBVO_FFMPEG REQUIRED IMPORTED_TARGET GLOBAL libavcodec libavformat libswscale
+  libavutil)
 # Highway (Debian's libhwy-dev): the projection's row loop, compiled per x86 target and chosen at
 # run time (render/ball_rows.cpp).
 find_package(hwy CONFIG REQUIRED)

@@ -15,6 +15,7 @@ add_library(pbvo SHARED
   src/core/spec.cpp
   src/core/transfer.cpp
   src/core/transform.cpp
+  src/core/video.cpp
   src/points/attribute_plan.cpp
   src/points/csv_reader.cpp
   src/points/file_columns.cpp
@@ -133,6 +134,14 @@ target_link_libraries(pbvo_image_oiio PRIVATE pbvo_warnings OpenImageIO::OpenIma
 set_target_properties(pbvo_image_oiio PROPERTIES
   PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "$<TARGET_FILE_DIR:pbvo>")
 add_dependencies(pbvo pbvo_image_oiio)
+# FFmpeg only in the video module, loaded when the first video is written (src/core/video_codec.hpp).
+add_library(pbvo_video MODULE src/core/video_ffmpeg.cpp)
+target_include_directories(pbvo_video PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_features(pbvo_video PRIVATE cxx_std_20)
+target_link_libraries(pbvo_video PRIVATE pbvo_warnings PkgConfig::PBVO_FFMPEG)
+set_target_properties(pbvo_video PROPERTIES
+  PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "$<TARGET_FILE_DIR:pbvo>")
+add_dependencies(pbvo pbvo_video)
 # VTK only in the VTK reader module, loaded when the first .vti, .vtk, .mha/.mhd
 # volume or .vtp/.vtu point set is read (src/core/vtk_module.hpp).
 add_library(pbvo_vtk MODULE src/core/vtk_io.cpp)
@@ -149,7 +158,7 @@ set_target_properties(pbvo PROPERTIES
   INSTALL_RPATH "$ORIGIN")
 
 include(CMakePackageConfigHelpers)
-install(TARGETS pbvo_image_oiio pbvo_vtk LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS pbvo_image_oiio pbvo_video pbvo_vtk LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS pbvo EXPORT PBVOTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -23,6 +23,7 @@ PBVO_PACKAGES=(
   python3-vtk9  # benchmarks/run: the VTK peer
   python3-yt splash time  # benchmarks/run: the SPH peers (sph_peers.py; GNU time: their memory)
   libhwy-dev  # Highway: the projection's row loop (render/ball_rows.cpp)
+  libavcodec-dev libavformat-dev libswscale-dev  # movies (core/video_ffmpeg.cpp)
   libsleef-dev pkg-config  # benchmarks: pbvo-simd-math (with Highway)
   libopenmpi-dev openmpi-bin  # cvg-render over MPI
   pybind11-dev python3-pybind11 python3-numpy python3-pytest  # the Python module

@@ -22,11 +22,14 @@ add_executable(pbvo_tests
   test_render.cpp
   test_scene.cpp
   test_scene_builder.cpp
+  test_video.cpp
   test_volume.cpp
+  video_decode.cpp
 )
 target_link_libraries(pbvo_tests PRIVATE pbvo::pbvo GTest::gtest GTest::gtest_main
   nlohmann_json::nlohmann_json ZLIB::ZLIB OpenImageIO::OpenImageIO TBB::tbb OpenVDB::openvdb
-  hwy::hwy)  # hwy: a projection test chooses the SIMD target libpbvo dispatches to
+  hwy::hwy  # hwy: a projection test chooses the SIMD target libpbvo dispatches to
+  PkgConfig::PBVO_FFMPEG)  # FFmpeg's decoders check the videos libpbvo encodes (video_decode.cpp)
 target_link_libraries(pbvo_tests PRIVATE pbvo_warnings)
 target_compile_definitions(pbvo_tests PRIVATE
   PBVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

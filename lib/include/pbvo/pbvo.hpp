@@ -12,6 +12,7 @@
 #include "pbvo/core/math.hpp"
 #include "pbvo/core/transfer.hpp"
 #include "pbvo/core/transform.hpp"
+#include "pbvo/core/video.hpp"
 #include "pbvo/points/point_io.hpp"
 #include "pbvo/points/point_set.hpp"
 #include "pbvo/volume/volume.hpp"

@@ -106,4 +106,18 @@ void writeFileViaTemporary(const std::string& path,
   commitTemporary(tmp, path);
 }
 
+PendingFile::PendingFile(const std::string& path) : path_(path) {
+  checkFolder(path);
+  temporary_ = temporaryPathFor(path);
+}
+
+PendingFile::~PendingFile() {
+  if (!committed_) discardTemporary(temporary_);
+}
+
+void PendingFile::commit() {
+  committed_ = true;  // commitTemporary removes the temporary file if the rename fails
+  commitTemporary(temporary_, path_);
+}
+
 }  // namespace pbvo

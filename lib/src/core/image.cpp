@@ -94,6 +94,10 @@ detail::DecodedStack detail::readImageStack(const std::string& path) {
   return stack;
 }
 
+std::vector<unsigned char> compositeRgb8(const Image& image, const Rgbd& background) {
+  return composite<unsigned char>(image, background, 255.0, 3);
+}
+
 bool imageNeedsCodec(const std::string& path) {
   return extensionOf(path) != ".png";
 }

@@ -23,4 +23,23 @@ void writeFileAtomically(const std::string& path, const std::function<void(std::
 void writeFileViaTemporary(const std::string& path,
                            const std::function<void(const std::string&)>& write);
 
+/// @brief A temporary file beside `path` for a writer that fills it over many calls (a video's
+/// frames): commit() renames it onto `path`; destroyed before that, it is removed, so `path` is
+/// either the whole file or untouched.
+class PendingFile {
+ public:
+  /// @throws Error naming `path` when its folder does not exist.
+  explicit PendingFile(const std::string& path);
+  ~PendingFile();
+  PendingFile(const PendingFile&) = delete;
+  PendingFile& operator=(const PendingFile&) = delete;
+  const std::string& temporary() const { return temporary_; }
+  /// @throws Error naming `path` when the rename fails (the temporary file is removed).
+  void commit();
+
+ private:
+  std::string path_, temporary_;
+  bool committed_ = false;
+};
+
 }  // namespace pbvo

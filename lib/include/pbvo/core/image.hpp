@@ -57,6 +57,10 @@ bool imageNeedsCodec(const std::string& path);
 std::optional<std::string> encodeImage(const std::string& extension, const Image& image,
                                        const Rgbd& background);
 
+/// @brief The colour of a PNG's pixels without its alpha: 8-bit RGB, row-major from the top row,
+/// each value round(255·clamp(C + (1 - A)·background, 0, 1)) (what video frames encode).
+std::vector<unsigned char> compositeRgb8(const Image& image, const Rgbd& background);
+
 /// @brief Writes `image` to `path` (format by extension, see the file comment).
 /// @throws Error naming the file for an unknown extension or a failed write.
 void writeImage(const std::string& path, const Image& image, const Rgbd& background);
