@@ -13,6 +13,7 @@ add_executable(pbvo_tests
   test_index_auto.cpp
   test_indexes.cpp
   test_kernels.cpp
+  test_movies.cpp
   test_numerics.cpp
   test_octree.cpp
   test_point_field.cpp

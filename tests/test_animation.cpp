@@ -128,10 +128,13 @@ TEST(Animation, TheSectionsErrorsNameTheirLine) {
                 .find(file + ":5:12: animation: keys[1]: time must be after the previous key's "
                              "(1), got 1"),
             std::string::npos);
-  EXPECT_NE(errorOf("animation: {frames: 10}\n")
+  EXPECT_NE(errorOf("animation: {frames: 10, orbit: {}, keys: [{time: 0, eye: [0, 0, 3], "
+                    "at: [0, 0, 0]}]}\n")
                 .find(file + ":5:12: animation: give either keys or orbit (the camera of each "
-                             "frame), not neither"),
+                             "frame), not both"),
             std::string::npos);
+  // Neither: every frame has the scene's camera (a time series' frames).
+  EXPECT_EQ(errorOf("animation: {frames: 10}\n"), "loaded");
   EXPECT_NE(errorOf("animation: {frames: 0, orbit: {}}\n")
                 .find(file + ":5:21: animation: frames must be an integer in [1, 1048576], got 0"),
             std::string::npos);

@@ -24,12 +24,14 @@
 #include "project_scenes.hpp"
 #include "sanitized.hpp"
 #include "test_data.hpp"
+#include "test_images.hpp"
 #include "tool_run.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using pbvo::Vec3d;
+using pbvo::test::exrPixels;
 
 std::unique_ptr<pbvo::Scene> sceneFrom(const fs::path& dir, const std::string& name,
                                        const std::string& text) {
@@ -918,16 +920,6 @@ TEST(RenderCli, RendersAndReportsErrors) {
   EXPECT_EQ(run("--help", &err), 0);
 }
 
-// The float pixels of an EXR file (read by OpenImageIO), all channels.
-std::vector<float> exrPixels(const fs::path& path) {
-  auto in = OIIO::ImageInput::open(path.string());
-  if (!in) return {};
-  const OIIO::ImageSpec& spec = in->spec();
-  std::vector<float> pixels(static_cast<std::size_t>(spec.width) * spec.height * spec.nchannels);
-  in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, pixels.data());
-  return pixels;
-}
-
 // A scene without a camera: cvg-render frames it and prints the camera as a section to paste;
 // the pasted section renders the same bytes, as do --eye/--at/--fov; --camera auto refits a scene
 // that has a camera; an empty iso image exits 0 with a warning naming the largest O.
@@ -993,76 +985,6 @@ render: {step: 0.02}
             std::string::npos)
       << err;
   EXPECT_TRUE(fs::exists(dir / "iso.png"));
-}
-
-// An animation's frames: each the bytes of a single render with that frame's camera (the stats'
-// camera of the frame through --eye, --at, --up, --fov), --frames renders a range, --resume
-// skips the files already written (each is written whole or not at all), and an -o without a
-// frame number, a bad range or a pattern without an animation are refused.
-TEST(RenderCli, AnimationFramesAreSingleRendersOfTheirCameras) {
-  const auto dir = pbvo::test::scratchDir("render-cli-animation");
-  const std::string still = R"(
-objects:
-  s: {type: procedural, field: sphere, bbox: [[0, 0, 0], [1, 0.6, 0.8]], opacity: [[0, 0], [1, 0.5]],
-      color: [[0, 0.2, 0.4, 1], [1, 1, 0.8, 0.2]]}
-scene: s
-camera: {eye: [0.5, 0.5, 3], at: [0.5, 0.3, 0.4], up: [0, 1, 0], fov: 35}
-render: {step: 0.02}
-)";
-  std::ofstream(dir / "still.yaml") << still;
-  std::ofstream(dir / "movie.yaml") << still
-                                    << "animation: {frames: 6, orbit: {axis: [0, 1, 1], degrees: 360}}\n";
-  const std::string movie = "'" + (dir / "movie.yaml").string() + "' -o '" +
-                            (dir / "f_%02d.exr").string() + "' --width 32 --height 24 --quiet";
-  std::string err;
-  ASSERT_EQ(run(movie + " --frames 1:3 --stats '" + (dir / "s.json").string() + "'", &err), 0) << err;
-  for (const int k : {0, 1, 2, 3, 4})
-    EXPECT_EQ(fs::exists(dir / ("f_0" + std::to_string(k) + ".exr")), k >= 1 && k <= 3) << k;
-  const nlohmann::json stats = nlohmann::json::parse(pbvo::test::slurp(dir / "s.json"));
-  ASSERT_EQ(stats["frames"]["rendered"].size(), 3u);
-  for (const nlohmann::json& frame : stats["frames"]["rendered"]) {
-    const nlohmann::json& c = frame["camera"];
-    const auto vec = [](const nlohmann::json& v) {
-      char text[96];
-      std::snprintf(text, sizeof text, "%.17g,%.17g,%.17g", v[0].get<double>(), v[1].get<double>(),
-                    v[2].get<double>());
-      return std::string(text);
-    };
-    char fov[32];
-    std::snprintf(fov, sizeof fov, "%.17g", c["fov"].get<double>());
-    ASSERT_EQ(run("'" + (dir / "still.yaml").string() + "' -o '" + (dir / "single.exr").string() +
-                      "' --width 32 --height 24 --quiet --eye " + vec(c["eye"]) + " --at " +
-                      vec(c["at"]) + " --up " + vec(c["up"]) + " --fov " + fov,
-                  &err),
-              0)
-        << err;
-    const std::vector<float> single = exrPixels(dir / "single.exr");
-    EXPECT_GT(*std::max_element(single.begin(), single.end()), 0.1f);
-    EXPECT_EQ(exrPixels(frame["file"].get<std::string>()), single) << frame["frame"];
-  }
-  // --resume: the frames already written are skipped, the missing one made again alike.
-  const std::vector<float> second = exrPixels(dir / "f_02.exr");
-  fs::remove(dir / "f_02.exr");
-  ASSERT_EQ(run(movie + " --frames 0:5 --resume --stats '" + (dir / "r.json").string() + "'", &err),
-            0)
-      << err;
-  const nlohmann::json resumed = nlohmann::json::parse(pbvo::test::slurp(dir / "r.json"));
-  EXPECT_EQ(resumed["frames"]["skipped"], nlohmann::json::array({1, 3}));
-  EXPECT_EQ(resumed["frames"]["rendered"].size(), 4u);
-  EXPECT_EQ(exrPixels(dir / "f_02.exr"), second);
-  // Refusals, exit 2 with the reason.
-  const auto refused = [&](const std::string& args, const std::string& message) {
-    EXPECT_EQ(run(args, &err), 2) << args;
-    EXPECT_NE(err.find(message), std::string::npos) << err;
-  };
-  const std::string movieFile = "'" + (dir / "movie.yaml").string() + "'";
-  refused(movieFile + " -o '" + (dir / "one.png").string() + "'",
-          "the scene's animation has 6 frames: -o needs a frame number, such as frames/f_%04d.png");
-  refused(movie + " --frames 4:2", "--frames 4:2: LAST is before FIRST");
-  refused(movie + " --frames 2:9", "frames from 0 to 5 (the animation has 6)");
-  refused(movieFile + " -o '" + (dir / "f_%s.png").string() + "'", "a frame pattern takes one %d");
-  refused("'" + (dir / "still.yaml").string() + "' -o '" + (dir / "g_%03d.png").string() + "'",
-          "names frames, but the scene has no animation section");
 }
 
 // The command line's width, height, spp and step are both the render's settings and the job the

@@ -24,16 +24,18 @@ int run(const RenderOptions& o, const FrameOptions& frames) {
   using pbvo::tools::Clock;
   using pbvo::tools::secondsSince;
   const pbvo::tools::ThreadLimit threads(o.threads);
-  const std::unique_ptr<pbvo::Scene> scene =
-      pbvo::Scene::load(o.scene, pbvo::tools::sceneOptions(o));
+  pbvo::SceneOptions load = pbvo::tools::sceneOptions(o);
+  load.frame = pbvo::tools::firstFrameOf(frames);  // a time series' first frame to render
+  std::unique_ptr<pbvo::Scene> scene = pbvo::Scene::load(o.scene, load);
   // The image codec's libraries (not needed for PNG) load while the image renders. Not earlier:
   // loading holds the dynamic loader's lock, which the scene's first worker threads wait for.
   std::future<void> codec;
-  if (pbvo::imageNeedsCodec(o.out)) codec = std::async(std::launch::async, pbvo::loadImageCodec);
+  if (pbvo::imageNeedsCodec(o.out) && !pbvo::namesVideo(o.out))
+    codec = std::async(std::launch::async, pbvo::loadImageCodec);
   pbvo::tools::printWarnings("cvg-render", scene->stats().warnings, o.quiet);
   if (scene->animation().given() || pbvo::tools::namesFrames(o.out) || !frames.range.empty() ||
       frames.resume)
-    return pbvo::tools::renderFrames(o, *scene, frames);
+    return pbvo::tools::renderFrames(o, std::move(scene), frames);
 
   const pbvo::RenderSettings s = pbvo::tools::renderSettings(o, *scene, true);
   pbvo::RenderStats rs;
@@ -55,12 +57,22 @@ void addOptions(CLI::App& app, RenderOptions& o, FrameOptions& f) {
   app.add_option("scene", o.scene, "Scene file (.yaml or .json)")->required();
   app.add_option("-o,--out", o.out,
                  "Output image (.png, .exr, .tif); for a scene with an animation section an "
-                 "image sequence named with the frame number, such as frames/f_%04d.png")
+                 "image sequence named with the frame number, such as frames/f_%04d.png, or a "
+                 "video (.mp4, .mov, .mkv: H.264; .webm: VP9)")
       ->required();
   app.add_option("--frames", f.range,
                  "FIRST:LAST (or FRAME): render these frames of the animation only (from 0)");
   app.add_flag("--resume", f.resume,
                "Skip the frames whose files exist (each is written whole or not at all)");
+  app.add_option("--rate", f.rate, "A video's frames per second (default: the animation's rate)")
+      ->check(CLI::Range(1e-3, 1000.0));
+  app.add_option("--video-quality", f.video.quality,
+                 "A video's constant quality, the CRF: lower is better (H.264 0-51, default 16; "
+                 "VP9 0-63, default 24)")
+      ->check(CLI::Range(0, 63));
+  app.add_option("--video-codec", f.video.codec,
+                 "h264 or vp9 (default: by the container: .mp4, .mov, .mkv H.264; .webm VP9)")
+      ->check(CLI::IsMember({"h264", "vp9"}));
   app.add_option("--width", r.width, "Image width in pixels")->check(CLI::Range(1, 32768));
   app.add_option("--height", r.height, "Image height in pixels")->check(CLI::Range(1, 32768));
   app.add_option("--spp", r.spp, "Samples per pixel (a square number: stratified)")
@@ -135,6 +147,7 @@ int main(int argc, char** argv) {
       "  cvg-render scenes/figure3.yaml -o fig3.exr --mode iso --iso 0.95   (EXR with depth Z)\n"
       "  cvg-render gas.yaml -o column.exr --mode project   (SPH column densities, EXR Y)\n"
       "  cvg-render turntable.yaml -o frames/f_%04d.png [--frames 0:9] [--resume]   (animation)\n"
+      "  cvg-render turntable.yaml -o turntable.mp4 [--video-quality 18] [--rate 30]   (video)\n"
       "Command-line values override the scene's camera and render sections. Output by extension:\n"
       ".png (8-bit, composited over the background), .exr (float RGBA premultiplied, + Z in iso\n"
       "mode; the column integrals alone as Y in project mode), .tif (16-bit). Exit status: 0 on success, 2 on bad options or input.");

@@ -3,8 +3,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <future>
 #include <iostream>
 #include <utility>
 #include <vector>
@@ -12,6 +14,7 @@
 #include "pbvo/core/error.hpp"
 #include "pbvo/core/format.hpp"
 #include "pbvo/core/image.hpp"
+#include "pbvo/core/video.hpp"
 #include "pbvo/render/render.hpp"
 #include "stats_json.hpp"
 #include "tool_main.hpp"
@@ -95,9 +98,142 @@ nlohmann::json cameraOf(const CameraSpec& c) {
           {"view_height", c.viewHeight}};
 }
 
+// Where the frames go: the files of a pattern, or one video (made before the first frame renders,
+// so that a size or codec it refuses stops the run before any work).
+class FrameSink {
+ public:
+  FrameSink(const RenderOptions& o, const FrameOptions& f, const AnimationSpec& a,
+            const CameraSpec& camera)
+      : out_(o.out), pattern_(framePattern(o.out)) {
+    if (pattern_) return;
+    if (!namesVideo(o.out))
+      throw Error("the scene's animation has " + std::to_string(a.frames) +
+                  " frames: -o needs a frame number, such as frames/f_%04d.png, or a video "
+                  "(.mp4, .mov, .mkv, .webm)");
+    if (f.resume)
+      throw Error("--resume skips the frames of an image sequence already written; a video (-o " +
+                  o.out + ") is written whole in one run");
+    VideoSettings v = f.video;
+    v.rate = f.rate.value_or(a.rate);
+    video_ = std::make_unique<VideoWriter>(o.out, camera.width, camera.height, v);
+  }
+  std::string name(int k) const { return pattern_ ? (*pattern_)(k) : out_; }
+  bool written(int k) const {
+    std::error_code ec;
+    return pattern_ && std::filesystem::exists((*pattern_)(k), ec);
+  }
+  // Seconds it took to write (or encode) the frame.
+  double put(int k, const Image& image, const Rgbd& background) {
+    const auto start = Clock::now();
+    if (video_)
+      video_->add(image, background);
+    else
+      writeImage((*pattern_)(k), image, background);  // whole or not at all (atomic_file.hpp)
+    return secondsSince(start);
+  }
+  double finish() {
+    const auto start = Clock::now();
+    if (video_) video_->finish();
+    return secondsSince(start);
+  }
+  nlohmann::json stats(double rate) const {
+    if (!video_) return nullptr;
+    return {{"file", out_}, {"codec", video_->codec()}, {"quality", video_->quality()},
+            {"rate", rate}, {"frames", video_->framesWritten()}};
+  }
+
+ private:
+  std::string out_;
+  std::optional<FramePattern> pattern_;
+  std::unique_ptr<VideoWriter> video_;
+};
+
+// The scene of each frame: for a still scene the one loaded; for a time series the frame's own,
+// the next one loading on another thread (prefetch) while the current one renders, so at most
+// two are in memory. A load's error reaches the frame that needs it (at), after the frames
+// before it were written.
+class SceneSeries {
+ public:
+  explicit SceneSeries(std::unique_ptr<Scene> first) : current_(std::move(first)) {}
+  const Scene& at(int k) {
+    if (!current_->timeSeries() || current_->frame() == k) return *current_;
+    if (next_.valid() && nextFrame_ == k) {
+      const auto start = Clock::now();
+      Loaded loaded = next_.get();
+      loads_.push_back({{"frame", k}, {"load_seconds", loaded.seconds},
+                        {"waited_seconds", secondsSince(start)}});
+      current_ = std::move(loaded.scene);
+      return *current_;
+    }
+    const auto start = Clock::now();
+    current_ = current_->loadFrame(k);
+    loads_.push_back({{"frame", k}, {"load_seconds", secondsSince(start)},
+                      {"waited_seconds", secondsSince(start)}});
+    return *current_;
+  }
+  void prefetch(int k) {
+    if (!current_->timeSeries()) return;
+    nextFrame_ = k;
+    next_ = std::async(std::launch::async, [scene = current_.get(), k] {
+      const auto start = Clock::now();
+      std::unique_ptr<Scene> s = scene->loadFrame(k);
+      return Loaded{std::move(s), secondsSince(start)};
+    });
+  }
+  // Each frame's load after the first, and how much of the loading the renders hid.
+  nlohmann::json stats() const {
+    if (!current_->timeSeries()) return nullptr;
+    double load = 0, waited = 0;
+    for (const nlohmann::json& l : loads_) {
+      load += l["load_seconds"].get<double>();
+      waited += l["waited_seconds"].get<double>();
+    }
+    return {{"loads", loads_}, {"load_seconds", load}, {"waited_seconds", waited},
+            {"hidden_fraction", load > 0 ? 1 - waited / load : 0.0}};
+  }
+
+ private:
+  struct Loaded {
+    std::unique_ptr<Scene> scene;
+    double seconds = 0;
+  };
+  std::unique_ptr<Scene> current_;
+  std::future<Loaded> next_;  // after current_: destroyed first, waiting for a load under way
+  int nextFrame_ = -1;
+  nlohmann::json loads_ = nlohmann::json::array();
+};
+
+// The frames of [first, last] to render: all, or with --resume those not written yet.
+std::vector<int> framesToRender(int first, int last, bool resume, const FrameSink& sink,
+                                nlohmann::json& skipped) {
+  std::vector<int> todo;
+  for (int k = first; k <= last; ++k)
+    if (resume && sink.written(k))
+      skipped.push_back(k);
+    else
+      todo.push_back(k);
+  return todo;
+}
+
+// One line per frame, or on a terminal one progress line with the frames left and an ETA.
+struct FrameProgress {
+  bool bar, quiet;
+  int first, last;
+  Clock::time_point start = Clock::now();
+  void frame(int k, std::size_t done, std::size_t left, const std::string& name, double seconds) {
+    const double eta = secondsSince(start) / static_cast<double>(done) * static_cast<double>(left);
+    if (bar)
+      std::fprintf(stderr, "\rframe %d of %d..%d, %zu left, ETA %.0f s   %s", k, first, last, left,
+                   eta, left == 0 ? "\n" : "");
+    else if (!quiet)
+      std::cerr << "cvg-render: " << name << ": frame " << k << ", " << seconds << " s\n";
+  }
+};
+
 }  // namespace
 
 bool namesFrames(const std::string& out) {
+  if (namesVideo(out)) return true;
   try {
     return framePattern(out).has_value();
   } catch (const Error&) {
@@ -105,68 +241,65 @@ bool namesFrames(const std::string& out) {
   }
 }
 
-int renderFrames(const RenderOptions& o, const Scene& scene, const FrameOptions& f) {
-  const AnimationSpec& animation = scene.animation();
-  const std::optional<FramePattern> pattern = framePattern(o.out);
+int firstFrameOf(const FrameOptions& f) {
+  try {
+    return f.range.empty() ? 0 : std::max(0, std::stoi(f.range));
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
+int renderFrames(const RenderOptions& o, std::unique_ptr<Scene> scene, const FrameOptions& f) {
+  const AnimationSpec animation = scene->animation();
   if (!animation.given())
     throw Error("-o " + o.out + " names frames, but the scene has no animation section");
-  if (!pattern)
-    throw Error("the scene's animation has " + std::to_string(animation.frames) +
-                " frames: -o needs a frame number, such as frames/f_%04d.png");
   const auto [first, last] = frameRange(f.range, animation.frames);
-  RenderSettings s = renderSettings(o, scene, true);
-  s.progress = nullptr;  // a line per frame instead
-  const CameraSpec base = s.cameraFor(scene);
-  s.frameCamera = false;
-  const bool bar = !o.quiet && ::isatty(STDERR_FILENO);
+  RenderSettings s = renderSettings(o, *scene, true);
+  const CameraSpec base = s.cameraFor(*scene);
+  FrameSink sink(o, f, animation, base);
   nlohmann::json perFrame = nlohmann::json::array(), skipped = nlohmann::json::array();
+  const std::vector<int> todo = framesToRender(first, last, f.resume, sink, skipped);
+  SceneSeries series(std::move(scene));
+  FrameProgress progress{!o.quiet && ::isatty(STDERR_FILENO), o.quiet, first, last};
   std::optional<RenderStats> lastStats;
   double renderSeconds = 0, writeSeconds = 0;
-  const auto start = Clock::now();
-  int done = 0;
-  for (int k = first; k <= last; ++k) {
-    const std::string path = (*pattern)(k);
-    std::error_code ec;
-    if (f.resume && std::filesystem::exists(path, ec)) {
-      skipped.push_back(k);
-      continue;
-    }
+  for (std::size_t i = 0; i < todo.size(); ++i) {
+    const int k = todo[i];
+    const Scene& frameScene = series.at(k);
+    if (i + 1 < todo.size()) series.prefetch(todo[i + 1]);
+    if (frameScene.timeSeries()) s = renderSettings(o, frameScene, false);  // its own step
+    s.progress = nullptr;  // a line per frame instead
+    s.frameCamera = false;
     s.camera = cameraOfFrame(animation, base, k);
     if (length(s.camera.at - s.camera.eye) == 0)
       throw Error("frame " + std::to_string(k) + ": the animation puts eye and at at the same " +
                   "point " + formatPoint(s.camera.eye));
     RenderStats rs;
-    const Image image = render(scene, s, &rs);
-    const auto writeStart = Clock::now();
-    writeImage(path, image, s.render.background);  // whole or not at all (atomic_file.hpp)
-    const double written = secondsSince(writeStart);
+    const Image image = render(frameScene, s, &rs);
+    const double written = sink.put(k, image, s.render.background);
     renderSeconds += rs.seconds;
     writeSeconds += written;
-    ++done;
-    perFrame.push_back({{"frame", k}, {"file", path}, {"camera", cameraOf(s.camera)},
+    perFrame.push_back({{"frame", k}, {"file", sink.name(k)}, {"camera", cameraOf(s.camera)},
                         {"render_seconds", rs.seconds}, {"write_seconds", written}});
     lastStats = rs;
-    const int left = last - k;
-    const double eta = secondsSince(start) / done * left;
-    if (bar)
-      std::fprintf(stderr, "\rframe %d of %d..%d, %d left, ETA %.0f s   %s", k, first, last, left,
-                   eta, k == last ? "\n" : "");
-    else if (!o.quiet)
-      std::cerr << "cvg-render: " << path << ": frame " << k << ", " << rs.seconds << " s\n";
+    progress.frame(k, i + 1, todo.size() - i - 1, sink.name(k), rs.seconds);
   }
-  if (bar && done > 0 && !skipped.empty() && skipped.back() == last)
-    std::fputc('\n', stderr);  // the progress line is left open when the last frame was skipped
+  writeSeconds += sink.finish();
   if (!o.quiet)
-    std::cerr << "cvg-render: frames " << first << " to " << last << ": " << done << " rendered"
+    std::cerr << "cvg-render: frames " << first << " to " << last << ": " << todo.size()
+              << " rendered"
               << (skipped.empty() ? "" : ", " + std::to_string(skipped.size()) + " already written")
-              << ", " << secondsSince(start) << " s\n";
+              << ", " << secondsSince(progress.start) << " s\n";
   if (!o.stats.empty()) {
-    nlohmann::json sections = lastStats ? renderStatsSections(o, scene, s, *lastStats, writeSeconds)
-                                        : nlohmann::json::object();
+    nlohmann::json sections =
+        lastStats ? renderStatsSections(o, series.at(todo.back()), s, *lastStats, writeSeconds)
+                  : nlohmann::json::object();
     sections["frames"] = {{"count", animation.frames}, {"rate", animation.rate},
                           {"first", first}, {"last", last}, {"rendered", perFrame},
                           {"skipped", skipped}, {"render_seconds", renderSeconds},
-                          {"write_seconds", writeSeconds}};
+                          {"write_seconds", writeSeconds},
+                          {"video", sink.stats(f.rate.value_or(animation.rate))},
+                          {"series", series.stats()}};
     writeStats(o.stats, "cvg-render", sections);
   }
   return 0;

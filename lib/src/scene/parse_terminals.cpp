@@ -178,13 +178,26 @@ void parsePeriodic(YamlReader& r, const YAML::Node& n, const std::string& what, 
   }
 }
 
+// file: NAME, or a time series [NAME, ...] (frame k's file the k-th).
+void parseFile(YamlReader& r, const YAML::Node& n, const std::string& what, std::string& file,
+               std::vector<std::string>& files, FileLoc& loc) {
+  if (!n.IsDefined()) return;
+  loc = r.loc(n);
+  if (!n.IsSequence()) {
+    if (const auto f = r.string(n, what + ": file")) file = *f;
+    return;
+  }
+  if (n.size() == 0) r.error(n, what + ": file: a time series needs at least one file");
+  for (std::size_t i = 0; i < n.size(); ++i)
+    if (const auto f = r.string(n[i], what + ": file[" + std::to_string(i) + "]"))
+      files.push_back(*f);
+}
+
 }  // namespace
 
 PointsSpec parsePoints(YamlReader& r, MapReader& m, const std::string& what) {
   PointsSpec p;
-  const YAML::Node file = m.require("file");
-  if (file.IsDefined())
-    if (const auto f = r.string(file, what + ": file")) p.file = *f, p.fileLoc = r.loc(file);
+  parseFile(r, m.require("file"), what, p.file, p.files, p.fileLoc);
   if (const YAML::Node k = m.get("kernel"); k.IsDefined()) {
     if (const auto spec = specString(r, k, what + ": kernel")) {
       try {
@@ -258,9 +271,7 @@ VolumeSpec parseVolume(YamlReader& r, MapReader& m, const std::string& what,
                        std::uint64_t maxVoxels) {
   VolumeSpec v;
   v.load.maxVoxels = maxVoxels;
-  const YAML::Node file = m.require("file");
-  if (file.IsDefined())
-    if (const auto f = r.string(file, what + ": file")) v.file = *f, v.fileLoc = r.loc(file);
+  parseFile(r, m.require("file"), what, v.file, v.files, v.fileLoc);
   if (const YAML::Node g = m.get("grid"); g.IsDefined())
     if (const auto s = r.string(g, what + ": grid")) v.load.grid = *s;
   if (const YAML::Node vs = m.get("voxel_size"); vs.IsDefined()) {

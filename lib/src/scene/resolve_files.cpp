@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 
 #include "scene/load_phases.hpp"
@@ -44,6 +45,58 @@ bool insideFolders(const std::string& file, const std::vector<std::string>& fold
   return false;
 }
 
+// `file` with its frame number, "{frame}" or "{frame:0Nd}" (N from 1 to 9), replaced by `frame`;
+// nullopt when it has none, and `error` set when a "{frame" is malformed.
+std::optional<std::string> expandFrame(const std::string& file, int frame, std::string& error) {
+  const std::size_t at = file.find("{frame");
+  if (at == std::string::npos) return std::nullopt;
+  const std::size_t end = file.find('}', at);
+  const std::string spec = end == std::string::npos ? "" : file.substr(at, end + 1 - at);
+  int width = 0;
+  if (spec.size() == 11 && spec.compare(0, 8, "{frame:0") == 0 && spec[8] >= '1' &&
+      spec[8] <= '9' && spec[9] == 'd')
+    width = spec[8] - '0';
+  else if (spec != "{frame}") {
+    error = "a series' file names its frame as {frame} or {frame:0Nd} (N from 1 to 9)";
+    return std::nullopt;
+  }
+  std::string digits = std::to_string(frame);
+  if (static_cast<int>(digits.size()) < width) digits.insert(0, width - digits.size(), '0');
+  const std::string rest = file.substr(end + 1);
+  if (rest.find("{frame") != std::string::npos) {
+    error = "a series' file names its frame once";
+    return std::nullopt;
+  }
+  return file.substr(0, at) + digits + rest;
+}
+
+// A series object's file for `frame` written into its `file` (the pattern's or the list's);
+// true when it is a series.
+bool pickFrameFile(ObjectSpec& o, const SceneSpec& spec, int frame, Diagnostics& d) {
+  const auto [file, files] = o.fileKeys();
+  if (file == nullptr) return false;
+  const std::string what = "object '" + o.id + "': file: ";
+  if (!files->empty()) {
+    const int n = static_cast<int>(files->size());
+    if (spec.animation.frames > n)
+      d.error(*o.dataFileLoc(), what + "the series lists " + std::to_string(n) +
+                                    " files, the animation has " +
+                                    std::to_string(spec.animation.frames) + " frames");
+    else if (frame >= n)
+      d.error(*o.dataFileLoc(), what + "the series lists " + std::to_string(n) +
+                                    " files, none for frame " + std::to_string(frame));
+    else
+      *file = (*files)[static_cast<std::size_t>(frame)];
+    return true;
+  }
+  std::string error;
+  const std::optional<std::string> expanded = expandFrame(*file, frame, error);
+  if (!error.empty()) d.error(*o.dataFileLoc(), what + error);
+  if (!expanded) return false;
+  *file = *expanded;
+  return true;
+}
+
 }  // namespace
 
 std::vector<std::string> resolveFiles(SceneSpec& spec, const std::vector<std::string>& reachable,
@@ -52,6 +105,9 @@ std::vector<std::string> resolveFiles(SceneSpec& spec, const std::vector<std::st
   const std::vector<std::string> dirs = searchFolders(spec, scenePath, options);
   for (const std::string& id : reachable) {
     ObjectSpec& o = spec.objects.at(id);
+    const std::size_t errors = d.errorCount();
+    if (pickFrameFile(o, spec, options.frame, d)) spec.timeSeries = true;
+    if (d.errorCount() != errors) continue;
     const std::string* file = o.dataFile();
     if (!file) continue;
     if (fs::path(*file).is_absolute()) {

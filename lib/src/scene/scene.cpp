@@ -709,6 +709,14 @@ const CameraSpec& Scene::camera() const {
 const RenderSpec& Scene::render() const {
   return impl_->render;
 }
+bool Scene::timeSeries() const {
+  return impl_->timeSeries;
+}
+
+int Scene::frame() const {
+  return impl_->frame;
+}
+
 const AnimationSpec& Scene::animation() const {
   return impl_->animation;
 }

@@ -27,6 +27,8 @@ void checkOptions(const SceneOptions& options) {
     if (v && *v < 1)
       throw Error("SceneOptions::job." + std::string(name) + " must be >= 1, got " +
                   std::to_string(*v));
+  if (options.frame < 0)
+    throw Error("SceneOptions::frame must be >= 0, got " + std::to_string(options.frame));
   if (job.step && !(std::isfinite(*job.step) && *job.step > 0))
     throw Error("SceneOptions::job.step must be finite and > 0, got " + formatDouble(*job.step));
   if (job.queries && !(std::isfinite(*job.queries) && *job.queries >= 0))
@@ -125,6 +127,14 @@ std::unique_ptr<Scene> SceneBuilder::Impl::build() const {
       loadSources(s, reachable, path, options, *impl, diag);
   diag.throwIfFailed();
   buildGraph(s, sources, *impl);
+  impl->timeSeries = s.timeSeries;
+  impl->frame = options.frame;
+  if (s.timeSeries) {
+    auto again = std::make_shared<SceneBuilder::Impl>(*this);
+    again->own = *d;  // not the file's reader, which is gone after the load
+    again->d = &again->own;
+    impl->source = std::move(again);
+  }
   return std::unique_ptr<Scene>(new Scene(std::move(impl)));
 }
 
@@ -238,6 +248,16 @@ std::unique_ptr<Scene> Scene::fromYaml(const std::string& text, const std::strin
                                        const SceneOptions& options) {
   checkOptions(options);
   return loadYaml([&] { return YAML::Load(text); }, name, options);
+}
+
+std::unique_ptr<Scene> Scene::loadFrame(int frame) const {
+  if (!impl_->source)
+    throw Error((impl_->path.empty() ? std::string() : impl_->path + ": ") +
+                "the scene is no time series (no object's file names a frame)");
+  SceneBuilder::Impl again = *impl_->source;
+  again.d = &again.own;
+  again.options.frame = frame;
+  return again.build();
 }
 
 }  // namespace pbvo

@@ -168,6 +168,10 @@ struct Scene::Impl {
   double smallestFeature = 0;
   std::string smallestFeatureOrigin;  ///< Scene::smallestFeatureOrigin
   std::vector<SweptTerminal> sweeps;  ///< set by the Scene constructor
+  bool timeSeries = false;
+  int frame = 0;
+  /// A time series: the builder state it was built from (Scene::loadFrame builds it again).
+  std::shared_ptr<const SceneBuilder::Impl> source;
 };
 
 // Sources (scene.cpp).

@@ -57,6 +57,12 @@ struct ObjectSpec {
     if (const auto* v = std::get_if<VolumeSpec>(&spec)) f = &v->file;
     return f && !f->empty() ? f : nullptr;
   }
+  /// The `file:` and `files` of a points or volume object, or nulls.
+  std::pair<std::string*, std::vector<std::string>*> fileKeys() {
+    if (auto* p = std::get_if<PointsSpec>(&spec)) return {&p->file, &p->files};
+    if (auto* v = std::get_if<VolumeSpec>(&spec)) return {&v->file, &v->files};
+    return {nullptr, nullptr};
+  }
   /// Where that `file:` is written, or null.
   const FileLoc* dataFileLoc() const {
     if (const auto* p = std::get_if<PointsSpec>(&spec)) return &p->fileLoc;
@@ -73,6 +79,7 @@ struct SceneSpec {
   CameraSpec camera;
   RenderSpec render;
   AnimationSpec animation;
+  bool timeSeries = false;  ///< set by file resolution: a reachable object's file is a series
 };
 
 }  // namespace pbvo::detail

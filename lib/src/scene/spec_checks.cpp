@@ -44,9 +44,8 @@ void checkCamera(const CameraSpec& c, const FileLoc& at, Diagnostics& d) {
 void checkAnimation(const AnimationSpec& a, const FileLoc& at, Diagnostics& d) {
   check(d, at, "animation: frames", ranges::kFrames, a.frames);
   check(d, at, "animation: rate", ranges::kPositive, a.rate);
-  if (a.keys.empty() == !a.orbit)
-    d.error(at, "animation: give either keys or orbit (the camera of each frame), not " +
-                    std::string(a.orbit ? "both" : "neither"));
+  if (!a.keys.empty() && a.orbit)
+    d.error(at, "animation: give either keys or orbit (the camera of each frame), not both");
   for (std::size_t i = 0; i < a.keys.size(); ++i) {
     const CameraKey& k = a.keys[i];
     const std::string key = "animation: keys[" + std::to_string(i) + "]";
@@ -120,7 +119,7 @@ void checkCommon(const ObjectCommon& c, const std::string& what, bool points, co
 
 void checkPoints(const PointObject& p, const ObjectCommon& c, const std::string& what,
                  const FileLoc& at, Diagnostics& d) {
-  if (!p.file.empty() + !!p.points + !!p.properties != 1) {
+  if (!p.file.empty() + !p.files.empty() + !!p.points + !!p.properties != 1) {
     d.error(at, what + ": give either a point file or points in memory");
     return;
   }
@@ -160,7 +159,7 @@ void checkPoints(const PointObject& p, const ObjectCommon& c, const std::string&
 
 void checkVolume(const VolumeObject& v, const std::string& what, const FileLoc& at,
                  Diagnostics& d) {
-  if (v.file.empty() == !v.data) {
+  if (!v.file.empty() + !v.files.empty() + !!v.data != 1) {
     d.error(at, what + ": give either a volume file or a volume in memory");
     return;
   }

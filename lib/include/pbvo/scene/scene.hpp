@@ -72,6 +72,9 @@ struct SceneOptions {
   /// The part of each volume file to keep, in its index coordinates (VolumeLoadOptions::clip;
   /// distributed rendering), or none for all of it.
   std::function<std::optional<Box3d>(const std::string& file)> volumeClip;
+  /// The frame of a time series to load: an object whose file names a series (`{frame}` in it, or
+  /// a list) loads frame k's file. Scene::loadFrame loads the others.
+  int frame = 0;
 };
 
 /// @brief The largest accepted SceneOptions::maxNesting (bounds the recursion's stack use).
@@ -262,6 +265,17 @@ class Scene {
   const AnimationSpec& animation() const;
   const SceneStats& stats() const;
   const std::string& path() const;
+
+  /// @brief Whether a reachable object's file names a time series (`{frame}` in it, or a list).
+  bool timeSeries() const;
+  /// @brief The frame of the series files loaded (SceneOptions::frame).
+  int frame() const;
+  /// @brief The same scene, its series files those of `frame`: the scene file (or the builder's
+  /// objects) and the options loaded anew, as load does; the files that are no series are read
+  /// again too. For movies of a time series, one frame ahead on another thread.
+  /// @throws ErrorList or Error, as load (a missing snapshot at the object's `file:`), or Error
+  /// when the scene is no time series.
+  std::unique_ptr<Scene> loadFrame(int frame) const;
 
   struct Impl;
 

@@ -66,7 +66,11 @@ struct ObjectCommon {
 
 /// @brief A `points` object: a point file or a PointSet in memory, and how its field is made.
 struct PointObject {
-  std::string file;                        ///< a point file (point_io.hpp), or empty and
+  /// A point file (point_io.hpp); in a time series, with the frame number in it as `{frame}` or
+  /// `{frame:0Nd}` (N digits, zero-padded; snap_{frame:03d}.hdf5); or empty and `files` or
+  std::string file;
+  /// A time series as a list: frame k loads files[k] (SceneOptions::frame); or empty and
+  std::vector<std::string> files;
   std::shared_ptr<const PointSet> points;  ///< points in memory (then radius and value unset), or
   /// points in memory with named properties, mapped by radius, value and colour as a file's
   std::shared_ptr<const PointProperties> properties;
@@ -90,7 +94,10 @@ struct PointObject {
 
 /// @brief A `volume` object: a volume file or a VolumeData in memory.
 struct VolumeObject {
-  std::string file;                        ///< a volume file (volume.hpp), or empty and
+  /// A volume file (volume.hpp), `{frame}` in it for a time series (as PointObject::file), or
+  /// empty and `files` (a time series as a list) or
+  std::string file;
+  std::vector<std::string> files;
   std::shared_ptr<const VolumeData> data;  ///< a volume in memory (then `load` is unused)
   VolumeLoadOptions load;                  ///< grid, raw layout, voxel size, non-finite voxels
   /// Where the voxels are: Voxels puts voxel (i, j, k) at (i, j, k)·voxel size (the world box
