@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "pbvo/pbvo.hpp"
+#include "series_scenes.hpp"
 #include "test_data.hpp"
 #include "test_images.hpp"
 #include "tool_run.hpp"
@@ -21,6 +22,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using pbvo::test::exrPixels;
+using pbvo::test::seriesScene;
+using pbvo::test::writeSnapshot;
 
 int run(const std::string& args, std::string* err = nullptr) {
   const pbvo::test::ToolRun r =
@@ -158,30 +161,6 @@ animation: {frames: 6, orbit: {axis: [0, 1, 1], degrees: 360}}
   EXPECT_FALSE(fs::exists(dir / "odd.mp4"));
   EXPECT_FALSE(fs::exists(dir / "h.webm"));
   EXPECT_FALSE(holdsTemporaryFiles(dir));
-}
-
-// Snapshot k of a deforming cloud: 300 points on a sphere of radius 0.4 + 0.05 k, stretched in x
-// by 1 + 0.2 k.
-void writeSnapshot(const fs::path& path, int k) {
-  std::ofstream os(path);
-  os << "x,y,z\n";
-  const int n = 300;
-  for (int i = 0; i < n; ++i) {
-    const double z = 1 - 2 * (i + 0.5) / n, r = std::sqrt(1 - z * z), phi = 2.399963 * i;
-    const double radius = 0.4 + 0.05 * k;
-    os << radius * r * std::cos(phi) * (1 + 0.2 * k) << "," << radius * r * std::sin(phi) << ","
-       << radius * z << "\n";
-  }
-}
-
-std::string seriesScene(const std::string& file, int frames) {
-  const std::string quoted = file[0] == '[' ? file : "'" + file + "'";  // {frame} in flow YAML
-  return "objects:\n  gas: {type: points, file: " + quoted +
-         ", radius: 0.12, opacity: [[0, 0], [1, 0.4]], color: [0.9, 0.6, 0.3]}\n"
-         "scene: gas\n"
-         "camera: {eye: [0, 0.3, 3], at: [0, 0, 0], up: [0, 1, 0], fov: 40, width: 32, height: 24}\n"
-         "render: {step: 0.02}\n" +
-         (frames > 0 ? "animation: {frames: " + std::to_string(frames) + "}\n" : std::string());
 }
 
 // A time series (`file` with {frame}, or a list): frame k is snapshot k rendered alone, bit for

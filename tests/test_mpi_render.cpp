@@ -6,6 +6,7 @@
 // message and no file.
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -18,8 +19,10 @@
 #include <vector>
 
 #include "sanitized.hpp"
+#include "series_scenes.hpp"
 #include "test_data.hpp"
 #include "tool_run.hpp"
+#include "video_decode.hpp"
 
 namespace {
 
@@ -230,6 +233,66 @@ TEST(MpiRenderErrors, AMissingFileEndsEveryRankWithOneMessageAndNoFile) {
   EXPECT_FALSE(fs::exists(out));
   std::printf("[ mpi ] missing file: exit %d, no file; %s", run.status,
               run.err.substr(0, run.err.find("-----")).c_str());
+}
+
+// A movie over MPI. --distribute frames (the default): each rank renders whole frames, so every
+// frame is the single process's bit for bit, and so is every frame of the video rank 0 encodes
+// from the frames the ranks send it; --distribute image: each frame across the bricks, within the
+// still's bound.
+TEST(MpiRenderMovies, SharedOutFramesAreTheSingleProcessFrames) {
+  const fs::path dir = pbvo::test::scratchDir("mpi-render-movie");
+  const fs::path scene = sceneWithPoints(dir, "stanford-bunny/bun_zipper.ply");
+  std::ofstream(scene, std::ios::app)
+      << "animation: {frames: 5, orbit: {axis: [0, 1, 0], degrees: 60}}\n";
+  const std::string args = "'" + scene.string() + "' --quiet --threads 1 --width 48 --height 48 -o ";
+  const auto ok = [&](const std::string& exe, const std::string& rest) {
+    const pbvo::test::ToolRun run = pbvo::test::runTool(exe, args + rest, dir);
+    ASSERT_EQ(run.status, 0) << run.err;
+  };
+  ok(PBVO_RENDER_EXE, "'" + (dir / "one_%d.exr").string() + "'");
+  ok(PBVO_RENDER_EXE, "'" + (dir / "one.mp4").string() + "'");
+  ok(mpirun(3), "'" + (dir / "fr_%d.exr").string() + "' --stats '" + (dir / "s.json").string() + "'");
+  ok(mpirun(3), "'" + (dir / "fr.mp4").string() + "'");
+  ok(mpirun(2), "'" + (dir / "im_%d.exr").string() + "' --distribute image");
+  double worst = 0;
+  for (int k = 0; k < 5; ++k) {
+    const Exr one = readExr(dir / ("one_" + std::to_string(k) + ".exr"));
+    ASSERT_FALSE(one.data.empty());
+    EXPECT_EQ(readExr(dir / ("fr_" + std::to_string(k) + ".exr")).data, one.data) << k;
+    const Exr im = readExr(dir / ("im_" + std::to_string(k) + ".exr"));
+    ASSERT_EQ(im.data.size(), one.data.size());
+    for (std::size_t i = 0; i < one.data.size(); ++i)
+      worst = std::max(worst, std::fabs(static_cast<double>(im.data[i]) - one.data[i]));
+  }
+  EXPECT_LE(worst, 1e-6);  // early_termination 1: rounding only
+  const pbvo::test::DecodedVideo one = pbvo::test::decodeVideo((dir / "one.mp4").string());
+  const pbvo::test::DecodedVideo shared = pbvo::test::decodeVideo((dir / "fr.mp4").string());
+  ASSERT_EQ(one.frames.size(), 5u);
+  EXPECT_EQ(shared.frames, one.frames);
+  const nlohmann::json frames = nlohmann::json::parse(pbvo::test::slurp(dir / "s.json"))["frames"];
+  ASSERT_EQ(frames["rendered"].size(), 5u);
+  EXPECT_EQ(frames["rendered"][4]["rank"], 1);  // round-robin: frame 4 is rank 1's
+  std::printf("[ mpi ] movie: 3 ranks' frames equal the single process's; by bricks max |D - S| "
+              "= %.3g\n", worst);
+}
+
+// A time series over MPI with a snapshot missing: every rank stops after the same round with one
+// message naming it, the rounds before kept.
+TEST(MpiRenderMovies, AMissingSnapshotEndsEveryRankAfterTheFramesBeforeIt) {
+  const fs::path dir = pbvo::test::scratchDir("mpi-render-series");
+  for (int k = 0; k < 6; ++k)
+    if (k != 3) pbvo::test::writeSnapshot(dir / ("snap_00" + std::to_string(k) + ".csv"), k);
+  std::ofstream(dir / "series.yaml") << pbvo::test::seriesScene("snap_{frame:03d}.csv", 6);
+  const pbvo::test::ToolRun run = pbvo::test::runTool(
+      mpirun(2), "'" + (dir / "series.yaml").string() + "' -o '" + (dir / "f_%d.exr").string() + "'",
+      dir);
+  EXPECT_EQ(run.status, 2) << run.err;
+  EXPECT_EQ(count(run.err, "cvg-render: error:"), 2u) << run.err;  // the message and its rank
+  EXPECT_EQ(count(run.err, "'snap_003.csv' not found"), 1u) << run.err;
+  EXPECT_EQ(count(run.err, "(on rank 1 of 2)"), 1u) << run.err;
+  // Rounds of two: frames 0 and 1, then 2 and 3, where rank 1 fails: 2 is written, by rank 0.
+  for (int k = 0; k < 6; ++k)
+    EXPECT_EQ(fs::exists(dir / ("f_" + std::to_string(k) + ".exr")), k < 3) << k;
 }
 
 }  // namespace

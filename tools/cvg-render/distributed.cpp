@@ -86,19 +86,20 @@ struct Split {
 };
 
 // 1. The plan: the scene with every point file standing as one point in the whole cloud's frame.
-std::unique_ptr<Scene> loadPlan(const RenderOptions& o, const Ranks& ranks,
+std::unique_ptr<Scene> loadPlan(const RenderOptions& o, int firstFrame, const Ranks& ranks,
                                 DistributedPoints& points) {
   SceneOptions load = sceneOptions(o);
   load.pointLoader = [&](const std::string& f, const PointLoadOptions& p) {
     return points.plan(f, p);
   };
+  load.frame = firstFrame;
   std::unique_ptr<Scene> plan;
   ranks.step([&] {
     plan = Scene::load(o.scene, load);
-    // A movie's frames are one process's (movie.hpp); every rank refuses it alike.
-    if (plan->animation().given() || namesFrames(o.out))
-      throw Error("distributed render: animations and image sequences (-o " + o.out +
-                  ") are rendered by one process, without mpirun");
+    // The bricks hold one snapshot's points; every rank refuses a series alike.
+    if (plan->timeSeries())
+      throw Error("distributed render: a time series is shared out by frames (--distribute "
+                  "frames), not split into bricks");
   });
   return plan;
 }
@@ -252,14 +253,60 @@ void writeOutputs(const RenderOptions& o, const Ranks& ranks, std::unique_ptr<Sc
   writeStats(o.stats, "cvg-render", sections);
 }
 
-int runDistributed(const RenderOptions& o, Ranks& ranks) {
+// 5 and 6 for every frame of a movie (--distribute image): rank 0 writes each frame (or adds it to
+// the video) as soon as it is composited.
+void renderFramesOnBricks(const RenderOptions& o, const FrameOptions& f, Ranks& ranks,
+                          const Scene& scene, const Split& split) {
+  FramePlan plan;
+  std::unique_ptr<FrameSink> sink;
+  std::vector<int> todo;
+  nlohmann::json skipped = nlohmann::json::array(), perFrame = nlohmann::json::array();
+  ranks.step([&] {
+    plan = planFrames(o, scene, f, ranks.rank == 0);
+    sink = std::make_unique<FrameSink>(o, f, plan, ranks.rank == 0);
+    if (ranks.rank == 0) todo = framesToRender(plan, f.resume, *sink, skipped);
+  });
+  todo = ranks.broadcast(std::move(todo));
+  const auto start = Clock::now();
+  for (const int k : todo) {
+    RenderSettings s = frameSettings(o, plan, scene, k);
+    s.part = BrickPart{split.bricks, ranks.rank};
+    RenderStats rs;
+    RayImage rays;
+    ranks.step([&] { rays = renderRays(scene, s, &rs); });
+    Image image;
+    ranks.step([&] { image = compositeOnRanks(ranks, rays, frontToBack(*split.bricks, s.camera)); });
+    ranks.step([&] {
+      if (ranks.rank != 0) return;
+      const double written = sink->put(k, image, s.render.background);
+      perFrame.push_back({{"frame", k}, {"file", sink->name(k)}, {"camera", cameraJson(s.camera)},
+                          {"render_seconds", rs.seconds}, {"write_seconds", written}});
+      if (!o.quiet) std::cerr << "cvg-render: " << sink->name(k) << ": frame " << k << "\n";
+    });
+  }
+  ranks.step([&] {
+    if (ranks.rank != 0) return;
+    sink->finish();
+    if (o.stats.empty()) return;
+    nlohmann::json sections = nlohmann::json::object();
+    sections["frames"] = {{"count", plan.animation.frames}, {"rate", plan.animation.rate},
+                          {"first", plan.first}, {"last", plan.last}, {"rendered", perFrame},
+                          {"skipped", skipped}, {"seconds", secondsSince(start)},
+                          {"distribute", "image"}, {"ranks", ranks.size},
+                          {"video", sink->stats(f.rate.value_or(plan.animation.rate))}};
+    writeStats(o.stats, "cvg-render", sections);
+  });
+}
+
+int runDistributed(const RenderOptions& o, const FrameOptions& f, Ranks& ranks) {
   const ThreadLimit threads(o.threads);
   const auto start = Clock::now();
   DistributedPoints points(ranks);
   std::vector<double> me(kRankFields, 0.0);
 
   // 1. The plan.
-  std::unique_ptr<Scene> plan = loadPlan(o, ranks, points);
+  std::unique_ptr<Scene> plan = loadPlan(o, firstFrameOf(f), ranks, points);
+  const bool movie = plan->animation().given() || namesFrames(o.out);
   RenderSettings s = renderSettings(o, *plan, ranks.rank == 0);
   const double step = planStep(ranks, *plan, s.render);
   me[kPlanSeconds] = secondsSince(start);
@@ -274,6 +321,10 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
   std::unique_ptr<Scene> scene = loadBrick(o, ranks, points, split);
   me[kLoadSeconds] = secondsSince(loadStart);
   if (ranks.rank == 0) printWarnings("cvg-render", scene->stats().warnings, o.quiet);
+  if (movie) {
+    renderFramesOnBricks(o, f, ranks, *scene, split);
+    return 0;
+  }
 
   // 5. The brick's rays.
   s = renderSettings(o, *scene, ranks.rank == 0);
@@ -301,7 +352,7 @@ int runDistributed(const RenderOptions& o, Ranks& ranks) {
 
 }  // namespace
 
-int distributedMain(CLI::App& app, int argc, char** argv, RenderOptions& o) {
+int distributedMain(CLI::App& app, int argc, char** argv, RenderOptions& o, FrameOptions& f) {
   int provided = 0;
   MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
   Ranks ranks;
@@ -323,7 +374,10 @@ int distributedMain(CLI::App& app, int argc, char** argv, RenderOptions& o) {
   }
   if (status == 0) {
     try {
-      status = runDistributed(o, ranks);
+      // A movie's frames are shared out whole unless --distribute image asks for bricks.
+      const bool frames = f.distribute == "frames" ||
+                          (f.distribute.empty() && movieRequested(o, f));
+      status = frames ? runDistributedFrames(o, f, ranks) : runDistributed(o, f, ranks);
     } catch (const AgreedFailure& e) {
       if (ranks.rank == 0) {
         std::istringstream lines(e.what());

@@ -33,8 +33,7 @@ int run(const RenderOptions& o, const FrameOptions& frames) {
   if (pbvo::imageNeedsCodec(o.out) && !pbvo::namesVideo(o.out))
     codec = std::async(std::launch::async, pbvo::loadImageCodec);
   pbvo::tools::printWarnings("cvg-render", scene->stats().warnings, o.quiet);
-  if (scene->animation().given() || pbvo::tools::namesFrames(o.out) || !frames.range.empty() ||
-      frames.resume)
+  if (scene->animation().given() || pbvo::tools::movieRequested(o, frames))
     return pbvo::tools::renderFrames(o, std::move(scene), frames);
 
   const pbvo::RenderSettings s = pbvo::tools::renderSettings(o, *scene, true);
@@ -73,6 +72,10 @@ void addOptions(CLI::App& app, RenderOptions& o, FrameOptions& f) {
   app.add_option("--video-codec", f.video.codec,
                  "h264 or vp9 (default: by the container: .mp4, .mov, .mkv H.264; .webm VP9)")
       ->check(CLI::IsMember({"h264", "vp9"}));
+  app.add_option("--distribute", f.distribute,
+                 "Under mpirun, a movie's frames: frames (whole frames shared out among the "
+                 "ranks, the default) or image (each frame across the ranks' bricks, as a still)")
+      ->check(CLI::IsMember({"frames", "image"}));
   app.add_option("--width", r.width, "Image width in pixels")->check(CLI::Range(1, 32768));
   app.add_option("--height", r.height, "Image height in pixels")->check(CLI::Range(1, 32768));
   app.add_option("--spp", r.spp, "Samples per pixel (a square number: stratified)")
@@ -154,7 +157,8 @@ int main(int argc, char** argv) {
   addOptions(app, o, frames);
 #ifdef PBVO_WITH_MPI
   // Started by mpirun: the distributed render (distributed.cpp), one brick per rank.
-  if (pbvo::tools::launchedByMpirun()) return pbvo::tools::distributedMain(app, argc, argv, o);
+  if (pbvo::tools::launchedByMpirun())
+    return pbvo::tools::distributedMain(app, argc, argv, o, frames);
 #endif
   return pbvo::tools::toolMain("cvg-render", app, argc, argv, [&] { return run(o, frames); });
 }

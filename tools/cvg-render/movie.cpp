@@ -4,9 +4,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <tuple>
 #include <cstdio>
 #include <filesystem>
-#include <future>
 #include <iostream>
 #include <utility>
 #include <vector>
@@ -92,128 +92,6 @@ std::pair<int, int> frameRange(const std::string& range, int frames) {
   return {first, last};
 }
 
-nlohmann::json cameraOf(const CameraSpec& c) {
-  const auto vec = [](const Vec3d& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
-  return {{"eye", vec(c.eye)}, {"at", vec(c.at)}, {"up", vec(c.up)}, {"fov", c.fov},
-          {"view_height", c.viewHeight}};
-}
-
-// Where the frames go: the files of a pattern, or one video (made before the first frame renders,
-// so that a size or codec it refuses stops the run before any work).
-class FrameSink {
- public:
-  FrameSink(const RenderOptions& o, const FrameOptions& f, const AnimationSpec& a,
-            const CameraSpec& camera)
-      : out_(o.out), pattern_(framePattern(o.out)) {
-    if (pattern_) return;
-    if (!namesVideo(o.out))
-      throw Error("the scene's animation has " + std::to_string(a.frames) +
-                  " frames: -o needs a frame number, such as frames/f_%04d.png, or a video "
-                  "(.mp4, .mov, .mkv, .webm)");
-    if (f.resume)
-      throw Error("--resume skips the frames of an image sequence already written; a video (-o " +
-                  o.out + ") is written whole in one run");
-    VideoSettings v = f.video;
-    v.rate = f.rate.value_or(a.rate);
-    video_ = std::make_unique<VideoWriter>(o.out, camera.width, camera.height, v);
-  }
-  std::string name(int k) const { return pattern_ ? (*pattern_)(k) : out_; }
-  bool written(int k) const {
-    std::error_code ec;
-    return pattern_ && std::filesystem::exists((*pattern_)(k), ec);
-  }
-  // Seconds it took to write (or encode) the frame.
-  double put(int k, const Image& image, const Rgbd& background) {
-    const auto start = Clock::now();
-    if (video_)
-      video_->add(image, background);
-    else
-      writeImage((*pattern_)(k), image, background);  // whole or not at all (atomic_file.hpp)
-    return secondsSince(start);
-  }
-  double finish() {
-    const auto start = Clock::now();
-    if (video_) video_->finish();
-    return secondsSince(start);
-  }
-  nlohmann::json stats(double rate) const {
-    if (!video_) return nullptr;
-    return {{"file", out_}, {"codec", video_->codec()}, {"quality", video_->quality()},
-            {"rate", rate}, {"frames", video_->framesWritten()}};
-  }
-
- private:
-  std::string out_;
-  std::optional<FramePattern> pattern_;
-  std::unique_ptr<VideoWriter> video_;
-};
-
-// The scene of each frame: for a still scene the one loaded; for a time series the frame's own,
-// the next one loading on another thread (prefetch) while the current one renders, so at most
-// two are in memory. A load's error reaches the frame that needs it (at), after the frames
-// before it were written.
-class SceneSeries {
- public:
-  explicit SceneSeries(std::unique_ptr<Scene> first) : current_(std::move(first)) {}
-  const Scene& at(int k) {
-    if (!current_->timeSeries() || current_->frame() == k) return *current_;
-    if (next_.valid() && nextFrame_ == k) {
-      const auto start = Clock::now();
-      Loaded loaded = next_.get();
-      loads_.push_back({{"frame", k}, {"load_seconds", loaded.seconds},
-                        {"waited_seconds", secondsSince(start)}});
-      current_ = std::move(loaded.scene);
-      return *current_;
-    }
-    const auto start = Clock::now();
-    current_ = current_->loadFrame(k);
-    loads_.push_back({{"frame", k}, {"load_seconds", secondsSince(start)},
-                      {"waited_seconds", secondsSince(start)}});
-    return *current_;
-  }
-  void prefetch(int k) {
-    if (!current_->timeSeries()) return;
-    nextFrame_ = k;
-    next_ = std::async(std::launch::async, [scene = current_.get(), k] {
-      const auto start = Clock::now();
-      std::unique_ptr<Scene> s = scene->loadFrame(k);
-      return Loaded{std::move(s), secondsSince(start)};
-    });
-  }
-  // Each frame's load after the first, and how much of the loading the renders hid.
-  nlohmann::json stats() const {
-    if (!current_->timeSeries()) return nullptr;
-    double load = 0, waited = 0;
-    for (const nlohmann::json& l : loads_) {
-      load += l["load_seconds"].get<double>();
-      waited += l["waited_seconds"].get<double>();
-    }
-    return {{"loads", loads_}, {"load_seconds", load}, {"waited_seconds", waited},
-            {"hidden_fraction", load > 0 ? 1 - waited / load : 0.0}};
-  }
-
- private:
-  struct Loaded {
-    std::unique_ptr<Scene> scene;
-    double seconds = 0;
-  };
-  std::unique_ptr<Scene> current_;
-  std::future<Loaded> next_;  // after current_: destroyed first, waiting for a load under way
-  int nextFrame_ = -1;
-  nlohmann::json loads_ = nlohmann::json::array();
-};
-
-// The frames of [first, last] to render: all, or with --resume those not written yet.
-std::vector<int> framesToRender(int first, int last, bool resume, const FrameSink& sink,
-                                nlohmann::json& skipped) {
-  std::vector<int> todo;
-  for (int k = first; k <= last; ++k)
-    if (resume && sink.written(k))
-      skipped.push_back(k);
-    else
-      todo.push_back(k);
-  return todo;
-}
 
 // One line per frame, or on a terminal one progress line with the frames left and an ETA.
 struct FrameProgress {
@@ -241,6 +119,10 @@ bool namesFrames(const std::string& out) {
   }
 }
 
+bool movieRequested(const RenderOptions& o, const FrameOptions& f) {
+  return namesFrames(o.out) || !f.range.empty() || f.resume;
+}
+
 int firstFrameOf(const FrameOptions& f) {
   try {
     return f.range.empty() ? 0 : std::max(0, std::stoi(f.range));
@@ -249,59 +131,181 @@ int firstFrameOf(const FrameOptions& f) {
   }
 }
 
-int renderFrames(const RenderOptions& o, std::unique_ptr<Scene> scene, const FrameOptions& f) {
-  const AnimationSpec animation = scene->animation();
-  if (!animation.given())
+nlohmann::json cameraJson(const CameraSpec& c) {
+  const auto vec = [](const Vec3d& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
+  return {{"eye", vec(c.eye)}, {"at", vec(c.at)}, {"up", vec(c.up)}, {"fov", c.fov},
+          {"view_height", c.viewHeight}};
+}
+
+FramePlan planFrames(const RenderOptions& o, const Scene& scene, const FrameOptions& f,
+                     bool report) {
+  FramePlan p;
+  p.animation = scene.animation();
+  if (!p.animation.given())
     throw Error("-o " + o.out + " names frames, but the scene has no animation section");
-  const auto [first, last] = frameRange(f.range, animation.frames);
-  RenderSettings s = renderSettings(o, *scene, true);
-  const CameraSpec base = s.cameraFor(*scene);
-  FrameSink sink(o, f, animation, base);
+  std::tie(p.first, p.last) = frameRange(f.range, p.animation.frames);
+  p.settings = renderSettings(o, scene, report);
+  p.base = p.settings.cameraFor(scene);
+  return p;
+}
+
+RenderSettings frameSettings(const RenderOptions& o, const FramePlan& plan, const Scene& scene,
+                             int k) {
+  RenderSettings s = scene.timeSeries() ? renderSettings(o, scene, false) : plan.settings;
+  s.progress = nullptr;  // a line per frame instead
+  s.frameCamera = false;
+  s.camera = cameraOfFrame(plan.animation, plan.base, k);
+  if (length(s.camera.at - s.camera.eye) == 0)
+    throw Error("frame " + std::to_string(k) + ": the animation puts eye and at at the same " +
+                "point " + formatPoint(s.camera.eye));
+  return s;
+}
+
+struct FrameSink::Pattern : FramePattern {};
+
+FrameSink::FrameSink(const RenderOptions& o, const FrameOptions& f, const FramePlan& plan,
+                     bool encode)
+    : out_(o.out) {
+  if (const std::optional<FramePattern> p = framePattern(o.out)) {
+    pattern_ = std::make_unique<Pattern>(Pattern{*p});
+    return;
+  }
+  if (!namesVideo(o.out))
+    throw Error("the scene's animation has " + std::to_string(plan.animation.frames) +
+                " frames: -o needs a frame number, such as frames/f_%04d.png, or a video "
+                "(.mp4, .mov, .mkv, .webm)");
+  if (f.resume)
+    throw Error("--resume skips the frames of an image sequence already written; a video (-o " +
+                o.out + ") is written whole in one run");
+  VideoSettings v = f.video;
+  v.rate = f.rate.value_or(plan.animation.rate);
+  if (encode) video_ = std::make_unique<VideoWriter>(o.out, plan.base.width, plan.base.height, v);
+}
+
+FrameSink::~FrameSink() = default;
+
+std::string FrameSink::name(int k) const {
+  return pattern_ ? (*pattern_)(k) : out_;
+}
+
+bool FrameSink::written(int k) const {
+  std::error_code ec;
+  return pattern_ && std::filesystem::exists((*pattern_)(k), ec);
+}
+
+double FrameSink::put(int k, const Image& image, const Rgbd& background) {
+  const auto start = Clock::now();
+  if (video_)
+    video_->add(image, background);
+  else
+    writeImage((*pattern_)(k), image, background);  // whole or not at all (atomic_file.hpp)
+  return secondsSince(start);
+}
+
+double FrameSink::finish() {
+  const auto start = Clock::now();
+  if (video_) video_->finish();
+  return secondsSince(start);
+}
+
+nlohmann::json FrameSink::stats(double rate) const {
+  if (!video_) return nullptr;
+  return {{"file", out_}, {"codec", video_->codec()}, {"quality", video_->quality()},
+          {"rate", rate}, {"frames", video_->framesWritten()}};
+}
+
+std::vector<int> framesToRender(const FramePlan& plan, bool resume, const FrameSink& sink,
+                                nlohmann::json& skipped) {
+  std::vector<int> todo;
+  for (int k = plan.first; k <= plan.last; ++k)
+    if (resume && sink.written(k))
+      skipped.push_back(k);
+    else
+      todo.push_back(k);
+  return todo;
+}
+
+const Scene& SceneSeries::at(int k) {
+  if (!current_->timeSeries() || current_->frame() == k) return *current_;
+  const auto start = Clock::now();
+  double loaded = 0;
+  if (next_.valid() && nextFrame_ == k) {
+    Loaded next = next_.get();
+    loaded = next.seconds;
+    current_ = std::move(next.scene);
+  } else {
+    current_ = current_->loadFrame(k);
+    loaded = secondsSince(start);
+  }
+  loads_.push_back(
+      {{"frame", k}, {"load_seconds", loaded}, {"waited_seconds", secondsSince(start)}});
+  return *current_;
+}
+
+void SceneSeries::prefetch(int k) {
+  if (!current_->timeSeries()) return;
+  nextFrame_ = k;
+  next_ = std::async(std::launch::async, [scene = current_.get(), k] {
+    const auto start = Clock::now();
+    std::unique_ptr<Scene> s = scene->loadFrame(k);
+    return Loaded{std::move(s), secondsSince(start)};
+  });
+}
+
+nlohmann::json SceneSeries::stats() const {
+  if (!current_->timeSeries()) return nullptr;
+  double load = 0, waited = 0;
+  for (const nlohmann::json& l : loads_) {
+    load += l["load_seconds"].get<double>();
+    waited += l["waited_seconds"].get<double>();
+  }
+  return {{"loads", loads_}, {"load_seconds", load}, {"waited_seconds", waited},
+          {"hidden_fraction", load > 0 ? 1 - waited / load : 0.0}};
+}
+
+int renderFrames(const RenderOptions& o, std::unique_ptr<Scene> scene, const FrameOptions& f) {
+  const FramePlan plan = planFrames(o, *scene, f, true);
+  FrameSink sink(o, f, plan, true);
   nlohmann::json perFrame = nlohmann::json::array(), skipped = nlohmann::json::array();
-  const std::vector<int> todo = framesToRender(first, last, f.resume, sink, skipped);
+  const std::vector<int> todo = framesToRender(plan, f.resume, sink, skipped);
   SceneSeries series(std::move(scene));
-  FrameProgress progress{!o.quiet && ::isatty(STDERR_FILENO), o.quiet, first, last};
+  FrameProgress progress{!o.quiet && ::isatty(STDERR_FILENO), o.quiet, plan.first, plan.last};
   std::optional<RenderStats> lastStats;
+  RenderSettings s = plan.settings;
   double renderSeconds = 0, writeSeconds = 0;
   for (std::size_t i = 0; i < todo.size(); ++i) {
     const int k = todo[i];
     const Scene& frameScene = series.at(k);
     if (i + 1 < todo.size()) series.prefetch(todo[i + 1]);
-    if (frameScene.timeSeries()) s = renderSettings(o, frameScene, false);  // its own step
-    s.progress = nullptr;  // a line per frame instead
-    s.frameCamera = false;
-    s.camera = cameraOfFrame(animation, base, k);
-    if (length(s.camera.at - s.camera.eye) == 0)
-      throw Error("frame " + std::to_string(k) + ": the animation puts eye and at at the same " +
-                  "point " + formatPoint(s.camera.eye));
+    s = frameSettings(o, plan, frameScene, k);
     RenderStats rs;
     const Image image = render(frameScene, s, &rs);
     const double written = sink.put(k, image, s.render.background);
     renderSeconds += rs.seconds;
     writeSeconds += written;
-    perFrame.push_back({{"frame", k}, {"file", sink.name(k)}, {"camera", cameraOf(s.camera)},
+    perFrame.push_back({{"frame", k}, {"file", sink.name(k)}, {"camera", cameraJson(s.camera)},
                         {"render_seconds", rs.seconds}, {"write_seconds", written}});
     lastStats = rs;
     progress.frame(k, i + 1, todo.size() - i - 1, sink.name(k), rs.seconds);
   }
   writeSeconds += sink.finish();
   if (!o.quiet)
-    std::cerr << "cvg-render: frames " << first << " to " << last << ": " << todo.size()
-              << " rendered"
+    std::cerr << "cvg-render: frames " << plan.first << " to " << plan.last << ": "
+              << todo.size() << " rendered"
               << (skipped.empty() ? "" : ", " + std::to_string(skipped.size()) + " already written")
               << ", " << secondsSince(progress.start) << " s\n";
-  if (!o.stats.empty()) {
-    nlohmann::json sections =
-        lastStats ? renderStatsSections(o, series.at(todo.back()), s, *lastStats, writeSeconds)
-                  : nlohmann::json::object();
-    sections["frames"] = {{"count", animation.frames}, {"rate", animation.rate},
-                          {"first", first}, {"last", last}, {"rendered", perFrame},
-                          {"skipped", skipped}, {"render_seconds", renderSeconds},
-                          {"write_seconds", writeSeconds},
-                          {"video", sink.stats(f.rate.value_or(animation.rate))},
-                          {"series", series.stats()}};
-    writeStats(o.stats, "cvg-render", sections);
-  }
+  if (o.stats.empty()) return 0;
+  nlohmann::json sections =
+      lastStats ? renderStatsSections(o, series.at(todo.back()), s, *lastStats, writeSeconds)
+                : nlohmann::json::object();
+  sections["frames"] = {{"count", plan.animation.frames}, {"rate", plan.animation.rate},
+                        {"first", plan.first}, {"last", plan.last}, {"rendered", perFrame},
+                        {"skipped", skipped}, {"render_seconds", renderSeconds},
+                        {"write_seconds", writeSeconds},
+                        {"seconds", secondsSince(progress.start)},
+                        {"video", sink.stats(f.rate.value_or(plan.animation.rate))},
+                        {"series", series.stats()}};
+  writeStats(o.stats, "cvg-render", sections);
   return 0;
 }
 

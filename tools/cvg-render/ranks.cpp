@@ -61,6 +61,14 @@ void Ranks::allSum(std::vector<double>& v, const char* what) const {
   MPI_Allreduce(MPI_IN_PLACE, v.data(), toInt(v.size(), what), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
 }
 
+std::vector<int> Ranks::broadcast(std::vector<int> v) const {
+  int n = static_cast<int>(v.size());
+  MPI_Bcast(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  v.resize(static_cast<std::size_t>(n));
+  MPI_Bcast(v.data(), n, MPI_INT, 0, MPI_COMM_WORLD);
+  return v;
+}
+
 int toInt(std::size_t n, const char* what) {
   if (n > static_cast<std::size_t>(INT_MAX))
     throw Error(std::string("distributed render: ") + what + " of " + std::to_string(n) +

@@ -58,6 +58,8 @@ class Ranks {
   /// The sum over the ranks, element by element; `what` names v in the message of a count
   /// too large for MPI.
   void allSum(std::vector<double>& v, const char* what) const;
+  /// Rank 0's `v` on every rank.
+  std::vector<int> broadcast(std::vector<int> v) const;
 };
 
 /// @brief `n` as an MPI count. @throws Error if it exceeds int.
