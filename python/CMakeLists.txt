@@ -12,6 +12,7 @@ pybind11_add_module(pbvo_python MODULE NO_EXTRAS
   src/render.cpp
   src/scene_builder.cpp
   src/scenes.cpp
+  src/video.cpp
   src/volumes.cpp)
 target_link_libraries(pbvo_python PRIVATE pbvo::pbvo pbvo_warnings TBB::tbb)
 set_target_properties(pbvo_python PROPERTIES

@@ -14,7 +14,9 @@ Errors in scenes and data raise pbvo.Error (with file, line and column where kno
 arguments raise ValueError or TypeError naming the argument.
 """
 
+import concurrent.futures as _futures
 import difflib as _difflib
+import os as _os
 import functools as _functools
 import json as _json
 import re as _re
@@ -29,6 +31,7 @@ from ._pbvo import (  # noqa: F401
     PointSet,
     Scene,
     SceneBuilder,
+    VideoWriter,
     Volume,
     __version__,
     extract,
@@ -77,16 +80,123 @@ def render(scene, *, width=None, height=None, spp=None, mode=None, step=None,
     used (stats["camera"], pasteable into a scene) and, for an image no ray covered,
     stats["empty_image"] saying why (also issued as a RuntimeWarning).
     """
-    rgba, depth, stats, column = _render(
-        scene, width=width, height=height, spp=spp, mode=mode or "", step=step,
-        reference_step=reference_step, early_termination=early_termination, iso=iso,
-        refine_threshold=refine_threshold, refine_factor=refine_factor, tile=tile,
-        skip=skip or "", sweep=sweep, camera=camera, eye=eye, at=at, up=up, fov=fov,
-        background=background, shading=shading, progress=progress, threads=threads)
+    return _rendering(scene, dict(
+        width=width, height=height, spp=spp, mode=mode, step=step, reference_step=reference_step,
+        early_termination=early_termination, iso=iso, refine_threshold=refine_threshold,
+        refine_factor=refine_factor, tile=tile, skip=skip, sweep=sweep, camera=camera, eye=eye,
+        at=at, up=up, fov=fov, background=background, shading=shading, progress=progress,
+        threads=threads))
+
+
+def _rendering(scene, keywords, frame=None, frame_base=None):
+    """render()'s work; frame: the camera of that animation frame, moving frame_base."""
+    unknown = set(keywords) - set(_RENDER_KEYWORDS)
+    if unknown:
+        name = sorted(unknown)[0]
+        close = _difflib.get_close_matches(name, _RENDER_KEYWORDS, n=1)
+        raise TypeError(f"unknown keyword '{name}'" +
+                        (f" (did you mean '{close[0]}'?)" if close else ""))
+    k = dict(keywords)
+    k["mode"], k["skip"] = k.get("mode") or "", k.get("skip") or ""
+    rgba, depth, stats, column = _render(scene, **k, frame=frame, frame_base=frame_base)
     if stats["empty_image"]:
         _warnings.warn("pbvo.render: the image is empty: " + stats["empty_image"],
-                       RuntimeWarning, stacklevel=2)
+                       RuntimeWarning, stacklevel=3)
     return Rendering(rgba, depth, stats, column)
+
+
+_RENDER_KEYWORDS = ("width", "height", "spp", "mode", "step", "reference_step",
+                    "early_termination", "iso", "refine_threshold", "refine_factor", "tile",
+                    "skip", "sweep", "camera", "eye", "at", "up", "fov", "background", "shading",
+                    "progress", "threads")
+
+
+def _frame_list(frames, count):
+    """The frames to render: all of the animation's, one, or an iterable of them, each checked."""
+    if frames is None:
+        return list(range(count))
+    chosen = [frames] if isinstance(frames, int) else list(frames)
+    for k in chosen:
+        if not isinstance(k, int) or not 0 <= k < count:
+            raise ValueError(f"frames: frame {k!r} is not an animation frame, 0 to {count - 1}")
+    return chosen
+
+
+class _FrameOutput:
+    """Where render_frames' frames go: nowhere, the files of an image sequence (a %d or %0Nd in
+    out), or a video opened at the first frame's size."""
+
+    def __init__(self, out, rate, quality, codec):
+        self.out, self.video = None if out is None else str(out), None
+        self.pattern = self.out is not None and bool(_re.search(r"%0?[1-9]?d",
+                                                                self.out.replace("%%", "")))
+        self.settings = dict(rate=rate, quality=quality, codec=codec or "")
+
+    def path_of(self, k):
+        return self.out % k if self.pattern else None
+
+    def put(self, k, rendering):
+        if self.out is None:
+            return
+        if self.pattern:
+            rendering.save(self.out % k)
+            return
+        if self.video is None:
+            height, width = rendering.rgba.shape[:2]
+            self.video = VideoWriter(self.out, width, height, **self.settings)
+        self.video.add(rendering.rgba, rendering.stats["background"])
+
+    def finish(self):
+        if self.video is not None:
+            self.video.finish()
+
+    def close(self):
+        if self.video is not None:
+            self.video.close()  # unfinished: no file
+
+
+def render_frames(scene, frames=None, *, out=None, resume=False, rate=None, quality=None,
+                  codec=None, **keywords):
+    """Renders the frames of `scene`'s animation section (docs/scene-format.md, "animation"),
+    yielding (frame, Rendering) as it is iterated; each frame is render(scene, **keywords) with
+    that frame's camera, the keywords as render()'s (a camera= or eye= they give is the camera
+    the animation moves).
+
+    frames: None (all), a frame number, or an iterable of them (range(10, 20)).
+    out: None, an image sequence ('frames/f_%04d.png': each frame saved as Rendering.save does,
+    whole or not at all; resume=True skips the frames whose files exist), or a video ('.mp4',
+    '.mov', '.mkv': H.264; '.webm': VP9; rate: frames per second, default the animation's;
+    quality and codec as pbvo.VideoWriter's), finished when the last frame has been taken (a
+    loop left early, or an error, leaves no video file).
+    A time series (a file with {frame} in it, or a list: Scene.time_series) renders snapshot k
+    at frame k, the next frame's scene loaded on another thread while the current one renders;
+    the camera is that of the first frame's scene, so a series framed automatically keeps its
+    view.
+    """
+    animation = scene.animation
+    if animation is None:
+        raise ValueError("the scene has no animation section (docs/scene-format.md)")
+    chosen = _frame_list(frames, animation["frames"])
+    output = _FrameOutput(out, rate or animation["rate"], quality, codec)
+    if resume and not output.pattern:
+        raise ValueError("resume applies to an image sequence (out with a frame number)")
+    todo = [k for k in chosen if not (resume and _os.path.exists(output.path_of(k)))]
+    base, current = None, scene
+    try:
+        with _futures.ThreadPoolExecutor(max_workers=1) as pool:
+            upcoming = None
+            for i, k in enumerate(todo):
+                if current.time_series and current.frame != k:
+                    current = upcoming.result() if upcoming else current.load_frame(k)
+                upcoming = (pool.submit(current.load_frame, todo[i + 1])
+                            if current.time_series and i + 1 < len(todo) else None)
+                r = _rendering(current, keywords, frame=k, frame_base=base)
+                base = r.stats["frame_base"]
+                output.put(k, r)
+                yield k, r
+        output.finish()
+    finally:
+        output.close()
 
 
 def _from_dict(d, *, name="<dict>", data_path=()):
@@ -154,7 +264,7 @@ def _concise(qualname, function, method):
 
 
 def _wrap_bindings():
-    for cls in (PointField, PointSet, Scene, SceneBuilder, Volume):
+    for cls in (PointField, PointSet, Scene, SceneBuilder, VideoWriter, Volume):
         for name, member in list(vars(cls).items()):
             if name.startswith("_") and name != "__init__":
                 continue
@@ -191,5 +301,5 @@ PointSet.properties = property(
     doc="The named properties given to PointSet(..., properties=...), float64, input order.")
 extract = _concise("extract", extract, False)
 
-__all__ = ["Error", "PointField", "PointSet", "Rendering", "Scene", "SceneBuilder", "Volume",
-           "extract", "index_types", "render"]
+__all__ = ["Error", "PointField", "PointSet", "Rendering", "Scene", "SceneBuilder", "VideoWriter",
+           "Volume", "extract", "index_types", "render", "render_frames"]

@@ -26,6 +26,7 @@ void bindVolume(py::module_& m);        // volumes.cpp: Volume
 void bindScene(py::module_& m);         // scenes.cpp: Scene
 void bindSceneBuilder(py::module_& m);  // scene_builder.cpp: SceneBuilder
 void bindRendering(py::module_& m);     // render.cpp: render
+void bindVideo(py::module_& m);         // video.cpp: VideoWriter
 
 /// The PointSet of a pbvo.PointSet (TypeError for anything else).
 std::shared_ptr<const PointSet> pointSetOf(const py::handle& h);

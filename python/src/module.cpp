@@ -66,4 +66,5 @@ PYBIND11_MODULE(_pbvo, m) {
   pbvo::python::bindScene(m);
   pbvo::python::bindSceneBuilder(m);
   pbvo::python::bindRendering(m);
+  pbvo::python::bindVideo(m);
 }

@@ -10,6 +10,7 @@
 #include "arrays.hpp"
 #include "bindings.hpp"
 #include "pbvo/core/format.hpp"
+#include "pbvo/scene/animation.hpp"
 #include "pbvo/scene/scene.hpp"
 
 namespace pbvo::python {
@@ -75,7 +76,32 @@ struct RenderKeywords {
   std::optional<double> step, referenceStep, earlyTermination, iso, refineThreshold, fov;
   py::object camera, eye, at, up, background, shading, progress;
   bool sweep = false;
+  std::optional<int> frame;  ///< a frame of the scene's animation: its camera
+  py::object frameBase;      ///< the camera the animation moves (a camera dict), or None
 };
+
+// A camera dict's keys (eye, at, up, fov, type, view_height) into `o` and `c`.
+void cameraDictInto(const py::dict& d, CameraOverrides& o, CameraSpec& c) {
+  for (const auto& [key, value] : d) {
+    const std::string name = key.cast<std::string>();
+    if (name == "eye") o.eye = vec3(value, "camera['eye']");
+    else if (name == "at") o.at = vec3(value, "camera['at']");
+    else if (name == "up") o.up = vec3(value, "camera['up']");
+    else if (name == "fov") o.fov = value.cast<double>();
+    else if (name == "view_height") c.viewHeight = value.cast<double>();
+    else if (name == "type") {
+      const std::string t = value.cast<std::string>();
+      if (t != "perspective" && t != "orthographic")
+        throw py::value_error("camera['type'] must be perspective or orthographic, got '" + t +
+                              "'");
+      c.type = t == "perspective" ? CameraSpec::Type::Perspective
+                                  : CameraSpec::Type::Orthographic;
+    } else {
+      throw py::value_error("camera: unknown key '" + name +
+                            "' (expected eye, at, up, fov, type or view_height)");
+    }
+  }
+}
 
 // camera=: "auto" frames the scene's bounds, a dict sets the camera section's keys (eye, at, up
 // and fov as the keywords of the same name, which win; type, view_height), None keeps the
@@ -88,25 +114,7 @@ void applyCamera(const RenderKeywords& k, RenderSettings& s, const Scene& scene)
                             k.camera.cast<std::string>() + "'");
     o.frame = true;
   } else if (py::isinstance<py::dict>(k.camera)) {
-    for (const auto& [key, value] : k.camera.cast<py::dict>()) {
-      const std::string name = key.cast<std::string>();
-      if (name == "eye") o.eye = vec3(value, "camera['eye']");
-      else if (name == "at") o.at = vec3(value, "camera['at']");
-      else if (name == "up") o.up = vec3(value, "camera['up']");
-      else if (name == "fov") o.fov = value.cast<double>();
-      else if (name == "view_height") s.camera.viewHeight = value.cast<double>();
-      else if (name == "type") {
-        const std::string t = value.cast<std::string>();
-        if (t != "perspective" && t != "orthographic")
-          throw py::value_error("camera['type'] must be perspective or orthographic, got '" + t +
-                                "'");
-        s.camera.type = t == "perspective" ? CameraSpec::Type::Perspective
-                                           : CameraSpec::Type::Orthographic;
-      } else {
-        throw py::value_error("camera: unknown key '" + name +
-                              "' (expected eye, at, up, fov, type or view_height)");
-      }
-    }
+    cameraDictInto(k.camera.cast<py::dict>(), o, s.camera);
   } else if (!k.camera.is_none()) {
     throw py::type_error("camera must be 'auto', a dict or None, got " + typeName(k.camera));
   }
@@ -117,6 +125,31 @@ void applyCamera(const RenderKeywords& k, RenderSettings& s, const Scene& scene)
   s.overrideCamera(o, scene);
   if (!(s.camera.fov > 0 && s.camera.fov < 180))
     throw py::value_error("fov must be in (0, 180) degrees, got " + formatDouble(s.camera.fov));
+}
+
+// frame=k: the camera of frame k of the scene's animation, moving frame_base (the camera of the
+// movie's first scene, so that a time series keeps its view) or else the camera made so far.
+// Returns the camera moved.
+CameraSpec applyFrame(const RenderKeywords& k, RenderSettings& s, const Scene& scene) {
+  if (!scene.animation().given()) throw py::value_error("the scene has no animation section");
+  if (*k.frame < 0 || *k.frame >= scene.animation().frames)
+    throw py::value_error("frame must be in [0, " + std::to_string(scene.animation().frames - 1) +
+                          "], got " + std::to_string(*k.frame));
+  CameraSpec base = s.cameraFor(scene);
+  if (!k.frameBase.is_none()) {
+    CameraOverrides o;
+    cameraDictInto(k.frameBase.cast<py::dict>(), o, base);
+    base.eye = o.eye.value_or(base.eye);
+    base.at = o.at.value_or(base.at);
+    base.up = o.up.value_or(base.up);
+    base.fov = o.fov.value_or(base.fov);
+  }
+  s.frameCamera = false;
+  s.camera = cameraOfFrame(scene.animation(), base, *k.frame);
+  if (length(s.camera.at - s.camera.eye) == 0)
+    throw py::value_error("frame " + std::to_string(*k.frame) +
+                          ": the animation puts eye and at at the same point");
+  return base;
 }
 
 // The scene's settings with the keywords given in their place.
@@ -175,6 +208,8 @@ py::object columnOf(const Image& image) {
 py::tuple renderScene(const std::shared_ptr<Scene>& scene, const RenderKeywords& k,
                       std::optional<int> threads) {
   RenderSettings s = settingsOf(*scene, k);
+  const std::optional<CameraSpec> base =
+      k.frame ? std::optional<CameraSpec>(applyFrame(k, s, *scene)) : std::nullopt;
   // The callback runs on a worker thread, one call at a time: it takes the GIL for the call; an
   // exception it raises is kept and raised once the render is done.
   std::optional<py::error_already_set> callbackError;
@@ -196,7 +231,12 @@ py::tuple renderScene(const std::shared_ptr<Scene>& scene, const RenderKeywords&
   parallel(threads,
            [&] { image = argument("render", [&] { return pbvo::render(*scene, s, &stats); }); });
   if (callbackError) throw std::move(*callbackError);
-  return py::make_tuple(rgbaOf(image), depthOf(image), renderStats(stats, s), columnOf(image));
+  py::dict d = renderStats(stats, s);
+  if (base) {
+    d["frame"] = *k.frame;
+    d["frame_base"] = cameraDict(*base);
+  }
+  return py::make_tuple(rgbaOf(image), depthOf(image), d, columnOf(image));
 }
 
 // An (H, W) channel beside rgba (depth, column) as floats, or empty for None.
@@ -239,10 +279,12 @@ void bindRendering(py::module_& m) {
          std::optional<int> refineFactor, std::optional<int> tile, const std::string& skip,
          bool sweep, py::object camera, py::object eye, py::object at, py::object up,
          std::optional<double> fov, py::object background, py::object shading,
-         py::object progress, std::optional<int> threads) {
+         py::object progress, std::optional<int> threads, std::optional<int> frame,
+         py::object frameBase) {
         RenderKeywords k{width, height, spp, refineFactor, tile, mode, skip,
                          step, referenceStep, earlyTermination, iso, refineThreshold, fov,
-                         camera, eye, at, up, background, shading, progress, sweep};
+                         camera, eye, at, up, background, shading, progress, sweep,
+                         frame, frameBase};
         return renderScene(scene, k, threads);
       },
       py::arg("scene"), py::kw_only(), py::arg("width") = py::none(),
@@ -254,7 +296,8 @@ void bindRendering(py::module_& m) {
       py::arg("camera") = py::none(), py::arg("eye") = py::none(), py::arg("at") = py::none(),
       py::arg("up") = py::none(), py::arg("fov") = py::none(),
       py::arg("background") = py::none(), py::arg("shading") = py::none(),
-      py::arg("progress") = py::none(), py::arg("threads") = py::none());
+      py::arg("progress") = py::none(), py::arg("threads") = py::none(),
+      py::arg("frame") = py::none(), py::arg("frame_base") = py::none());
 }
 
 }  // namespace pbvo::python

@@ -231,7 +231,9 @@ SceneBuilder& addPoints(SceneBuilder& b, const std::string& id, const py::object
     if (!py::isinstance<py::bool_>(periodic)) p.periodicBox = boxOf(periodic, "periodic");
   }
   if (py::isinstance<py::str>(points)) {
-    p.file = points.cast<std::string>();
+    p.file = points.cast<std::string>();  // {frame} in it: a time series
+  } else if (py::isinstance<py::list>(points) || py::isinstance<py::tuple>(points)) {
+    p.files = points.cast<std::vector<std::string>>();  // a time series, frame k the k-th
   } else {
     p.points = pointSetOf(points);
     // A PointSet made with properties= is mapped as a file is when a mapping is asked for.
@@ -329,6 +331,38 @@ SceneBuilder& setRender(SceneBuilder& b, const py::kwargs& kw) {
   return b.render(r);
 }
 
+// animation(frames, rate=24, keys=[{time, eye, at, up, fov, view_height}, ...], orbit={axis,
+// degrees, center}): checked as a file's section.
+SceneBuilder& setAnimation(SceneBuilder& b, int frames, double rate, const py::object& keys,
+                           const py::object& orbit) {
+  AnimationSpec a;
+  a.frames = frames;
+  a.rate = rate;
+  for (const py::handle& item : keys.is_none() ? py::list() : keys.cast<py::list>()) {
+    const auto d = item.cast<py::dict>();
+    for (const char* required : {"time", "eye", "at"})
+      if (!d.contains(required))
+        throw py::value_error(std::string("animation: a key needs '") + required + "'");
+    CameraKey k;
+    k.time = d["time"].cast<double>();
+    k.eye = vec3(d["eye"], "animation: key eye");
+    k.at = vec3(d["at"], "animation: key at");
+    if (d.contains("up")) k.up = vec3(d["up"], "animation: key up");
+    if (d.contains("fov")) k.fov = d["fov"].cast<double>();
+    if (d.contains("view_height")) k.viewHeight = d["view_height"].cast<double>();
+    a.keys.push_back(k);
+  }
+  if (!orbit.is_none()) {
+    const auto d = orbit.cast<py::dict>();
+    OrbitSpec o;
+    if (d.contains("axis")) o.axis = vec3(d["axis"], "animation: orbit axis");
+    if (d.contains("degrees")) o.degrees = d["degrees"].cast<double>();
+    if (d.contains("center")) o.center = vec3(d["center"], "animation: orbit center");
+    a.orbit = o;
+  }
+  return b.animation(a);
+}
+
 std::shared_ptr<Scene> buildScene(const SceneBuilder& b) {
   py::gil_scoped_release release;
   return std::shared_ptr<Scene>(b.build());
@@ -355,7 +389,8 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
            py::arg("color") = py::none(), py::arg("particles") = "", py::arg("support") = "auto",
            py::arg("mass") = py::none(), py::arg("density") = py::none(),
            py::arg("periodic") = false, chained,
-           "A points object from a pbvo.PointSet or a point file's path (particles: an HDF5 "
+           "A points object from a pbvo.PointSet or a point file's path (with {frame} in it, or "
+           "a list of paths: a time series; particles: an HDF5 "
            "snapshot's particle type; periodic: True or a box, as the scene key; support, mass, "
            "density: as the scene keys, for "
            "blend='sph' and 'sph-normalised'); field='delaunay' (with max_edge) interpolates "
@@ -379,6 +414,11 @@ file's are; build() raises pbvo.Error with every problem found.)doc")
       .def("camera", &setCamera, chained,
            "type, eye, at, up, fov, view_height, width, height, spp (a file's camera keys)")
       .def("render", &setRender, chained, "a file's render keys")
+      .def("animation", &setAnimation, py::arg("frames"), py::kw_only(), py::arg("rate") = 24.0,
+           py::arg("keys") = py::none(), py::arg("orbit") = py::none(), chained,
+           "A file's animation section: frames at rate per second, the camera from keys (a list "
+           "of dicts of time, eye, at and optional up, fov, view_height) or orbit (a dict of "
+           "axis, degrees, center), or the scene's camera on every frame (a time series)")
       .def("build", &buildScene);
 }
 

@@ -8,6 +8,7 @@
 
 #include "arrays.hpp"
 #include "bindings.hpp"
+#include "pbvo/scene/animation.hpp"
 #include "pbvo/scene/scene.hpp"
 
 namespace pbvo::python {
@@ -96,6 +97,34 @@ py::dict sceneStats(const Scene& s) {
       py::arg("index_seconds") = st.indexSeconds);
 }
 
+// The animation section as a dict (the file's keys), or None.
+py::object animationOf(const Scene& s) {
+  const AnimationSpec& a = s.animation();
+  if (!a.given()) return py::none();
+  py::list keys;
+  for (const CameraKey& k : a.keys) {
+    py::dict key(py::arg("time") = k.time, py::arg("eye") = tupleOf(k.eye),
+                 py::arg("at") = tupleOf(k.at));
+    if (k.up) key["up"] = tupleOf(*k.up);
+    if (k.fov) key["fov"] = *k.fov;
+    if (k.viewHeight) key["view_height"] = *k.viewHeight;
+    keys.append(key);
+  }
+  py::dict d(py::arg("frames") = a.frames, py::arg("rate") = a.rate);
+  if (!a.keys.empty()) d["keys"] = keys;
+  if (a.orbit) {
+    py::dict o(py::arg("axis") = tupleOf(a.orbit->axis), py::arg("degrees") = a.orbit->degrees);
+    if (a.orbit->center) o["center"] = tupleOf(*a.orbit->center);
+    d["orbit"] = o;
+  }
+  return d;
+}
+
+std::shared_ptr<Scene> loadFrame(const Scene& s, int frame) {
+  py::gil_scoped_release release;  // pbvo.render_frames loads the next frame on another thread
+  return std::shared_ptr<Scene>(s.loadFrame(frame));
+}
+
 }  // namespace
 
 void bindScene(py::module_& m) {
@@ -115,7 +144,15 @@ or SceneBuilder(...).build().)doc")
            "with color=False), and with gradient=True a fifth, dO/dq (N, 3); without the GIL.")
       .def_property_readonly("bounds", &sceneBounds)
       .def_property_readonly("stats", &sceneStats)
-      .def_property_readonly("path", &Scene::path);
+      .def_property_readonly("path", &Scene::path)
+      .def_property_readonly("animation", &animationOf,
+                             "The animation section as a dict (frames, rate, keys or orbit), or "
+                             "None")
+      .def_property_readonly("time_series", &Scene::timeSeries,
+                             "Whether an object's file names a time series ({frame}, or a list)")
+      .def_property_readonly("frame", &Scene::frame, "The frame of the series files loaded")
+      .def("load_frame", &loadFrame, py::arg("frame"),
+           "The same scene with the series files of `frame`, loaded anew (without the GIL).");
 }
 
 }  // namespace pbvo::python
