@@ -125,33 +125,25 @@ set_source_files_properties(src/field/kernel.cpp PROPERTIES COMPILE_OPTIONS -Wno
 # Public headers use only the standard library; the heavy dependencies stay private.
 target_link_libraries(pbvo PRIVATE $<BUILD_INTERFACE:pbvo_warnings> TBB::tbb CGAL::CGAL CGAL::TBB_support OpenVDB::openvdb embree nanoflann::nanoflann
   yaml-cpp pbvo_nifti2 pbvo_teem pbvo_deflate PkgConfig::PBVO_HDF5 hwy::hwy ZLIB::ZLIB ${CMAKE_DL_LIBS})
-# OpenImageIO only in the image codec module, which libpbvo loads from its own folder when it
-# writes the first image (src/core/image_codec.hpp says why).
-add_library(pbvo_image_oiio MODULE src/core/image_oiio.cpp)
-target_include_directories(pbvo_image_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_compile_features(pbvo_image_oiio PRIVATE cxx_std_20)
-target_link_libraries(pbvo_image_oiio PRIVATE pbvo_warnings OpenImageIO::OpenImageIO)
-set_target_properties(pbvo_image_oiio PROPERTIES
-  PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "$<TARGET_FILE_DIR:pbvo>")
-add_dependencies(pbvo pbvo_image_oiio)
-# FFmpeg only in the video module, loaded when the first video is written (src/core/video_codec.hpp).
-add_library(pbvo_video MODULE src/core/video_ffmpeg.cpp)
-target_include_directories(pbvo_video PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_compile_features(pbvo_video PRIVATE cxx_std_20)
-target_link_libraries(pbvo_video PRIVATE pbvo_warnings PkgConfig::PBVO_FFMPEG)
-set_target_properties(pbvo_video PROPERTIES
-  PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "$<TARGET_FILE_DIR:pbvo>")
-add_dependencies(pbvo pbvo_video)
-# VTK only in the VTK reader module, loaded when the first .vti, .vtk, .mha/.mhd
-# volume or .vtp/.vtu point set is read (src/core/vtk_module.hpp).
-add_library(pbvo_vtk MODULE src/core/vtk_io.cpp)
-target_include_directories(pbvo_vtk PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_compile_features(pbvo_vtk PRIVATE cxx_std_20)
-target_link_libraries(pbvo_vtk PRIVATE pbvo_warnings VTK::IOXML VTK::IOLegacy VTK::IOImage
-  VTK::CommonCore VTK::CommonDataModel)
-set_target_properties(pbvo_vtk PROPERTIES
-  PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "$<TARGET_FILE_DIR:pbvo>")
-add_dependencies(pbvo pbvo_vtk)
+# The modules beside libpbvo, each alone linking a heavy library, loaded from libpbvo's folder on
+# first use (src/core/module.hpp): pbvo_module(NAME SOURCE LIBRARIES...).
+function(pbvo_module name source)
+  add_library(${name} MODULE ${source})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_compile_features(${name} PRIVATE cxx_std_20)
+  target_link_libraries(${name} PRIVATE pbvo_warnings ${ARGN})
+  set_target_properties(${name} PROPERTIES
+    PREFIX "lib" LIBRARY_OUTPUT_DIRECTORY "$<TARGET_FILE_DIR:pbvo>")
+  add_dependencies(pbvo ${name})
+endfunction()
+# OpenImageIO: when the first image is written (src/core/image_codec.hpp says why).
+pbvo_module(pbvo_image_oiio src/core/image_oiio.cpp OpenImageIO::OpenImageIO)
+# FFmpeg: when the first video is written (src/core/video_codec.hpp).
+pbvo_module(pbvo_video src/core/video_ffmpeg.cpp PkgConfig::PBVO_FFMPEG)
+# VTK: when the first .vti, .vtk, .mha/.mhd volume or .vtp/.vtu point set is read
+# (src/core/vtk_module.hpp).
+pbvo_module(pbvo_vtk src/core/vtk_io.cpp VTK::IOXML VTK::IOLegacy VTK::IOImage VTK::CommonCore
+  VTK::CommonDataModel)
 set_target_properties(pbvo PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME pbvo

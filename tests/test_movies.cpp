@@ -242,22 +242,17 @@ TEST(RenderCli, TimeSeriesStopsAtAMissingSnapshotAndResumes) {
       << err;
   EXPECT_EQ(exrPixels(dir / "f_3.exr"), exrPixels(dir / "alone.exr"));
   // A list shorter than the animation, and a malformed frame number, refused at `file:`.
-  std::ofstream(dir / "short.yaml") << seriesScene("[snap_000.csv, snap_001.csv]", 4);
-  EXPECT_EQ(run("'" + (dir / "short.yaml").string() + "' -o '" + (dir / "g_%d.exr").string() + "'",
-                &err),
-            2);
-  EXPECT_NE(err.find("short.yaml:2:29: object 'gas': file: the series lists 2 files, the "
-                     "animation has 4 frames"),
-            std::string::npos)
-      << err;
-  std::ofstream(dir / "bad.yaml") << seriesScene("snap_{frame:3d}.csv", 4);
-  EXPECT_EQ(run("'" + (dir / "bad.yaml").string() + "' -o '" + (dir / "g_%d.exr").string() + "'",
-                &err),
-            2);
-  EXPECT_NE(err.find("bad.yaml:2:29: object 'gas': file: a series' file names its frame as "
-                     "{frame} or {frame:0Nd}"),
-            std::string::npos)
-      << err;
+  for (const auto& [file, message] :
+       {std::pair{"[snap_000.csv, snap_001.csv]",
+                  "object 'gas': file: the series lists 2 files, the animation has 4 frames"},
+        std::pair{"snap_{frame:3d}.csv",
+                  "object 'gas': file: a series' file names its frame as {frame} or {frame:0Nd}"}}) {
+    std::ofstream(dir / "bad.yaml") << seriesScene(file, 4);
+    EXPECT_EQ(run("'" + (dir / "bad.yaml").string() + "' -o '" + (dir / "g_%d.exr").string() + "'",
+                  &err),
+              2);
+    EXPECT_NE(err.find("bad.yaml:2:29: " + std::string(message)), std::string::npos) << err;
+  }
 }
 
 }  // namespace

@@ -95,10 +95,11 @@ TEST(Video, DecodesToItsFramesWithinTheCodecsError) {
     for (std::size_t k = 0; k < images.size(); ++k) {
       const double own = pbvo::test::psnr(pngColour(images[k], background), v.frames[k]);
       worst = std::min(worst, own);
-      for (std::size_t j = 0; j < images.size(); ++j)
-        if (j != k)
-          EXPECT_LT(pbvo::test::psnr(pngColour(images[j], background), v.frames[k]), own - 3)
-              << "decoded frame " << k << " is as near to frame " << j;
+      for (std::size_t j = 0; j < images.size(); ++j) {
+        if (j == k) continue;
+        EXPECT_LT(pbvo::test::psnr(pngColour(images[j], background), v.frames[k]), own - 3)
+            << "decoded frame " << k << " is as near to frame " << j;
+      }
     }
     EXPECT_GE(worst, 40) << c.file;
     std::printf("%s: %s, worst frame PSNR %.2f dB, %ju bytes\n", c.file.c_str(), c.decoder.c_str(),

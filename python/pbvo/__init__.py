@@ -14,7 +14,6 @@ Errors in scenes and data raise pbvo.Error (with file, line and column where kno
 arguments raise ValueError or TypeError naming the argument.
 """
 
-import concurrent.futures as _futures
 import difflib as _difflib
 import os as _os
 import functools as _functools
@@ -169,7 +168,8 @@ def render_frames(scene, frames=None, *, out=None, resume=False, rate=None, qual
     quality and codec as pbvo.VideoWriter's), finished when the last frame has been taken (a
     loop left early, or an error, leaves no video file).
     A time series (a file with {frame} in it, or a list: Scene.time_series) renders snapshot k
-    at frame k, the next frame's scene loaded on another thread while the current one renders;
+    at frame k, the next frame's scene loaded in the background (on the cores the render leaves
+    idle: Scene::loadFrameInBackground) while the current one renders;
     the camera is that of the first frame's scene, so a series framed automatically keeps its
     view.
     """
@@ -181,19 +181,17 @@ def render_frames(scene, frames=None, *, out=None, resume=False, rate=None, qual
     if resume and not output.pattern:
         raise ValueError("resume applies to an image sequence (out with a frame number)")
     todo = [k for k in chosen if not (resume and _os.path.exists(output.path_of(k)))]
-    base, current = None, scene
+    base, current, upcoming = None, scene, None
     try:
-        with _futures.ThreadPoolExecutor(max_workers=1) as pool:
-            upcoming = None
-            for i, k in enumerate(todo):
-                if current.time_series and current.frame != k:
-                    current = upcoming.result() if upcoming else current.load_frame(k)
-                upcoming = (pool.submit(current.load_frame, todo[i + 1])
-                            if current.time_series and i + 1 < len(todo) else None)
-                r = _rendering(current, keywords, frame=k, frame_base=base)
-                base = r.stats["frame_base"]
-                output.put(k, r)
-                yield k, r
+        for i, k in enumerate(todo):
+            if current.time_series and current.frame != k:
+                current = upcoming.result() if upcoming else current.load_frame(k)
+            upcoming = (current._load_frame_in_background(todo[i + 1])
+                        if current.time_series and i + 1 < len(todo) else None)
+            r = _rendering(current, keywords, frame=k, frame_base=base)
+            base = r.stats["frame_base"]
+            output.put(k, r)
+            yield k, r
         output.finish()
     finally:
         output.close()

@@ -4,6 +4,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <future>
 #include <memory>
 
 #include "arrays.hpp"
@@ -120,6 +121,30 @@ py::object animationOf(const Scene& s) {
   return d;
 }
 
+// Scene::loadFrameInBackground's future, and the scene it reads (kept alive until the load ends).
+struct PendingScene {
+  std::shared_ptr<const Scene> from;
+  std::future<std::unique_ptr<Scene>> future;
+  std::shared_ptr<Scene> result() {
+    if (!future.valid()) throw py::value_error("the scene was taken already");
+    py::gil_scoped_release release;
+    return std::shared_ptr<Scene>(future.get());
+  }
+  ~PendingScene() {
+    if (future.valid()) {
+      py::gil_scoped_release release;  // a load under way ends before `from` may go
+      future.wait();
+    }
+  }
+};
+
+std::unique_ptr<PendingScene> loadFrameInBackground(const std::shared_ptr<Scene>& s, int frame) {
+  auto p = std::make_unique<PendingScene>();
+  p->from = s;
+  p->future = s->loadFrameInBackground(frame);
+  return p;
+}
+
 std::shared_ptr<Scene> loadFrame(const Scene& s, int frame) {
   py::gil_scoped_release release;  // pbvo.render_frames loads the next frame on another thread
   return std::shared_ptr<Scene>(s.loadFrame(frame));
@@ -128,6 +153,8 @@ std::shared_ptr<Scene> loadFrame(const Scene& s, int frame) {
 }  // namespace
 
 void bindScene(py::module_& m) {
+  py::class_<PendingScene>(m, "_PendingScene")
+      .def("result", &PendingScene::result, "The scene, once loaded (without the GIL).");
   py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene", R"doc(
 A loaded CVG scene: terminal objects (points, volumes, procedural fields) combined by CVG
 operators (docs/scene-format.md). Scene.load(path), Scene.from_yaml(text), Scene.from_dict(d),
@@ -152,7 +179,8 @@ or SceneBuilder(...).build().)doc")
                              "Whether an object's file names a time series ({frame}, or a list)")
       .def_property_readonly("frame", &Scene::frame, "The frame of the series files loaded")
       .def("load_frame", &loadFrame, py::arg("frame"),
-           "The same scene with the series files of `frame`, loaded anew (without the GIL).");
+           "The same scene with the series files of `frame`, loaded anew (without the GIL).")
+      .def("_load_frame_in_background", &loadFrameInBackground, py::arg("frame"));
 }
 
 }  // namespace pbvo::python

@@ -228,28 +228,18 @@ std::vector<int> framesToRender(const FramePlan& plan, bool resume, const FrameS
 const Scene& SceneSeries::at(int k) {
   if (!current_->timeSeries() || current_->frame() == k) return *current_;
   const auto start = Clock::now();
-  double loaded = 0;
-  if (next_.valid() && nextFrame_ == k) {
-    Loaded next = next_.get();
-    loaded = next.seconds;
-    current_ = std::move(next.scene);
-  } else {
-    current_ = current_->loadFrame(k);
-    loaded = secondsSince(start);
-  }
-  loads_.push_back(
-      {{"frame", k}, {"load_seconds", loaded}, {"waited_seconds", secondsSince(start)}});
+  current_ = next_.valid() && nextFrame_ == k ? next_.get() : current_->loadFrame(k);
+  const SceneStats& st = current_->stats();
+  loads_.push_back({{"frame", k},
+                    {"load_seconds", st.parseSeconds + st.loadSeconds + st.indexSeconds},
+                    {"waited_seconds", secondsSince(start)}});
   return *current_;
 }
 
 void SceneSeries::prefetch(int k) {
   if (!current_->timeSeries()) return;
   nextFrame_ = k;
-  next_ = std::async(std::launch::async, [scene = current_.get(), k] {
-    const auto start = Clock::now();
-    std::unique_ptr<Scene> s = scene->loadFrame(k);
-    return Loaded{std::move(s), secondsSince(start)};
-  });
+  next_ = current_->loadFrameInBackground(k);
 }
 
 nlohmann::json SceneSeries::stats() const {
@@ -259,8 +249,7 @@ nlohmann::json SceneSeries::stats() const {
     load += l["load_seconds"].get<double>();
     waited += l["waited_seconds"].get<double>();
   }
-  return {{"loads", loads_}, {"load_seconds", load}, {"waited_seconds", waited},
-          {"hidden_fraction", load > 0 ? 1 - waited / load : 0.0}};
+  return {{"loads", loads_}, {"load_seconds", load}, {"waited_seconds", waited}};
 }
 
 int renderFrames(const RenderOptions& o, std::unique_ptr<Scene> scene, const FrameOptions& f) {

@@ -91,9 +91,10 @@ std::vector<int> framesToRender(const FramePlan& plan, bool resume, const FrameS
                                 nlohmann::json& skipped);
 
 /// @brief The scene of each frame: for a still scene the one loaded; for a time series the
-/// frame's own, the next one loading on another thread (prefetch) while the current one renders,
-/// so at most two are in memory. A load's error reaches the frame that needs it (at), after the
-/// frames before it were written.
+/// frame's own, the next one loading in the background (prefetch: Scene::loadFrameInBackground,
+/// on the cores the render leaves idle) while the current one renders, so at most two are in
+/// memory. A load's error reaches the frame that needs it (at), after the frames before it were
+/// written.
 class SceneSeries {
  public:
   explicit SceneSeries(std::unique_ptr<Scene> first) : current_(std::move(first)) {}
@@ -101,17 +102,14 @@ class SceneSeries {
   const Scene& at(int k);
   /// Starts loading frame k's scene (a time series only).
   void prefetch(int k);
-  /// Each frame's load after the first, and how much of the loading the renders hid; null for a
-  /// still scene.
+  /// Each frame's load after the first (its scene's parse, load and index seconds) and how long
+  /// the frame loop waited for it; null for a still scene.
   nlohmann::json stats() const;
 
  private:
-  struct Loaded {
-    std::unique_ptr<Scene> scene;
-    double seconds = 0;
-  };
   std::unique_ptr<Scene> current_;
-  std::future<Loaded> next_;  // after current_: destroyed first, waiting for a load under way
+  // After current_: destroyed first, waiting for a load under way (which reads current_).
+  std::future<std::unique_ptr<Scene>> next_;
   int nextFrame_ = -1;
   nlohmann::json loads_ = nlohmann::json::array();
 };

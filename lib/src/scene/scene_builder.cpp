@@ -3,6 +3,13 @@
 // (validate.cpp) -> data files found (resolve_files.cpp) -> reachable data loaded once
 // (load_sources.cpp) -> the node DAG (build_graph.cpp). Every phase collects all its errors
 // before the load stops.
+#include <pthread.h>
+#include <sched.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <tbb/task_arena.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -258,6 +265,18 @@ std::unique_ptr<Scene> Scene::loadFrame(int frame) const {
   again.d = &again.own;
   again.options.frame = frame;
   return again.build();
+}
+
+std::future<std::unique_ptr<Scene>> Scene::loadFrameInBackground(int frame) const {
+  return std::async(std::launch::async, [this, frame] {
+    // SCHED_IDLE: this thread runs only when a core has nothing else to run (Linux schedules
+    // threads one by one: this thread alone, not the process). Else the lowest nice.
+    const sched_param none{};
+    if (::pthread_setschedparam(::pthread_self(), SCHED_IDLE, &none) != 0)
+      ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), 19);
+    tbb::task_arena arena(tbb::task_arena::automatic, 1, tbb::task_arena::priority::low);
+    return arena.execute([&] { return loadFrame(frame); });
+  });
 }
 
 }  // namespace pbvo

@@ -23,6 +23,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <future>
 #include <memory>
 #include <span>
 #include <optional>
@@ -276,6 +277,13 @@ class Scene {
   /// @throws ErrorList or Error, as load (a missing snapshot at the object's `file:`), or Error
   /// when the scene is no time series.
   std::unique_ptr<Scene> loadFrame(int frame) const;
+  /// @brief loadFrame on a thread of its own that takes only the cores the caller leaves idle:
+  /// the thread at the lowest scheduling priority (nice 19) and its parallel work in a TBB arena
+  /// of low priority, whose tasks the workers take only when no other arena has any. A render
+  /// running meanwhile keeps its cores; the load fills their idle moments (a frame's last tiles,
+  /// its writing) and, if it is not done when the next frame needs it, gets them all while the
+  /// caller waits. This scene must outlive the future. @throws (from get()) as loadFrame.
+  std::future<std::unique_ptr<Scene>> loadFrameInBackground(int frame) const;
 
   struct Impl;
 
