@@ -4,7 +4,6 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
-#include <future>
 #include <memory>
 
 #include "arrays.hpp"
@@ -121,27 +120,26 @@ py::object animationOf(const Scene& s) {
   return d;
 }
 
-// Scene::loadFrameInBackground's future, and the scene it reads (kept alive until the load ends).
+// Scene::loadFrameInBackground's load, and the scene it reads (kept until the load ends: members
+// go in reverse order).
 struct PendingScene {
   std::shared_ptr<const Scene> from;
-  std::future<std::unique_ptr<Scene>> future;
+  SceneLoad load;
   std::shared_ptr<Scene> result() {
-    if (!future.valid()) throw py::value_error("the scene was taken already");
+    if (!load.valid()) throw py::value_error("the scene was taken already");
     py::gil_scoped_release release;
-    return std::shared_ptr<Scene>(future.get());
+    return std::shared_ptr<Scene>(load.get());
   }
   ~PendingScene() {
-    if (future.valid()) {
-      py::gil_scoped_release release;  // a load under way ends before `from` may go
-      future.wait();
-    }
+    py::gil_scoped_release release;  // a load under way ends first (~SceneLoad waits)
+    load = SceneLoad();
   }
 };
 
 std::unique_ptr<PendingScene> loadFrameInBackground(const std::shared_ptr<Scene>& s, int frame) {
   auto p = std::make_unique<PendingScene>();
   p->from = s;
-  p->future = s->loadFrameInBackground(frame);
+  p->load = s->loadFrameInBackground(frame);
   return p;
 }
 

@@ -7,7 +7,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include <future>
 #include <memory>
 #include <optional>
 #include <string>
@@ -109,7 +108,7 @@ class SceneSeries {
  private:
   std::unique_ptr<Scene> current_;
   // After current_: destroyed first, waiting for a load under way (which reads current_).
-  std::future<std::unique_ptr<Scene>> next_;
+  SceneLoad next_;
   int nextFrame_ = -1;
   nlohmann::json loads_ = nlohmann::json::array();
 };

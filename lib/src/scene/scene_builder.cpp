@@ -12,6 +12,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <mutex>
+#include <optional>
 #include <set>
 
 #include "pbvo/core/format.hpp"
@@ -267,16 +269,68 @@ std::unique_ptr<Scene> Scene::loadFrame(int frame) const {
   return again.build();
 }
 
-std::future<std::unique_ptr<Scene>> Scene::loadFrameInBackground(int frame) const {
-  return std::async(std::launch::async, [this, frame] {
-    // SCHED_IDLE: this thread runs only when a core has nothing else to run (Linux schedules
-    // threads one by one: this thread alone, not the process). Else the lowest nice.
+// The thread of a background load and whether its waiter asked for normal priority: set under
+// the mutex, so that a wait before the thread lowered itself leaves it at normal priority.
+struct SceneLoad::State {
+  std::mutex mutex;
+  std::optional<pthread_t> thread;
+  id_t tid = 0;
+  bool waited = false, niced = false;
+  std::future<std::unique_ptr<Scene>> future;
+
+  // Linux schedules threads one by one: these change the loading thread alone, not the process.
+  void lower() {
+    const std::lock_guard lock(mutex);
+    thread = ::pthread_self();
+    tid = static_cast<id_t>(::syscall(SYS_gettid));
+    if (waited) return;
     const sched_param none{};
-    if (::pthread_setschedparam(::pthread_self(), SCHED_IDLE, &none) != 0)
-      ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), 19);
+    if (::pthread_setschedparam(*thread, SCHED_IDLE, &none) != 0)
+      niced = ::setpriority(PRIO_PROCESS, tid, 19) == 0;
+  }
+  // Best effort: undoing nice 19 needs the right to raise a priority (RLIMIT_NICE or root).
+  void raise() {
+    const std::lock_guard lock(mutex);
+    waited = true;
+    if (!thread) return;
+    const sched_param none{};
+    ::pthread_setschedparam(*thread, SCHED_OTHER, &none);
+    if (niced) ::setpriority(PRIO_PROCESS, tid, 0);
+  }
+};
+
+SceneLoad::SceneLoad() = default;
+SceneLoad::~SceneLoad() {
+  if (valid()) state_->future.wait();
+}
+SceneLoad::SceneLoad(SceneLoad&&) noexcept = default;
+SceneLoad& SceneLoad::operator=(SceneLoad&& o) noexcept {
+  if (this != &o) {
+    if (valid()) state_->future.wait();
+    state_ = std::move(o.state_);
+  }
+  return *this;
+}
+
+bool SceneLoad::valid() const {
+  return state_ && state_->future.valid();
+}
+
+std::unique_ptr<Scene> SceneLoad::get() {
+  if (!valid()) throw Error("SceneLoad::get: no load under way (or it was taken)");
+  state_->raise();
+  return state_->future.get();
+}
+
+SceneLoad Scene::loadFrameInBackground(int frame) const {
+  SceneLoad load;
+  load.state_ = std::make_shared<SceneLoad::State>();
+  load.state_->future = std::async(std::launch::async, [this, frame, state = load.state_.get()] {
+    state->lower();
     tbb::task_arena arena(tbb::task_arena::automatic, 1, tbb::task_arena::priority::low);
     return arena.execute([&] { return loadFrame(frame); });
   });
+  return load;
 }
 
 }  // namespace pbvo

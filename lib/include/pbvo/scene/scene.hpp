@@ -138,6 +138,7 @@ struct SceneCounters {
 enum EvalFlags : unsigned { kEvalOpacity = 0u, kEvalColor = 1u, kEvalGradient = 2u };
 
 class Scene;
+class SceneLoad;
 
 /// @brief Per-thread scratch (index query contexts, volume accessors) and counters.
 class SceneContext {
@@ -183,6 +184,25 @@ struct ProjectionSource {
   std::string object;
   const PointField* field = nullptr;
   Affine3 worldToData;
+};
+
+/// @brief A scene loading in the background (Scene::loadFrameInBackground).
+class SceneLoad {
+ public:
+  SceneLoad();
+  ~SceneLoad();  ///< waits for a load under way
+  SceneLoad(SceneLoad&&) noexcept;
+  SceneLoad& operator=(SceneLoad&&) noexcept;
+  bool valid() const;  ///< a load started and not taken yet
+  /// @brief The scene, waiting for it at normal priority (the load is then the work that
+  /// matters, also against other processes). @throws ErrorList or Error, as Scene::loadFrame.
+  std::unique_ptr<Scene> get();
+
+  struct State;
+
+ private:
+  friend class Scene;
+  std::shared_ptr<State> state_;
 };
 
 /// @brief A loaded CVG scene (see the file comment).
@@ -278,12 +298,12 @@ class Scene {
   /// when the scene is no time series.
   std::unique_ptr<Scene> loadFrame(int frame) const;
   /// @brief loadFrame on a thread of its own that takes only the cores the caller leaves idle:
-  /// the thread at the lowest scheduling priority (nice 19) and its parallel work in a TBB arena
-  /// of low priority, whose tasks the workers take only when no other arena has any. A render
-  /// running meanwhile keeps its cores; the load fills their idle moments (a frame's last tiles,
-  /// its writing) and, if it is not done when the next frame needs it, gets them all while the
-  /// caller waits. This scene must outlive the future. @throws (from get()) as loadFrame.
-  std::future<std::unique_ptr<Scene>> loadFrameInBackground(int frame) const;
+  /// the thread scheduled SCHED_IDLE (else at nice 19) and its parallel work in a TBB arena of
+  /// low priority, whose tasks the workers take only when no other arena has any. A render
+  /// running meanwhile keeps its cores; the load fills their idle moments, and SceneLoad::get
+  /// raises it to normal priority while the caller waits for it. This scene must outlive the
+  /// SceneLoad.
+  SceneLoad loadFrameInBackground(int frame) const;
 
   struct Impl;
 
