@@ -269,11 +269,14 @@ void renderFramesOnBricks(const RenderOptions& o, const FrameOptions& f, Ranks& 
   todo = ranks.broadcast(std::move(todo));
   const auto start = Clock::now();
   for (const int k : todo) {
-    RenderSettings s = frameSettings(o, plan, scene, k);
-    s.part = BrickPart{split.bricks, ranks.rank};
+    RenderSettings s;
     RenderStats rs;
     RayImage rays;
-    ranks.step([&] { rays = renderRays(scene, s, &rs); });
+    ranks.step([&] {
+      s = frameSettings(o, plan, scene, k);
+      s.part = BrickPart{split.bricks, ranks.rank};
+      rays = renderRays(scene, s, &rs);
+    });
     Image image;
     ranks.step([&] { image = compositeOnRanks(ranks, rays, frontToBack(*split.bricks, s.camera)); });
     ranks.step([&] {
